@@ -1,0 +1,69 @@
+# teflow_core: the one shared library every app and plugin links (registry, loader, config, API).
+
+# Precompiled LibTorch headers, built once and reused by every target that includes LibTorch.
+if(TEFLOW_USE_PCH)
+  add_library(teflow_torch_pch OBJECT src/pch/torch_pch.cpp)
+  target_link_libraries(teflow_torch_pch PRIVATE torch)
+  target_precompile_headers(teflow_torch_pch PRIVATE <torch/torch.h>)
+  teflow_set_warnings(teflow_torch_pch)  # same flags as its users, or GCC rejects the PCH
+endif()
+
+set(TEFLOW_GENERATED_INCLUDE ${PROJECT_BINARY_DIR}/generated/include)
+configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/teflow/core/version.hpp @ONLY)
+
+add_library(teflow_core SHARED
+  src/core/error.cpp
+  src/core/suggest.cpp
+  src/core/config.cpp
+  src/core/config_loader.cpp
+  src/core/options.cpp
+  src/core/registry.cpp
+  src/core/plugin_roadmap.cpp
+  src/core/plugin_loader.cpp
+  src/core/log.cpp
+  src/core/progress.cpp
+  src/api/supervisor.cpp
+  src/run/experiment.cpp
+  src/run/runner.cpp
+  src/run/session.cpp)
+add_library(teflow::core ALIAS teflow_core)
+set_target_properties(teflow_core PROPERTIES
+  EXPORT_NAME core
+  OUTPUT_NAME teflow_core
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+
+include(GenerateExportHeader)
+generate_export_header(teflow_core
+  BASE_NAME TEFLOW
+  EXPORT_MACRO_NAME TEFLOW_API
+  EXPORT_FILE_NAME ${TEFLOW_GENERATED_INCLUDE}/teflow/core/export.hpp)
+
+target_include_directories(teflow_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${TEFLOW_GENERATED_INCLUDE}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(teflow_core
+  PUBLIC torch Boost::headers
+  PRIVATE yaml-cpp Boost::filesystem ${CMAKE_DL_LIBS} Threads::Threads)
+target_compile_features(teflow_core PUBLIC cxx_std_17)
+teflow_set_warnings(teflow_core)
+teflow_use_torch_pch(teflow_core)
+
+# ---- apps
+find_path(TEFLOW_CLI11_INCLUDE CLI/CLI.hpp REQUIRED)  # libcli11-dev (header-only)
+foreach(app teflow_run teflow_main)
+  add_executable(${app} apps/${app}.cpp)
+  target_link_libraries(${app} PRIVATE teflow_core)
+  target_include_directories(${app} SYSTEM PRIVATE ${TEFLOW_CLI11_INCLUDE})
+  teflow_set_warnings(${app})
+  teflow_use_torch_pch(${app})
+endforeach()
+set_target_properties(teflow_run PROPERTIES OUTPUT_NAME teflow-run)
+set_target_properties(teflow_main PROPERTIES OUTPUT_NAME teflow)
+
+install(TARGETS teflow_core teflow_run teflow_main EXPORT teflowTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/teflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+install(DIRECTORY ${TEFLOW_GENERATED_INCLUDE}/teflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,121 @@
+// teflow — tools: list plugins and their options, print a resolved experiment configuration.
+//
+//   teflow plugins [--kind K] [KEY]       every plugin with kind, summary and library; KEY
+//                                         (kind/name) prints that plugin's options
+//   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V]
+//   teflow version
+#include <iomanip>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "teflow/core/config_loader.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/log.hpp"
+#include "teflow/core/registry.hpp"
+#include "teflow/core/suggest.hpp"
+#include "teflow/core/version.hpp"
+#include "teflow/run/experiment.hpp"
+#include "teflow/run/session.hpp"
+
+namespace {
+
+int ListPlugins(const std::string& kind, const std::string& key, const teflow::PluginLoadReport& report) {
+  const teflow::Registry& registry = teflow::Registry::Global();
+  if (!key.empty()) {
+    const std::size_t slash = key.find('/');
+    if (slash == std::string::npos) {
+      throw teflow::ConfigError("plugin key '" + key + "' must be kind/name, e.g. supervisor/flow_magnitude");
+    }
+    const teflow::PluginEntry& entry = registry.Find(key.substr(0, slash), key.substr(slash + 1));
+    std::cout << entry.info.Key() << ": " << entry.info.summary << "\n  library: " << entry.info.library
+              << "\n  options (YAML key, type, default, meaning):\n";
+    for (const teflow::OptionDoc& d : entry.describe_options()) {
+      std::cout << "    " << std::left << std::setw(20) << d.key << std::setw(18) << d.type
+                << std::setw(12) << d.default_value << d.doc << "\n";
+    }
+    return 0;
+  }
+  const auto plugins = registry.List(kind);
+  for (const teflow::PluginInfo& p : plugins) {
+    std::cout << p.Key() << "\n    " << p.summary << "\n    library: " << p.library << "\n";
+  }
+  std::cout << plugins.size() << " plugin(s) from " << report.searched.size() << " folder(s): "
+            << teflow::JoinNames(report.searched) << "\n";
+  const auto planned = teflow::PlannedPluginKeys(kind);
+  std::vector<std::string> not_built;
+  for (const std::string& k : planned) {
+    const std::size_t slash = k.find('/');
+    if (!registry.Has(k.substr(0, slash), k.substr(slash + 1))) not_built.push_back(k);
+  }
+  if (!not_built.empty()) std::cout << "planned, not built yet: " << teflow::JoinNames(not_built) << "\n";
+  if (!report.failures.empty()) {
+    std::cerr << "\n" << report.failures.size() << " librar" << (report.failures.size() == 1 ? "y" : "ies")
+              << " failed to load:" << teflow::DescribeLoadFailures(report);
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"teflow " TEFLOW_VERSION_STRING ": tools of the teflow scene-flow framework"};
+  app.require_subcommand(1);
+  std::vector<std::string> plugin_dirs;
+  std::string log_level = "info";
+  app.add_option("--plugin-dir", plugin_dirs, "extra plugin folder (repeatable)");
+  app.add_option("--log-level", log_level, "debug | info | warn | error");
+
+  auto* plugins = app.add_subcommand("plugins", "list plugins (kind, summary, library) or one plugin's options");
+  std::string kind, key;
+  plugins->add_option("--kind", kind, "only this kind: backbone | supervisor | segmenter | metric | solver");
+  plugins->add_option("key", key, "kind/name: print this plugin's options");
+
+  auto* config = app.add_subcommand("config", "print the resolved configuration of an experiment variant");
+  std::string file, profile, variant;
+  std::vector<std::string> sets;
+  config->add_option("experiment", file, "experiment YAML")->required();
+  config->add_option("--profile", profile, "smoke | cpu | paper");
+  config->add_option("--set", sets, "override: --set a.b=v (repeatable)");
+  config->add_option("--variant", variant, "variant name (default: the first)");
+
+  app.add_subcommand("version", "print versions");
+  for (const char* later : {"synth", "label", "eval", "viz"}) {
+    app.add_subcommand(later, std::string("(not available yet: arrives with the ") +
+                                  (std::string(later) == "synth" ? "data-layer" : std::string(later) == "label" ? "segmenters" : "training/evaluation") +
+                                  " issue)")
+        ->allow_extras();
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    teflow::SetLogLevel(teflow::ParseLogLevel(log_level));
+    const std::string command = app.get_subcommands().front()->get_name();
+    if (command == "version") {
+      std::cout << "teflow " << TEFLOW_VERSION_STRING << ", LibTorch " << TEFLOW_TORCH_VERSION_MAJOR << "."
+                << TEFLOW_TORCH_VERSION_MINOR << "\n";
+      return 0;
+    }
+    if (command == "plugins") return ListPlugins(kind, key, teflow::LoadSessionPlugins(plugin_dirs));
+    if (command == "config") {
+      teflow::ExperimentRequest request;
+      request.profile = profile;
+      if (!variant.empty()) request.only = {variant};
+      for (const std::string& s : sets) request.overrides.push_back(teflow::ParseOverride(s));
+      const teflow::ExperimentPlan plan = teflow::LoadExperiment(file, request);
+      std::cout << "# " << plan.file << ", variant " << plan.variants.front().name << ", profile "
+                << plan.profile << "\n"
+                << plan.variants.front().tree.ToYaml();
+      return 0;
+    }
+    std::cerr << "teflow " << command << ": not available yet in this build; see `teflow --help`\n";
+    return 3;
+  } catch (const teflow::Error& e) {
+    std::cerr << "teflow: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,54 @@
+// teflow/run/runner.hpp — executes an ExperimentPlan stage by stage.
+//
+// Stages, in order: config -> plugins -> data -> labels -> train -> eval -> report. A stage that
+// this build does not have yet stops the run with a message naming the stage and what it needs;
+// nothing is pretended. --dry-run prints the resolved plan of every variant and runs nothing.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "teflow/core/export.hpp"
+#include "teflow/core/registry.hpp"
+#include "teflow/run/experiment.hpp"
+
+namespace teflow {
+
+/// Exit codes of teflow-run.
+enum RunExit : int {
+  kRunOk = 0,
+  kRunError = 1,            ///< a teflow::Error (bad config, plugin missing, bad data)
+  kRunUsage = 2,            ///< bad command line
+  kRunStageUnavailable = 3  ///< ran every stage that exists; a later stage is not built yet
+};
+
+struct TEFLOW_API RunOptions {
+  bool dry_run = false;
+  bool resume = false;
+};
+
+/// How one plugin named by a variant resolves against the registry.
+struct TEFLOW_API ResolvedPlugin {
+  std::string kind;
+  std::string name;
+  std::string yaml_path;  ///< e.g. "labels.chain[1]"
+  std::string where;      ///< file:line:column of its name
+  bool built = false;     ///< registered in this process
+  std::string note;       ///< planned but not built: what it is and where it comes from
+  ConfigNode options;     ///< resolved (all fields) when built, as written otherwise
+};
+
+/// Resolve every plugin of a variant: registered ones validate their options; planned ones are
+/// reported as not built; any other name throws PluginNotFoundError with the available names.
+TEFLOW_API std::vector<ResolvedPlugin> ResolvePlugins(const VariantPlan& variant,
+                                                      const Registry& registry);
+
+/// Write the human-readable plan of every variant.
+TEFLOW_API void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostream& out);
+
+/// Run the plan; returns a RunExit code. Throws teflow::Error for user errors.
+TEFLOW_API int RunExperiment(const ExperimentPlan& plan, const Registry& registry,
+                             const RunOptions& options, std::ostream& out);
+
+}  // namespace teflow

@@ -1,0 +1,49 @@
+// The plugins teflow plans (DESIGN.md §1) that this tree does not build yet. When one is built,
+// the registry finds it first and the note here is never shown; remove its line then.
+#include <algorithm>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "teflow/core/registry.hpp"
+
+namespace teflow {
+namespace {
+
+const std::vector<std::pair<std::string, std::string>>& Roadmap() {
+  static const std::vector<std::pair<std::string, std::string>> roadmap = {
+      {"backbone/deltaflow", "DeltaFlow sparse-voxel backbone (issue 6)"},
+      {"backbone/flow4d", "Flow4D 4-D voxel backbone (issue 6)"},
+      {"supervisor/seflow", "SeFlow two-frame self-supervised loss (issue 7)"},
+      {"supervisor/seflowpp", "SeFlow++ self-supervised loss (issue 7)"},
+      {"supervisor/teflow", "TeFlow temporal-ensembling loss (issue 7)"},
+      {"segmenter/dufomap", "DUFOMap dynamic-point labels (issue 5)"},
+      {"segmenter/hdbscan", "HDBSCAN clustering of dynamic points (issue 5)"},
+      {"metric/threeway_epe", "Three-way EPE (issue 4)"},
+      {"metric/bucketed_epe", "Dynamic Bucket-Normalized EPE (issue 4)"},
+      {"solver/ego_motion", "ego-motion-only flow baseline (a later issue)"},
+      {"solver/nsfp", "Neural Scene Flow Prior test-time optimization (a later issue)"},
+      {"solver/fastnsf", "Fast Neural Scene Flow (a later issue)"},
+      {"solver/icpflow", "ICP-Flow rigid-cluster registration (a later issue)"},
+  };
+  return roadmap;
+}
+
+}  // namespace
+
+std::string PlannedPluginNote(const std::string& kind, const std::string& name) {
+  const std::string key = kind + "/" + name;
+  for (const auto& [k, note] : Roadmap())
+    if (k == key) return note;
+  return "";
+}
+
+std::vector<std::string> PlannedPluginKeys(const std::string& kind) {
+  std::vector<std::string> keys;
+  for (const auto& entry : Roadmap())
+    if (kind.empty() || entry.first.rfind(kind + "/", 0) == 0) keys.push_back(entry.first);
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
+}  // namespace teflow

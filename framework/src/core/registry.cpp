@@ -1,0 +1,123 @@
+#include "teflow/core/registry.hpp"
+
+#include <algorithm>
+#include <regex>
+
+#include "teflow/core/error.hpp"
+#include "teflow/core/suggest.hpp"
+
+namespace teflow {
+
+const std::vector<std::string>& PluginKinds() {
+  static const std::vector<std::string> kinds = {"backbone", "supervisor", "segmenter", "metric",
+                                                 "solver"};
+  return kinds;
+}
+
+struct Registry::Impl {
+  std::vector<PluginEntry> entries;  // registration order
+};
+
+Registry::Registry() : impl_(std::make_unique<Impl>()) {}
+Registry::~Registry() = default;
+
+Registry& Registry::Global() {
+  static Registry* registry = new Registry();  // leaked on purpose: outlives every plugin object
+  return *registry;
+}
+
+namespace {
+std::string LibraryName(const std::string& library) {
+  return library.empty() ? "<linked into this program>" : library;
+}
+}  // namespace
+
+void Registry::Add(PluginEntry entry) {
+  const PluginInfo& info = entry.info;
+  const auto& kinds = PluginKinds();
+  if (std::find(kinds.begin(), kinds.end(), info.kind) == kinds.end()) {
+    throw PluginLoadError("plugin '" + info.name + "' from " + LibraryName(info.library) +
+                          " has unknown kind '" + info.kind + "'" + DidYouMean(info.kind, kinds) +
+                          "; kinds: " + JoinNames(kinds));
+  }
+  static const std::regex kName("[a-z][a-z0-9_]*");
+  if (!std::regex_match(info.name, kName)) {
+    throw PluginLoadError("plugin name '" + info.name + "' (" + info.kind + ", from " +
+                          LibraryName(info.library) + ") is not snake_case ([a-z][a-z0-9_]*)");
+  }
+  for (const PluginEntry& e : impl_->entries) {
+    if (e.info.kind == info.kind && e.info.name == info.name) {
+      throw DuplicatePluginError("plugin " + info.Key() + " is registered twice:\n  first : " +
+                                 LibraryName(e.info.library) + "\n  second: " +
+                                 LibraryName(info.library) +
+                                 "\n  hint  : remove one of the libraries from the plugin path, or "
+                                 "rename one plugin");
+    }
+  }
+  impl_->entries.push_back(std::move(entry));
+}
+
+bool Registry::Has(const std::string& kind, const std::string& name) const {
+  for (const PluginEntry& e : impl_->entries)
+    if (e.info.kind == kind && e.info.name == name) return true;
+  return false;
+}
+
+const PluginEntry& Registry::Find(const std::string& kind, const std::string& name,
+                                  const std::string& context) const {
+  for (const PluginEntry& e : impl_->entries)
+    if (e.info.kind == kind && e.info.name == name) return e;
+  const std::string lead = context.empty() ? "" : context + ": ";
+  const auto& kinds = PluginKinds();
+  if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) {
+    throw PluginNotFoundError(lead + "unknown plugin kind '" + kind + "'" + DidYouMean(kind, kinds) +
+                              "; kinds: " + JoinNames(kinds));
+  }
+  const std::vector<std::string> names = Names(kind);
+  std::vector<std::string> known = names;
+  for (const std::string& key : PlannedPluginKeys(kind)) known.push_back(key.substr(kind.size() + 1));
+  std::string message = lead + "no " + kind + " plugin named '" + name + "'" + DidYouMean(name, known) +
+                        "\n  available " + kind + " plugins: " + JoinNames(names);
+  const std::string note = PlannedPluginNote(kind, name);
+  if (!note.empty()) {
+    message = lead + kind + "/" + name + " is part of teflow but not built yet: " + note +
+              "\n  available " + kind + " plugins: " + JoinNames(names);
+  }
+  // Another kind may have it (e.g. `model: {name: nsfp}` is a solver, not a backbone).
+  for (const PluginEntry& e : impl_->entries) {
+    if (e.info.name == name) message += "\n  note: " + e.info.Key() + " exists, with kind " + e.info.kind;
+  }
+  message += "\n  list them all with: teflow plugins";
+  throw PluginNotFoundError(message);
+}
+
+std::vector<PluginInfo> Registry::List(const std::string& kind) const {
+  std::vector<PluginInfo> out;
+  for (const PluginEntry& e : impl_->entries)
+    if (kind.empty() || e.info.kind == kind) out.push_back(e.info);
+  std::sort(out.begin(), out.end(),
+            [](const PluginInfo& a, const PluginInfo& b) { return a.Key() < b.Key(); });
+  return out;
+}
+
+std::vector<std::string> Registry::Names(const std::string& kind) const {
+  std::vector<std::string> names;
+  for (const PluginInfo& info : List(kind)) names.push_back(info.name);
+  return names;
+}
+
+void Registry::MergeFrom(Registry& other, const std::string& library) {
+  for (PluginEntry& e : other.impl_->entries) {
+    e.info.library = library;
+    Add(std::move(e));
+  }
+  other.impl_->entries.clear();
+}
+
+std::vector<const PluginEntry*> Registry::Entries() const {
+  std::vector<const PluginEntry*> out;
+  for (const PluginEntry& e : impl_->entries) out.push_back(&e);
+  return out;
+}
+
+}  // namespace teflow

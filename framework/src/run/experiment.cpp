@@ -1,0 +1,166 @@
+#include "teflow/run/experiment.hpp"
+
+#include <filesystem>
+#include <regex>
+
+#include "teflow/core/error.hpp"
+#include "teflow/core/suggest.hpp"
+
+namespace teflow {
+
+void ExperimentMeta::Validate(OptionsCheck& c) const {
+  static const std::regex kName("[A-Za-z0-9_\\-]+");
+  c.Require(std::regex_match(name_, kName), "name", "'" + name_ + "'",
+            "name is letters, digits, '_' or '-' (it becomes a folder name)");
+}
+
+void DataSection::Validate(OptionsCheck& c) const {
+  static const std::regex kSource("(synth|h5|kitti):.+");
+  c.Require(std::regex_match(source_, kSource), "source", "'" + source_ + "'",
+            "source is synth:<preset>, h5:<folder> or kitti:<folder>");
+  c.Require(train_scenes_ >= 0, "train_scenes", train_scenes_, "train_scenes >= 0");
+  c.Require(val_scenes_ >= 0, "val_scenes", val_scenes_, "val_scenes >= 0");
+  c.Require(frames_per_scene_ >= 2, "frames_per_scene", frames_per_scene_, "frames_per_scene >= 2");
+}
+
+void SchedulerSection::Validate(OptionsCheck& c) const {
+  c.Require(step_size_ > 0, "step_size", step_size_, "step_size > 0");
+  c.Require(gamma_ > 0 && gamma_ <= 1, "gamma", gamma_, "0 < gamma <= 1");
+}
+
+void TrainSection::Validate(OptionsCheck& c) const {
+  c.Require(epochs_ >= 1, "epochs", epochs_, "epochs >= 1");
+  c.Require(batch_size_ >= 1, "batch_size", batch_size_, "batch_size >= 1");
+  c.Require(lr_ > 0, "lr", lr_, "lr > 0");
+  c.Require(grad_clip_ >= 0, "grad_clip", grad_clip_, "grad_clip >= 0 (0 = off)");
+  c.Require(max_steps_ >= 0, "max_steps", max_steps_, "max_steps >= 0 (0 = no limit)");
+}
+
+void RuntimeSection::Validate(OptionsCheck& c) const {
+  static const std::regex kDevice("cpu|cuda(:[0-9]+)?");
+  c.Require(threads_ >= 0, "threads", threads_, "threads >= 0 (0 = all cores)");
+  c.Require(std::regex_match(device_, kDevice), "device", "'" + device_ + "'",
+            "device is cpu, cuda or cuda:N");
+  c.Require(!output_dir_.empty(), "output_dir", "''", "output_dir is not empty");
+}
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kTopLevelKeys = {
+    "experiment", "data", "labels", "model", "supervisor", "train", "eval", "runtime",
+    "plugin_dirs", "profiles", "variants"};
+
+ConfigNode Take(ConfigNode& root, const std::string& key) {
+  ConfigNode out;
+  if (const ConfigNode* n = root.Find(key)) out = *n;
+  root.Erase(key);
+  return out;
+}
+
+// Apply every entry of a map of dotted overrides ({train.lr: 1e-3, model: {options: {...}}}).
+void ApplyDottedMap(ConfigNode& cfg, const ConfigNode& overrides) {
+  for (const auto& [path, value] : overrides.entries()) {
+    Override o;
+    o.path = path;
+    o.value = value;
+    ApplyOverride(cfg, o);
+  }
+}
+
+}  // namespace
+
+ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& request) {
+  ConfigNode root = LoadConfigFile(path);
+  internal::RejectUnknownKeys(root, kTopLevelKeys, "top-level sections");
+  ConfigNode profiles = Take(root, "profiles");
+  ConfigNode variants = Take(root, "variants");
+  internal::RequireMap(profiles, "profiles (name: {dotted.key: value})");
+  internal::RequireMap(variants, "variants (name: {description, set, paper})");
+
+  // The experiment's name defaults to the file's stem.
+  if (!FindAtPath(root, "experiment.name")) {
+    SetAtPath(root, "experiment.name", ConfigNode::Scalar(fs::path(path).stem().string()),
+              SourceLocation{path, 0, 0});
+  }
+  root.SetPaths();
+
+  ExperimentPlan plan;
+  plan.file = path;
+  plan.profiles = profiles.Keys();
+  std::string profile = request.profile;
+  if (profile.empty()) {
+    const ConfigNode* d = FindAtPath(root, "experiment.default_profile");
+    profile = d ? d->AsString() : ExperimentMeta().default_profile();
+  }
+  const ConfigNode* profile_overrides = profiles.Find(profile);
+  if (!profile_overrides && !(plan.profiles.empty() && request.profile.empty())) {
+    throw ConfigError(path + ": profile '" + profile + "' is not defined" +
+                      DidYouMean(profile, plan.profiles) +
+                      "; profiles in this experiment: " + JoinNames(plan.profiles));
+  }
+  if (profile_overrides) internal::RequireMap(*profile_overrides, "dotted overrides");
+  plan.profile = profile;
+
+  // No variants: the experiment itself is the only row.
+  std::vector<ConfigNode::MapEntry> rows = variants.entries();
+  if (rows.empty()) rows.emplace_back("default", ConfigNode::Map());
+  std::vector<std::string> names;
+  for (const auto& row : rows) names.push_back(row.first);
+  for (const std::string& wanted : request.only) {
+    if (std::find(names.begin(), names.end(), wanted) == names.end()) {
+      throw ConfigError("--only " + wanted + ": " + path + " has no variant '" + wanted + "'" +
+                        DidYouMean(wanted, names) + "; variants: " + JoinNames(names));
+    }
+  }
+
+  static const std::regex kVariantName("[A-Za-z0-9_\\-]+");
+  for (const auto& [name, spec] : rows) {
+    if (!request.only.empty() &&
+        std::find(request.only.begin(), request.only.end(), name) == request.only.end()) {
+      continue;
+    }
+    if (!std::regex_match(name, kVariantName)) {
+      throw ConfigError(spec.where().ToString() + ": variants." + name +
+                        ": a variant name is letters, digits, '_' or '-' (it becomes a folder name)");
+    }
+    internal::RequireMap(spec, "variant keys");
+    internal::RejectUnknownKeys(spec, {"description", "set", "paper"}, "variant keys");
+    VariantPlan variant;
+    variant.name = name;
+    if (const ConfigNode* d = spec.Find("description")) variant.description = d->AsString();
+
+    ConfigNode cfg = root;
+    if (profile_overrides) ApplyDottedMap(cfg, *profile_overrides);
+    if (const ConfigNode* set = spec.Find("set")) {
+      internal::RequireMap(*set, "dotted overrides");
+      ApplyDottedMap(cfg, *set);
+    }
+    for (const Override& o : request.overrides) ApplyOverride(cfg, o);
+    cfg.SetPaths();
+    variant.config = OptionsFromConfig<ExperimentConfig>(cfg);
+    variant.tree = cfg;
+
+    if (const ConfigNode* paper = spec.Find("paper")) {
+      internal::RequireMap(*paper, "paper numbers (column key: value)");
+      std::vector<std::string> columns;
+      for (const ReportColumn& c : variant.config.experiment().columns()) columns.push_back(c.key());
+      internal::RejectUnknownKeys(*paper, columns, "columns (experiment.columns keys)");
+      for (const auto& entry : paper->entries()) entry.second.AsDouble();  // numbers only
+      variant.paper = *paper;
+    }
+    plan.variants.push_back(std::move(variant));
+  }
+
+  const std::string& reference = plan.variants.front().config.experiment().reference_variant();
+  if (!reference.empty() && std::find(names.begin(), names.end(), reference) == names.end()) {
+    const ConfigNode* where = FindAtPath(root, "experiment.reference_variant");
+    throw ConfigError((where ? where->Context() : path) + " = '" + reference +
+                      "': not a variant" + DidYouMean(reference, names) + "; variants: " +
+                      JoinNames(names));
+  }
+  return plan;
+}
+
+}  // namespace teflow

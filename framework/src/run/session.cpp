@@ -1,0 +1,32 @@
+#include "teflow/run/session.hpp"
+
+#include <thread>
+
+#include <ATen/Parallel.h>
+
+#include "teflow/core/log.hpp"
+
+namespace teflow {
+
+PluginLoadReport LoadSessionPlugins(const std::vector<std::string>& extra_dirs) {
+  PluginLoadReport report = PluginLoader::Global().LoadDirectories(PluginSearchPath(extra_dirs));
+  TEFLOW_LOG(kDebug) << "plugin search path: " << report.searched.size() << " folder(s), "
+                     << report.loaded.size() << " librar" << (report.loaded.size() == 1 ? "y" : "ies")
+                     << " loaded";
+  return report;
+}
+
+std::string DescribeLoadFailures(const PluginLoadReport& report) {
+  std::string text;
+  for (const PluginLoadFailure& f : report.failures) text += "\n" + f.message + "\n";
+  return text;
+}
+
+int SetThreads(std::int64_t requested) {
+  int threads = static_cast<int>(requested);
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(threads);
+  return at::get_num_threads();
+}
+
+}  // namespace teflow

@@ -1,0 +1,65 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# ---- small plugin libraries for the loader tests (never installed, never in the plugin folder)
+set(TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/test_plugins)
+function(teflow_test_plugin name source folder)
+  cmake_parse_arguments(ARG "ALLOW_UNDEFINED;TORCH" "" "DEFINES" ${ARGN})
+  add_library(${name} MODULE framework/plugins/${source})
+  target_link_libraries(${name} PRIVATE teflow_core)
+  target_compile_definitions(${name} PRIVATE ${ARG_DEFINES})
+  set_target_properties(${name} PROPERTIES
+    OUTPUT_NAME teflow_${name}
+    LIBRARY_OUTPUT_DIRECTORY ${TEST_PLUGIN_DIR}/${folder})
+  if(NOT ARG_ALLOW_UNDEFINED)
+    target_link_options(${name} PRIVATE -Wl,--no-undefined)
+  endif()
+  teflow_set_warnings(${name})
+  if(ARG_TORCH)
+    teflow_use_torch_pch(${name})
+  endif()
+  list(APPEND TEFLOW_TEST_PLUGINS ${name})
+  set(TEFLOW_TEST_PLUGINS ${TEFLOW_TEST_PLUGINS} PARENT_SCOPE)
+endfunction()
+
+teflow_test_plugin(good good_plugin.cpp good TORCH)
+teflow_test_plugin(good_again good_plugin.cpp duplicate TORCH)
+teflow_test_plugin(abi_version descriptor_mismatch.cpp abi DEFINES MISMATCH_ABI_VERSION)
+teflow_test_plugin(torch_version descriptor_mismatch.cpp torch DEFINES MISMATCH_TORCH)
+teflow_test_plugin(cxx_abi descriptor_mismatch.cpp cxx DEFINES MISMATCH_CXX11_ABI)
+teflow_test_plugin(no_descriptor no_descriptor.cpp nodesc)
+teflow_test_plugin(undefined_symbol undefined_symbol.cpp undefined ALLOW_UNDEFINED)
+teflow_test_plugin(wrong_registration wrong_registration.cpp wrongreg TORCH)
+
+# ---- test programs
+function(teflow_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE teflow_core GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    TEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TEFLOW_TEST_PLUGIN_DIR="${TEST_PLUGIN_DIR}"
+    TEFLOW_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/framework/fixtures"
+    TEFLOW_RUN_BINARY="$<TARGET_FILE:teflow_run>"
+    TEFLOW_TOOL_BINARY="$<TARGET_FILE:teflow_main>")
+  teflow_set_warnings(${name})
+  teflow_use_torch_pch(${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endfunction()
+
+teflow_test(test_framework SOURCES
+  framework/test_suggest.cpp
+  framework/test_config.cpp
+  framework/test_options.cpp
+  framework/test_experiment.cpp
+  framework/test_progress.cpp)
+teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
+add_dependencies(test_plugin_loader ${TEFLOW_TEST_PLUGINS})
+teflow_test(test_cli SOURCES integration/test_cli.cpp)
+add_dependencies(test_cli teflow_run teflow_main teflow_supervisor_flow_magnitude)
+
+# ---- the example plugin built out of tree against an installed teflow (what a user does)
+add_test(NAME install.out_of_tree_plugin
+  COMMAND ${CMAKE_COMMAND} -E env bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/out_of_tree_plugin.sh
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/plugins/losses/flow_magnitude)
+set_tests_properties(install.out_of_tree_plugin PROPERTIES TIMEOUT 900 LABELS install)

@@ -1,0 +1,110 @@
+// Experiment resolution: profiles, variants, --set, --only, and their errors.
+#include <gtest/gtest.h>
+
+#include "teflow/core/error.hpp"
+#include "teflow/run/experiment.hpp"
+
+namespace teflow {
+namespace {
+
+std::string Fixture(const std::string& name) { return std::string(TEFLOW_FIXTURES) + "/" + name; }
+
+template <class F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "<no ConfigError>";
+}
+
+TEST(Experiment, VariantsResolveInFileOrderOverTheProfile) {
+  ExperimentRequest request;
+  request.profile = "quick";
+  const ExperimentPlan plan = LoadExperiment(Fixture("exp_basic.yaml"), request);
+  EXPECT_EQ(plan.profile, "quick");
+  EXPECT_EQ(plan.profiles, (std::vector<std::string>{"quick", "slow"}));
+  ASSERT_EQ(plan.variants.size(), 2u);
+  EXPECT_EQ(plan.meta().name(), "exp_basic");  // defaults to the file stem
+  const VariantPlan& small = plan.variants[0];
+  EXPECT_EQ(small.name, "small");
+  EXPECT_EQ(small.description, "small weight");
+  EXPECT_EQ(small.config.train().epochs(), 1);  // profile
+  EXPECT_EQ(small.config.supervisor().options().At("weight").AsDouble(), 0.1);
+  EXPECT_EQ(small.paper.At("m.value").AsDouble(), 0.5);
+  const VariantPlan& big = plan.variants[1];
+  EXPECT_EQ(big.config.train().epochs(), 2);  // variant wins over profile
+  EXPECT_DOUBLE_EQ(big.config.train().lr(), 0.01);
+}
+
+TEST(Experiment, ProfileMapsDeepMergeAndSetWinsLast) {
+  ExperimentRequest request;
+  request.profile = "slow";
+  request.overrides = {ParseOverride("train.epochs=9"), ParseOverride("train.lr=3e-4")};
+  request.only = {"small"};
+  const ExperimentPlan plan = LoadExperiment(Fixture("exp_basic.yaml"), request);
+  ASSERT_EQ(plan.variants.size(), 1u);
+  EXPECT_EQ(plan.variants[0].config.train().epochs(), 9);
+  EXPECT_EQ(plan.variants[0].config.train().batch_size(), 8);
+  EXPECT_DOUBLE_EQ(plan.variants[0].config.train().lr(), 3e-4);
+  EXPECT_EQ(plan.variants[0].tree.At("train").At("lr").where().ToString(), "--set train.lr=3e-4");
+}
+
+TEST(Experiment, UnknownProfileAndVariantListTheAcceptedNames) {
+  ExperimentRequest request;
+  request.profile = "quik";
+  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_basic.yaml"), request); })
+                .find("profile 'quik' is not defined (did you mean 'quick'?); profiles in this "
+                      "experiment: quick, slow"),
+            std::string::npos);
+  ExperimentRequest only;
+  only.profile = "quick";
+  only.only = {"smal"};
+  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_basic.yaml"), only); })
+                .find("no variant 'smal' (did you mean 'small'?); variants: small, big"),
+            std::string::npos);
+}
+
+TEST(Experiment, ErrorsPointAtTheLineThatWroteTheValue) {
+  const std::string set = ErrorOf([] { LoadExperiment(Fixture("exp_bad_set.yaml")); });
+  EXPECT_NE(set.find("exp_bad_set.yaml:4:25: train.epochz: unknown key 'epochz' (did you mean 'epochs'?)"),
+            std::string::npos)
+      << set;
+  const std::string value = ErrorOf([] { LoadExperiment(Fixture("exp_bad_value.yaml")); });
+  EXPECT_NE(value.find("train: invalid configuration."), std::string::npos) << value;
+  EXPECT_NE(value.find("lr = -0.5. Violated constraint: lr > 0"), std::string::npos) << value;
+  const std::string section = ErrorOf([] { LoadExperiment(Fixture("exp_unknown_section.yaml")); });
+  EXPECT_NE(section.find("exp_unknown_section.yaml:2:3: trian: unknown key 'trian' (did you mean 'train'?)"),
+            std::string::npos)
+      << section;
+  const std::string paper = ErrorOf([] { LoadExperiment(Fixture("exp_bad_paper.yaml")); });
+  EXPECT_NE(paper.find("unknown key 'm.valeu' (did you mean 'm.value'?)"), std::string::npos) << paper;
+  ExperimentRequest bad_set;
+  bad_set.overrides = {ParseOverride("train.epochs=many")};
+  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_bad_value.yaml"), bad_set); })
+                .find("--set train.epochs=many: train.epochs = 'many': expected an integer"),
+            std::string::npos);
+}
+
+TEST(Experiment, ShippedAblatePoolResolvesForEveryProfile) {
+  const std::string file = std::string(TEFLOW_SOURCE_DIR) + "/experiments/ablate_pool.yaml";
+  for (const char* profile : {"smoke", "cpu", "paper"}) {
+    ExperimentRequest request;
+    request.profile = profile;
+    const ExperimentPlan plan = LoadExperiment(file, request);
+    ASSERT_EQ(plan.variants.size(), 3u) << profile;
+    EXPECT_EQ(plan.variants[0].name, "internal_only");
+    EXPECT_EQ(plan.variants[0].config.supervisor().options().At("candidate_pool").AsString(), "internal");
+    EXPECT_EQ(plan.variants[2].config.supervisor().options().At("candidate_pool").AsString(), "both");
+    EXPECT_EQ(plan.variants[2].paper.At("bucketed_epe.dynamic.mean").AsDouble(), 0.265);
+    EXPECT_EQ(plan.meta().paper_table(), "tab:candidate_pool");
+  }
+  ExperimentRequest paper;
+  paper.profile = "paper";
+  EXPECT_EQ(LoadExperiment(file, paper).variants[0].config.train().batch_size(), 20);
+  EXPECT_EQ(LoadExperiment(file).profile, "cpu");  // default_profile
+}
+
+}  // namespace
+}  // namespace teflow

@@ -1,0 +1,142 @@
+// Options structs: defaults, strict types, unknown keys, choices, constraints, nesting, docs.
+#include <gtest/gtest.h>
+
+#include "teflow/core/config_loader.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/options.hpp"
+
+namespace teflow {
+namespace {
+
+struct InnerOptions {
+  TEFLOW_ARG(std::int64_t, k) = 5;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("k", k_, "candidates per frame");
+  }
+  void Validate(OptionsCheck& c) const { c.Require(k_ > 0, "k", k_, "k > 0"); }
+};
+
+struct DemoOptions {
+  TEFLOW_ARG(double, weight) = 1.0;
+  TEFLOW_ARG(int, iterations) = 4;
+  TEFLOW_ARG(bool, enabled) = true;
+  TEFLOW_ARG(std::string, mode) = "both";
+  TEFLOW_ARG(std::vector<double>, voxel_size) = std::vector<double>{0.15, 0.15, 0.15};
+  TEFLOW_ARG(InnerOptions, inner) = {};
+  TEFLOW_ARG(std::vector<InnerOptions>, list) = {};
+  template <class V>
+  void Visit(V& v) {
+    v.Field("weight", weight_, "term weight");
+    v.Field("iterations", iterations_, "refinement iterations");
+    v.Field("enabled", enabled_, "switch");
+    v.Choice("mode", mode_, {"internal", "external", "both"}, "candidate pool");
+    v.Field("voxel_size", voxel_size_, "voxel edge lengths (m)");
+    v.Field("inner", inner_, "nested options");
+    v.Field("list", list_, "list of nested options");
+  }
+  void Validate(OptionsCheck& c) const {
+    c.Require(weight_ >= 0, "weight", weight_, "weight >= 0");
+    c.Require(iterations_ >= 1, "iterations", iterations_, "iterations >= 1");
+  }
+};
+
+ConfigNode Yaml(const std::string& text) {
+  ConfigNode n = ParseYaml(text, "opts.yaml");
+  n.SetPaths("model.options");
+  return n;
+}
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    OptionsFromConfig<DemoOptions>(Yaml(yaml));
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "<no ConfigError>";
+}
+
+TEST(Options, DefaultsComeFromTheStructAndSettersChain) {
+  const DemoOptions d = OptionsFromConfig<DemoOptions>(ConfigNode());
+  EXPECT_DOUBLE_EQ(d.weight(), 1.0);
+  EXPECT_EQ(d.mode(), "both");
+  EXPECT_EQ(d.inner().k(), 5);
+  const DemoOptions c = DemoOptions().weight(0.5).mode("internal");
+  EXPECT_DOUBLE_EQ(c.weight(), 0.5);
+  EXPECT_EQ(c.mode(), "internal");
+}
+
+TEST(Options, ValuesAreReadWithTheirTypes) {
+  const DemoOptions d = OptionsFromConfig<DemoOptions>(
+      Yaml("{weight: 0.25, iterations: 8, enabled: false, mode: external, voxel_size: [0.2, 0.2, 6],"
+           " inner: {k: 3}, list: [{k: 1}, {}]}"));
+  EXPECT_DOUBLE_EQ(d.weight(), 0.25);
+  EXPECT_EQ(d.iterations(), 8);
+  EXPECT_FALSE(d.enabled());
+  EXPECT_EQ(d.mode(), "external");
+  EXPECT_EQ(d.voxel_size(), (std::vector<double>{0.2, 0.2, 6}));
+  EXPECT_EQ(d.inner().k(), 3);
+  ASSERT_EQ(d.list().size(), 2u);
+  EXPECT_EQ(d.list()[1].k(), 5);
+}
+
+TEST(Options, UnknownKeysAreRejectedWithTheAcceptedOnes) {
+  const std::string e = ErrorOf("{weigth: 1}");
+  EXPECT_NE(e.find("opts.yaml:1:10: model.options.weigth: unknown key 'weigth' (did you mean 'weight'?)"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("weight, iterations, enabled, mode, voxel_size, inner, list"), std::string::npos) << e;
+  EXPECT_NE(ErrorOf("{inner: {kk: 1}}").find("model.options.inner.kk: unknown key"), std::string::npos);
+}
+
+TEST(Options, WrongTypesNameTheValueAndWhatIsExpected) {
+  EXPECT_NE(ErrorOf("{iterations: 2.5}").find("opts.yaml:1:14: model.options.iterations = '2.5': expected an integer"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("{enabled: yes}").find("expected a boolean"), std::string::npos);
+  EXPECT_NE(ErrorOf("{voxel_size: 0.2}").find("model.options.voxel_size = 0.2: expected a list"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("{voxel_size: [0.2, a]}").find("model.options.voxel_size[1] = 'a': expected a number"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[1, 2]").find("expected a map of options"), std::string::npos);
+  EXPECT_NE(ErrorOf("{iterations: 99999999999}").find("expected a 32-bit integer"), std::string::npos);
+}
+
+TEST(Options, ChoicesListTheAcceptedValues) {
+  const std::string e = ErrorOf("{mode: externl}");
+  EXPECT_NE(e.find("model.options.mode = 'externl': not an accepted value (did you mean 'external'?); "
+                   "accepted: internal, external, both"),
+            std::string::npos)
+      << e;
+}
+
+TEST(Options, ConstraintsAreReportedCeresStyleAllAtOnce) {
+  const std::string e = ErrorOf("{weight: -1, iterations: 0}");
+  EXPECT_NE(e.find("model.options: invalid configuration."), std::string::npos) << e;
+  EXPECT_NE(e.find("weight = -1. Violated constraint: weight >= 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("iterations = 0. Violated constraint: iterations >= 1"), std::string::npos) << e;
+  EXPECT_NE(ErrorOf("{inner: {k: 0}}").find("k = 0. Violated constraint: k > 0"), std::string::npos);
+}
+
+TEST(Options, ToConfigWritesEveryFieldAndRoundTrips) {
+  const DemoOptions d = DemoOptions().weight(0.002).mode("internal");
+  const ConfigNode written = OptionsToConfig(d);
+  EXPECT_EQ(written.At("weight").text(), "0.002");
+  EXPECT_EQ(written.At("voxel_size").ToFlow(), "[0.15, 0.15, 0.15]");
+  const DemoOptions back = OptionsFromConfig<DemoOptions>(ParseYaml(written.ToYaml(), "w.yaml"));
+  EXPECT_DOUBLE_EQ(back.weight(), 0.002);
+  EXPECT_EQ(back.mode(), "internal");
+}
+
+TEST(Options, DescribeListsKeyTypeDefaultAndDoc) {
+  const auto docs = DescribeOptions<DemoOptions>();
+  ASSERT_EQ(docs.size(), 7u);
+  EXPECT_EQ(docs[0].key, "weight");
+  EXPECT_EQ(docs[0].type, "number");
+  EXPECT_EQ(docs[0].default_value, "1.0");
+  EXPECT_EQ(docs[3].type, "one of: internal, external, both");
+  EXPECT_EQ(docs[4].type, "list of number");
+  EXPECT_EQ(docs[5].type, "map");
+}
+
+}  // namespace
+}  // namespace teflow

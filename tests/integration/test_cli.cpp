@@ -1,0 +1,150 @@
+// The apps as a user runs them: teflow-run on the shipped experiment, misspelled plugins, bad
+// values, and `teflow plugins`.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string output;  // stdout and stderr together
+};
+
+Result RunCommand(const std::string& command) {
+  std::string output;
+  std::FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  char buffer[4096];
+  while (std::size_t n = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+std::string Shipped() { return std::string(TEFLOW_SOURCE_DIR) + "/experiments/ablate_pool.yaml"; }
+
+fs::path TempDir(const std::string& name) {
+  fs::path dir = fs::temp_directory_path() / ("teflow_test_cli_" + name + "_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Write(const fs::path& dir, const std::string& name, const std::string& text) {
+  const fs::path file = dir / name;
+  std::ofstream(file) << text;
+  return file.string();
+}
+
+TEST(Cli, DryRunOfTheShippedExperimentWorksForEveryProfile) {
+  for (const char* profile : {"smoke", "cpu", "paper"}) {
+    const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile " + profile);
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("Experiment ablate_pool: Ablation of the candidate pool"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(std::string("profile  ") + profile), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("paper    table tab:candidate_pool"), std::string::npos);
+    EXPECT_NE(r.output.find("== variant 1/3: internal_only =="), std::string::npos);
+    EXPECT_NE(r.output.find("== variant 3/3: both =="), std::string::npos);
+    EXPECT_NE(r.output.find("candidate_pool: internal"), std::string::npos);
+    EXPECT_NE(r.output.find("candidate_pool: external"), std::string::npos);
+    EXPECT_NE(r.output.find("Mean 0.455 CAR 0.232 OTHER 0.481 PED. 0.505 VRU 0.601"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("segmenter/dufomap"), std::string::npos);
+    EXPECT_NE(r.output.find("backbone/deltaflow"), std::string::npos);
+    EXPECT_NE(r.output.find("NOT BUILT YET"), std::string::npos);
+  }
+  const Result smoke = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile smoke");
+  EXPECT_NE(smoke.output.find("data        synth:smoke (2 train + 1 val scenes x 8 frames"), std::string::npos)
+      << smoke.output;
+  const Result paper = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile paper");
+  EXPECT_NE(paper.output.find("15 epochs, batch 20, adam lr 0.002, step lr x0.5 every 9 epochs"), std::string::npos)
+      << paper.output;
+}
+
+TEST(Cli, MainJobRunsTheStagesThatExistAndSaysWhichAreMissing) {
+  const fs::path dir = TempDir("main");
+  const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+                       " --profile smoke --set runtime.output_dir=" + (dir / "runs").string());
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("stopped at stage 'plugins'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("supervisor/teflow: TeFlow temporal-ensembling loss"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no numbers are reported"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/internal_only/config.yaml"));
+  EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/both/config.yaml"));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, MisspelledPluginFailsWithTheAvailableOnesAndASuggestion) {
+  const fs::path dir = TempDir("misspelled");
+  const std::string file = Write(dir, "x.yaml", "supervisor:\n  name: flow_magnitud\n");
+  const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + file + " --dry-run");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find(file + ":2:9: supervisor.name: no supervisor plugin named 'flow_magnitud' "
+                                 "(did you mean 'flow_magnitude'?)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("available supervisor plugins: flow_magnitude"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, BadValuesFailWithFileLineColumnPathAndRule) {
+  const fs::path dir = TempDir("bad");
+  const std::string type = Write(dir, "type.yaml", "train:\n  epochs: three\n");
+  Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + type + " --dry-run");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(type + ":2:11: train.epochs = 'three': expected an integer"), std::string::npos) << r.output;
+
+  const std::string rule = Write(dir, "rule.yaml", "supervisor:\n  name: flow_magnitude\n  options:\n    norm: l3\n");
+  r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + rule + " --dry-run");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find(rule + ":4:11: supervisor.options.norm = 'l3': not an accepted value"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("accepted: l1, l2"), std::string::npos) << r.output;
+
+  r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --set train.lr=-1");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("lr = -1. Violated constraint: lr > 0"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, DryRunResolvesOptionsOfBuiltPlugins) {
+  const fs::path dir = TempDir("built");
+  const std::string file = Write(dir, "e.yaml", "supervisor:\n  name: flow_magnitude\n  options: {norm: l2}\n");
+  const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + file + " --dry-run");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("supervisor/flow_magnitude"), std::string::npos);
+  EXPECT_NE(r.output.find("options (resolved):\n        weight: 1.0\n        norm: l2\n        static_only: false"),
+            std::string::npos)
+      << r.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, PluginsListsTheExamplePluginAndItsOptions) {
+  Result r = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " plugins");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("supervisor/flow_magnitude"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Residual-flow magnitude regularizer"), std::string::npos);
+  EXPECT_NE(r.output.find("libteflow_supervisor_flow_magnitude.so"), std::string::npos);
+  EXPECT_NE(r.output.find("planned, not built yet:"), std::string::npos);
+  r = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " plugins supervisor/flow_magnitude");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("norm"), std::string::npos);
+  EXPECT_NE(r.output.find("one of: l1, l2"), std::string::npos) << r.output;
+  r = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " plugins supervisor/flow_magnitud");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("did you mean 'flow_magnitude'"), std::string::npos) << r.output;
+}
+
+TEST(Cli, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(RunCommand(TEFLOW_RUN_BINARY).code, 2);
+  EXPECT_EQ(RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --no-such-flag").code, 2);
+  const Result only = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --only bothh");
+  EXPECT_EQ(only.code, 1);
+  EXPECT_NE(only.output.find("no variant 'bothh' (did you mean 'both'?)"), std::string::npos) << only.output;
+}
+
+}  // namespace
