@@ -3,7 +3,6 @@ cmake_minimum_required(VERSION 3.22)
 project(teflow VERSION 0.1.0 LANGUAGES CXX)
 
 option(TEFLOW_BUILD_TESTS "Build the GoogleTest suite (run with ctest)" ON)
-option(TEFLOW_BUILD_BENCH "Build the Google Benchmark programs in bench/" OFF)
 option(TEFLOW_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(TEFLOW_USE_PCH "Precompile the LibTorch headers once and reuse them" ON)
 
@@ -54,7 +53,8 @@ endif()
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/teflowConfig.cmake.in
   ${PROJECT_BINARY_DIR}/teflowConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/teflow)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/teflow
+  PATH_VARS TEFLOW_PLUGIN_INSTALL_DIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/teflowConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/teflowConfig.cmake ${PROJECT_BINARY_DIR}/teflowConfigVersion.cmake
