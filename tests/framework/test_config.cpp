@@ -5,21 +5,13 @@
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
+#include "test_helpers.hpp"
 
 namespace teflow {
 namespace {
 
-std::string Fixture(const std::string& name) { return std::string(TEFLOW_FIXTURES) + "/" + name; }
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "<no ConfigError>";
-}
+using test::ErrorOf;
+using test::Fixture;
 
 TEST(Config, ScalarsAreTypedStrictly) {
   ConfigNode n = ParseYaml("a: 3\nb: 2.5e-3\nc: true\nd: '7'\ne: hello\nf: -.inf\ng: 1.", "t.yaml");

@@ -2,22 +2,14 @@
 #include <gtest/gtest.h>
 
 #include "teflow/core/error.hpp"
+#include "test_helpers.hpp"
 #include "teflow/run/experiment.hpp"
 
 namespace teflow {
 namespace {
 
-std::string Fixture(const std::string& name) { return std::string(TEFLOW_FIXTURES) + "/" + name; }
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "<no ConfigError>";
-}
+using test::ErrorOf;
+using test::Fixture;
 
 TEST(Experiment, VariantsResolveInFileOrderOverTheProfile) {
   ExperimentRequest request;

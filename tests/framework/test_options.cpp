@@ -4,6 +4,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
+#include "test_helpers.hpp"
 
 namespace teflow {
 namespace {
@@ -48,12 +49,7 @@ ConfigNode Yaml(const std::string& text) {
 }
 
 std::string ErrorOf(const std::string& yaml) {
-  try {
-    OptionsFromConfig<DemoOptions>(Yaml(yaml));
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "<no ConfigError>";
+  return test::ErrorOf([&] { OptionsFromConfig<DemoOptions>(Yaml(yaml)); });
 }
 
 TEST(Options, DefaultsComeFromTheStructAndSettersChain) {

@@ -7,6 +7,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_loader.hpp"
+#include "test_helpers.hpp"
 
 namespace teflow {
 namespace {
@@ -15,17 +16,7 @@ std::string Lib(const std::string& folder, const std::string& name) {
   return std::string(TEFLOW_TEST_PLUGIN_DIR) + "/" + folder + "/libteflow_" + name + ".so";
 }
 
-template <class E, class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("<wrong exception type> ") + e.what();
-  }
-  return "<no exception>";
-}
+using test::ErrorOf;
 
 class Loader : public ::testing::Test {
  protected:
