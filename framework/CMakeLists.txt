@@ -23,6 +23,10 @@ add_library(teflow_core SHARED
   src/core/log.cpp
   src/core/progress.cpp
   src/api/supervisor.cpp
+  src/data/scene.cpp
+  src/data/kitti.cpp
+  src/data/window_builder.cpp
+  src/geometry/rigid.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp)

@@ -53,6 +53,9 @@ teflow_test(test_framework SOURCES
   framework/test_options.cpp
   framework/test_experiment.cpp
   framework/test_progress.cpp)
+teflow_test(test_data SOURCES
+  data/test_window_builder.cpp
+  data/test_kitti.cpp)
 teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
 add_dependencies(test_plugin_loader ${TEFLOW_TEST_PLUGINS})
 teflow_test(test_cli SOURCES integration/test_cli.cpp)

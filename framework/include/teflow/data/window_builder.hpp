@@ -1,0 +1,48 @@
+// teflow/data/window_builder.hpp — turns a scene and a target frame into a Window.
+//
+// For target t with h history frames (DESIGN.md §2; reference: OpenSceneFlow's dataset + model
+// wrapper):
+//  * frames t−1 … t−h are clamped at the scene start (the first frame repeats), t+1 must exist;
+//  * every frame f is moved into frame t+1's coordinates with T_f = inverse(pose_{t+1}) · pose_f,
+//    formed in float64 and applied in float32 (p' = p·Rᵀ + t); frame t+1 itself is unchanged;
+//  * ground points are removed (when the frame has a ground mask and remove_ground is set);
+//  * points are kept iff finite and inside `range` = [xmin, ymin, zmin, xmax, ymax, zmax]
+//    (min <= p < max on the transformed coordinates; an empty range keeps everything);
+//  * pose_flow = T_t·p − p for frame t's kept points; point_index maps them back, so predictions
+//    can be written for every original point (the others get pose flow).
+#pragma once
+
+#include <vector>
+
+#include "teflow/core/export.hpp"
+#include "teflow/core/options.hpp"
+#include "teflow/data/batch.hpp"
+#include "teflow/data/scene.hpp"
+
+namespace teflow {
+
+struct TEFLOW_API WindowOptions {
+  TEFLOW_ARG(std::int64_t, history) = 0;
+  TEFLOW_ARG(bool, remove_ground) = true;
+  TEFLOW_ARG(std::vector<double>, range) = {};
+  TEFLOW_ARG(bool, with_labels) = true;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("history", history_, "past frames t-1 ... t-h besides t and t+1");
+    v.Field("remove_ground", remove_ground_, "drop points of the frame's ground mask");
+    v.Field("range", range_, "[xmin, ymin, zmin, xmax, ymax, zmax] in frame t+1 (empty = all)");
+    v.Field("with_labels", with_labels_, "copy dynamic/cluster labels when the frames have them");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+/// The valid target frames of a scene of `size` frames with `history` past frames, as the
+/// reference's training index does: t in [history, size − 2] (clamped at both ends). Empty when the
+/// scene has fewer than 2 frames.
+TEFLOW_API std::vector<int64_t> TargetFrames(int64_t size, int64_t history);
+
+/// Build the window of target frame `t`. Throws DataError when t+1 does not exist or t < 0, and
+/// ShapeError for malformed frames (the message names scene, frame and tensor).
+TEFLOW_API Window BuildWindow(const Scene& scene, int64_t t, const WindowOptions& options);
+
+}  // namespace teflow

@@ -1,0 +1,147 @@
+// Rigid transforms and the window builder against hand-computed values.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "teflow/core/error.hpp"
+#include "teflow/data/window_builder.hpp"
+#include "teflow/geometry/rigid.hpp"
+
+namespace teflow {
+namespace {
+
+// Pose with yaw `yaw` (rad) about z and translation (x, y, z).
+torch::Tensor Pose(double yaw, double x, double y, double z = 0.0) {
+  torch::Tensor p = torch::eye(4, torch::kFloat64);
+  auto a = p.accessor<double, 2>();
+  a[0][0] = std::cos(yaw);
+  a[0][1] = -std::sin(yaw);
+  a[1][0] = std::sin(yaw);
+  a[1][1] = std::cos(yaw);
+  a[0][3] = x;
+  a[1][3] = y;
+  a[2][3] = z;
+  return p;
+}
+
+Frame MakeFrame(const torch::Tensor& pose, const torch::Tensor& points) {
+  Frame f;
+  f.pose = pose;
+  f.points = points;
+  f.ground_mask = torch::zeros({points.size(0)}, torch::kBool);
+  return f;
+}
+
+TEST(Rigid, InverseAndRelativePoseByHand) {
+  const torch::Tensor a = Pose(M_PI / 2, 1, 0);
+  EXPECT_TRUE(torch::allclose(a.matmul(RigidInverse(a)), torch::eye(4, torch::kFloat64), 0, 1e-12));
+  // p = (1, 0, 0) in frame a: world (1, 1, 0); in frame b (at x = 2): (-1, 1, 0).
+  const torch::Tensor rel = RelativePose(a, Pose(0, 2, 0));
+  const torch::Tensor p = TransformPoints(torch::tensor({{1.f, 0.f, 0.f}}), rel);
+  EXPECT_TRUE(torch::allclose(p, torch::tensor({{-1.f, 1.f, 0.f}}), 0, 1e-6)) << p;
+}
+
+TEST(Rigid, RelativePoseKeepsPrecisionFarFromTheOrigin) {
+  // 100 km from the world origin, 1 m apart: float64 composition keeps the millimetre.
+  const torch::Tensor from = Pose(0.3, 1.0e5, -2.0e5, 10.0);
+  const torch::Tensor to = Pose(0.31, 1.0e5 + 1.0, -2.0e5, 10.0);
+  const torch::Tensor p = torch::tensor({{10.f, -5.f, 1.f}});
+  const torch::Tensor ours = TransformPoints(p, RelativePose(from, to));
+  const torch::Tensor exact = RelativePose(from, to).index({torch::indexing::Slice(0, 3), torch::indexing::Slice(0, 3)})
+                                  .matmul(p.to(torch::kFloat64).t()).t() +
+                              RelativePose(from, to).index({torch::indexing::Slice(0, 3), 3});
+  EXPECT_LT((ours.to(torch::kFloat64) - exact).abs().max().item<double>(), 1e-5);
+  // The naive float32 route (world coordinates in float32) is off by centimetres or more.
+  const torch::Tensor from32 = from.to(torch::kFloat32), to32 = to.to(torch::kFloat32);
+  const torch::Tensor naive = TransformPoints(TransformPoints(p, from32), torch::inverse(to32));
+  EXPECT_GT((naive.to(torch::kFloat64) - exact).abs().max().item<double>(), 1e-3);
+}
+
+TEST(Rigid, CheckRigidRejectsNonRigidMatrices) {
+  EXPECT_NO_THROW(CheckRigid(Pose(0.2, 1, 2), "pose"));
+  torch::Tensor scaled = Pose(0, 0, 0) * 2.0;
+  EXPECT_THROW(CheckRigid(scaled, "pose"), ShapeError);
+  EXPECT_THROW(CheckRigid(torch::eye(4), "pose"), ShapeError);  // float32
+}
+
+TEST(TargetFrames, ClampedAsTheReferenceTrainingIndex) {
+  EXPECT_EQ(TargetFrames(10, 2), (std::vector<int64_t>{2, 3, 4, 5, 6, 7, 8}));
+  EXPECT_EQ(TargetFrames(5, 3), (std::vector<int64_t>{3}));
+  EXPECT_EQ(TargetFrames(3, 4), (std::vector<int64_t>{1}));  // short scene: history clamps instead
+  EXPECT_TRUE(TargetFrames(1, 0).empty());
+}
+
+class WindowTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // Frame 0 at the origin, frame 1 at x=1 yawed 90°, frame 2 at x=2.
+    torch::Tensor pts0 = torch::tensor({{1.f, 0.f, 0.f}, {0.f, 0.f, -1.7f}, {NAN, 0.f, 0.f}, {50.f, 0.f, 0.f}});
+    Frame f0 = MakeFrame(Pose(0, 0, 0), pts0);
+    f0.ground_mask = torch::tensor({false, true, false, false});
+    f0.dynamic = torch::tensor({true, false, false, false});
+    Frame f1 = MakeFrame(Pose(M_PI / 2, 1, 0), torch::tensor({{1.f, 0.f, 0.f}, {2.f, 0.f, 0.f}}));
+    f1.dynamic = torch::tensor({false, true});
+    Frame f2 = MakeFrame(Pose(0, 2, 0), torch::tensor({{0.f, 1.f, 0.f}}));
+    scene = std::make_unique<InMemoryScene>("toy", std::vector<Frame>{f0, f1, f2});
+  }
+  std::unique_ptr<InMemoryScene> scene;
+};
+
+TEST_F(WindowTest, TargetFrameMovesIntoNextFrameWithPoseFlowAndIndexMap) {
+  const Window w = BuildWindow(*scene, 1, WindowOptions().history(1).range({-10, -10, -3, 10, 10, 3}));
+  // Frame 1 point (1,0,0): world (1,1,0); in frame 2: (-1,1,0); pose flow (-2,1,0).
+  ASSERT_EQ(w.points.size(0), 2);
+  EXPECT_TRUE(torch::allclose(w.points[0], torch::tensor({-1.f, 1.f, 0.f}), 0, 1e-6)) << w.points;
+  EXPECT_TRUE(torch::allclose(w.pose_flow[0], torch::tensor({-2.f, 1.f, 0.f}), 0, 1e-6));
+  EXPECT_TRUE(torch::equal(w.points - w.original, w.pose_flow));
+  EXPECT_TRUE(torch::equal(w.point_index, torch::tensor({0, 1}, torch::kInt64)));
+  EXPECT_EQ(w.source_points, 2);
+  EXPECT_TRUE(torch::equal(w.dynamic, torch::tensor({false, true})));
+  ASSERT_EQ(w.frames.size(), 2u);
+  EXPECT_EQ(w.frames[0].offset, +1);
+  EXPECT_TRUE(torch::equal(w.frames[0].points, torch::tensor({{0.f, 1.f, 0.f}})));  // t+1 unchanged
+  // History frame 0: (1,0,0) -> world (1,0,0) -> frame 2 (-1,0,0); ground, NaN and out-of-range dropped.
+  EXPECT_EQ(w.frames[1].offset, -1);
+  EXPECT_EQ(w.frames[1].frame_index, 0);
+  EXPECT_TRUE(torch::allclose(w.frames[1].points, torch::tensor({{-1.f, 0.f, 0.f}}), 0, 1e-6));
+  EXPECT_EQ(w.frames[1].point_index.item<int64_t>(), 0);
+  EXPECT_TRUE(torch::equal(w.frames[1].dynamic, torch::tensor({true})));
+}
+
+TEST_F(WindowTest, GroundNanAndRangeAreDroppedFromTheTargetFrame) {
+  const Window w = BuildWindow(*scene, 0, WindowOptions().range({-10, -10, -3, 10, 10, 3}));
+  // Kept: row 0 only (row 1 ground, row 2 NaN, row 3 at x = 50 m is outside the range).
+  EXPECT_EQ(w.point_index.size(0), 1);
+  EXPECT_EQ(w.point_index.item<int64_t>(), 0);
+  EXPECT_EQ(w.source_points, 4);
+  const Window all = BuildWindow(*scene, 0, WindowOptions().remove_ground(false));
+  EXPECT_EQ(all.point_index.size(0), 3);  // only the NaN row goes
+}
+
+TEST_F(WindowTest, HistoryClampsAtTheSceneStart) {
+  const Window w = BuildWindow(*scene, 0, WindowOptions().history(2));
+  ASSERT_EQ(w.frames.size(), 3u);
+  EXPECT_EQ(w.frames[1].frame_index, 0);
+  EXPECT_EQ(w.frames[2].frame_index, 0);
+  EXPECT_EQ(w.frames[2].offset, -2);
+  EXPECT_TRUE(torch::allclose(w.frames[2].points, w.points));  // frame 0 moved into frame 1 twice the same
+}
+
+TEST_F(WindowTest, BadTargetsAndFramesAreClearErrors) {
+  try {
+    BuildWindow(*scene, 2, WindowOptions());
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("scene toy, frame 2: a window needs frames t and t+1; the scene has 3 "
+                                         "frames, so t must be in [0, 1]"),
+              std::string::npos)
+        << e.what();
+  }
+  Frame bad = MakeFrame(Pose(0, 0, 0), torch::zeros({3, 2}));
+  InMemoryScene broken("broken", {bad, bad});
+  EXPECT_THROW(BuildWindow(broken, 0, WindowOptions()), ShapeError);
+}
+
+}  // namespace
+}  // namespace teflow
