@@ -8,6 +8,7 @@ find_package(yaml-cpp REQUIRED)           # libyaml-cpp-dev
 find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)  # Boost.DLL is header-only over filesystem
 find_package(Threads REQUIRED)
 
+
 # LibTorch's imported targets carry their include folders as non-SYSTEM; make them SYSTEM so that
 # -Werror on our code is never triggered by a LibTorch header.
 foreach(_teflow_torch_target torch torch_cpu c10)

@@ -8,6 +8,11 @@ if(TEFLOW_USE_PCH)
   teflow_set_warnings(teflow_torch_pch)  # same flags as its users, or GCC rejects the PCH
 endif()
 
+# HDF5 (libhdf5-dev), the serial build: Debian installs serial and MPI variants side by side.
+# Private to teflow_core (plugins never see it), found directly so no C language is needed.
+find_path(TEFLOW_HDF5_INCLUDE hdf5.h PATH_SUFFIXES hdf5/serial REQUIRED)
+find_library(TEFLOW_HDF5_LIBRARY NAMES hdf5_serial hdf5 PATH_SUFFIXES hdf5/serial REQUIRED)
+
 set(TEFLOW_GENERATED_INCLUDE ${PROJECT_BINARY_DIR}/generated/include)
 configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/teflow/core/version.hpp @ONLY)
 
@@ -25,6 +30,7 @@ add_library(teflow_core SHARED
   src/api/supervisor.cpp
   src/data/scene.cpp
   src/data/kitti.cpp
+  src/data/h5_scene.cpp
   src/data/window_builder.cpp
   src/geometry/rigid.cpp
   src/run/experiment.cpp
@@ -49,7 +55,8 @@ target_include_directories(teflow_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(teflow_core
   PUBLIC torch Boost::headers
-  PRIVATE yaml-cpp Boost::filesystem ${CMAKE_DL_LIBS} Threads::Threads)
+  PRIVATE yaml-cpp Boost::filesystem ${TEFLOW_HDF5_LIBRARY} ${CMAKE_DL_LIBS} Threads::Threads)
+target_include_directories(teflow_core SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_compile_features(teflow_core PUBLIC cxx_std_17)
 teflow_set_warnings(teflow_core)
 teflow_use_torch_pch(teflow_core)

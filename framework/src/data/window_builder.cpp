@@ -101,6 +101,7 @@ Window BuildWindow(const Scene& scene, int64_t t, const WindowOptions& options) 
   const torch::Tensor to_next = RelativePose(current.pose, next.pose);
   const torch::Tensor moved = TransformPoints(current.points, to_next);
   w.point_index = KeptRows(current, moved, options);
+  w.dropped_nonfinite = current.size() - torch::isfinite(current.points).all(1).sum().item<int64_t>();
   w.points = moved.index_select(0, w.point_index);
   w.original = current.points.index_select(0, w.point_index);
   w.pose_flow = w.points - w.original;

@@ -31,6 +31,7 @@ struct TEFLOW_API Window {
   std::string scene;          ///< scene name
   int64_t frame_index = 0;    ///< t, index of the target frame in the scene
   int64_t source_points = 0;  ///< points of frame t before ground removal and cropping
+  int64_t dropped_nonfinite = 0;  ///< points of frame t dropped for NaN/Inf coordinates
   torch::Tensor points;       ///< [N, 3] float32: frame t's kept points, ego-compensated to t+1
   torch::Tensor original;     ///< [N, 3] float32: the same points in frame t's own coordinates
   torch::Tensor point_index;  ///< [N] int64: row of each kept point in frame t
