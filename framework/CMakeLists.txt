@@ -31,6 +31,11 @@ add_library(teflow_core SHARED
   src/data/scene.cpp
   src/data/kitti.cpp
   src/data/h5_scene.cpp
+  src/data/synth/synth_presets.cpp
+  src/data/synth/synth_layout.cpp
+  src/data/synth/synth_raycast.cpp
+  src/data/synth/synth_generate.cpp
+  src/data/synth/synth_stats.cpp
   src/data/window_builder.cpp
   src/geometry/rigid.cpp
   src/run/experiment.cpp

@@ -4,6 +4,7 @@
 //                                         (kind/name) prints that plugin's options
 //   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V]
 //   teflow version
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 
@@ -15,6 +16,9 @@
 #include "teflow/core/registry.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/core/version.hpp"
+#include "teflow/core/progress.hpp"
+#include "teflow/data/h5_scene.hpp"
+#include "teflow/data/synth.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/session.hpp"
 
@@ -81,9 +85,18 @@ int main(int argc, char** argv) {
   config->add_option("--variant", variant, "variant name (default: the first)");
 
   app.add_subcommand("version", "print versions");
-  for (const char* later : {"synth", "label", "eval", "viz"}) {
+  auto* synth = app.add_subcommand("synth", "generate synthetic scenes (OpenSceneFlow .h5) and print their statistics");
+  std::string preset = "cpu", out_dir;
+  int scenes = 1, frames = 40;
+  unsigned long long seed = 42069;
+  synth->add_option("--preset", preset, "av2 | nuscenes | cpu | smoke");
+  synth->add_option("--scenes", scenes, "number of scenes");
+  synth->add_option("--frames", frames, "frames per scene (10 Hz)");
+  synth->add_option("--seed", seed, "world seed");
+  synth->add_option("--out", out_dir, "folder for the .h5 files (omit to only print statistics)");
+  for (const char* later : {"label", "eval", "viz"}) {
     app.add_subcommand(later, std::string("(not available yet: arrives with the ") +
-                                  (std::string(later) == "synth" ? "data-layer" : std::string(later) == "label" ? "segmenters" : "training/evaluation") +
+                                  (std::string(later) == "label" ? "segmenters" : std::string(later) == "viz" ? "data-layer" : "training/evaluation") +
                                   " issue)")
         ->allow_extras();
   }
@@ -101,6 +114,24 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (command == "plugins") return ListPlugins(kind, key, teflow::LoadSessionPlugins(plugin_dirs));
+    if (command == "synth") {
+      const teflow::SynthPreset p = teflow::SynthPresetNamed(preset);
+      if (scenes < 1 || frames < 2) throw teflow::ConfigError("--scenes must be >= 1 and --frames >= 2");
+      if (!out_dir.empty()) std::filesystem::create_directories(out_dir);
+      std::vector<std::vector<teflow::Frame>> all;
+      teflow::ProgressBar bar("synth " + preset, scenes);
+      for (int i = 0; i < scenes; ++i) {
+        all.push_back(teflow::GenerateSynthScene(p, seed, i, frames));
+        if (!out_dir.empty()) {
+          teflow::WriteH5Scene((std::filesystem::path(out_dir) / (all.back().front().scene + ".h5")).string(), all.back());
+        }
+        bar.Advance(1);
+      }
+      bar.Finish();
+      std::cout << "preset " << preset << ", seed " << seed << ": " << teflow::ComputeSynthStats(all).ToText();
+      if (!out_dir.empty()) std::cout << "wrote " << scenes << " scene(s) to " << out_dir << "\n";
+      return 0;
+    }
     if (command == "config") {
       teflow::ExperimentRequest request;
       request.profile = profile;
