@@ -20,7 +20,7 @@ PACKAGES=(
   libtorch-dev            # LibTorch 1.13 (CPU)
   libopenblas0-pthread    # fast BLAS for LibTorch (about 4x ATLAS on a float GEMM)
   libyaml-cpp-dev libboost-dev libboost-filesystem-dev libcli11-dev
-  libeigen3-dev libflann-dev liblz4-dev libceres-dev libhdf5-dev
+  libeigen3-dev libflann-dev liblz4-dev libceres-dev libhdf5-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

@@ -12,6 +12,7 @@ endif()
 # Private to teflow_core (plugins never see it), found directly so no C language is needed.
 find_path(TEFLOW_HDF5_INCLUDE hdf5.h PATH_SUFFIXES hdf5/serial REQUIRED)
 find_library(TEFLOW_HDF5_LIBRARY NAMES hdf5_serial hdf5 PATH_SUFFIXES hdf5/serial REQUIRED)
+find_package(PNG REQUIRED)  # libpng-dev, for the bird's-eye images
 
 set(TEFLOW_GENERATED_INCLUDE ${PROJECT_BINARY_DIR}/generated/include)
 configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/teflow/core/version.hpp @ONLY)
@@ -36,6 +37,9 @@ add_library(teflow_core SHARED
   src/data/synth/synth_raycast.cpp
   src/data/synth/synth_generate.cpp
   src/data/synth/synth_stats.cpp
+  src/viz/image.cpp
+  src/viz/flow_colors.cpp
+  src/viz/bev.cpp
   src/data/window_builder.cpp
   src/geometry/rigid.cpp
   src/run/experiment.cpp
@@ -60,7 +64,7 @@ target_include_directories(teflow_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(teflow_core
   PUBLIC torch Boost::headers
-  PRIVATE yaml-cpp Boost::filesystem ${TEFLOW_HDF5_LIBRARY} ${CMAKE_DL_LIBS} Threads::Threads)
+  PRIVATE yaml-cpp Boost::filesystem ${TEFLOW_HDF5_LIBRARY} PNG::PNG ${CMAKE_DL_LIBS} Threads::Threads)
 target_include_directories(teflow_core SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_compile_features(teflow_core PUBLIC cxx_std_17)
 teflow_set_warnings(teflow_core)

@@ -52,7 +52,8 @@ teflow_test(test_framework SOURCES
   framework/test_config.cpp
   framework/test_options.cpp
   framework/test_experiment.cpp
-  framework/test_progress.cpp)
+  framework/test_progress.cpp
+  viz/test_bev.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp

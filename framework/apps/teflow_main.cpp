@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include <CLI/CLI.hpp>
+#include <torch/torch.h>
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
@@ -19,6 +20,8 @@
 #include "teflow/core/progress.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/synth.hpp"
+#include "teflow/geometry/rigid.hpp"
+#include "teflow/viz/bev.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/session.hpp"
 
@@ -94,9 +97,21 @@ int main(int argc, char** argv) {
   synth->add_option("--frames", frames, "frames per scene (10 Hz)");
   synth->add_option("--seed", seed, "world seed");
   synth->add_option("--out", out_dir, "folder for the .h5 files (omit to only print statistics)");
-  for (const char* later : {"label", "eval", "viz"}) {
+  auto* viz = app.add_subcommand("viz", "bird's-eye PNG of a frame of an .h5 scene, points coloured by flow");
+  std::string viz_scene, viz_out = "frame.png", viz_key = "flow";
+  int viz_frame = 0;
+  double viz_range = 40.0, viz_max_flow = 1.0;
+  bool viz_next = false;
+  viz->add_option("scene", viz_scene, "OpenSceneFlow .h5 scene file")->required();
+  viz->add_option("--frame", viz_frame, "frame index (0-based)");
+  viz->add_option("--out", viz_out, "PNG file to write");
+  viz->add_option("--key", viz_key, "flow (ground truth) or a prediction's method name");
+  viz->add_option("--range", viz_range, "half width of the view (m)");
+  viz->add_option("--max-flow", viz_max_flow, "colour-wheel radius (m/frame; 0 = per-frame maximum)");
+  viz->add_flag("--next", viz_next, "draw frame t+1 underneath (moved into frame t)");
+  for (const char* later : {"label", "eval"}) {
     app.add_subcommand(later, std::string("(not available yet: arrives with the ") +
-                                  (std::string(later) == "label" ? "segmenters" : std::string(later) == "viz" ? "data-layer" : "training/evaluation") +
+                                  (std::string(later) == "label" ? "segmenters" : "training/evaluation") +
                                   " issue)")
         ->allow_extras();
   }
@@ -114,6 +129,41 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (command == "plugins") return ListPlugins(kind, key, teflow::LoadSessionPlugins(plugin_dirs));
+    if (command == "viz") {
+      const teflow::H5Scene scene(viz_scene);
+      if (viz_frame < 0 || viz_frame >= scene.size()) {
+        throw teflow::ConfigError("--frame " + std::to_string(viz_frame) + ": " + viz_scene + " has frames 0.." +
+                                  std::to_string(scene.size() - 1));
+      }
+      const teflow::Frame f = scene.Read(viz_frame);
+      torch::Tensor residual, overlay;
+      const bool has_next = viz_frame + 1 < scene.size();
+      teflow::Frame next;
+      if (has_next) next = scene.Read(viz_frame + 1);
+      torch::Tensor absolute;
+      if (viz_key == "flow") {
+        absolute = f.flow;
+      } else if (f.extra.count(viz_key)) {
+        absolute = f.extra.at(viz_key);
+      } else {
+        std::string keys;
+        for (const auto& e : f.extra) keys += " " + e.first;
+        throw teflow::ConfigError("--key " + viz_key + ": frame " + f.key + " of " + viz_scene +
+                                  " has no such prediction; datasets besides the layout keys:" + keys);
+      }
+      if (absolute.defined() && has_next) {
+        const torch::Tensor pose_flow =
+            teflow::TransformPoints(f.points, teflow::RelativePose(f.pose, next.pose)) - f.points;
+        residual = absolute - pose_flow;
+      }
+      if (viz_next && has_next) overlay = teflow::TransformPoints(next.points, teflow::RelativePose(next.pose, f.pose));
+      teflow::BevOptions options;
+      options.range(viz_range).max_flow(viz_max_flow).title(scene.name() + "  frame " + std::to_string(viz_frame) + " (" +
+                                                          f.key + ")  " + viz_key + (residual.defined() ? "" : ": none"));
+      teflow::RenderBev(f.points, residual, f.ground_mask, overlay, options).WritePng(viz_out);
+      std::cout << "wrote " << viz_out << "\n";
+      return 0;
+    }
     if (command == "synth") {
       const teflow::SynthPreset p = teflow::SynthPresetNamed(preset);
       if (scenes < 1 || frames < 2) throw teflow::ConfigError("--scenes must be >= 1 and --frames >= 2");
