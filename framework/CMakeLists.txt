@@ -44,7 +44,8 @@ add_library(teflow_core SHARED
   src/geometry/rigid.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
-  src/run/session.cpp)
+  src/run/session.cpp
+  src/run/data_stage.cpp)
 add_library(teflow::core ALIAS teflow_core)
 set_target_properties(teflow_core PROPERTIES
   EXPORT_NAME core

@@ -68,8 +68,12 @@ TEST(Cli, DryRunOfTheShippedExperimentWorksForEveryProfile) {
 TEST(Cli, MainJobRunsTheStagesThatExistAndSaysWhichAreMissing) {
   const fs::path dir = TempDir("main");
   const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
-                       " --profile smoke --set runtime.output_dir=" + (dir / "runs").string());
+                       " --profile smoke --set runtime.output_dir=" + (dir / "runs").string() +
+                       " --set data.cache_dir=" + (dir / "cache").string());
   EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("stage data: synth:smoke train: 2 scenes x 8 frames (2 generated)"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"), std::string::npos);
   EXPECT_NE(r.output.find("stopped at stage 'plugins'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("supervisor/teflow: TeFlow temporal-ensembling loss"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no numbers are reported"), std::string::npos) << r.output;

@@ -9,6 +9,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/suggest.hpp"
+#include "teflow/run/data_stage.hpp"
 
 namespace teflow {
 namespace {
@@ -183,6 +184,19 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     TEFLOW_LOG(kInfo) << "stage config: " << v.name << " -> " << (dir / "config.yaml").generic_string();
   }
 
+  // Stage: data — open (and for synthetic sources generate) the scenes of every distinct data
+  // section, both splits.
+  std::vector<std::string> opened;
+  for (const VariantPlan& v : plan.variants) {
+    const std::string key = FindAtPath(v.tree, "data") ? FindAtPath(v.tree, "data")->ToFlow() : "";
+    if (std::find(opened.begin(), opened.end(), key) != opened.end()) continue;
+    opened.push_back(key);
+    for (const char* split : {"train", "val"}) {
+      const DataSplit data = OpenDataSplit(v.config.data(), split);
+      TEFLOW_LOG(kInfo) << "stage data: " << data.description << " <- " << data.location;
+    }
+  }
+
   // Stage: plugins — every plugin the experiment names must be built.
   std::vector<std::string> missing;
   for (std::size_t i = 0; i < plan.variants.size(); ++i) {
@@ -197,15 +211,13 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     for (const std::string& m : missing) out << "  - " << m << "\n";
     out << "Stages that ran: config (resolved configurations written under "
         << (fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name()).generic_string()
-        << "/).\nStages not available yet: plugins, data, labels, train, eval, report.\n"
+        << "/), data (scenes ready under " << plan.variants.front().config.data().cache_dir()
+        << "/ for synthetic sources).\nStages not available yet: labels, train, eval, report.\n"
         << "Nothing was trained or evaluated; no numbers are reported.\n";
     return kRunStageUnavailable;
   }
-  out << "\nteflow-run: stopped at stage 'data': the scene readers and the synthetic world ("
-      << plan.variants.front().config.data().source()
-      << ") are not part of this build yet (data-layer issue).\n"
-      << "Stages that ran: config, plugins. Stages not available yet: data, labels, train, eval, "
-         "report.\n";
+  out << "\nteflow-run: stopped at stage 'labels': the label stage (segmenters issue) is not part of this "
+         "build yet.\nStages that ran: config, data, plugins. Stages not available yet: labels, train, eval, report.\n";
   return kRunStageUnavailable;
 }
 
