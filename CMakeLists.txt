@@ -3,6 +3,7 @@ cmake_minimum_required(VERSION 3.22)
 project(teflow VERSION 0.1.0 LANGUAGES CXX)
 
 option(TEFLOW_BUILD_TESTS "Build the GoogleTest suite (run with ctest)" ON)
+option(TEFLOW_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(TEFLOW_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(TEFLOW_USE_PCH "Precompile the LibTorch headers once and reuse them" ON)
 
@@ -47,6 +48,9 @@ add_subdirectory(framework)
 add_subdirectory(plugins)
 if(TEFLOW_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(TEFLOW_BUILD_BENCH)
+  add_subdirectory(bench)
 endif()
 
 # ---- install: headers, core library, apps, plugins, and the CMake package for out-of-tree plugins.
