@@ -32,6 +32,7 @@ add_library(teflow_core SHARED
   src/data/scene.cpp
   src/data/kitti.cpp
   src/data/h5_scene.cpp
+  src/data/index_files.cpp
   src/data/synth/synth_presets.cpp
   src/data/synth/synth_layout.cpp
   src/data/synth/synth_raycast.cpp

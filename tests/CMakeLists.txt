@@ -59,7 +59,8 @@ teflow_test(test_data SOURCES
   data/test_kitti.cpp
   data/test_h5_scene.cpp
   data/test_synth.cpp
-  data/test_data_stage.cpp)
+  data/test_data_stage.cpp
+  data/test_index_files.cpp)
 target_include_directories(test_data SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_link_libraries(test_data PRIVATE ${TEFLOW_HDF5_LIBRARY})
 teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)

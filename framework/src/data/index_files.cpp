@@ -1,0 +1,192 @@
+#include "teflow/data/index_files.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <variant>
+
+#include "teflow/core/error.hpp"
+#include "teflow/data/h5_scene.hpp"
+
+namespace teflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The unpickler's values: strings, lists (shared so memoised lists see later appends), marks.
+struct Mark {};
+struct Value;
+using List = std::shared_ptr<std::vector<Value>>;
+struct Value {
+  std::variant<Mark, std::string, List> v;
+};
+
+class Reader {
+ public:
+  Reader(const std::string& bytes, const std::string& path) : b_(bytes), path_(path) {}
+
+  Value Run() {
+    while (true) {
+      if (pos_ >= b_.size()) Fail("ends before the STOP opcode (truncated file?)");
+      const std::size_t at = pos_;
+      const unsigned char op = static_cast<unsigned char>(b_[pos_++]);
+      switch (op) {
+        case 0x80: Take(1); break;                                 // PROTO
+        case 0x95: Take(8); break;                                 // FRAME
+        case ']': stack_.push_back({std::make_shared<std::vector<Value>>()}); break;  // EMPTY_LIST
+        case '(': stack_.push_back({Mark{}}); break;               // MARK
+        case 0x8c: Push(Take(Uint(1))); break;                     // SHORT_BINUNICODE
+        case 'X': Push(Take(Uint(4))); break;                      // BINUNICODE
+        case 0x8d: Push(Take(Uint(8))); break;                     // BINUNICODE8
+        case 0x94: memo_[memo_.size()] = Top(at); break;           // MEMOIZE
+        case 'q': memo_[Uint(1)] = Top(at); break;                 // BINPUT
+        case 'r': memo_[Uint(4)] = Top(at); break;                 // LONG_BINPUT
+        case 'h': stack_.push_back(Memo(Uint(1), at)); break;      // BINGET
+        case 'j': stack_.push_back(Memo(Uint(4), at)); break;      // LONG_BINGET
+        case 'a': {                                                // APPEND
+          Value item = Pop(at);
+          ListAt(stack_.size() - 1, at)->push_back(item);
+          break;
+        }
+        case 'e': {                                                // APPENDS
+          std::size_t mark = stack_.size();
+          while (mark > 0 && !std::holds_alternative<Mark>(stack_[mark - 1].v)) --mark;
+          if (mark == 0) Fail("APPENDS without MARK", at);
+          List list = ListAt(mark - 2, at);
+          for (std::size_t i = mark; i < stack_.size(); ++i) list->push_back(stack_[i]);
+          stack_.resize(mark - 1);
+          break;
+        }
+        case '.': {                                                // STOP
+          if (stack_.size() != 1) Fail("STOP with " + std::to_string(stack_.size()) + " values on the stack", at);
+          return stack_.back();
+        }
+        default: {
+          char hex[8];
+          std::snprintf(hex, sizeof hex, "0x%02x", op);
+          Fail(std::string("unsupported pickle opcode ") + hex +
+                   " (an index file holds only lists of string pairs)",
+               at);
+        }
+      }
+    }
+  }
+
+ private:
+  [[noreturn]] void Fail(const std::string& what, std::size_t at = static_cast<std::size_t>(-1)) const {
+    throw DataError(path_ + (at == static_cast<std::size_t>(-1) ? "" : ": byte " + std::to_string(at)) + ": " + what);
+  }
+  std::string Take(std::uint64_t n) {
+    if (pos_ + n > b_.size()) Fail("truncated");
+    std::string s = b_.substr(pos_, n);
+    pos_ += n;
+    return s;
+  }
+  std::uint64_t Uint(int n) {
+    const std::string s = Take(static_cast<std::uint64_t>(n));
+    std::uint64_t v = 0;
+    for (int i = n - 1; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(s[static_cast<std::size_t>(i)]);
+    return v;
+  }
+  void Push(std::string s) { stack_.push_back({std::move(s)}); }
+  Value Top(std::size_t at) const {
+    if (stack_.empty()) Fail("memo opcode on an empty stack", at);
+    return stack_.back();
+  }
+  Value Pop(std::size_t at) {
+    if (stack_.empty()) Fail("stack underflow", at);
+    Value v = stack_.back();
+    stack_.pop_back();
+    return v;
+  }
+  Value Memo(std::uint64_t key, std::size_t at) const {
+    const auto it = memo_.find(key);
+    if (it == memo_.end()) Fail("memo entry " + std::to_string(key) + " is not defined", at);
+    return it->second;
+  }
+  List ListAt(std::size_t index, std::size_t at) const {
+    if (index >= stack_.size() || !std::holds_alternative<List>(stack_[index].v)) Fail("append to a non-list", at);
+    return std::get<List>(stack_[index].v);
+  }
+
+  const std::string& b_;
+  const std::string& path_;
+  std::size_t pos_ = 0;
+  std::vector<Value> stack_;
+  std::map<std::uint64_t, Value> memo_;
+};
+
+void PutString(std::string& out, const std::string& s) {
+  out += 'X';
+  const auto n = static_cast<std::uint32_t>(s.size());
+  for (int i = 0; i < 4; ++i) out += static_cast<char>((n >> (8 * i)) & 0xff);
+  out += s;
+}
+
+}  // namespace
+
+std::vector<IndexEntry> ReadIndexPkl(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(path + ": cannot read the index file (missing?)");
+  std::ostringstream s;
+  s << in.rdbuf();
+  const std::string bytes = s.str();
+  const Value root = Reader(bytes, path).Run();
+  if (!std::holds_alternative<List>(root.v)) throw DataError(path + ": the index is not a list");
+  std::vector<IndexEntry> entries;
+  const auto& list = *std::get<List>(root.v);
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const auto* pair = std::get_if<List>(&list[i].v);
+    if (!pair || (*pair)->size() != 2 || !std::holds_alternative<std::string>((**pair)[0].v) ||
+        !std::holds_alternative<std::string>((**pair)[1].v)) {
+      throw DataError(path + ": entry " + std::to_string(i) + " is not a [scene_id, timestamp] pair of strings");
+    }
+    entries.push_back({std::get<std::string>((**pair)[0].v), std::get<std::string>((**pair)[1].v)});
+  }
+  return entries;
+}
+
+void WriteIndexPkl(const std::string& path, const std::vector<IndexEntry>& entries) {
+  std::string out = "\x80\x02]";
+  if (!entries.empty()) {
+    out += '(';
+    for (const IndexEntry& e : entries) {
+      out += "](";
+      PutString(out, e.scene);
+      PutString(out, e.timestamp);
+      out += 'e';
+    }
+    out += 'e';
+  }
+  out += '.';
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
+    if (!file) throw DataError(path + ": cannot write the index file");
+    file << out;
+    if (!file.flush()) throw DataError(path + ": writing failed (disk full?)");
+  }
+  fs::rename(tmp, path);
+}
+
+std::vector<IndexEntry> BuildIndexTotal(const std::string& folder) {
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(folder, ec))
+    if (e.path().extension() == ".h5") files.push_back(e.path().string());
+  if (ec) throw DataError(folder + ": cannot list the folder: " + ec.message());
+  std::sort(files.begin(), files.end());
+  std::vector<IndexEntry> entries;
+  for (const std::string& f : files) {
+    const H5Scene scene(f);
+    for (const std::string& key : scene.frame_keys()) entries.push_back({scene.name(), key});
+  }
+  return entries;
+}
+
+}  // namespace teflow

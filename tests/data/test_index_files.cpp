@@ -1,0 +1,72 @@
+// index_total.pkl / index_eval.pkl: read Python's pickles, write ones Python reads back.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "teflow/core/error.hpp"
+#include "teflow/data/index_files.hpp"
+
+namespace teflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Fixtures() { return std::string(TEFLOW_SOURCE_DIR) + "/tests/data/fixtures"; }
+
+TEST(IndexFiles, ReadsThePicklesPythonWrote) {
+  const auto total = ReadIndexPkl(Fixtures() + "/index_total.pkl");  // protocol 4, memoised scene id
+  ASSERT_EQ(total.size(), 3u);
+  EXPECT_EQ(total[0].scene, "osf_scene");
+  EXPECT_EQ(total[2].scene, "osf_scene");
+  EXPECT_EQ(total[1].timestamp, "315966265359927000");
+  const auto eval = ReadIndexPkl(Fixtures() + "/index_eval.pkl");
+  ASSERT_EQ(eval.size(), 1u);
+  EXPECT_EQ(eval[0], total[1]);
+  EXPECT_EQ(BuildIndexTotal(Fixtures()), total);
+}
+
+TEST(IndexFiles, WrittenIndexReadsBackHereAndInPython) {
+  const std::string path = (fs::temp_directory_path() / ("teflow_index_" + std::to_string(getpid()) + ".pkl")).string();
+  const std::vector<IndexEntry> entries = {{"scene-a", "100"}, {"scene-a", "200"}, {"scène-b", "300"}};
+  WriteIndexPkl(path, entries);
+  EXPECT_EQ(ReadIndexPkl(path), entries);
+  WriteIndexPkl(path, {});
+  EXPECT_TRUE(ReadIndexPkl(path).empty());
+  WriteIndexPkl(path, entries);
+  if (fs::exists("/usr/bin/python3")) {
+    const std::string command = "/usr/bin/python3 -c \"import pickle,sys; d=pickle.load(open(sys.argv[1],'rb')); "
+                                "sys.exit(0 if d==[['scene-a','100'],['scene-a','200'],['scène-b','300']] else 1)\" " + path;
+    EXPECT_EQ(std::system(command.c_str()), 0);
+  }
+  fs::remove(path);
+}
+
+TEST(IndexFiles, MalformedFilesAreClearErrors) {
+  const fs::path dir = fs::temp_directory_path() / ("teflow_index_bad_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& bytes) {
+    std::ofstream(dir / name, std::ios::binary) << bytes;
+    return (dir / name).string();
+  };
+  auto error = [](const std::string& path) {
+    try {
+      ReadIndexPkl(path);
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string("<no DataError>");
+  };
+  std::ifstream in(Fixtures() + "/index_total.pkl", std::ios::binary);
+  std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(error(write("truncated.pkl", good.substr(0, 30))).find("truncated"), std::string::npos);
+  EXPECT_NE(error(write("code.pkl", "cos\nsystem\n(S'echo hi'\ntR.")).find("unsupported pickle opcode 0x63"), std::string::npos);
+  EXPECT_NE(error(write("triple.pkl", std::string("\x80\x02](](X\x01\x00\x00\x00" "aee.", 15))).find("entry 0 is not a [scene_id, timestamp] pair"),
+            std::string::npos);
+  EXPECT_NE(error((dir / "missing.pkl").string()).find("cannot read"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace teflow
