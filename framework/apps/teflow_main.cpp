@@ -19,6 +19,7 @@
 #include "teflow/core/version.hpp"
 #include "teflow/core/progress.hpp"
 #include "teflow/data/h5_scene.hpp"
+#include "teflow/data/index_files.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/viz/bev.hpp"
@@ -97,6 +98,8 @@ int main(int argc, char** argv) {
   synth->add_option("--frames", frames, "frames per scene (10 Hz)");
   synth->add_option("--seed", seed, "world seed");
   synth->add_option("--out", out_dir, "folder for the .h5 files (omit to only print statistics)");
+  bool synth_index = false;
+  synth->add_flag("--index", synth_index, "also write index_total.pkl and index_eval.pkl into --out");
   auto* viz = app.add_subcommand("viz", "bird's-eye PNG of a frame of an .h5 scene, points coloured by flow");
   std::string viz_scene, viz_out = "frame.png", viz_key = "flow";
   int viz_frame = 0;
@@ -180,6 +183,14 @@ int main(int argc, char** argv) {
       bar.Finish();
       std::cout << "preset " << preset << ", seed " << seed << ": " << teflow::ComputeSynthStats(all).ToText();
       if (!out_dir.empty()) std::cout << "wrote " << scenes << " scene(s) to " << out_dir << "\n";
+      if (synth_index && !out_dir.empty()) {
+        const auto total = teflow::BuildIndexTotal(out_dir);
+        const auto eval = teflow::BuildIndexEval(out_dir);
+        teflow::WriteIndexPkl((std::filesystem::path(out_dir) / "index_total.pkl").string(), total);
+        teflow::WriteIndexPkl((std::filesystem::path(out_dir) / "index_eval.pkl").string(), eval);
+        std::cout << "wrote index_total.pkl (" << total.size() << " frames) and index_eval.pkl (" << eval.size()
+                  << " frames)\n";
+      }
       return 0;
     }
     if (command == "config") {

@@ -25,6 +25,11 @@ TEST(IndexFiles, ReadsThePicklesPythonWrote) {
   ASSERT_EQ(eval.size(), 1u);
   EXPECT_EQ(eval[0], total[1]);
   EXPECT_EQ(BuildIndexTotal(Fixtures()), total);
+  // The fixture's 3 frames of 6-8 points: margin 0, interval 2, at least 5 non-ground points.
+  const auto picked = BuildIndexEval(Fixtures(), 2, 0, 5);
+  ASSERT_EQ(picked.size(), 2u);
+  EXPECT_EQ(picked[1].timestamp, total[2].timestamp);
+  EXPECT_TRUE(BuildIndexEval(Fixtures()).empty());  // margins of 10 frames leave nothing of 3
 }
 
 TEST(IndexFiles, WrittenIndexReadsBackHereAndInPython) {

@@ -13,6 +13,8 @@
 #include "teflow/core/error.hpp"
 #include "teflow/data/h5_scene.hpp"
 
+#include <torch/torch.h>
+
 namespace teflow {
 namespace {
 
@@ -174,17 +176,38 @@ void WriteIndexPkl(const std::string& path, const std::vector<IndexEntry>& entri
   fs::rename(tmp, path);
 }
 
-std::vector<IndexEntry> BuildIndexTotal(const std::string& folder) {
+namespace {
+
+std::vector<std::string> SceneFiles(const std::string& folder) {
   std::vector<std::string> files;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(folder, ec))
     if (e.path().extension() == ".h5") files.push_back(e.path().string());
   if (ec) throw DataError(folder + ": cannot list the folder: " + ec.message());
   std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace
+
+std::vector<IndexEntry> BuildIndexTotal(const std::string& folder) {
   std::vector<IndexEntry> entries;
-  for (const std::string& f : files) {
+  for (const std::string& f : SceneFiles(folder)) {
     const H5Scene scene(f);
     for (const std::string& key : scene.frame_keys()) entries.push_back({scene.name(), key});
+  }
+  return entries;
+}
+
+std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval, int margin, int64_t min_points) {
+  std::vector<IndexEntry> entries;
+  for (const std::string& f : SceneFiles(folder)) {
+    const H5Scene scene(f);
+    for (int64_t i = margin; i < scene.size() - margin; i += interval) {
+      const Frame frame = scene.Read(i);
+      const int64_t ground = frame.ground_mask.defined() ? frame.ground_mask.sum().item<int64_t>() : 0;
+      if (frame.size() - ground >= min_points) entries.push_back({scene.name(), frame.key});
+    }
   }
   return entries;
 }

@@ -8,6 +8,7 @@
 // is executed. The writer emits protocol 2, which every Python 3 unpickles.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -31,5 +32,11 @@ TEFLOW_API void WriteIndexPkl(const std::string& path, const std::vector<IndexEn
 /// index_total of a folder of .h5 scenes: scenes sorted by file name (the reference uses the
 /// directory-listing order, which depends on the filesystem), frames in each scene's order.
 TEFLOW_API std::vector<IndexEntry> BuildIndexTotal(const std::string& folder);
+
+/// index_eval of a folder, OpenSceneFlow's rule for datasets without official masks
+/// (tools/create_evalpkl.py): per scene, frames min_index + margin, + interval, ... before
+/// max_index − margin, kept only with at least `min_points` non-ground points.
+TEFLOW_API std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval = 5, int margin = 10,
+                                                  int64_t min_points = 10000);
 
 }  // namespace teflow
