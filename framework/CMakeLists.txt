@@ -12,7 +12,11 @@ endif()
 # Private to teflow_core (plugins never see it), found directly so no C language is needed.
 find_path(TEFLOW_HDF5_INCLUDE hdf5.h PATH_SUFFIXES hdf5/serial REQUIRED)
 find_library(TEFLOW_HDF5_LIBRARY NAMES hdf5_serial hdf5 PATH_SUFFIXES hdf5/serial REQUIRED)
-find_package(PNG REQUIRED)  # libpng-dev, for the bird's-eye images
+find_package(PNG REQUIRED)
+# FLANN (libflann-dev) has no CMake package and its pkg-config file drags in an -lhdf5 the linker
+# cannot find: use the headers and link the library by name, with lz4 (its serialisation).
+find_path(TEFLOW_FLANN_INCLUDE flann/flann.hpp REQUIRED)
+find_library(TEFLOW_LZ4_LIBRARY NAMES lz4 REQUIRED)  # libpng-dev, for the bird's-eye images
 
 set(TEFLOW_GENERATED_INCLUDE ${PROJECT_BINARY_DIR}/generated/include)
 configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/teflow/core/version.hpp @ONLY)
@@ -43,6 +47,8 @@ add_library(teflow_core SHARED
   src/viz/bev.cpp
   src/data/window_builder.cpp
   src/geometry/rigid.cpp
+  src/geometry/knn.cpp
+  src/geometry/chamfer.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp
@@ -66,8 +72,8 @@ target_include_directories(teflow_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(teflow_core
   PUBLIC torch Boost::headers
-  PRIVATE yaml-cpp Boost::filesystem ${TEFLOW_HDF5_LIBRARY} PNG::PNG ${CMAKE_DL_LIBS} Threads::Threads)
-target_include_directories(teflow_core SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
+  PRIVATE yaml-cpp Boost::filesystem ${TEFLOW_HDF5_LIBRARY} PNG::PNG ${TEFLOW_LZ4_LIBRARY} ${CMAKE_DL_LIBS} Threads::Threads)
+target_include_directories(teflow_core SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE} ${TEFLOW_FLANN_INCLUDE})
 target_compile_features(teflow_core PUBLIC cxx_std_17)
 teflow_set_warnings(teflow_core)
 teflow_use_torch_pch(teflow_core)

@@ -1,0 +1,53 @@
+// k-NN and chamfer throughput: two-direction 1-NN (two k-d tree builds + queries) and the truncated
+// chamfer with its backward pass, on LiDAR-like clouds (two consecutive synthetic AV2-preset frames
+// sub-sampled to N points). Target (issue 4): <= 50 ms for the 88k pair on 2 cores.
+// Run: build/bin/bench_geometry --benchmark_min_time=2
+#include <benchmark/benchmark.h>
+#include <torch/torch.h>
+
+#include <thread>
+
+#include "teflow/data/synth.hpp"
+#include "teflow/geometry/chamfer.hpp"
+#include "teflow/geometry/knn.hpp"
+
+namespace {
+
+std::pair<torch::Tensor, torch::Tensor> Pair(int64_t n) {
+  static const auto frames = teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 2);
+  torch::manual_seed(0);
+  auto take = [n](const torch::Tensor& p) {
+    return n < p.size(0) ? p.index_select(0, torch::randperm(p.size(0)).slice(0, 0, n)) : p;
+  };
+  return {take(frames[0].points), take(frames[1].points)};
+}
+
+void TwoWayNearest(benchmark::State& state) {
+  const auto [a, b] = Pair(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(teflow::NearestNeighbors(a, b, 1, threads).index.data_ptr());
+    benchmark::DoNotOptimize(teflow::NearestNeighbors(b, a, 1, threads).index.data_ptr());
+  }
+  state.counters["points"] = static_cast<double>(a.size(0));
+}
+BENCHMARK(TwoWayNearest)->Args({10000, 2})->Args({30000, 2})->Args({88000, 1})->Args({88000, 2})->Unit(benchmark::kMillisecond);
+
+void ChamferForwardBackward(benchmark::State& state) {
+  auto [a, b] = Pair(state.range(0));
+  for (auto _ : state) {
+    torch::Tensor x = a.clone().requires_grad_(true);
+    teflow::TruncatedChamfer(x, b, 4.0, 2).loss.backward();
+    benchmark::DoNotOptimize(x.grad().data_ptr());
+  }
+}
+BENCHMARK(ChamferForwardBackward)->Arg(10000)->Arg(30000)->Arg(88000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  at::set_num_threads(2);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}
