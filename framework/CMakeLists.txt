@@ -33,6 +33,7 @@ add_library(teflow_core SHARED
   src/core/log.cpp
   src/core/progress.cpp
   src/api/supervisor.cpp
+  src/api/metric.cpp
   src/data/scene.cpp
   src/data/kitti.cpp
   src/data/h5_scene.cpp

@@ -1,0 +1,33 @@
+#include "teflow/api/metric.hpp"
+
+#include <torch/torch.h>
+
+#include "teflow/core/error.hpp"
+
+namespace teflow {
+
+Metric::~Metric() = default;
+
+void CheckMetricFrame(const MetricFrame& f, const std::string& metric) {
+  const std::string where = metric + ": scene " + f.scene + ", frame " + f.key + ": ";
+  if (!f.points.defined() || f.points.dim() != 2 || f.points.size(1) != 3) {
+    throw ShapeError(where + "points must be [N, 3]");
+  }
+  const int64_t n = f.points.size(0);
+  for (const auto& [name, t] : {std::pair<const char*, const torch::Tensor*>{"prediction", &f.prediction},
+                                {"gt_flow", &f.gt_flow},
+                                {"pose_flow", &f.pose_flow}}) {
+    if (!t->defined() || t->dim() != 2 || t->size(0) != n || t->size(1) != 3) {
+      throw ShapeError(where + name + " must be [" + std::to_string(n) + ", 3], got " +
+                       (t->defined() ? c10::str(t->sizes()) : std::string("undefined")));
+    }
+  }
+  for (const auto& [name, t] : {std::pair<const char*, const torch::Tensor*>{"valid", &f.valid}, {"category", &f.category}}) {
+    if (!t->defined() || t->dim() != 1 || t->size(0) != n) {
+      throw ShapeError(where + name + " must be [" + std::to_string(n) + "], got " +
+                       (t->defined() ? c10::str(t->sizes()) : std::string("undefined")));
+    }
+  }
+}
+
+}  // namespace teflow
