@@ -1,0 +1,160 @@
+// metric/bucketed_epe — Dynamic Bucket-Normalized EPE (reference/data-and-evaluation.md §3.3).
+//
+// Per point (kept: finite, flow_is_valid, inside the range), with relative flows gt_rel = gt − rigid
+// and est_rel = est − rigid: speed = ‖gt_rel‖ (m/frame), err = ‖est_rel − gt_rel‖.
+// Buckets: edges 0, 0.04, ..., 2.0 (linspace(0, 2, 51)) and ∞ → 51 buckets; bucket 0 = [0, 0.04)
+// is the static column. Meta-classes by AV2 category (BACKGROUND 0; CAR 19; OTHER_VEHICLES 2, 6, 7,
+// 11, 18, 20, 25, 26, 27; PEDESTRIAN 16, 17, 23, 28; WHEELED_VRU 3, 4, 14, 15, 29, 30; others
+// ignored). Every background point goes to the static column whatever its speed (OpenSceneFlow).
+// Cells accumulate err, speed and count over the whole set (point-weighted). Then
+//   Static_c  = EPE(c, 0)                           (metres)
+//   Dynamic_c = nanmean_{k ≥ 1} EPE(c, k) / mean_speed(c, k)   (unitless)
+//   Mean      = nanmean over the five classes (BACKGROUND's Dynamic is always NaN).
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "teflow/api/metric.hpp"
+#include "teflow/core/options.hpp"
+#include "teflow/core/plugin_abi.hpp"
+
+namespace teflow::plugins {
+namespace {
+
+constexpr int kClasses = 5;
+constexpr int kBuckets = 51;
+const char* const kClassNames[kClasses] = {"background", "car", "other_vehicles", "pedestrian", "wheeled_vru"};
+
+int MetaClass(int category) {
+  switch (category) {
+    case 0: return 0;
+    case 19: return 1;
+    case 2: case 6: case 7: case 11: case 18: case 20: case 25: case 26: case 27: return 2;
+    case 16: case 17: case 23: case 28: return 3;
+    case 3: case 4: case 14: case 15: case 29: case 30: return 4;
+    default: return -1;  // ignored by the metric
+  }
+}
+
+double NanMean(const std::vector<double>& v) {
+  double sum = 0;
+  int n = 0;
+  for (double x : v)
+    if (!std::isnan(x)) sum += x, ++n;
+  return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+struct BucketedEpeOptions {
+  TEFLOW_ARG(std::string, range_shape) = "radius";
+  TEFLOW_ARG(double, max_range) = 35.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Choice("range_shape", range_shape_, {"radius", "box", "none"},
+             "radius: ‖xy‖₂ <= max_range (OpenSceneFlow); box: ‖xy‖∞ < max_range (official); none");
+    v.Field("max_range", max_range_, "metres");
+  }
+  void Validate(OptionsCheck& c) const { c.Require(max_range_ > 0, "max_range", max_range_, "max_range > 0"); }
+};
+
+class BucketedEpe final : public Metric {
+ public:
+  using Options = BucketedEpeOptions;
+  explicit BucketedEpe(const Options& options) : options_(options) {
+    for (int k = 0; k < kBuckets; ++k) edges_.push_back(k * (2.0 / 50.0));  // numpy linspace(0, 2, 51)
+    Reset();
+  }
+
+  void Reset() override {
+    err_.assign(kClasses * kBuckets, 0.0);
+    speed_.assign(kClasses * kBuckets, 0.0);
+    count_.assign(kClasses * kBuckets, 0.0);
+    frames_ = 0;
+  }
+
+  void Add(const MetricFrame& frame) override {
+    CheckMetricFrame(frame, "bucketed_epe");
+    const torch::Tensor est = frame.prediction.to(torch::kFloat64), gt = frame.gt_flow.to(torch::kFloat64);
+    const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64), pc = frame.points.to(torch::kFloat64);
+    torch::Tensor kept = torch::isfinite(est).all(1) & torch::isfinite(gt).all(1) & torch::isfinite(rigid).all(1) &
+                         torch::isfinite(pc).all(1) & frame.valid.to(torch::kBool);
+    const torch::Tensor xy = pc.slice(1, 0, 2);
+    if (options_.range_shape() == "radius") kept &= xy.norm(2, 1) <= options_.max_range();
+    if (options_.range_shape() == "box") kept &= std::get<0>(xy.abs().max(1)) < options_.max_range();
+    const torch::Tensor gt_rel = gt - rigid, est_rel = est - rigid;
+    const torch::Tensor speed = gt_rel.norm(2, 1), err = (est_rel - gt_rel).norm(2, 1);
+    const auto k = kept.accessor<bool, 1>();
+    const auto s = speed.accessor<double, 1>();
+    const auto e = err.accessor<double, 1>();
+    const torch::Tensor category = frame.category.to(torch::kInt64);
+    const auto c = category.accessor<int64_t, 1>();
+    for (int64_t i = 0; i < speed.size(0); ++i) {
+      if (!k[i]) continue;
+      const int cls = MetaClass(static_cast<int>(c[i]));
+      if (cls < 0) continue;
+      int bucket = 0;
+      if (cls > 0) {
+        bucket = static_cast<int>(std::upper_bound(edges_.begin(), edges_.end(), s[i]) - edges_.begin()) - 1;
+        bucket = std::max(0, std::min(bucket, kBuckets - 1));
+      }
+      const std::size_t cell = static_cast<std::size_t>(cls * kBuckets + bucket);
+      err_[cell] += e[i];
+      speed_[cell] += s[i];
+      count_[cell] += 1;
+    }
+    ++frames_;
+  }
+
+  std::vector<MetricValue> Values() const override {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::vector<double> statics, dynamics;
+    for (int cls = 0; cls < kClasses; ++cls) {
+      const std::size_t c0 = static_cast<std::size_t>(cls * kBuckets);
+      statics.push_back(count_[c0] > 0 ? err_[c0] / count_[c0] : nan);
+      std::vector<double> normalized;
+      for (int b = 1; b < kBuckets; ++b) {
+        const std::size_t cell = c0 + static_cast<std::size_t>(b);
+        if (count_[cell] > 0) normalized.push_back((err_[cell] / count_[cell]) / (speed_[cell] / count_[cell]));
+      }
+      dynamics.push_back(NanMean(normalized));
+    }
+    std::vector<MetricValue> out;
+    for (int cls = 0; cls < kClasses; ++cls)
+      out.push_back({std::string("bucketed_epe.static.") + kClassNames[cls], statics[static_cast<std::size_t>(cls)]});
+    out.push_back({"bucketed_epe.static.mean", NanMean(statics)});
+    for (int cls = 0; cls < kClasses; ++cls)
+      out.push_back({std::string("bucketed_epe.dynamic.") + kClassNames[cls], dynamics[static_cast<std::size_t>(cls)]});
+    out.push_back({"bucketed_epe.dynamic.mean", NanMean(dynamics)});
+    out.push_back({"bucketed_epe.frames", static_cast<double>(frames_)});
+    return out;
+  }
+
+  std::string Table() const override {
+    const auto v = Values();
+    std::string out = "Dynamic Bucket-Normalized EPE (" + options_.range_shape() + ")\n  class            Static    Dynamic\n";
+    char line[96];
+    const char* const names[6] = {"BACKGROUND", "CAR", "OTHER_VEHICLES", "PEDESTRIAN", "WHEELED_VRU", "Mean"};
+    for (int r = 0; r < 6; ++r) {
+      std::snprintf(line, sizeof line, "  %-16s %8.4f %10.4f\n", names[r], v[static_cast<std::size_t>(r)].value,
+                    v[static_cast<std::size_t>(r + 6)].value);
+      out += line;
+    }
+    return out;
+  }
+
+ private:
+  Options options_;
+  std::vector<double> edges_;
+  std::vector<double> err_, speed_, count_;  // [class][bucket]
+  int64_t frames_ = 0;
+};
+
+}  // namespace teflow::plugins
+
+TEFLOW_PLUGIN(teflow::plugins::BucketedEpe, teflow::Metric, "bucketed_epe",
+              "Dynamic Bucket-Normalized EPE (51 speed buckets, 5 meta-classes)");
