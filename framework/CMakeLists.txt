@@ -35,6 +35,7 @@ add_library(teflow_core SHARED
   src/api/supervisor.cpp
   src/api/metric.cpp
   src/data/scene.cpp
+  src/data/categories.cpp
   src/data/kitti.cpp
   src/data/h5_scene.cpp
   src/data/index_files.cpp

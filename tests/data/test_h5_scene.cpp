@@ -11,6 +11,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/window_builder.hpp"
+#include "../framework/test_helpers.hpp"
 
 namespace teflow {
 namespace {
@@ -27,12 +28,7 @@ fs::path Scratch(const std::string& name) {
 
 template <class F>
 std::string DataErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const DataError& e) {
-    return e.what();
-  }
-  return "<no DataError>";
+  return test::ErrorOf<DataError>(std::forward<F>(f));
 }
 
 // Every dataset of a file as raw facts: type class, size, sign, dims and bytes. Read with the HDF5

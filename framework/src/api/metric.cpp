@@ -30,4 +30,9 @@ void CheckMetricFrame(const MetricFrame& f, const std::string& metric) {
   }
 }
 
+torch::Tensor FiniteAndValid(const MetricFrame& f) {
+  return torch::isfinite(f.prediction).all(1) & torch::isfinite(f.gt_flow).all(1) &
+         torch::isfinite(f.pose_flow).all(1) & torch::isfinite(f.points).all(1) & f.valid.to(torch::kBool);
+}
+
 }  // namespace teflow

@@ -98,7 +98,6 @@ struct PluginLoader::Impl {
   explicit Impl(Registry& r) : registry(r) {}
   Registry& registry;
   std::vector<std::string> loaded;  // canonical paths
-  std::vector<PluginLoadFailure> failures;
 };
 
 PluginLoader::PluginLoader(Registry& registry) : impl_(std::make_unique<Impl>(registry)) {}
@@ -196,9 +195,7 @@ PluginLoadReport PluginLoader::LoadDirectories(const std::vector<std::string>& f
       try {
         LoadLibrary(file);
       } catch (const PluginLoadError& e) {
-        PluginLoadFailure failure{file, e.what()};
-        report.failures.push_back(failure);
-        impl_->failures.push_back(failure);
+        report.failures.push_back(PluginLoadFailure{file, e.what()});
       }
     }
   }
@@ -207,8 +204,6 @@ PluginLoadReport PluginLoader::LoadDirectories(const std::vector<std::string>& f
 }
 
 std::vector<std::string> PluginLoader::LoadedLibraries() const { return impl_->loaded; }
-
-const std::vector<PluginLoadFailure>& PluginLoader::failures() const { return impl_->failures; }
 
 std::string BundledPluginDir() {
   Dl_info info{};

@@ -111,10 +111,17 @@ Window BuildWindow(const Scene& scene, int64_t t, const WindowOptions& options) 
   }
 
   w.frames.push_back(MakeWindowFrame(next, +1, t + 1, torch::Tensor(), options));
+  // History clamps at the scene start, so early windows repeat frame 0: read and check each
+  // distinct frame once (frame t is already in hand).
+  int64_t last_index = t;
+  Frame past = current;
   for (int64_t k = 1; k <= options.history(); ++k) {
-    const int64_t index = std::max<int64_t>(0, t - k);  // clamped at the scene start
-    const Frame past = scene.Read(index);
-    CheckFrame(past, FrameName(scene, index));
+    const int64_t index = std::max<int64_t>(0, t - k);
+    if (index != last_index) {
+      past = scene.Read(index);
+      CheckFrame(past, FrameName(scene, index));
+      last_index = index;
+    }
     w.frames.push_back(MakeWindowFrame(past, -static_cast<int>(k), index, RelativePose(past.pose, next.pose),
                                        options));
   }

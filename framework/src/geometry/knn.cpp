@@ -50,9 +50,9 @@ KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const 
   const int64_t n = q.size(0);
   KnnResult out;
   out.dist2 = torch::empty({n, k}, torch::kFloat32);
-  torch::Tensor index32 = torch::empty({n, k}, torch::kInt64);
+  torch::Tensor index = torch::empty({n, k}, torch::kInt64);
   if (n == 0) {
-    out.index = index32;
+    out.index = index;
     return out;
   }
   int workers = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -66,7 +66,7 @@ KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const 
     flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
     params.cores = 1;
     impl_->index->knnSearch(query, idx, dist, static_cast<std::size_t>(k), params);
-    int64_t* target = index32.data_ptr<int64_t>() + begin * k;
+    int64_t* target = index.data_ptr<int64_t>() + begin * k;
     for (std::size_t i = 0; i < indices.size(); ++i) target[i] = static_cast<int64_t>(indices[i]);
   };
   if (workers <= 1) {
@@ -80,7 +80,7 @@ KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const 
     }
     for (auto& t : pool) t.join();
   }
-  out.index = index32;
+  out.index = index;
   return out;
 }
 

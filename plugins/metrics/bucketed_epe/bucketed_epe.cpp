@@ -19,26 +19,15 @@
 #include <torch/torch.h>
 
 #include "teflow/api/metric.hpp"
+#include "teflow/data/categories.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
 
 namespace teflow::plugins {
 namespace {
 
-constexpr int kClasses = 5;
+constexpr int kClasses = kMetaClassCount;
 constexpr int kBuckets = 51;
-const char* const kClassNames[kClasses] = {"background", "car", "other_vehicles", "pedestrian", "wheeled_vru"};
-
-int MetaClass(int category) {
-  switch (category) {
-    case 0: return 0;
-    case 19: return 1;
-    case 2: case 6: case 7: case 11: case 18: case 20: case 25: case 26: case 27: return 2;
-    case 16: case 17: case 23: case 28: return 3;
-    case 3: case 4: case 14: case 15: case 29: case 30: return 4;
-    default: return -1;  // ignored by the metric
-  }
-}
 
 double NanMean(const std::vector<double>& v) {
   double sum = 0;
@@ -81,8 +70,7 @@ class BucketedEpe final : public Metric {
     CheckMetricFrame(frame, "bucketed_epe");
     const torch::Tensor est = frame.prediction.to(torch::kFloat64), gt = frame.gt_flow.to(torch::kFloat64);
     const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64), pc = frame.points.to(torch::kFloat64);
-    torch::Tensor kept = torch::isfinite(est).all(1) & torch::isfinite(gt).all(1) & torch::isfinite(rigid).all(1) &
-                         torch::isfinite(pc).all(1) & frame.valid.to(torch::kBool);
+    torch::Tensor kept = FiniteAndValid(frame);
     const torch::Tensor xy = pc.slice(1, 0, 2);
     if (options_.range_shape() == "radius") kept &= xy.norm(2, 1) <= options_.max_range();
     if (options_.range_shape() == "box") kept &= std::get<0>(xy.abs().max(1)) < options_.max_range();
@@ -95,7 +83,7 @@ class BucketedEpe final : public Metric {
     const auto c = category.accessor<int64_t, 1>();
     for (int64_t i = 0; i < speed.size(0); ++i) {
       if (!k[i]) continue;
-      const int cls = MetaClass(static_cast<int>(c[i]));
+      const int cls = Av2MetaClass(static_cast<int>(c[i]));
       if (cls < 0) continue;
       int bucket = 0;
       if (cls > 0) {
@@ -125,10 +113,10 @@ class BucketedEpe final : public Metric {
     }
     std::vector<MetricValue> out;
     for (int cls = 0; cls < kClasses; ++cls)
-      out.push_back({std::string("bucketed_epe.static.") + kClassNames[cls], statics[static_cast<std::size_t>(cls)]});
+      out.push_back({std::string("bucketed_epe.static.") + MetaClassKeys()[static_cast<std::size_t>(cls)], statics[static_cast<std::size_t>(cls)]});
     out.push_back({"bucketed_epe.static.mean", NanMean(statics)});
     for (int cls = 0; cls < kClasses; ++cls)
-      out.push_back({std::string("bucketed_epe.dynamic.") + kClassNames[cls], dynamics[static_cast<std::size_t>(cls)]});
+      out.push_back({std::string("bucketed_epe.dynamic.") + MetaClassKeys()[static_cast<std::size_t>(cls)], dynamics[static_cast<std::size_t>(cls)]});
     out.push_back({"bucketed_epe.dynamic.mean", NanMean(dynamics)});
     out.push_back({"bucketed_epe.frames", static_cast<double>(frames_)});
     return out;
@@ -138,9 +126,9 @@ class BucketedEpe final : public Metric {
     const auto v = Values();
     std::string out = "Dynamic Bucket-Normalized EPE (" + options_.range_shape() + ")\n  class            Static    Dynamic\n";
     char line[96];
-    const char* const names[6] = {"BACKGROUND", "CAR", "OTHER_VEHICLES", "PEDESTRIAN", "WHEELED_VRU", "Mean"};
     for (int r = 0; r < 6; ++r) {
-      std::snprintf(line, sizeof line, "  %-16s %8.4f %10.4f\n", names[r], v[static_cast<std::size_t>(r)].value,
+      const char* name = r < kClasses ? MetaClassNames()[static_cast<std::size_t>(r)] : "Mean";
+      std::snprintf(line, sizeof line, "  %-16s %8.4f %10.4f\n", name, v[static_cast<std::size_t>(r)].value,
                     v[static_cast<std::size_t>(r + 6)].value);
       out += line;
     }

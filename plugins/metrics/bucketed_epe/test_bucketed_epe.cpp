@@ -4,46 +4,27 @@
 #include <torch/torch.h>
 
 #include <cmath>
-#include <map>
 
 #include "teflow/api/metric.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_loader.hpp"
+#include "teflow/testing/metric_testing.hpp"
 
 namespace {
+
+using teflow::testing::ToyMetricFrame;
+using teflow::testing::ValuesByKey;
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
   return teflow::Registry::Global().Create<teflow::Metric>("bucketed_epe", teflow::ParseYaml(yaml, "test.yaml"));
 }
 
-std::map<std::string, double> ValuesOf(const teflow::Metric& m) {
-  std::map<std::string, double> out;
-  for (const auto& v : m.Values()) out[v.key] = v.value;
-  return out;
-}
-
-teflow::MetricFrame Toy() {  // reference/data-and-evaluation.md §3.9
-  teflow::MetricFrame f;
-  f.scene = "toy";
-  f.key = "0";
-  f.points = torch::tensor({{10.f, 0.f, 0.f}, {20.f, 5.f, 0.f}, {15.f, 3.f, 0.f}, {16.f, 3.f, 0.f},
-                            {8.f, -2.f, 0.f}, {40.f, 0.f, 0.f}, {12.f, 1.f, 0.f}});
-  f.pose_flow = torch::tensor({-1.f, 0.f, 0.f}).repeat({7, 1});
-  f.gt_flow = f.pose_flow + torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {0.5f, 0.f, 0.f},
-                                           {0.01f, 0.f, 0.f}, {1.0f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
-  f.prediction = f.pose_flow + torch::tensor({{0.02f, 0.f, 0.f}, {0.f, 0.03f, 0.f}, {0.4f, 0.f, 0.f}, {0.5f, 0.1f, 0.f},
-                                              {0.f, 0.f, 0.f}, {0.8f, 0.f, 0.f}, {0.f, 0.f, 0.f}});
-  f.category = torch::tensor({0, 0, 19, 19, 17, 19, 19}, torch::kUInt8);
-  f.valid = torch::tensor({true, true, true, true, true, true, false});
-  return f;
-}
-
 TEST(BucketedEpe, ToyExampleGivesTheReferenceTable) {
   auto m = Make("{}");
-  m->Add(Toy());
-  auto v = ValuesOf(*m);
+  m->Add(ToyMetricFrame());
+  auto v = ValuesByKey(*m);
   EXPECT_NEAR(v["bucketed_epe.static.background"], 0.025, 1e-6);
   EXPECT_TRUE(std::isnan(v["bucketed_epe.dynamic.background"]));
   EXPECT_TRUE(std::isnan(v["bucketed_epe.static.car"]));
@@ -58,14 +39,14 @@ TEST(BucketedEpe, ToyExampleGivesTheReferenceTable) {
 }
 
 TEST(BucketedEpe, PerfectIsZeroAndEgoMotionOnlyIsOnePerMovingClass) {
-  teflow::MetricFrame f = Toy();
+  teflow::MetricFrame f = ToyMetricFrame();
   f.category = torch::tensor({0, 0, 19, 7, 4, 19, 19}, torch::kUInt8);  // car, bus, cyclist moving
   f.gt_flow = f.pose_flow + torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {0.f, 1.3f, 0.f},
                                            {0.2f, 0.1f, 0.f}, {1.0f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
   f.prediction = f.gt_flow.clone();
   auto perfect = Make("{}");
   perfect->Add(f);
-  for (const auto& [k, v] : ValuesOf(*perfect)) {
+  for (const auto& [k, v] : ValuesByKey(*perfect)) {
     if (k != "bucketed_epe.frames" && !std::isnan(v)) {
       EXPECT_NEAR(v, 0.0, 1e-7) << k;
     }
@@ -74,7 +55,7 @@ TEST(BucketedEpe, PerfectIsZeroAndEgoMotionOnlyIsOnePerMovingClass) {
   f.prediction = f.pose_flow.clone();
   auto ego = Make("{}");
   ego->Add(f);
-  auto v = ValuesOf(*ego);
+  auto v = ValuesByKey(*ego);
   EXPECT_NEAR(v["bucketed_epe.dynamic.car"], 1.0, 1e-9);
   EXPECT_NEAR(v["bucketed_epe.dynamic.other_vehicles"], 1.0, 1e-9);
   EXPECT_NEAR(v["bucketed_epe.dynamic.wheeled_vru"], 1.0, 1e-9);
@@ -85,18 +66,18 @@ TEST(BucketedEpe, PerfectIsZeroAndEgoMotionOnlyIsOnePerMovingClass) {
 TEST(BucketedEpe, RangeOptionsAndPointWeightedAccumulation) {
   // Without a range cut p6 (40 m, car, 1.0 m/frame, error 0.2) adds a bucket [1.0, 1.04): 0.2 / 1.0.
   auto all = Make("{range_shape: none}");
-  all->Add(Toy());
-  EXPECT_NEAR(ValuesOf(*all)["bucketed_epe.dynamic.car"], (0.2 + 0.2) / 2.0, 1e-6);
+  all->Add(ToyMetricFrame());
+  EXPECT_NEAR(ValuesByKey(*all)["bucketed_epe.dynamic.car"], (0.2 + 0.2) / 2.0, 1e-6);
   // Official box |x|, |y| < 35 keeps the same points as the radius for this frame.
   auto box = Make("{range_shape: box}");
-  box->Add(Toy());
-  EXPECT_NEAR(ValuesOf(*box)["bucketed_epe.dynamic.car"], 0.2, 1e-6);
+  box->Add(ToyMetricFrame());
+  EXPECT_NEAR(ValuesByKey(*box)["bucketed_epe.dynamic.car"], 0.2, 1e-6);
   // Two frames are pooled point by point: the same frame twice leaves every value unchanged.
   auto twice = Make("{}");
-  twice->Add(Toy());
-  twice->Add(Toy());
-  EXPECT_NEAR(ValuesOf(*twice)["bucketed_epe.static.background"], 0.025, 1e-6);
-  EXPECT_EQ(ValuesOf(*twice)["bucketed_epe.frames"], 2.0);
+  twice->Add(ToyMetricFrame());
+  twice->Add(ToyMetricFrame());
+  EXPECT_NEAR(ValuesByKey(*twice)["bucketed_epe.static.background"], 0.025, 1e-6);
+  EXPECT_EQ(ValuesByKey(*twice)["bucketed_epe.frames"], 2.0);
   EXPECT_THROW(Make("{range_shape: square}"), teflow::ConfigError);
 }
 

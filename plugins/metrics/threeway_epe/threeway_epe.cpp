@@ -60,8 +60,7 @@ class ThreewayEpe final : public Metric {
     CheckMetricFrame(frame, "threeway_epe");
     const torch::Tensor est = frame.prediction.to(torch::kFloat64), gt = frame.gt_flow.to(torch::kFloat64);
     const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64), pc = frame.points.to(torch::kFloat64);
-    torch::Tensor kept = torch::isfinite(est).all(1) & torch::isfinite(gt).all(1) & torch::isfinite(rigid).all(1) &
-                         torch::isfinite(pc).all(1) & frame.valid.to(torch::kBool);
+    torch::Tensor kept = FiniteAndValid(frame);
     if (options_.max_radius() > 0) kept &= pc.slice(1, 0, 2).norm(2, 1) <= options_.max_radius();
     const torch::Tensor gt_dyn = (gt - rigid).norm(2, 1) >= options_.dynamic_threshold();
     const torch::Tensor est_dyn = (est - rigid).norm(2, 1) >= options_.dynamic_threshold();

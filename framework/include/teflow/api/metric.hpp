@@ -56,4 +56,8 @@ class TEFLOW_API Metric {
 /// Throws ShapeError unless every tensor of `frame` has the documented shape and dtype.
 TEFLOW_API void CheckMetricFrame(const MetricFrame& frame, const std::string& metric);
 
+/// [N] bool: points whose prediction, ground truth, pose flow and coordinates are all finite and
+/// whose flow is valid — the point set every official metric starts from.
+TEFLOW_API torch::Tensor FiniteAndValid(const MetricFrame& frame);
+
 }  // namespace teflow

@@ -56,8 +56,6 @@ class TEFLOW_API PluginLoader {
 
   /// Libraries loaded so far (canonical paths).
   std::vector<std::string> LoadedLibraries() const;
-  /// Failures recorded by LoadDirectories, for messages such as "plugin not found".
-  const std::vector<PluginLoadFailure>& failures() const;
 
  private:
   struct Impl;

@@ -5,22 +5,12 @@
 
 #include <torch/torch.h>
 
+#include "teflow/data/categories.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/geometry/rigid.hpp"
 
 namespace teflow {
 namespace {
-
-// Meta-classes of the bucketed metric (reference/data-and-evaluation.md §3.3).
-int MetaClass(int category) {
-  switch (category) {
-    case 19: return 0;                                                             // CAR
-    case 6: case 11: case 18: case 25: case 26: case 27: case 2: case 7: case 20: return 1;  // OTHER_VEHICLES
-    case 17: case 23: case 28: case 16: return 2;                                  // PEDESTRIAN
-    case 3: case 4: case 14: case 15: case 29: case 30: return 3;                  // WHEELED_VRU
-    default: return -1;
-  }
-}
 
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -58,7 +48,7 @@ SynthStats ComputeSynthStats(const std::vector<std::vector<Frame>>& scenes) {
       auto cat = f.flow_category.accessor<std::uint8_t, 1>();
       auto res = residual.accessor<float, 1>();
       for (int64_t i = 0; i < f.size(); ++i) {
-        const int m = MetaClass(cat[i]);
+        const int m = Av2MetaClass(cat[i]) - 1;  // the four foreground meta-classes
         if (m < 0 || res[i] <= 0.05f) continue;
         dynamic[m] += 1;
         speeds[static_cast<std::size_t>(m)].push_back(res[i] * 10.0);  // m/frame -> m/s at 10 Hz
