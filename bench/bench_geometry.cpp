@@ -33,6 +33,37 @@ void TwoWayNearest(benchmark::State& state) {
 }
 BENCHMARK(TwoWayNearest)->Args({10000, 2})->Args({30000, 2})->Args({88000, 1})->Args({88000, 2})->Unit(benchmark::kMillisecond);
 
+// Split of the two-way cost: one tree build and one batched query direction, per back end
+// (0 = compact, 1 = FLANN) and leaf size (0 = the back end's default).
+teflow::KnnBackend Backend(int64_t i) { return i == 0 ? teflow::KnnBackend::kCompact : teflow::KnnBackend::kFlann; }
+
+void TreeBuild(benchmark::State& state) {
+  const auto [a, b] = Pair(88000);
+  for (auto _ : state) {
+    teflow::KdTree tree(b, Backend(state.range(0)), static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
+    benchmark::DoNotOptimize(tree.size());
+  }
+}
+BENCHMARK(TreeBuild)->ArgNames({"flann", "leaf", "threads"})->Args({0, 0, 1})->Args({0, 0, 2})->Args({1, 0, 1})
+    ->Unit(benchmark::kMillisecond);
+
+void TreeQuery(benchmark::State& state) {
+  const auto [a, b] = Pair(88000);
+  const teflow::KdTree tree(b, Backend(state.range(0)), static_cast<int>(state.range(1)));
+  for (auto _ : state) benchmark::DoNotOptimize(tree.Query(a, 1, static_cast<int>(state.range(2))).index.data_ptr());
+}
+BENCHMARK(TreeQuery)->ArgNames({"flann", "leaf", "threads"})->Args({0, 0, 1})->Args({0, 0, 2})->Args({0, 4, 1})
+    ->Args({0, 16, 1})->Args({0, 32, 1})->Args({1, 0, 1})->Args({1, 0, 2})->Unit(benchmark::kMillisecond);
+
+// The fixed cost of a batched query (conversion, Morton ordering, un-permuting): 88k queries
+// against a one-point tree.
+void QueryOverhead(benchmark::State& state) {
+  const auto [a, b] = Pair(88000);
+  const teflow::KdTree tree(b.slice(0, 0, 1));
+  for (auto _ : state) benchmark::DoNotOptimize(tree.Query(a, 1, 2).index.data_ptr());
+}
+BENCHMARK(QueryOverhead)->Unit(benchmark::kMillisecond);
+
 void ChamferForwardBackward(benchmark::State& state) {
   auto [a, b] = Pair(state.range(0));
   for (auto _ : state) {

@@ -50,6 +50,8 @@ add_library(teflow_core SHARED
   src/data/window_builder.cpp
   src/geometry/rigid.cpp
   src/geometry/knn.cpp
+  src/geometry/compact_kdtree.cpp
+  src/geometry/morton_order.cpp
   src/geometry/chamfer.cpp
   src/run/experiment.cpp
   src/run/runner.cpp

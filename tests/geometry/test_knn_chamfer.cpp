@@ -1,4 +1,4 @@
-// k-NN (FLANN) against brute force; truncated chamfer by hand, against brute force, and its
+// k-NN (both back ends) against brute force; truncated chamfer by hand, against brute force, and its
 // gradient against finite differences.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -18,17 +18,46 @@ torch::Tensor Cloud(int64_t n, int seed) {
   return torch::rand({n, 3}) * torch::tensor({40.f, 40.f, 4.f}) - torch::tensor({20.f, 20.f, 2.f});
 }
 
-TEST(Knn, KdTreeEqualsBruteForce) {
-  const torch::Tensor points = Cloud(3000, 1), queries = Cloud(2000, 2);
-  for (int k : {1, 4}) {
-    const KnnResult tree = NearestNeighbors(queries, points, k, 2);
-    const KnnResult brute = BruteForceNearest(queries, points, k);
-    EXPECT_TRUE(torch::allclose(tree.dist2, brute.dist2, 1e-5, 1e-5)) << "k = " << k;
-    EXPECT_TRUE(torch::equal(tree.index, brute.index)) << "k = " << k;
+TEST(Knn, BothBackEndsEqualBruteForce) {
+  // 6000 queries take the Morton-ordered, multi-block path; 300 the direct one.
+  const torch::Tensor points = Cloud(3000, 1);
+  for (int64_t nq : {300, 6000}) {
+    const torch::Tensor queries = Cloud(nq, 2);
+    const KnnResult brute17 = BruteForceNearest(queries, points, 17);
+    for (KnnBackend backend : {KnnBackend::kCompact, KnnBackend::kFlann}) {
+      for (int k : {1, 4, 17}) {
+        const KnnResult tree = NearestNeighbors(queries, points, k, 2, backend);
+        const KnnResult brute{brute17.dist2.slice(1, 0, k), brute17.index.slice(1, 0, k)};
+        const std::string what = "k = " + std::to_string(k) + ", backend " +
+                                 (backend == KnnBackend::kCompact ? "compact" : "flann") + ", n = " + std::to_string(nq);
+        EXPECT_TRUE(torch::allclose(tree.dist2, brute.dist2, 1e-5, 1e-5)) << what;
+        EXPECT_TRUE(torch::equal(tree.index, brute.index)) << what;
+      }
+    }
   }
-  // Thread count does not change the result.
-  const KdTree tree(points);
-  EXPECT_TRUE(torch::equal(tree.Query(queries, 1, 1).index, tree.Query(queries, 1, 2).index));
+}
+
+TEST(Knn, LidarLikeCloudWithDuplicatesAndThreads) {
+  // Rings of a spinning sensor (dense near, sparse far) plus exact duplicate points: the compact
+  // tree must return the lower index among duplicates, like the brute force.
+  torch::manual_seed(3);
+  const torch::Tensor az = torch::rand({2500}) * 6.2832f, r = torch::rand({2500}).pow(2) * 60.0f + 2.0f;
+  torch::Tensor points = torch::stack({r * az.cos(), r * az.sin(), torch::randn({2500}) * 0.3f}, 1);
+  points = torch::cat({points, points.slice(0, 0, 500)});
+  const torch::Tensor queries = torch::cat({points, points}).slice(0, 0, 4500) + torch::randn({4500, 3}) * 0.05f;
+  const KnnResult brute = BruteForceNearest(queries, points, 2);
+  const KdTree tree(points, KnnBackend::kCompact, 0, 2);
+  const KnnResult one = tree.Query(queries, 2, 1), two = tree.Query(queries, 2, 2);
+  EXPECT_TRUE(torch::equal(one.index, brute.index));
+  EXPECT_TRUE(torch::equal(two.index, one.index));  // thread count does not change the result
+  EXPECT_TRUE(torch::allclose(two.dist2, brute.dist2, 1e-5, 1e-4));
+  // Querying the points themselves: distance 0, the lower of two duplicate rows.
+  const KnnResult self = tree.Query(points.slice(0, 2500, 3000), 1, 2);
+  EXPECT_TRUE(torch::equal(self.index.squeeze(1), torch::arange(500)));
+  EXPECT_EQ(self.dist2.max().item<float>(), 0.0f);
+  // Single-point and leaf-sized trees.
+  EXPECT_EQ(KdTree(points.slice(0, 7, 8)).Query(queries, 1).index.max().item<int64_t>(), 0);
+  EXPECT_EQ(KdTree(points).backend(), KnnBackend::kCompact);
 }
 
 TEST(Knn, HandExampleTiesAndErrors) {
@@ -41,6 +70,9 @@ TEST(Knn, HandExampleTiesAndErrors) {
   EXPECT_THROW(NearestNeighbors(torch::zeros({2, 2}), points), ShapeError);
   EXPECT_THROW(NearestNeighbors(torch::zeros({2, 3}), points, 4), ShapeError);
   EXPECT_EQ(NearestNeighbors(torch::zeros({0, 3}), points).index.size(0), 0);
+  const torch::Tensor many = Cloud(100, 4);
+  EXPECT_THROW(NearestNeighbors(many, many, 65), ShapeError);  // compact tree: k <= 64
+  EXPECT_EQ(NearestNeighbors(many, many, 65, 1, KnnBackend::kFlann).index.size(1), 65);
 }
 
 TEST(Chamfer, HandComputedTruncation) {

@@ -18,8 +18,8 @@ ChamferTerms TruncatedChamfer(const torch::Tensor& a, const torch::Tensor& b, do
   ChamferTerms out;
   {
     torch::NoGradGuard no_grad;
-    out.index0 = KdTree(b).Query(a, 1, threads).index.squeeze(1).to(a.device());
-    out.index1 = KdTree(a).Query(b, 1, threads).index.squeeze(1).to(a.device());
+    out.index0 = KdTree(b, KnnBackend::kCompact, 0, threads).Query(a, 1, threads).index.squeeze(1).to(a.device());
+    out.index1 = KdTree(a, KnnBackend::kCompact, 0, threads).Query(b, 1, threads).index.squeeze(1).to(a.device());
   }
   out.dist0 = (a - b.index_select(0, out.index0)).pow(2).sum(1);
   out.dist1 = (b - a.index_select(0, out.index1)).pow(2).sum(1);

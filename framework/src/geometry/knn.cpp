@@ -3,11 +3,14 @@
 #include <flann/flann.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <thread>
 #include <vector>
 
 #include <torch/torch.h>
 
+#include "compact_kdtree.hpp"
+#include "morton_order.hpp"
 #include "teflow/core/error.hpp"
 
 namespace teflow {
@@ -20,72 +23,111 @@ void CheckPoints(const torch::Tensor& t, const char* what) {
   }
 }
 
+int Workers(int threads) {
+  return threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+// Runs body(begin, end) over [0, n) in blocks handed out through an atomic counter: query cost
+// varies a lot across a LiDAR cloud (dense near-range rings, sparse far field), so a static split
+// leaves a thread idle.
+template <class Body>
+void ParallelBlocks(int64_t n, int workers, Body body) {
+  constexpr int64_t kBlock = 1024;
+  workers = static_cast<int>(std::min<int64_t>(workers, (n + kBlock - 1) / kBlock));
+  if (workers <= 1) return body(int64_t{0}, n);
+  std::atomic<int64_t> next{0};
+  auto worker = [&] {
+    for (int64_t begin = next.fetch_add(kBlock); begin < n; begin = next.fetch_add(kBlock)) {
+      body(begin, std::min(n, begin + kBlock));
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+}
+
 }  // namespace
 
 struct KdTree::Impl {
+  KnnBackend backend = KnnBackend::kCompact;
   torch::Tensor points;  // [M, 3] float32 contiguous, owned here (FLANN keeps a pointer)
-  std::unique_ptr<flann::Index<flann::L2_Simple<float>>> index;
+  std::unique_ptr<detail::CompactKdTree> compact;
+  std::unique_ptr<flann::KDTreeSingleIndex<flann::L2_Simple<float>>> flann;
 };
 
-KdTree::KdTree(const torch::Tensor& points, int leaf_size) : impl_(std::make_unique<Impl>()) {
+KdTree::KdTree(const torch::Tensor& points, KnnBackend backend, int leaf_size, int threads)
+    : impl_(std::make_unique<Impl>()) {
   CheckPoints(points, "points");
+  impl_->backend = backend;
   impl_->points = points.detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  if (impl_->points.size(0) > 0) {
-    flann::Matrix<float> data(impl_->points.data_ptr<float>(), static_cast<std::size_t>(impl_->points.size(0)), 3);
-    impl_->index = std::make_unique<flann::Index<flann::L2_Simple<float>>>(data, flann::KDTreeSingleIndexParams(leaf_size));
-    impl_->index->buildIndex();
+  const int64_t m = impl_->points.size(0);
+  if (backend == KnnBackend::kCompact) {
+    impl_->compact = std::make_unique<detail::CompactKdTree>(impl_->points.data_ptr<float>(), m,
+                                                             leaf_size > 0 ? leaf_size : 24, Workers(threads));
+  } else if (m > 0) {
+    flann::Matrix<float> data(impl_->points.data_ptr<float>(), static_cast<std::size_t>(m), 3);
+    impl_->flann = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(
+        data, flann::KDTreeSingleIndexParams(leaf_size > 0 ? leaf_size : 32));
+    impl_->flann->buildIndex();
   }
 }
 
 KdTree::~KdTree() = default;
 
 int64_t KdTree::size() const { return impl_->points.size(0); }
+KnnBackend KdTree::backend() const { return impl_->backend; }
 
 KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const {
   CheckPoints(queries, "queries");
   if (k < 1 || k > size()) {
-    throw ShapeError("k-NN: k = " + std::to_string(k) + " must be in [1, " + std::to_string(size()) + "] (indexed points)");
+    throw ShapeError("k-NN: k = " + std::to_string(k) + " must be in [1, " + std::to_string(size()) +
+                     "] (indexed points)");
   }
-  const torch::Tensor q = queries.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  if (impl_->backend == KnnBackend::kCompact && k > detail::CompactKdTree::kMaxK) {
+    throw ShapeError("k-NN: k = " + std::to_string(k) + " exceeds the compact k-d tree's maximum of " +
+                     std::to_string(detail::CompactKdTree::kMaxK) + "; use KnnBackend::kFlann");
+  }
+  torch::Tensor q = queries.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   const int64_t n = q.size(0);
-  KnnResult out;
-  out.dist2 = torch::empty({n, k}, torch::kFloat32);
+  // Spatially ordered queries descend the same branches one after another.
+  torch::Tensor order;
+  if (n >= 4096) {
+    order = detail::MortonOrder(q, 0.25f);
+    q = q.index_select(0, order);
+  }
+  torch::Tensor dist2 = torch::empty({n, k}, torch::kFloat32);
   torch::Tensor index = torch::empty({n, k}, torch::kInt64);
-  if (n == 0) {
-    out.index = index;
-    return out;
-  }
-  int workers = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  workers = static_cast<int>(std::min<int64_t>(workers, (n + 2047) / 2048));  // small batches: one thread
-  auto run = [&](int64_t begin, int64_t end) {
-    std::vector<std::size_t> indices(static_cast<std::size_t>((end - begin) * k));
-    flann::Matrix<float> query(q.data_ptr<float>() + begin * 3, static_cast<std::size_t>(end - begin), 3);
-    flann::Matrix<std::size_t> idx(indices.data(), static_cast<std::size_t>(end - begin), static_cast<std::size_t>(k));
-    flann::Matrix<float> dist(out.dist2.data_ptr<float>() + begin * k, static_cast<std::size_t>(end - begin),
-                              static_cast<std::size_t>(k));
-    flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
-    params.cores = 1;
-    impl_->index->knnSearch(query, idx, dist, static_cast<std::size_t>(k), params);
-    int64_t* target = index.data_ptr<int64_t>() + begin * k;
-    for (std::size_t i = 0; i < indices.size(); ++i) target[i] = static_cast<int64_t>(indices[i]);
-  };
-  if (workers <= 1) {
-    run(0, n);
+  const float* qp = q.data_ptr<float>();
+  float* dp = dist2.data_ptr<float>();
+  int64_t* ip = index.data_ptr<int64_t>();
+  if (impl_->backend == KnnBackend::kCompact) {
+    ParallelBlocks(n, Workers(threads), [&](int64_t begin, int64_t end) {
+      for (int64_t i = begin; i < end; ++i) impl_->compact->Query(qp + i * 3, k, dp + i * k, ip + i * k);
+    });
   } else {
-    std::vector<std::thread> pool;
-    const int64_t chunk = (n + workers - 1) / workers;
-    for (int w = 0; w < workers; ++w) {
-      const int64_t begin = w * chunk, end = std::min(n, begin + chunk);
-      if (begin < end) pool.emplace_back(run, begin, end);
-    }
-    for (auto& t : pool) t.join();
+    ParallelBlocks(n, Workers(threads), [&](int64_t begin, int64_t end) {
+      const auto rows = static_cast<std::size_t>(end - begin), kk = static_cast<std::size_t>(k);
+      std::vector<std::size_t> found(rows * kk);
+      flann::Matrix<float> query(const_cast<float*>(qp) + begin * 3, rows, 3);
+      flann::Matrix<std::size_t> idx(found.data(), rows, kk);
+      flann::Matrix<float> dist(dp + begin * k, rows, kk);
+      flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
+      params.cores = 1;
+      impl_->flann->knnSearch(query, idx, dist, kk, params);
+      for (std::size_t i = 0; i < found.size(); ++i) ip[begin * k + static_cast<int64_t>(i)] = static_cast<int64_t>(found[i]);
+    });
   }
-  out.index = index;
-  return out;
+  if (order.defined()) {  // back to the callers' order
+    dist2 = torch::empty_like(dist2).index_copy_(0, order, dist2);
+    index = torch::empty_like(index).index_copy_(0, order, index);
+  }
+  return {dist2, index};
 }
 
-KnnResult NearestNeighbors(const torch::Tensor& queries, const torch::Tensor& points, int k, int threads) {
-  return KdTree(points).Query(queries, k, threads);
+KnnResult NearestNeighbors(const torch::Tensor& queries, const torch::Tensor& points, int k, int threads,
+                           KnnBackend backend) {
+  return KdTree(points, backend, 0, threads).Query(queries, k, threads);
 }
 
 KnnResult BruteForceNearest(const torch::Tensor& queries, const torch::Tensor& points, int k) {

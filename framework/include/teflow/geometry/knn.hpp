@@ -1,9 +1,13 @@
 // teflow/geometry/knn.hpp — k nearest neighbours in 3-D.
 //
-// KdTree wraps a FLANN single k-d tree (exact search) over [M, 3] float32 points; queries are
-// batched and split over `threads` worker threads (0 = all cores). BruteForceNearest is the exact
-// reference (chunked distance matrix; ties go to the lower index) for tests and small inputs.
-// Distances are SQUARED Euclidean, as the reference chamfer returns them.
+// KdTree is an exact k-d tree over [M, 3] float32 points with two interchangeable back ends:
+//   kCompact (default) — our 3-D midpoint tree (src/geometry/compact_kdtree.hpp), k ≤ 64, faster
+//                        to build and query than FLANN on LiDAR clouds (bench/RESULTS.md);
+//   kFlann             — FLANN's KDTreeSingleIndex with unlimited checks (any k), the cross-check.
+// Queries are batched, put in Morton (Z-curve) order for cache locality, and handed out in blocks
+// to `threads` worker threads (0 = all cores). Both back ends return the same neighbours; equal
+// distances go to the lower index. BruteForceNearest is the exact reference (float64 distance
+// matrix) for tests. Distances are SQUARED Euclidean, as the reference chamfer returns them.
 #pragma once
 
 #include <memory>
@@ -19,18 +23,23 @@ struct TEFLOW_API KnnResult {
   torch::Tensor index;  ///< [N, k] int64 rows of the indexed points
 };
 
+enum class KnnBackend { kCompact, kFlann };
+
 class TEFLOW_API KdTree {
  public:
-  /// `points`: [M, 3] float32 (copied to contiguous CPU memory the tree keeps). M may be 0.
-  explicit KdTree(const torch::Tensor& points, int leaf_size = 32);
+  /// `points`: [M, 3] (copied to float32 CPU memory the tree keeps). M may be 0. `leaf_size` 0
+  /// takes the back end's tuned default (24 compact, 32 FLANN); `threads` builds (compact only).
+  explicit KdTree(const torch::Tensor& points, KnnBackend backend = KnnBackend::kCompact, int leaf_size = 0,
+                  int threads = 0);
   ~KdTree();
   KdTree(const KdTree&) = delete;
   KdTree& operator=(const KdTree&) = delete;
 
-  /// k nearest indexed points of every query ([N, 3] float32). Throws ShapeError for bad shapes
-  /// or k > M.
+  /// k nearest indexed points of every query ([N, 3]). Throws ShapeError for bad shapes, k > M
+  /// or (compact back end) k > 64.
   KnnResult Query(const torch::Tensor& queries, int k = 1, int threads = 0) const;
   int64_t size() const;
+  KnnBackend backend() const;
 
  private:
   struct Impl;
@@ -39,7 +48,7 @@ class TEFLOW_API KdTree {
 
 /// One-shot: build a tree over `points` and query it.
 TEFLOW_API KnnResult NearestNeighbors(const torch::Tensor& queries, const torch::Tensor& points, int k = 1,
-                                      int threads = 0);
+                                      int threads = 0, KnnBackend backend = KnnBackend::kCompact);
 
 /// Exact brute force (float64 accumulation), ties to the lower index.
 TEFLOW_API KnnResult BruteForceNearest(const torch::Tensor& queries, const torch::Tensor& points, int k = 1);
