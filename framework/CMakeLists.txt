@@ -23,6 +23,7 @@ configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/te
 
 add_library(teflow_core SHARED
   src/core/error.cpp
+  src/core/files.cpp
   src/core/suggest.cpp
   src/core/config.cpp
   src/core/config_loader.cpp
@@ -50,6 +51,9 @@ add_library(teflow_core SHARED
   src/data/window_builder.cpp
   src/geometry/rigid.cpp
   src/geometry/knn.cpp
+  src/eval/evaluator.cpp
+  src/eval/eval_report.cpp
+  src/eval/stored_predictions.cpp
   src/geometry/compact_kdtree.cpp
   src/geometry/morton_order.cpp
   src/geometry/chamfer.cpp

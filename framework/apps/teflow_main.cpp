@@ -4,6 +4,8 @@
 //                                         (kind/name) prints that plugin's options
 //   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V]
 //   teflow version
+//   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
+//                                         score predictions stored in .h5 scenes (any codebase's)
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -13,6 +15,7 @@
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/core/suggest.hpp"
@@ -21,6 +24,7 @@
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/index_files.hpp"
 #include "teflow/data/synth.hpp"
+#include "teflow/eval/stored_predictions.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/viz/bev.hpp"
 #include "teflow/run/experiment.hpp"
@@ -112,12 +116,17 @@ int main(int argc, char** argv) {
   viz->add_option("--range", viz_range, "half width of the view (m)");
   viz->add_option("--max-flow", viz_max_flow, "colour-wheel radius (m/frame; 0 = per-frame maximum)");
   viz->add_flag("--next", viz_next, "draw frame t+1 underneath (moved into frame t)");
-  for (const char* later : {"label", "eval"}) {
-    app.add_subcommand(later, std::string("(not available yet: arrives with the ") +
-                                  (std::string(later) == "label" ? "segmenters" : "training/evaluation") +
-                                  " issue)")
-        ->allow_extras();
-  }
+  auto* eval_cmd = app.add_subcommand("eval", "score predictions stored under a key of the scenes' .h5 files");
+  std::string eval_data, eval_pred, eval_metrics = "threeway_epe,bucketed_epe", eval_index, eval_json, eval_csv;
+  eval_cmd->add_option("--data", eval_data, "folder of OpenSceneFlow .h5 scenes with ground truth")->required();
+  eval_cmd->add_option("--pred", eval_pred, "dataset name of the predictions (absolute flow [N, 3]); 'flow' = the ground truth")
+      ->required();
+  eval_cmd->add_option("--metrics", eval_metrics, "comma-separated metric plugins")->capture_default_str();
+  eval_cmd->add_option("--index", eval_index, "index_eval.pkl-style file (default: DIR/index_eval.pkl if present, else "
+                                          "every frame with ground truth and a next frame)");
+  eval_cmd->add_option("--json", eval_json, "write every value by its dotted name to this JSON file");
+  eval_cmd->add_option("--csv", eval_csv, "write key,value rows to this CSV file");
+  app.add_subcommand("label", "(not available yet: arrives with the segmenters issue)")->allow_extras();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -132,6 +141,27 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (command == "plugins") return ListPlugins(kind, key, teflow::LoadSessionPlugins(plugin_dirs));
+    if (command == "eval") {
+      const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
+      if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
+      teflow::SetThreads(0);
+      teflow::StoredEvalRequest request;
+      request.folder = eval_data;
+      request.prediction = eval_pred;
+      request.index = eval_index;
+      request.metrics = teflow::ParseMetricList(eval_metrics);
+      const teflow::EvalReport report = teflow::EvaluateStoredPredictions(request);
+      std::cout << report.ToText();
+      if (!eval_json.empty()) {
+        teflow::WriteFileAtomically(eval_json, report.ToJson());
+        std::cout << "wrote " << eval_json << "\n";
+      }
+      if (!eval_csv.empty()) {
+        teflow::WriteFileAtomically(eval_csv, report.ToCsv());
+        std::cout << "wrote " << eval_csv << "\n";
+      }
+      return 0;
+    }
     if (command == "viz") {
       const teflow::H5Scene scene(viz_scene);
       if (viz_frame < 0 || viz_frame >= scene.size()) {

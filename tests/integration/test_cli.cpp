@@ -152,3 +152,32 @@ TEST(Cli, UsageErrorsExitWithTwo) {
 }
 
 }  // namespace
+
+TEST(Cli, EvalScoresStoredPredictionsAndWritesJsonAndCsv) {
+  const fs::path dir = TempDir("eval");
+  const std::string tool = TEFLOW_TOOL_BINARY;
+  const Result synth = RunCommand(tool + " synth --preset smoke --frames 4 --out " + (dir / "data").string());
+  ASSERT_EQ(synth.code, 0) << synth.output;
+  // The ground truth scored as a prediction: zero error, every value by its dotted name.
+  const Result r = RunCommand(tool + " eval --data " + (dir / "data").string() + " --pred flow --json " +
+                              (dir / "out.json").string() + " --csv " + (dir / "out.csv").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("Three-way EPE (per_frame"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("3 frame(s) evaluated"), std::string::npos) << r.output;
+  std::ifstream json_file(dir / "out.json");
+  const std::string json((std::istreambuf_iterator<char>(json_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"threeway_epe.three_way\": 0,"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"bucketed_epe.dynamic.mean\": 0,"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"prediction\": \"flow\""), std::string::npos) << json;
+  std::ifstream csv_file(dir / "out.csv");
+  std::string header;
+  std::getline(csv_file, header);
+  EXPECT_EQ(header, "key,value");
+  // A key that is not there: exit 1, the frame named, no JSON written.
+  const Result missing = RunCommand(tool + " eval --data " + (dir / "data").string() + " --pred nsfp --json " +
+                                    (dir / "missing.json").string());
+  EXPECT_EQ(missing.code, 1) << missing.output;
+  EXPECT_NE(missing.output.find("no dataset 'nsfp' (the prediction key)"), std::string::npos) << missing.output;
+  EXPECT_FALSE(fs::exists(dir / "missing.json"));
+  fs::remove_all(dir);
+}

@@ -11,6 +11,7 @@
 #include <variant>
 
 #include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
 #include "teflow/data/h5_scene.hpp"
 
 #include <torch/torch.h>
@@ -166,14 +167,11 @@ void WriteIndexPkl(const std::string& path, const std::vector<IndexEntry>& entri
     out += 'e';
   }
   out += '.';
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
-    if (!file) throw DataError(path + ": cannot write the index file");
-    file << out;
-    if (!file.flush()) throw DataError(path + ": writing failed (disk full?)");
+  try {
+    WriteFileAtomically(path, out);
+  } catch (const Error& e) {
+    throw DataError(std::string("index file: ") + e.what());
   }
-  fs::rename(tmp, path);
 }
 
 namespace {

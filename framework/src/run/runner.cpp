@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/run/data_stage.hpp"
@@ -36,20 +37,6 @@ std::vector<PluginSlot> Slots(const ExperimentConfig& c) {
 std::string Where(const ConfigNode& tree, const std::string& path) {
   const ConfigNode* n = FindAtPath(tree, path);
   return n ? n->where().ToString() : "<default>";
-}
-
-// Atomic write: a crash never leaves a half-written file under the final name.
-void WriteFileAtomically(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("cannot write " + tmp.string());
-    out << text;
-    out.flush();
-    if (!out) throw Error("cannot write " + tmp.string() + " (disk full?)");
-  }
-  fs::rename(tmp, path);
 }
 
 fs::path VariantDir(const ExperimentPlan& plan, const VariantPlan& v) {
@@ -179,7 +166,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
                         << "), skipped";
       continue;
     }
-    WriteFileAtomically(dir / "config.yaml", "# resolved configuration of variant " + v.name +
+    WriteFileAtomically((dir / "config.yaml").string(), "# resolved configuration of variant " + v.name +
                                                  " (profile " + plan.profile + ")\n" + v.tree.ToYaml());
     TEFLOW_LOG(kInfo) << "stage config: " << v.name << " -> " << (dir / "config.yaml").generic_string();
   }

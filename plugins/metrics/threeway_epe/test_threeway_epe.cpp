@@ -44,7 +44,7 @@ TEST(ThreewayEpe, PerfectPredictionIsZeroAndEmptySubsetsFollowTheConvention) {
   m->Add(f);
   auto v = ValuesByKey(*m);
   for (const char* k : {"threeway_epe.epe_bs", "threeway_epe.epe_fd", "threeway_epe.epe_fs", "threeway_epe.angle_error"})
-    EXPECT_NEAR(v[k], 0.0, 1e-7) << k;
+    EXPECT_EQ(v[k], 0.0) << k;
   EXPECT_NEAR(v["threeway_epe.accuracy_strict"], 1.0, 1e-12);
   // A frame without dynamic foreground adds 0 to the per-frame mean of EPE_FD (OpenSceneFlow);
   // pooled over the set it does not count at all.
@@ -76,3 +76,22 @@ TEST(ThreewayEpe, BadFramesAndOptionsAreClearErrors) {
 }
 
 }  // namespace
+
+TEST(ThreewayEpe, AngleAndAccuracyByHand) {
+  // Point 0: prediction (0.1, 0, 0) against ground truth 0: lifted vectors (0.1, 0, 0, 0.1) and
+  // (0, 0, 0, 0.1) are 45° apart; err 0.1 is not < 0.1 (relaxed outlier), rel = 0.1 / 1e-10.
+  // Point 1: perfect, angle 0, an inlier of both.
+  teflow::MetricFrame f;
+  f.points = torch::tensor({{1.f, 0.f, 0.f}, {2.f, 0.f, 0.f}});
+  f.pose_flow = torch::zeros({2, 3});
+  f.gt_flow = torch::tensor({{0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
+  f.prediction = torch::tensor({{0.1f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
+  f.valid = torch::ones({2}, torch::kBool);
+  f.category = torch::zeros({2}, torch::kUInt8);
+  auto m = Make("{}");
+  m->Add(f);
+  auto v = ValuesByKey(*m);
+  EXPECT_NEAR(v["threeway_epe.angle_error"], (M_PI / 4.0) / 2.0, 1e-6);
+  EXPECT_NEAR(v["threeway_epe.accuracy_strict"], 0.5, 1e-12);
+  EXPECT_NEAR(v["threeway_epe.accuracy_relax"], 0.5, 1e-12);
+}

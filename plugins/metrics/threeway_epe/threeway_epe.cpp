@@ -90,7 +90,12 @@ class ThreewayEpe final : public Metric {
       const torch::Tensor v = torch::cat({f, torch::full({f.size(0), 1}, 0.1, f.options())}, 1);
       return v / v.norm(2, 1, true);
     };
-    if (e.size(0) > 0) angle_ += torch::acos((lift(p) * lift(g)).sum(1).clamp(-1.0, 1.0)).sum().item<double>();
+    // arccos(u·v) of unit vectors, computed as 2·atan2(|u − v|, |u + v|) (Kahan): the same angle
+    // without arccos's rounding near 1, so a perfect prediction gives exactly 0.
+    if (e.size(0) > 0) {
+      const torch::Tensor u = lift(p), v = lift(g);
+      angle_ += (2.0 * torch::atan2((u - v).norm(2, 1), (u + v).norm(2, 1))).sum().item<double>();
+    }
     points_ += static_cast<double>(e.size(0));
     ++frames_;
   }

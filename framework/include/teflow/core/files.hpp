@@ -1,0 +1,15 @@
+// teflow/core/files.hpp — writing result files safely.
+#pragma once
+
+#include <string>
+
+#include "teflow/core/export.hpp"
+
+namespace teflow {
+
+/// Write `bytes` to `path` through `path`.tmp and a rename, creating missing parent folders, so a
+/// crash or a full disk never leaves a half-written file under the final name. Throws Error naming
+/// the file.
+TEFLOW_API void WriteFileAtomically(const std::string& path, const std::string& bytes);
+
+}  // namespace teflow

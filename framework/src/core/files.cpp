@@ -1,0 +1,29 @@
+#include "teflow/core/files.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <system_error>
+
+#include "teflow/core/error.hpp"
+
+namespace teflow {
+
+void WriteFileAtomically(const std::string& path, const std::string& bytes) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  std::error_code ec;
+  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
+  if (ec) throw Error("cannot create the folder of " + path + ": " + ec.message());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("cannot write " + tmp);
+    out << bytes;
+    out.flush();
+    if (!out) throw Error("cannot write " + tmp + " (disk full?)");
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+}
+
+}  // namespace teflow

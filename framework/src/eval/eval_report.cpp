@@ -1,0 +1,76 @@
+// Text, CSV and JSON renderings of an EvalReport.
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "teflow/core/version.hpp"
+#include "teflow/eval/evaluator.hpp"
+
+namespace teflow {
+namespace {
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+// Shortest text that reads back as the same double; NaN/inf as `nan_text`.
+std::string Number(double v, const char* nan_text) {
+  if (!std::isfinite(v)) return std::isnan(v) ? nan_text : (v > 0 ? "1e999" : "-1e999");
+  char buf[32];
+  for (int precision = 6; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+}  // namespace
+
+std::string EvalReport::ToText() const {
+  std::string out;
+  for (const Table& t : tables) out += t.text + (t.text.empty() || t.text.back() == '\n' ? "" : "\n");
+  out += std::to_string(frames) + " frame(s) evaluated\n";
+  for (const std::string& n : notes) out += "note: " + n + "\n";
+  return out;
+}
+
+std::string EvalReport::ToCsv() const {
+  std::string out = "key,value\n";
+  for (const MetricValue& v : values) out += v.key + "," + Number(v.value, "nan") + "\n";
+  return out;
+}
+
+std::string EvalReport::ToJson() const {
+  std::ostringstream out;
+  out << "{\n  \"teflow_version\": " << JsonString(TEFLOW_VERSION_STRING) << ",\n  \"context\": {";
+  for (std::size_t i = 0; i < context.size(); ++i) {
+    out << (i ? "," : "") << "\n    " << JsonString(context[i].first) << ": " << JsonString(context[i].second);
+  }
+  out << (context.empty() ? "" : "\n  ") << "},\n  \"frames\": " << frames << ",\n  \"metrics\": {";
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    out << (i ? "," : "") << "\n    " << JsonString(values[i].key) << ": " << Number(values[i].value, "null");
+  }
+  out << (values.empty() ? "" : "\n  ") << "},\n  \"notes\": [";
+  for (std::size_t i = 0; i < notes.size(); ++i) out << (i ? ", " : "") << JsonString(notes[i]);
+  out << "]\n}\n";
+  return out.str();
+}
+
+}  // namespace teflow
