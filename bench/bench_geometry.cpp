@@ -10,6 +10,7 @@
 #include "teflow/data/synth.hpp"
 #include "teflow/geometry/chamfer.hpp"
 #include "teflow/geometry/knn.hpp"
+#include "teflow/geometry/voxel.hpp"
 
 namespace {
 
@@ -63,6 +64,31 @@ void QueryOverhead(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(tree.Query(a, 1, 2).index.data_ptr());
 }
 BENCHMARK(QueryOverhead)->Unit(benchmark::kMillisecond);
+
+// Voxel hashing: one AV2-like frame into 0.2 m voxels, then the 27 neighbour lookups per voxel a
+// 3x3x3 sparse convolution's rulebook needs.
+void VoxelizeFrame(benchmark::State& state) {
+  const auto [a, b] = Pair(88000);
+  for (auto _ : state) benchmark::DoNotOptimize(teflow::Voxelize(a, {0.2, 0.2, 0.2}, {-51.2, -51.2, -3.0}).coords.data_ptr());
+  state.counters["voxels"] = static_cast<double>(teflow::Voxelize(a, {0.2, 0.2, 0.2}).coords.size(0));
+}
+BENCHMARK(VoxelizeFrame)->Unit(benchmark::kMillisecond);
+
+void NeighbourLookups(benchmark::State& state) {
+  const auto [a, b] = Pair(88000);
+  const torch::Tensor coords = teflow::Voxelize(a, {0.2, 0.2, 0.2}).coords;
+  std::vector<torch::Tensor> shifted;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) shifted.push_back(coords + torch::tensor({dx, dy, dz}, torch::kInt32));
+  const torch::Tensor queries = torch::cat(shifted);
+  for (auto _ : state) {
+    const teflow::VoxelIndex index(coords);
+    benchmark::DoNotOptimize(index.Lookup(queries).data_ptr());
+  }
+  state.counters["lookups"] = static_cast<double>(queries.size(0));
+}
+BENCHMARK(NeighbourLookups)->Unit(benchmark::kMillisecond);
 
 void ChamferForwardBackward(benchmark::State& state) {
   auto [a, b] = Pair(state.range(0));

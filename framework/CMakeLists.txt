@@ -57,6 +57,7 @@ add_library(teflow_core SHARED
   src/geometry/compact_kdtree.cpp
   src/geometry/morton_order.cpp
   src/geometry/chamfer.cpp
+  src/geometry/voxel.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp
