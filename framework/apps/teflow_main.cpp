@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
   viz->add_option("--max-flow", viz_max_flow, "colour-wheel radius (m/frame; 0 = per-frame maximum)");
   viz->add_flag("--next", viz_next, "draw frame t+1 underneath (moved into frame t)");
   auto* eval_cmd = app.add_subcommand("eval", "score predictions stored under a key of the scenes' .h5 files");
-  std::string eval_data, eval_pred, eval_metrics = "threeway_epe,bucketed_epe", eval_index, eval_json, eval_csv;
+  std::string eval_data, eval_pred, eval_metrics, eval_index, eval_json, eval_csv;
+  for (const teflow::MetricRequest& m : teflow::DefaultMetricRequests()) eval_metrics += (eval_metrics.empty() ? "" : ",") + m.name;
   eval_cmd->add_option("--data", eval_data, "folder of OpenSceneFlow .h5 scenes with ground truth")->required();
   eval_cmd->add_option("--pred", eval_pred, "dataset name of the predictions (absolute flow [N, 3]); 'flow' = the ground truth")
       ->required();

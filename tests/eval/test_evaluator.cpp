@@ -130,7 +130,10 @@ TEST_F(StoredPredictions, PerfectPredictionScoresZeroEverywhere) {
   const EvalReport r = Score("flow");
   EXPECT_EQ(r.frames, 5);  // every frame with a next frame
   for (const MetricValue& v : r.values) {
-    if (v.key.find("frames") != std::string::npos || v.key.find("accuracy") != std::string::npos) continue;
+    if (v.key.find("frames") != std::string::npos || v.key.find("accuracy") != std::string::npos ||
+        v.key.find(".points.") != std::string::npos) {
+      continue;  // counts, not errors
+    }
     if (v.key == "threeway_epe.iou") {
       EXPECT_NEAR(v.value, 1.0, 1e-5);
     } else if (!std::isnan(v.value)) {

@@ -1,5 +1,8 @@
 #include "teflow/api/metric.hpp"
 
+#include <cmath>
+#include <limits>
+
 #include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
@@ -33,6 +36,15 @@ void CheckMetricFrame(const MetricFrame& f, const std::string& metric) {
 torch::Tensor FiniteAndValid(const MetricFrame& f) {
   return torch::isfinite(f.prediction).all(1) & torch::isfinite(f.gt_flow).all(1) &
          torch::isfinite(f.pose_flow).all(1) & torch::isfinite(f.points).all(1) & f.valid.to(torch::kBool);
+}
+
+double NanMean(const std::vector<double>& values) {
+  double sum = 0.0;
+  int64_t n = 0;
+  for (const double x : values) {
+    if (!std::isnan(x)) sum += x, ++n;
+  }
+  return n > 0 ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace teflow

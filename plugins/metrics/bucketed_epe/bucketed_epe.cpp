@@ -29,14 +29,6 @@ namespace {
 constexpr int kClasses = kMetaClassCount;
 constexpr int kBuckets = 51;
 
-double NanMean(const std::vector<double>& v) {
-  double sum = 0;
-  int n = 0;
-  for (double x : v)
-    if (!std::isnan(x)) sum += x, ++n;
-  return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
-}
-
 }  // namespace
 
 struct BucketedEpeOptions {

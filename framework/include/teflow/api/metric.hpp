@@ -60,4 +60,7 @@ TEFLOW_API void CheckMetricFrame(const MetricFrame& frame, const std::string& me
 /// whose flow is valid — the point set every official metric starts from.
 TEFLOW_API torch::Tensor FiniteAndValid(const MetricFrame& frame);
 
+/// numpy's nanmean: the mean of the non-NaN values, NaN when there is none.
+TEFLOW_API double NanMean(const std::vector<double>& values);
+
 }  // namespace teflow

@@ -30,7 +30,7 @@ struct TEFLOW_API MetricRequest {
   ConfigNode options = ConfigNode::Map();
 };
 
-/// The metric requests of `teflow eval --metrics a,b` and of the experiment defaults.
+/// The metrics OpenSceneFlow's eval.py prints: threeway_epe, bucketed_epe, range_epe (defaults).
 TEFLOW_API std::vector<MetricRequest> DefaultMetricRequests();
 
 /// Builds the MetricFrame of frame `frame` (with ground truth) whose next frame has pose

@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_range_epe LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME range_epe KIND metric SOURCES range_epe.cpp TEST test_range_epe.cpp)
