@@ -1,6 +1,7 @@
 #include "compact_kdtree.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -60,7 +61,24 @@ CompactKdTree::CompactKdTree(const float* xyz, int64_t m, int leaf_size, int thr
   for (int64_t i = 0; i < m; ++i) rows[i] = Row{{xyz[i * 3], xyz[i * 3 + 1], xyz[i * 3 + 2]}, i};
   nodes_.resize(static_cast<std::size_t>(2 * m));  // every leaf holds >= 1 point: < 2m nodes
   used_nodes_ = 1;
-  Build(rows, 0, 0, m, std::max(0, threads - 1));
+  // Midpoint splits are unbalanced near the root of a LiDAR cloud (a few far points stretch the
+  // box), so threads do not take fixed halves: the top of the tree is built serially down to
+  // subtrees of at most m / (4 · threads) points, which the threads then take from a shared list.
+  std::vector<Subtree> deferred;
+  const int64_t defer_below = threads > 1 && m > 16384 ? m / (4 * threads) : 0;
+  Build(rows, 0, 0, m, defer_below, &deferred);
+  if (!deferred.empty()) {
+    std::atomic<std::size_t> next{0};
+    auto work = [&] {
+      for (std::size_t i = next++; i < deferred.size(); i = next++) {
+        Build(rows, deferred[i].node, deferred[i].begin, deferred[i].end, 0, nullptr);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+  }
   nodes_.resize(static_cast<std::size_t>(used_nodes_.load()));
   xyz_.resize(static_cast<std::size_t>(m) * 3);
   original_.resize(static_cast<std::size_t>(m));
@@ -70,7 +88,12 @@ CompactKdTree::CompactKdTree(const float* xyz, int64_t m, int leaf_size, int thr
   }
 }
 
-void CompactKdTree::Build(std::vector<Row>& rows, int32_t node, int64_t begin, int64_t end, int spare_threads) {
+void CompactKdTree::Build(std::vector<Row>& rows, int32_t node, int64_t begin, int64_t end, int64_t defer_below,
+                          std::vector<Subtree>* deferred) {
+  if (deferred != nullptr && end - begin <= defer_below) {
+    deferred->push_back({node, begin, end});
+    return;
+  }
   float lo[3], hi[3];
   for (int d = 0; d < 3; ++d) lo[d] = hi[d] = rows[begin].p[d];
   for (int64_t i = begin + 1; i < end; ++i) {
@@ -102,15 +125,8 @@ void CompactKdTree::Build(std::vector<Row>& rows, int32_t node, int64_t begin, i
   out.left_max = left_max;
   out.right_min = right_min;
   out.child = child;
-  if (spare_threads > 0 && end - begin > 16384) {
-    const int give = spare_threads - 1;  // the helper thread takes one spare; both split the rest
-    std::thread helper([&, child, split, end, give] { Build(rows, child + 1, split, end, give / 2); });
-    Build(rows, child, begin, split, give - give / 2);
-    helper.join();
-  } else {
-    Build(rows, child, begin, split, 0);
-    Build(rows, child + 1, split, end, 0);
-  }
+  Build(rows, child, begin, split, defer_below, deferred);
+  Build(rows, child + 1, split, end, defer_below, deferred);
 }
 
 template <class Best>
@@ -118,7 +134,10 @@ void CompactKdTree::Search(int32_t node, const float* q, float mindist, float* o
   const Node& n = nodes_[node];
   if (n.dim < 0) {
     const float* p = xyz_.data() + static_cast<std::size_t>(n.child) * 3;
-    for (int32_t i = n.child; i < n.end; ++i, p += 3) best.Offer(Dist2(q, p), original_[i]);
+    for (int32_t i = n.child; i < n.end; ++i, p += 3) {
+      const float d = Dist2(q, p);
+      if (d <= best.worst()) best.Offer(d, original_[i]);  // most points fail here: no index load
+    }
     return;
   }
   const float v = q[n.dim];

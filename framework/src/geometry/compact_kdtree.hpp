@@ -6,7 +6,7 @@
 // of their bounding box (a "midpoint" tree: fat cells, which suit LiDAR clouds whose density falls
 // with range far better than median splits do), and keeps the gap between the two halves (largest
 // left coordinate, smallest right coordinate); leaves hold at most `leaf_size` points, or any
-// number of identical points. The two halves of the top levels are built on separate threads.
+// number of identical points. Below the top levels, subtrees are built by a pool of threads.
 // Search: depth-first, nearer child first, the farther child visited only if its half-space is
 // within the current k-th distance (incremental per-dimension offsets, Arya & Mount), no heap
 // allocation per query. Distances are squared, computed in float32.
@@ -49,7 +49,14 @@ class CompactKdTree {
     int64_t original;
   };
 
-  void Build(std::vector<Row>& rows, int32_t node, int64_t begin, int64_t end, int spare_threads);
+  struct Subtree {
+    int32_t node;
+    int64_t begin, end;
+  };
+  /// Builds node `node` over rows [begin, end); with `deferred`, subtrees of at most `defer_below`
+  /// rows are listed there instead of built.
+  void Build(std::vector<Row>& rows, int32_t node, int64_t begin, int64_t end, int64_t defer_below,
+             std::vector<Subtree>* deferred);
 
   template <class Best>
   void Search(int32_t node, const float* q, float mindist, float* offset, Best& best) const;
