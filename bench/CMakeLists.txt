@@ -6,3 +6,9 @@ foreach(bench bench_data bench_geometry)
   teflow_set_warnings(${bench})
   teflow_use_torch_pch(${bench})
 endforeach()
+
+# Side-by-side check of HDBSCAN against reference labels computed outside the project.
+add_executable(hdbscan_parity hdbscan_parity.cpp)
+target_link_libraries(hdbscan_parity PRIVATE teflow_core)
+teflow_set_warnings(hdbscan_parity)
+teflow_use_torch_pch(hdbscan_parity)

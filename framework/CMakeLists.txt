@@ -58,6 +58,9 @@ add_library(teflow_core SHARED
   src/geometry/morton_order.cpp
   src/geometry/chamfer.cpp
   src/geometry/voxel.cpp
+  src/cluster/mutual_reachability_mst.cpp
+  src/cluster/hdbscan.cpp
+  src/cluster/agreement.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp

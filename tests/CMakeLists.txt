@@ -64,6 +64,7 @@ teflow_test(test_data SOURCES
 target_include_directories(test_data SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_link_libraries(test_data PRIVATE ${TEFLOW_HDF5_LIBRARY})
 teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_voxel.cpp)
+teflow_test(test_cluster SOURCES cluster/test_hdbscan.cpp)
 teflow_test(test_eval SOURCES eval/test_evaluator.cpp)
 add_dependencies(test_eval teflow_metric_threeway_epe teflow_metric_bucketed_epe teflow_metric_range_epe)
 teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
