@@ -35,6 +35,7 @@ add_library(teflow_core SHARED
   src/core/progress.cpp
   src/api/supervisor.cpp
   src/api/metric.cpp
+  src/api/segmenter.cpp
   src/data/scene.cpp
   src/data/categories.cpp
   src/data/kitti.cpp
