@@ -8,8 +8,11 @@ foreach(bench bench_data bench_geometry bench_cluster)
   target_compile_definitions(${bench} PRIVATE TEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 
-# Side-by-side check of HDBSCAN against reference labels computed outside the project.
-add_executable(hdbscan_parity hdbscan_parity.cpp)
-target_link_libraries(hdbscan_parity PRIVATE teflow_core)
-teflow_set_warnings(hdbscan_parity)
-teflow_use_torch_pch(hdbscan_parity)
+# Quality and parity tools (plain programs): HDBSCAN against reference labels computed outside
+# the project; DUFOMap's SA/DA on synthetic scenes.
+foreach(tool hdbscan_parity dufomap_quality)
+  add_executable(${tool} ${tool}.cpp)
+  target_link_libraries(${tool} PRIVATE teflow_core)
+  teflow_set_warnings(${tool})
+  teflow_use_torch_pch(${tool})
+endforeach()

@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_dufomap LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME dufomap KIND segmenter SOURCES dufomap_segmenter.cpp dufomap_core.cpp TEST test_dufomap.cpp)
