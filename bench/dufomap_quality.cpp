@@ -8,7 +8,9 @@
 // GT-dynamic points (‖flow − pose flow‖ ≥ 0.05 m/frame); every frame with a next frame. Also per
 // range bin (3-D distance from the sensor), since void space is only observed where rays are
 // dense. Ground points are forced static by the segmenter and are left out of both.
+#include <algorithm>
 #include <chrono>
+#include <map>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -45,6 +47,11 @@ int main(int argc, char** argv) {
   const std::vector<double> edges = {0, 10, 20, 35, 50, 1e9};
   const std::size_t bins = edges.size() - 1;
   std::vector<double> s_ok(bins), s_n(bins), d_ok(bins), d_n(bins);
+  struct Instance {
+    double points = 0, found = 0, speed = 0, range = 0, frames = 0;
+    int category = 0;
+  };
+  std::map<int64_t, Instance> instances;  // GT-dynamic points by (scene, instance id)
   double seconds = 0;
   int64_t labelled_frames = 0, points = 0;
   for (int s = 0; s < scenes; ++s) {
@@ -64,6 +71,20 @@ int main(int argc, char** argv) {
       const torch::Tensor kept = ~f.ground_mask.to(torch::kBool);
       const torch::Tensor label = labels.At(static_cast<int64_t>(i), "dufo").to(torch::kBool);
       const torch::Tensor range = f.points.norm(2, 1);
+      const torch::Tensor rows = (kept & moving).nonzero().squeeze(1);
+      const torch::Tensor ids = f.instance_id.index_select(0, rows).to(torch::kInt64);
+      const torch::Tensor found = label.index_select(0, rows).to(torch::kDouble);
+      const torch::Tensor speed = (f.flow - pose_flow).index_select(0, rows).norm(2, 1).to(torch::kDouble) * 10.0;
+      const torch::Tensor dist = range.index_select(0, rows).to(torch::kDouble);
+      const torch::Tensor cat = f.flow_category.index_select(0, rows).to(torch::kInt64);
+      for (int64_t r = 0; r < rows.size(0); ++r) {
+        Instance& in = instances[s * 100000 + ids[r].item<int64_t>()];
+        in.points += 1;
+        in.found += found[r].item<double>();
+        in.speed += speed[r].item<double>();
+        in.range += dist[r].item<double>();
+        in.category = static_cast<int>(cat[r].item<int64_t>());
+      }
       for (std::size_t b = 0; b < bins; ++b) {
         const torch::Tensor in = kept & (range >= edges[b]) & (range < edges[b + 1]);
         s_ok[b] += (in & ~moving & ~label).sum().item<double>();
@@ -84,6 +105,16 @@ int main(int argc, char** argv) {
                 d_n[b] > 0 ? 100 * d_ok[b] / d_n[b] : 0.0, s_n[b], d_n[b]);
   }
   std::printf("  %-10s %10.2f %10.2f %12.0f %12.0f\n", "all", 100 * so / sn, dn > 0 ? 100 * dok / dn : 0.0, sn, dn);
+  std::vector<std::pair<double, int64_t>> missed;
+  for (const auto& [id, in] : instances) missed.push_back({in.points - in.found, id});
+  std::sort(missed.rbegin(), missed.rend());
+  std::printf("  most-missed moving objects (scene*100000 + instance id):\n  %-10s %8s %9s %9s %9s %8s\n", "object",
+              "category", "points", "speed m/s", "range m", "DA %");
+  for (std::size_t k = 0; k < std::min<std::size_t>(8, missed.size()); ++k) {
+    const Instance& in = instances[missed[k].second];
+    std::printf("  %-10lld %8d %9.0f %9.2f %9.1f %8.1f\n", static_cast<long long>(missed[k].second), in.category,
+                in.points, in.speed / in.points, in.range / in.points, 100 * in.found / in.points);
+  }
   std::printf("  labelling: %.1f ms per frame (%.0f points per frame), integration and segmentation\n",
               1000 * seconds / static_cast<double>(labelled_frames),
               static_cast<double>(points) / static_cast<double>(labelled_frames - scenes));

@@ -49,6 +49,7 @@ add_library(teflow_core SHARED
   src/viz/image.cpp
   src/viz/flow_colors.cpp
   src/viz/bev.cpp
+  src/viz/bev_labels.cpp
   src/data/window_builder.cpp
   src/geometry/rigid.cpp
   src/geometry/knn.cpp
@@ -65,7 +66,8 @@ add_library(teflow_core SHARED
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp
-  src/run/data_stage.cpp)
+  src/run/data_stage.cpp
+  src/run/label_stage.cpp)
 add_library(teflow::core ALIAS teflow_core)
 set_target_properties(teflow_core PROPERTIES
   EXPORT_NAME core

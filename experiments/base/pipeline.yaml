@@ -13,8 +13,8 @@ data:
 # Self-supervised labels, always from the project's own chain (never ground truth).
 labels:
   chain:
-    - name: dufomap       # dynamic-point mask
-      options: {resolution: 0.1, d_s: 0.2, d_p: 2}
+    - name: dufomap       # dynamic-point mask (OpenSceneFlow's training-label settings)
+      options: {resolution: 0.15, d_s: 0.2, d_p: 1}
     - name: hdbscan       # clusters of the dynamic points
       options: {min_cluster_size: 20, cluster_selection_epsilon: 0.7}
 

@@ -4,6 +4,8 @@
 //                                         (kind/name) prints that plugin's options
 //   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V]
 //   teflow version
+//   teflow label EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V] [--split train|val]
+//                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
 //   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
 //                                         score predictions stored in .h5 scenes (any codebase's)
 #include <filesystem>
@@ -27,7 +29,9 @@
 #include "teflow/eval/stored_predictions.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/viz/bev.hpp"
+#include "teflow/run/data_stage.hpp"
 #include "teflow/run/experiment.hpp"
+#include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
 
 namespace {
@@ -127,7 +131,17 @@ int main(int argc, char** argv) {
                                           "every frame with ground truth and a next frame)");
   eval_cmd->add_option("--json", eval_json, "write every value by its dotted name to this JSON file");
   eval_cmd->add_option("--csv", eval_csv, "write key,value rows to this CSV file");
-  app.add_subcommand("label", "(not available yet: arrives with the segmenters issue)")->allow_extras();
+  auto* label = app.add_subcommand("label", "run an experiment's label chain over its data (cached label sidecars)");
+  std::string label_file, label_profile, label_variant, label_split = "train", label_viz;
+  std::vector<std::string> label_sets;
+  int label_viz_frame = -1;
+  label->add_option("experiment", label_file, "experiment YAML (its data: and labels: sections)")->required();
+  label->add_option("--profile", label_profile, "smoke | cpu | paper");
+  label->add_option("--set", label_sets, "override, e.g. --set data.source=kitti:DIR (repeatable)");
+  label->add_option("--variant", label_variant, "variant name (default: the first)");
+  label->add_option("--split", label_split, "train | val")->check(CLI::IsMember({"train", "val"}));
+  label->add_option("--viz", label_viz, "write one bird's-eye PNG of the labels per scene into this folder");
+  label->add_option("--viz-frame", label_viz_frame, "frame drawn by --viz (default: the middle frame)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -142,6 +156,41 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (command == "plugins") return ListPlugins(kind, key, teflow::LoadSessionPlugins(plugin_dirs));
+    if (command == "label") {
+      const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
+      if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
+      teflow::ExperimentRequest request;
+      request.profile = label_profile;
+      if (!label_variant.empty()) request.only = {label_variant};
+      for (const std::string& s : label_sets) request.overrides.push_back(teflow::ParseOverride(s));
+      const teflow::ExperimentPlan plan = teflow::LoadExperiment(label_file, request);
+      const teflow::ExperimentConfig& c = plan.variants.front().config;
+      if (c.labels().chain().empty()) throw teflow::ConfigError(label_file + ": labels.chain is empty: nothing to run");
+      teflow::SetThreads(c.runtime().threads());
+      const teflow::DataSplit split = teflow::OpenDataSplit(c.data(), label_split);
+      const teflow::LabelStageReport r =
+          teflow::RunLabelStage(split, c.labels().chain(), c.data().cache_dir(), static_cast<int>(c.runtime().threads()));
+      std::cout << split.description << "\nlabels (" << teflow::JoinNames(r.keys) << "): " << r.labelled
+                << " scene(s) labelled, " << r.cached << " from cache, in " << r.folder << "\n";
+      for (const std::string& line : r.scene_lines) std::cout << "  " << line << "\n";
+      if (!label_viz.empty()) {
+        std::filesystem::create_directories(label_viz);
+        for (const auto& scene : split.scenes) {
+          const teflow::SceneLabels labels = teflow::LoadSceneLabels(r.folder, *scene);
+          const int64_t k = label_viz_frame >= 0 ? std::min<int64_t>(label_viz_frame, scene->size() - 1) : scene->size() / 2;
+          const teflow::Frame f = scene->Read(k);
+          const auto& l = labels.frames[static_cast<std::size_t>(k)];
+          const torch::Tensor dynamic = l.count("dufo") ? l.at("dufo") : torch::Tensor();
+          const torch::Tensor cluster = l.count("dufocluster") ? l.at("dufocluster") : torch::Tensor();
+          teflow::BevOptions options;
+          options.title(scene->name() + "  frame " + std::to_string(k) + " (" + f.key + ")  labels");
+          const std::string png = (std::filesystem::path(label_viz) / (scene->name() + "-frame" + std::to_string(k) + ".png")).string();
+          teflow::RenderBevLabels(f.points, dynamic, cluster, f.ground_mask, options).WritePng(png);
+          std::cout << "wrote " << png << "\n";
+        }
+      }
+      return 0;
+    }
     if (command == "eval") {
       const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
       if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);

@@ -427,3 +427,44 @@ void WriteH5Prediction(const std::string& path, const std::string& frame_key, co
 }
 
 }  // namespace teflow
+
+namespace teflow {
+
+void WriteH5Labels(const std::string& path, const std::vector<std::string>& frame_keys,
+                   const std::vector<std::map<std::string, torch::Tensor>>& labels) {
+  if (frame_keys.size() != labels.size()) {
+    throw DataError(path + ": " + std::to_string(frame_keys.size()) + " frame keys for " +
+                    std::to_string(labels.size()) + " frames of labels");
+  }
+  SilenceHdf5();
+  const std::string tmp = path + ".tmp";
+  {
+    H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    if (!file.ok()) throw DataError(path + ": cannot create the label file (folder missing or not writable?)");
+    for (std::size_t i = 0; i < frame_keys.size(); ++i) {
+      const std::string where = path + ": frame '" + frame_keys[i] + "'";
+      H5Id group(H5Gcreate2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      if (!group.ok()) throw DataError(where + ": cannot create the group (duplicate frame key?)");
+      for (const auto& [key, value] : labels[i]) WriteDataset(group.get(), key, value, where);
+    }
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw DataError(path + ": flushing failed (disk full?)");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw DataError(path + ": cannot move the written label file into place: " + ec.message());
+}
+
+std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(const std::string& path,
+                                                               const std::vector<std::string>& frame_keys) {
+  H5Id file = OpenFile(path, H5F_ACC_RDONLY);
+  std::vector<std::map<std::string, torch::Tensor>> out(frame_keys.size());
+  for (std::size_t i = 0; i < frame_keys.size(); ++i) {
+    const Context ctx{path, frame_keys[i]};
+    H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
+    if (!group.ok()) throw DataError(ctx.Where("") + ": no such frame group in the label file");
+    for (const std::string& key : ListLinks(group.get())) out[i][key] = ReadDataset(group.get(), key, ctx);
+  }
+  return out;
+}
+
+}  // namespace teflow

@@ -11,6 +11,7 @@
 #include "teflow/core/log.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/run/data_stage.hpp"
+#include "teflow/run/label_stage.hpp"
 
 namespace teflow {
 namespace {
@@ -184,6 +185,32 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     }
   }
 
+  // Stage: labels — the label chain over the train split of every distinct (data, chain), once the
+  // chain's segmenters are built; cached in label sidecars.
+  bool chain_built = true;
+  for (std::size_t i = 0; i < plan.variants.size(); ++i) {
+    for (const ResolvedPlugin& p : resolved[i])
+      if (p.yaml_path.rfind("labels.", 0) == 0 && !p.built) chain_built = false;
+  }
+  std::vector<std::string> labelled;
+  if (chain_built) {
+    for (const VariantPlan& v : plan.variants) {
+      const ExperimentConfig& c = v.config;
+      if (c.labels().chain().empty()) continue;
+      const ConfigNode* data_node = FindAtPath(v.tree, "data");
+      const ConfigNode* chain_node = FindAtPath(v.tree, "labels");
+      const std::string key = (data_node ? data_node->ToFlow() : "") + "|" + (chain_node ? chain_node->ToFlow() : "");
+      if (std::find(labelled.begin(), labelled.end(), key) != labelled.end()) continue;
+      labelled.push_back(key);
+      const DataSplit train = OpenDataSplit(c.data(), "train");
+      const LabelStageReport r =
+          RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), static_cast<int>(c.runtime().threads()));
+      TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled << " labelled, "
+                        << r.cached << " from cache -> " << r.folder;
+      for (const std::string& line : r.scene_lines) TEFLOW_LOG(kInfo) << "  " << line;
+    }
+  }
+
   // Stage: plugins — every plugin the experiment names must be built.
   std::vector<std::string> missing;
   for (std::size_t i = 0; i < plan.variants.size(); ++i) {
@@ -199,12 +226,13 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     out << "Stages that ran: config (resolved configurations written under "
         << (fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name()).generic_string()
         << "/), data (scenes ready under " << plan.variants.front().config.data().cache_dir()
-        << "/ for synthetic sources).\nStages not available yet: labels, train, eval, report.\n"
+        << "/ for synthetic sources)" << (labelled.empty() ? "" : ", labels (label sidecars under the same folder)")
+        << ".\nStages not available yet: " << (labelled.empty() ? "labels, " : "") << "train, eval, report.\n"
         << "Nothing was trained or evaluated; no numbers are reported.\n";
     return kRunStageUnavailable;
   }
-  out << "\nteflow-run: stopped at stage 'labels': the label stage (segmenters issue) is not part of this "
-         "build yet.\nStages that ran: config, data, plugins. Stages not available yet: labels, train, eval, report.\n";
+  out << "\nteflow-run: stopped at stage 'train': the trainer is not part of this build yet.\nStages that ran: "
+         "config, data, labels, plugins. Stages not available yet: train, eval, report.\n";
   return kRunStageUnavailable;
 }
 

@@ -22,6 +22,7 @@
 // Frames are sorted by the numeric value of their group name (the reference's order).
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,15 @@ TEFLOW_API void WriteH5Scene(const std::string& path, const std::vector<Frame>& 
 
 /// Add (or replace) the dataset `method` — predicted absolute flow [N, 3] float32 for all N points
 /// of the frame — in group `frame_key` of an existing scene file, as OpenSceneFlow's save.py does.
+/// A label sidecar file: one group per frame key holding that frame's label datasets (OpenSceneFlow
+/// keys "dufo" uint8, "dufocluster" / "cluster" int16, each [N]), written atomically.
+TEFLOW_API void WriteH5Labels(const std::string& path, const std::vector<std::string>& frame_keys,
+                              const std::vector<std::map<std::string, torch::Tensor>>& labels);
+/// Every dataset of every listed frame group of a label sidecar. Throws DataError naming the file
+/// and group when one is missing.
+TEFLOW_API std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(const std::string& path,
+                                                                          const std::vector<std::string>& frame_keys);
+
 TEFLOW_API void WriteH5Prediction(const std::string& path, const std::string& frame_key,
                                   const std::string& method, const torch::Tensor& flow);
 

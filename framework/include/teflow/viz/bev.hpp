@@ -34,4 +34,11 @@ struct TEFLOW_API BevOptions {
 TEFLOW_API Image RenderBev(const torch::Tensor& points, const torch::Tensor& flow, const torch::Tensor& ground,
                            const torch::Tensor& overlay, const BevOptions& options);
 
+/// Render `points` [N, 3] coloured by self-supervised labels: `dynamic` [N] (bool or uint8; may
+/// be undefined) in red, or, where `cluster` [N] (int, may be undefined) is >= 1, in one colour per
+/// cluster; other points dark grey, `ground` [N] light grey. Adds a legend with the dynamic share
+/// and the cluster count, a 10 m scale bar and the title.
+TEFLOW_API Image RenderBevLabels(const torch::Tensor& points, const torch::Tensor& dynamic, const torch::Tensor& cluster,
+                                 const torch::Tensor& ground, const BevOptions& options);
+
 }  // namespace teflow

@@ -1,0 +1,47 @@
+// teflow/run/label_stage.hpp — runs an experiment's `labels.chain` of segmenters once per scene
+// and keeps the results as label sidecar files (OpenSceneFlow keys; the scene files themselves
+// are never modified, so read-only datasets work):
+//
+//   <cache_dir>/labels-<key>/<scene>.h5     one group per frame: "dufo", "dufocluster", ...
+//   <cache_dir>/labels-<key>/chain.yaml     the resolved chain and the data it labelled
+//
+// key = hash of the data location, every link's name and resolved options and the label-stage
+// version: change an option and the chain runs again; run it twice and the second run reads the
+// cache. A scene's file is written atomically after its whole chain ran, so an interrupted run
+// loses at most the scene in progress.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "teflow/api/segmenter.hpp"
+#include "teflow/core/export.hpp"
+#include "teflow/run/data_stage.hpp"
+#include "teflow/run/experiment.hpp"
+
+namespace teflow {
+
+struct TEFLOW_API LabelStageReport {
+  std::string folder;         ///< where the sidecars are
+  int64_t scenes = 0;
+  int64_t labelled = 0;       ///< scenes labelled by this call
+  int64_t cached = 0;         ///< scenes whose labels were already there
+  std::vector<std::string> keys;  ///< label keys the chain produces, in order
+  /// One line per scene: frames, points, share labelled dynamic, clusters per frame.
+  std::vector<std::string> scene_lines;
+};
+
+/// The sidecar folder of `chain` over `split` (plugins must be loaded: options are resolved
+/// through the registry). Throws PluginNotFoundError / ConfigError for a bad chain.
+TEFLOW_API std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir);
+
+/// Label every scene of `split` that has no sidecar yet; a progress bar with ETA per scene goes to
+/// stderr. Throws ConfigError when a link consumes a key no earlier link produces.
+TEFLOW_API LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginRef>& chain,
+                                          const std::string& cache_dir, int threads);
+
+/// The labels of one scene from its sidecar. Throws DataError naming the file when absent.
+TEFLOW_API SceneLabels LoadSceneLabels(const std::string& folder, const Scene& scene);
+
+}  // namespace teflow

@@ -1,0 +1,127 @@
+#include "teflow/run/label_stage.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include <torch/torch.h>
+
+#include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
+#include "teflow/core/log.hpp"
+#include "teflow/core/progress.hpp"
+#include "teflow/core/registry.hpp"
+#include "teflow/core/suggest.hpp"
+#include "teflow/data/h5_scene.hpp"
+
+namespace fs = std::filesystem;
+
+namespace teflow {
+namespace {
+
+// Bump when stored labels change meaning, so old sidecars are not reused.
+constexpr int kLabelStageVersion = 1;
+
+std::string ChainYaml(const DataSplit& split, const std::vector<PluginRef>& chain) {
+  std::ostringstream s;
+  s << "# label chain (teflow label stage v" << kLabelStageVersion << ")\ndata: " << split.location << "\nchain:\n";
+  for (const PluginRef& ref : chain) {
+    const ConfigNode resolved = Registry::Global().Find(Segmenter::kKind, ref.name()).resolve_options(ref.options());
+    s << "  - name: " << ref.name() << "\n    options: " << resolved.ToFlow() << "\n";
+  }
+  return s.str();
+}
+
+std::vector<std::string> FrameKeys(const Scene& scene) {
+  if (const auto* h5 = dynamic_cast<const H5Scene*>(&scene)) return h5->frame_keys();
+  std::vector<std::string> keys;
+  for (int64_t i = 0; i < scene.size(); ++i) keys.push_back(scene.Read(i).key);
+  return keys;
+}
+
+std::string SceneLine(const Scene& scene, const SceneLabels& labels) {
+  double points = 0, dynamic = 0, clusters = 0;
+  for (const auto& frame : labels.frames) {
+    const auto dufo = frame.find("dufo");
+    if (dufo != frame.end()) {
+      points += static_cast<double>(dufo->second.size(0));
+      dynamic += dufo->second.to(torch::kDouble).sum().item<double>();
+    }
+    const auto cluster = frame.find("dufocluster");
+    if (cluster != frame.end() && cluster->second.numel() > 0) clusters += cluster->second.max().item<double>();
+  }
+  char line[256];
+  const double frames = static_cast<double>(std::max<std::size_t>(1, labels.frames.size()));
+  std::snprintf(line, sizeof line, "%s: %zu frames, %.0f points per frame, %.2f %% dynamic, %.1f clusters per frame",
+                scene.name().c_str(), labels.frames.size(), points / frames, points > 0 ? 100 * dynamic / points : 0.0,
+                clusters / frames);
+  return line;
+}
+
+}  // namespace
+
+std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir) {
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016zx", std::hash<std::string>{}(ChainYaml(split, chain)));
+  return (fs::path(cache_dir) / ("labels-" + std::string(hex).substr(0, 10))).string();
+}
+
+LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir,
+                               int threads) {
+  LabelStageReport report;
+  report.folder = LabelFolder(split, chain, cache_dir);
+  report.scenes = static_cast<int64_t>(split.scenes.size());
+  // Build the chain and check that every consumed key is produced earlier.
+  std::vector<std::shared_ptr<Segmenter>> links;
+  for (std::size_t i = 0; i < chain.size(); ++i) {
+    auto link = Registry::Global().Create<Segmenter>(chain[i].name(), chain[i].options(),
+                                                     "labels.chain[" + std::to_string(i) + "]");
+    for (const std::string& key : link->Consumes()) {
+      if (std::find(report.keys.begin(), report.keys.end(), key) == report.keys.end()) {
+        throw ConfigError("labels.chain[" + std::to_string(i) + "] (" + chain[i].name() + ") needs label '" + key +
+                          "', which no earlier link produces (earlier links produce: " +
+                          (report.keys.empty() ? std::string("nothing") : JoinNames(report.keys)) + ")");
+      }
+    }
+    for (const std::string& key : link->Produces()) report.keys.push_back(key);
+    links.push_back(std::move(link));
+  }
+  fs::create_directories(report.folder);
+  WriteFileAtomically((fs::path(report.folder) / "chain.yaml").string(), ChainYaml(split, chain));
+  for (const auto& scene : split.scenes) {
+    const fs::path file = fs::path(report.folder) / (scene->name() + ".h5");
+    if (fs::exists(file)) {
+      ++report.cached;
+      report.scene_lines.push_back(SceneLine(*scene, LoadSceneLabels(report.folder, *scene)));
+      continue;
+    }
+    SceneLabels labels(scene->size());
+    ProgressBar bar("labels " + scene->name(), static_cast<long>(links.size()) * 100);
+    for (std::size_t l = 0; l < links.size(); ++l) {
+      SegmenterContext context;
+      context.threads = threads;
+      context.progress = [&](int64_t done, int64_t total) {
+        const long target = static_cast<long>(l) * 100 + static_cast<long>(total > 0 ? 100 * done / total : 100);
+        if (target > bar.done()) bar.Advance(target - bar.done(), chain[l].name());
+      };
+      links[l]->Label(*scene, labels, context);
+    }
+    bar.Finish();
+    WriteH5Labels(file.string(), FrameKeys(*scene), labels.frames);
+    ++report.labelled;
+    report.scene_lines.push_back(SceneLine(*scene, labels));
+  }
+  return report;
+}
+
+SceneLabels LoadSceneLabels(const std::string& folder, const Scene& scene) {
+  const fs::path file = fs::path(folder) / (scene.name() + ".h5");
+  if (!fs::exists(file)) throw DataError(file.string() + ": no labels for scene " + scene.name() + " (run the label stage)");
+  SceneLabels labels;
+  labels.frames = ReadH5Labels(file.string(), FrameKeys(scene));
+  return labels;
+}
+
+}  // namespace teflow
