@@ -60,7 +60,9 @@ teflow_test(test_data SOURCES
   data/test_h5_scene.cpp
   data/test_synth.cpp
   data/test_data_stage.cpp
-  data/test_index_files.cpp)
+  data/test_index_files.cpp
+  data/test_label_stage.cpp)
+add_dependencies(test_data teflow_segmenter_dufomap teflow_segmenter_hdbscan)
 target_include_directories(test_data SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_link_libraries(test_data PRIVATE ${TEFLOW_HDF5_LIBRARY})
 teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_voxel.cpp)
@@ -71,7 +73,7 @@ teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
 add_dependencies(test_plugin_loader ${TEFLOW_TEST_PLUGINS})
 teflow_test(test_cli SOURCES integration/test_cli.cpp)
 add_dependencies(test_cli teflow_run teflow_main teflow_supervisor_flow_magnitude teflow_metric_threeway_epe
-  teflow_metric_bucketed_epe teflow_metric_range_epe)
+  teflow_metric_bucketed_epe teflow_metric_range_epe teflow_segmenter_dufomap teflow_segmenter_hdbscan)
 
 # ---- the example plugin built out of tree against an installed teflow (what a user does)
 add_test(NAME install.out_of_tree_plugin

@@ -74,11 +74,20 @@ TEST(Cli, MainJobRunsTheStagesThatExistAndSaysWhichAreMissing) {
   EXPECT_NE(r.output.find("stage data: synth:smoke train: 2 scenes x 8 frames (2 generated)"), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"), std::string::npos);
+  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled, 0 from cache"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("stopped at stage 'plugins'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("supervisor/teflow: TeFlow temporal-ensembling loss"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no numbers are reported"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/internal_only/config.yaml"));
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/both/config.yaml"));
+  // `teflow label` on the same experiment reads the cached labels and draws them.
+  const Result label = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " label " + Shipped() +
+                                  " --profile smoke --set data.cache_dir=" + (dir / "cache").string() + " --viz " +
+                                  (dir / "viz").string());
+  EXPECT_EQ(label.code, 0) << label.output;
+  EXPECT_NE(label.output.find("labels (dufo, dufocluster): 0 scene(s) labelled, 2 from cache"), std::string::npos)
+      << label.output;
+  EXPECT_TRUE(fs::exists(dir / "viz/scene-0-frame4.png")) << label.output;
   fs::remove_all(dir);
 }
 
