@@ -60,6 +60,23 @@ std::string SceneLine(const Scene& scene, const SceneLabels& labels) {
   return line;
 }
 
+// Refined poses (when a link produced "pose_refined") as KITTI-style text: per frame the first
+// three rows of the 4x4 sensor -> world matrix, 12 numbers.
+void WritePosesText(const fs::path& path, const SceneLabels& labels) {
+  std::string text;
+  for (const auto& frame : labels.frames) {
+    const auto it = frame.find("pose_refined");
+    if (it == frame.end()) return;
+    const auto a = it->second.accessor<double, 2>();
+    char line[400];
+    int used = 0;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) used += std::snprintf(line + used, sizeof line - used, "%s%.9e", (r || c) ? " " : "", a[r][c]);
+    text += std::string(line) + "\n";
+  }
+  if (!text.empty()) WriteFileAtomically(path.string(), text);
+}
+
 }  // namespace
 
 std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir) {
@@ -109,6 +126,7 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
       links[l]->Label(*scene, labels, context);
     }
     bar.Finish();
+    WritePosesText(fs::path(report.folder) / (scene->name() + ".poses.txt"), labels);
     WriteH5Labels(file.string(), FrameKeys(*scene), labels.frames);
     ++report.labelled;
     report.scene_lines.push_back(SceneLine(*scene, labels));

@@ -1,5 +1,6 @@
 // segmenter/dufomap — DUFOMap dynamic-point labels ("dufo") for every frame of a scene, the way
 // OpenSceneFlow's process.py makes them (reference/labels-dufomap-hdbscan.md §5):
+//   0. the poses: an earlier link's "pose_refined" (segmenter/icp_poses) when present, else the stored ones;
 //   1. poses normalised to the scene's first frame (pose_i' = pose_0⁻¹ · pose_i, float64);
 //   2. every frame integrated into one map (dufomap_core.hpp), its points in world coordinates
 //      with the pose translation as ray origin, restricted to min_range < ‖p‖ < max_range
@@ -79,9 +80,10 @@ class Dufomap final : public Segmenter {
     int64_t integrated = 0;
     for (int64_t i = 0; i < frames; ++i) {
       const Frame f = scene.Read(i);
-      CheckRigid(f.pose, "scene " + scene.name() + ", frame " + f.key + " pose");
-      if (i == 0) first_inverse = RigidInverse(f.pose);
-      const torch::Tensor pose = first_inverse.matmul(f.pose);
+      const torch::Tensor given = PoseOf(f, labels, i);
+      CheckRigid(given, "scene " + scene.name() + ", frame " + f.key + " pose");
+      if (i == 0) first_inverse = RigidInverse(given);
+      const torch::Tensor pose = first_inverse.matmul(given);
       const torch::Tensor range = f.points.to(torch::kFloat64).norm(2, 1);
       torch::Tensor keep = range > options_.min_range();
       if (options_.max_range() > 0) keep &= range < options_.max_range();
@@ -99,7 +101,7 @@ class Dufomap final : public Segmenter {
     }
     for (int64_t i = 0; i < frames; ++i) {
       const Frame f = scene.Read(i);
-      const torch::Tensor pose = first_inverse.matmul(f.pose);
+      const torch::Tensor pose = first_inverse.matmul(PoseOf(f, labels, i));
       const torch::Tensor world = World(f.points, pose);
       torch::Tensor dynamic = torch::zeros({f.size()}, torch::kUInt8);
       map.Segment(world.data_ptr<double>(), world.size(0), dynamic.data_ptr<uint8_t>());
@@ -113,6 +115,10 @@ class Dufomap final : public Segmenter {
   }
 
  private:
+  // The refined pose of an earlier icp_poses link when there is one, else the stored pose.
+  static torch::Tensor PoseOf(const Frame& f, const SceneLabels& labels, int64_t i) {
+    return labels.Has(i, "pose_refined") ? labels.At(i, "pose_refined") : f.pose;
+  }
   // [N, 3] float64 contiguous: p·Rᵀ + t in float64.
   static torch::Tensor World(const torch::Tensor& points, const torch::Tensor& pose) {
     const torch::Tensor p = points.to(torch::kFloat64);

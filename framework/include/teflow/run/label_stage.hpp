@@ -4,6 +4,8 @@
 //
 //   <cache_dir>/labels-<key>/<scene>.h5     one group per frame: "dufo", "dufocluster", ...
 //   <cache_dir>/labels-<key>/chain.yaml     the resolved chain and the data it labelled
+//   <cache_dir>/labels-<key>/<scene>.poses.txt   refined poses (KITTI layout), when the chain
+//                                            starts with segmenter/icp_poses
 //
 // key = hash of the data location, every link's name and resolved options and the label-stage
 // version: change an option and the chain runs again; run it twice and the second run reads the
