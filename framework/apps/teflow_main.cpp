@@ -8,6 +8,7 @@
 //                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
 //   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
 //                                         score predictions stored in .h5 scenes (any codebase's)
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -46,9 +47,17 @@ int ListPlugins(const std::string& kind, const std::string& key, const teflow::P
     const teflow::PluginEntry& entry = registry.Find(key.substr(0, slash), key.substr(slash + 1));
     std::cout << entry.info.Key() << ": " << entry.info.summary << "\n  library: " << entry.info.library
               << "\n  options (YAML key, type, default, meaning):\n";
-    for (const teflow::OptionDoc& d : entry.describe_options()) {
-      std::cout << "    " << std::left << std::setw(20) << d.key << std::setw(18) << d.type
-                << std::setw(12) << d.default_value << d.doc << "\n";
+    const auto docs = entry.describe_options();
+    std::size_t key_width = 4, type_width = 4, default_width = 7;  // columns as wide as their longest entry
+    for (const teflow::OptionDoc& d : docs) {
+      key_width = std::max(key_width, d.key.size());
+      type_width = std::max(type_width, d.type.size());
+      default_width = std::max(default_width, d.default_value.size());
+    }
+    for (const teflow::OptionDoc& d : docs) {
+      std::cout << "    " << std::left << std::setw(static_cast<int>(key_width + 2)) << d.key
+                << std::setw(static_cast<int>(type_width + 2)) << d.type
+                << std::setw(static_cast<int>(default_width + 2)) << d.default_value << d.doc << "\n";
     }
     return 0;
   }

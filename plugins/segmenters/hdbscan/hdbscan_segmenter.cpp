@@ -18,28 +18,21 @@
 
 namespace teflow::plugins {
 
-struct HdbscanSegmenterOptions {
+// The clustering options are teflow::HdbscanOptions' own (one definition, one documentation);
+// `threads` 0 takes the label stage's thread count.
+struct HdbscanSegmenterOptions : HdbscanOptions {
   TEFLOW_ARG(std::string, input) = "dynamic";
-  TEFLOW_ARG(int64_t, min_cluster_size) = 20;
-  TEFLOW_ARG(int64_t, min_samples) = 0;
-  TEFLOW_ARG(double, cluster_selection_epsilon) = 0.7;
-  TEFLOW_ARG(double, alpha) = 1.0;
   TEFLOW_ARG(int64_t, min_points) = 20;
+  HdbscanSegmenterOptions() { cluster_selection_epsilon(0.7); }  // the reference's label setting
   template <class V>
   void Visit(V& v) {
     v.Choice("input", input_, {"dynamic", "non_ground"},
              "dynamic: cluster dufo points into 'dufocluster'; non_ground: all non-ground points into 'cluster'");
-    v.Field("min_cluster_size", min_cluster_size_, "smallest cluster in points (>= 2)");
-    v.Field("min_samples", min_samples_, "neighbours of the core distance; 0 = min_cluster_size");
-    v.Field("cluster_selection_epsilon", cluster_selection_epsilon_, "metres; clusters are not split below it");
-    v.Field("alpha", alpha_, "mutual-reachability scaling (reference: 1.0 dufocluster, 1.1 cluster)");
+    HdbscanOptions::Visit(v);
     v.Field("min_points", min_points_, "frames with fewer input points get no clusters");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
-    c.Require(min_samples_ >= 0, "min_samples", min_samples_, "min_samples >= 0");
-    c.Require(cluster_selection_epsilon_ >= 0, "cluster_selection_epsilon", cluster_selection_epsilon_, ">= 0");
-    c.Require(alpha_ > 0, "alpha", alpha_, "alpha > 0");
+    HdbscanOptions::Validate(c);
     c.Require(min_points_ >= 0, "min_points", min_points_, "min_points >= 0");
   }
 };
@@ -57,12 +50,8 @@ class HdbscanSegmenter final : public Segmenter {
   }
 
   void Label(const Scene& scene, SceneLabels& labels, const SegmenterContext& context) override {
-    HdbscanOptions h;
-    h.min_cluster_size(options_.min_cluster_size())
-        .min_samples(options_.min_samples())
-        .cluster_selection_epsilon(options_.cluster_selection_epsilon())
-        .alpha(options_.alpha())
-        .threads(context.threads);
+    HdbscanOptions h = options_;
+    if (h.threads() == 0) h.threads(context.threads);
     const std::string out_key = Produces().front();
     for (int64_t i = 0; i < scene.size(); ++i) {
       const Frame f = scene.Read(i);
