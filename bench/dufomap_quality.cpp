@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
     int category = 0;
   };
   std::map<int64_t, Instance> instances;  // GT-dynamic points by (scene, instance id)
+  // GT-dynamic points split by their speed relative to the sensor (‖flow‖ in sensor coordinates):
+  // an object that keeps pace with the ego never vacates space the sensor could see empty.
+  double slow_ok = 0, slow_n = 0, fast_ok = 0, fast_n = 0;
   double seconds = 0;
   int64_t labelled_frames = 0, points = 0;
   for (int s = 0; s < scenes; ++s) {
@@ -71,6 +74,11 @@ int main(int argc, char** argv) {
       const torch::Tensor kept = ~f.ground_mask.to(torch::kBool);
       const torch::Tensor label = labels.At(static_cast<int64_t>(i), "dufo").to(torch::kBool);
       const torch::Tensor range = f.points.norm(2, 1);
+      const torch::Tensor relative_fast = f.flow.norm(2, 1) * 10.0 >= 1.0;  // m/s at 10 Hz
+      slow_ok += (kept & moving & ~relative_fast & label).sum().item<double>();
+      slow_n += (kept & moving & ~relative_fast).sum().item<double>();
+      fast_ok += (kept & moving & relative_fast & label).sum().item<double>();
+      fast_n += (kept & moving & relative_fast).sum().item<double>();
       const torch::Tensor rows = (kept & moving).nonzero().squeeze(1);
       const torch::Tensor ids = f.instance_id.index_select(0, rows).to(torch::kInt64);
       const torch::Tensor found = label.index_select(0, rows).to(torch::kDouble);
@@ -105,6 +113,9 @@ int main(int argc, char** argv) {
                 d_n[b] > 0 ? 100 * d_ok[b] / d_n[b] : 0.0, s_n[b], d_n[b]);
   }
   std::printf("  %-10s %10.2f %10.2f %12.0f %12.0f\n", "all", 100 * so / sn, dn > 0 ? 100 * dok / dn : 0.0, sn, dn);
+  std::printf("  DA of GT-dynamic points moving >= 1 m/s relative to the sensor: %.2f %% (%.0f points); "
+              "slower relative to the sensor (keeping pace with the ego): %.2f %% (%.0f points)\n",
+              fast_n > 0 ? 100 * fast_ok / fast_n : 0.0, fast_n, slow_n > 0 ? 100 * slow_ok / slow_n : 0.0, slow_n);
   std::vector<std::pair<double, int64_t>> missed;
   for (const auto& [id, in] : instances) missed.push_back({in.points - in.found, id});
   std::sort(missed.rbegin(), missed.rend());

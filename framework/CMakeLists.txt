@@ -63,6 +63,7 @@ add_library(teflow_core SHARED
   src/cluster/mutual_reachability_mst.cpp
   src/cluster/hdbscan.cpp
   src/cluster/agreement.cpp
+  src/losses/temporal_ensembling.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp

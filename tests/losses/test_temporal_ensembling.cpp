@@ -1,0 +1,95 @@
+// TeFlow's temporal ensembling on a hand-computed pool: every switch changes the target exactly as
+// the paper's equations predict; small clusters, absent frames, all-zero candidates; the gradient
+// through the internal candidate against finite differences.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "teflow/losses/temporal_ensembling.hpp"
+#include "teflow/testing/finite_difference.hpp"
+
+namespace teflow {
+namespace {
+
+// Three points predicted at (1, 0, 0). Frame t+1 displacements (1,0,0), (0.8,0,0), (0,1.2,0);
+// frame t−1 displacements (−1,0,0), (−1.1,0,0), (0,0,0). With K = 2 the pool is
+//   [(0,1.2,0) t+1, (1,0,0) t+1, (1.1,0,0) t−1, (1,0,0) t−1, internal (1,0,0)]
+// paper weights (γ 0.9): 2.196, 1.8, 1.989, 1.8, 2; the x-direction group scores 7.589.
+torch::Tensor Predicted() { return torch::tensor({{1.0, 0.0, 0.0}, {1.0, 0.0, 0.0}, {1.0, 0.0, 0.0}}, torch::kFloat64); }
+std::vector<FrameEvidence> Evidence() {
+  return {{+1, torch::tensor({{1.0, 0.0, 0.0}, {0.8, 0.0, 0.0}, {0.0, 1.2, 0.0}}, torch::kFloat64)},
+          {-1, torch::tensor({{-1.0, 0.0, 0.0}, {-1.1, 0.0, 0.0}, {0.0, 0.0, 0.0}}, torch::kFloat64)}};
+}
+EnsembleOptions K2() { return EnsembleOptions().top_k(2); }
+
+void ExpectTarget(const ClusterTarget& t, double x, double y, const std::string& what) {
+  ASSERT_TRUE(t.target.defined()) << what;
+  EXPECT_NEAR(t.target[0].item<double>(), x, 1e-6) << what;
+  EXPECT_NEAR(t.target[1].item<double>(), y, 1e-6) << what;
+  EXPECT_NEAR(t.target[2].item<double>(), 0.0, 1e-12) << what;
+}
+
+TEST(TemporalEnsembling, HandComputedPoolAndEverySwitch) {
+  const ClusterTarget full = EnsembleClusterTarget(Predicted(), Evidence(), K2());
+  ASSERT_EQ(full.candidates.size(0), 5);
+  EXPECT_TRUE(torch::allclose(full.candidates, torch::tensor({{0.0, 1.2, 0.0}, {1.0, 0.0, 0.0}, {1.1, 0.0, 0.0},
+                                                              {1.0, 0.0, 0.0}, {1.0, 0.0, 0.0}}, torch::kFloat64)));
+  EXPECT_TRUE(torch::equal(full.offsets, torch::tensor({1, 1, -1, -1, 0}, torch::kInt64)));
+  EXPECT_TRUE(torch::allclose(full.weights, torch::tensor({2.196, 1.8, 1.989, 1.8, 2.0}, torch::kFloat64)));
+  EXPECT_NEAR(full.scores[0].item<double>(), 2.196, 1e-9);
+  EXPECT_NEAR(full.scores[1].item<double>(), 7.589, 1e-9);
+  EXPECT_EQ(full.winner, 1);  // the first of the tied x-direction candidates
+  ExpectTarget(full, 7.7879 / 7.589, 0.0, "both, all switches on");
+  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().aggregation(false)), 1.0, 0.0, "winner only");
+  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().consensus(false)), 7.7879 / 9.785, 2.6352 / 9.785,
+               "M = 1: every candidate in the average");
+  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().reliability(false)), 4.1 / 4.0, 0.0, "w = 1");
+  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().candidate_pool("internal")), 1.0, 0.0, "internal only");
+  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().candidate_pool("external")), 5.7879 / 5.589, 0.0,
+               "external only");
+  // γ = 1: no temporal decay (weights 2.44, 2, 2.21, 2, 2).
+  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().time_decay(1.0)), (2 + 2.431 + 2 + 2) / 8.21, 0.0, "gamma 1");
+  // The reference's weights: min-max normalised NN distances D = [1.44, 1, 1.21, 1, |f̂| = 1].
+  const double d0 = 0.44 / (0.44 + 1e-6), d2 = 0.21 / (0.44 + 1e-6);
+  const double w1 = 0.9, w2 = 0.9 * (1 + d2), w3 = 0.9, w4 = 1.0;
+  const ClusterTarget ref = EnsembleClusterTarget(Predicted(), Evidence(), K2().weight_formula("reference"));
+  EXPECT_NEAR(ref.weights[0].item<double>(), 0.9 * (1 + d0), 1e-9);
+  ExpectTarget(ref, (w1 + 1.1 * w2 + w3 + w4) / (w1 + w2 + w3 + w4), 0.0, "reference weights");
+  // τ_cos = 0.99: the x-direction candidates are exactly parallel (cosine 1) and still agree.
+  const ClusterTarget strict = EnsembleClusterTarget(Predicted(), Evidence(), K2().cos_threshold(0.99));
+  EXPECT_EQ(strict.winner, 1);
+}
+
+TEST(TemporalEnsembling, SmallClustersAbsentFramesAndZeroCandidates) {
+  // K = 5 > |C| = 3: all three points become candidates (paper), or the frames are skipped (reference).
+  EXPECT_EQ(EnsembleClusterTarget(Predicted(), Evidence(), EnsembleOptions()).candidates.size(0), 7);
+  const ClusterTarget skipped = EnsembleClusterTarget(Predicted(), Evidence(), EnsembleOptions().small_clusters("skip"));
+  EXPECT_EQ(skipped.candidates.size(0), 1);
+  ExpectTarget(skipped, 1.0, 0.0, "only the internal candidate is left");
+  // A frame where the cluster has no counterpart contributes nothing.
+  std::vector<FrameEvidence> absent = Evidence();
+  absent[1].displacement = torch::empty({0, 3}, torch::kFloat64);
+  EXPECT_EQ(EnsembleClusterTarget(Predicted(), absent, K2()).candidates.size(0), 3);
+  // External only and nothing to match: no target.
+  absent[0].displacement = torch::empty({0, 3}, torch::kFloat64);
+  const ClusterTarget none = EnsembleClusterTarget(Predicted(), absent, K2().candidate_pool("external"));
+  EXPECT_EQ(none.winner, -1);
+  EXPECT_FALSE(none.target.defined());
+  // All-zero candidates agree with nothing: the first wins and the target is zero.
+  const torch::Tensor zeros = torch::zeros({3, 3}, torch::kFloat64);
+  const ClusterTarget zero = EnsembleClusterTarget(zeros, {{+1, zeros}, {-1, zeros}}, K2());
+  EXPECT_EQ(zero.winner, 0);
+  ExpectTarget(zero, 0.0, 0.0, "all-zero pool");
+}
+
+TEST(TemporalEnsembling, GradientThroughTheInternalCandidate) {
+  const torch::Tensor x = torch::tensor({{1.0, 0.1, 0.0}, {0.9, 0.0, 0.05}, {1.1, -0.1, 0.0}}, torch::kFloat64);
+  for (const char* formula : {"paper", "reference"}) {
+    auto f = [&](const torch::Tensor& p) {
+      return (EnsembleClusterTarget(p, Evidence(), K2().weight_formula(formula)).target * torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64)).sum();
+    };
+    EXPECT_LT(testing::MaxGradientError(f, x), 1e-6) << formula;
+  }
+}
+
+}  // namespace
+}  // namespace teflow
