@@ -1,6 +1,6 @@
 # Google Benchmark programs (libbenchmark-dev). Results and commands go to bench/RESULTS.md.
 find_package(benchmark REQUIRED)
-foreach(bench bench_data bench_geometry bench_cluster)
+foreach(bench bench_data bench_geometry bench_cluster bench_losses)
   add_executable(${bench} ${bench}.cpp)
   target_link_libraries(${bench} PRIVATE teflow_core benchmark::benchmark)
   teflow_set_warnings(${bench})

@@ -63,11 +63,11 @@ TEST_F(Loader, MisspelledNameGetsADidYouMean) {
                 .find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
             std::string::npos);
   // A planned, not-yet-built plugin is suggested too, and named as such when asked for exactly.
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "teflw"); })
-                .find("(did you mean 'teflow'?)"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflw"); })
+                .find("(did you mean 'seflow'?)"),
             std::string::npos);
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "teflow"); })
-                .find("supervisor/teflow is part of teflow but not built yet"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflow"); })
+                .find("supervisor/seflow is part of teflow but not built yet"),
             std::string::npos);
   // Misspelled kind.
   EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisr", "test_good"); })

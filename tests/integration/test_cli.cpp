@@ -76,7 +76,8 @@ TEST(Cli, MainJobRunsTheStagesThatExistAndSaysWhichAreMissing) {
   EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"), std::string::npos);
   EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled, 0 from cache"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("stopped at stage 'plugins'"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("supervisor/teflow: TeFlow temporal-ensembling loss"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 plugin(s) this experiment needs are not built in this tree yet"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("backbone/deltaflow: DeltaFlow sparse-voxel backbone"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no numbers are reported"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/internal_only/config.yaml"));
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/both/config.yaml"));

@@ -16,7 +16,6 @@ const std::vector<std::pair<std::string, std::string>>& Roadmap() {
       {"backbone/flow4d", "Flow4D 4-D voxel backbone (issue 6)"},
       {"supervisor/seflow", "SeFlow two-frame self-supervised loss (issue 7)"},
       {"supervisor/seflowpp", "SeFlow++ self-supervised loss (issue 7)"},
-      {"supervisor/teflow", "TeFlow temporal-ensembling loss (issue 7)"},
       {"solver/ego_motion", "ego-motion-only flow baseline (a later issue)"},
       {"solver/nsfp", "Neural Scene Flow Prior test-time optimization (a later issue)"},
       {"solver/fastnsf", "Fast Neural Scene Flow (a later issue)"},

@@ -1,0 +1,227 @@
+// supervisor/teflow — the TeFlow objective (paper Eq. total_loss):
+//   L = w_c L_chamfer + w_d L_dynamic_chamfer + w_s L_static + w_k L_dcls.
+//
+// Per window (frame t's points p in frame t+1's coordinates, residual flow f, other frames t' with
+// offset o = t' − t, n = |o|); labels: a point is dynamic iff DUFOMap marked it and HDBSCAN put it in
+// a cluster (the reference's seflow_auto: label > 0), static otherwise.
+//   L_chamfer          = (1/F) Σ_{t'} ω_{t'} CD_τn(p + o·f, P_{t'}),  ω = 1 for t+1, 2^−n for the past,
+//                        CD the truncated chamfer (teflow/geometry/chamfer.hpp), τ = 4 m² scaled by n;
+//   L_dynamic_chamfer  = the same over dynamic points on both sides; a frame counts only when both
+//                        sides have more than `min_dynamic_points` (and adds 0 otherwise);
+//   L_static           = mean over static points of ‖f‖₂;
+//   L_dcls             = point-level (1/|P_C|) Σ ‖f_i − f̄_C‖² + cluster-level (1/N_c) Σ_C mean_{i∈C} ‖f_i − f̄_C‖²
+//                        (Eq. our_dcls), f̄_C from teflow/losses/temporal_ensembling.hpp over the pool
+//                        frames; loss_form: reference uses MSE (/3) and an unsquared cluster term.
+// The first three are averaged over the windows of the batch, L_dcls over all cluster points of the
+// batch. A term whose chamfer has no pair within τ contributes 0 (never NaN).
+// Frames: `pool_frames` / `chamfer_frames` = all (t−h … t−1 and t+1, the paper) or adjacent (t−1
+// and t+1, the shipped code). External candidates match against the other frame's dynamic points
+// (the paper) or all its points (external_targets: all, the shipped code).
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "teflow/api/supervisor.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/options.hpp"
+#include "teflow/core/plugin_abi.hpp"
+#include "teflow/geometry/chamfer.hpp"
+#include "teflow/geometry/knn.hpp"
+#include "teflow/losses/temporal_ensembling.hpp"
+
+namespace teflow::plugins {
+
+struct TeflowTermWeights {
+  TEFLOW_ARG(double, chamfer) = 1.0;
+  TEFLOW_ARG(double, static_flow) = 1.0;
+  TEFLOW_ARG(double, dynamic_chamfer) = 1.0;
+  TEFLOW_ARG(double, dynamic_cluster) = 1.0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("chamfer", chamfer_, "weight of L_geom's multi-frame chamfer (0 = off)");
+    v.Field("static_flow", static_flow_, "weight of L_static (0 = off)");
+    v.Field("dynamic_chamfer", dynamic_chamfer_, "weight of L_geom's dynamic chamfer (0 = off)");
+    v.Field("dynamic_cluster", dynamic_cluster_, "weight of L_dcls (0 = off)");
+  }
+  void Validate(OptionsCheck& c) const {
+    for (const auto& [key, value] : {std::pair<const char*, double>{"chamfer", chamfer_}, {"static_flow", static_flow_},
+                                     {"dynamic_chamfer", dynamic_chamfer_}, {"dynamic_cluster", dynamic_cluster_}}) {
+      c.Require(value >= 0, std::string("weights.") + key, value, "weights >= 0");
+    }
+  }
+};
+
+struct TeflowLossOptions : EnsembleOptions {
+  TEFLOW_ARG(std::string, pool_frames) = "all";
+  TEFLOW_ARG(std::string, chamfer_frames) = "all";
+  TEFLOW_ARG(std::string, external_targets) = "dynamic";
+  TEFLOW_ARG(std::string, dcls_terms) = "both";
+  TEFLOW_ARG(std::string, loss_form) = "paper";
+  TEFLOW_ARG(bool, detach_target) = false;
+  TEFLOW_ARG(double, truncate) = 4.0;
+  TEFLOW_ARG(int64_t, min_dynamic_points) = 256;
+  TEFLOW_ARG(TeflowTermWeights, weights) = {};
+  template <class V>
+  void Visit(V& v) {
+    EnsembleOptions::Visit(v);
+    v.Choice("pool_frames", pool_frames_, {"all", "adjacent"}, "frames giving external candidates: all (paper) or t-1 and t+1 (shipped code)");
+    v.Choice("chamfer_frames", chamfer_frames_, {"all", "adjacent"}, "frames of the chamfer terms");
+    v.Choice("external_targets", external_targets_, {"dynamic", "all"}, "nearest neighbours among the other frame's dynamic points (paper) or all points");
+    v.Choice("dcls_terms", dcls_terms_, {"point", "cluster", "both"}, "terms of the dynamic cluster loss (tab:dcls_term)");
+    v.Choice("loss_form", loss_form_, {"paper", "reference"}, "paper: squared L2 in both terms; reference: MSE (/3) + unsquared cluster term");
+    v.Field("detach_target", detach_target_, "stop gradients through the cluster targets (the reference does not)");
+    v.Field("truncate", truncate_, "chamfer truncation for t+1 (squared metres; scaled by the frame gap)");
+    v.Field("min_dynamic_points", min_dynamic_points_, "dynamic chamfer: points needed on both sides");
+    v.Field("weights", weights_, "term weights");
+  }
+  void Validate(OptionsCheck& c) const {
+    EnsembleOptions::Validate(c);
+    c.Require(min_dynamic_points_ >= 0, "min_dynamic_points", min_dynamic_points_, ">= 0");
+    weights_.Validate(c);
+  }
+};
+
+class TeflowLoss final : public Supervisor {
+ public:
+  using Options = TeflowLossOptions;
+  explicit TeflowLoss(const Options& options) : options_(options) {}
+
+  SupervisorNeeds Needs() const override {
+    SupervisorNeeds needs;
+    needs.frames = {+1, -1};
+    needs.dynamic_labels = true;
+    needs.cluster_labels = true;
+    return needs;
+  }
+
+  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+    if (flow.size() != batch.size()) {
+      throw ShapeError("supervisor/teflow: " + std::to_string(flow.size()) + " flows for " + std::to_string(batch.size()) + " windows");
+    }
+    const auto& w = options_.weights();
+    torch::Tensor chamfer = torch::zeros({}), dynamic_chamfer = torch::zeros({}), static_flow = torch::zeros({});
+    std::vector<torch::Tensor> point_errors, cluster_errors;  // squared per point; per-cluster means
+    for (std::size_t s = 0; s < batch.size(); ++s) {
+      const Window& win = batch.windows[s];
+      const torch::Tensor& f = flow[s];
+      if (f.dim() != 2 || f.size(0) != win.points.size(0) || f.size(1) != 3) {
+        throw ShapeError("supervisor/teflow: window " + std::to_string(s) + " (" + win.scene + ", frame " +
+                         std::to_string(win.frame_index) + "): flow " + c10::str(f.sizes()) + " for " +
+                         std::to_string(win.points.size(0)) + " points");
+      }
+      const torch::Tensor p = win.points.to(f.scalar_type());
+      const torch::Tensor dynamic = DynamicMask(win);
+      chamfer = chamfer.to(f.dtype());
+      dynamic_chamfer = dynamic_chamfer.to(f.dtype());
+      static_flow = static_flow.to(f.dtype());
+      if (w.chamfer() > 0 || w.dynamic_chamfer() > 0) {
+        const std::vector<const WindowFrame*> frames = Select(win, options_.chamfer_frames());
+        torch::Tensor c = torch::zeros({}, f.options()), d = torch::zeros({}, f.options());
+        for (const WindowFrame* frame : frames) {
+          const double n = std::abs(frame->offset);
+          const double weight = frame->offset > 0 ? 1.0 : std::pow(2.0, -n);
+          const torch::Tensor moved = p + static_cast<double>(frame->offset) * f;
+          const torch::Tensor q = frame->points.to(f.scalar_type());
+          if (w.chamfer() > 0 && p.size(0) > 0 && q.size(0) > 0) c = c + weight * Finite(TruncatedChamfer(moved, q, options_.truncate() * n).loss);
+          if (w.dynamic_chamfer() > 0 && frame->dynamic.defined()) {
+            const torch::Tensor dq = q.index({frame->dynamic.to(torch::kBool)});
+            if (dynamic.sum().item<int64_t>() > options_.min_dynamic_points() && dq.size(0) > options_.min_dynamic_points()) {
+              d = d + weight * Finite(TruncatedChamfer(moved.index({dynamic}), dq, options_.truncate() * n).loss);
+            }
+          }
+        }
+        if (!frames.empty()) {
+          chamfer = chamfer + c / static_cast<double>(frames.size());
+          dynamic_chamfer = dynamic_chamfer + d / static_cast<double>(frames.size());
+        }
+      }
+      if (w.static_flow() > 0) {
+        const torch::Tensor still = ~dynamic;
+        if (still.any().item<bool>()) static_flow = static_flow + f.index({still}).norm(2, 1).mean();
+      }
+      if (w.dynamic_cluster() > 0 && dynamic.any().item<bool>()) ClusterErrors(win, p, f, dynamic, point_errors, cluster_errors);
+    }
+    const double windows = static_cast<double>(std::max<std::size_t>(1, batch.size()));
+    torch::Tensor dcls = torch::zeros({}, flow.empty() ? torch::TensorOptions() : flow.front().options());
+    if (!point_errors.empty()) {
+      const bool reference = options_.loss_form() == "reference";
+      const torch::Tensor all = torch::cat(point_errors);
+      if (options_.dcls_terms() != "cluster") dcls = dcls + all.mean() / (reference ? 3.0 : 1.0);
+      if (options_.dcls_terms() != "point") dcls = dcls + torch::stack(cluster_errors).mean();
+    }
+    return {{"chamfer", chamfer / windows, w.chamfer()},
+            {"dynamic_chamfer", dynamic_chamfer / windows, w.dynamic_chamfer()},
+            {"static_flow", static_flow / windows, w.static_flow()},
+            {"dynamic_cluster", dcls, w.dynamic_cluster()}};
+  }
+
+ private:
+  static torch::Tensor Finite(const torch::Tensor& t) { return torch::nan_to_num(t, 0.0, 0.0, 0.0); }
+
+  // Dynamic and clustered (the reference's label > 0).
+  static torch::Tensor DynamicMask(const Window& win) {
+    const int64_t n = win.points.size(0);
+    torch::Tensor m = win.dynamic.defined() ? win.dynamic.to(torch::kBool) : torch::zeros({n}, torch::kBool);
+    if (win.cluster.defined()) m = m & (win.cluster > 0);
+    return m;
+  }
+
+  static std::vector<const WindowFrame*> Select(const Window& win, const std::string& which) {
+    std::vector<const WindowFrame*> out;
+    for (const WindowFrame& f : win.frames)
+      if (which == "all" || f.offset == 1 || f.offset == -1) out.push_back(&f);
+    return out;
+  }
+
+  void ClusterErrors(const Window& win, const torch::Tensor& p, const torch::Tensor& f, const torch::Tensor& dynamic,
+                     std::vector<torch::Tensor>& point_errors, std::vector<torch::Tensor>& cluster_errors) const {
+    const torch::Tensor rows = dynamic.nonzero().squeeze(1);
+    const torch::Tensor ids = win.cluster.index_select(0, rows).to(torch::kInt64);
+    // NN displacement of every dynamic point towards each pool frame, computed once per frame.
+    std::vector<std::pair<int, torch::Tensor>> displacement;  // (offset, [D, 3]) or empty
+    for (const WindowFrame* frame : Select(win, options_.pool_frames())) {
+      torch::Tensor targets = frame->points;
+      if (options_.external_targets() == "dynamic") {
+        targets = frame->dynamic.defined() ? frame->points.index({frame->dynamic.to(torch::kBool)}) : frame->points.slice(0, 0, 0);
+      }
+      if (targets.size(0) == 0) {
+        displacement.emplace_back(frame->offset, torch::Tensor());
+        continue;
+      }
+      const torch::Tensor src = p.detach().index_select(0, rows).to(torch::kFloat32);
+      const torch::Tensor nn = NearestNeighbors(src, targets.to(torch::kFloat32), 1).index.squeeze(1);
+      displacement.emplace_back(frame->offset, (targets.index_select(0, nn).to(torch::kFloat32) - src).to(f.scalar_type()));
+    }
+    const bool reference = options_.loss_form() == "reference";
+    for (const int64_t c : UniqueIds(ids)) {
+      const torch::Tensor local = (ids == c).nonzero().squeeze(1);
+      const torch::Tensor members = rows.index_select(0, local);
+      std::vector<FrameEvidence> evidence;
+      for (const auto& [offset, d] : displacement) evidence.push_back({offset, d.defined() ? d.index_select(0, local) : torch::Tensor()});
+      const torch::Tensor pred = f.index_select(0, members);
+      ClusterTarget t = EnsembleClusterTarget(pred, evidence, options_);
+      if (!t.target.defined()) continue;
+      const torch::Tensor target = options_.detach_target() ? t.target.detach() : t.target;
+      const torch::Tensor sq = (pred - target.unsqueeze(0)).pow(2).sum(1);
+      point_errors.push_back(sq);
+      cluster_errors.push_back(reference ? (sq + 1e-12).sqrt().mean() : sq.mean());
+    }
+  }
+
+  static std::vector<int64_t> UniqueIds(const torch::Tensor& ids) {
+    const torch::Tensor u = std::get<0>(at::_unique(ids, /*sorted=*/true));
+    std::vector<int64_t> out(static_cast<std::size_t>(u.size(0)));
+    for (int64_t i = 0; i < u.size(0); ++i) out[static_cast<std::size_t>(i)] = u[i].item<int64_t>();
+    return out;
+  }
+
+  Options options_;
+};
+
+}  // namespace teflow::plugins
+
+TEFLOW_PLUGIN(teflow::plugins::TeflowLoss, teflow::Supervisor, "teflow",
+              "TeFlow: multi-frame chamfer, static loss and the temporal-ensembling dynamic cluster loss");

@@ -1,0 +1,106 @@
+// supervisor/teflow on hand-built windows: a cluster moving +1 m per frame between t−1, t and t+1
+// among static points. The zero prediction's terms by hand, the perfect prediction's zeros, the
+// switches, finite terms on empty windows, and gradients against finite differences.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "teflow/api/supervisor.hpp"
+#include "teflow/core/config_loader.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/plugin_loader.hpp"
+#include "teflow/testing/finite_difference.hpp"
+
+namespace {
+
+std::shared_ptr<teflow::Supervisor> Make(const std::string& yaml) {
+  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
+  return teflow::Registry::Global().Create<teflow::Supervisor>("teflow", teflow::ParseYaml(yaml, "test.yaml"));
+}
+
+// `n` cluster points (a 3 m line along x, cluster id 1) and `m` static points; the cluster moves
+// sideways: +1 m in y in frame t+1, −1 m in frame t−1. Everything in frame t+1's coordinates.
+teflow::Window MovingCluster(int64_t n = 300, int64_t m = 400, torch::ScalarType dtype = torch::kFloat32) {
+  torch::manual_seed(0);
+  const torch::Tensor cluster = torch::stack({torch::linspace(0, 3, n), torch::full({n}, 5.0), torch::zeros({n})}, 1);
+  const torch::Tensor still = torch::rand({m, 3}) * 20 - 10 + torch::tensor({0.f, -15.f, 0.f});
+  teflow::Window w;
+  w.scene = "hand";
+  w.points = torch::cat({cluster, still}).to(dtype);
+  w.dynamic = torch::cat({torch::ones({n}, torch::kBool), torch::zeros({m}, torch::kBool)});
+  w.cluster = torch::cat({torch::ones({n}, torch::kInt64), torch::zeros({m}, torch::kInt64)});
+  const torch::Tensor shift = torch::tensor({0.f, 1.f, 0.f});
+  teflow::WindowFrame next, prev;
+  next.offset = 1;
+  next.points = torch::cat({cluster + shift, still});
+  next.dynamic = w.dynamic.clone();
+  prev.offset = -1;
+  prev.points = torch::cat({cluster - shift, still});
+  prev.dynamic = w.dynamic.clone();
+  w.frames = {next, prev};
+  return w;
+}
+
+std::map<std::string, double> Values(const std::vector<teflow::LossTerm>& terms) {
+  std::map<std::string, double> out;
+  for (const auto& t : terms) out[t.name] = t.value.item<double>();
+  return out;
+}
+
+TEST(TeflowLoss, ZeroAndPerfectPredictions) {
+  teflow::Batch batch;
+  batch.windows = {MovingCluster()};
+  auto loss = Make("{}");
+  // Zero prediction: the internal candidate is the zero vector (agrees with nothing); every
+  // external candidate is (0, 1, 0) (t+1: +1 m / +1; t−1: −1 m / −1), so the target is (0, 1, 0):
+  // point-level 1 + cluster-level 1. Static points do not move: static loss 0.
+  const auto zero = Values(loss->Compute(batch, {torch::zeros({700, 3})}));
+  EXPECT_NEAR(zero.at("dynamic_cluster"), 2.0, 1e-5);
+  EXPECT_EQ(zero.at("static_flow"), 0.0);
+  EXPECT_GT(zero.at("chamfer"), 0.0);
+  EXPECT_GT(zero.at("dynamic_chamfer"), 0.0);
+  // The shipped code's loss form: MSE over coordinates (1/3) + unsquared cluster term (1).
+  EXPECT_NEAR(Values(Make("{loss_form: reference}")->Compute(batch, {torch::zeros({700, 3})})).at("dynamic_cluster"),
+              1.0 / 3.0 + 1.0, 1e-5);
+  EXPECT_NEAR(Values(Make("{dcls_terms: point}")->Compute(batch, {torch::zeros({700, 3})})).at("dynamic_cluster"), 1.0, 1e-5);
+  // Perfect prediction: every term 0 (the warped points land exactly on the other frames).
+  torch::Tensor perfect = torch::zeros({700, 3});
+  perfect.slice(0, 0, 300).select(1, 1).fill_(1.0);
+  for (const auto& [name, value] : Values(loss->Compute(batch, {perfect}))) EXPECT_NEAR(value, 0.0, 1e-6) << name;
+  // Weights off: the term is 0.
+  EXPECT_EQ(Values(Make("{weights: {chamfer: 0}}")->Compute(batch, {torch::zeros({700, 3})})).at("chamfer"), 0.0);
+}
+
+TEST(TeflowLoss, FiniteOnEmptyAndStaticWindowsAndChecksShapes) {
+  auto loss = Make("{}");
+  teflow::Window still = MovingCluster();
+  still.dynamic.zero_();
+  still.cluster.zero_();
+  teflow::Window empty;
+  empty.points = torch::zeros({0, 3});
+  empty.dynamic = torch::zeros({0}, torch::kBool);
+  empty.cluster = torch::zeros({0}, torch::kInt64);
+  teflow::Batch batch;
+  batch.windows = {still, empty};
+  for (const auto& t : loss->Compute(batch, {torch::zeros({700, 3}), torch::zeros({0, 3})})) {
+    EXPECT_TRUE(std::isfinite(t.value.item<double>())) << t.name;
+  }
+  EXPECT_THROW(loss->Compute(batch, {torch::zeros({5, 3}), torch::zeros({0, 3})}), teflow::ShapeError);
+  EXPECT_THROW(Make("{candidate_pool: all}"), teflow::ConfigError);
+}
+
+TEST(TeflowLoss, GradientsMatchFiniteDifferences) {
+  teflow::Batch batch;
+  teflow::Window w = MovingCluster(40, 30, torch::kFloat64);
+  for (auto& f : w.frames) f.points = f.points.to(torch::kFloat64);
+  batch.windows = {w};
+  torch::manual_seed(1);
+  const torch::Tensor x = torch::randn({70, 3}, torch::kFloat64) * 0.1;
+  for (const char* options : {"{min_dynamic_points: 10}", "{min_dynamic_points: 10, loss_form: reference, weight_formula: reference}",
+                              "{min_dynamic_points: 10, detach_target: true}"}) {
+    auto loss = Make(options);
+    auto f = [&](const torch::Tensor& flow) { return teflow::TotalLoss(loss->Compute(batch, {flow})); };
+    EXPECT_LT(teflow::testing::MaxGradientError(f, x), 1e-5) << options;
+  }
+}
+
+}  // namespace
