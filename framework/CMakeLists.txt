@@ -64,6 +64,7 @@ add_library(teflow_core SHARED
   src/cluster/hdbscan.cpp
   src/cluster/agreement.cpp
   src/losses/temporal_ensembling.cpp
+  src/losses/window_labels.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp

@@ -63,11 +63,11 @@ TEST_F(Loader, MisspelledNameGetsADidYouMean) {
                 .find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
             std::string::npos);
   // A planned, not-yet-built plugin is suggested too, and named as such when asked for exactly.
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflw"); })
-                .find("(did you mean 'seflow'?)"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflowp"); })
+                .find("(did you mean 'seflowpp'?)"),
             std::string::npos);
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflow"); })
-                .find("supervisor/seflow is part of teflow but not built yet"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflowpp"); })
+                .find("supervisor/seflowpp is part of teflow but not built yet"),
             std::string::npos);
   // Misspelled kind.
   EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisr", "test_good"); })

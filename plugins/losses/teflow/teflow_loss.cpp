@@ -31,6 +31,7 @@
 #include "teflow/geometry/chamfer.hpp"
 #include "teflow/geometry/knn.hpp"
 #include "teflow/losses/temporal_ensembling.hpp"
+#include "teflow/losses/window_labels.hpp"
 
 namespace teflow::plugins {
 
@@ -113,7 +114,7 @@ class TeflowLoss final : public Supervisor {
                          std::to_string(win.points.size(0)) + " points");
       }
       const torch::Tensor p = win.points.to(f.scalar_type());
-      const torch::Tensor dynamic = DynamicMask(win);
+      const torch::Tensor dynamic = DynamicClusterMask(win);
       chamfer = chamfer.to(f.dtype());
       dynamic_chamfer = dynamic_chamfer.to(f.dtype());
       static_flow = static_flow.to(f.dtype());
@@ -125,11 +126,11 @@ class TeflowLoss final : public Supervisor {
           const double weight = frame->offset > 0 ? 1.0 : std::pow(2.0, -n);
           const torch::Tensor moved = p + static_cast<double>(frame->offset) * f;
           const torch::Tensor q = frame->points.to(f.scalar_type());
-          if (w.chamfer() > 0 && p.size(0) > 0 && q.size(0) > 0) c = c + weight * Finite(TruncatedChamfer(moved, q, options_.truncate() * n).loss);
-          if (w.dynamic_chamfer() > 0 && frame->dynamic.defined()) {
-            const torch::Tensor dq = q.index({frame->dynamic.to(torch::kBool)});
+          if (w.chamfer() > 0 && p.size(0) > 0 && q.size(0) > 0) c = c + weight * ZeroIfNan(TruncatedChamfer(moved, q, options_.truncate() * n).loss);
+          if (w.dynamic_chamfer() > 0) {
+            const torch::Tensor dq = q.index({FrameDynamicMask(*frame)});
             if (dynamic.sum().item<int64_t>() > options_.min_dynamic_points() && dq.size(0) > options_.min_dynamic_points()) {
-              d = d + weight * Finite(TruncatedChamfer(moved.index({dynamic}), dq, options_.truncate() * n).loss);
+              d = d + weight * ZeroIfNan(TruncatedChamfer(moved.index({dynamic}), dq, options_.truncate() * n).loss);
             }
           }
         }
@@ -159,16 +160,6 @@ class TeflowLoss final : public Supervisor {
   }
 
  private:
-  static torch::Tensor Finite(const torch::Tensor& t) { return torch::nan_to_num(t, 0.0, 0.0, 0.0); }
-
-  // Dynamic and clustered (the reference's label > 0).
-  static torch::Tensor DynamicMask(const Window& win) {
-    const int64_t n = win.points.size(0);
-    torch::Tensor m = win.dynamic.defined() ? win.dynamic.to(torch::kBool) : torch::zeros({n}, torch::kBool);
-    if (win.cluster.defined()) m = m & (win.cluster > 0);
-    return m;
-  }
-
   static std::vector<const WindowFrame*> Select(const Window& win, const std::string& which) {
     std::vector<const WindowFrame*> out;
     for (const WindowFrame& f : win.frames)
@@ -185,7 +176,7 @@ class TeflowLoss final : public Supervisor {
     for (const WindowFrame* frame : Select(win, options_.pool_frames())) {
       torch::Tensor targets = frame->points;
       if (options_.external_targets() == "dynamic") {
-        targets = frame->dynamic.defined() ? frame->points.index({frame->dynamic.to(torch::kBool)}) : frame->points.slice(0, 0, 0);
+        targets = frame->points.index({FrameDynamicMask(*frame)});
       }
       if (targets.size(0) == 0) {
         displacement.emplace_back(frame->offset, torch::Tensor());
