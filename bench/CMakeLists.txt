@@ -9,8 +9,8 @@ foreach(bench bench_data bench_geometry bench_cluster bench_losses)
 endforeach()
 
 # Quality and parity tools (plain programs): HDBSCAN against reference labels computed outside
-# the project; DUFOMap's SA/DA on synthetic scenes.
-foreach(tool hdbscan_parity dufomap_quality)
+# the project; DUFOMap's SA/DA on synthetic scenes; the accuracy of SeFlow/TeFlow targets.
+foreach(tool hdbscan_parity dufomap_quality supervision_targets)
   add_executable(${tool} ${tool}.cpp)
   target_link_libraries(${tool} PRIVATE teflow_core)
   teflow_set_warnings(${tool})

@@ -65,6 +65,7 @@ add_library(teflow_core SHARED
   src/cluster/agreement.cpp
   src/losses/temporal_ensembling.cpp
   src/losses/window_labels.cpp
+  src/losses/moved_cluster_target.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp

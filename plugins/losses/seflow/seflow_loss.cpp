@@ -23,6 +23,7 @@
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/chamfer.hpp"
 #include "teflow/geometry/knn.hpp"
+#include "teflow/losses/moved_cluster_target.hpp"
 #include "teflow/losses/window_labels.hpp"
 
 namespace teflow::plugins {
@@ -106,12 +107,10 @@ class SeflowLoss final : public Supervisor {
       const torch::Tensor ids = std::get<0>(at::_unique(cluster.index({dyn}), /*sorted=*/true));
       for (int64_t k = 0; k < ids.size(0); ++k) {
         const torch::Tensor members = ((cluster == ids[k]) & dyn).nonzero().squeeze(1);
-        const torch::Tensor order = std::get<1>(d.index_select(0, members).sort(/*stable=*/true, 0, /*descending=*/true));
-        const torch::Tensor sorted = members.index_select(0, order);
-        const torch::Tensor hits = dyn_q.index_select(0, idx.index_select(0, sorted)).nonzero();
-        if (hits.size(0) == 0) continue;
-        const int64_t best = sorted[hits[0][0].item<int64_t>()].item<int64_t>();
-        const torch::Tensor target = q[idx[best].item<int64_t>()] - p[best].detach();
+        const torch::Tensor nn_of = idx.index_select(0, members);
+        const torch::Tensor target = MovedClusterTarget(d.index_select(0, members), dyn_q.index_select(0, nn_of),
+                                                        q.index_select(0, nn_of) - p.detach().index_select(0, members));
+        if (!target.defined()) continue;
         cluster_errors.push_back((f.index_select(0, members) - target).norm(2, 1));
       }
     }
