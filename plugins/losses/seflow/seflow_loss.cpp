@@ -23,29 +23,16 @@
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/chamfer.hpp"
 #include "teflow/geometry/knn.hpp"
+#include "teflow/losses/term_weights.hpp"
 #include "teflow/losses/moved_cluster_target.hpp"
 #include "teflow/losses/window_labels.hpp"
 
 namespace teflow::plugins {
 
-struct SeflowTermWeights {
-  TEFLOW_ARG(double, chamfer) = 1.0;
-  TEFLOW_ARG(double, static_flow) = 1.0;
-  TEFLOW_ARG(double, dynamic_chamfer) = 1.0;
-  TEFLOW_ARG(double, dynamic_cluster) = 1.0;
-  template <class V>
-  void Visit(V& v) {
-    v.Field("chamfer", chamfer_, "weight of the chamfer term (0 = off)");
-    v.Field("static_flow", static_flow_, "weight of the static term (0 = off)");
-    v.Field("dynamic_chamfer", dynamic_chamfer_, "weight of the dynamic chamfer (0 = off)");
-    v.Field("dynamic_cluster", dynamic_cluster_, "weight of the moved-cluster term (0 = off)");
-  }
-};
-
 struct SeflowLossOptions {
   TEFLOW_ARG(double, truncate) = 4.0;
   TEFLOW_ARG(int64_t, min_dynamic_points) = 256;
-  TEFLOW_ARG(SeflowTermWeights, weights) = {};
+  TEFLOW_ARG(SelfSupervisedWeights, weights) = {};
   template <class V>
   void Visit(V& v) {
     v.Field("truncate", truncate_, "chamfer truncation (squared metres)");
@@ -55,6 +42,7 @@ struct SeflowLossOptions {
   void Validate(OptionsCheck& c) const {
     c.Require(truncate_ > 0, "truncate", truncate_, "truncate > 0");
     c.Require(min_dynamic_points_ >= 0, "min_dynamic_points", min_dynamic_points_, ">= 0");
+    weights_.Validate(c);
   }
 };
 

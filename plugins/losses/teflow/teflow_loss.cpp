@@ -30,30 +30,11 @@
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/chamfer.hpp"
 #include "teflow/geometry/knn.hpp"
+#include "teflow/losses/term_weights.hpp"
 #include "teflow/losses/temporal_ensembling.hpp"
 #include "teflow/losses/window_labels.hpp"
 
 namespace teflow::plugins {
-
-struct TeflowTermWeights {
-  TEFLOW_ARG(double, chamfer) = 1.0;
-  TEFLOW_ARG(double, static_flow) = 1.0;
-  TEFLOW_ARG(double, dynamic_chamfer) = 1.0;
-  TEFLOW_ARG(double, dynamic_cluster) = 1.0;
-  template <class V>
-  void Visit(V& v) {
-    v.Field("chamfer", chamfer_, "weight of L_geom's multi-frame chamfer (0 = off)");
-    v.Field("static_flow", static_flow_, "weight of L_static (0 = off)");
-    v.Field("dynamic_chamfer", dynamic_chamfer_, "weight of L_geom's dynamic chamfer (0 = off)");
-    v.Field("dynamic_cluster", dynamic_cluster_, "weight of L_dcls (0 = off)");
-  }
-  void Validate(OptionsCheck& c) const {
-    for (const auto& [key, value] : {std::pair<const char*, double>{"chamfer", chamfer_}, {"static_flow", static_flow_},
-                                     {"dynamic_chamfer", dynamic_chamfer_}, {"dynamic_cluster", dynamic_cluster_}}) {
-      c.Require(value >= 0, std::string("weights.") + key, value, "weights >= 0");
-    }
-  }
-};
 
 struct TeflowLossOptions : EnsembleOptions {
   TEFLOW_ARG(std::string, pool_frames) = "all";
@@ -64,7 +45,7 @@ struct TeflowLossOptions : EnsembleOptions {
   TEFLOW_ARG(bool, detach_target) = false;
   TEFLOW_ARG(double, truncate) = 4.0;
   TEFLOW_ARG(int64_t, min_dynamic_points) = 256;
-  TEFLOW_ARG(TeflowTermWeights, weights) = {};
+  TEFLOW_ARG(SelfSupervisedWeights, weights) = {};
   template <class V>
   void Visit(V& v) {
     EnsembleOptions::Visit(v);
