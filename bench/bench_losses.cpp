@@ -10,12 +10,12 @@
 #include <map>
 #include <string>
 
-#include "teflow/api/segmenter.hpp"
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
+#include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
 
 namespace {
@@ -25,15 +25,8 @@ teflow::Batch LabelledWindow(const std::string& preset) {
   if (cache.count(preset)) return cache.at(preset);
   const teflow::Batch batch = [&] {
     std::vector<teflow::Frame> frames = teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), 42069, 0, 8);
-    teflow::InMemoryScene unlabelled("bench", frames);
-    teflow::SceneLabels labels(static_cast<int64_t>(frames.size()));
-    for (const char* name : {"dufomap", "hdbscan"}) {
-      teflow::Registry::Global().Create<teflow::Segmenter>(name, teflow::ParseYaml("{}", "bench"))->Label(unlabelled, labels, {});
-    }
-    for (std::size_t i = 0; i < frames.size(); ++i) {
-      frames[i].dynamic = labels.At(static_cast<int64_t>(i), "dufo").to(torch::kBool);
-      frames[i].cluster = labels.At(static_cast<int64_t>(i), "dufocluster");
-    }
+    const std::vector<teflow::PluginRef> chain = {teflow::PluginRef().name("dufomap"), teflow::PluginRef().name("hdbscan")};
+    teflow::AttachLabels(frames, teflow::LabelScene(teflow::InMemoryScene("bench", frames), chain, 0));
     teflow::InMemoryScene scene("bench", frames);
     teflow::WindowOptions options;
     options.history(3).range({-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});

@@ -68,8 +68,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i + 1 < scene_frames.size(); ++i) {
       const teflow::Frame& f = scene_frames[i];
       points += f.size();
-      const torch::Tensor pose_flow =
-          teflow::TransformPoints(f.points, teflow::RelativePose(f.pose, scene_frames[i + 1].pose)) - f.points;
+      const torch::Tensor pose_flow = teflow::PoseFlow(f.points, f.pose, scene_frames[i + 1].pose);
       const torch::Tensor moving = (f.flow - pose_flow).norm(2, 1) >= 0.05;
       const torch::Tensor kept = ~f.ground_mask.to(torch::kBool);
       const torch::Tensor label = labels.At(static_cast<int64_t>(i), "dufo").to(torch::kBool);

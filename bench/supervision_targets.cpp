@@ -22,9 +22,6 @@
 
 #include <torch/torch.h>
 
-#include "teflow/api/segmenter.hpp"
-#include "teflow/core/config_loader.hpp"
-#include "teflow/core/registry.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/geometry/knn.hpp"
@@ -32,6 +29,7 @@
 #include "teflow/losses/moved_cluster_target.hpp"
 #include "teflow/losses/temporal_ensembling.hpp"
 #include "teflow/losses/window_labels.hpp"
+#include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
 #include "teflow/viz/image.hpp"
 
@@ -99,17 +97,8 @@ int main(int argc, char** argv) {
   int64_t slow_clusters = 0, no_seflow_target = 0;
   for (int s = 0; s < scenes; ++s) {
     std::vector<teflow::Frame> scene_frames = teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), 42069, s, frames);
-    {
-      teflow::InMemoryScene unlabelled("synth", scene_frames);
-      teflow::SceneLabels labels(static_cast<int64_t>(scene_frames.size()));
-      for (const char* name : {"dufomap", "hdbscan"}) {
-        teflow::Registry::Global().Create<teflow::Segmenter>(name, teflow::ParseYaml("{}", "labels"))->Label(unlabelled, labels, {});
-      }
-      for (std::size_t i = 0; i < scene_frames.size(); ++i) {
-        scene_frames[i].dynamic = labels.At(static_cast<int64_t>(i), "dufo").to(torch::kBool);
-        scene_frames[i].cluster = labels.At(static_cast<int64_t>(i), "dufocluster");
-      }
-    }
+    const std::vector<teflow::PluginRef> chain = {teflow::PluginRef().name("dufomap"), teflow::PluginRef().name("hdbscan")};
+    teflow::AttachLabels(scene_frames, teflow::LabelScene(teflow::InMemoryScene("synth", scene_frames), chain, 0));
     const teflow::InMemoryScene scene("synth", scene_frames);
     teflow::WindowOptions options;
     options.history(history).range({-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});

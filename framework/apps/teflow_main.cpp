@@ -244,8 +244,7 @@ int main(int argc, char** argv) {
                                   " has no such prediction; datasets besides the layout keys:" + keys);
       }
       if (absolute.defined() && has_next) {
-        const torch::Tensor pose_flow =
-            teflow::TransformPoints(f.points, teflow::RelativePose(f.pose, next.pose)) - f.points;
+        const torch::Tensor pose_flow = teflow::PoseFlow(f.points, f.pose, next.pose);
         residual = absolute - pose_flow;
       }
       if (viz_next && has_next) overlay = teflow::TransformPoints(next.points, teflow::RelativePose(next.pose, f.pose));

@@ -9,12 +9,12 @@
 #include <deque>
 #include <limits>
 #include <numeric>
-#include <thread>
 
 #include <torch/torch.h>
 
 #include "mutual_reachability_mst.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/parallel.hpp"
 
 namespace teflow {
 namespace {
@@ -125,8 +125,7 @@ HdbscanResult Hdbscan(const torch::Tensor& points, const HdbscanOptions& options
   for (int64_t i = 0; i < n * 3; ++i) {
     if (!std::isfinite(xyz[i])) throw ShapeError("HDBSCAN: point " + std::to_string(i / 3) + " is not finite");
   }
-  const int threads = options.threads() > 0 ? static_cast<int>(options.threads())
-                                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = WorkerCount(options.threads());
   const int64_t m = options.min_cluster_size();
   const int64_t k = options.min_samples() > 0 ? options.min_samples() : m;
 

@@ -1,33 +1,17 @@
 #include "mutual_reachability_mst.hpp"
 
+#include "teflow/core/parallel.hpp"
+
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <thread>
 
 namespace teflow::detail {
 namespace {
 
 constexpr int kLeafSize = 16;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// Runs body(begin, end) over [0, n) in blocks handed out through an atomic counter.
-template <class Body>
-void ParallelBlocks(int64_t n, int threads, Body body) {
-  constexpr int64_t kBlock = 256;
-  const int workers = static_cast<int>(std::min<int64_t>(std::max(1, threads), (n + kBlock - 1) / kBlock));
-  if (workers <= 1) return body(int64_t{0}, n);
-  std::atomic<int64_t> next{0};
-  auto work = [&] {
-    for (int64_t begin = next.fetch_add(kBlock); begin < n; begin = next.fetch_add(kBlock)) body(begin, std::min(n, begin + kBlock));
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-}
 
 class BoxTree {
  public:
@@ -181,7 +165,7 @@ std::vector<double> CoreDistances(const double* xyz, int64_t n, int64_t k, int t
   if (n <= 1 || k <= 0) return core;
   const BoxTree tree(xyz, n);
   const int kk = static_cast<int>(k + 1);  // the point itself comes first
-  ParallelBlocks(n, threads, [&](int64_t begin, int64_t end) {
+  ParallelBlocks(n, threads, 256, [&](int, int64_t begin, int64_t end) {
     std::vector<double> best(static_cast<std::size_t>(kk));
     for (int64_t i = begin; i < end; ++i) {
       std::fill(best.begin(), best.end(), kInf);
@@ -207,7 +191,7 @@ std::vector<MstEdge> MutualReachabilityMst(const double* xyz, int64_t n, const s
   while (static_cast<int64_t>(edges.size()) < n - 1) {
     for (int64_t i = 0; i < n; ++i) component[i] = Find(parent, i);
     tree.SetComponents(component);
-    ParallelBlocks(n, threads, [&](int64_t begin, int64_t end) {
+    ParallelBlocks(n, threads, 256, [&](int, int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i) {
         Candidate& c = cached[static_cast<std::size_t>(i)];
         if (c.to >= 0 && component[c.to] != component[i]) continue;  // still the nearest eligible point

@@ -114,6 +114,10 @@ KittiSequence::~KittiSequence() = default;
 
 std::string KittiSequence::name() const { return fs::path(folder_).filename().string(); }
 
+std::string KittiSequence::FrameKey(int64_t index) const {
+  return fs::path(scans_.at(static_cast<std::size_t>(index))).stem().string();
+}
+
 Frame KittiSequence::Read(int64_t index) const {
   if (index < 0 || index >= size()) {
     throw DataError("KITTI sequence " + folder_ + ": frame " + std::to_string(index) +
@@ -136,7 +140,7 @@ Frame KittiSequence::Read(int64_t index) const {
 
   Frame frame;
   frame.scene = name();
-  frame.key = fs::path(file).stem().string();
+  frame.key = FrameKey(index);
   frame.timestamp_s = static_cast<std::size_t>(index) < times_.size() ? times_[static_cast<std::size_t>(index)]
                                                                        : 0.1 * static_cast<double>(index);
   frame.points = raw.index({torch::indexing::Slice(), torch::indexing::Slice(0, 3)}).contiguous();

@@ -6,6 +6,8 @@ namespace teflow {
 
 Scene::~Scene() = default;
 
+std::string Scene::FrameKey(int64_t index) const { return Read(index).key; }
+
 InMemoryScene::InMemoryScene(std::string name, std::vector<Frame> frames)
     : name_(std::move(name)), frames_(std::move(frames)) {}
 InMemoryScene::~InMemoryScene() = default;

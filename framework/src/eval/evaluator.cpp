@@ -56,7 +56,7 @@ MetricFrame MakeMetricFrame(const Frame& frame, const torch::Tensor& next_pose, 
     CheckPerPoint(frame, frame.ground_mask, "ground_mask", 0);
     keep &= ~frame.ground_mask.to(torch::kBool);
   }
-  const torch::Tensor pose_flow = TransformPoints(frame.points, RelativePose(frame.pose, next_pose)) - frame.points;
+  const torch::Tensor pose_flow = PoseFlow(frame.points, frame.pose, next_pose);
   MetricFrame out;
   out.scene = frame.scene;
   out.key = frame.key;

@@ -112,9 +112,21 @@ EvalReport EvaluateStoredPredictions(const StoredEvalRequest& request) {
 
   ProgressBar bar("eval " + request.prediction, static_cast<long>(targets.size()));
   int64_t without_gt = 0;
+  // Consecutive targets share a frame (t+1 of one is t of the next): keep the last one read.
+  std::string cached_scene;
+  int64_t cached_index = -1;
+  Frame cached;
+  auto read = [&](const H5Scene& scene, const std::string& name, int64_t index) {
+    if (name != cached_scene || index != cached_index) {
+      cached = scene.Read(index);
+      cached_scene = name;
+      cached_index = index;
+    }
+    return cached;
+  };
   for (const Target& t : targets) {
     const H5Scene& scene = *scenes.at(t.scene);
-    const Frame f = scene.Read(t.frame);
+    const Frame f = read(scene, t.scene, t.frame);
     if (!f.flow.defined()) {
       if (!index_path.empty()) {
         throw DataError(scene.path() + ", frame group " + f.key + " (listed in " + index_path +
@@ -126,7 +138,7 @@ EvalReport EvaluateStoredPredictions(const StoredEvalRequest& request) {
     }
     const torch::Tensor prediction = PredictionOf(f, scene, request.prediction);
     try {
-      evaluator.Add(f, scene.Read(t.frame + 1).pose, prediction);
+      evaluator.Add(f, read(scene, t.scene, t.frame + 1).pose, prediction);
     } catch (const ShapeError& e) {
       throw DataError(scene.path() + ", frame group " + f.key + ": " + e.what());
     }

@@ -1,10 +1,11 @@
 #include "compact_kdtree.hpp"
 
+#include "teflow/core/parallel.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 namespace teflow::detail {
 namespace {
@@ -67,18 +68,12 @@ CompactKdTree::CompactKdTree(const float* xyz, int64_t m, int leaf_size, int thr
   std::vector<Subtree> deferred;
   const int64_t defer_below = threads > 1 && m > 16384 ? m / (4 * threads) : 0;
   Build(rows, 0, 0, m, defer_below, &deferred);
-  if (!deferred.empty()) {
-    std::atomic<std::size_t> next{0};
-    auto work = [&] {
-      for (std::size_t i = next++; i < deferred.size(); i = next++) {
-        Build(rows, deferred[i].node, deferred[i].begin, deferred[i].end, 0, nullptr);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
-  }
+  ParallelBlocks(static_cast<int64_t>(deferred.size()), threads, 1, [&](int, int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      const Subtree& t = deferred[static_cast<std::size_t>(i)];
+      Build(rows, t.node, t.begin, t.end, 0, nullptr);
+    }
+  });
   nodes_.resize(static_cast<std::size_t>(used_nodes_.load()));
   xyz_.resize(static_cast<std::size_t>(m) * 3);
   original_.resize(static_cast<std::size_t>(m));

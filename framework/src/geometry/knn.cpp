@@ -3,8 +3,6 @@
 #include <flann/flann.hpp>
 
 #include <algorithm>
-#include <atomic>
-#include <thread>
 #include <vector>
 
 #include <torch/torch.h>
@@ -12,6 +10,7 @@
 #include "compact_kdtree.hpp"
 #include "morton_order.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/parallel.hpp"
 
 namespace teflow {
 namespace {
@@ -21,30 +20,6 @@ void CheckPoints(const torch::Tensor& t, const char* what) {
     throw ShapeError(std::string("k-NN: ") + what + " must be [N, 3], got " +
                      (t.defined() ? c10::str(t.sizes()) : std::string("undefined")));
   }
-}
-
-int Workers(int threads) {
-  return threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
-
-// Runs body(begin, end) over [0, n) in blocks handed out through an atomic counter: query cost
-// varies a lot across a LiDAR cloud (dense near-range rings, sparse far field), so a static split
-// leaves a thread idle.
-template <class Body>
-void ParallelBlocks(int64_t n, int workers, Body body) {
-  constexpr int64_t kBlock = 1024;
-  workers = static_cast<int>(std::min<int64_t>(workers, (n + kBlock - 1) / kBlock));
-  if (workers <= 1) return body(int64_t{0}, n);
-  std::atomic<int64_t> next{0};
-  auto worker = [&] {
-    for (int64_t begin = next.fetch_add(kBlock); begin < n; begin = next.fetch_add(kBlock)) {
-      body(begin, std::min(n, begin + kBlock));
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
 }
 
 }  // namespace
@@ -64,7 +39,7 @@ KdTree::KdTree(const torch::Tensor& points, KnnBackend backend, int leaf_size, i
   const int64_t m = impl_->points.size(0);
   if (backend == KnnBackend::kCompact) {
     impl_->compact = std::make_unique<detail::CompactKdTree>(impl_->points.data_ptr<float>(), m,
-                                                             leaf_size > 0 ? leaf_size : 24, Workers(threads));
+                                                             leaf_size > 0 ? leaf_size : 24, WorkerCount(threads));
   } else if (m > 0) {
     flann::Matrix<float> data(impl_->points.data_ptr<float>(), static_cast<std::size_t>(m), 3);
     impl_->flann = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(
@@ -102,11 +77,11 @@ KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const 
   float* dp = dist2.data_ptr<float>();
   int64_t* ip = index.data_ptr<int64_t>();
   if (impl_->backend == KnnBackend::kCompact) {
-    ParallelBlocks(n, Workers(threads), [&](int64_t begin, int64_t end) {
+    ParallelBlocks(n, WorkerCount(threads), 1024, [&](int, int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i) impl_->compact->Query(qp + i * 3, k, dp + i * k, ip + i * k);
     });
   } else {
-    ParallelBlocks(n, Workers(threads), [&](int64_t begin, int64_t end) {
+    ParallelBlocks(n, WorkerCount(threads), 1024, [&](int, int64_t begin, int64_t end) {
       const auto rows = static_cast<std::size_t>(end - begin), kk = static_cast<std::size_t>(k);
       std::vector<std::size_t> found(rows * kk);
       flann::Matrix<float> query(const_cast<float*>(qp) + begin * 3, rows, 3);

@@ -44,4 +44,8 @@ torch::Tensor TransformPoints(const torch::Tensor& points, const torch::Tensor& 
   return torch::addmm(t.index({Slice(0, 3), 3}), points, r.t());
 }
 
+torch::Tensor PoseFlow(const torch::Tensor& points, const torch::Tensor& pose, const torch::Tensor& next_pose) {
+  return TransformPoints(points, RelativePose(pose, next_pose)) - points;
+}
+
 }  // namespace teflow

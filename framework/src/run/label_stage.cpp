@@ -35,9 +35,8 @@ std::string ChainYaml(const DataSplit& split, const std::vector<PluginRef>& chai
 }
 
 std::vector<std::string> FrameKeys(const Scene& scene) {
-  if (const auto* h5 = dynamic_cast<const H5Scene*>(&scene)) return h5->frame_keys();
   std::vector<std::string> keys;
-  for (int64_t i = 0; i < scene.size(); ++i) keys.push_back(scene.Read(i).key);
+  for (int64_t i = 0; i < scene.size(); ++i) keys.push_back(scene.FrameKey(i));
   return keys;
 }
 
@@ -77,7 +76,58 @@ void WritePosesText(const fs::path& path, const SceneLabels& labels) {
   if (!text.empty()) WriteFileAtomically(path.string(), text);
 }
 
+// The chain's segmenters, checking that every consumed key is produced by an earlier link;
+// `keys` receives the produced keys in order.
+std::vector<std::shared_ptr<Segmenter>> BuildChain(const std::vector<PluginRef>& chain, std::vector<std::string>& keys) {
+  std::vector<std::shared_ptr<Segmenter>> links;
+  for (std::size_t i = 0; i < chain.size(); ++i) {
+    auto link = Registry::Global().Create<Segmenter>(chain[i].name(), chain[i].options(),
+                                                     "labels.chain[" + std::to_string(i) + "]");
+    for (const std::string& key : link->Consumes()) {
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+        throw ConfigError("labels.chain[" + std::to_string(i) + "] (" + chain[i].name() + ") needs label '" + key +
+                          "', which no earlier link produces (earlier links produce: " +
+                          (keys.empty() ? std::string("nothing") : JoinNames(keys)) + ")");
+      }
+    }
+    for (const std::string& key : link->Produces()) keys.push_back(key);
+    links.push_back(std::move(link));
+  }
+  return links;
+}
+
+// Every link over one scene; progress per link into `bar` when given.
+SceneLabels RunChain(const Scene& scene, const std::vector<std::shared_ptr<Segmenter>>& links,
+                     const std::vector<PluginRef>& chain, int threads, ProgressBar* bar) {
+  SceneLabels labels(scene.size());
+  for (std::size_t l = 0; l < links.size(); ++l) {
+    SegmenterContext context;
+    context.threads = threads;
+    if (bar != nullptr) {
+      context.progress = [&, l](int64_t done, int64_t total) {
+        const long target = static_cast<long>(l) * 100 + static_cast<long>(total > 0 ? 100 * done / total : 100);
+        if (target > bar->done()) bar->Advance(target - bar->done(), chain[l].name());
+      };
+    }
+    links[l]->Label(scene, labels, context);
+  }
+  return labels;
+}
+
 }  // namespace
+
+SceneLabels LabelScene(const Scene& scene, const std::vector<PluginRef>& chain, int threads) {
+  std::vector<std::string> keys;
+  return RunChain(scene, BuildChain(chain, keys), chain, threads, nullptr);
+}
+
+void AttachLabels(std::vector<Frame>& frames, const SceneLabels& labels) {
+  for (std::size_t i = 0; i < frames.size() && i < labels.frames.size(); ++i) {
+    const auto& l = labels.frames[i];
+    if (l.count("dufo")) frames[i].dynamic = l.at("dufo").to(torch::kBool);
+    if (l.count("dufocluster")) frames[i].cluster = l.at("dufocluster");
+  }
+}
 
 std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir) {
   char hex[17];
@@ -90,21 +140,7 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
   LabelStageReport report;
   report.folder = LabelFolder(split, chain, cache_dir);
   report.scenes = static_cast<int64_t>(split.scenes.size());
-  // Build the chain and check that every consumed key is produced earlier.
-  std::vector<std::shared_ptr<Segmenter>> links;
-  for (std::size_t i = 0; i < chain.size(); ++i) {
-    auto link = Registry::Global().Create<Segmenter>(chain[i].name(), chain[i].options(),
-                                                     "labels.chain[" + std::to_string(i) + "]");
-    for (const std::string& key : link->Consumes()) {
-      if (std::find(report.keys.begin(), report.keys.end(), key) == report.keys.end()) {
-        throw ConfigError("labels.chain[" + std::to_string(i) + "] (" + chain[i].name() + ") needs label '" + key +
-                          "', which no earlier link produces (earlier links produce: " +
-                          (report.keys.empty() ? std::string("nothing") : JoinNames(report.keys)) + ")");
-      }
-    }
-    for (const std::string& key : link->Produces()) report.keys.push_back(key);
-    links.push_back(std::move(link));
-  }
+  const std::vector<std::shared_ptr<Segmenter>> links = BuildChain(chain, report.keys);
   fs::create_directories(report.folder);
   WriteFileAtomically((fs::path(report.folder) / "chain.yaml").string(), ChainYaml(split, chain));
   for (const auto& scene : split.scenes) {
@@ -114,17 +150,8 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
       report.scene_lines.push_back(SceneLine(*scene, LoadSceneLabels(report.folder, *scene)));
       continue;
     }
-    SceneLabels labels(scene->size());
     ProgressBar bar("labels " + scene->name(), static_cast<long>(links.size()) * 100);
-    for (std::size_t l = 0; l < links.size(); ++l) {
-      SegmenterContext context;
-      context.threads = threads;
-      context.progress = [&](int64_t done, int64_t total) {
-        const long target = static_cast<long>(l) * 100 + static_cast<long>(total > 0 ? 100 * done / total : 100);
-        if (target > bar.done()) bar.Advance(target - bar.done(), chain[l].name());
-      };
-      links[l]->Label(*scene, labels, context);
-    }
+    const SceneLabels labels = RunChain(*scene, links, chain, threads, &bar);
     bar.Finish();
     WritePosesText(fs::path(report.folder) / (scene->name() + ".poses.txt"), labels);
     WriteH5Labels(file.string(), FrameKeys(*scene), labels.frames);

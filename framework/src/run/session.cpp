@@ -1,10 +1,10 @@
 #include "teflow/run/session.hpp"
 
-#include <thread>
 
 #include <ATen/Parallel.h>
 
 #include "teflow/core/log.hpp"
+#include "teflow/core/parallel.hpp"
 
 namespace teflow {
 
@@ -23,9 +23,7 @@ std::string DescribeLoadFailures(const PluginLoadReport& report) {
 }
 
 int SetThreads(std::int64_t requested) {
-  int threads = static_cast<int>(requested);
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  at::set_num_threads(threads);
+  at::set_num_threads(WorkerCount(requested));
   return at::get_num_threads();
 }
 

@@ -84,7 +84,9 @@ class TeflowLoss final : public Supervisor {
       throw ShapeError("supervisor/teflow: " + std::to_string(flow.size()) + " flows for " + std::to_string(batch.size()) + " windows");
     }
     const auto& w = options_.weights();
-    torch::Tensor chamfer = torch::zeros({}), dynamic_chamfer = torch::zeros({}), static_flow = torch::zeros({});
+    const auto options = flow.empty() ? torch::TensorOptions() : flow.front().options().requires_grad(false);
+    torch::Tensor chamfer = torch::zeros({}, options), dynamic_chamfer = torch::zeros({}, options),
+                  static_flow = torch::zeros({}, options);
     std::vector<torch::Tensor> point_errors, cluster_errors;  // squared per point; per-cluster means
     for (std::size_t s = 0; s < batch.size(); ++s) {
       const Window& win = batch.windows[s];
@@ -96,9 +98,6 @@ class TeflowLoss final : public Supervisor {
       }
       const torch::Tensor p = win.points.to(f.scalar_type());
       const torch::Tensor dynamic = DynamicClusterMask(win);
-      chamfer = chamfer.to(f.dtype());
-      dynamic_chamfer = dynamic_chamfer.to(f.dtype());
-      static_flow = static_flow.to(f.dtype());
       if (w.chamfer() > 0 || w.dynamic_chamfer() > 0) {
         const std::vector<const WindowFrame*> frames = Select(win, options_.chamfer_frames());
         torch::Tensor c = torch::zeros({}, f.options()), d = torch::zeros({}, f.options());
@@ -127,7 +126,7 @@ class TeflowLoss final : public Supervisor {
       if (w.dynamic_cluster() > 0 && dynamic.any().item<bool>()) ClusterErrors(win, p, f, dynamic, point_errors, cluster_errors);
     }
     const double windows = static_cast<double>(std::max<std::size_t>(1, batch.size()));
-    torch::Tensor dcls = torch::zeros({}, flow.empty() ? torch::TensorOptions() : flow.front().options());
+    torch::Tensor dcls = torch::zeros({}, options);
     if (!point_errors.empty()) {
       const bool reference = options_.loss_form() == "reference";
       const torch::Tensor all = torch::cat(point_errors);

@@ -65,12 +65,6 @@ class BlockBitset {
     }
   }
   const Map& blocks() const { return blocks_; }
-  Map& blocks() { return blocks_; }
-  int64_t Count() const;
-  void Clear() {
-    blocks_.clear();
-    cached_ = nullptr;
-  }
 
  private:
   Map blocks_;
@@ -96,12 +90,5 @@ class BlockReader {
   int64_t key_ = -1;
   const Block* block_ = nullptr;
 };
-
-inline int64_t BlockBitset::Count() const {
-  int64_t n = 0;
-  for (const auto& [key, block] : blocks_)
-    for (const uint64_t w : *block) n += __builtin_popcountll(w);
-  return n;
-}
 
 }  // namespace teflow::plugins::dufo

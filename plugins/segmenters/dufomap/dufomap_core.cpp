@@ -1,11 +1,11 @@
 #include "dufomap_core.hpp"
 
+#include "teflow/core/parallel.hpp"
+
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 namespace teflow::plugins::dufo {
 namespace {
@@ -50,20 +50,6 @@ int64_t VoxelSteps(const double* a, const double* b, double resolution) {
                     static_cast<int64_t>(std::floor(a[k] / resolution)));
   }
   return n;
-}
-
-// Runs body(thread, begin, end) over [0, n) in blocks from an atomic counter.
-template <class Body>
-void ParallelBlocks(int64_t n, int threads, Body body) {
-  constexpr int64_t kBlock = 512;
-  std::atomic<int64_t> next{0};
-  auto work = [&](int t) {
-    for (int64_t begin = next.fetch_add(kBlock); begin < n; begin = next.fetch_add(kBlock)) body(t, begin, std::min(n, begin + kBlock));
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (auto& t : pool) t.join();
 }
 
 const Block* Neighbour(const BlockBitset& set, int64_t key, int axis, int delta) {
@@ -145,7 +131,7 @@ ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin
   const auto goal_count = static_cast<int64_t>(goals.size() / 3);
   // H: the last d_s metres before every goal.
   std::vector<BlockBitset> hits(static_cast<std::size_t>(threads));
-  ParallelBlocks(goal_count, threads, [&](int t, int64_t begin, int64_t end) {
+  ParallelBlocks(goal_count, threads, 512, [&](int t, int64_t begin, int64_t end) {
     BlockBitset& h = hits[static_cast<std::size_t>(t)];
     for (int64_t g = begin; g < end; ++g) {
       const double* goal = goals.data() + g * 3;
@@ -166,7 +152,7 @@ ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin
   // F: rays from the origin, stopping at the first voxel of H (and going on d_p more).
   std::vector<BlockBitset> free(static_cast<std::size_t>(threads));
   const int64_t extra = p_.inflate_unknown_compensation ? p_.inflate_unknown : 0;
-  ParallelBlocks(goal_count, threads, [&](int t, int64_t begin, int64_t end) {
+  ParallelBlocks(goal_count, threads, 512, [&](int t, int64_t begin, int64_t end) {
     BlockBitset& f = free[static_cast<std::size_t>(t)];
     BlockReader h(hit_set);
     for (int64_t g = begin; g < end; ++g) {

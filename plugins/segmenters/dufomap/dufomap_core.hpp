@@ -44,7 +44,6 @@ class DufoMap {
   /// dynamic[i] = 1 iff point i's voxel has been seen free (xyz in world coordinates).
   void Segment(const double* xyz, int64_t n, uint8_t* dynamic) const;
 
-  const BlockBitset& seen_free() const { return seen_free_; }
   int64_t VoxelOf(double c) const;
 
  private:

@@ -11,7 +11,6 @@
 // (the DUFOMap paper's own configuration is 0.1 m). The reference's optional map clustering
 // (setCluster) is not reproduced: its effect on the per-point labels is not documented.
 #include <cmath>
-#include <thread>
 #include <string>
 #include <vector>
 
@@ -20,6 +19,7 @@
 #include "dufomap_core.hpp"
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/parallel.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
@@ -72,7 +72,7 @@ class Dufomap final : public Segmenter {
     params.inflate_unknown = static_cast<int>(options_.d_p());
     params.inflate_unknown_compensation = options_.hit_extension();
     params.ray_passthrough_hits = options_.ray_passthrough_hits();
-    params.threads = context.threads > 0 ? context.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    params.threads = WorkerCount(context.threads);
     dufo::DufoMap map(params);
     const int64_t frames = scene.size();
     torch::Tensor first_inverse;

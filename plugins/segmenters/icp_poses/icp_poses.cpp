@@ -8,7 +8,6 @@
 // stage writes it into the sidecar and a KITTI-style <scene>.poses.txt beside it.
 #include <cmath>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <torch/torch.h>
@@ -16,6 +15,7 @@
 #include "point_to_plane_icp.hpp"
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/parallel.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
@@ -66,7 +66,7 @@ class IcpPoses final : public Segmenter {
     params.huber = options_.huber();
     params.iterations = static_cast<int>(options_.iterations());
     params.normal_neighbours = static_cast<int>(options_.normal_neighbours());
-    params.threads = context.threads > 0 ? context.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    params.threads = WorkerCount(context.threads);
     torch::Tensor previous_cloud, previous_given, previous_refined;
     double correction_m = 0, correction_deg = 0, rms = 0;
     for (int64_t i = 0; i < scene.size(); ++i) {

@@ -31,11 +31,11 @@ struct PointToPlane {
 };
 
 // Unit normals of the target points: the smallest-eigenvalue eigenvector of the covariance of each
-// point's k nearest neighbours. [M, 3] float64.
-torch::Tensor Normals(const torch::Tensor& target, int k, int threads) {
+// point's k nearest neighbours, from `tree` over the same points. [M, 3] float64.
+torch::Tensor Normals(const torch::Tensor& target, const KdTree& tree, int k, int threads) {
   const int64_t m = target.size(0);
   k = static_cast<int>(std::min<int64_t>(k, m));
-  const torch::Tensor nn = KdTree(target.to(torch::kFloat32), KnnBackend::kCompact, 0, threads).Query(target.to(torch::kFloat32), k, threads).index;
+  const torch::Tensor nn = tree.Query(target.to(torch::kFloat32), k, threads).index;
   const torch::Tensor neighbours = target.index_select(0, nn.reshape({-1})).reshape({m, k, 3});  // [M, k, 3]
   const torch::Tensor centred = neighbours - neighbours.mean(1, true);
   const torch::Tensor cov = centred.transpose(1, 2).matmul(centred);  // [M, 3, 3]
@@ -61,8 +61,8 @@ IcpResult PointToPlaneIcp(const torch::Tensor& source, const torch::Tensor& targ
   result.transform = initial;
   const torch::Tensor src = source.to(torch::kFloat64).contiguous(), dst = target.to(torch::kFloat64).contiguous();
   if (src.size(0) < 6 || dst.size(0) < 6) return result;
-  const torch::Tensor normals = Normals(dst, params.normal_neighbours, params.threads);
   const KdTree tree(dst.to(torch::kFloat32), KnnBackend::kCompact, 0, params.threads);
+  const torch::Tensor normals = Normals(dst, tree, params.normal_neighbours, params.threads);
   const auto sp = src.accessor<double, 2>();
   const auto dp = dst.accessor<double, 2>();
   const auto np = normals.accessor<double, 2>();

@@ -45,6 +45,7 @@ class TEFLOW_API H5Scene final : public Scene {
   /// Reads one group. Throws DataError naming file, group and key for a missing required key
   /// (lidar, pose), a wrong dtype or shape, or unreadable data.
   Frame Read(int64_t index) const override;
+  std::string FrameKey(int64_t index) const override { return keys_.at(static_cast<std::size_t>(index)); }
   /// Group names in frame order.
   const std::vector<std::string>& frame_keys() const { return keys_; }
   const std::string& path() const { return path_; }

@@ -28,6 +28,7 @@ class TEFLOW_API KittiSequence final : public Scene {
   std::string name() const override;
   int64_t size() const override { return static_cast<int64_t>(scans_.size()); }
   Frame Read(int64_t index) const override;
+  std::string FrameKey(int64_t index) const override;  ///< the scan's file stem, without reading it
 
   /// Velodyne -> camera-0 calibration Tr, [4, 4] float64.
   const torch::Tensor& velo_to_cam() const { return velo_to_cam_; }

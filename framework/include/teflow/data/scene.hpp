@@ -21,6 +21,9 @@ class TEFLOW_API Scene {
   virtual int64_t size() const = 0;
   /// Read frame `index` (0-based, in time order). Throws DataError naming the file and frame.
   virtual Frame Read(int64_t index) const = 0;
+  /// The key of frame `index` (its h5 group name or file stem). The default reads the frame;
+  /// readers that know their keys answer without reading.
+  virtual std::string FrameKey(int64_t index) const;
 };
 
 /// A scene held in memory (tests, synthetic data before it is written).
@@ -31,6 +34,7 @@ class TEFLOW_API InMemoryScene final : public Scene {
   std::string name() const override { return name_; }
   int64_t size() const override { return static_cast<int64_t>(frames_.size()); }
   Frame Read(int64_t index) const override;
+  std::string FrameKey(int64_t index) const override { return frames_.at(static_cast<std::size_t>(index)).key; }
 
  private:
   std::string name_;

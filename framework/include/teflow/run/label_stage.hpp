@@ -43,6 +43,14 @@ TEFLOW_API std::string LabelFolder(const DataSplit& split, const std::vector<Plu
 TEFLOW_API LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginRef>& chain,
                                           const std::string& cache_dir, int threads);
 
+/// Runs `chain` over one scene in memory, without sidecars (tools, tests). Same checks as
+/// RunLabelStage.
+TEFLOW_API SceneLabels LabelScene(const Scene& scene, const std::vector<PluginRef>& chain, int threads);
+
+/// Copies each frame's "dufo" and "dufocluster" labels into Frame::dynamic (bool) and
+/// Frame::cluster, the fields the window builder reads.
+TEFLOW_API void AttachLabels(std::vector<Frame>& frames, const SceneLabels& labels);
+
 /// The labels of one scene from its sidecar. Throws DataError naming the file when absent.
 TEFLOW_API SceneLabels LoadSceneLabels(const std::string& folder, const Scene& scene);
 

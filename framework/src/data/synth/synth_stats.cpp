@@ -43,7 +43,7 @@ SynthStats ComputeSynthStats(const std::vector<std::vector<Frame>>& scenes) {
         occluded += ((vis->second.select(1, 1) > 0) & (ratio < 0.6)).sum().item<int64_t>();
       }
       if (!f.flow.defined() || k + 1 >= frames.size()) continue;
-      const torch::Tensor pose_flow = TransformPoints(f.points, RelativePose(f.pose, frames[k + 1].pose)) - f.points;
+      const torch::Tensor pose_flow = PoseFlow(f.points, f.pose, frames[k + 1].pose);
       const torch::Tensor residual = (f.flow - pose_flow).norm(2, 1);
       auto cat = f.flow_category.accessor<std::uint8_t, 1>();
       auto res = residual.accessor<float, 1>();
