@@ -36,6 +36,7 @@ add_library(teflow_core SHARED
   src/api/supervisor.cpp
   src/api/metric.cpp
   src/api/segmenter.cpp
+  src/api/backbone.cpp
   src/data/scene.cpp
   src/data/categories.cpp
   src/data/kitti.cpp
@@ -60,6 +61,14 @@ add_library(teflow_core SHARED
   src/geometry/morton_order.cpp
   src/geometry/chamfer.cpp
   src/geometry/voxel.cpp
+  src/nn/rulebook.cpp
+  src/nn/sparse_tensor.cpp
+  src/nn/sparse_conv.cpp
+  src/nn/sparse_batch_norm.cpp
+  src/nn/voxel_grid.cpp
+  src/nn/pillar_feature_net.cpp
+  src/nn/point_head.cpp
+  src/nn/delta_scheme.cpp
   src/cluster/mutual_reachability_mst.cpp
   src/cluster/hdbscan.cpp
   src/cluster/agreement.cpp

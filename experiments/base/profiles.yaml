@@ -9,7 +9,7 @@ profiles:
     train.epochs: 1
     train.batch_size: 1
     train.max_steps: 4
-    model.options.voxel_size: [0.6, 0.6, 0.6]
+    model.options.voxel_size: [0.6, 0.6, 0.375]   # z: 16 voxels, the least four stride-2 levels keep
     model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]
     model.options.planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]
   cpu:                            # the main job on a 2-core laptop: minutes per variant

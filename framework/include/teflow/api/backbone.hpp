@@ -1,0 +1,46 @@
+// teflow/api/backbone.hpp — the Backbone plugin interface (registry kind "backbone"): a trainable
+// feed-forward network from a batch of windows to the residual (non-ego) flow of frame t's points.
+//
+// A backbone is a torch::nn::Module: parameters() for the optimizer, train()/eval(), save/load
+// through torch::serialize archives, to(device). Inputs may live on the CPU; the backbone moves
+// what it needs to its parameters' device.
+#pragma once
+
+#include <vector>
+
+#include <torch/nn/module.h>
+#include <torch/types.h>
+
+#include "teflow/core/export.hpp"
+#include "teflow/data/batch.hpp"
+
+namespace teflow {
+
+/// What a backbone needs in each window.
+struct TEFLOW_API BackboneNeeds {
+  /// Frame offsets relative to t besides t itself: +1 and the history −1 … −h.
+  std::vector<int> frames;
+};
+
+class TEFLOW_API Backbone : public torch::nn::Module {
+ public:
+  static constexpr const char* kKind = "backbone";
+
+  Backbone() = default;
+  ~Backbone() override;  // out of line in libteflow_core.so (key function)
+
+  virtual BackboneNeeds Needs() const = 0;
+
+  /// Residual flow per window: [N_i, 3] float32 for `batch.windows[i].points`, on the module's
+  /// device; points outside the network's grid get 0 (their flow is the pose flow alone).
+  /// Throws ShapeError naming the window when a needed frame is missing.
+  virtual std::vector<torch::Tensor> Forward(const Batch& batch) = 0;
+
+  /// The device of the parameters (CPU for a module without any).
+  torch::Device ParameterDevice() const;
+};
+
+/// The frame of `window` at `offset`, or a ShapeError naming the window, the offset and `owner`.
+TEFLOW_API const WindowFrame& RequireFrame(const Window& window, int offset, const char* owner);
+
+}  // namespace teflow

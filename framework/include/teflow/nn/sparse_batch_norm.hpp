@@ -1,0 +1,27 @@
+// teflow/nn/sparse_batch_norm.hpp — batch norm over the active sites of a sparse tensor:
+// BatchNorm1d on features [N, C], statistics over all N rows of the batch (reference MinkUNet
+// BN: eps 1e-5, momentum 0.1 by default). A level with fewer than two sites in training (tiny
+// grids at the deepest level) is normalised with the running statistics and leaves them
+// unchanged instead of failing; an empty level passes through.
+#pragma once
+
+#include <cstdint>
+
+#include <torch/nn/modules/batchnorm.h>
+#include <torch/nn/pimpl.h>
+
+#include "teflow/core/export.hpp"
+#include "teflow/nn/sparse_tensor.hpp"
+
+namespace teflow::sparse {
+
+class TEFLOW_API SparseBatchNormImpl : public torch::nn::Module {
+ public:
+  explicit SparseBatchNormImpl(int64_t channels, double eps = 1e-5, double momentum = 0.1);
+  torch::Tensor forward(const torch::Tensor& features);
+  SparseTensor forward(const SparseTensor& x) { return x.Replace(forward(x.features)); }
+  torch::nn::BatchNorm1d bn{nullptr};
+};
+TORCH_MODULE(SparseBatchNorm);
+
+}  // namespace teflow::sparse

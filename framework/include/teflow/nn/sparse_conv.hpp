@@ -1,0 +1,85 @@
+// teflow/nn/sparse_conv.hpp — sparse convolutions on LibTorch: submanifold, strided (kernel =
+// stride) and the paired inverse, as torch::nn modules (semantics: teflow/nn/rulebook.hpp).
+//
+// The product is gather–GEMM–scatter per kernel offset r:
+//   out[out_r] += x[in_r] · W_r        (x [N_in, C_in], W [K, C_in, C_out], out [N_out, C_out])
+// with a plain x · W_centre for the submanifold centre. On the CPU it is one autograd function
+// with its own threaded gather and conflict-free scatter (rows are unique within an offset) and
+// buffers reused across offsets; its backward is the same pattern:
+//   dW_r = x[in_r]ᵀ · dout[out_r],   dx[in_r] += dout[out_r] · W_rᵀ.
+// On other devices it is index_select → mm → index_add through LibTorch, with autograd's
+// backward. Both give the same numbers (tests). Weight layout [K, C_in, C_out]; spconv's KRSC
+// checkpoint layout [C_out, k_x, k_y, k_z, C_in] maps to it by permute(1, 2, 3, 4, 0) and a
+// reshape (spconv's 1×1 SubM special case reads its raw buffer as [C_in, C_out] directly).
+// Initialisation as spconv: W, b ~ U(−1/√fan_in, 1/√fan_in), fan_in = C_in·K.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <torch/nn/module.h>
+#include <torch/nn/pimpl.h>
+#include <torch/types.h>
+
+#include "teflow/core/export.hpp"
+#include "teflow/nn/rulebook.hpp"
+#include "teflow/nn/sparse_tensor.hpp"
+
+namespace teflow::sparse {
+
+/// How the product is computed: kAuto = the CPU kernel on the CPU, LibTorch ops elsewhere.
+enum class ConvBackend { kAuto, kCpuKernel, kTorchOps };
+
+/// out [rulebook.num_out, C_out] = Σ_r scatter(gather(x, in_r) · weight[r], out_r). Differentiable
+/// in x and weight.
+TEFLOW_API torch::Tensor ApplyRulebook(const torch::Tensor& x, const torch::Tensor& weight, const Rulebook& rulebook,
+                                       ConvBackend backend = ConvBackend::kAuto);
+
+/// Multiply–adds of one application: Σ_r pairs_r · C_in · C_out (the useful work; ×2 for FLOPs).
+TEFLOW_API int64_t RulebookMacs(const Rulebook& rulebook, int64_t in_channels, int64_t out_channels);
+
+/// Submanifold convolution, odd kernel per axis (3×3×3, 3×3×3×1, 1×1×1×3, all-ones = 1×1).
+class TEFLOW_API SubMConvImpl : public torch::nn::Module {
+ public:
+  SubMConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel, bool bias = false);
+  SparseTensor forward(const SparseTensor& x);
+  torch::Tensor weight;  ///< [K, C_in, C_out]
+  torch::Tensor bias;    ///< [C_out] or undefined
+  ConvBackend backend = ConvBackend::kAuto;
+
+ private:
+  std::vector<int64_t> kernel_;
+};
+TORCH_MODULE(SubMConv);
+
+/// Strided sparse convolution with kernel = stride per axis, no padding, no bias.
+class TEFLOW_API SparseDownConvImpl : public torch::nn::Module {
+ public:
+  SparseDownConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel);
+  SparseTensor forward(const SparseTensor& x);
+  torch::Tensor weight;  ///< [K, C_in, C_out]
+  ConvBackend backend = ConvBackend::kAuto;
+
+ private:
+  std::vector<int64_t> kernel_;
+};
+TORCH_MODULE(SparseDownConv);
+
+/// Inverse of a SparseDownConv with the same kernel: maps `x` (that convolution's output sites)
+/// back onto `fine` (its input sites, same row order). No bias.
+class TEFLOW_API SparseInverseConvImpl : public torch::nn::Module {
+ public:
+  SparseInverseConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel);
+  SparseTensor forward(const SparseTensor& x, const SparseTensor& fine);
+  torch::Tensor weight;  ///< [K, C_in, C_out]
+  ConvBackend backend = ConvBackend::kAuto;
+
+ private:
+  std::vector<int64_t> kernel_;
+};
+TORCH_MODULE(SparseInverseConv);
+
+/// Product of the kernel extents.
+TEFLOW_API int64_t KernelVolume(const std::vector<int64_t>& kernel);
+
+}  // namespace teflow::sparse

@@ -1,0 +1,21 @@
+#include "teflow/nn/sparse_batch_norm.hpp"
+
+#include <torch/torch.h>
+
+namespace teflow::sparse {
+
+SparseBatchNormImpl::SparseBatchNormImpl(int64_t channels, double eps, double momentum) {
+  bn = register_module("bn", torch::nn::BatchNorm1d(torch::nn::BatchNorm1dOptions(channels).eps(eps).momentum(momentum)));
+}
+
+torch::Tensor SparseBatchNormImpl::forward(const torch::Tensor& features) {
+  if (features.size(0) == 0) return features;
+  if (is_training() && features.size(0) < 2) {
+    const auto& o = bn->options;
+    return torch::batch_norm(features, bn->weight, bn->bias, bn->running_mean, bn->running_var, /*training=*/false,
+                             o.momentum().value_or(0.1), o.eps(), /*cudnn_enabled=*/true);
+  }
+  return bn->forward(features);
+}
+
+}  // namespace teflow::sparse

@@ -1,0 +1,250 @@
+// Gather–GEMM–scatter sparse convolution (teflow/nn/sparse_conv.hpp).
+#include "teflow/nn/sparse_conv.hpp"
+
+#include <cmath>
+#include <cstring>
+
+#include <ATen/Parallel.h>
+#include <torch/torch.h>
+
+#include "teflow/core/error.hpp"
+
+namespace teflow::sparse {
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+// dst[p, :] = src[index[p], :] for p in [0, P).
+template <class T>
+void GatherRows(const torch::Tensor& src, const int64_t* index, int64_t pairs, torch::Tensor& dst) {
+  const int64_t c = src.size(1);
+  const T* s = src.data_ptr<T>();
+  T* d = dst.data_ptr<T>();
+  at::parallel_for(0, pairs, 1024, [&](int64_t begin, int64_t end) {
+    for (int64_t p = begin; p < end; ++p) std::memcpy(d + p * c, s + index[p] * c, sizeof(T) * static_cast<std::size_t>(c));
+  });
+}
+
+// dst[index[p], :] += src[p, :]; the rows of `index` are distinct, so blocks never collide.
+template <class T>
+void ScatterAddRows(const torch::Tensor& src, const int64_t* index, int64_t pairs, torch::Tensor& dst) {
+  const int64_t c = src.size(1);
+  const T* s = src.data_ptr<T>();
+  T* d = dst.data_ptr<T>();
+  at::parallel_for(0, pairs, 1024, [&](int64_t begin, int64_t end) {
+    for (int64_t p = begin; p < end; ++p) {
+      T* out = d + index[p] * c;
+      const T* in = s + p * c;
+      for (int64_t j = 0; j < c; ++j) out[j] += in[j];
+    }
+  });
+}
+
+struct Pairs {
+  const int64_t* in;
+  const int64_t* out;
+  const std::vector<int64_t>* start;
+  int64_t identity;
+  int64_t max_pairs = 0;
+};
+
+// out[out_r] += x[in_r] · w[r] for every offset (`in`/`out` swapped by the caller for the
+// transposed product); `transpose_w` uses w[r]ᵀ.
+template <class T>
+void Accumulate(const torch::Tensor& x, const torch::Tensor& w, const int64_t* in, const int64_t* out,
+                const std::vector<int64_t>& start, int64_t identity, bool transpose_w, torch::Tensor& result) {
+  const int64_t k = static_cast<int64_t>(start.size()) - 1;
+  int64_t max_pairs = 0;
+  for (int64_t r = 0; r < k; ++r)
+    if (r != identity) max_pairs = std::max(max_pairs, start[r + 1] - start[r]);
+  const int64_t cin = x.size(1), cout = result.size(1);
+  torch::Tensor gathered = torch::empty({max_pairs, cin}, x.options());
+  torch::Tensor product = torch::empty({max_pairs, cout}, x.options());
+  for (int64_t r = 0; r < k; ++r) {
+    const int64_t n = start[r + 1] - start[r];
+    if (n == 0) continue;
+    const torch::Tensor wr = transpose_w ? w[r].t() : w[r];
+    if (r == identity) {
+      result.addmm_(x, wr);
+      continue;
+    }
+    torch::Tensor g = gathered.narrow(0, 0, n), h = product.narrow(0, 0, n);
+    GatherRows<T>(x, in + start[r], n, g);
+    torch::mm_out(h, g, wr);
+    ScatterAddRows<T>(h, out + start[r], n, result);
+  }
+}
+
+// grad_w[r] = x[in_r]ᵀ · grad_out[out_r].
+template <class T>
+void WeightGradient(const torch::Tensor& x, const torch::Tensor& grad_out, const int64_t* in, const int64_t* out,
+                    const std::vector<int64_t>& start, int64_t identity, torch::Tensor& grad_w) {
+  const int64_t k = static_cast<int64_t>(start.size()) - 1;
+  int64_t max_pairs = 0;
+  for (int64_t r = 0; r < k; ++r)
+    if (r != identity) max_pairs = std::max(max_pairs, start[r + 1] - start[r]);
+  torch::Tensor gx = torch::empty({max_pairs, x.size(1)}, x.options());
+  torch::Tensor go = torch::empty({max_pairs, grad_out.size(1)}, x.options());
+  for (int64_t r = 0; r < k; ++r) {
+    const int64_t n = start[r + 1] - start[r];
+    torch::Tensor slot = grad_w[r];
+    if (n == 0) {
+      slot.zero_();
+      continue;
+    }
+    if (r == identity) {
+      torch::mm_out(slot, x.t(), grad_out);
+      continue;
+    }
+    torch::Tensor a = gx.narrow(0, 0, n), b = go.narrow(0, 0, n);
+    GatherRows<T>(x, in + start[r], n, a);
+    GatherRows<T>(grad_out, out + start[r], n, b);
+    torch::mm_out(slot, a.t(), b);
+  }
+}
+
+class RulebookFunction : public torch::autograd::Function<RulebookFunction> {
+ public:
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
+                               const Rulebook* rb) {
+    ctx->saved_data["in"] = rb->in_index;
+    ctx->saved_data["out"] = rb->out_index;
+    ctx->saved_data["start"] = torch::tensor(rb->offset_start, torch::kInt64);
+    ctx->saved_data["identity"] = rb->identity_offset;
+    ctx->save_for_backward({x, weight});
+    const torch::Tensor xc = x.contiguous(), wc = weight.contiguous();
+    torch::Tensor result = torch::zeros({rb->num_out, weight.size(2)}, x.options());
+    AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "sparse_conv_forward", [&] {
+      Accumulate<scalar_t>(xc, wc, rb->in_index.data_ptr<int64_t>(), rb->out_index.data_ptr<int64_t>(), rb->offset_start,
+                           rb->identity_offset, /*transpose_w=*/false, result);
+    });
+    return result;
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor x = saved[0].contiguous(), weight = saved[1].contiguous();
+    const torch::Tensor grad_out = grad_outputs[0].contiguous();
+    const torch::Tensor in = ctx->saved_data["in"].toTensor(), out = ctx->saved_data["out"].toTensor();
+    const torch::Tensor start_t = ctx->saved_data["start"].toTensor();
+    const std::vector<int64_t> start(start_t.data_ptr<int64_t>(), start_t.data_ptr<int64_t>() + start_t.numel());
+    const int64_t identity = ctx->saved_data["identity"].toInt();
+    torch::Tensor grad_x, grad_w;
+    AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "sparse_conv_backward", [&] {
+      if (ctx->needs_input_grad(0)) {
+        grad_x = torch::zeros_like(x);
+        // dx[in_r] += dout[out_r] · W_rᵀ: the same product with the roles of the rows swapped.
+        Accumulate<scalar_t>(grad_out, weight, out.data_ptr<int64_t>(), in.data_ptr<int64_t>(), start, identity,
+                             /*transpose_w=*/true, grad_x);
+      }
+      if (ctx->needs_input_grad(1)) {
+        grad_w = torch::empty_like(weight);
+        WeightGradient<scalar_t>(x, grad_out, in.data_ptr<int64_t>(), out.data_ptr<int64_t>(), start, identity, grad_w);
+      }
+    });
+    return {grad_x, grad_w, torch::Tensor()};
+  }
+};
+
+torch::Tensor ApplyWithTorchOps(const torch::Tensor& x, const torch::Tensor& weight, const Rulebook& rb) {
+  torch::Tensor result = torch::zeros({rb.num_out, weight.size(2)}, x.options());
+  const torch::Tensor in = rb.in_index.to(x.device()), out = rb.out_index.to(x.device());
+  for (int64_t r = 0; r < rb.offsets(); ++r) {
+    const int64_t begin = rb.offset_start[r], n = rb.offset_start[r + 1] - begin;
+    if (n == 0) continue;
+    if (r == rb.identity_offset) {
+      result = result + x.mm(weight[r]);
+      continue;
+    }
+    result = result.index_add(0, out.narrow(0, begin, n), x.index_select(0, in.narrow(0, begin, n)).mm(weight[r]));
+  }
+  return result;
+}
+
+torch::Tensor InitWeight(torch::nn::Module& m, int64_t in_channels, int64_t out_channels, int64_t k) {
+  if (in_channels < 1 || out_channels < 1) {
+    throw ShapeError("sparse convolution: channels must be >= 1, got " + std::to_string(in_channels) + " -> " +
+                     std::to_string(out_channels));
+  }
+  const double bound = 1.0 / std::sqrt(static_cast<double>(in_channels * k));
+  return m.register_parameter("weight", torch::empty({k, in_channels, out_channels}).uniform_(-bound, bound));
+}
+
+}  // namespace
+
+int64_t KernelVolume(const std::vector<int64_t>& kernel) {
+  int64_t k = 1;
+  for (int64_t e : kernel) k *= e;
+  return k;
+}
+
+torch::Tensor ApplyRulebook(const torch::Tensor& x, const torch::Tensor& weight, const Rulebook& rulebook,
+                            ConvBackend backend) {
+  TORCH_CHECK(x.dim() == 2 && x.size(0) == rulebook.num_in, "sparse convolution: features ", x.sizes(), " for ",
+              rulebook.num_in, " input sites");
+  TORCH_CHECK(weight.dim() == 3 && weight.size(0) == rulebook.offsets() && weight.size(1) == x.size(1),
+              "sparse convolution: weight ", weight.sizes(), " for ", rulebook.offsets(), " offsets and ", x.size(1),
+              " input channels");
+  if (backend == ConvBackend::kAuto) backend = x.device().is_cpu() ? ConvBackend::kCpuKernel : ConvBackend::kTorchOps;
+  if (backend == ConvBackend::kCpuKernel) {
+    TORCH_CHECK(x.device().is_cpu(), "sparse convolution: the CPU kernel needs CPU tensors");
+    return RulebookFunction::apply(x, weight.to(x.scalar_type()), &rulebook);
+  }
+  return ApplyWithTorchOps(x, weight, rulebook);
+}
+
+int64_t RulebookMacs(const Rulebook& rulebook, int64_t in_channels, int64_t out_channels) {
+  return rulebook.pairs() * in_channels * out_channels;
+}
+
+SubMConvImpl::SubMConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel, bool with_bias)
+    : kernel_(std::move(kernel)) {
+  const int64_t k = KernelVolume(kernel_);
+  weight = InitWeight(*this, in_channels, out_channels, k);
+  if (with_bias) {
+    const double bound = 1.0 / std::sqrt(static_cast<double>(in_channels * k));
+    bias = register_parameter("bias", torch::empty({out_channels}).uniform_(-bound, bound));
+  }
+}
+
+SparseTensor SubMConvImpl::forward(const SparseTensor& x) {
+  torch::Tensor y;
+  if (KernelVolume(kernel_) == 1) {
+    y = x.features.mm(weight[0]);  // 1×1: no neighbours, no rulebook
+  } else {
+    y = ApplyRulebook(x.features, weight, x.cache->Submanifold(x, kernel_), backend);
+  }
+  if (bias.defined()) y = y + bias;
+  return x.Replace(y);
+}
+
+SparseDownConvImpl::SparseDownConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel)
+    : kernel_(std::move(kernel)) {
+  weight = InitWeight(*this, in_channels, out_channels, KernelVolume(kernel_));
+}
+
+SparseTensor SparseDownConvImpl::forward(const SparseTensor& x) {
+  const Downsampled& down = x.cache->Strided(x, kernel_);
+  SparseTensor y;
+  y.features = ApplyRulebook(x.features, weight, down.rulebook, backend);
+  y.coords = down.coords;
+  y.spatial_shape = down.spatial_shape;
+  y.batch_size = x.batch_size;
+  y.cache = x.cache;
+  return y;
+}
+
+SparseInverseConvImpl::SparseInverseConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel)
+    : kernel_(std::move(kernel)) {
+  weight = InitWeight(*this, in_channels, out_channels, KernelVolume(kernel_));
+}
+
+SparseTensor SparseInverseConvImpl::forward(const SparseTensor& x, const SparseTensor& fine) {
+  if (x.cache != fine.cache) {
+    throw ShapeError("sparse inverse convolution: its input and the fine level come from different network inputs");
+  }
+  return fine.Replace(ApplyRulebook(x.features, weight, x.cache->Inverse(x, fine, kernel_), backend));
+}
+
+}  // namespace teflow::sparse

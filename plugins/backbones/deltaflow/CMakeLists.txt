@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_deltaflow LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME deltaflow KIND backbone SOURCES deltaflow.cpp minkunet.cpp TEST test_deltaflow.cpp)

@@ -1,0 +1,130 @@
+// backbone/deltaflow — DeltaFlow (the TeFlow backbone; reference networks-losses-training.md §1):
+//   1. every frame (t+1, t, t−1 … t−h, all in frame t+1's coordinates) is voxelized and encoded by
+//      the pillar feature net into voxel features F_τ [V_τ, C] (C = planes[0]);
+//   2. the Δ scheme on the union U of all frames' voxels (zero features where a frame is absent):
+//        Δ(v) = (1/T) Σ_{τ=0}^{T−1} decay^τ · (F_{t+1}(v) − F_τ(v)),  τ = 0 is t, T = num_frames − 1;
+//   3. MinkUNet(planes, num_layer) on Δ → [ΣU, planes[9]] on the same sites;
+//   4. Point_head per sample: [backbone feature at the point's voxel; its PFN feature] → residual
+//      flow [N_kept, 3] of frame t's kept points (0 for points outside the grid).
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "minkunet.hpp"
+#include "teflow/api/backbone.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/options.hpp"
+#include "teflow/core/plugin_abi.hpp"
+#include "teflow/nn/delta_scheme.hpp"
+#include "teflow/nn/pillar_feature_net.hpp"
+#include "teflow/nn/point_head.hpp"
+
+namespace teflow::plugins {
+
+struct DeltaFlowOptions {
+  TEFLOW_ARG(int64_t, num_frames) = 5;
+  TEFLOW_ARG(std::vector<double>, voxel_size) = {0.15, 0.15, 0.15};
+  TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-38.4, -38.4, -3.0, 38.4, 38.4, 3.0};
+  TEFLOW_ARG(std::vector<int64_t>, planes) = {16, 32, 64, 128, 256, 256, 128, 64, 32, 16};
+  TEFLOW_ARG(std::vector<int64_t>, num_layer) = {2, 2, 2, 2, 2, 2, 2, 2, 2};
+  TEFLOW_ARG(double, decay_factor) = 0.4;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("num_frames", num_frames_, "frames per window: t+1, t and num_frames − 2 past frames (paper: 5)");
+    v.Field("voxel_size", voxel_size_, "voxel edge per axis, metres (paper: 0.15)");
+    v.Field("point_cloud_range", point_cloud_range_, "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
+    v.Field("planes", planes_, "10 widths: PFN/input, conv_input, stages 1–4, up 1–4 (the last is the head's voxel width)");
+    v.Field("num_layer", num_layer_, "9 Res-block counts: stages 1–4, up 1–4 (the 9th is unused, as in the reference)");
+    v.Field("decay_factor", decay_factor_, "weight decay^τ of frame t−τ in Δ (paper: 0.4)");
+  }
+  void Validate(OptionsCheck& c) const {
+    c.Require(num_frames_ >= 2, "num_frames", num_frames_, ">= 2 (t and t+1)");
+    c.Require(planes_.size() == 10, "planes", planes_.size(), "10 entries");
+    for (int64_t p : planes_) c.Require(p >= 1, "planes", p, "every width >= 1");
+    c.Require(num_layer_.size() == 9, "num_layer", num_layer_.size(), "9 entries");
+    for (int64_t n : num_layer_) c.Require(n >= 1, "num_layer", n, "every count >= 1");
+    c.Require(decay_factor_ > 0 && decay_factor_ <= 1, "decay_factor", decay_factor_, "in (0, 1]");
+  }
+};
+
+class DeltaFlow final : public Backbone {
+ public:
+  using Options = DeltaFlowOptions;
+  static constexpr const char* kOwner = "backbone/deltaflow";
+
+  explicit DeltaFlow(const Options& options)
+      : options_(options), grid_(sparse::VoxelGrid::FromOptions(options.voxel_size(), options.point_cloud_range(), kOwner)) {
+    for (int a = 0; a < 3; ++a) {
+      if (grid_.shape[a] < 16) {
+        throw ConfigError(std::string(kOwner) + ": the grid has " + std::to_string(grid_.shape[a]) + " voxels along " +
+                          "xyz"[a] + ", which four stride-2 levels reduce to nothing; it needs >= 16 (a smaller " +
+                          "voxel_size or a larger point_cloud_range)");
+      }
+    }
+    const auto& planes = options_.planes();
+    encoder_ = register_module("encoder", sparse::PillarFeatureNet(planes[0], grid_));
+    unet_ = register_module("unet", deltaflow::MinkUNet(planes, options_.num_layer()));
+    head_ = register_module("head", sparse::PointHead(planes[9], planes[0]));
+  }
+
+  BackboneNeeds Needs() const override {
+    BackboneNeeds needs;
+    needs.frames = {+1};
+    for (int k = 1; k <= options_.num_frames() - 2; ++k) needs.frames.push_back(-k);
+    return needs;
+  }
+
+  std::vector<torch::Tensor> Forward(const Batch& batch) override {
+    const torch::Device device = ParameterDevice();
+    const int64_t frames = options_.num_frames() - 1;  // T: t and the past frames
+    std::vector<torch::Tensor> coords, delta;
+    std::vector<sparse::EncodedFrame> targets;  // frame t of every window
+    std::vector<torch::Tensor> target_rows;     // union row of each kept frame-t point
+    int64_t offset = 0;
+    for (std::size_t s = 0; s < batch.size(); ++s) {
+      const Window& win = batch.windows[s];
+      sparse::EncodedFrame next = encoder_->forward(RequireFrame(win, +1, kOwner).points);
+      std::vector<sparse::EncodedFrame> encoded;
+      encoded.push_back(encoder_->forward(win.points));
+      for (int k = 1; k < frames; ++k) encoded.push_back(encoder_->forward(RequireFrame(win, -k, kOwner).points));
+      sparse::DeltaVoxels d = sparse::ComputeDelta(next, encoded, options_.decay_factor());
+      const int64_t size = d.coords.size(0);
+      delta.push_back(d.features);
+      coords.push_back(torch::cat({torch::full({size, 1}, static_cast<int32_t>(s), torch::kInt32), d.coords}, 1));
+      target_rows.push_back(d.frame_rows[0].index_select(0, encoded[0].kept_voxel) + offset);
+      targets.push_back(std::move(encoded[0]));
+      offset += size;
+    }
+    std::vector<torch::Tensor> flow(batch.size());
+    if (offset == 0) {
+      for (std::size_t s = 0; s < batch.size(); ++s) flow[s] = torch::zeros({batch.windows[s].points.size(0), 3}, torch::TensorOptions().device(device));
+      return flow;
+    }
+    const sparse::SparseTensor input = sparse::SparseTensor::Create(torch::cat(delta), torch::cat(coords), grid_.Shape(),
+                                                                    static_cast<int64_t>(batch.size()));
+    const torch::Tensor features = unet_->forward(input).features;
+    for (std::size_t s = 0; s < batch.size(); ++s) {
+      const int64_t n = batch.windows[s].points.size(0);
+      torch::Tensor residual = torch::zeros({n, 3}, features.options());
+      if (targets[s].kept.numel() > 0) {
+        const torch::Tensor kept = head_->forward(features.index_select(0, target_rows[s]), targets[s].point_features);
+        residual = residual.index_copy(0, targets[s].kept.to(device), kept);
+      }
+      flow[s] = residual;
+    }
+    return flow;
+  }
+
+ private:
+  Options options_;
+  sparse::VoxelGrid grid_;
+  sparse::PillarFeatureNet encoder_{nullptr};
+  deltaflow::MinkUNet unet_{nullptr};
+  sparse::PointHead head_{nullptr};
+};
+
+}  // namespace teflow::plugins
+
+TEFLOW_PLUGIN(teflow::plugins::DeltaFlow, teflow::Backbone, "deltaflow",
+              "DeltaFlow: the Δ scheme over past frames and a sparse MinkUNet (the TeFlow backbone)");
