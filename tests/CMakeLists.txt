@@ -74,7 +74,7 @@ add_dependencies(test_eval teflow_metric_threeway_epe teflow_metric_bucketed_epe
 teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
 add_dependencies(test_plugin_loader ${TEFLOW_TEST_PLUGINS})
 teflow_test(test_cli SOURCES integration/test_cli.cpp)
-add_dependencies(test_cli teflow_run teflow_main teflow_supervisor_flow_magnitude teflow_supervisor_teflow teflow_metric_threeway_epe
+add_dependencies(test_cli teflow_run teflow_main teflow_backbone_deltaflow teflow_supervisor_flow_magnitude teflow_supervisor_teflow teflow_metric_threeway_epe
   teflow_metric_bucketed_epe teflow_metric_range_epe teflow_segmenter_dufomap teflow_segmenter_hdbscan)
 
 # ---- the example plugin built out of tree against an installed teflow (what a user does)

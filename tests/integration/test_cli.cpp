@@ -55,7 +55,7 @@ TEST(Cli, DryRunOfTheShippedExperimentWorksForEveryProfile) {
     EXPECT_NE(r.output.find("Mean 0.455 CAR 0.232 OTHER 0.481 PED. 0.505 VRU 0.601"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("segmenter/dufomap"), std::string::npos);
     EXPECT_NE(r.output.find("backbone/deltaflow"), std::string::npos);
-    EXPECT_NE(r.output.find("NOT BUILT YET"), std::string::npos);
+    EXPECT_EQ(r.output.find("NOT BUILT YET"), std::string::npos) << r.output;  // every plugin it names is built
   }
   const Result smoke = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile smoke");
   EXPECT_NE(smoke.output.find("data        synth:smoke (2 train + 1 val scenes x 8 frames"), std::string::npos)
@@ -75,10 +75,8 @@ TEST(Cli, MainJobRunsTheStagesThatExistAndSaysWhichAreMissing) {
       << r.output;
   EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"), std::string::npos);
   EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled, 0 from cache"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("stopped at stage 'plugins'"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("1 plugin(s) this experiment needs are not built in this tree yet"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("backbone/deltaflow: DeltaFlow sparse-voxel backbone"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("no numbers are reported"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stopped at stage 'train': the trainer is not part of this build yet"), std::string::npos)
+      << r.output;
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/internal_only/config.yaml"));
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/both/config.yaml"));
   // `teflow label` on the same experiment reads the cached labels and draws them.

@@ -12,8 +12,6 @@ namespace {
 
 const std::vector<std::pair<std::string, std::string>>& Roadmap() {
   static const std::vector<std::pair<std::string, std::string>> roadmap = {
-      {"backbone/deltaflow", "DeltaFlow sparse-voxel backbone (issue 6)"},
-      {"backbone/flow4d", "Flow4D 4-D voxel backbone (issue 6)"},
       {"supervisor/seflowpp", "SeFlow++ self-supervised loss (issue 7)"},
       {"solver/ego_motion", "ego-motion-only flow baseline (a later issue)"},
       {"solver/nsfp", "Neural Scene Flow Prior test-time optimization (a later issue)"},

@@ -1,0 +1,128 @@
+// backbone/flow4d — Flow4D (reference networks-losses-training.md §2): time as a fourth sparse
+// dimension.
+//   1. every frame of [t−h … t−1, t, t+1] gets a time index τ = 0 … T−1 (T = num_frames) and is
+//      voxelized and encoded by the pillar feature net separately (C = model_size);
+//   2. the rows of all frames form one 4-D sparse tensor (b, x, y, z, τ), shape [X, Y, Z, T];
+//   3. Network_4D (STDB blocks, teflow/plugins/backbones/flow4d/network_4d.hpp);
+//   4. the rows with τ = T − 2 (frame t) feed Point_head with the points' PFN features →
+//      residual flow of frame t's kept points (0 outside the grid).
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "network_4d.hpp"
+#include "teflow/api/backbone.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/options.hpp"
+#include "teflow/core/plugin_abi.hpp"
+#include "teflow/nn/pillar_feature_net.hpp"
+#include "teflow/nn/point_head.hpp"
+
+namespace teflow::plugins {
+
+struct Flow4DOptions {
+  TEFLOW_ARG(int64_t, num_frames) = 5;
+  TEFLOW_ARG(std::vector<double>, voxel_size) = {0.2, 0.2, 0.2};
+  TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-51.2, -51.2, -3.2, 51.2, 51.2, 3.2};
+  TEFLOW_ARG(int64_t, model_size) = 16;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("num_frames", num_frames_, "frames per window: t+1, t and num_frames − 2 past frames (reference: 5)");
+    v.Field("voxel_size", voxel_size_, "voxel edge per axis, metres (reference: 0.2)");
+    v.Field("point_cloud_range", point_cloud_range_, "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
+    v.Field("model_size", model_size_, "base width m: PFN and head width; the network uses m, 2m, 4m, 8m (reference: 16)");
+  }
+  void Validate(OptionsCheck& c) const {
+    c.Require(num_frames_ >= 2, "num_frames", num_frames_, ">= 2 (t and t+1)");
+    c.Require(model_size_ >= 1, "model_size", model_size_, ">= 1");
+  }
+};
+
+class Flow4D final : public Backbone {
+ public:
+  using Options = Flow4DOptions;
+  static constexpr const char* kOwner = "backbone/flow4d";
+
+  explicit Flow4D(const Options& options)
+      : options_(options), grid_(sparse::VoxelGrid::FromOptions(options.voxel_size(), options.point_cloud_range(), kOwner)) {
+    const int64_t least[3] = {16, 16, 8};  // x and y are pooled four times, z three times
+    for (int a = 0; a < 3; ++a) {
+      if (grid_.shape[a] < least[a]) {
+        throw ConfigError(std::string(kOwner) + ": the grid has " + std::to_string(grid_.shape[a]) + " voxels along " +
+                          "xyz"[a] + "; the pooling levels need >= " + std::to_string(least[a]) +
+                          " (a smaller voxel_size or a larger point_cloud_range)");
+      }
+    }
+    const int64_t m = options_.model_size();
+    encoder_ = register_module("encoder", sparse::PillarFeatureNet(m, grid_));
+    network_ = register_module("network", flow4d::Network4D(m));
+    head_ = register_module("head", sparse::PointHead(m, m));
+  }
+
+  BackboneNeeds Needs() const override {
+    BackboneNeeds needs;
+    needs.frames = {+1};
+    for (int k = 1; k <= options_.num_frames() - 2; ++k) needs.frames.push_back(-k);
+    return needs;
+  }
+
+  std::vector<torch::Tensor> Forward(const Batch& batch) override {
+    const torch::Device device = ParameterDevice();
+    const int64_t frames = options_.num_frames();
+    const int64_t target_tau = frames - 2;
+    std::vector<torch::Tensor> coords, features;
+    std::vector<sparse::EncodedFrame> targets;
+    std::vector<torch::Tensor> target_rows;  // row of each kept frame-t point in the 4-D tensor
+    int64_t offset = 0;
+    for (std::size_t s = 0; s < batch.size(); ++s) {
+      const Window& win = batch.windows[s];
+      for (int64_t tau = 0; tau < frames; ++tau) {
+        const int k = static_cast<int>(target_tau - tau);  // offset of frame τ relative to t
+        const torch::Tensor& points = k == 0 ? win.points : RequireFrame(win, -k, kOwner).points;
+        sparse::EncodedFrame e = encoder_->forward(points);
+        const int64_t v = e.voxel_coords.size(0);
+        coords.push_back(torch::cat({torch::full({v, 1}, static_cast<int32_t>(s), torch::kInt32), e.voxel_coords,
+                                     torch::full({v, 1}, static_cast<int32_t>(tau), torch::kInt32)},
+                                    1));
+        features.push_back(e.voxel_features);
+        if (tau == target_tau) {
+          target_rows.push_back(e.kept_voxel + offset);
+          targets.push_back(std::move(e));
+        }
+        offset += v;
+      }
+    }
+    std::vector<torch::Tensor> flow(batch.size());
+    if (offset == 0) {
+      for (std::size_t s = 0; s < batch.size(); ++s) flow[s] = torch::zeros({batch.windows[s].points.size(0), 3}, torch::TensorOptions().device(device));
+      return flow;
+    }
+    std::vector<int64_t> shape = grid_.Shape();
+    shape.push_back(frames);
+    const sparse::SparseTensor input =
+        sparse::SparseTensor::Create(torch::cat(features), torch::cat(coords), shape, static_cast<int64_t>(batch.size()));
+    const torch::Tensor out = network_->forward(input).features;
+    for (std::size_t s = 0; s < batch.size(); ++s) {
+      torch::Tensor residual = torch::zeros({batch.windows[s].points.size(0), 3}, out.options());
+      if (targets[s].kept.numel() > 0) {
+        const torch::Tensor kept = head_->forward(out.index_select(0, target_rows[s]), targets[s].point_features);
+        residual = residual.index_copy(0, targets[s].kept.to(device), kept);
+      }
+      flow[s] = residual;
+    }
+    return flow;
+  }
+
+ private:
+  Options options_;
+  sparse::VoxelGrid grid_;
+  sparse::PillarFeatureNet encoder_{nullptr};
+  flow4d::Network4D network_{nullptr};
+  sparse::PointHead head_{nullptr};
+};
+
+}  // namespace teflow::plugins
+
+TEFLOW_PLUGIN(teflow::plugins::Flow4D, teflow::Backbone, "flow4d",
+              "Flow4D: time as a fourth sparse dimension with spatio-temporal decomposition blocks");
