@@ -1,6 +1,6 @@
 # Google Benchmark programs (libbenchmark-dev). Results and commands go to bench/RESULTS.md.
 find_package(benchmark REQUIRED)
-foreach(bench bench_data bench_geometry bench_cluster bench_losses)
+foreach(bench bench_data bench_geometry bench_cluster bench_losses bench_sparse_conv)
   add_executable(${bench} ${bench}.cpp)
   target_link_libraries(${bench} PRIVATE teflow_core benchmark::benchmark)
   teflow_set_warnings(${bench})
@@ -9,8 +9,9 @@ foreach(bench bench_data bench_geometry bench_cluster bench_losses)
 endforeach()
 
 # Quality and parity tools (plain programs): HDBSCAN against reference labels computed outside
-# the project; DUFOMap's SA/DA on synthetic scenes; the accuracy of SeFlow/TeFlow targets.
-foreach(tool hdbscan_parity dufomap_quality supervision_targets)
+# the project; DUFOMap's SA/DA on synthetic scenes; the accuracy of SeFlow/TeFlow targets; backbone
+# time and memory per window.
+foreach(tool hdbscan_parity dufomap_quality supervision_targets backbone_speed)
   add_executable(${tool} ${tool}.cpp)
   target_link_libraries(${tool} PRIVATE teflow_core)
   teflow_set_warnings(${tool})

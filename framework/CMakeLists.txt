@@ -33,6 +33,7 @@ add_library(teflow_core SHARED
   src/core/plugin_loader.cpp
   src/core/log.cpp
   src/core/progress.cpp
+  src/core/openmp_wait.cpp
   src/api/supervisor.cpp
   src/api/metric.cpp
   src/api/segmenter.cpp
@@ -69,6 +70,7 @@ add_library(teflow_core SHARED
   src/nn/pillar_feature_net.cpp
   src/nn/point_head.cpp
   src/nn/delta_scheme.cpp
+  src/nn/conv_profile.cpp
   src/cluster/mutual_reachability_mst.cpp
   src/cluster/hdbscan.cpp
   src/cluster/agreement.cpp

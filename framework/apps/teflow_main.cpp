@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <torch/torch.h>
 
+#include "teflow/core/openmp_wait.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
@@ -85,6 +86,7 @@ int ListPlugins(const std::string& kind, const std::string& key, const teflow::P
 }  // namespace
 
 int main(int argc, char** argv) {
+  teflow::UsePassiveOpenMpWait(argv);
   CLI::App app{"teflow " TEFLOW_VERSION_STRING ": tools of the teflow scene-flow framework"};
   app.require_subcommand(1);
   std::vector<std::string> plugin_dirs;

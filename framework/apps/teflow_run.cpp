@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "teflow/core/openmp_wait.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
@@ -18,6 +19,7 @@
 #include "teflow/run/session.hpp"
 
 int main(int argc, char** argv) {
+  teflow::UsePassiveOpenMpWait(argv);
   CLI::App app{"teflow-run " TEFLOW_VERSION_STRING
                ": run a teflow experiment (one YAML per paper table) end to end"};
   std::string file, profile, log_level = "info";

@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
+#include "teflow/nn/conv_profile.hpp"
 #include "teflow/nn/sparse_conv.hpp"
 
 namespace {
@@ -231,6 +232,26 @@ TEST(SparseConv, BadSitesAreRefusedWithTheRow) {
   }
   EXPECT_THROW(SparseTensor::Create(torch::zeros({2, 1}), coords.narrow(1, 0, 3), {4, 4, 4}, 1), teflow::ShapeError);
   EXPECT_THROW(teflow::sparse::SubmanifoldRulebook(coords, {4, 4, 4}, {2, 2, 2}), teflow::ShapeError);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(ConvProfile, CountsTheUsefulWorkOnlyWhenEnabled) {
+  SparseTensor x = RandomSites({10, 10, 10}, 1, 0.2, 8, torch::kFloat32, 11);
+  const auto& rb = x.cache->Submanifold(x, {3, 3, 3});
+  const torch::Tensor w = torch::randn({27, 8, 16});
+  teflow::sparse::ResetConvProfile();
+  teflow::sparse::ApplyRulebook(x.features, w, rb);
+  EXPECT_EQ(teflow::sparse::ConvProfileTotals().macs, 0);
+  teflow::sparse::EnableConvProfile(true);
+  teflow::sparse::ApplyRulebook(x.features, w, rb);
+  teflow::sparse::EnableConvProfile(false);
+  const auto p = teflow::sparse::ConvProfileTotals();
+  EXPECT_EQ(p.macs, teflow::sparse::RulebookMacs(rb, 8, 16));
+  EXPECT_GT(p.gemm_s, 0.0);
+  EXPECT_NE(p.ToText().find("GFLOP/s"), std::string::npos);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <ATen/Parallel.h>
 #include <torch/torch.h>
 
+#include "conv_profile_internal.hpp"
 #include "teflow/core/error.hpp"
 
 namespace teflow::sparse {
@@ -15,13 +16,17 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
+// Rows per parallel chunk: at least 64k values, so waking the (sleeping) workers pays off;
+// smaller copies run on the calling thread.
+int64_t RowGrain(int64_t channels) { return std::max<int64_t>(1, 65536 / std::max<int64_t>(1, channels)); }
+
 // dst[p, :] = src[index[p], :] for p in [0, P).
 template <class T>
 void GatherRows(const torch::Tensor& src, const int64_t* index, int64_t pairs, torch::Tensor& dst) {
   const int64_t c = src.size(1);
   const T* s = src.data_ptr<T>();
   T* d = dst.data_ptr<T>();
-  at::parallel_for(0, pairs, 1024, [&](int64_t begin, int64_t end) {
+  at::parallel_for(0, pairs, RowGrain(c), [&](int64_t begin, int64_t end) {
     for (int64_t p = begin; p < end; ++p) std::memcpy(d + p * c, s + index[p] * c, sizeof(T) * static_cast<std::size_t>(c));
   });
 }
@@ -32,7 +37,7 @@ void ScatterAddRows(const torch::Tensor& src, const int64_t* index, int64_t pair
   const int64_t c = src.size(1);
   const T* s = src.data_ptr<T>();
   T* d = dst.data_ptr<T>();
-  at::parallel_for(0, pairs, 1024, [&](int64_t begin, int64_t end) {
+  at::parallel_for(0, pairs, RowGrain(c), [&](int64_t begin, int64_t end) {
     for (int64_t p = begin; p < end; ++p) {
       T* out = d + index[p] * c;
       const T* in = s + p * c;
@@ -49,11 +54,10 @@ struct Pairs {
   int64_t max_pairs = 0;
 };
 
-// out[out_r] += x[in_r] · w[r] for every offset (`in`/`out` swapped by the caller for the
-// transposed product); `transpose_w` uses w[r]ᵀ.
+// out[out_r] += x[in_r] · w[r] for every offset.
 template <class T>
 void Accumulate(const torch::Tensor& x, const torch::Tensor& w, const int64_t* in, const int64_t* out,
-                const std::vector<int64_t>& start, int64_t identity, bool transpose_w, torch::Tensor& result) {
+                const std::vector<int64_t>& start, int64_t identity, torch::Tensor& result) {
   const int64_t k = static_cast<int64_t>(start.size()) - 1;
   int64_t max_pairs = 0;
   for (int64_t r = 0; r < k; ++r)
@@ -64,43 +68,75 @@ void Accumulate(const torch::Tensor& x, const torch::Tensor& w, const int64_t* i
   for (int64_t r = 0; r < k; ++r) {
     const int64_t n = start[r + 1] - start[r];
     if (n == 0) continue;
-    const torch::Tensor wr = transpose_w ? w[r].t() : w[r];
+    const torch::Tensor wr = w[r];
+    detail::AddMacs(n * cin * cout);
     if (r == identity) {
+      detail::ProfileScope scope(detail::ProfilePart::kGemm);
       result.addmm_(x, wr);
       continue;
     }
     torch::Tensor g = gathered.narrow(0, 0, n), h = product.narrow(0, 0, n);
-    GatherRows<T>(x, in + start[r], n, g);
-    torch::mm_out(h, g, wr);
+    {
+      detail::ProfileScope scope(detail::ProfilePart::kGather);
+      GatherRows<T>(x, in + start[r], n, g);
+    }
+    {
+      detail::ProfileScope scope(detail::ProfilePart::kGemm);
+      torch::mm_out(h, g, wr);
+    }
+    detail::ProfileScope scope(detail::ProfilePart::kScatter);
     ScatterAddRows<T>(h, out + start[r], n, result);
   }
 }
 
-// grad_w[r] = x[in_r]ᵀ · grad_out[out_r].
+// The backward pass, one offset at a time, gathering dout[out_r] once for both products:
+//   grad_w[r] = x[in_r]ᵀ · dout[out_r]        (when grad_w is defined)
+//   grad_x[in_r] += dout[out_r] · W_rᵀ        (when grad_x is defined)
 template <class T>
-void WeightGradient(const torch::Tensor& x, const torch::Tensor& grad_out, const int64_t* in, const int64_t* out,
-                    const std::vector<int64_t>& start, int64_t identity, torch::Tensor& grad_w) {
+void Backward(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& grad_out, const int64_t* in,
+              const int64_t* out, const std::vector<int64_t>& start, int64_t identity, torch::Tensor& grad_x,
+              torch::Tensor& grad_w) {
   const int64_t k = static_cast<int64_t>(start.size()) - 1;
+  const int64_t cin = x.size(1), cout = grad_out.size(1);
   int64_t max_pairs = 0;
   for (int64_t r = 0; r < k; ++r)
     if (r != identity) max_pairs = std::max(max_pairs, start[r + 1] - start[r]);
-  torch::Tensor gx = torch::empty({max_pairs, x.size(1)}, x.options());
-  torch::Tensor go = torch::empty({max_pairs, grad_out.size(1)}, x.options());
+  torch::Tensor gx = torch::empty({max_pairs, cin}, x.options());   // x[in_r], then dx rows
+  torch::Tensor go = torch::empty({max_pairs, cout}, x.options());  // dout[out_r]
   for (int64_t r = 0; r < k; ++r) {
     const int64_t n = start[r + 1] - start[r];
-    torch::Tensor slot = grad_w[r];
     if (n == 0) {
-      slot.zero_();
+      if (grad_w.defined()) grad_w[r].zero_();
       continue;
     }
+    detail::AddMacs(n * cin * cout * ((grad_w.defined() ? 1 : 0) + (grad_x.defined() ? 1 : 0)));
     if (r == identity) {
-      torch::mm_out(slot, x.t(), grad_out);
+      detail::ProfileScope scope(detail::ProfilePart::kGemm);
+      if (grad_w.defined()) {
+        torch::Tensor slot = grad_w[r];
+        torch::mm_out(slot, x.t(), grad_out);
+      }
+      if (grad_x.defined()) grad_x.addmm_(grad_out, w[r].t());
       continue;
     }
     torch::Tensor a = gx.narrow(0, 0, n), b = go.narrow(0, 0, n);
-    GatherRows<T>(x, in + start[r], n, a);
-    GatherRows<T>(grad_out, out + start[r], n, b);
-    torch::mm_out(slot, a.t(), b);
+    {
+      detail::ProfileScope scope(detail::ProfilePart::kGather);
+      GatherRows<T>(grad_out, out + start[r], n, b);
+      if (grad_w.defined()) GatherRows<T>(x, in + start[r], n, a);
+    }
+    {
+      detail::ProfileScope scope(detail::ProfilePart::kGemm);
+      if (grad_w.defined()) {
+        torch::Tensor slot = grad_w[r];
+        torch::mm_out(slot, a.t(), b);
+      }
+      if (grad_x.defined()) torch::mm_out(a, b, w[r].t());
+    }
+    if (grad_x.defined()) {
+      detail::ProfileScope scope(detail::ProfilePart::kScatter);
+      ScatterAddRows<T>(a, in + start[r], n, grad_x);
+    }
   }
 }
 
@@ -117,7 +153,7 @@ class RulebookFunction : public torch::autograd::Function<RulebookFunction> {
     torch::Tensor result = torch::zeros({rb->num_out, weight.size(2)}, x.options());
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "sparse_conv_forward", [&] {
       Accumulate<scalar_t>(xc, wc, rb->in_index.data_ptr<int64_t>(), rb->out_index.data_ptr<int64_t>(), rb->offset_start,
-                           rb->identity_offset, /*transpose_w=*/false, result);
+                           rb->identity_offset, result);
     });
     return result;
   }
@@ -131,17 +167,11 @@ class RulebookFunction : public torch::autograd::Function<RulebookFunction> {
     const std::vector<int64_t> start(start_t.data_ptr<int64_t>(), start_t.data_ptr<int64_t>() + start_t.numel());
     const int64_t identity = ctx->saved_data["identity"].toInt();
     torch::Tensor grad_x, grad_w;
+    if (ctx->needs_input_grad(0)) grad_x = torch::zeros_like(x);
+    if (ctx->needs_input_grad(1)) grad_w = torch::empty_like(weight);
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "sparse_conv_backward", [&] {
-      if (ctx->needs_input_grad(0)) {
-        grad_x = torch::zeros_like(x);
-        // dx[in_r] += dout[out_r] · W_rᵀ: the same product with the roles of the rows swapped.
-        Accumulate<scalar_t>(grad_out, weight, out.data_ptr<int64_t>(), in.data_ptr<int64_t>(), start, identity,
-                             /*transpose_w=*/true, grad_x);
-      }
-      if (ctx->needs_input_grad(1)) {
-        grad_w = torch::empty_like(weight);
-        WeightGradient<scalar_t>(x, grad_out, in.data_ptr<int64_t>(), out.data_ptr<int64_t>(), start, identity, grad_w);
-      }
+      Backward<scalar_t>(x, weight, grad_out, in.data_ptr<int64_t>(), out.data_ptr<int64_t>(), start, identity, grad_x,
+                         grad_w);
     });
     return {grad_x, grad_w, torch::Tensor()};
   }

@@ -8,6 +8,7 @@
 
 #include <torch/torch.h>
 
+#include "conv_profile_internal.hpp"
 #include "teflow/core/error.hpp"
 
 namespace teflow::sparse {
@@ -88,6 +89,7 @@ const Rulebook& IndexCache::Submanifold(const SparseTensor& x, const std::vector
   const Impl::Key key{x.coords.unsafeGetTensorImpl(), kernel};
   auto it = impl_->submanifold.find(key);
   if (it == impl_->submanifold.end()) {
+    detail::ProfileScope scope(detail::ProfilePart::kRulebook);
     it = impl_->submanifold.emplace(key, std::make_pair(x.coords, SubmanifoldRulebook(x.coords, x.spatial_shape, kernel))).first;
     ++impl_->builds;
   }
@@ -99,6 +101,7 @@ const Downsampled& IndexCache::Strided(const SparseTensor& x, const std::vector<
   const Impl::Key key{x.coords.unsafeGetTensorImpl(), kernel};
   auto it = impl_->strided.find(key);
   if (it == impl_->strided.end()) {
+    detail::ProfileScope scope(detail::ProfilePart::kRulebook);
     Downsampled down;
     down.spatial_shape = StridedShape(x.spatial_shape, kernel);
     down.rulebook = StridedRulebook(x.coords, x.spatial_shape, kernel, down.coords);
