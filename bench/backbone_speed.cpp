@@ -18,9 +18,9 @@
 
 #include <torch/torch.h>
 
-#include "teflow/core/openmp_wait.hpp"
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/config_loader.hpp"
+#include "teflow/core/openmp_wait.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"

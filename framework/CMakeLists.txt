@@ -53,6 +53,10 @@ add_library(teflow_core SHARED
   src/viz/bev.cpp
   src/viz/bev_labels.cpp
   src/data/window_builder.cpp
+  src/data/labelled_scene.cpp
+  src/train/trainer.cpp
+  src/eval/evaluate_backbone.cpp
+  src/run/report.cpp
   src/geometry/rigid.cpp
   src/geometry/knn.cpp
   src/eval/evaluator.cpp

@@ -53,6 +53,7 @@ teflow_test(test_framework SOURCES
   framework/test_options.cpp
   framework/test_experiment.cpp
   framework/test_progress.cpp
+  framework/test_report.cpp
   viz/test_bev.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp

@@ -16,25 +16,25 @@
 #include <CLI/CLI.hpp>
 #include <torch/torch.h>
 
-#include "teflow/core/openmp_wait.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
+#include "teflow/core/openmp_wait.hpp"
+#include "teflow/core/progress.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/core/version.hpp"
-#include "teflow/core/progress.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/index_files.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/eval/stored_predictions.hpp"
 #include "teflow/geometry/rigid.hpp"
-#include "teflow/viz/bev.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
+#include "teflow/viz/bev.hpp"
 
 namespace {
 

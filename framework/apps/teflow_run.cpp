@@ -9,10 +9,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "teflow/core/openmp_wait.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
+#include "teflow/core/openmp_wait.hpp"
 #include "teflow/core/version.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/runner.hpp"

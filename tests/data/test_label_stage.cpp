@@ -7,6 +7,8 @@
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/data/labelled_scene.hpp"
+#include "teflow/data/synth.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
@@ -63,6 +65,24 @@ TEST(LabelStage, ChainErrorsNameTheLinkAndTheMissingLabel) {
   EXPECT_THROW(RunLabelStage(train, {Ref("dufomapp", "{}")}, cache.string(), 1), PluginNotFoundError);
   EXPECT_THROW(LoadSceneLabels((cache / "nowhere").string(), *train.scenes[0]), DataError);
   fs::remove_all(cache);
+}
+
+TEST(LabelledScene, AttachesEachFramesLabelsAndRefusesAStaleSidecar) {
+  const InMemoryScene scene("s", GenerateSynthScene(SynthPresetNamed("smoke"), 3, 0, 3));
+  SceneLabels labels(3);
+  for (int64_t i = 0; i < 3; ++i) {
+    const int64_t n = scene.Read(i).size();
+    labels.frames[static_cast<std::size_t>(i)]["dufo"] = torch::arange(n) % 2 == i % 2;
+    labels.frames[static_cast<std::size_t>(i)]["dufocluster"] = torch::full({n}, i + 1, torch::kInt64);
+  }
+  const LabelledScene labelled(scene, labels);
+  EXPECT_EQ(labelled.size(), 3);
+  EXPECT_EQ(labelled.name(), "s");
+  const Frame f = labelled.Read(1);
+  ASSERT_TRUE(f.dynamic.defined() && f.cluster.defined());
+  EXPECT_TRUE(f.dynamic.equal(labels.frames[1].at("dufo")));
+  EXPECT_EQ(f.cluster.max().item<int64_t>(), 2);
+  EXPECT_THROW(LabelledScene(scene, SceneLabels(2)), DataError);
 }
 
 }  // namespace

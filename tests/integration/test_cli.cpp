@@ -65,18 +65,36 @@ TEST(Cli, DryRunOfTheShippedExperimentWorksForEveryProfile) {
       << paper.output;
 }
 
-TEST(Cli, MainJobRunsTheStagesThatExistAndSaysWhichAreMissing) {
+TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   const fs::path dir = TempDir("main");
-  const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
-                       " --profile smoke --set runtime.output_dir=" + (dir / "runs").string() +
-                       " --set data.cache_dir=" + (dir / "cache").string());
-  EXPECT_EQ(r.code, 3) << r.output;
+  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+                              " --profile smoke --set runtime.output_dir=" + (dir / "runs").string() +
+                              " --set data.cache_dir=" + (dir / "cache").string();
+  const Result r = RunCommand(command);
+  EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("stage data: synth:smoke train: 2 scenes x 8 frames (2 generated)"), std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"), std::string::npos);
   EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled, 0 from cache"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("stopped at stage 'train': the trainer is not part of this build yet"), std::string::npos)
-      << r.output;
+  EXPECT_NE(r.output.find("stage train: internal_only: 4 steps"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stage eval: both: 4 frames"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("| internal_only | "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Mean vs both (ours / paper)"), std::string::npos) << r.output;
+  for (const char* v : {"internal_only", "external_only", "both"}) {
+    for (const char* f : {"model.pt", "checkpoint.pt", "metrics.jsonl", "metrics.csv", "eval.json", "eval.txt", "DONE"})
+      EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / f)) << v << "/" << f;
+  }
+  for (const char* f : {"report.md", "report.csv", "report.json"}) EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / f)) << f;
+  // --resume skips the finished variants and prints the same table from their eval.json.
+  const Result again = RunCommand(command + " --resume");
+  EXPECT_EQ(again.code, 0) << again.output;
+  EXPECT_EQ(again.output.find("stage train:"), std::string::npos) << again.output;
+  const auto row = [](const std::string& text) {
+    const std::size_t at = text.find("| both | ");
+    return at == std::string::npos ? std::string() : text.substr(at, text.find('\n', at) - at);
+  };
+  EXPECT_FALSE(row(r.output).empty());
+  EXPECT_EQ(row(again.output), row(r.output));
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/internal_only/config.yaml"));
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/both/config.yaml"));
   // `teflow label` on the same experiment reads the cached labels and draws them.

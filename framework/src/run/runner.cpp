@@ -1,17 +1,24 @@
 #include "teflow/run/runner.hpp"
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
 
+#include "teflow/api/backbone.hpp"
+#include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/suggest.hpp"
+#include "teflow/data/labelled_scene.hpp"
+#include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/run/report.hpp"
+#include "teflow/train/trainer.hpp"
 
 namespace teflow {
 namespace {
@@ -55,6 +62,96 @@ std::string Number(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
+}
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// DONE holds "steps N\ntrain_seconds S\neval_seconds E\n".
+void ReadDone(const fs::path& path, VariantResult& r) {
+  std::istringstream in(ReadText(path));
+  std::string key;
+  double value = 0;
+  while (in >> key >> value) {
+    if (key == "steps") r.steps = static_cast<int64_t>(value);
+    if (key == "train_seconds") r.train_seconds = value;
+    if (key == "eval_seconds") r.eval_seconds = value;
+  }
+}
+
+std::vector<double> RangeOption(const ConfigNode& options) {
+  std::vector<double> range;
+  if (const ConfigNode* n = options.Find("point_cloud_range")) {
+    for (const ConfigNode& item : n->items()) range.push_back(item.AsDouble());
+  }
+  return range;
+}
+
+// Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
+// eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
+void RunVariant(const ExperimentPlan& plan, const VariantPlan& v, const Registry& registry, const fs::path& dir,
+                VariantResult& r) {
+  (void)plan;
+  const ExperimentConfig& c = v.config;
+  if (!registry.Has("backbone", c.model().name())) {
+    throw ConfigError(Where(v.tree, "model.name") + ": model '" + c.model().name() +
+                      "' is not a backbone; running solvers (optimisation baselines) arrives with their issue");
+  }
+  torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
+  auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  auto supervisor = registry.Create<Supervisor>(c.supervisor().name(), c.supervisor().options(), Where(v.tree, "supervisor.name"));
+  const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
+  const WindowOptions windows =
+      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? RangeOption(*model_options) : std::vector<double>{});
+
+  const DataSplit train = OpenDataSplit(c.data(), "train");
+  std::vector<std::unique_ptr<LabelledScene>> labelled;
+  std::vector<const Scene*> train_scenes;
+  const std::string folder = LabelFolder(train, c.labels().chain(), c.data().cache_dir());
+  for (const auto& scene : train.scenes) {
+    if (c.labels().chain().empty()) {
+      train_scenes.push_back(scene.get());
+      continue;
+    }
+    labelled.push_back(std::make_unique<LabelledScene>(*scene, LoadSceneLabels(folder, *scene)));
+    train_scenes.push_back(labelled.back().get());
+  }
+  TrainJob job;
+  job.label = v.name;
+  job.scenes = train_scenes;
+  job.window = windows;
+  job.train = c.train();
+  job.output_dir = dir.string();
+  const TrainResult trained = Train(*backbone, *supervisor, job);
+  r.steps = trained.steps;
+  r.train_seconds = trained.seconds;
+  TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in " << Number(trained.seconds)
+                    << " s, last epoch mean loss " << Number(trained.last_loss)
+                    << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) + " non-finite steps skipped" : "");
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const DataSplit eval = OpenDataSplit(c.data(), c.eval().split());
+  std::vector<const Scene*> eval_scenes;
+  for (const auto& scene : eval.scenes) eval_scenes.push_back(scene.get());
+  std::vector<MetricRequest> metrics;
+  for (const PluginRef& m : c.eval().metrics()) metrics.push_back({m.name(), m.options()});
+  if (metrics.empty()) metrics = DefaultMetricRequests();
+  WindowOptions eval_windows = windows;
+  eval_windows.with_labels(false);
+  EvalReport report = EvaluateBackbone(*backbone, eval_scenes, eval_windows, metrics, v.name);
+  report.context.push_back({"data", eval.description});
+  r.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (const MetricValue& m : report.values) r.values[m.key] = m.value;
+  WriteFileAtomically((dir / "eval.json").string(), report.ToJson());
+  WriteFileAtomically((dir / "eval.txt").string(), report.ToText());
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << report.frames << " frames in " << Number(r.eval_seconds)
+                    << " s -> " << (dir / "eval.json").generic_string();
+  WriteFileAtomically((dir / "DONE").string(), "steps " + std::to_string(r.steps) + "\ntrain_seconds " +
+                                                   Number(r.train_seconds) + "\neval_seconds " + Number(r.eval_seconds) + "\n");
 }
 
 }  // namespace
@@ -231,9 +328,41 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
         << "Nothing was trained or evaluated; no numbers are reported.\n";
     return kRunStageUnavailable;
   }
-  out << "\nteflow-run: stopped at stage 'train': the trainer is not part of this build yet.\nStages that ran: "
-         "config, data, labels, plugins. Stages not available yet: train, eval, report.\n";
-  return kRunStageUnavailable;
+  // Stages train, eval, report — per variant; one failure does not lose the others.
+  std::vector<VariantResult> results;
+  int failures = 0;
+  for (const VariantPlan& v : plan.variants) {
+    const fs::path dir = VariantDir(plan, v);
+    VariantResult r;
+    r.name = v.name;
+    r.paper = v.paper;
+    if (options.resume && fs::exists(dir / "DONE") && fs::exists(dir / "eval.json")) {
+      r.values = ReadMetricsJson(ReadText(dir / "eval.json"), (dir / "eval.json").string());
+      ReadDone(dir / "DONE", r);
+      results.push_back(r);
+      continue;
+    }
+    try {
+      RunVariant(plan, v, registry, dir, r);
+    } catch (const Error& e) {
+      r.status = "failed";
+      ++failures;
+      TEFLOW_LOG(kError) << "variant " << v.name << " failed: " << e.what();
+    }
+    results.push_back(r);
+  }
+  const ExperimentReport report = BuildReport(plan, results);
+  const fs::path root = fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name();
+  WriteFileAtomically((root / "report.md").string(), report.markdown);
+  WriteFileAtomically((root / "report.csv").string(), report.csv);
+  WriteFileAtomically((root / "report.json").string(), report.json);
+  out << "\n" << report.markdown << "\nReport: " << (root / "report.md").generic_string() << " (and report.csv, report.json)\n";
+  if (failures > 0) {
+    out << failures << " variant(s) failed; their rows have no numbers (see the log above). Re-run with --resume to "
+           "retry only those.\n";
+    return kRunError;
+  }
+  return kRunOk;
 }
 
 }  // namespace teflow

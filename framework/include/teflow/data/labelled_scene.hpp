@@ -1,0 +1,27 @@
+// teflow/data/labelled_scene.hpp — a scene whose frames come with the label stage's labels: reads
+// frame i from the wrapped scene and attaches its `dufo` (Frame::dynamic) and `dufocluster`
+// (Frame::cluster) labels, so the window builder copies them into windows.
+#pragma once
+
+#include "teflow/api/segmenter.hpp"
+#include "teflow/core/export.hpp"
+#include "teflow/data/scene.hpp"
+
+namespace teflow {
+
+class TEFLOW_API LabelledScene final : public Scene {
+ public:
+  /// `scene` must outlive this object; `labels` has one entry per frame (DataError otherwise).
+  LabelledScene(const Scene& scene, SceneLabels labels);
+  ~LabelledScene() override;
+  std::string name() const override { return scene_.name(); }
+  int64_t size() const override { return scene_.size(); }
+  Frame Read(int64_t index) const override;
+  std::string FrameKey(int64_t index) const override { return scene_.FrameKey(index); }
+
+ private:
+  const Scene& scene_;
+  SceneLabels labels_;
+};
+
+}  // namespace teflow

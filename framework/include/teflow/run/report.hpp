@@ -1,0 +1,38 @@
+// teflow/run/report.hpp — the experiment's results table: one row per variant, our numbers beside
+// the paper's for every column of `experiment.columns`, and the relative change of the first
+// column against the reference variant (ours and the paper's), plus a note of the profile and data.
+// Written by the runner as runs/<experiment>/report.md, report.csv and report.json.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "teflow/core/config.hpp"
+#include "teflow/core/export.hpp"
+#include "teflow/run/experiment.hpp"
+
+namespace teflow {
+
+struct TEFLOW_API VariantResult {
+  std::string name;
+  std::string status = "ok";             ///< "ok", or why there are no numbers ("failed: ...")
+  std::map<std::string, double> values;  ///< metric key -> value (NaN when undefined)
+  ConfigNode paper = ConfigNode::Map();  ///< column key -> the paper's number
+  int64_t steps = 0;
+  double train_seconds = 0;
+  double eval_seconds = 0;
+};
+
+struct TEFLOW_API ExperimentReport {
+  std::string markdown;
+  std::string csv;
+  std::string json;
+};
+
+TEFLOW_API ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<VariantResult>& results);
+
+/// The "metrics" map of an EvalReport::ToJson() text (null -> NaN).
+TEFLOW_API std::map<std::string, double> ReadMetricsJson(const std::string& json_text, const std::string& origin);
+
+}  // namespace teflow

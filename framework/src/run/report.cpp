@@ -1,0 +1,123 @@
+#include "teflow/run/report.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include "teflow/core/config_loader.hpp"
+
+namespace teflow {
+namespace {
+
+std::string Fixed(double v, int digits = 3) {
+  if (!std::isfinite(v)) return "–";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+std::string Json(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream s;
+  s << std::setprecision(10) << v;
+  return s.str();
+}
+
+double Paper(const VariantResult& r, const std::string& key) {
+  const ConfigNode* n = r.paper.Find(key);
+  return n && n->IsScalar() ? n->AsDouble() : std::numeric_limits<double>::quiet_NaN();
+}
+
+double Ours(const VariantResult& r, const std::string& key) {
+  const auto it = r.values.find(key);
+  return it == r.values.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+}
+
+std::string Change(double v, double ref) {
+  if (!std::isfinite(v) || !std::isfinite(ref) || ref == 0) return "–";
+  std::ostringstream s;
+  s << std::showpos << std::fixed << std::setprecision(1) << 100.0 * (v - ref) / ref << " %";
+  return s.str();
+}
+
+}  // namespace
+
+std::map<std::string, double> ReadMetricsJson(const std::string& json_text, const std::string& origin) {
+  std::map<std::string, double> out;
+  const ConfigNode root = ParseYaml(json_text, origin);
+  if (const ConfigNode* metrics = root.Find("metrics")) {
+    for (const auto& key : metrics->Keys()) {
+      const ConfigNode& v = metrics->At(key);
+      out[key] = v.IsScalar() ? v.AsDouble() : std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  return out;
+}
+
+ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<VariantResult>& results) {
+  const ExperimentMeta& meta = plan.meta();
+  const ExperimentConfig& c = plan.variants.front().config;
+  const std::vector<ReportColumn>& columns = meta.columns();
+  const VariantResult* reference = nullptr;
+  for (const VariantResult& r : results)
+    if (r.name == meta.reference_variant()) reference = &r;
+  const std::string first = columns.empty() ? "" : columns.front().key();
+  const auto label = [](const ReportColumn& col) { return col.label().empty() ? col.key() : col.label(); };
+
+  std::ostringstream md;
+  md << "# " << (meta.title().empty() ? meta.name() : meta.title()) << "\n\n";
+  md << "Experiment `" << meta.name() << "`" << (meta.paper_table().empty() ? "" : ", paper table `" + meta.paper_table() + "`")
+     << ". Profile `" << plan.profile << "`; data `" << c.data().source() << "` (" << c.data().train_scenes() << " train + "
+     << c.data().val_scenes() << " val scenes × " << c.data().frames_per_scene() << " frames); " << c.train().epochs()
+     << " epoch(s), batch " << c.train().batch_size()
+     << (c.train().max_steps() > 0 ? ", at most " + std::to_string(c.train().max_steps()) + " steps" : std::string())
+     << ". Ours is measured by this run; the paper's numbers are Argoverse 2 at paper scale, so compare the ordering of "
+        "the rows, not the values, unless the profile is `paper` on real data.\n\n";
+  md << "| variant |";
+  for (const ReportColumn& col : columns) md << " " << label(col) << " (ours) | " << label(col) << " (paper) |";
+  if (reference) md << " " << (columns.empty() ? "" : label(columns.front())) << " vs " << reference->name << " (ours / paper) |";
+  md << " steps | train s |\n|---|";
+  for (std::size_t i = 0; i < columns.size(); ++i) md << "---|---|";
+  if (reference) md << "---|";
+  md << "---|---|\n";
+  for (const VariantResult& r : results) {
+    md << "| " << r.name << (r.status == "ok" ? "" : " (" + r.status + ")") << " |";
+    for (const ReportColumn& col : columns) md << " " << Fixed(Ours(r, col.key())) << " | " << Fixed(Paper(r, col.key())) << " |";
+    if (reference) {
+      md << " " << Change(Ours(r, first), Ours(*reference, first)) << " / " << Change(Paper(r, first), Paper(*reference, first))
+         << " |";
+    }
+    md << " " << r.steps << " | " << Fixed(r.train_seconds, 1) << " |\n";
+  }
+
+  std::ostringstream csv;
+  csv << "variant,status,steps,train_seconds,eval_seconds";
+  for (const ReportColumn& col : columns) csv << "," << col.key() << "," << col.key() << ".paper";
+  csv << "\n";
+  for (const VariantResult& r : results) {
+    csv << r.name << "," << (r.status == "ok" ? "ok" : "failed") << "," << r.steps << "," << r.train_seconds << ","
+        << r.eval_seconds;
+    for (const ReportColumn& col : columns) csv << "," << Json(Ours(r, col.key())) << "," << Json(Paper(r, col.key()));
+    csv << "\n";
+  }
+
+  std::ostringstream js;
+  js << "{\"experiment\": \"" << meta.name() << "\", \"paper_table\": \"" << meta.paper_table() << "\", \"profile\": \""
+     << plan.profile << "\", \"reference_variant\": \"" << meta.reference_variant() << "\", \"variants\": [";
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const VariantResult& r = results[i];
+    js << (i ? ", " : "") << "{\"name\": \"" << r.name << "\", \"ok\": " << (r.status == "ok" ? "true" : "false")
+       << ", \"steps\": " << r.steps << ", \"train_seconds\": " << Json(r.train_seconds) << ", \"ours\": {";
+    for (std::size_t k = 0; k < columns.size(); ++k)
+      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << Json(Ours(r, columns[k].key()));
+    js << "}, \"paper\": {";
+    for (std::size_t k = 0; k < columns.size(); ++k)
+      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << Json(Paper(r, columns[k].key()));
+    js << "}}";
+  }
+  js << "]}\n";
+  return {md.str(), csv.str(), js.str()};
+}
+
+}  // namespace teflow
