@@ -1,6 +1,7 @@
 // The apps as a user runs them: teflow-run on the shipped experiment, misspelled plugins, bad
 // values, and `teflow plugins`.
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -105,6 +106,19 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(label.output.find("labels (dufo, dufocluster): 0 scene(s) labelled, 2 from cache"), std::string::npos)
       << label.output;
   EXPECT_TRUE(fs::exists(dir / "viz/scene-0-frame4.png")) << label.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, AVariantThatFailsIsReportedWithoutNumbersAndTheRunExitsOne) {
+  if (torch::cuda::is_available()) GTEST_SKIP() << "needs a build without CUDA";
+  const fs::path dir = TempDir("device");
+  const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both" +
+                              " --set runtime.device=cuda --set runtime.output_dir=" + (dir / "runs").string() +
+                              " --set data.cache_dir=" + (dir / "cache").string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("runtime.device 'cuda' needs a CUDA build of LibTorch and a GPU"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("| both (failed) | – |"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 variant(s) failed"), std::string::npos) << r.output;
   fs::remove_all(dir);
 }
 

@@ -7,6 +7,8 @@
 #include <ostream>
 #include <sstream>
 
+#include <torch/torch.h>
+
 #include "teflow/api/backbone.hpp"
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
@@ -83,6 +85,20 @@ void ReadDone(const fs::path& path, VariantResult& r) {
   }
 }
 
+// runtime.device as a torch::Device, or a ConfigError saying what this build accepts.
+torch::Device RuntimeDevice(const std::string& name, const std::string& where) {
+  try {
+    const torch::Device device(name);
+    if (device.is_cuda() && !torch::cuda::is_available()) {
+      throw ConfigError(where + ": runtime.device '" + name + "' needs a CUDA build of LibTorch and a GPU; this build " +
+                        "has none, use 'cpu'");
+    }
+    return device;
+  } catch (const c10::Error&) {
+    throw ConfigError(where + ": runtime.device '" + name + "' is not a device; accepted: cpu, cuda, cuda:N");
+  }
+}
+
 std::vector<double> RangeOption(const ConfigNode& options) {
   std::vector<double> range;
   if (const ConfigNode* n = options.Find("point_cloud_range")) {
@@ -104,6 +120,7 @@ void RunVariant(const ExperimentPlan& plan, const VariantPlan& v, const Registry
   torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
   auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
   auto supervisor = registry.Create<Supervisor>(c.supervisor().name(), c.supervisor().options(), Where(v.tree, "supervisor.name"));
+  backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
   const WindowOptions windows =
       WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? RangeOption(*model_options) : std::vector<double>{});
