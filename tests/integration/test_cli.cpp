@@ -1,13 +1,18 @@
 // The apps as a user runs them: teflow-run on the shipped experiment, misspelled plugins, bad
-// values, and `teflow plugins`.
+// values, `teflow plugins`, and resuming a killed run.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+
+#include "teflow/run/report.hpp"
 
 namespace {
 
@@ -106,6 +111,49 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(label.output.find("labels (dufo, dufocluster): 0 scene(s) labelled, 2 from cache"), std::string::npos)
       << label.output;
   EXPECT_TRUE(fs::exists(dir / "viz/scene-0-frame4.png")) << label.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
+  const fs::path dir = TempDir("resume");
+  const auto command = [&](const std::string& out) {
+    return std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both --set train.epochs=3" +
+           " --set train.max_steps=0 --set data.cache_dir=" + (dir / "cache").string() +
+           " --set runtime.output_dir=" + (dir / out).string();
+  };
+  const Result straight = RunCommand(command("a"));
+  ASSERT_EQ(straight.code, 0) << straight.output;
+  // 8 steps per epoch (2 scenes x 4 target frames, batch 1): killed in the middle of epoch 2.
+  const Result killed = RunCommand("TEFLOW_FAULT_KILL_AT_STEP=12 " + command("b"));
+  EXPECT_NE(killed.code, 0) << killed.output;
+  const fs::path variant = dir / "b/ablate_pool/both";
+  EXPECT_TRUE(fs::exists(variant / "checkpoint.pt"));
+  EXPECT_FALSE(fs::exists(variant / "DONE"));
+  const Result resumed = RunCommand(command("b") + " --resume");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("(epoch 1 done, step 8)"), std::string::npos) << resumed.output;
+  const auto read = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  const auto a = teflow::ReadMetricsJson(read(dir / "a/ablate_pool/both/eval.json"), "a");
+  const auto b = teflow::ReadMetricsJson(read(variant / "eval.json"), "b");
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_FALSE(a.empty());
+  for (const auto& [key, value] : a) {
+    if (std::isnan(value)) {
+      EXPECT_TRUE(std::isnan(b.at(key))) << key;
+    } else {
+      EXPECT_EQ(value, b.at(key)) << key;
+    }
+  }
+  // The log holds each of the 24 steps once, under one header.
+  const std::string csv = read(variant / "metrics.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 25) << csv;
+  const std::string straight_csv = read(dir / "a/ablate_pool/both/metrics.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), straight_csv.substr(0, straight_csv.find('\n')));
   fs::remove_all(dir);
 }
 

@@ -110,7 +110,7 @@ std::vector<double> RangeOption(const ConfigNode& options) {
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
 void RunVariant(const ExperimentPlan& plan, const VariantPlan& v, const Registry& registry, const fs::path& dir,
-                VariantResult& r) {
+                bool resume, VariantResult& r) {
   (void)plan;
   const ExperimentConfig& c = v.config;
   if (!registry.Has("backbone", c.model().name())) {
@@ -143,6 +143,7 @@ void RunVariant(const ExperimentPlan& plan, const VariantPlan& v, const Registry
   job.window = windows;
   job.train = c.train();
   job.output_dir = dir.string();
+  job.resume = resume;
   const TrainResult trained = Train(*backbone, *supervisor, job);
   r.steps = trained.steps;
   r.train_seconds = trained.seconds;
@@ -360,7 +361,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       continue;
     }
     try {
-      RunVariant(plan, v, registry, dir, r);
+      RunVariant(plan, v, registry, dir, options.resume, r);
     } catch (const Error& e) {
       r.status = "failed";
       ++failures;

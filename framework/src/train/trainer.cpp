@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -37,6 +39,37 @@ void SaveAtomically(torch::serialize::OutputArchive& archive, const fs::path& pa
   const fs::path tmp = path.string() + ".tmp";
   archive.save_to(tmp.string());
   fs::rename(tmp, path);
+}
+
+// Keeps the lines of a metrics log that belong to steps <= `last_step` (and the CSV header).
+void CutLog(const fs::path& path, int64_t last_step, bool csv) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string line, kept;
+  bool header = csv;
+  while (std::getline(in, line)) {
+    if (header) {
+      kept += line + "\n";
+      header = false;
+      continue;
+    }
+    int64_t step = -1;
+    if (csv) {
+      const std::size_t comma = line.find(',');
+      if (comma != std::string::npos) step = std::atoll(line.c_str() + comma + 1);
+    } else {
+      const std::size_t at = line.find("\"step\": ");
+      if (at != std::string::npos) step = std::atoll(line.c_str() + at + 8);
+    }
+    if (step >= 1 && step <= last_step) kept += line + "\n";
+  }
+  in.close();
+  std::ofstream(path, std::ios::trunc) << kept;
+}
+
+int64_t FaultKillStep() {
+  const char* v = std::getenv("TEFLOW_FAULT_KILL_AT_STEP");
+  return v ? std::atoll(v) : -1;
 }
 
 double LearningRate(const TrainSection& t, int64_t epoch) {
@@ -81,18 +114,40 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     throw ConfigError("train.optimizer: '" + t.optimizer() + "' is not one of: adam, adamw");
   }
   fs::create_directories(job.output_dir);
-  std::ofstream jsonl(fs::path(job.output_dir) / "metrics.jsonl");
-  std::ofstream csv(fs::path(job.output_dir) / "metrics.csv");
-  bool csv_header = false;
+  const fs::path checkpoint = fs::path(job.output_dir) / "checkpoint.pt";
+  TrainResult result;
+  int64_t first_epoch = 0;
+  if (job.resume && fs::exists(checkpoint)) {
+    torch::serialize::InputArchive root, model, opt;
+    root.load_from(checkpoint.string());
+    root.read("model", model);
+    root.read("optimizer", opt);
+    backbone.load(model);
+    optimizer->load(opt);
+    torch::Tensor epoch, steps;
+    root.read("epoch", epoch);
+    root.read("steps", steps);
+    first_epoch = epoch.item<int64_t>() + 1;
+    result.steps = result.resumed_from_step = steps.item<int64_t>();
+    CutLog(fs::path(job.output_dir) / "metrics.jsonl", result.steps, false);
+    CutLog(fs::path(job.output_dir) / "metrics.csv", result.steps, true);
+    TEFLOW_LOG(kInfo) << "train " << job.label << ": resumed from " << checkpoint.generic_string() << " (epoch "
+                      << first_epoch << " done, step " << result.steps << ")";
+  }
+  const auto mode = result.resumed_from_step >= 0 ? std::ios::app : std::ios::trunc;
+  std::ofstream jsonl(fs::path(job.output_dir) / "metrics.jsonl", mode);
+  std::ofstream csv(fs::path(job.output_dir) / "metrics.csv", mode);
+  bool csv_header = result.resumed_from_step > 0;
+  const int64_t kill_at = FaultKillStep();
 
   torch::manual_seed(static_cast<uint64_t>(t.seed()));
   backbone.train();
-  TrainResult result;
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("train " + job.label, static_cast<long>(total));
+  if (result.steps > 0) bar.Advance(static_cast<long>(result.steps), "resumed");
   double epoch_loss = 0;
   int64_t epoch_steps = 0;
-  for (int64_t epoch = 0; epoch < t.epochs() && result.steps < total; ++epoch) {
+  for (int64_t epoch = first_epoch; epoch < t.epochs() && result.steps < total; ++epoch) {
     const double lr = LearningRate(t, epoch);
     for (auto& group : optimizer->param_groups()) group.options().set_lr(lr);
     std::vector<std::size_t> order(samples.size());
@@ -141,6 +196,11 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       postfix.precision(4);
       postfix << "epoch " << epoch + 1 << "/" << t.epochs() << " loss=" << value;
       bar.Advance(1, postfix.str());
+      if (result.steps == kill_at) {
+        jsonl.flush();
+        csv.flush();
+        std::raise(SIGKILL);
+      }
     }
     jsonl.flush();
     csv.flush();
@@ -151,7 +211,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     root.write("optimizer", opt);
     root.write("epoch", torch::tensor(epoch));
     root.write("steps", torch::tensor(result.steps));
-    SaveAtomically(root, fs::path(job.output_dir) / "checkpoint.pt");
+    SaveAtomically(root, checkpoint);
   }
   bar.Finish();
   torch::serialize::OutputArchive model;

@@ -9,6 +9,9 @@
 // Writes into `output_dir`: metrics.jsonl and metrics.csv (one line per step: epoch, step, lr,
 // total and every term, seconds), checkpoint.pt after each epoch (model + optimizer, written to
 // a temporary file and renamed) and model.pt at the end.
+//
+// Fault injection for the resume test: with TEFLOW_FAULT_KILL_AT_STEP=N in the environment the
+// process sends itself SIGKILL right after step N (no cleanup, as a crash or `kill -9`).
 #pragma once
 
 #include <cstdint>
@@ -32,10 +35,15 @@ struct TEFLOW_API TrainJob {
   WindowOptions window;              ///< history, range, ground removal
   TrainSection train;
   std::string output_dir;
+  /// Continue from output_dir/checkpoint.pt when it exists: model, optimizer and step counter of
+  /// the last finished epoch; the metrics logs are cut back to that step. Because the shuffle of
+  /// an epoch depends only on (seed, epoch), the result equals an uninterrupted run (test).
+  bool resume = false;
 };
 
 struct TEFLOW_API TrainResult {
   int64_t steps = 0;
+  int64_t resumed_from_step = -1;  ///< the checkpoint's step when resumed, −1 otherwise
   int64_t skipped_steps = 0;  ///< non-finite loss
   double seconds = 0;
   double last_loss = 0;       ///< mean total loss of the last epoch's steps
