@@ -17,4 +17,19 @@ torch::Tensor PointHeadImpl::forward(const torch::Tensor& voxel_features, const 
   return output->forward(torch::relu(norm->forward(hidden->forward(torch::cat({voxel_features, point_features}, 1)))));
 }
 
+std::vector<torch::Tensor> PointHeadImpl::Residuals(const torch::Tensor& features, const std::vector<EncodedFrame>& targets,
+                                                   const std::vector<torch::Tensor>& rows, const Batch& batch) {
+  const auto options = hidden->weight.options();
+  std::vector<torch::Tensor> flow(batch.size());
+  for (std::size_t s = 0; s < batch.size(); ++s) {
+    torch::Tensor residual = torch::zeros({batch.windows[s].points.size(0), 3}, options);
+    if (features.defined() && targets[s].kept.numel() > 0) {
+      const torch::Tensor kept = forward(features.index_select(0, rows[s]), targets[s].point_features);
+      residual = residual.index_copy(0, targets[s].kept.to(options.device()), kept);
+    }
+    flow[s] = residual;
+  }
+  return flow;
+}
+
 }  // namespace teflow::sparse

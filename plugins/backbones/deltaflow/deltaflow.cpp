@@ -76,7 +76,6 @@ class DeltaFlow final : public Backbone {
   }
 
   std::vector<torch::Tensor> Forward(const Batch& batch) override {
-    const torch::Device device = ParameterDevice();
     const int64_t frames = options_.num_frames() - 1;  // T: t and the past frames
     std::vector<torch::Tensor> coords, delta;
     std::vector<sparse::EncodedFrame> targets;  // frame t of every window
@@ -96,24 +95,10 @@ class DeltaFlow final : public Backbone {
       targets.push_back(std::move(encoded[0]));
       offset += size;
     }
-    std::vector<torch::Tensor> flow(batch.size());
-    if (offset == 0) {
-      for (std::size_t s = 0; s < batch.size(); ++s) flow[s] = torch::zeros({batch.windows[s].points.size(0), 3}, torch::TensorOptions().device(device));
-      return flow;
-    }
+    if (offset == 0) return head_->Residuals({}, targets, target_rows, batch);
     const sparse::SparseTensor input = sparse::SparseTensor::Create(torch::cat(delta), torch::cat(coords), grid_.Shape(),
                                                                     static_cast<int64_t>(batch.size()));
-    const torch::Tensor features = unet_->forward(input).features;
-    for (std::size_t s = 0; s < batch.size(); ++s) {
-      const int64_t n = batch.windows[s].points.size(0);
-      torch::Tensor residual = torch::zeros({n, 3}, features.options());
-      if (targets[s].kept.numel() > 0) {
-        const torch::Tensor kept = head_->forward(features.index_select(0, target_rows[s]), targets[s].point_features);
-        residual = residual.index_copy(0, targets[s].kept.to(device), kept);
-      }
-      flow[s] = residual;
-    }
-    return flow;
+    return head_->Residuals(unet_->forward(input).features, targets, target_rows, batch);
   }
 
  private:

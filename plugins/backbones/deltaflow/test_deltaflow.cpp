@@ -1,7 +1,5 @@
 // backbone/deltaflow: the reference parameter counts, gradients reaching every parameter from
 // windows of a synthetic scene, zero residuals outside the grid, save/load, and clear errors.
-#include <sstream>
-
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -9,8 +7,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_loader.hpp"
-#include "teflow/data/synth.hpp"
-#include "teflow/data/window_builder.hpp"
+#include "teflow/testing/backbone_conformance.hpp"
 
 namespace {
 
@@ -29,15 +26,7 @@ int64_t Parameters(const teflow::Backbone& b) {
   return n;
 }
 
-// Two windows (t = 3, 4) of a smoke synthetic scene with 3 past frames, uncropped.
-teflow::Batch SynthBatch() {
-  static const teflow::InMemoryScene scene("synth", teflow::GenerateSynthScene(teflow::SynthPresetNamed("smoke"), 7, 0, 6));
-  teflow::WindowOptions options;
-  options.history(3);
-  teflow::Batch batch;
-  batch.windows = {teflow::BuildWindow(scene, 3, options), teflow::BuildWindow(scene, 4, options)};
-  return batch;
-}
+teflow::Batch SynthBatch() { return teflow::testing::SynthWindows(3); }
 
 TEST(DeltaFlow, ReferenceParameterCounts) {
   EXPECT_EQ(Parameters(*Make("{}")), 19938339);  // reference §7: TeFlow/DeltaFlow default
@@ -49,39 +38,13 @@ TEST(DeltaFlow, ReferenceParameterCounts) {
 TEST(DeltaFlow, EveryParameterReceivesAGradientFromRealWindows) {
   torch::manual_seed(1);
   auto model = Make(kSmoke);
-  model->train();
-  const teflow::Batch batch = SynthBatch();
-  const auto flow = model->Forward(batch);
-  ASSERT_EQ(flow.size(), 2u);
-  torch::Tensor loss = torch::zeros({});
-  for (std::size_t s = 0; s < flow.size(); ++s) {
-    ASSERT_EQ(flow[s].sizes(), batch.windows[s].points.sizes());
-    loss = loss + (flow[s] - 0.3).pow(2).sum();
-  }
-  loss.backward();
-  for (const auto& item : model->named_parameters()) {
-    const torch::Tensor g = item.value().grad();
-    ASSERT_TRUE(g.defined()) << item.key();
-    EXPECT_TRUE(torch::isfinite(g).all().item<bool>()) << item.key();
-    // A bias right before a batch norm has an exactly-zero gradient in training (BN removes
-    // the mean); every other parameter must move.
-    if (item.key().find("shortcut.bias") == std::string::npos) {
-      EXPECT_GT(g.abs().max().item<double>(), 0.0) << item.key();
-    }
-  }
+  // A bias right before a batch norm (the 1×1 shortcuts) has an exactly-zero gradient in training.
+  teflow::testing::ExpectGradientsReachEveryParameter(*model, SynthBatch(), {"shortcut.bias"});
 }
 
 TEST(DeltaFlow, PointsOutsideTheGridGetZeroResidual) {
   auto model = Make(kSmoke);
-  model->eval();
-  const teflow::Batch batch = SynthBatch();
-  const auto flow = model->Forward(batch);
-  const torch::Tensor p = batch.windows[0].points;
-  const torch::Tensor outside = (p.select(1, 0).abs() >= 19.2) | (p.select(1, 1).abs() >= 19.2) |
-                                (p.select(1, 2) < -3.0) | (p.select(1, 2) >= 3.0);
-  ASSERT_GT(outside.sum().item<int64_t>(), 0);
-  EXPECT_EQ(flow[0].index({outside}).abs().max().item<double>(), 0.0);
-  EXPECT_GT(flow[0].index({~outside}).abs().max().item<double>(), 0.0);
+  teflow::testing::ExpectZeroResidualOutside(*model, SynthBatch(), {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0});
 }
 
 TEST(DeltaFlow, SaveLoadRoundTripAndDeterminism) {
@@ -89,22 +52,7 @@ TEST(DeltaFlow, SaveLoadRoundTripAndDeterminism) {
   auto a = Make(kSmoke);
   torch::manual_seed(3);
   auto b = Make(kSmoke);
-  a->eval();
-  b->eval();
-  const teflow::Batch batch = SynthBatch();
-  const torch::Tensor before = a->Forward(batch)[1];
-  EXPECT_TRUE(before.equal(a->Forward(batch)[1]));
-  EXPECT_FALSE(before.equal(b->Forward(batch)[1]));
-  std::stringstream buffer;
-  {
-    torch::serialize::OutputArchive archive;
-    a->save(archive);
-    archive.save_to(buffer);
-  }
-  torch::serialize::InputArchive archive;
-  archive.load_from(buffer);
-  b->load(archive);
-  EXPECT_TRUE(before.equal(b->Forward(batch)[1]));
+  teflow::testing::ExpectDeterministicSaveLoad(*a, *b, SynthBatch());
 }
 
 TEST(DeltaFlow, ClearErrors) {
@@ -112,14 +60,7 @@ TEST(DeltaFlow, ClearErrors) {
   EXPECT_THROW(Make("{voxel_size: [0.7, 0.15, 0.15]}"), teflow::ConfigError);  // 76.8 / 0.7 is not whole
   EXPECT_THROW(Make("{voxel_size: [0.6, 0.6, 0.6]}"), teflow::ConfigError);    // z: 10 voxels < 16
   auto model = Make(kSmoke);
-  teflow::Batch batch = SynthBatch();
-  batch.windows[0].frames.pop_back();  // drop t−3
-  try {
-    model->Forward(batch);
-    FAIL() << "expected a ShapeError";
-  } catch (const teflow::ShapeError& e) {
-    EXPECT_NE(std::string(e.what()).find("no frame at offset -3"), std::string::npos) << e.what();
-  }
+  teflow::testing::ExpectMissingFrameNamed(*model, SynthBatch());  // t−3
 }
 
 }  // namespace

@@ -68,7 +68,6 @@ class Flow4D final : public Backbone {
   }
 
   std::vector<torch::Tensor> Forward(const Batch& batch) override {
-    const torch::Device device = ParameterDevice();
     const int64_t frames = options_.num_frames();
     const int64_t target_tau = frames - 2;
     std::vector<torch::Tensor> coords, features;
@@ -93,25 +92,12 @@ class Flow4D final : public Backbone {
         offset += v;
       }
     }
-    std::vector<torch::Tensor> flow(batch.size());
-    if (offset == 0) {
-      for (std::size_t s = 0; s < batch.size(); ++s) flow[s] = torch::zeros({batch.windows[s].points.size(0), 3}, torch::TensorOptions().device(device));
-      return flow;
-    }
+    if (offset == 0) return head_->Residuals({}, targets, target_rows, batch);
     std::vector<int64_t> shape = grid_.Shape();
     shape.push_back(frames);
     const sparse::SparseTensor input =
         sparse::SparseTensor::Create(torch::cat(features), torch::cat(coords), shape, static_cast<int64_t>(batch.size()));
-    const torch::Tensor out = network_->forward(input).features;
-    for (std::size_t s = 0; s < batch.size(); ++s) {
-      torch::Tensor residual = torch::zeros({batch.windows[s].points.size(0), 3}, out.options());
-      if (targets[s].kept.numel() > 0) {
-        const torch::Tensor kept = head_->forward(out.index_select(0, target_rows[s]), targets[s].point_features);
-        residual = residual.index_copy(0, targets[s].kept.to(device), kept);
-      }
-      flow[s] = residual;
-    }
-    return flow;
+    return head_->Residuals(network_->forward(input).features, targets, target_rows, batch);
   }
 
  private:

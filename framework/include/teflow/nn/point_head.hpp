@@ -5,12 +5,15 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include <torch/nn/modules/linear.h>
 #include <torch/nn/pimpl.h>
 #include <torch/types.h>
 
 #include "teflow/core/export.hpp"
+#include "teflow/data/batch.hpp"
+#include "teflow/nn/pillar_feature_net.hpp"
 #include "teflow/nn/sparse_batch_norm.hpp"
 
 namespace teflow::sparse {
@@ -20,6 +23,12 @@ class TEFLOW_API PointHeadImpl : public torch::nn::Module {
   PointHeadImpl(int64_t voxel_channels, int64_t point_channels);
   /// voxel_features [M, V], point_features [M, P] → [M, 3].
   torch::Tensor forward(const torch::Tensor& voxel_features, const torch::Tensor& point_features);
+  /// The backbone output per window: [N_s, 3] zeros for `batch.windows[s]`, with the head's
+  /// residual at the kept frame-t points `targets[s].kept`, whose voxel features are
+  /// `features.index_select(0, rows[s])`. `features` undefined (no active site in the batch)
+  /// gives zeros everywhere. On the head's device.
+  std::vector<torch::Tensor> Residuals(const torch::Tensor& features, const std::vector<EncodedFrame>& targets,
+                                       const std::vector<torch::Tensor>& rows, const Batch& batch);
   torch::nn::Linear hidden{nullptr}, output{nullptr};
   SparseBatchNorm norm{nullptr};  ///< BatchNorm1d that tolerates a single row
 };

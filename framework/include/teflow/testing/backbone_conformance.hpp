@@ -1,0 +1,103 @@
+// teflow/testing/backbone_conformance.hpp — checks every backbone plugin's test runs (header-only,
+// GoogleTest): output shapes, gradients reaching every parameter from real windows, zero residual
+// outside the grid, determinism and save/load, and the error for a missing frame.
+#pragma once
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "teflow/api/backbone.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/data/synth.hpp"
+#include "teflow/data/window_builder.hpp"
+
+namespace teflow::testing {
+
+/// Windows of target frames `targets` (history `history`, uncropped) of a 6-frame `smoke`
+/// synthetic scene.
+inline Batch SynthWindows(int64_t history, const std::vector<int64_t>& targets = {3, 4}, uint64_t seed = 7) {
+  const InMemoryScene scene("synth", GenerateSynthScene(SynthPresetNamed("smoke"), seed, 0, 6));
+  WindowOptions options;
+  options.history(history);
+  Batch batch;
+  for (int64_t t : targets) batch.windows.push_back(BuildWindow(scene, t, options));
+  return batch;
+}
+
+/// Train-mode forward + backward of Σ (flow − 0.3)²: one [N_s, 3] flow per window, and every
+/// parameter with a defined, finite gradient that is non-zero unless its name contains one of
+/// `zero_allowed` (e.g. a bias right before a batch norm, whose gradient is exactly zero).
+inline void ExpectGradientsReachEveryParameter(Backbone& model, const Batch& batch,
+                                               const std::vector<std::string>& zero_allowed = {}) {
+  model.train();
+  model.zero_grad();
+  const auto flow = model.Forward(batch);
+  ASSERT_EQ(flow.size(), batch.size());
+  torch::Tensor loss = torch::zeros({});
+  for (std::size_t s = 0; s < flow.size(); ++s) {
+    ASSERT_EQ(flow[s].sizes(), batch.windows[s].points.sizes());
+    loss = loss + (flow[s] - 0.3).pow(2).sum();
+  }
+  loss.backward();
+  for (const auto& item : model.named_parameters()) {
+    const torch::Tensor g = item.value().grad();
+    ASSERT_TRUE(g.defined()) << item.key();
+    EXPECT_TRUE(torch::isfinite(g).all().item<bool>()) << item.key();
+    bool allowed = false;
+    for (const std::string& z : zero_allowed) allowed = allowed || item.key().find(z) != std::string::npos;
+    if (!allowed) {
+      EXPECT_GT(g.abs().max().item<double>(), 0.0) << item.key();
+    }
+  }
+}
+
+/// Eval mode: exactly 0 residual for window 0's points outside `range` [x0, y0, z0, x1, y1, z1]
+/// (there must be some), and some non-zero residual inside.
+inline void ExpectZeroResidualOutside(Backbone& model, const Batch& batch, const std::vector<double>& range) {
+  model.eval();
+  const auto flow = model.Forward(batch);
+  const torch::Tensor p = batch.windows[0].points;
+  torch::Tensor outside = torch::zeros({p.size(0)}, torch::kBool);
+  for (int a = 0; a < 3; ++a) outside |= (p.select(1, a) < range[a]) | (p.select(1, a) >= range[a + 3]);
+  ASSERT_GT(outside.sum().item<int64_t>(), 0);
+  EXPECT_EQ(flow[0].index({outside}).abs().max().item<double>(), 0.0);
+  EXPECT_GT(flow[0].index({~outside}).abs().max().item<double>(), 0.0);
+}
+
+/// `a` and `b` differently initialised: `a` is deterministic in eval mode, differs from `b`, and
+/// `b` equals `a` after loading `a`'s serialized state.
+inline void ExpectDeterministicSaveLoad(Backbone& a, Backbone& b, const Batch& batch) {
+  a.eval();
+  b.eval();
+  const torch::Tensor before = a.Forward(batch).back();
+  EXPECT_TRUE(before.equal(a.Forward(batch).back()));
+  EXPECT_FALSE(before.equal(b.Forward(batch).back()));
+  std::stringstream buffer;
+  {
+    torch::serialize::OutputArchive archive;
+    a.save(archive);
+    archive.save_to(buffer);
+  }
+  torch::serialize::InputArchive archive;
+  archive.load_from(buffer);
+  b.load(archive);
+  EXPECT_TRUE(before.equal(b.Forward(batch).back()));
+}
+
+/// Dropping window 0's last frame gives a ShapeError naming its offset.
+inline void ExpectMissingFrameNamed(Backbone& model, Batch batch) {
+  const int offset = batch.windows[0].frames.back().offset;
+  batch.windows[0].frames.pop_back();
+  try {
+    model.Forward(batch);
+    ADD_FAILURE() << "expected a ShapeError";
+  } catch (const ShapeError& e) {
+    EXPECT_NE(std::string(e.what()).find("no frame at offset " + std::to_string(offset)), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace teflow::testing
