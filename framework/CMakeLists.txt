@@ -24,6 +24,7 @@ configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/te
 add_library(teflow_core SHARED
   src/core/error.cpp
   src/core/files.cpp
+  src/core/number_text.cpp
   src/core/suggest.cpp
   src/core/config.cpp
   src/core/config_loader.cpp

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <system_error>
 
 #include "teflow/core/error.hpp"
@@ -24,6 +25,14 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes) {
   }
   fs::rename(tmp, target, ec);
   if (ec) throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+}
+
+std::string ReadFileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 }  // namespace teflow

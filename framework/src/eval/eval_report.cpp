@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "teflow/core/number_text.hpp"
 #include "teflow/core/version.hpp"
 #include "teflow/eval/evaluator.hpp"
 
@@ -30,17 +31,6 @@ std::string JsonString(const std::string& s) {
   return out + "\"";
 }
 
-// Shortest text that reads back as the same double; NaN/inf as `nan_text`.
-std::string Number(double v, const char* nan_text) {
-  if (!std::isfinite(v)) return std::isnan(v) ? nan_text : (v > 0 ? "1e999" : "-1e999");
-  char buf[32];
-  for (int precision = 6; precision <= 17; ++precision) {
-    std::snprintf(buf, sizeof buf, "%.*g", precision, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
-}
-
 }  // namespace
 
 std::string EvalReport::ToText() const {
@@ -53,7 +43,7 @@ std::string EvalReport::ToText() const {
 
 std::string EvalReport::ToCsv() const {
   std::string out = "key,value\n";
-  for (const MetricValue& v : values) out += v.key + "," + Number(v.value, "nan") + "\n";
+  for (const MetricValue& v : values) out += v.key + "," + ShortestDouble(v.value, "nan") + "\n";
   return out;
 }
 
@@ -65,7 +55,7 @@ std::string EvalReport::ToJson() const {
   }
   out << (context.empty() ? "" : "\n  ") << "},\n  \"frames\": " << frames << ",\n  \"metrics\": {";
   for (std::size_t i = 0; i < values.size(); ++i) {
-    out << (i ? "," : "") << "\n    " << JsonString(values[i].key) << ": " << Number(values[i].value, "null");
+    out << (i ? "," : "") << "\n    " << JsonString(values[i].key) << ": " << ShortestDouble(values[i].value, "null");
   }
   out << (values.empty() ? "" : "\n  ") << "},\n  \"notes\": [";
   for (std::size_t i = 0; i < notes.size(); ++i) out << (i ? ", " : "") << JsonString(notes[i]);

@@ -46,22 +46,20 @@ void ScatterAddRows(const torch::Tensor& src, const int64_t* index, int64_t pair
   });
 }
 
-struct Pairs {
-  const int64_t* in;
-  const int64_t* out;
-  const std::vector<int64_t>* start;
-  int64_t identity;
-  int64_t max_pairs = 0;
-};
+// The most pairs of one offset other than the identity (the size of the reused buffers).
+int64_t MaxPairs(const std::vector<int64_t>& start, int64_t identity) {
+  int64_t most = 0;
+  for (int64_t r = 0; r + 1 < static_cast<int64_t>(start.size()); ++r)
+    if (r != identity) most = std::max(most, start[r + 1] - start[r]);
+  return most;
+}
 
 // out[out_r] += x[in_r] · w[r] for every offset.
 template <class T>
 void Accumulate(const torch::Tensor& x, const torch::Tensor& w, const int64_t* in, const int64_t* out,
                 const std::vector<int64_t>& start, int64_t identity, torch::Tensor& result) {
   const int64_t k = static_cast<int64_t>(start.size()) - 1;
-  int64_t max_pairs = 0;
-  for (int64_t r = 0; r < k; ++r)
-    if (r != identity) max_pairs = std::max(max_pairs, start[r + 1] - start[r]);
+  const int64_t max_pairs = MaxPairs(start, identity);
   const int64_t cin = x.size(1), cout = result.size(1);
   torch::Tensor gathered = torch::empty({max_pairs, cin}, x.options());
   torch::Tensor product = torch::empty({max_pairs, cout}, x.options());
@@ -98,9 +96,7 @@ void Backward(const torch::Tensor& x, const torch::Tensor& w, const torch::Tenso
               torch::Tensor& grad_w) {
   const int64_t k = static_cast<int64_t>(start.size()) - 1;
   const int64_t cin = x.size(1), cout = grad_out.size(1);
-  int64_t max_pairs = 0;
-  for (int64_t r = 0; r < k; ++r)
-    if (r != identity) max_pairs = std::max(max_pairs, start[r + 1] - start[r]);
+  const int64_t max_pairs = MaxPairs(start, identity);
   torch::Tensor gx = torch::empty({max_pairs, cin}, x.options());   // x[in_r], then dx rows
   torch::Tensor go = torch::empty({max_pairs, cout}, x.options());  // dout[out_r]
   for (int64_t r = 0; r < k; ++r) {

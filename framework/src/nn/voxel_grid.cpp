@@ -39,4 +39,13 @@ VoxelGrid VoxelGrid::FromOptions(const std::vector<double>& voxel_size, const st
   return g;
 }
 
+void VoxelGrid::RequireAtLeast(const std::array<int64_t, 3>& least, const std::string& owner, const std::string& why) const {
+  for (int a = 0; a < 3; ++a) {
+    if (shape[a] < least[a]) {
+      throw ConfigError(owner + ": the grid has " + std::to_string(shape[a]) + " voxels along " + "xyz"[a] + "; " + why +
+                        " need >= " + std::to_string(least[a]) + " (a smaller voxel_size or a larger point_cloud_range)");
+    }
+  }
+}
+
 }  // namespace teflow::sparse

@@ -1,3 +1,4 @@
+#include "teflow/data/labelled_scene.hpp"
 #include "teflow/run/label_stage.hpp"
 
 #include <algorithm>
@@ -122,11 +123,7 @@ SceneLabels LabelScene(const Scene& scene, const std::vector<PluginRef>& chain, 
 }
 
 void AttachLabels(std::vector<Frame>& frames, const SceneLabels& labels) {
-  for (std::size_t i = 0; i < frames.size() && i < labels.frames.size(); ++i) {
-    const auto& l = labels.frames[i];
-    if (l.count("dufo")) frames[i].dynamic = l.at("dufo").to(torch::kBool);
-    if (l.count("dufocluster")) frames[i].cluster = l.at("dufocluster");
-  }
+  for (std::size_t i = 0; i < frames.size() && i < labels.frames.size(); ++i) AttachFrameLabels(frames[i], labels.frames[i]);
 }
 
 std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir) {

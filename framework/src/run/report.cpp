@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "teflow/core/config_loader.hpp"
+#include "teflow/core/number_text.hpp"
 
 namespace teflow {
 namespace {
@@ -14,13 +15,6 @@ std::string Fixed(double v, int digits = 3) {
   if (!std::isfinite(v)) return "–";
   std::ostringstream s;
   s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
-
-std::string Json(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s << std::setprecision(10) << v;
   return s.str();
 }
 
@@ -98,7 +92,7 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   for (const VariantResult& r : results) {
     csv << r.name << "," << (r.status == "ok" ? "ok" : "failed") << "," << r.steps << "," << r.train_seconds << ","
         << r.eval_seconds;
-    for (const ReportColumn& col : columns) csv << "," << Json(Ours(r, col.key())) << "," << Json(Paper(r, col.key()));
+    for (const ReportColumn& col : columns) csv << "," << JsonNumber(Ours(r, col.key())) << "," << JsonNumber(Paper(r, col.key()));
     csv << "\n";
   }
 
@@ -108,12 +102,12 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   for (std::size_t i = 0; i < results.size(); ++i) {
     const VariantResult& r = results[i];
     js << (i ? ", " : "") << "{\"name\": \"" << r.name << "\", \"ok\": " << (r.status == "ok" ? "true" : "false")
-       << ", \"steps\": " << r.steps << ", \"train_seconds\": " << Json(r.train_seconds) << ", \"ours\": {";
+       << ", \"steps\": " << r.steps << ", \"train_seconds\": " << JsonNumber(r.train_seconds) << ", \"ours\": {";
     for (std::size_t k = 0; k < columns.size(); ++k)
-      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << Json(Ours(r, columns[k].key()));
+      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << JsonNumber(Ours(r, columns[k].key()));
     js << "}, \"paper\": {";
     for (std::size_t k = 0; k < columns.size(); ++k)
-      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << Json(Paper(r, columns[k].key()));
+      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << JsonNumber(Paper(r, columns[k].key()));
     js << "}}";
   }
   js << "]}\n";

@@ -66,16 +66,9 @@ std::string Number(double v) {
   return s.str();
 }
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // DONE holds "steps N\ntrain_seconds S\neval_seconds E\n".
 void ReadDone(const fs::path& path, VariantResult& r) {
-  std::istringstream in(ReadText(path));
+  std::istringstream in(ReadFileText(path.string()));
   std::string key;
   double value = 0;
   while (in >> key >> value) {
@@ -109,9 +102,7 @@ std::vector<double> RangeOption(const ConfigNode& options) {
 
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
-void RunVariant(const ExperimentPlan& plan, const VariantPlan& v, const Registry& registry, const fs::path& dir,
-                bool resume, VariantResult& r) {
-  (void)plan;
+void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, VariantResult& r) {
   const ExperimentConfig& c = v.config;
   if (!registry.Has("backbone", c.model().name())) {
     throw ConfigError(Where(v.tree, "model.name") + ": model '" + c.model().name() +
@@ -355,13 +346,13 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     r.name = v.name;
     r.paper = v.paper;
     if (options.resume && fs::exists(dir / "DONE") && fs::exists(dir / "eval.json")) {
-      r.values = ReadMetricsJson(ReadText(dir / "eval.json"), (dir / "eval.json").string());
+      r.values = ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
       ReadDone(dir / "DONE", r);
       results.push_back(r);
       continue;
     }
     try {
-      RunVariant(plan, v, registry, dir, options.resume, r);
+      RunVariant(v, registry, dir, options.resume, r);
     } catch (const Error& e) {
       r.status = "failed";
       ++failures;

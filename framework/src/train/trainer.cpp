@@ -14,6 +14,7 @@
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
+#include "teflow/core/number_text.hpp"
 #include "teflow/core/progress.hpp"
 
 namespace teflow {
@@ -25,14 +26,6 @@ struct Sample {
   const Scene* scene;
   int64_t t;
 };
-
-std::string JsonNumber(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s.precision(9);
-  s << v;
-  return s.str();
-}
 
 // Saves `archive` to `path` through a temporary file and a rename (never a half-written file).
 void SaveAtomically(torch::serialize::OutputArchive& archive, const fs::path& path) {
@@ -181,7 +174,9 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       jsonl << "{\"epoch\": " << epoch << ", \"step\": " << result.steps << ", \"lr\": " << JsonNumber(lr)
             << ", \"loss\": " << JsonNumber(value);
-      for (const LossTerm& term : terms) jsonl << ", \"" << term.name << "\": " << JsonNumber(term.value.item<double>());
+      std::vector<double> term_values;
+      for (const LossTerm& term : terms) term_values.push_back(term.value.item<double>());
+      for (std::size_t k = 0; k < terms.size(); ++k) jsonl << ", \"" << terms[k].name << "\": " << JsonNumber(term_values[k]);
       jsonl << ", \"seconds\": " << JsonNumber(seconds) << "}\n";
       if (!csv_header) {
         csv << "epoch,step,lr,loss";
@@ -189,9 +184,9 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         csv << ",seconds\n";
         csv_header = true;
       }
-      csv << epoch << "," << result.steps << "," << lr << "," << value;
-      for (const LossTerm& term : terms) csv << "," << term.value.item<double>();
-      csv << "," << seconds << "\n";
+      csv << epoch << "," << result.steps << "," << ShortestDouble(lr) << "," << ShortestDouble(value);
+      for (double v : term_values) csv << "," << ShortestDouble(v);
+      csv << "," << ShortestDouble(seconds) << "\n";
       std::ostringstream postfix;
       postfix.precision(4);
       postfix << "epoch " << epoch + 1 << "/" << t.epochs() << " loss=" << value;

@@ -55,25 +55,14 @@ class DeltaFlow final : public Backbone {
 
   explicit DeltaFlow(const Options& options)
       : options_(options), grid_(sparse::VoxelGrid::FromOptions(options.voxel_size(), options.point_cloud_range(), kOwner)) {
-    for (int a = 0; a < 3; ++a) {
-      if (grid_.shape[a] < 16) {
-        throw ConfigError(std::string(kOwner) + ": the grid has " + std::to_string(grid_.shape[a]) + " voxels along " +
-                          "xyz"[a] + ", which four stride-2 levels reduce to nothing; it needs >= 16 (a smaller " +
-                          "voxel_size or a larger point_cloud_range)");
-      }
-    }
+    grid_.RequireAtLeast({16, 16, 16}, kOwner, "four stride-2 levels");
     const auto& planes = options_.planes();
     encoder_ = register_module("encoder", sparse::PillarFeatureNet(planes[0], grid_));
     unet_ = register_module("unet", deltaflow::MinkUNet(planes, options_.num_layer()));
     head_ = register_module("head", sparse::PointHead(planes[9], planes[0]));
   }
 
-  BackboneNeeds Needs() const override {
-    BackboneNeeds needs;
-    needs.frames = {+1};
-    for (int k = 1; k <= options_.num_frames() - 2; ++k) needs.frames.push_back(-k);
-    return needs;
-  }
+  BackboneNeeds Needs() const override { return BackboneNeeds::ForFrames(options_.num_frames()); }
 
   std::vector<torch::Tensor> Forward(const Batch& batch) override {
     const int64_t frames = options_.num_frames() - 1;  // T: t and the past frames

@@ -46,26 +46,14 @@ class Flow4D final : public Backbone {
 
   explicit Flow4D(const Options& options)
       : options_(options), grid_(sparse::VoxelGrid::FromOptions(options.voxel_size(), options.point_cloud_range(), kOwner)) {
-    const int64_t least[3] = {16, 16, 8};  // x and y are pooled four times, z three times
-    for (int a = 0; a < 3; ++a) {
-      if (grid_.shape[a] < least[a]) {
-        throw ConfigError(std::string(kOwner) + ": the grid has " + std::to_string(grid_.shape[a]) + " voxels along " +
-                          "xyz"[a] + "; the pooling levels need >= " + std::to_string(least[a]) +
-                          " (a smaller voxel_size or a larger point_cloud_range)");
-      }
-    }
+    grid_.RequireAtLeast({16, 16, 8}, kOwner, "four poolings of x and y and three of z");
     const int64_t m = options_.model_size();
     encoder_ = register_module("encoder", sparse::PillarFeatureNet(m, grid_));
     network_ = register_module("network", flow4d::Network4D(m));
     head_ = register_module("head", sparse::PointHead(m, m));
   }
 
-  BackboneNeeds Needs() const override {
-    BackboneNeeds needs;
-    needs.frames = {+1};
-    for (int k = 1; k <= options_.num_frames() - 2; ++k) needs.frames.push_back(-k);
-    return needs;
-  }
+  BackboneNeeds Needs() const override { return BackboneNeeds::ForFrames(options_.num_frames()); }
 
   std::vector<torch::Tensor> Forward(const Batch& batch) override {
     const int64_t frames = options_.num_frames();

@@ -20,6 +20,8 @@ namespace teflow {
 struct TEFLOW_API BackboneNeeds {
   /// Frame offsets relative to t besides t itself: +1 and the history −1 … −h.
   std::vector<int> frames;
+  /// A window of `num_frames` frames: t+1 and the past frames t−1 … t−(num_frames − 2).
+  static BackboneNeeds ForFrames(int64_t num_frames);
 };
 
 class TEFLOW_API Backbone : public torch::nn::Module {

@@ -3,11 +3,20 @@
 // (Frame::cluster) labels, so the window builder copies them into windows.
 #pragma once
 
+#include <map>
+#include <string>
+
+#include <torch/types.h>
+
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"
 
 namespace teflow {
+
+/// Sets `frame.dynamic` from `labels["dufo"]` and `frame.cluster` from `labels["dufocluster"]`
+/// when present (one frame's entry of SceneLabels).
+TEFLOW_API void AttachFrameLabels(Frame& frame, const std::map<std::string, torch::Tensor>& labels);
 
 class TEFLOW_API LabelledScene final : public Scene {
  public:

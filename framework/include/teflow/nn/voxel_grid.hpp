@@ -26,6 +26,9 @@ struct TEFLOW_API VoxelGrid {
   static VoxelGrid FromOptions(const std::vector<double>& voxel_size, const std::vector<double>& range,
                                const std::string& owner);
   std::vector<int64_t> Shape() const { return {shape[0], shape[1], shape[2]}; }
+  /// ConfigError naming `owner` and the axis when shape[a] < least[a]; `why` says what needs them
+  /// (e.g. "four stride-2 levels").
+  void RequireAtLeast(const std::array<int64_t, 3>& least, const std::string& owner, const std::string& why) const;
 };
 
 }  // namespace teflow::sparse

@@ -1,0 +1,17 @@
+// teflow/core/number_text.hpp — doubles as text for result files (CSV, JSON lines, reports).
+#pragma once
+
+#include <string>
+
+#include "teflow/core/export.hpp"
+
+namespace teflow {
+
+/// The shortest decimal text (%g, 6 to 17 digits) that reads back as exactly `v`; `non_finite`
+/// for NaN, and "1e999" / "-1e999" for ±inf unless `non_finite` is used for them too.
+TEFLOW_API std::string ShortestDouble(double v, const char* nan_text = "nan", bool inf_as_nan_text = false);
+
+/// A JSON number: ShortestDouble, and null for NaN and ±inf (JSON has neither).
+inline std::string JsonNumber(double v) { return ShortestDouble(v, "null", /*inf_as_nan_text=*/true); }
+
+}  // namespace teflow

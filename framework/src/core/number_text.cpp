@@ -1,0 +1,20 @@
+#include "teflow/core/number_text.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace teflow {
+
+std::string ShortestDouble(double v, const char* nan_text, bool inf_as_nan_text) {
+  if (std::isnan(v) || (std::isinf(v) && inf_as_nan_text)) return nan_text;
+  if (std::isinf(v)) return v > 0 ? "1e999" : "-1e999";
+  char buf[32];
+  for (int precision = 6; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+}  // namespace teflow
