@@ -82,11 +82,13 @@ add_library(teflow_core SHARED
   src/losses/temporal_ensembling.cpp
   src/losses/window_labels.cpp
   src/losses/moved_cluster_target.cpp
+  src/losses/seflow_terms.cpp
   src/run/experiment.cpp
   src/run/runner.cpp
   src/run/session.cpp
   src/run/data_stage.cpp
-  src/run/label_stage.cpp)
+  src/run/label_stage.cpp
+  src/run/supervise.cpp)
 add_library(teflow::core ALIAS teflow_core)
 set_target_properties(teflow_core PROPERTIES
   EXPORT_NAME core

@@ -8,6 +8,10 @@
 //                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
 //   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
 //                                         score predictions stored in .h5 scenes (any codebase's)
+//   teflow supervise --data DIR --scene S --frame T [--supervisor NAME] [--set key=v] [--json OUT]
+//                [--checkpoint model.pt --backbone NAME [--backbone-set key=v]]
+//                                         one window through a supervisor: every cluster's candidate
+//                                         pool, votes, winner, target and error
 #include <algorithm>
 #include <filesystem>
 #include <iomanip>
@@ -34,6 +38,7 @@
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
+#include "teflow/run/supervise.hpp"
 #include "teflow/viz/bev.hpp"
 
 namespace {
@@ -153,6 +158,22 @@ int main(int argc, char** argv) {
   label->add_option("--split", label_split, "train | val")->check(CLI::IsMember({"train", "val"}));
   label->add_option("--viz", label_viz, "write one bird's-eye PNG of the labels per scene into this folder");
   label->add_option("--viz-frame", label_viz_frame, "frame drawn by --viz (default: the middle frame)");
+  auto* supervise = app.add_subcommand("supervise", "one window through a supervisor: candidates, votes, winner and target of every cluster");
+  teflow::SuperviseRequest sup;
+  std::vector<std::string> sup_sets, sup_backbone_sets;
+  std::string sup_json;
+  supervise->add_option("--data", sup.data, "folder of OpenSceneFlow .h5 scenes")->required();
+  supervise->add_option("--scene", sup.scene, "scene name (file name, with or without .h5)")->required();
+  supervise->add_option("--frame", sup.frame, "target frame t (0-based)")->required();
+  supervise->add_option("--supervisor", sup.supervisor, "supervisor plugin")->capture_default_str();
+  supervise->add_option("--set", sup_sets, "supervisor option, e.g. --set candidate_pool=external --set weights.chamfer=0 (repeatable)");
+  supervise->add_option("--history", sup.history, "past frames in the window")->capture_default_str();
+  supervise->add_option("--range", sup.range, "xmin ymin zmin xmax ymax zmax (default: the backbone's point_cloud_range, else all)")
+      ->expected(6);
+  supervise->add_option("--checkpoint", sup.checkpoint, "model.pt of a trained backbone (default: zero prediction)");
+  supervise->add_option("--backbone", sup.backbone, "the checkpoint's backbone plugin");
+  supervise->add_option("--backbone-set", sup_backbone_sets, "backbone option as trained, e.g. --backbone-set planes=16 (repeatable)");
+  supervise->add_option("--json", sup_json, "write the whole record to this JSON file");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -199,6 +220,22 @@ int main(int argc, char** argv) {
           teflow::RenderBevLabels(f.points, dynamic, cluster, f.ground_mask, options).WritePng(png);
           std::cout << "wrote " << png << "\n";
         }
+      }
+      return 0;
+    }
+    if (command == "supervise") {
+      const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
+      if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
+      sup.threads = teflow::SetThreads(0);
+      for (const std::string& s : sup_sets) teflow::ApplyOverride(sup.supervisor_options, teflow::ParseOverride(s));
+      for (const std::string& s : sup_backbone_sets) {
+        teflow::ApplyOverride(sup.backbone_options, teflow::ParseOverride(s, "--backbone-set"));
+      }
+      const teflow::SuperviseResult result = teflow::RunSupervise(sup);
+      std::cout << teflow::SuperviseText(result);
+      if (!sup_json.empty()) {
+        teflow::WriteFileAtomically(sup_json, teflow::SuperviseJson(sup, result));
+        std::cout << "wrote " << sup_json << "\n";
       }
       return 0;
     }

@@ -6,6 +6,7 @@
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/plugin_abi.hpp"
 #include "teflow/core/plugin_loader.hpp"
 #include "test_helpers.hpp"
 
@@ -63,11 +64,11 @@ TEST_F(Loader, MisspelledNameGetsADidYouMean) {
                 .find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
             std::string::npos);
   // A planned, not-yet-built plugin is suggested too, and named as such when asked for exactly.
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflowp"); })
-                .find("(did you mean 'seflowpp'?)"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("solver", "nsf"); })
+                .find("(did you mean 'nsfp'?)"),
             std::string::npos);
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "seflowpp"); })
-                .find("supervisor/seflowpp is part of teflow but not built yet"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("solver", "nsfp"); })
+                .find("solver/nsfp is part of teflow but not built yet"),
             std::string::npos);
   // Misspelled kind.
   EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisr", "test_good"); })
@@ -105,7 +106,11 @@ TEST_F(Loader, MissingFileIsAClearError) {
 
 TEST_F(Loader, AbiMismatchPrintsBothSidesAndSaysRebuild) {
   const std::string abi = ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("abi", "abi_version")); });
-  EXPECT_NE(abi.find("plugin ABI version      42          1   <- differs"), std::string::npos) << abi;
+  const std::string ours = std::to_string(TEFLOW_PLUGIN_ABI_VERSION);
+  const std::string theirs = std::to_string(TEFLOW_PLUGIN_ABI_VERSION + 41u);
+  EXPECT_NE(abi.find("plugin ABI version      " + theirs + std::string(12 - theirs.size(), ' ') + ours + "   <- differs"),
+            std::string::npos)
+      << abi;
   EXPECT_NE(abi.find("teflow version          9.9.9"), std::string::npos) << abi;
   EXPECT_NE(abi.find("rebuild the plugin"), std::string::npos) << abi;
   const std::string torch = ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("torch", "torch_version")); });

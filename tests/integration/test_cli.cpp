@@ -269,3 +269,69 @@ TEST(Cli, EvalScoresStoredPredictionsAndWritesJsonAndCsv) {
   EXPECT_FALSE(fs::exists(dir / "missing.json"));
   fs::remove_all(dir);
 }
+
+namespace {
+
+std::string ReadText(const fs::path& file) {
+  std::ifstream in(file);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::size_t Count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(Cli, SuperviseShowsEveryClusterPoolAndEachSwitchChangesIt) {
+  const fs::path dir = TempDir("supervise");
+  const std::string tool = TEFLOW_TOOL_BINARY;
+  const Result synth = RunCommand(tool + " synth --preset cpu --frames 8 --out " + (dir / "data").string());
+  ASSERT_EQ(synth.code, 0) << synth.output;
+  const std::string base = tool + " supervise --data " + (dir / "data").string() + " --scene synth-cpu-42069-0 --frame 4";
+  // Paper defaults: the pool draws on t+1 and t−1 … t−3; the JSON has every cluster's candidates.
+  const Result full = RunCommand(base + " --json " + (dir / "full.json").string());
+  ASSERT_EQ(full.code, 0) << full.output;
+  EXPECT_NE(full.output.find("labels: label chain dufomap + hdbscan"), std::string::npos) << full.output;
+  EXPECT_NE(full.output.find("winner(source)"), std::string::npos) << full.output;
+  const std::string json = ReadText(dir / "full.json");
+  EXPECT_NE(json.find("\"supervisor\": \"teflow\""), std::string::npos);
+  EXPECT_NE(json.find("\"window\": {\"points\": "), std::string::npos);
+  const std::size_t clusters = Count(json, "\"cluster\": ");
+  ASSERT_GT(clusters, 0u) << json;
+  for (const char* source : {"\"source\": 1,", "\"source\": -1,", "\"source\": -3,", "\"source\": 0,"}) {
+    EXPECT_GT(Count(json, source), 0u) << source;
+  }
+  // The shipped code's frames: no candidate from t−2 or t−3.
+  const Result adjacent = RunCommand(base + " --set pool_frames=adjacent --json " + (dir / "adjacent.json").string());
+  ASSERT_EQ(adjacent.code, 0) << adjacent.output;
+  const std::string adj = ReadText(dir / "adjacent.json");
+  EXPECT_EQ(Count(adj, "\"source\": -3,"), 0u);
+  EXPECT_EQ(Count(adj, "\"source\": -2,"), 0u);
+  EXPECT_GT(Count(adj, "\"source\": -1,"), 0u);
+  // Internal only: one candidate per cluster, the (zero) prediction itself, and a zero cluster loss.
+  const Result internal = RunCommand(base + " --set candidate_pool=internal --json " + (dir / "internal.json").string());
+  ASSERT_EQ(internal.code, 0) << internal.output;
+  const std::string in = ReadText(dir / "internal.json");
+  EXPECT_EQ(Count(in, "\"source\": "), Count(in, "\"cluster\": "));
+  EXPECT_EQ(Count(in, "\"source\": 0,"), Count(in, "\"cluster\": "));
+  EXPECT_NE(in.find("{\"name\": \"dynamic_cluster\", \"value\": 0,"), std::string::npos) << in;
+  // SeFlow reports its one-candidate targets the same way.
+  const Result seflow = RunCommand(base + " --supervisor seflow --set min_dynamic_points=10");
+  ASSERT_EQ(seflow.code, 0) << seflow.output;
+  EXPECT_NE(seflow.output.find("(t+1)"), std::string::npos) << seflow.output;
+  // Bad input: a frame without t+1, an option out of range, a scene that is not there.
+  const Result last = RunCommand(tool + " supervise --data " + (dir / "data").string() + " --scene synth-cpu-42069-0 --frame 7");
+  EXPECT_EQ(last.code, 1);
+  EXPECT_NE(last.output.find("--frame 7: "), std::string::npos) << last.output;
+  EXPECT_NE(last.output.find("so t in 0..6"), std::string::npos) << last.output;
+  const Result bad = RunCommand(base + " --set top_k=0");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.output.find("top_k"), std::string::npos) << bad.output;
+  const Result nothing = RunCommand(tool + " supervise --data " + (dir / "data").string() + " --scene nope --frame 1");
+  EXPECT_EQ(nothing.code, 1);
+  EXPECT_NE(nothing.output.find("nope.h5 does not exist"), std::string::npos) << nothing.output;
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -1,10 +1,54 @@
 #include "teflow/api/supervisor.hpp"
 
+#include <utility>
+
 #include <torch/torch.h>
+
+#include "teflow/core/error.hpp"
 
 namespace teflow {
 
 Supervisor::~Supervisor() = default;
+
+Supervision Supervisor::Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow) {
+  Supervision out;
+  out.terms = Compute(batch, flow);
+  return out;
+}
+
+SupervisorNeeds SupervisorNeeds::WithLabels(std::vector<int> frames) {
+  SupervisorNeeds needs;
+  needs.frames = std::move(frames);
+  needs.dynamic_labels = true;
+  needs.cluster_labels = true;
+  return needs;
+}
+
+std::vector<LossTerm> InspectableSupervisor::Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) {
+  return Run(batch, flow, nullptr);
+}
+
+Supervision InspectableSupervisor::Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow) {
+  Supervision out;
+  out.terms = Run(batch, flow, &out.clusters);
+  return out;
+}
+
+void RequireFlowPerWindow(const std::string& plugin, const Batch& batch, const std::vector<torch::Tensor>& flow) {
+  if (flow.size() != batch.size()) {
+    throw ShapeError(plugin + ": " + std::to_string(flow.size()) + " flows for " + std::to_string(batch.size()) + " windows");
+  }
+  for (std::size_t s = 0; s < batch.size(); ++s) {
+    const Window& win = batch.windows[s];
+    const torch::Tensor& f = flow[s];
+    const int64_t n = win.points.defined() ? win.points.size(0) : 0;
+    if (!f.defined() || f.dim() != 2 || f.size(0) != n || f.size(1) != 3) {
+      throw ShapeError(plugin + ": window " + std::to_string(s) + " (" + win.scene + ", frame " + std::to_string(win.frame_index) +
+                       "): flow " + (f.defined() ? c10::str(f.sizes()) : std::string("undefined")) + " for " + std::to_string(n) +
+                       " points; expected [" + std::to_string(n) + ", 3]");
+    }
+  }
+}
 
 torch::Tensor TotalLoss(const std::vector<LossTerm>& terms) {
   torch::Tensor total = torch::zeros({});

@@ -75,6 +75,7 @@ ClusterTarget EnsembleClusterTarget(const torch::Tensor& predicted, const std::v
   for (int64_t i = 1; i < p; ++i)
     if (s[i] > s[best]) best = i;  // the first maximum
   out.winner = best;
+  out.agreeing = agree[best] > 0;
   if (o.aggregation()) {
     const torch::Tensor sel = agree[best] * w;
     const torch::Tensor den = sel.sum();

@@ -92,14 +92,6 @@ torch::Device RuntimeDevice(const std::string& name, const std::string& where) {
   }
 }
 
-std::vector<double> RangeOption(const ConfigNode& options) {
-  std::vector<double> range;
-  if (const ConfigNode* n = options.Find("point_cloud_range")) {
-    for (const ConfigNode& item : n->items()) range.push_back(item.AsDouble());
-  }
-  return range;
-}
-
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
 void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, VariantResult& r) {
@@ -114,7 +106,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
   const WindowOptions windows =
-      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? RangeOption(*model_options) : std::vector<double>{});
+      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
 
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;

@@ -83,6 +83,14 @@ WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& s
   return w;
 }
 
+std::vector<double> PointCloudRange(const ConfigNode& model_options) {
+  std::vector<double> range;
+  if (const ConfigNode* n = model_options.Find("point_cloud_range")) {
+    for (const ConfigNode& item : n->items()) range.push_back(item.AsDouble());
+  }
+  return range;
+}
+
 TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job) {
   const TrainSection& t = job.train;
   std::vector<Sample> samples;

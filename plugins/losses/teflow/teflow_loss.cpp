@@ -30,6 +30,7 @@
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/chamfer.hpp"
 #include "teflow/geometry/knn.hpp"
+#include "teflow/losses/seflow_terms.hpp"
 #include "teflow/losses/term_weights.hpp"
 #include "teflow/losses/temporal_ensembling.hpp"
 #include "teflow/losses/window_labels.hpp"
@@ -66,23 +67,17 @@ struct TeflowLossOptions : EnsembleOptions {
   }
 };
 
-class TeflowLoss final : public Supervisor {
+class TeflowLoss final : public InspectableSupervisor {
  public:
   using Options = TeflowLossOptions;
   explicit TeflowLoss(const Options& options) : options_(options) {}
 
-  SupervisorNeeds Needs() const override {
-    SupervisorNeeds needs;
-    needs.frames = {+1, -1};
-    needs.dynamic_labels = true;
-    needs.cluster_labels = true;
-    return needs;
-  }
+  SupervisorNeeds Needs() const override { return SupervisorNeeds::WithLabels({+1, -1}); }
 
-  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
-    if (flow.size() != batch.size()) {
-      throw ShapeError("supervisor/teflow: " + std::to_string(flow.size()) + " flows for " + std::to_string(batch.size()) + " windows");
-    }
+ private:
+  std::vector<LossTerm> Run(const Batch& batch, const std::vector<torch::Tensor>& flow,
+                            std::vector<ClusterSupervision>* inspect) const override {
+    RequireFlowPerWindow("supervisor/teflow", batch, flow);
     const auto& w = options_.weights();
     const auto options = flow.empty() ? torch::TensorOptions() : flow.front().options().requires_grad(false);
     torch::Tensor chamfer = torch::zeros({}, options), dynamic_chamfer = torch::zeros({}, options),
@@ -91,11 +86,6 @@ class TeflowLoss final : public Supervisor {
     for (std::size_t s = 0; s < batch.size(); ++s) {
       const Window& win = batch.windows[s];
       const torch::Tensor& f = flow[s];
-      if (f.dim() != 2 || f.size(0) != win.points.size(0) || f.size(1) != 3) {
-        throw ShapeError("supervisor/teflow: window " + std::to_string(s) + " (" + win.scene + ", frame " +
-                         std::to_string(win.frame_index) + "): flow " + c10::str(f.sizes()) + " for " +
-                         std::to_string(win.points.size(0)) + " points");
-      }
       const torch::Tensor p = win.points.to(f.scalar_type());
       const torch::Tensor dynamic = DynamicClusterMask(win);
       if (w.chamfer() > 0 || w.dynamic_chamfer() > 0) {
@@ -119,11 +109,8 @@ class TeflowLoss final : public Supervisor {
           dynamic_chamfer = dynamic_chamfer + d / static_cast<double>(frames.size());
         }
       }
-      if (w.static_flow() > 0) {
-        const torch::Tensor still = ~dynamic;
-        if (still.any().item<bool>()) static_flow = static_flow + f.index({still}).norm(2, 1).mean();
-      }
-      if (w.dynamic_cluster() > 0 && dynamic.any().item<bool>()) ClusterErrors(win, p, f, dynamic, point_errors, cluster_errors);
+      if (w.static_flow() > 0) static_flow = static_flow + StaticFlowTerm(f, dynamic);
+      if (w.dynamic_cluster() > 0 && dynamic.any().item<bool>()) ClusterErrors(win, s, p, f, dynamic, point_errors, cluster_errors, inspect);
     }
     const double windows = static_cast<double>(std::max<std::size_t>(1, batch.size()));
     torch::Tensor dcls = torch::zeros({}, options);
@@ -139,7 +126,6 @@ class TeflowLoss final : public Supervisor {
             {"dynamic_cluster", dcls, w.dynamic_cluster()}};
   }
 
- private:
   static std::vector<const WindowFrame*> Select(const Window& win, const std::string& which) {
     std::vector<const WindowFrame*> out;
     for (const WindowFrame& f : win.frames)
@@ -147,8 +133,9 @@ class TeflowLoss final : public Supervisor {
     return out;
   }
 
-  void ClusterErrors(const Window& win, const torch::Tensor& p, const torch::Tensor& f, const torch::Tensor& dynamic,
-                     std::vector<torch::Tensor>& point_errors, std::vector<torch::Tensor>& cluster_errors) const {
+  void ClusterErrors(const Window& win, std::size_t window_index, const torch::Tensor& p, const torch::Tensor& f,
+                     const torch::Tensor& dynamic, std::vector<torch::Tensor>& point_errors,
+                     std::vector<torch::Tensor>& cluster_errors, std::vector<ClusterSupervision>* inspect) const {
     const torch::Tensor rows = dynamic.nonzero().squeeze(1);
     const torch::Tensor ids = win.cluster.index_select(0, rows).to(torch::kInt64);
     // NN displacement of every dynamic point towards each pool frame, computed once per frame.
@@ -174,12 +161,47 @@ class TeflowLoss final : public Supervisor {
       for (const auto& [offset, d] : displacement) evidence.push_back({offset, d.defined() ? d.index_select(0, local) : torch::Tensor()});
       const torch::Tensor pred = f.index_select(0, members);
       ClusterTarget t = EnsembleClusterTarget(pred, evidence, options_);
-      if (!t.target.defined()) continue;
-      const torch::Tensor target = options_.detach_target() ? t.target.detach() : t.target;
-      const torch::Tensor sq = (pred - target.unsqueeze(0)).pow(2).sum(1);
-      point_errors.push_back(sq);
-      cluster_errors.push_back(reference ? (sq + 1e-12).sqrt().mean() : sq.mean());
+      torch::Tensor sq;
+      if (t.target.defined()) {
+        const torch::Tensor target = options_.detach_target() ? t.target.detach() : t.target;
+        sq = (pred - target.unsqueeze(0)).pow(2).sum(1);
+        point_errors.push_back(sq);
+        cluster_errors.push_back(reference ? (sq + 1e-12).sqrt().mean() : sq.mean());
+      }
+      if (inspect != nullptr) inspect->push_back(Describe(t, window_index, c, pred, sq));
     }
+  }
+
+  // The inspection record of one cluster (teflow supervise).
+  ClusterSupervision Describe(const ClusterTarget& t, std::size_t window_index, int64_t cluster, const torch::Tensor& pred,
+                              const torch::Tensor& sq) const {
+    ClusterSupervision c;
+    c.window = window_index;
+    c.cluster = cluster;
+    c.points = pred.size(0);
+    const torch::Tensor mean = pred.detach().mean(0).to(torch::kFloat64);
+    for (int k = 0; k < 3; ++k) c.mean_prediction[static_cast<std::size_t>(k)] = mean[k].item<double>();
+    c.winner = t.winner;
+    if (t.winner < 0) {
+      c.note = "no candidate: the pool is empty (external candidates only and no frame has points to match)";
+      return c;
+    }
+    const torch::Tensor cand = t.candidates.detach().to(torch::kFloat64), w = t.weights.detach().to(torch::kFloat64),
+                        score = t.scores.detach().to(torch::kFloat64);
+    for (int64_t i = 0; i < cand.size(0); ++i) {
+      SupervisionCandidate s;
+      for (int k = 0; k < 3; ++k) s.flow[static_cast<std::size_t>(k)] = cand[i][k].item<double>();
+      s.source = static_cast<int>(t.offsets[i].item<int64_t>());
+      s.weight = w[i].item<double>();
+      s.score = score[i].item<double>();
+      s.agrees_with_winner = t.agreeing[i].item<bool>();
+      c.candidates.push_back(s);
+    }
+    const torch::Tensor target = t.target.detach().to(torch::kFloat64);
+    for (int k = 0; k < 3; ++k) c.target[static_cast<std::size_t>(k)] = target[k].item<double>();
+    c.mean_error = sq.detach().mean().item<double>();
+    if (!options_.aggregation()) c.note = "aggregation off: the winner alone is the target";
+    return c;
   }
 
   static std::vector<int64_t> UniqueIds(const torch::Tensor& ids) {

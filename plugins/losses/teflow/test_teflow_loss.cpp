@@ -103,4 +103,57 @@ TEST(TeflowLoss, GradientsMatchFiniteDifferences) {
   }
 }
 
+TEST(TeflowLoss, InspectionExplainsEveryClusterTarget) {
+  // Two clusters: the moving one and a second (id 7) of 5 static-looking points.
+  teflow::Window w = MovingCluster();
+  w.cluster.slice(0, 300, 305).fill_(7);
+  w.dynamic.slice(0, 300, 305).fill_(true);
+  teflow::Batch batch;
+  batch.windows = {w};
+  auto loss = Make("{top_k: 3}");
+  const torch::Tensor zero = torch::zeros({700, 3});
+  const teflow::Supervision s = loss->Inspect(batch, {zero});
+  // The same terms as Compute().
+  const auto computed = Values(loss->Compute(batch, {zero}));
+  for (const auto& [name, value] : Values(s.terms)) EXPECT_DOUBLE_EQ(value, computed.at(name)) << name;
+  ASSERT_EQ(s.clusters.size(), 2u);
+  const teflow::ClusterSupervision& moving = s.clusters[0];
+  EXPECT_EQ(moving.cluster, 1);
+  EXPECT_EQ(moving.points, 300);
+  // Pool: 3 from t+1, 3 from t−1, the internal candidate last, each (0, 1, 0) but the internal zero.
+  ASSERT_EQ(moving.candidates.size(), 7u);
+  EXPECT_EQ(moving.candidates[0].source, 1);
+  EXPECT_EQ(moving.candidates[3].source, -1);
+  EXPECT_EQ(moving.candidates[6].source, 0);
+  EXPECT_FALSE(moving.candidates[6].agrees_with_winner);  // the zero vector agrees with nothing
+  // The record is self-consistent: the winner has the highest score, the target is the weighted
+  // mean of the candidates that agree with it, the error is mean ‖f_i − target‖².
+  double best = -1, den = 0;
+  std::array<double, 3> num{};
+  for (const auto& c : moving.candidates) {
+    best = std::max(best, c.score);
+    if (!c.agrees_with_winner) continue;
+    den += c.weight;
+    for (int k = 0; k < 3; ++k) num[static_cast<std::size_t>(k)] += c.weight * c.flow[static_cast<std::size_t>(k)];
+  }
+  EXPECT_DOUBLE_EQ(moving.candidates[static_cast<std::size_t>(moving.winner)].score, best);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(moving.target[static_cast<std::size_t>(k)], num[static_cast<std::size_t>(k)] / den, 1e-6);
+  EXPECT_NEAR(moving.target[1], 1.0, 1e-5);
+  EXPECT_NEAR(moving.mean_error, 1.0, 1e-5);
+  // Paper weights: γ(1 + ‖f‖²) = 0.9 · 2 for the external candidates, 1 for the zero internal one.
+  EXPECT_NEAR(moving.candidates[0].weight, 1.8, 1e-6);
+  EXPECT_NEAR(moving.candidates[6].weight, 1.0, 1e-6);
+  EXPECT_EQ(s.clusters[1].cluster, 7);
+  EXPECT_EQ(s.clusters[1].points, 5);
+  // External only, and the other frames have no dynamic point to match: no cluster has a target.
+  for (auto& f : batch.windows[0].frames) f.dynamic.zero_();
+  const teflow::Supervision ext = Make("{top_k: 3, candidate_pool: external}")->Inspect(batch, {zero});
+  ASSERT_EQ(ext.clusters.size(), 2u);
+  for (const auto& c : ext.clusters) {
+    EXPECT_EQ(c.winner, -1);
+    EXPECT_NE(c.note.find("no candidate"), std::string::npos);
+  }
+  EXPECT_EQ(Values(ext.terms).at("dynamic_cluster"), 0.0);
+}
+
 }  // namespace

@@ -4,6 +4,8 @@
 // are supervisors.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -27,6 +29,37 @@ struct TEFLOW_API SupervisorNeeds {
   std::vector<int> frames;
   bool dynamic_labels = false;  ///< Window::dynamic and WindowFrame::dynamic are required
   bool cluster_labels = false;  ///< Window::cluster is required
+
+  /// `frames` plus dynamic and cluster labels (what the self-supervised losses need).
+  static SupervisorNeeds WithLabels(std::vector<int> frames);
+};
+
+/// One motion candidate of a cluster's pool, as `teflow supervise` shows it.
+struct TEFLOW_API SupervisionCandidate {
+  std::array<double, 3> flow{};  ///< per-frame flow vector (m/frame)
+  int source = 0;                ///< t' − t of the frame it came from; 0 = the network's own (internal)
+  double weight = 1.0;           ///< reliability weight w
+  double score = 0.0;            ///< vote S = (M w) of this candidate
+  bool agrees_with_winner = false;  ///< M_{a†, this}: averaged into the target
+};
+
+/// Why one dynamic cluster got the target it got (supervisors with cluster targets fill this).
+struct TEFLOW_API ClusterSupervision {
+  std::size_t window = 0;    ///< index of the window in the batch
+  int64_t cluster = 0;       ///< cluster id (Window::cluster)
+  int64_t points = 0;        ///< |C|
+  std::array<double, 3> mean_prediction{};  ///< mean predicted flow of the cluster's points
+  std::vector<SupervisionCandidate> candidates;  ///< the pool, in vote order
+  int64_t winner = -1;       ///< index into candidates; -1 = no target (the cluster adds no loss)
+  std::array<double, 3> target{};  ///< the cluster's supervision target (valid when winner >= 0)
+  double mean_error = 0.0;   ///< mean_{i∈C} of the per-point error the loss uses against the target
+  std::string note;          ///< e.g. why the cluster has no target
+};
+
+/// Terms plus the per-cluster record behind them.
+struct TEFLOW_API Supervision {
+  std::vector<LossTerm> terms;
+  std::vector<ClusterSupervision> clusters;
 };
 
 class TEFLOW_API Supervisor {
@@ -45,7 +78,27 @@ class TEFLOW_API Supervisor {
   /// a finite scalar for finite input (empty windows contribute zero, never NaN).
   virtual std::vector<LossTerm> Compute(const Batch& batch,
                                         const std::vector<torch::Tensor>& flow) = 0;
+
+  /// Compute() plus, for every dynamic cluster, its candidates, votes, winner and target (for
+  /// inspection; slower). The default returns Compute()'s terms and no clusters.
+  virtual Supervision Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow);
 };
+
+/// A supervisor whose Compute() and Inspect() share one body: implement Run(), which appends the
+/// cluster records to `clusters` when it is not null.
+class TEFLOW_API InspectableSupervisor : public Supervisor {
+ public:
+  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
+  Supervision Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
+
+ protected:
+  virtual std::vector<LossTerm> Run(const Batch& batch, const std::vector<torch::Tensor>& flow,
+                                    std::vector<ClusterSupervision>* clusters) const = 0;
+};
+
+/// Throws ShapeError unless there is one [N_i, 3] flow per window (`plugin` names the caller,
+/// e.g. "supervisor/teflow"; the message names the window's scene and frame).
+TEFLOW_API void RequireFlowPerWindow(const std::string& plugin, const Batch& batch, const std::vector<torch::Tensor>& flow);
 
 /// sum_k weight_k * value_k (a [] float32 tensor; zero for no terms).
 TEFLOW_API torch::Tensor TotalLoss(const std::vector<LossTerm>& terms);

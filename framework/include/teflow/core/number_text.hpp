@@ -1,4 +1,4 @@
-// teflow/core/number_text.hpp — doubles as text for result files (CSV, JSON lines, reports).
+// teflow/core/number_text.hpp — doubles and strings as text for result files (CSV, JSON, reports).
 #pragma once
 
 #include <string>
@@ -13,5 +13,8 @@ TEFLOW_API std::string ShortestDouble(double v, const char* nan_text = "nan", bo
 
 /// A JSON number: ShortestDouble, and null for NaN and ±inf (JSON has neither).
 inline std::string JsonNumber(double v) { return ShortestDouble(v, "null", /*inf_as_nan_text=*/true); }
+
+/// A JSON string literal: `s` quoted, with ", \\ and control characters escaped.
+TEFLOW_API std::string JsonString(const std::string& s);
 
 }  // namespace teflow

@@ -75,6 +75,7 @@ struct TEFLOW_API ClusterTarget {
   torch::Tensor offsets;     ///< [P] int64 t' − t of each candidate (0 = internal)
   torch::Tensor weights;     ///< [P] w
   torch::Tensor scores;      ///< [P] S = M w
+  torch::Tensor agreeing;    ///< [P] bool M_{a†, b}: the candidates averaged into the target
   int64_t winner = -1;       ///< a†, or -1 when the pool is empty (no target)
   torch::Tensor target;      ///< [3] f̄_C (differentiable through the internal candidate), or undefined
 };

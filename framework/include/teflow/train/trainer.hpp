@@ -57,4 +57,7 @@ TEFLOW_API TrainResult Train(Backbone& backbone, Supervisor& supervisor, const T
 TEFLOW_API WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor,
                                     const std::vector<double>& range);
 
+/// A backbone's `point_cloud_range` option ([xmin, ymin, zmin, xmax, ymax, zmax]), empty when absent.
+TEFLOW_API std::vector<double> PointCloudRange(const ConfigNode& model_options);
+
 }  // namespace teflow
