@@ -7,6 +7,8 @@
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <map>
 #include <string>
 
@@ -15,6 +17,8 @@
 #include "teflow/core/registry.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
+#include "teflow/geometry/chamfer.hpp"
+#include "teflow/losses/temporal_ensembling.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
 
@@ -63,11 +67,73 @@ void TeflowLossForwardBackward(benchmark::State& state) {
 BENCHMARK(TeflowLossForwardBackward)->ArgNames({"av2", "terms"})->Args({0, 0})->Args({1, 0})->Args({1, 1})->Args({1, 2})
     ->Args({1, 3})->Args({1, 4})->Unit(benchmark::kMillisecond);
 
+// One chamfer of the loss alone: frame t moved by o·f against frame t+o of the av2 window
+// (argument: the frame's position in Window::frames, 0 = t+1, 1 = t−1, ...), forward + backward.
+void WindowChamferForwardBackward(benchmark::State& state) {
+  const teflow::Batch batch = LabelledWindow("av2");
+  const teflow::Window& w = batch.windows[0];
+  const teflow::WindowFrame& frame = w.frames.at(static_cast<std::size_t>(state.range(0)));
+  const torch::Tensor init = torch::randn({w.points.size(0), 3}) * 0.05;
+  for (auto _ : state) {
+    torch::Tensor flow = init.clone().requires_grad_(true);
+    teflow::TruncatedChamfer(w.points + static_cast<double>(frame.offset) * flow, frame.points, 4.0 * std::abs(frame.offset))
+        .loss.backward();
+    benchmark::DoNotOptimize(flow.grad().data_ptr());
+  }
+  state.counters["offset"] = frame.offset;
+  state.counters["target_points"] = static_cast<double>(frame.points.size(0));
+}
+BENCHMARK(WindowChamferForwardBackward)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+
+// Candidate pooling and voting alone, as supervisor/teflow runs it (teflow::EnsembleClusterTargets,
+// paper defaults, Top-K 5): 30 clusters of 400 points, the NN displacements towards 4 other frames
+// given (t+1, t−1, t−2, t−3), the internal candidates as per-cluster means of the predicted flow,
+// forward and backward. Argument 1: the one-cluster form called per cluster instead.
+// Target (issue 7): ≤ 2 ms per window.
+void PoolingAndVoting(benchmark::State& state) {
+  torch::manual_seed(5);
+  const int64_t clusters = 30, points = 400;
+  teflow::ClusterEvidence evidence;
+  for (int64_t c = 0; c <= clusters; ++c) evidence.start.push_back(c * points);
+  const torch::Tensor velocity = (torch::randn({clusters, 1, 3}) * torch::tensor({1.0f, 1.0f, 0.05f})).expand({clusters, points, 3}).reshape({-1, 3});
+  const torch::Tensor predicted = velocity + torch::randn({clusters * points, 3}) * 0.1;
+  for (int offset : {+1, -1, -2, -3}) {
+    evidence.offsets.push_back(offset);
+    evidence.displacement.push_back(velocity * static_cast<double>(offset) + torch::randn({clusters * points, 3}) * 0.2);
+  }
+  const torch::Tensor lengths = torch::full({clusters}, points, torch::kInt64);
+  const teflow::EnsembleOptions options;
+  const bool one_by_one = state.range(0) == 1;
+  for (auto _ : state) {
+    torch::Tensor flow = predicted.clone().requires_grad_(true);
+    torch::Tensor targets;
+    if (one_by_one) {
+      std::vector<torch::Tensor> each;
+      for (int64_t c = 0; c < clusters; ++c) {
+        std::vector<teflow::FrameEvidence> e;
+        for (std::size_t f = 0; f < evidence.offsets.size(); ++f) {
+          e.push_back({evidence.offsets[f], evidence.displacement[f].slice(0, c * points, (c + 1) * points)});
+        }
+        each.push_back(teflow::EnsembleClusterTarget(flow.slice(0, c * points, (c + 1) * points), e, options).target);
+      }
+      targets = torch::stack(each);
+    } else {
+      const torch::Tensor means = at::segment_reduce(flow, "mean", lengths);
+      targets = teflow::EnsembleClusterTargets(means, evidence, options).targets;
+    }
+    targets.sum().backward();
+    benchmark::DoNotOptimize(flow.grad().data_ptr());
+  }
+  state.counters["clusters"] = static_cast<double>(clusters);
+  state.SetLabel(one_by_one ? "one cluster per call" : "all clusters in one call");
+}
+BENCHMARK(PoolingAndVoting)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 int main(int argc, char** argv) {
   teflow::LoadSessionPlugins({});
-  at::set_num_threads(2);
+  at::set_num_threads(std::getenv("BENCH_THREADS") ? std::atoi(std::getenv("BENCH_THREADS")) : 2);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   return 0;

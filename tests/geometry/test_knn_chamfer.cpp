@@ -37,6 +37,26 @@ TEST(Knn, BothBackEndsEqualBruteForce) {
   }
 }
 
+TEST(Knn, BoundedSearchEqualsBruteForceWithinTheBound) {
+  const torch::Tensor points = Cloud(3000, 1), queries = Cloud(5000, 2);
+  const KnnResult brute = BruteForceNearest(queries, points, 1);
+  const double bound = 0.5;  // part of the queries have a neighbour this close, part do not
+  const torch::Tensor within = brute.dist2.squeeze(1) <= bound;
+  ASSERT_GT(within.sum().item<int64_t>(), 1000);
+  ASSERT_GT((~within).sum().item<int64_t>(), 1000);
+  for (KnnBackend backend : {KnnBackend::kCompact, KnnBackend::kFlann}) {
+    const KnnResult r = KdTree(points, backend).NearestWithin(queries, bound, 2);
+    EXPECT_TRUE(torch::equal(r.index.squeeze(1), torch::where(within, brute.index.squeeze(1), torch::full({}, -1, torch::kInt64))));
+    EXPECT_TRUE(torch::isinf(r.dist2.squeeze(1).index({~within})).all().item<bool>());
+    EXPECT_TRUE(torch::allclose(r.dist2.squeeze(1).index({within}), brute.dist2.squeeze(1).index({within}), 1e-5, 1e-5));
+  }
+  // A neighbour at exactly the bound is found; an empty tree finds nothing.
+  const torch::Tensor one = torch::tensor({{1.f, 0.f, 0.f}});
+  EXPECT_EQ(KdTree(one).NearestWithin(torch::zeros({1, 3}), 1.0).index.item<int64_t>(), 0);
+  EXPECT_EQ(KdTree(one).NearestWithin(torch::zeros({1, 3}), 0.99).index.item<int64_t>(), -1);
+  EXPECT_EQ(KdTree(torch::zeros({0, 3})).NearestWithin(torch::zeros({2, 3}), 1.0).index.sum().item<int64_t>(), -2);
+}
+
 TEST(Knn, LidarLikeCloudWithDuplicatesAndThreads) {
   // Rings of a spinning sensor (dense near, sparse far) plus exact duplicate points: the compact
   // tree must return the lower index among duplicates, like the brute force.
@@ -80,7 +100,9 @@ TEST(Chamfer, HandComputedTruncation) {
   const torch::Tensor a = torch::tensor({{0.f, 0.f, 0.f}, {3.1f, 0.f, 0.f}});
   const torch::Tensor b = torch::tensor({{0.1f, 0.f, 0.f}});
   const ChamferTerms t = TruncatedChamfer(a, b, 4.0);
-  EXPECT_NEAR(t.dist0[1].item<double>(), 9.0, 1e-5);
+  EXPECT_TRUE(std::isinf(t.dist0[1].item<double>()));  // beyond τ: not searched
+  EXPECT_EQ(t.index0[1].item<int64_t>(), -1);
+  EXPECT_NEAR(TruncatedChamfer(a, b).dist0[1].item<double>(), 9.0, 1e-5);
   // direction a->b keeps only a0 (0.01); direction b->a: b0's nearest is a0 (0.01).
   EXPECT_NEAR(t.loss.item<double>(), 0.01 + 0.01, 1e-6);
   EXPECT_NEAR(TruncatedChamfer(a, b).loss.item<double>(), (0.01 + 9.0) / 2 + 0.01, 1e-5);

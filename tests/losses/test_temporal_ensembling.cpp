@@ -87,8 +87,53 @@ TEST(TemporalEnsembling, GradientThroughTheInternalCandidate) {
     auto f = [&](const torch::Tensor& p) {
       return (EnsembleClusterTarget(p, Evidence(), K2().weight_formula(formula)).target * torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64)).sum();
     };
-    EXPECT_LT(testing::MaxGradientError(f, x), 1e-6) << formula;
+    // ‖f̂_C‖ near 1 sits inside the pool's distances; scaled by 3 it is their maximum, by 0.2 the
+    // minimum: the reference's min-max normalisation then moves with it.
+    for (double scale : {1.0, 3.0, 0.2}) EXPECT_LT(testing::MaxGradientError(f, x * scale), 1e-6) << formula << " x" << scale;
   }
+}
+
+TEST(TemporalEnsembling, AllClustersAtOnceEqualOneByOne) {
+  // Three clusters of 3, 4 and 2 points with evidence from t+1 and t−1 (the last has no t−1 match).
+  torch::manual_seed(11);
+  const std::vector<int64_t> start = {0, 3, 7, 9};
+  const torch::Tensor pred = torch::randn({9, 3}, torch::kFloat64) * 0.5 + torch::tensor({1.0, 0.2, 0.0}, torch::kFloat64);
+  const torch::Tensor next = torch::randn({9, 3}, torch::kFloat64) * 0.3 + torch::tensor({1.0, 0.0, 0.0}, torch::kFloat64);
+  torch::Tensor past = torch::randn({9, 3}, torch::kFloat64) * 0.3 - torch::tensor({1.0, 0.0, 0.0}, torch::kFloat64);
+  for (const char* formula : {"paper", "reference"}) {
+    const EnsembleOptions o = K2().weight_formula(formula);
+    ClusterEvidence e;
+    e.start = start;
+    e.offsets = {+1, -1};
+    e.displacement = {next, past};
+    std::vector<torch::Tensor> means;
+    for (std::size_t c = 0; c + 1 < start.size(); ++c) means.push_back(pred.slice(0, start[c], start[c + 1]).mean(0));
+    const EnsembleTargets all = EnsembleClusterTargets(torch::stack(means), e, o, /*details=*/true);
+    ASSERT_EQ(all.details.size(), 3u);
+    for (std::size_t c = 0; c + 1 < start.size(); ++c) {
+      const ClusterTarget one = EnsembleClusterTarget(pred.slice(0, start[c], start[c + 1]),
+                                                      {{+1, next.slice(0, start[c], start[c + 1])}, {-1, past.slice(0, start[c], start[c + 1])}}, o);
+      EXPECT_TRUE(torch::allclose(all.targets[static_cast<int64_t>(c)], one.target, 1e-12, 1e-12)) << formula << " cluster " << c;
+      EXPECT_EQ(all.details[c].winner, one.winner);
+      EXPECT_TRUE(torch::allclose(all.details[c].weights, one.weights));
+    }
+    EXPECT_TRUE(all.has_target.all().item<bool>());
+    // The batched gradient w.r.t. the predicted flow of every point.
+    auto f = [&](const torch::Tensor& p) {
+      std::vector<torch::Tensor> m;
+      for (std::size_t c = 0; c + 1 < start.size(); ++c) m.push_back(p.slice(0, start[c], start[c + 1]).mean(0));
+      return (EnsembleClusterTargets(torch::stack(m), e, o).targets * torch::tensor({1.0, -2.0, 0.5}, torch::kFloat64)).sum();
+    };
+    EXPECT_LT(testing::MaxGradientError(f, pred), 1e-6) << formula;
+  }
+  // An empty pool (external only, nothing to match) leaves that cluster without a target, at zero.
+  ClusterEvidence none;
+  none.start = start;
+  none.offsets = {+1};
+  none.displacement = {torch::Tensor()};
+  const EnsembleTargets empty = EnsembleClusterTargets(torch::zeros({3, 3}, torch::kFloat64), none, K2().candidate_pool("external"));
+  EXPECT_FALSE(empty.has_target.any().item<bool>());
+  EXPECT_EQ(empty.targets.abs().sum().item<double>(), 0.0);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "teflow/geometry/chamfer.hpp"
 
+#include <limits>
+
 #include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
@@ -16,13 +18,29 @@ ChamferTerms TruncatedChamfer(const torch::Tensor& a, const torch::Tensor& b, do
   }
   if (a.scalar_type() != b.scalar_type()) throw ShapeError("chamfer: both point sets need the same dtype");
   ChamferTerms out;
+  torch::Tensor found0, found1;  // only with τ > 0: a nearest neighbour within τ
   {
     torch::NoGradGuard no_grad;
-    out.index0 = KdTree(b, KnnBackend::kCompact, 0, threads).Query(a, 1, threads).index.squeeze(1).to(a.device());
-    out.index1 = KdTree(a, KnnBackend::kCompact, 0, threads).Query(b, 1, threads).index.squeeze(1).to(a.device());
+    if (truncate > 0) {  // bounded searches: pairs beyond τ never enter the loss
+      out.index0 = KdTree(b, KnnBackend::kCompact, 0, threads).NearestWithin(a, truncate, threads).index.squeeze(1);
+      out.index1 = KdTree(a, KnnBackend::kCompact, 0, threads).NearestWithin(b, truncate, threads).index.squeeze(1);
+      found0 = out.index0 >= 0;
+      found1 = out.index1 >= 0;
+    } else {
+      out.index0 = KdTree(b, KnnBackend::kCompact, 0, threads).Query(a, 1, threads).index.squeeze(1);
+      out.index1 = KdTree(a, KnnBackend::kCompact, 0, threads).Query(b, 1, threads).index.squeeze(1);
+    }
   }
-  out.dist0 = (a - b.index_select(0, out.index0)).pow(2).sum(1);
-  out.dist1 = (b - a.index_select(0, out.index1)).pow(2).sum(1);
+  const auto distances = [](const torch::Tensor& from, const torch::Tensor& to, const torch::Tensor& index,
+                            const torch::Tensor& found) {
+    if (!found.defined()) return (from - to.index_select(0, index.to(from.device()))).pow(2).sum(1);
+    const torch::Tensor d = (from - to.index_select(0, index.clamp_min(0).to(from.device()))).pow(2).sum(1);
+    return torch::where(found.to(from.device()), d, torch::full({}, std::numeric_limits<double>::infinity(), d.options()));
+  };
+  out.dist0 = distances(a, b, out.index0, found0);
+  out.dist1 = distances(b, a, out.index1, found1);
+  out.index0 = out.index0.to(a.device());
+  out.index1 = out.index1.to(a.device());
   if (truncate > 0) {
     const torch::Tensor keep0 = out.dist0.detach() <= truncate, keep1 = out.dist1.detach() <= truncate;
     out.loss = out.dist0.index({keep0}).mean() + out.dist1.index({keep1}).mean();  // NaN when none is kept

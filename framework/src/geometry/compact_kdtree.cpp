@@ -150,12 +150,14 @@ void CompactKdTree::Search(int32_t node, const float* q, float mindist, float* o
   }
 }
 
-void CompactKdTree::Nearest(const float* query, float* dist2, int64_t* index) const {
+void CompactKdTree::Nearest(const float* query, float* dist2, int64_t* index, float bound2) const {
   BestOne best;
+  best.dist = bound2;  // with index = max, a point at exactly bound2 is still taken
   float offset[3] = {0.0f, 0.0f, 0.0f};
-  Search(0, query, 0.0f, offset, best);
-  *dist2 = best.dist;
-  *index = best.index;
+  if (!nodes_.empty() && size() > 0) Search(0, query, 0.0f, offset, best);
+  const bool found = best.index != std::numeric_limits<int64_t>::max();
+  *dist2 = found ? best.dist : std::numeric_limits<float>::infinity();
+  *index = found ? best.index : -1;
 }
 
 void CompactKdTree::Query(const float* query, int k, float* dist2, int64_t* index) const {

@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace teflow::detail {
@@ -30,7 +31,10 @@ class CompactKdTree {
   /// ascending in dist2[0..k), original row indices in index[0..k).
   void Query(const float* query, int k, float* dist2, int64_t* index) const;
   /// k = 1, the hot path. (Seeding it with the previous query's answer was measured: no gain.)
-  void Nearest(const float* query, float* dist2, int64_t* index) const;
+  /// Only points within squared distance `bound2` are considered (the search prunes everything
+  /// farther from the start); none there: index = -1, dist2 = +inf.
+  void Nearest(const float* query, float* dist2, int64_t* index,
+               float bound2 = std::numeric_limits<float>::infinity()) const;
 
   int64_t size() const { return static_cast<int64_t>(original_.size()); }
 

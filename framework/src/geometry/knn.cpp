@@ -3,6 +3,7 @@
 #include <flann/flann.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <vector>
 
 #include <torch/torch.h>
@@ -20,6 +21,33 @@ void CheckPoints(const torch::Tensor& t, const char* what) {
     throw ShapeError(std::string("k-NN: ") + what + " must be [N, 3], got " +
                      (t.defined() ? c10::str(t.sizes()) : std::string("undefined")));
   }
+}
+
+// Converts the queries, puts them in Morton order (spatially ordered queries descend the same
+// branches one after another), runs `search(queries, dist2, index, rows)` on blocks of 1,024 rows
+// across the workers, and returns the results in the callers' order.
+template <class Search>
+KnnResult OrderedSearch(const torch::Tensor& queries, int k, int threads, const Search& search) {
+  torch::Tensor q = queries.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  const int64_t n = q.size(0);
+  torch::Tensor order;
+  if (n >= 4096) {
+    order = detail::MortonOrder(q, 0.25f);
+    q = q.index_select(0, order);
+  }
+  torch::Tensor dist2 = torch::empty({n, k}, torch::kFloat32);
+  torch::Tensor index = torch::empty({n, k}, torch::kInt64);
+  const float* qp = q.data_ptr<float>();
+  float* dp = dist2.data_ptr<float>();
+  int64_t* ip = index.data_ptr<int64_t>();
+  ParallelBlocks(n, WorkerCount(threads), 1024, [&](int, int64_t begin, int64_t end) {
+    search(qp + begin * 3, dp + begin * k, ip + begin * k, end - begin);
+  });
+  if (order.defined()) {
+    dist2 = torch::empty_like(dist2).index_copy_(0, order, dist2);
+    index = torch::empty_like(index).index_copy_(0, order, index);
+  }
+  return {dist2, index};
 }
 
 }  // namespace
@@ -63,41 +91,41 @@ KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const 
     throw ShapeError("k-NN: k = " + std::to_string(k) + " exceeds the compact k-d tree's maximum of " +
                      std::to_string(detail::CompactKdTree::kMaxK) + "; use KnnBackend::kFlann");
   }
-  torch::Tensor q = queries.detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  const int64_t n = q.size(0);
-  // Spatially ordered queries descend the same branches one after another.
-  torch::Tensor order;
-  if (n >= 4096) {
-    order = detail::MortonOrder(q, 0.25f);
-    q = q.index_select(0, order);
-  }
-  torch::Tensor dist2 = torch::empty({n, k}, torch::kFloat32);
-  torch::Tensor index = torch::empty({n, k}, torch::kInt64);
-  const float* qp = q.data_ptr<float>();
-  float* dp = dist2.data_ptr<float>();
-  int64_t* ip = index.data_ptr<int64_t>();
   if (impl_->backend == KnnBackend::kCompact) {
-    ParallelBlocks(n, WorkerCount(threads), 1024, [&](int, int64_t begin, int64_t end) {
-      for (int64_t i = begin; i < end; ++i) impl_->compact->Query(qp + i * 3, k, dp + i * k, ip + i * k);
-    });
-  } else {
-    ParallelBlocks(n, WorkerCount(threads), 1024, [&](int, int64_t begin, int64_t end) {
-      const auto rows = static_cast<std::size_t>(end - begin), kk = static_cast<std::size_t>(k);
-      std::vector<std::size_t> found(rows * kk);
-      flann::Matrix<float> query(const_cast<float*>(qp) + begin * 3, rows, 3);
-      flann::Matrix<std::size_t> idx(found.data(), rows, kk);
-      flann::Matrix<float> dist(dp + begin * k, rows, kk);
-      flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
-      params.cores = 1;
-      impl_->flann->knnSearch(query, idx, dist, kk, params);
-      for (std::size_t i = 0; i < found.size(); ++i) ip[begin * k + static_cast<int64_t>(i)] = static_cast<int64_t>(found[i]);
+    return OrderedSearch(queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+      for (int64_t r = 0; r < rows; ++r) impl_->compact->Query(q + r * 3, k, d + r * k, i + r * k);
     });
   }
-  if (order.defined()) {  // back to the callers' order
-    dist2 = torch::empty_like(dist2).index_copy_(0, order, dist2);
-    index = torch::empty_like(index).index_copy_(0, order, index);
+  return OrderedSearch(queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+    const auto n = static_cast<std::size_t>(rows), kk = static_cast<std::size_t>(k);
+    std::vector<std::size_t> found(n * kk);
+    flann::Matrix<float> query(const_cast<float*>(q), n, 3);
+    flann::Matrix<std::size_t> idx(found.data(), n, kk);
+    flann::Matrix<float> dist(d, n, kk);
+    flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
+    params.cores = 1;
+    impl_->flann->knnSearch(query, idx, dist, kk, params);
+    for (std::size_t j = 0; j < found.size(); ++j) i[j] = static_cast<int64_t>(found[j]);
+  });
+}
+
+KnnResult KdTree::NearestWithin(const torch::Tensor& queries, double max_dist2, int threads) const {
+  CheckPoints(queries, "queries");
+  if (size() == 0 || impl_->backend == KnnBackend::kFlann) {
+    if (size() == 0) {
+      const int64_t n = queries.size(0);
+      return {torch::full({n, 1}, std::numeric_limits<float>::infinity()), torch::full({n, 1}, -1, torch::kInt64)};
+    }
+    KnnResult r = Query(queries, 1, threads);
+    const torch::Tensor far = r.dist2 > max_dist2;
+    r.dist2.masked_fill_(far, std::numeric_limits<float>::infinity());
+    r.index.masked_fill_(far, -1);
+    return r;
   }
-  return {dist2, index};
+  const float bound = static_cast<float>(std::min<double>(max_dist2, std::numeric_limits<float>::max()));
+  return OrderedSearch(queries, 1, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+    for (int64_t r = 0; r < rows; ++r) impl_->compact->Nearest(q + r * 3, d + r, i + r, bound);
+  });
 }
 
 KnnResult NearestNeighbors(const torch::Tensor& queries, const torch::Tensor& points, int k, int threads,

@@ -114,11 +114,11 @@ class TeflowLoss final : public InspectableSupervisor {
     }
     const double windows = static_cast<double>(std::max<std::size_t>(1, batch.size()));
     torch::Tensor dcls = torch::zeros({}, options);
-    if (!point_errors.empty()) {
+    const torch::Tensor all = point_errors.empty() ? torch::Tensor() : torch::cat(point_errors);
+    if (all.defined() && all.numel() > 0) {  // some cluster has a target
       const bool reference = options_.loss_form() == "reference";
-      const torch::Tensor all = torch::cat(point_errors);
       if (options_.dcls_terms() != "cluster") dcls = dcls + all.mean() / (reference ? 3.0 : 1.0);
-      if (options_.dcls_terms() != "point") dcls = dcls + torch::stack(cluster_errors).mean();
+      if (options_.dcls_terms() != "point") dcls = dcls + torch::cat(cluster_errors).mean();
     }
     return {{"chamfer", chamfer / windows, w.chamfer()},
             {"dynamic_chamfer", dynamic_chamfer / windows, w.dynamic_chamfer()},
@@ -136,50 +136,58 @@ class TeflowLoss final : public InspectableSupervisor {
   void ClusterErrors(const Window& win, std::size_t window_index, const torch::Tensor& p, const torch::Tensor& f,
                      const torch::Tensor& dynamic, std::vector<torch::Tensor>& point_errors,
                      std::vector<torch::Tensor>& cluster_errors, std::vector<ClusterSupervision>* inspect) const {
-    const torch::Tensor rows = dynamic.nonzero().squeeze(1);
-    const torch::Tensor ids = win.cluster.index_select(0, rows).to(torch::kInt64);
+    // The dynamic rows sorted by cluster id: cluster c owns rows [start[c], start[c + 1]).
+    const torch::Tensor unsorted = dynamic.nonzero().squeeze(1);
+    const torch::Tensor order = std::get<1>(win.cluster.index_select(0, unsorted).to(torch::kInt64).sort(/*stable=*/c10::optional<bool>(true), 0, false));
+    const torch::Tensor rows = unsorted.index_select(0, order);
+    const auto [ids, unused_inverse, counts] =
+        at::unique_consecutive(win.cluster.index_select(0, rows).to(torch::kInt64), /*return_inverse=*/false, /*return_counts=*/true);
+    const int64_t clusters = ids.size(0);
+    ClusterEvidence evidence;
+    evidence.start.assign(1, 0);
+    const torch::Tensor count_values = counts.contiguous();
+    for (int64_t c = 0; c < clusters; ++c) evidence.start.push_back(evidence.start.back() + count_values[c].item<int64_t>());
     // NN displacement of every dynamic point towards each pool frame, computed once per frame.
-    std::vector<std::pair<int, torch::Tensor>> displacement;  // (offset, [D, 3]) or empty
+    const torch::Tensor src = p.detach().index_select(0, rows).to(torch::kFloat32);
     for (const WindowFrame* frame : Select(win, options_.pool_frames())) {
       torch::Tensor targets = frame->points;
-      if (options_.external_targets() == "dynamic") {
-        targets = frame->points.index({FrameDynamicMask(*frame)});
-      }
+      if (options_.external_targets() == "dynamic") targets = frame->points.index({FrameDynamicMask(*frame)});
+      evidence.offsets.push_back(frame->offset);
       if (targets.size(0) == 0) {
-        displacement.emplace_back(frame->offset, torch::Tensor());
+        evidence.displacement.emplace_back();
         continue;
       }
-      const torch::Tensor src = p.detach().index_select(0, rows).to(torch::kFloat32);
       const torch::Tensor nn = NearestNeighbors(src, targets.to(torch::kFloat32), 1).index.squeeze(1);
-      displacement.emplace_back(frame->offset, (targets.index_select(0, nn).to(torch::kFloat32) - src).to(f.scalar_type()));
+      evidence.displacement.push_back(targets.index_select(0, nn).to(torch::kFloat32) - src);
     }
+    // Internal candidates: the mean predicted flow of each cluster.
+    const torch::Tensor pred = f.index_select(0, rows);
+    const torch::Tensor owner = torch::repeat_interleave(torch::arange(clusters, torch::kInt64), counts);  // [D] cluster of each row
+    const torch::Tensor means = at::segment_reduce(pred, "mean", counts);  // rows are contiguous per cluster
+    const EnsembleTargets t = EnsembleClusterTargets(means, evidence, options_, inspect != nullptr);
+    const torch::Tensor targets = options_.detach_target() ? t.targets.detach() : t.targets;
+    const torch::Tensor sq = (pred - targets.index_select(0, owner)).pow(2).sum(1);  // [D]
     const bool reference = options_.loss_form() == "reference";
-    for (const int64_t c : UniqueIds(ids)) {
-      const torch::Tensor local = (ids == c).nonzero().squeeze(1);
-      const torch::Tensor members = rows.index_select(0, local);
-      std::vector<FrameEvidence> evidence;
-      for (const auto& [offset, d] : displacement) evidence.push_back({offset, d.defined() ? d.index_select(0, local) : torch::Tensor()});
-      const torch::Tensor pred = f.index_select(0, members);
-      ClusterTarget t = EnsembleClusterTarget(pred, evidence, options_);
-      torch::Tensor sq;
-      if (t.target.defined()) {
-        const torch::Tensor target = options_.detach_target() ? t.target.detach() : t.target;
-        sq = (pred - target.unsqueeze(0)).pow(2).sum(1);
-        point_errors.push_back(sq);
-        cluster_errors.push_back(reference ? (sq + 1e-12).sqrt().mean() : sq.mean());
-      }
-      if (inspect != nullptr) inspect->push_back(Describe(t, window_index, c, pred, sq));
+    const torch::Tensor per_point = reference ? (sq + 1e-12).sqrt() : sq;
+    const torch::Tensor cluster_mean = at::segment_reduce(per_point, "mean", counts);
+    point_errors.push_back(sq.index({t.has_target.index_select(0, owner)}));
+    cluster_errors.push_back(cluster_mean.index({t.has_target}));
+    if (inspect == nullptr) return;
+    const torch::Tensor mean_values = means.detach().to(torch::kFloat64);
+    const torch::Tensor sq_mean = at::segment_reduce(sq.detach().to(torch::kFloat64), "mean", counts);
+    for (int64_t c = 0; c < clusters; ++c) {
+      inspect->push_back(Describe(t.details[static_cast<std::size_t>(c)], window_index, ids[c].item<int64_t>(),
+                                  count_values[c].item<int64_t>(), mean_values[c], sq_mean[c].item<double>()));
     }
   }
 
   // The inspection record of one cluster (teflow supervise).
-  ClusterSupervision Describe(const ClusterTarget& t, std::size_t window_index, int64_t cluster, const torch::Tensor& pred,
-                              const torch::Tensor& sq) const {
+  ClusterSupervision Describe(const ClusterTarget& t, std::size_t window_index, int64_t cluster, int64_t points,
+                              const torch::Tensor& mean, double mean_error) const {
     ClusterSupervision c;
     c.window = window_index;
     c.cluster = cluster;
-    c.points = pred.size(0);
-    const torch::Tensor mean = pred.detach().mean(0).to(torch::kFloat64);
+    c.points = points;
     for (int k = 0; k < 3; ++k) c.mean_prediction[static_cast<std::size_t>(k)] = mean[k].item<double>();
     c.winner = t.winner;
     if (t.winner < 0) {
@@ -199,16 +207,9 @@ class TeflowLoss final : public InspectableSupervisor {
     }
     const torch::Tensor target = t.target.detach().to(torch::kFloat64);
     for (int k = 0; k < 3; ++k) c.target[static_cast<std::size_t>(k)] = target[k].item<double>();
-    c.mean_error = sq.detach().mean().item<double>();
+    c.mean_error = mean_error;
     if (!options_.aggregation()) c.note = "aggregation off: the winner alone is the target";
     return c;
-  }
-
-  static std::vector<int64_t> UniqueIds(const torch::Tensor& ids) {
-    const torch::Tensor u = std::get<0>(at::_unique(ids, /*sorted=*/true));
-    std::vector<int64_t> out(static_cast<std::size_t>(u.size(0)));
-    for (int64_t i = 0; i < u.size(0); ++i) out[static_cast<std::size_t>(i)] = u[i].item<int64_t>();
-    return out;
   }
 
   Options options_;

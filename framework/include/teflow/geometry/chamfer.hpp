@@ -6,7 +6,9 @@
 //   τ > 0:  L = mean_{i: d0_i ≤ τ} d0_i + mean_{j: d1_j ≤ τ} d1_j     (τ is a SQUARED distance:
 //           τ = 4 keeps pairs within 2 m; points beyond are excluded, not clamped)
 //
-// The nearest neighbours are found without gradient (FLANN k-d tree); the distances are then
+// The nearest neighbours are found without gradient (k-d tree; with τ > 0 a search bounded by τ,
+// which prunes far queries early: a point with no partner within τ gets index −1 and d = +inf,
+// the same loss as an unbounded search that then excludes it); the distances are then
 // recomputed from the coordinates, so the gradient is the reference's: ∂L/∂a_i = 2 (a_i − b_nn(i))
 // / |kept0| from the first term, with the opposite sign on b, and symmetrically for the second.
 // As in the reference, a direction with no point within τ makes L NaN (the trainer skips NaN
@@ -21,10 +23,10 @@ namespace teflow {
 
 struct TEFLOW_API ChamferTerms {
   torch::Tensor loss;    ///< [] the value above
-  torch::Tensor dist0;   ///< [N] d0 (differentiable)
-  torch::Tensor dist1;   ///< [M] d1 (differentiable)
-  torch::Tensor index0;  ///< [N] int64 nearest b of each a
-  torch::Tensor index1;  ///< [M] int64 nearest a of each b
+  torch::Tensor dist0;   ///< [N] d0 (differentiable); +inf beyond τ when τ > 0
+  torch::Tensor dist1;   ///< [M] d1 (differentiable); +inf beyond τ when τ > 0
+  torch::Tensor index0;  ///< [N] int64 nearest b of each a (−1 beyond τ when τ > 0)
+  torch::Tensor index1;  ///< [M] int64 nearest a of each b (−1 beyond τ when τ > 0)
 };
 
 TEFLOW_API ChamferTerms TruncatedChamfer(const torch::Tensor& a, const torch::Tensor& b, double truncate = -1.0,

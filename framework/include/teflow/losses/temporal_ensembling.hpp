@@ -80,9 +80,33 @@ struct TEFLOW_API ClusterTarget {
   torch::Tensor target;      ///< [3] f̄_C (differentiable through the internal candidate), or undefined
 };
 
+/// Every dynamic cluster of a window at once: rows [start[c], start[c + 1]) of the cluster-sorted
+/// dynamic points belong to cluster c; per other frame, the NN displacement of every such row.
+struct TEFLOW_API ClusterEvidence {
+  std::vector<int64_t> start;               ///< [C + 1] row offsets, start[0] = 0
+  std::vector<int> offsets;                 ///< per frame: t' − t
+  std::vector<torch::Tensor> displacement;  ///< per frame: [D, 3] float32 (CPU), or undefined when the
+                                            ///< frame has no point to match
+};
+
+struct TEFLOW_API EnsembleTargets {
+  torch::Tensor targets;     ///< [C, 3] f̄_C in the dtype of `means`, differentiable through it; 0 where none
+  torch::Tensor has_target;  ///< [C] bool
+  std::vector<ClusterTarget> details;  ///< one per cluster, filled only when asked for
+};
+
+/// The targets of all clusters: `means` [C, 3] are the internal candidates f̂_C (the mean predicted
+/// flow of each cluster, requires grad in training). The vote (Top-K, weights' values, consensus,
+/// winner) runs in plain C++ on the values; the target is then formed with a handful of batched
+/// tensor operations, so its gradient w.r.t. `means` is exact (also through the reference
+/// formula's min-max normalisation, where ‖f̂_C‖ can be the pool's minimum or maximum).
+/// Top-K ties go to the lower row.
+TEFLOW_API EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const ClusterEvidence& evidence,
+                                                  const EnsembleOptions& options, bool details = false);
+
 /// The target of one cluster. `predicted` [|C|, 3] is the network's residual flow of its points
 /// (requires grad in training); `evidence` one entry per other frame (an empty displacement tensor
-/// when the frame has no point to match).
+/// when the frame has no point to match). The one-cluster form of EnsembleClusterTargets.
 TEFLOW_API ClusterTarget EnsembleClusterTarget(const torch::Tensor& predicted, const std::vector<FrameEvidence>& evidence,
                                                const EnsembleOptions& options);
 
