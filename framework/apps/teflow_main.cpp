@@ -9,7 +9,8 @@
 //   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
 //                                         score predictions stored in .h5 scenes (any codebase's)
 //   teflow supervise --data DIR --scene S --frame T [--supervisor NAME] [--set key=v] [--json OUT]
-//                [--checkpoint model.pt --backbone NAME [--backbone-set key=v]]
+//                [--experiment EXP.yaml [--profile P] [--variant V]] [--checkpoint model.pt]
+//                [--backbone NAME [--backbone-set key=v]]
 //                                         one window through a supervisor: every cluster's candidate
 //                                         pool, votes, winner, target and error
 #include <algorithm>
@@ -174,6 +175,11 @@ int main(int argc, char** argv) {
   supervise->add_option("--backbone", sup.backbone, "the checkpoint's backbone plugin");
   supervise->add_option("--backbone-set", sup_backbone_sets, "backbone option as trained, e.g. --backbone-set planes=16 (repeatable)");
   supervise->add_option("--json", sup_json, "write the whole record to this JSON file");
+  std::string sup_experiment, sup_profile, sup_variant;
+  supervise->add_option("--experiment", sup_experiment,
+                        "take the supervisor, backbone and label chain from this experiment's variant (--set still applies)");
+  supervise->add_option("--profile", sup_profile, "with --experiment: smoke | cpu | paper");
+  supervise->add_option("--variant", sup_variant, "with --experiment: the variant (default: the first)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -227,6 +233,25 @@ int main(int argc, char** argv) {
       const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
       if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
       sup.threads = teflow::SetThreads(0);
+      if (!sup_experiment.empty()) {
+        teflow::ExperimentRequest request;
+        request.profile = sup_profile;
+        if (!sup_variant.empty()) request.only = {sup_variant};
+        const teflow::ExperimentPlan plan = teflow::LoadExperiment(sup_experiment, request);
+        const teflow::ExperimentConfig& c = plan.variants.front().config;
+        if (supervise->count("--supervisor") == 0) {
+          sup.supervisor = c.supervisor().name();
+          sup.supervisor_options = c.supervisor().options();
+        }
+        if (supervise->count("--backbone") == 0 && !teflow::Registry::Global().Has("solver", c.model().name())) {
+          sup.backbone = c.model().name();
+          sup.backbone_options = c.model().options();
+        }
+        sup.label_chain = c.labels().chain();
+        std::cout << "experiment " << plan.file << ", variant " << plan.variants.front().name << ", profile " << plan.profile << "\n";
+      } else if (!sup_profile.empty() || !sup_variant.empty()) {
+        throw teflow::ConfigError("--profile and --variant need --experiment");
+      }
       for (const std::string& s : sup_sets) teflow::ApplyOverride(sup.supervisor_options, teflow::ParseOverride(s));
       for (const std::string& s : sup_backbone_sets) {
         teflow::ApplyOverride(sup.backbone_options, teflow::ParseOverride(s, "--backbone-set"));

@@ -111,6 +111,27 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(label.output.find("labels (dufo, dufocluster): 0 scene(s) labelled, 2 from cache"), std::string::npos)
       << label.output;
   EXPECT_TRUE(fs::exists(dir / "viz/scene-0-frame4.png")) << label.output;
+  // `teflow supervise` with the trained model of a variant: its supervisor, backbone and labels come
+  // from the experiment; the prediction is the checkpoint's (non-zero on static points).
+  fs::path train_data;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "cache"))
+    if (e.path().filename() == "scene-0.h5" && e.path().parent_path().filename() == "train") train_data = e.path().parent_path();
+  ASSERT_FALSE(train_data.empty());
+  const std::string supervise = std::string(TEFLOW_TOOL_BINARY) + " supervise --data " + train_data.string() +
+                                " --scene scene-0 --frame 3 --experiment " + Shipped() + " --profile smoke --variant both";
+  const auto static_term = [](const std::string& text) {
+    const std::size_t at = text.find("\nstatic_flow ");
+    return at == std::string::npos ? -1.0 : std::stod(text.substr(at + 13));
+  };
+  const Result zero = RunCommand(supervise);
+  ASSERT_EQ(zero.code, 0) << zero.output;
+  EXPECT_NE(zero.output.find("variant both, profile smoke"), std::string::npos) << zero.output;
+  EXPECT_NE(zero.output.find("prediction: zero"), std::string::npos) << zero.output;
+  EXPECT_EQ(static_term(zero.output), 0.0) << zero.output;
+  const Result trained = RunCommand(supervise + " --checkpoint " + (dir / "runs/ablate_pool/both/model.pt").string());
+  ASSERT_EQ(trained.code, 0) << trained.output;
+  EXPECT_NE(trained.output.find("prediction: backbone/deltaflow from"), std::string::npos) << trained.output;
+  EXPECT_GT(static_term(trained.output), 0.0) << trained.output;
   fs::remove_all(dir);
 }
 

@@ -66,11 +66,13 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   }
   const Registry& registry = Registry::Global();
   auto supervisor = registry.Create<Supervisor>(request.supervisor, request.supervisor_options, "--supervisor");
-  std::shared_ptr<Backbone> backbone;
+  std::shared_ptr<Backbone> backbone;  // shapes the window (frames, range); predicts with a checkpoint
+  if (!request.checkpoint.empty() && request.backbone.empty()) {
+    throw ConfigError("--checkpoint " + request.checkpoint + " needs --backbone NAME (the plugin it was trained as) or --experiment");
+  }
+  if (!request.backbone.empty()) backbone = registry.Create<Backbone>(request.backbone, request.backbone_options, "--backbone");
   if (!request.checkpoint.empty()) {
-    if (request.backbone.empty()) throw ConfigError("--checkpoint " + request.checkpoint + " needs --backbone NAME (the plugin it was trained as)");
     if (!fs::exists(request.checkpoint)) throw DataError("--checkpoint " + request.checkpoint + " does not exist");
-    backbone = registry.Create<Backbone>(request.backbone, request.backbone_options, "--backbone");
     torch::serialize::InputArchive archive;
     try {
       archive.load_from(request.checkpoint);
@@ -110,7 +112,7 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   result.dynamic_points = DynamicClusterMask(w).sum().item<int64_t>();
   for (const WindowFrame& f : w.frames) result.frame_offsets.push_back(f.offset);
   std::vector<torch::Tensor> flow;
-  if (backbone) {
+  if (!request.checkpoint.empty()) {
     torch::NoGradGuard no_grad;
     flow = backbone->Forward(batch);
     flow.front() = flow.front().to(torch::kCPU, torch::kFloat32);

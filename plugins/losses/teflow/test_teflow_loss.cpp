@@ -85,6 +85,26 @@ TEST(TeflowLoss, FiniteOnEmptyAndStaticWindowsAndChecksShapes) {
     EXPECT_TRUE(std::isfinite(t.value.item<double>())) << t.name;
   }
   EXPECT_THROW(loss->Compute(batch, {torch::zeros({5, 3}), torch::zeros({0, 3})}), teflow::ShapeError);
+  // Clusters of one point (ids 1..5): finite, and each point is pulled to its own target.
+  teflow::Window singles = MovingCluster(40, 30, torch::kFloat64);
+  for (auto& f : singles.frames) f.points = f.points.to(torch::kFloat64);
+  singles.cluster.zero_();
+  singles.dynamic.zero_();
+  for (int64_t i = 0; i < 5; ++i) {
+    singles.cluster[i * 8] = i + 1;
+    singles.dynamic[i * 8] = true;
+  }
+  teflow::Batch one;
+  one.windows = {singles};
+  auto single_loss = Make("{min_dynamic_points: 0}");
+  const auto values = Values(single_loss->Compute(one, {torch::zeros({70, 3}, torch::kFloat64)}));
+  for (const auto& [name, value] : values) EXPECT_TRUE(std::isfinite(value)) << name;
+  EXPECT_GT(values.at("dynamic_cluster"), 0.0);
+  EXPECT_EQ(single_loss->Inspect(one, {torch::zeros({70, 3}, torch::kFloat64)}).clusters.size(), 5u);
+  torch::manual_seed(4);
+  const torch::Tensor x = torch::randn({70, 3}, torch::kFloat64) * 0.1;
+  auto total = [&](const torch::Tensor& flow) { return teflow::TotalLoss(single_loss->Compute(one, {flow})); };
+  EXPECT_LT(teflow::testing::MaxGradientError(total, x), 1e-5);
   EXPECT_THROW(Make("{candidate_pool: all}"), teflow::ConfigError);
 }
 

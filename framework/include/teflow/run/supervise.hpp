@@ -3,7 +3,8 @@
 // target; the cluster's error), so a user can see why a cluster got its target.
 //
 // The prediction is zero (the start of training) or a trained backbone's (`checkpoint`, with the
-// backbone's name and options as the experiment gave them). Labels come from the scene's own
+// backbone's name and options as it was trained; `teflow supervise --experiment` takes them, the
+// supervisor and the label chain from an experiment variant). Labels come from the scene's own
 // `dufo` / `dufocluster` datasets when frame t has them, otherwise from `label_chain` run over the
 // scene in memory (the experiments' default chain, DUFOMap + HDBSCAN, when empty).
 #pragma once
@@ -29,7 +30,8 @@ struct TEFLOW_API SuperviseRequest {
   std::vector<double> range;        ///< [xmin, ymin, zmin, xmax, ymax, zmax] (empty: the backbone's or all)
   std::vector<PluginRef> label_chain;  ///< labels when the scene has none (empty: DUFOMap + HDBSCAN)
   std::string checkpoint;           ///< model.pt of a trained backbone ("" = zero prediction)
-  std::string backbone;             ///< the checkpoint's backbone plugin
+  std::string backbone;             ///< the checkpoint's backbone plugin; without a checkpoint it
+                                    ///< only shapes the window (its frames and point_cloud_range)
   ConfigNode backbone_options = ConfigNode::Map();
   int threads = 0;
 };
