@@ -75,8 +75,27 @@ add_dependencies(test_eval teflow_metric_threeway_epe teflow_metric_bucketed_epe
 teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
 add_dependencies(test_plugin_loader ${TEFLOW_TEST_PLUGINS})
 teflow_test(test_cli SOURCES integration/test_cli.cpp)
-add_dependencies(test_cli teflow_run teflow_main teflow_backbone_deltaflow teflow_supervisor_flow_magnitude teflow_supervisor_teflow teflow_metric_threeway_epe
+add_dependencies(test_cli teflow_run teflow_main teflow_backbone_deltaflow teflow_supervisor_flow_magnitude teflow_supervisor_teflow
+  teflow_supervisor_seflow teflow_supervisor_seflowpp teflow_metric_threeway_epe
   teflow_metric_bucketed_epe teflow_metric_range_epe teflow_segmenter_dufomap teflow_segmenter_hdbscan)
+
+# ---- every shipped experiment end to end under the smoke profile (labels, training, evaluation,
+# report), each in its own output and cache folder so they can run in parallel
+file(GLOB _teflow_experiments RELATIVE ${PROJECT_SOURCE_DIR}/experiments ${PROJECT_SOURCE_DIR}/experiments/*.yaml)
+foreach(_file ${_teflow_experiments})
+  get_filename_component(_name ${_file} NAME_WE)
+  set(_dir ${PROJECT_BINARY_DIR}/experiment_smoke/${_name})
+  add_test(NAME experiment.${_name}.smoke
+    COMMAND $<TARGET_FILE:teflow_run> ${PROJECT_SOURCE_DIR}/experiments/${_file} --profile smoke
+            --set runtime.output_dir=${_dir}/runs --set data.cache_dir=${_dir}/cache)
+  set_tests_properties(experiment.${_name}.smoke PROPERTIES TIMEOUT 600 LABELS experiment
+    PASS_REGULAR_EXPRESSION "Report: .*/report.md"
+    FAIL_REGULAR_EXPRESSION "variant\\(s\\) failed;NOT BUILT YET")
+endforeach()
+# With only the dynamic cluster loss on and no dynamic point in the smoke scenes, the steps have
+# no gradient: counted and reported, not a crash.
+set_tests_properties(experiment.ablate_loss.smoke PROPERTIES
+  PASS_REGULAR_EXPRESSION "dcls: 4 steps in .* 4 steps without gradient")
 
 # ---- the example plugin built out of tree against an installed teflow (what a user does)
 add_test(NAME install.out_of_tree_plugin

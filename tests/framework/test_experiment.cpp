@@ -1,6 +1,8 @@
 // Experiment resolution: profiles, variants, --set, --only, and their errors.
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include "teflow/core/error.hpp"
 #include "test_helpers.hpp"
 #include "teflow/run/experiment.hpp"
@@ -79,6 +81,33 @@ TEST(Experiment, ErrorsPointAtTheLineThatWroteTheValue) {
             std::string::npos);
 }
 
+TEST(Experiment, VariantReplaceSwapsWholeNodesAndProfilesApplyPerVariant) {
+  ExperimentRequest request;
+  request.profile = "quick";
+  request.only = {"base", "other"};
+  const ExperimentPlan plan = LoadExperiment(Fixture("exp_replace.yaml"), request);
+  ASSERT_EQ(plan.variants.size(), 2u);
+  EXPECT_EQ(plan.variants[0].config.supervisor().options().Keys(), (std::vector<std::string>{"candidate_pool", "top_k"}));
+  EXPECT_EQ(plan.variants[0].config.train().epochs(), 1);
+  const ConfigNode& other = plan.variants[1].config.supervisor().options();
+  EXPECT_EQ(plan.variants[1].config.supervisor().name(), "seflow");
+  // replaced, not merged: the teflow keys are gone; set merges into the new node; the variant's
+  // quick entry wins over the profile and over set.
+  EXPECT_EQ(other.Keys(), (std::vector<std::string>{"truncate", "min_dynamic_points"}));
+  EXPECT_DOUBLE_EQ(other.At("truncate").AsDouble(), 1.0);
+  EXPECT_EQ(plan.variants[1].config.train().epochs(), 2);
+  request.profile = "slow";
+  const ExperimentPlan slow = LoadExperiment(Fixture("exp_replace.yaml"), request);
+  EXPECT_EQ(slow.variants[1].config.train().epochs(), 50);  // no slow entry: the profile's value
+  EXPECT_DOUBLE_EQ(slow.variants[1].config.supervisor().options().At("truncate").AsDouble(), 2.0);
+  // A variant's profile that the experiment does not define is an error naming it.
+  ExperimentRequest typo;
+  typo.profile = "quick";
+  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_replace.yaml"), typo); })
+                .find("variants.typo.profiles.quik: not a profile of this experiment (did you mean 'quick'?)"),
+            std::string::npos);
+}
+
 TEST(Experiment, ShippedAblatePoolResolvesForEveryProfile) {
   const std::string file = std::string(TEFLOW_SOURCE_DIR) + "/experiments/ablate_pool.yaml";
   for (const char* profile : {"smoke", "cpu", "paper"}) {
@@ -96,6 +125,52 @@ TEST(Experiment, ShippedAblatePoolResolvesForEveryProfile) {
   paper.profile = "paper";
   EXPECT_EQ(LoadExperiment(file, paper).variants[0].config.train().batch_size(), 20);
   EXPECT_EQ(LoadExperiment(file).profile, "cpu");  // default_profile
+}
+
+TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
+  // file -> (variants, reference variant, its paper Mean)
+  const std::vector<std::tuple<std::string, std::size_t, std::string, double>> shipped = {
+      {"ablate_pool", 3, "both", 0.265},       {"ablate_voting", 4, "teflow", 0.265},
+      {"ablate_params", 7, "default", 0.265},  {"ablate_frames", 6, "teflow_5", 0.265},
+      {"ablate_loss", 5, "all", 0.265},        {"ablate_dcls", 3, "both", 0.265},
+      {"ablate_backbone", 2, "deltaflow", 0.265}, {"compare_baselines", 3, "teflow", 0.205}};
+  for (const auto& [name, count, reference, mean] : shipped) {
+    for (const char* profile : {"smoke", "cpu", "paper"}) {
+      ExperimentRequest request;
+      request.profile = profile;
+      const ExperimentPlan plan = LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + name + ".yaml", request);
+      ASSERT_EQ(plan.variants.size(), count) << name;
+      EXPECT_EQ(plan.meta().reference_variant(), reference) << name;
+      for (const VariantPlan& v : plan.variants) {
+        if (v.name == reference) {
+          EXPECT_DOUBLE_EQ(v.paper.At("bucketed_epe.dynamic.mean").AsDouble(), mean) << name;
+        }
+        EXPECT_FALSE(v.paper.Keys().empty()) << name << "/" << v.name;
+      }
+    }
+  }
+  // The switches land where the paper's rows need them.
+  ExperimentRequest smoke;
+  smoke.profile = "smoke";
+  const auto variant = [&](const std::string& file, const std::string& name) {
+    for (VariantPlan& v : LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + file + ".yaml", smoke).variants)
+      if (v.name == name) return v;
+    ADD_FAILURE() << file << " has no variant " << name;
+    return VariantPlan();
+  };
+  const VariantPlan seflow = variant("ablate_frames", "seflow_2");
+  EXPECT_EQ(seflow.config.supervisor().name(), "seflow");
+  EXPECT_EQ(seflow.config.supervisor().options().Keys(), std::vector<std::string>{});
+  EXPECT_EQ(seflow.config.model().options().At("num_frames").AsInt(), 2);
+  const VariantPlan flow4d = variant("ablate_backbone", "flow4d");
+  EXPECT_EQ(flow4d.config.model().name(), "flow4d");
+  EXPECT_EQ(flow4d.config.model().options().At("model_size").AsInt(), 4);  // its smoke entry
+  EXPECT_EQ(flow4d.config.model().options().Find("planes"), nullptr);      // DeltaFlow's profile key is gone
+  EXPECT_EQ(variant("ablate_voting", "no_consensus").config.supervisor().options().At("consensus").AsBool(), false);
+  EXPECT_EQ(variant("ablate_params", "k_20").config.supervisor().options().At("top_k").AsInt(), 20);
+  EXPECT_EQ(variant("ablate_loss", "dcls").config.supervisor().options().At("weights").At("chamfer").AsDouble(), 0.0);
+  EXPECT_EQ(variant("ablate_dcls", "point").config.supervisor().options().At("dcls_terms").AsString(), "point");
+  EXPECT_EQ(variant("compare_baselines", "seflowpp").config.supervisor().name(), "seflowpp");
 }
 
 }  // namespace

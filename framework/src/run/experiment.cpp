@@ -126,16 +126,35 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
                         ": a variant name is letters, digits, '_' or '-' (it becomes a folder name)");
     }
     internal::RequireMap(spec, "variant keys");
-    internal::RejectUnknownKeys(spec, {"description", "set", "paper"}, "variant keys");
+    internal::RejectUnknownKeys(spec, {"description", "replace", "set", "profiles", "paper"}, "variant keys");
     VariantPlan variant;
     variant.name = name;
     if (const ConfigNode* d = spec.Find("description")) variant.description = d->AsString();
 
     ConfigNode cfg = root;
     if (profile_overrides) ApplyDottedMap(cfg, *profile_overrides);
+    if (const ConfigNode* replace = spec.Find("replace")) {
+      internal::RequireMap(*replace, "dotted paths and their new values");
+      for (const auto& [dotted, value] : replace->entries()) SetAtPath(cfg, dotted, value, value.where());
+      cfg.SetPaths();
+    }
     if (const ConfigNode* set = spec.Find("set")) {
       internal::RequireMap(*set, "dotted overrides");
       ApplyDottedMap(cfg, *set);
+    }
+    if (const ConfigNode* per_profile = spec.Find("profiles")) {
+      internal::RequireMap(*per_profile, "profiles (name: {dotted.key: value})");
+      for (const std::string& p : per_profile->Keys()) {
+        if (profiles.Find(p) == nullptr) {
+          throw ConfigError(per_profile->Find(p)->where().ToString() + ": variants." + name + ".profiles." + p +
+                            ": not a profile of this experiment" + DidYouMean(p, plan.profiles) +
+                            "; profiles: " + JoinNames(plan.profiles));
+        }
+      }
+      if (const ConfigNode* mine = per_profile->Find(profile)) {
+        internal::RequireMap(*mine, "dotted overrides");
+        ApplyDottedMap(cfg, *mine);
+      }
     }
     for (const Override& o : request.overrides) ApplyOverride(cfg, o);
     cfg.SetPaths();

@@ -132,7 +132,10 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   r.train_seconds = trained.seconds;
   TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in " << Number(trained.seconds)
                     << " s, last epoch mean loss " << Number(trained.last_loss)
-                    << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) + " non-finite steps skipped" : "");
+                    << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) + " non-finite steps skipped" : "")
+                    << (trained.constant_steps ? ", " + std::to_string(trained.constant_steps) +
+                                                     " steps without gradient (no term depended on the prediction)"
+                                               : "");
 
   const auto t0 = std::chrono::steady_clock::now();
   const DataSplit eval = OpenDataSplit(c.data(), c.eval().split());
@@ -346,6 +349,14 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     try {
       RunVariant(v, registry, dir, options.resume, r);
     } catch (const Error& e) {
+      r.status = "failed";
+      ++failures;
+      TEFLOW_LOG(kError) << "variant " << v.name << " failed: " << e.what();
+    } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails, the others run
+      r.status = "failed";
+      ++failures;
+      TEFLOW_LOG(kError) << "variant " << v.name << " failed in LibTorch: " << e.what_without_backtrace();
+    } catch (const std::exception& e) {
       r.status = "failed";
       ++failures;
       TEFLOW_LOG(kError) << "variant " << v.name << " failed: " << e.what();

@@ -172,6 +172,12 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       if (!std::isfinite(value)) {
         ++result.skipped_steps;
         TEFLOW_LOG(kWarn) << "train " << job.label << ": step " << result.steps << " has a non-finite loss; skipped";
+      } else if (!loss.requires_grad()) {
+        // No term depends on the prediction in this batch (e.g. only the dynamic cluster loss is
+        // on and the windows have no dynamic cluster): nothing to learn from; the step counts.
+        ++result.constant_steps;
+        epoch_loss += value;
+        ++epoch_steps;
       } else {
         loss.backward();
         if (t.grad_clip() > 0) torch::nn::utils::clip_grad_norm_(params, t.grad_clip());

@@ -15,7 +15,8 @@
 // The first three are averaged over the windows of the batch, L_dcls over all cluster points of the
 // batch. A term whose chamfer has no pair within τ contributes 0 (never NaN).
 // Frames: `pool_frames` / `chamfer_frames` = all (t−h … t−1 and t+1, the paper) or adjacent (t−1
-// and t+1, the shipped code). External candidates match against the other frame's dynamic points
+// and t+1, the shipped code), of the frames the window has: the supervisor itself needs only t+1,
+// the backbone's `num_frames` sets the window (tab:frame: 2 frames = t and t+1 only). External candidates match against the other frame's dynamic points
 // (the paper) or all its points (external_targets: all, the shipped code).
 #include <cmath>
 #include <map>
@@ -72,7 +73,8 @@ class TeflowLoss final : public InspectableSupervisor {
   using Options = TeflowLossOptions;
   explicit TeflowLoss(const Options& options) : options_(options) {}
 
-  SupervisorNeeds Needs() const override { return SupervisorNeeds::WithLabels({+1, -1}); }
+  // t+1 only: the pool and the chamfer use every frame the window has (the backbone sets its length).
+  SupervisorNeeds Needs() const override { return SupervisorNeeds::WithLabels({+1}); }
 
  private:
   std::vector<LossTerm> Run(const Batch& batch, const std::vector<torch::Tensor>& flow,

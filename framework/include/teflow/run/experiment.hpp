@@ -5,10 +5,13 @@
 //   experiment: {name, title, paper_table, description, reference_variant, columns, default_profile}
 //   data, labels, model, supervisor, train, eval, runtime, plugin_dirs   the pipeline
 //   profiles:  {smoke: {dotted.path: value, ...}, cpu: {...}, paper: {...}}
-//   variants:  {name: {description, set: {dotted.path: value}, paper: {column: number}}}
+//   variants:  {name: {description, replace: {dotted.path: value}, set: {dotted.path: value},
+//                      profiles: {smoke: {dotted.path: value}, ...}, paper: {column: number}}}
 //
 // Resolution order for each variant (later wins): the file with its bases, the profile's
-// overrides, the variant's `set`, then the command line's --set. The result is validated against
+// overrides, the variant's `replace` (the node at each path is replaced, not merged: e.g. another
+// supervisor with only its own options), its `set` (maps are deep-merged), its `profiles` entry
+// for the active profile, then the command line's --set. The result is validated against
 // the section structs below: unknown keys are rejected with the accepted keys and file:line:column.
 #pragma once
 

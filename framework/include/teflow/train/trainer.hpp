@@ -45,6 +45,7 @@ struct TEFLOW_API TrainResult {
   int64_t steps = 0;
   int64_t resumed_from_step = -1;  ///< the checkpoint's step when resumed, −1 otherwise
   int64_t skipped_steps = 0;  ///< non-finite loss
+  int64_t constant_steps = 0;  ///< the loss did not depend on the prediction (no gradient; no update)
   double seconds = 0;
   double last_loss = 0;       ///< mean total loss of the last epoch's steps
 };
