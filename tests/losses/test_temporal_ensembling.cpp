@@ -2,6 +2,8 @@
 // the paper's equations predict; small clusters, absent frames, all-zero candidates; the gradient
 // through the internal candidate against finite differences.
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <torch/torch.h>
 
 #include "teflow/losses/temporal_ensembling.hpp"
@@ -74,6 +76,16 @@ TEST(TemporalEnsembling, SmallClustersAbsentFramesAndZeroCandidates) {
   const ClusterTarget none = EnsembleClusterTarget(Predicted(), absent, K2().candidate_pool("external"));
   EXPECT_EQ(none.winner, -1);
   EXPECT_FALSE(none.target.defined());
+  // A NaN row (that point found no match) is no candidate: K = 2 picks the two matched rows.
+  std::vector<FrameEvidence> gated = Evidence();
+  gated[0].displacement = gated[0].displacement.clone();
+  gated[0].displacement[2].fill_(std::nan(""));  // (0, 1.2, 0) gone from t+1
+  const ClusterTarget g = EnsembleClusterTarget(Predicted(), gated, K2());
+  ASSERT_EQ(g.candidates.size(0), 5);
+  EXPECT_TRUE(torch::allclose(g.candidates.slice(0, 0, 2), torch::tensor({{1.0, 0.0, 0.0}, {0.8, 0.0, 0.0}}, torch::kFloat64)));
+  EXPECT_TRUE(torch::isfinite(g.target).all().item<bool>());
+  gated[0].displacement.fill_(std::nan(""));  // no match at all in t+1: only t−1's two and the internal one
+  EXPECT_EQ(EnsembleClusterTarget(Predicted(), gated, K2()).candidates.size(0), 3);
   // All-zero candidates agree with nothing: the first wins and the target is zero.
   const torch::Tensor zeros = torch::zeros({3, 3}, torch::kFloat64);
   const ClusterTarget zero = EnsembleClusterTarget(zeros, {{+1, zeros}, {-1, zeros}}, K2());

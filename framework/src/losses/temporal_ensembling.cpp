@@ -52,22 +52,29 @@ Vote CastVote(int64_t begin, int64_t end, const std::vector<const T*>& displacem
   const double gamma = o.time_decay();
   if (use_external && !(o.small_clusters() == "skip" && n <= o.top_k())) {
     const int64_t k = std::min<int64_t>(o.top_k(), n);
-    std::vector<int64_t> rows(static_cast<std::size_t>(n));
+    std::vector<int64_t> rows;
+    rows.reserve(static_cast<std::size_t>(n));
     std::vector<double> mag2(static_cast<std::size_t>(n));
     for (std::size_t f = 0; f < displacement.size(); ++f) {
       const T* d = displacement[f];
       if (d == nullptr || offsets[f] == 0) continue;
+      int64_t matched = 0;  // rows with a finite displacement (a row without a match is NaN)
+      rows.clear();
       for (int64_t i = 0; i < n; ++i) {
         const T* r = d + (begin + i) * 3;
         const double x = r[0], y = r[1], z = r[2];
         mag2[static_cast<std::size_t>(i)] = x * x + y * y + z * z;
+        if (std::isfinite(mag2[static_cast<std::size_t>(i)])) {
+          rows.push_back(i);
+          ++matched;
+        }
       }
-      std::iota(rows.begin(), rows.end(), int64_t{0});
-      std::partial_sort(rows.begin(), rows.begin() + k, rows.end(), [&](int64_t x, int64_t y) {
+      const int64_t k_here = std::min<int64_t>(k, matched);
+      std::partial_sort(rows.begin(), rows.begin() + k_here, rows.end(), [&](int64_t x, int64_t y) {
         const double mx = mag2[static_cast<std::size_t>(x)], my = mag2[static_cast<std::size_t>(y)];
         return mx > my || (mx == my && x < y);
       });
-      for (int64_t j = 0; j < k; ++j) {
+      for (int64_t j = 0; j < k_here; ++j) {
         const int64_t i = rows[static_cast<std::size_t>(j)];
         const T* r = d + (begin + i) * 3;
         Candidate c;

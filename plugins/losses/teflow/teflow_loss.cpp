@@ -17,7 +17,8 @@
 // Frames: `pool_frames` / `chamfer_frames` = all (t−h … t−1 and t+1, the paper) or adjacent (t−1
 // and t+1, the shipped code), of the frames the window has: the supervisor itself needs only t+1,
 // the backbone's `num_frames` sets the window (tab:frame: 2 frames = t and t+1 only). External candidates match against the other frame's dynamic points
-// (the paper) or all its points (external_targets: all, the shipped code).
+// (the paper) or all its points (external_targets: all, the shipped code). Not in the paper, off by
+// default: `max_candidate_motion` drops external candidates whose neighbour is implausibly far.
 #include <cmath>
 #include <map>
 #include <string>
@@ -45,6 +46,7 @@ struct TeflowLossOptions : EnsembleOptions {
   TEFLOW_ARG(std::string, dcls_terms) = "both";
   TEFLOW_ARG(std::string, loss_form) = "paper";
   TEFLOW_ARG(bool, detach_target) = false;
+  TEFLOW_ARG(double, max_candidate_motion) = 0.0;
   TEFLOW_ARG(double, truncate) = 4.0;
   TEFLOW_ARG(int64_t, min_dynamic_points) = 256;
   TEFLOW_ARG(SelfSupervisedWeights, weights) = {};
@@ -57,6 +59,9 @@ struct TeflowLossOptions : EnsembleOptions {
     v.Choice("dcls_terms", dcls_terms_, {"point", "cluster", "both"}, "terms of the dynamic cluster loss (tab:dcls_term)");
     v.Choice("loss_form", loss_form_, {"paper", "reference"}, "paper: squared L2 in both terms; reference: MSE (/3) + unsquared cluster term");
     v.Field("detach_target", detach_target_, "stop gradients through the cluster targets (the reference does not)");
+    v.Field("max_candidate_motion", max_candidate_motion_,
+            "m per frame; > 0: an external candidate whose nearest neighbour is farther than this times |t'-t| is "
+            "dropped (a plausibility gate, not in the paper; 0 = off)");
     v.Field("truncate", truncate_, "chamfer truncation for t+1 (squared metres; scaled by the frame gap)");
     v.Field("min_dynamic_points", min_dynamic_points_, "dynamic chamfer: points needed on both sides");
     v.Field("weights", weights_, "term weights");
@@ -64,6 +69,7 @@ struct TeflowLossOptions : EnsembleOptions {
   void Validate(OptionsCheck& c) const {
     EnsembleOptions::Validate(c);
     c.Require(min_dynamic_points_ >= 0, "min_dynamic_points", min_dynamic_points_, ">= 0");
+    c.Require(max_candidate_motion_ >= 0, "max_candidate_motion", max_candidate_motion_, ">= 0 (0 = no gate)");
     weights_.Validate(c);
   }
 };
@@ -159,8 +165,16 @@ class TeflowLoss final : public InspectableSupervisor {
         evidence.displacement.emplace_back();
         continue;
       }
-      const torch::Tensor nn = NearestNeighbors(src, targets.to(torch::kFloat32), 1).index.squeeze(1);
-      evidence.displacement.push_back(targets.index_select(0, nn).to(torch::kFloat32) - src);
+      const torch::Tensor t32 = targets.to(torch::kFloat32);
+      if (options_.max_candidate_motion() > 0) {  // the gate: a bounded search; no match -> NaN row
+        const double radius = options_.max_candidate_motion() * std::abs(frame->offset);
+        const torch::Tensor nn = KdTree(t32).NearestWithin(src, radius * radius).index.squeeze(1);
+        const torch::Tensor d = t32.index_select(0, nn.clamp_min(0)) - src;
+        evidence.displacement.push_back(d.masked_fill((nn < 0).unsqueeze(1), std::nan("")));
+        continue;
+      }
+      const torch::Tensor nn = NearestNeighbors(src, t32, 1).index.squeeze(1);
+      evidence.displacement.push_back(t32.index_select(0, nn) - src);
     }
     // Internal candidates: the mean predicted flow of each cluster.
     const torch::Tensor pred = f.index_select(0, rows);

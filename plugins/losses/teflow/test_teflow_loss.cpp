@@ -66,6 +66,11 @@ TEST(TeflowLoss, ZeroAndPerfectPredictions) {
   torch::Tensor perfect = torch::zeros({700, 3});
   perfect.slice(0, 0, 300).select(1, 1).fill_(1.0);
   for (const auto& [name, value] : Values(loss->Compute(batch, {perfect}))) EXPECT_NEAR(value, 0.0, 1e-6) << name;
+  // The plausibility gate: the cluster moves 1 m per frame; a gate of 0.5 m/frame drops every
+  // external candidate (only the zero internal one is left: target 0, term 0), 2 m/frame keeps them.
+  EXPECT_NEAR(Values(Make("{max_candidate_motion: 0.5}")->Compute(batch, {torch::zeros({700, 3})})).at("dynamic_cluster"), 0.0, 1e-9);
+  EXPECT_NEAR(Values(Make("{max_candidate_motion: 2.0}")->Compute(batch, {torch::zeros({700, 3})})).at("dynamic_cluster"), 2.0, 1e-5);
+  EXPECT_THROW(Make("{max_candidate_motion: -1}"), teflow::ConfigError);
   // Weights off: the term is 0.
   EXPECT_EQ(Values(Make("{weights: {chamfer: 0}}")->Compute(batch, {torch::zeros({700, 3})})).at("chamfer"), 0.0);
 }

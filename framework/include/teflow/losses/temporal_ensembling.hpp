@@ -86,7 +86,8 @@ struct TEFLOW_API ClusterEvidence {
   std::vector<int64_t> start;               ///< [C + 1] row offsets, start[0] = 0
   std::vector<int> offsets;                 ///< per frame: t' − t
   std::vector<torch::Tensor> displacement;  ///< per frame: [D, 3] float32 (CPU), or undefined when the
-                                            ///< frame has no point to match
+                                            ///< frame has no point to match; a NaN row = that point
+                                            ///< has no match (it gives no candidate)
 };
 
 struct TEFLOW_API EnsembleTargets {
