@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "teflow/core/files.hpp"
 #include "teflow/run/report.hpp"
 
 namespace {
@@ -293,10 +294,7 @@ TEST(Cli, EvalScoresStoredPredictionsAndWritesJsonAndCsv) {
 
 namespace {
 
-std::string ReadText(const fs::path& file) {
-  std::ifstream in(file);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
+std::string ReadText(const fs::path& file) { return teflow::ReadFileText(file.string()); }
 
 std::size_t Count(const std::string& text, const std::string& what) {
   std::size_t n = 0;

@@ -348,15 +348,11 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     }
     try {
       RunVariant(v, registry, dir, options.resume, r);
-    } catch (const Error& e) {
-      r.status = "failed";
-      ++failures;
-      TEFLOW_LOG(kError) << "variant " << v.name << " failed: " << e.what();
     } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails, the others run
       r.status = "failed";
       ++failures;
       TEFLOW_LOG(kError) << "variant " << v.name << " failed in LibTorch: " << e.what_without_backtrace();
-    } catch (const std::exception& e) {
+    } catch (const std::exception& e) {  // teflow::Error and the rest
       r.status = "failed";
       ++failures;
       TEFLOW_LOG(kError) << "variant " << v.name << " failed: " << e.what();

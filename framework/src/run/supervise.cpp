@@ -8,7 +8,6 @@
 #include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
-#include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/number_text.hpp"
@@ -25,12 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<PluginRef> DefaultLabelChain() {
-  PluginRef dufomap, hdbscan;
-  dufomap.name("dufomap").options(ParseYaml("{resolution: 0.15, d_s: 0.2, d_p: 1}", "teflow supervise default label chain"));
-  hdbscan.name("hdbscan").options(ParseYaml("{min_cluster_size: 20, cluster_selection_epsilon: 0.7}", "teflow supervise default label chain"));
-  return {dufomap, hdbscan};
-}
+// The experiments' label chain: both segmenters' defaults are the reference's label settings.
+std::vector<PluginRef> DefaultLabelChain() { return {PluginRef().name("dufomap"), PluginRef().name("hdbscan")}; }
 
 std::string ChainText(const std::vector<PluginRef>& chain) {
   std::string out;
