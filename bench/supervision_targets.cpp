@@ -64,14 +64,6 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-void Line(teflow::Image& img, int x0, int y0, int x1, int y1, teflow::Rgb c) {
-  const int steps = std::max(std::abs(x1 - x0), std::abs(y1 - y0)) + 1;
-  for (int i = 0; i <= steps; ++i) {
-    const int x = x0 + (x1 - x0) * i / steps, y = y0 + (y1 - y0) * i / steps;
-    img.FillRect(x - 1, y - 1, x + 2, y + 2, c);
-  }
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -205,7 +197,7 @@ int main(int argc, char** argv) {
       int last_x = -1, last_y = -1;
       for (const auto& [t, v] : *points) {
         const int x = px(t), y = py(v.norm().item<double>() * 10.0);
-        if (last_x >= 0) Line(img, last_x, last_y, x, y, colour);
+        if (last_x >= 0) img.DrawLine(last_x, last_y, x, y, colour, 3);
         img.FillRect(x - 3, y - 3, x + 4, y + 4, colour);
         last_x = x, last_y = y;
       }

@@ -53,6 +53,8 @@ add_library(teflow_core SHARED
   src/viz/flow_colors.cpp
   src/viz/bev.cpp
   src/viz/bev_labels.cpp
+  src/viz/line_plot.cpp
+  src/viz/loss_curve.cpp
   src/data/window_builder.cpp
   src/data/labelled_scene.cpp
   src/train/trainer.cpp

@@ -54,7 +54,9 @@ teflow_test(test_framework SOURCES
   framework/test_experiment.cpp
   framework/test_progress.cpp
   framework/test_report.cpp
-  viz/test_bev.cpp)
+  viz/test_bev.cpp
+  viz/test_plots.cpp
+  train/test_schedule.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp
@@ -70,7 +72,7 @@ teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_vo
 teflow_test(test_nn SOURCES nn/test_sparse_conv.cpp nn/test_encoders.cpp)
 teflow_test(test_cluster SOURCES cluster/test_hdbscan.cpp)
 teflow_test(test_losses SOURCES losses/test_temporal_ensembling.cpp)
-teflow_test(test_eval SOURCES eval/test_evaluator.cpp)
+teflow_test(test_eval SOURCES eval/test_evaluator.cpp eval/test_evaluate_backbone.cpp)
 add_dependencies(test_eval teflow_metric_threeway_epe teflow_metric_bucketed_epe teflow_metric_range_epe)
 teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
 add_dependencies(test_plugin_loader ${TEFLOW_TEST_PLUGINS})

@@ -88,9 +88,16 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(r.output.find("| internal_only | "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("Mean vs both (ours / paper)"), std::string::npos) << r.output;
   for (const char* v : {"internal_only", "external_only", "both"}) {
-    for (const char* f : {"model.pt", "checkpoint.pt", "metrics.jsonl", "metrics.csv", "eval.json", "eval.txt", "DONE"})
+    for (const char* f : {"model.pt", "checkpoint.pt", "metrics.jsonl", "metrics.csv", "eval.json", "eval.txt", "DONE",
+                          "validation.csv", "best.pt", "best.json", "loss.png"})
       EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / f)) << v << "/" << f;
+    // bev_auto 2 over the val scene (scene-2) target frames 3..6: its first and last.
+    EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_3.png")) << v;
+    EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_6.png")) << v;
   }
+  EXPECT_NE(r.output.find("stage eval: both: weights best.pt (step 4, epoch 1, validation bucketed_epe.dynamic.mean "),
+            std::string::npos)
+      << r.output;
   for (const char* f : {"report.md", "report.csv", "report.json"}) EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / f)) << f;
   // --resume skips the finished variants and prints the same table from their eval.json.
   const Result again = RunCommand(command + " --resume");
@@ -140,12 +147,13 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   const fs::path dir = TempDir("resume");
   const auto command = [&](const std::string& out) {
     return std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both --set train.epochs=3" +
-           " --set train.max_steps=0 --set data.cache_dir=" + (dir / "cache").string() +
+           " --set train.max_steps=0 --set train.checkpoint_every=5 --set data.cache_dir=" + (dir / "cache").string() +
            " --set runtime.output_dir=" + (dir / out).string();
   };
   const Result straight = RunCommand(command("a"));
   ASSERT_EQ(straight.code, 0) << straight.output;
-  // 8 steps per epoch (2 scenes x 4 target frames, batch 1): killed in the middle of epoch 2.
+  // 8 steps per epoch (2 scenes x 4 target frames, batch 1), checkpoints at steps 5, 8, 10, 15, 16, ...:
+  // killed at step 12, in the middle of epoch 2, two steps after the last checkpoint.
   const Result killed = RunCommand("TEFLOW_FAULT_KILL_AT_STEP=12 " + command("b"));
   EXPECT_NE(killed.code, 0) << killed.output;
   const fs::path variant = dir / "b/ablate_pool/both";
@@ -153,7 +161,7 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   EXPECT_FALSE(fs::exists(variant / "DONE"));
   const Result resumed = RunCommand(command("b") + " --resume");
   ASSERT_EQ(resumed.code, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("(epoch 1 done, step 8)"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("at step 10 (epoch 2, 2 of 8 steps done)"), std::string::npos) << resumed.output;
   const auto read = [](const fs::path& p) {
     std::ifstream in(p);
     std::stringstream text;
@@ -176,6 +184,11 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 25) << csv;
   const std::string straight_csv = read(dir / "a/ablate_pool/both/metrics.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')), straight_csv.substr(0, straight_csv.find('\n')));
+  // One validation per epoch, the same values, and the same best checkpoint.
+  const std::string validation = read(variant / "validation.csv");
+  EXPECT_EQ(std::count(validation.begin(), validation.end(), '\n'), 4) << validation;
+  EXPECT_EQ(validation, read(dir / "a/ablate_pool/both/validation.csv"));
+  EXPECT_EQ(read(variant / "best.json"), read(dir / "a/ablate_pool/both/best.json"));
   fs::remove_all(dir);
 }
 

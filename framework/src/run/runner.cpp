@@ -14,6 +14,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
+#include "teflow/core/number_text.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/labelled_scene.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
@@ -92,6 +93,15 @@ torch::Device RuntimeDevice(const std::string& name, const std::string& where) {
   }
 }
 
+// The metrics validation computes: the one of `metrics` (or, absent there, a default-option
+// request) whose name is the monitor key's first component — validation stays as cheap as it can.
+std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const std::vector<MetricRequest>& metrics) {
+  const std::string name = monitor.substr(0, monitor.find('.'));
+  for (const MetricRequest& m : metrics)
+    if (m.name == name) return {m};
+  return {MetricRequest{name}};
+}
+
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
 void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, VariantResult& r) {
@@ -120,6 +130,25 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
     labelled.push_back(std::make_unique<LabelledScene>(*scene, LoadSceneLabels(folder, *scene)));
     train_scenes.push_back(labelled.back().get());
   }
+  std::vector<MetricRequest> metrics;
+  for (const PluginRef& m : c.eval().metrics()) metrics.push_back({m.name(), m.options()});
+  if (metrics.empty()) metrics = DefaultMetricRequests();
+  WindowOptions eval_windows = windows;
+  eval_windows.with_labels(false);
+
+  // The eval split and the frames to draw are checked before training, not after it.
+  const DataSplit eval = OpenDataSplit(c.data(), c.eval().split());
+  std::vector<const Scene*> eval_scenes;
+  for (const auto& scene : eval.scenes) eval_scenes.push_back(scene.get());
+  EvalOutputs outputs;
+  outputs.method_label = v.name;
+  outputs.bev_dir = (dir / "bev").string();
+  outputs.bev_frames = ParseEvalFrames(c.eval().bev_frames(), eval_scenes, eval_windows.history(),
+                                       Where(v.tree, "eval.bev_frames") + ": eval.bev_frames");
+  if (c.eval().bev_frames().empty() && !eval_scenes.empty() && c.eval().bev_auto() > 0) {
+    outputs.bev_frames = EvalFrames({eval_scenes.front()}, eval_windows.history(), c.eval().bev_auto());
+  }
+
   TrainJob job;
   job.label = v.name;
   job.scenes = train_scenes;
@@ -127,6 +156,17 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   job.train = c.train();
   job.output_dir = dir.string();
   job.resume = resume;
+  DataSplit validation_split;  // the val split: the eval split's scenes when that is val
+  if (c.train().validation().every() > 0) {
+    const DataSplit* validation = &eval;
+    if (c.eval().split() != "val") {
+      validation_split = OpenDataSplit(c.data(), "val");
+      validation = &validation_split;
+    }
+    for (const auto& scene : validation->scenes) job.validation_scenes.push_back(scene.get());
+    job.validation_window = eval_windows;
+    job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), metrics);
+  }
   const TrainResult trained = Train(*backbone, *supervisor, job);
   r.steps = trained.steps;
   r.train_seconds = trained.seconds;
@@ -135,18 +175,40 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
                     << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) + " non-finite steps skipped" : "")
                     << (trained.constant_steps ? ", " + std::to_string(trained.constant_steps) +
                                                      " steps without gradient (no term depended on the prediction)"
-                                               : "");
+                                               : "")
+                    << "; curves in " << (dir / "loss.png").generic_string();
 
+  // The weights evaluated: best.pt (the lowest validation value) unless eval.checkpoint is last.
+  std::string weights = "model.pt (after the last step)";
+  if (c.eval().checkpoint() == "best") {
+    if (fs::exists(dir / "best.pt")) {
+      torch::serialize::InputArchive archive;
+      archive.load_from((dir / "best.pt").string());
+      backbone->load(archive);
+      weights = "best.pt (step " + std::to_string(trained.best_step) + ", epoch " + std::to_string(trained.best_epoch + 1) +
+                ", validation " + c.train().validation().monitor() + " " + Number(trained.best_value) + ")";
+    } else {
+      TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": no best.pt (validation "
+                        << (c.train().validation().every() > 0 ? "found no finite " + c.train().validation().monitor()
+                                                               : std::string("is off"))
+                        << "); evaluating the last weights";
+    }
+  }
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << weights;
   const auto t0 = std::chrono::steady_clock::now();
-  const DataSplit eval = OpenDataSplit(c.data(), c.eval().split());
-  std::vector<const Scene*> eval_scenes;
-  for (const auto& scene : eval.scenes) eval_scenes.push_back(scene.get());
-  std::vector<MetricRequest> metrics;
-  for (const PluginRef& m : c.eval().metrics()) metrics.push_back({m.name(), m.options()});
-  if (metrics.empty()) metrics = DefaultMetricRequests();
-  WindowOptions eval_windows = windows;
-  eval_windows.with_labels(false);
-  EvalReport report = EvaluateBackbone(*backbone, eval_scenes, eval_windows, metrics, v.name);
+  if (c.eval().write_predictions()) outputs.predictions_dir = (dir / "predictions").string();
+  EvalReport report =
+      EvaluateBackbone(*backbone, EvalFrames(eval_scenes, eval_windows.history()), eval_windows, metrics, v.name, outputs);
+  report.context.push_back({"weights", weights});
+  if (!outputs.bev_frames.empty()) {
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << outputs.bev_frames.size()
+                      << " bird's-eye image(s), ground truth beside prediction -> " << (dir / "bev").generic_string() << "/";
+  }
+  if (!outputs.predictions_dir.empty()) {
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": predictions (dataset 'prediction') -> "
+                      << outputs.predictions_dir << "/ (score with: teflow eval --data " << outputs.predictions_dir
+                      << " --prediction prediction)";
+  }
   report.context.push_back({"data", eval.description});
   r.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (const MetricValue& m : report.values) r.values[m.key] = m.value;

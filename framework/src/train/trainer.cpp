@@ -7,15 +7,21 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <mutex>
 #include <random>
 #include <sstream>
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/number_text.hpp"
+#include "teflow/core/files.hpp"
 #include "teflow/core/progress.hpp"
+#include "teflow/eval/evaluate_backbone.hpp"
+#include "teflow/viz/loss_curve.hpp"
 
 namespace teflow {
 namespace {
@@ -65,14 +71,126 @@ int64_t FaultKillStep() {
   return v ? std::atoll(v) : -1;
 }
 
-double LearningRate(const TrainSection& t, int64_t epoch) {
-  if (t.scheduler().name() == "step" && t.scheduler().step_size() > 0) {
-    return t.lr() * std::pow(t.scheduler().gamma(), static_cast<double>(epoch / t.scheduler().step_size()));
+// Where training stands; everything a checkpoint holds besides the model and the optimizer.
+struct Progress {
+  int64_t epoch = 0;         // epoch in progress
+  int64_t batches_done = 0;  // batches of that epoch finished (== per_epoch: the epoch is done)
+  int64_t steps = 0;
+  int64_t skipped = 0, constant = 0;
+  double epoch_loss = 0;
+  int64_t epoch_steps = 0;
+  double best_value = std::nan("");
+  int64_t best_step = -1, best_epoch = -1;
+};
+
+void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const Progress& p, const fs::path& path) {
+  torch::serialize::OutputArchive model, opt, root;
+  backbone.save(model);
+  optimizer.save(opt);
+  root.write("model", model);
+  root.write("optimizer", opt);
+  const auto i64 = [](int64_t v) { return torch::tensor(v, torch::kInt64); };
+  const auto f64 = [](double v) { return torch::tensor(v, torch::kFloat64); };
+  root.write("epoch", i64(p.epoch));
+  root.write("batches_done", i64(p.batches_done));
+  root.write("steps", i64(p.steps));
+  root.write("skipped", i64(p.skipped));
+  root.write("constant", i64(p.constant));
+  root.write("epoch_loss", f64(p.epoch_loss));
+  root.write("epoch_steps", i64(p.epoch_steps));
+  root.write("best_value", f64(p.best_value));
+  root.write("best_step", i64(p.best_step));
+  root.write("best_epoch", i64(p.best_epoch));
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  {
+    std::lock_guard<std::mutex> lock(generator.mutex());
+    root.write("cpu_rng_state", generator.get_state());
   }
-  return t.lr();
+  SaveAtomically(root, path);
+}
+
+Progress LoadCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const fs::path& path) {
+  torch::serialize::InputArchive root, model, opt;
+  try {
+    root.load_from(path.string());
+  } catch (const c10::Error& e) {
+    throw DataError(path.generic_string() + ": not a readable teflow checkpoint (" + e.what_without_backtrace() +
+                    "); delete it to train this variant from the start");
+  }
+  root.read("model", model);
+  root.read("optimizer", opt);
+  backbone.load(model);
+  optimizer.load(opt);
+  Progress p;
+  // A fresh tensor per key: try_read() into a defined tensor would set_() its storage instead.
+  const auto i64 = [&](const char* key, int64_t& out) {
+    torch::Tensor v;
+    if (root.try_read(key, v)) out = v.item<int64_t>();
+  };
+  const auto f64 = [&](const char* key, double& out) {
+    torch::Tensor v;
+    if (root.try_read(key, v)) out = v.item<double>();
+  };
+  i64("epoch", p.epoch);
+  i64("steps", p.steps);
+  // Checkpoints of earlier versions were written at the end of an epoch only.
+  p.batches_done = std::numeric_limits<int64_t>::max();
+  i64("batches_done", p.batches_done);
+  i64("skipped", p.skipped);
+  i64("constant", p.constant);
+  f64("epoch_loss", p.epoch_loss);
+  i64("epoch_steps", p.epoch_steps);
+  f64("best_value", p.best_value);
+  i64("best_step", p.best_step);
+  i64("best_epoch", p.best_epoch);
+  if (torch::Tensor v; root.try_read("cpu_rng_state", v)) {
+    at::Generator generator = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(generator.mutex());
+    generator.set_state(v);
+  }
+  return p;
+}
+
+// One line of validation.csv: epoch, step and every metric value (header on the first line).
+void AppendValidation(const fs::path& path, const EvalReport& report, int64_t epoch, int64_t step) {
+  const bool header = !fs::exists(path) || fs::file_size(path) == 0;
+  std::ofstream out(path, std::ios::app);
+  if (header) {
+    out << "epoch,step";
+    for (const MetricValue& m : report.values) out << "," << m.key;
+    out << "\n";
+  }
+  out << epoch << "," << step;
+  for (const MetricValue& m : report.values) out << "," << ShortestDouble(m.value);
+  out << "\n";
+}
+
+void WriteBest(Backbone& backbone, const fs::path& dir, const std::string& monitor, const Progress& p) {
+  torch::serialize::OutputArchive model;
+  backbone.save(model);
+  SaveAtomically(model, dir / "best.pt");
+  WriteFileAtomically((dir / "best.json").string(), "{\"monitor\": " + JsonString(monitor) + ", \"value\": " +
+                                                        JsonNumber(p.best_value) + ", \"epoch\": " +
+                                                        std::to_string(p.best_epoch) + ", \"step\": " +
+                                                        std::to_string(p.best_step) + "}\n");
 }
 
 }  // namespace
+
+double LearningRate(const TrainSection& t, int64_t epoch) {
+  const SchedulerSection& s = t.scheduler();
+  if (s.name() == "step" && s.step_size() > 0) {
+    return t.lr() * std::pow(s.gamma(), static_cast<double>(epoch / s.step_size()));
+  }
+  if (s.name() == "cosine") {
+    const int64_t w = s.warmup_epochs();
+    if (epoch < w) return t.lr() * static_cast<double>(epoch + 1) / static_cast<double>(w);
+    const double min_lr = s.min_lr_factor() * t.lr();
+    const double span = static_cast<double>(std::max<int64_t>(1, t.epochs() - w));
+    return min_lr + 0.5 * (t.lr() - min_lr) * (1.0 + std::cos(M_PI * static_cast<double>(epoch - w) / span));
+  }
+  return t.lr();
+}
 
 WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor, const std::vector<double>& range) {
   int64_t history = 0;
@@ -104,6 +222,20 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   const int64_t per_epoch = (static_cast<int64_t>(samples.size()) + batch - 1) / batch;
   int64_t total = per_epoch * t.epochs();
   if (t.max_steps() > 0) total = std::min(total, t.max_steps());
+  const ValidationSection& val = t.validation();
+  const bool validating = val.every() > 0 && !job.validation_scenes.empty();
+  std::vector<EvalFrame> validation_frames;
+  if (validating) {
+    // The monitored key must exist before an epoch is spent finding out that it does not.
+    const EvalReport probe = Evaluator(job.validation_metrics).Report();
+    if (std::none_of(probe.values.begin(), probe.values.end(), [&](const MetricValue& m) { return m.key == val.monitor(); })) {
+      std::string keys;
+      for (const MetricValue& m : probe.values) keys += (keys.empty() ? "" : ", ") + m.key;
+      throw ConfigError("train.validation.monitor: '" + val.monitor() + "' is not a value of the validation metrics; " +
+                        "available: " + keys);
+    }
+    validation_frames = EvalFrames(job.validation_scenes, job.validation_window.history(), val.max_frames());
+  }
 
   std::vector<torch::Tensor> params = backbone.parameters();
   std::unique_ptr<torch::optim::Optimizer> optimizer;
@@ -114,50 +246,63 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   } else {
     throw ConfigError("train.optimizer: '" + t.optimizer() + "' is not one of: adam, adamw");
   }
-  fs::create_directories(job.output_dir);
-  const fs::path checkpoint = fs::path(job.output_dir) / "checkpoint.pt";
+  const fs::path dir(job.output_dir);
+  fs::create_directories(dir);
+  const fs::path checkpoint = dir / "checkpoint.pt";
+  const fs::path validation_csv = dir / "validation.csv";
   TrainResult result;
-  int64_t first_epoch = 0;
+  Progress p;
+  torch::manual_seed(static_cast<uint64_t>(t.seed()));
   if (job.resume && fs::exists(checkpoint)) {
-    torch::serialize::InputArchive root, model, opt;
-    root.load_from(checkpoint.string());
-    root.read("model", model);
-    root.read("optimizer", opt);
-    backbone.load(model);
-    optimizer->load(opt);
-    torch::Tensor epoch, steps;
-    root.read("epoch", epoch);
-    root.read("steps", steps);
-    first_epoch = epoch.item<int64_t>() + 1;
-    result.steps = result.resumed_from_step = steps.item<int64_t>();
-    CutLog(fs::path(job.output_dir) / "metrics.jsonl", result.steps, false);
-    CutLog(fs::path(job.output_dir) / "metrics.csv", result.steps, true);
-    TEFLOW_LOG(kInfo) << "train " << job.label << ": resumed from " << checkpoint.generic_string() << " (epoch "
-                      << first_epoch << " done, step " << result.steps << ")";
+    p = LoadCheckpoint(backbone, *optimizer, checkpoint);
+    result.resumed_from_step = p.steps;
+    CutLog(dir / "metrics.jsonl", p.steps, false);
+    CutLog(dir / "metrics.csv", p.steps, true);
+    CutLog(validation_csv, p.steps, true);
+    if (p.batches_done >= per_epoch) {  // the checkpoint closed its epoch
+      ++p.epoch;
+      p.batches_done = 0;
+      p.epoch_loss = 0;
+      p.epoch_steps = 0;
+    }
+    TEFLOW_LOG(kInfo) << "train " << job.label << ": resumed from " << checkpoint.generic_string() << " at step "
+                      << p.steps << " (epoch " << p.epoch + 1 << ", " << p.batches_done << " of " << per_epoch
+                      << " steps done)";
+  } else {
+    fs::remove(validation_csv);
+    fs::remove(dir / "best.pt");
+    fs::remove(dir / "best.json");
   }
   const auto mode = result.resumed_from_step >= 0 ? std::ios::app : std::ios::trunc;
-  std::ofstream jsonl(fs::path(job.output_dir) / "metrics.jsonl", mode);
-  std::ofstream csv(fs::path(job.output_dir) / "metrics.csv", mode);
+  std::ofstream jsonl(dir / "metrics.jsonl", mode);
+  std::ofstream csv(dir / "metrics.csv", mode);
   bool csv_header = result.resumed_from_step > 0;
   const int64_t kill_at = FaultKillStep();
+  const std::string curve_title = "train " + job.label;
+  const auto draw_curve = [&]() {
+    jsonl.flush();
+    csv.flush();
+    try {
+      WriteLossCurve((dir / "metrics.csv").string(), validation_csv.string(), val.monitor(), (dir / "loss.png").string(),
+                     curve_title);
+    } catch (const Error& e) {  // a picture must never stop training
+      TEFLOW_LOG(kWarn) << "train " << job.label << ": loss.png not drawn: " << e.what();
+    }
+  };
 
-  torch::manual_seed(static_cast<uint64_t>(t.seed()));
   backbone.train();
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("train " + job.label, static_cast<long>(total));
-  if (result.steps > 0) bar.Advance(static_cast<long>(result.steps), "resumed");
-  double epoch_loss = 0;
-  int64_t epoch_steps = 0;
-  for (int64_t epoch = first_epoch; epoch < t.epochs() && result.steps < total; ++epoch) {
+  if (p.steps > 0) bar.Advance(static_cast<long>(p.steps), "resumed");
+  for (; p.epoch < t.epochs() && p.steps < total; ++p.epoch, p.batches_done = 0, p.epoch_loss = 0, p.epoch_steps = 0) {
+    const int64_t epoch = p.epoch;
     const double lr = LearningRate(t, epoch);
     for (auto& group : optimizer->param_groups()) group.options().set_lr(lr);
     std::vector<std::size_t> order(samples.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::mt19937_64 rng(static_cast<uint64_t>(t.seed()) * 1000003u + static_cast<uint64_t>(epoch));
     std::shuffle(order.begin(), order.end(), rng);
-    epoch_loss = 0;
-    epoch_steps = 0;
-    for (int64_t b = 0; b < per_epoch && result.steps < total; ++b) {
+    for (int64_t& b = p.batches_done; b < per_epoch && p.steps < total;) {
       Batch windows;
       for (int64_t i = b * batch; i < std::min<int64_t>((b + 1) * batch, static_cast<int64_t>(order.size())); ++i) {
         const Sample& s = samples[order[static_cast<std::size_t>(i)]];
@@ -168,25 +313,26 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       const std::vector<LossTerm> terms = supervisor.Compute(windows, flow);
       const torch::Tensor loss = TotalLoss(terms);
       const double value = loss.item<double>();
-      ++result.steps;
+      ++p.steps;
+      ++b;
       if (!std::isfinite(value)) {
-        ++result.skipped_steps;
-        TEFLOW_LOG(kWarn) << "train " << job.label << ": step " << result.steps << " has a non-finite loss; skipped";
+        ++p.skipped;
+        TEFLOW_LOG(kWarn) << "train " << job.label << ": step " << p.steps << " has a non-finite loss; skipped";
       } else if (!loss.requires_grad()) {
         // No term depends on the prediction in this batch (e.g. only the dynamic cluster loss is
         // on and the windows have no dynamic cluster): nothing to learn from; the step counts.
-        ++result.constant_steps;
-        epoch_loss += value;
-        ++epoch_steps;
+        ++p.constant;
+        p.epoch_loss += value;
+        ++p.epoch_steps;
       } else {
         loss.backward();
         if (t.grad_clip() > 0) torch::nn::utils::clip_grad_norm_(params, t.grad_clip());
         optimizer->step();
-        epoch_loss += value;
-        ++epoch_steps;
+        p.epoch_loss += value;
+        ++p.epoch_steps;
       }
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      jsonl << "{\"epoch\": " << epoch << ", \"step\": " << result.steps << ", \"lr\": " << JsonNumber(lr)
+      jsonl << "{\"epoch\": " << epoch << ", \"step\": " << p.steps << ", \"lr\": " << JsonNumber(lr)
             << ", \"loss\": " << JsonNumber(value);
       std::vector<double> term_values;
       for (const LossTerm& term : terms) term_values.push_back(term.value.item<double>());
@@ -198,36 +344,61 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         csv << ",seconds\n";
         csv_header = true;
       }
-      csv << epoch << "," << result.steps << "," << ShortestDouble(lr) << "," << ShortestDouble(value);
+      csv << epoch << "," << p.steps << "," << ShortestDouble(lr) << "," << ShortestDouble(value);
       for (double v : term_values) csv << "," << ShortestDouble(v);
       csv << "," << ShortestDouble(seconds) << "\n";
       std::ostringstream postfix;
       postfix.precision(4);
       postfix << "epoch " << epoch + 1 << "/" << t.epochs() << " loss=" << value;
       bar.Advance(1, postfix.str());
-      if (result.steps == kill_at) {
+      const bool epoch_ends = b == per_epoch || p.steps == total;
+      if (t.checkpoint_every() > 0 && p.steps % t.checkpoint_every() == 0 && !epoch_ends) {
+        jsonl.flush();
+        csv.flush();
+        SaveCheckpoint(backbone, *optimizer, p, checkpoint);
+      }
+      if (p.steps == kill_at) {
         jsonl.flush();
         csv.flush();
         std::raise(SIGKILL);
       }
     }
-    jsonl.flush();
-    csv.flush();
-    torch::serialize::OutputArchive model, opt, root;
-    backbone.save(model);
-    optimizer->save(opt);
-    root.write("model", model);
-    root.write("optimizer", opt);
-    root.write("epoch", torch::tensor(epoch));
-    root.write("steps", torch::tensor(result.steps));
-    SaveAtomically(root, checkpoint);
+    // End of the epoch: validate when due (and after the last), then the checkpoint and the curves.
+    const bool last = epoch + 1 == t.epochs() || p.steps >= total;
+    if (validating && ((epoch + 1) % val.every() == 0 || last)) {
+      const EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window,
+                                                 job.validation_metrics, job.label + " validation");
+      backbone.train();
+      ++result.validations;
+      const double value = report.Value(val.monitor());
+      AppendValidation(validation_csv, report, epoch, p.steps);
+      const bool better = std::isfinite(value) && (!std::isfinite(p.best_value) || value < p.best_value);
+      TEFLOW_LOG(kInfo) << "train " << job.label << ": validation after epoch " << epoch + 1 << " (step " << p.steps
+                        << ", " << report.frames << " frames): " << val.monitor() << " = " << ShortestDouble(value)
+                        << (better ? " (best so far -> best.pt)" : "");
+      if (better) {
+        p.best_value = value;
+        p.best_step = p.steps;
+        p.best_epoch = epoch;
+        WriteBest(backbone, dir, val.monitor(), p);
+      }
+    }
+    p.batches_done = per_epoch;
+    SaveCheckpoint(backbone, *optimizer, p, checkpoint);
+    draw_curve();
+    result.last_loss = p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
   }
   bar.Finish();
   torch::serialize::OutputArchive model;
   backbone.save(model);
-  SaveAtomically(model, fs::path(job.output_dir) / "model.pt");
+  SaveAtomically(model, dir / "model.pt");
+  result.steps = p.steps;
+  result.skipped_steps = p.skipped;
+  result.constant_steps = p.constant;
+  result.best_step = p.best_step;
+  result.best_epoch = p.best_epoch;
+  result.best_value = p.best_value;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.last_loss = epoch_steps > 0 ? epoch_loss / static_cast<double>(epoch_steps) : std::nan("");
   return result;
 }
 

@@ -3,7 +3,9 @@
 
 #include <png.h>
 
+#include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <cctype>
 #include <cstdio>
 #include <map>
@@ -57,6 +59,7 @@ const std::map<char, std::array<std::uint8_t, 7>>& Font() {
       {',', {0x00,0x00,0x00,0x00,0x0c,0x04,0x08}},
       {':', {0x00,0x0c,0x0c,0x00,0x0c,0x0c,0x00}},
       {'-', {0x00,0x00,0x00,0x1f,0x00,0x00,0x00}},
+      {'*', {0x00,0x0a,0x04,0x1f,0x04,0x0a,0x00}},
       {'/', {0x00,0x01,0x02,0x04,0x08,0x10,0x00}},
       {'%', {0x18,0x19,0x02,0x04,0x08,0x13,0x03}},
       {'(', {0x02,0x04,0x08,0x08,0x08,0x04,0x02}},
@@ -83,6 +86,21 @@ void Image::Set(int x, int y, Rgb c) {
 void Image::FillRect(int x0, int y0, int x1, int y1, Rgb c) {
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) Set(x, y, c);
+}
+
+void Image::DrawLine(int x0, int y0, int x1, int y1, Rgb c, int thickness) {
+  const int steps = std::max(std::abs(x1 - x0), std::abs(y1 - y0));
+  const int lo = -(thickness - 1) / 2, hi = thickness / 2 + 1;
+  for (int i = 0; i <= steps; ++i) {
+    const int x = steps == 0 ? x0 : x0 + ((x1 - x0) * i + (x1 >= x0 ? steps / 2 : -steps / 2)) / steps;
+    const int y = steps == 0 ? y0 : y0 + ((y1 - y0) * i + (y1 >= y0 ? steps / 2 : -steps / 2)) / steps;
+    FillRect(x + lo, y + lo, x + hi, y + hi, c);
+  }
+}
+
+void Image::Paste(const Image& other, int x, int y) {
+  for (int row = 0; row < other.height(); ++row)
+    for (int col = 0; col < other.width(); ++col) Set(x + col, y + row, other.At(col, row));
 }
 
 void Image::DrawText(int x, int y, const std::string& text, Rgb c, int scale) {

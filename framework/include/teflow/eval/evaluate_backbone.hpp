@@ -1,10 +1,19 @@
 // teflow/eval/evaluate_backbone.hpp — a trained backbone over the evaluation frames of a set of
-// scenes: for every t in TargetFrames(size, history) with ground truth, the window's residual
-// flow (eval mode, no gradients) plus the pose flow is the prediction for frame t's kept points;
-// every other point (ground, outside the range) gets the pose flow alone, as in OpenSceneFlow.
-// The metrics are those of teflow/eval/evaluator.hpp.
+// scenes: for every chosen (scene, t) with ground truth, the window's residual flow (eval mode, no
+// gradients) plus the pose flow is the prediction for frame t's kept points; every other point
+// (ground, outside the range) gets the pose flow alone, as in OpenSceneFlow. The metrics are those
+// of teflow/eval/evaluator.hpp.
+//
+// On request it also writes
+//   * bird's-eye images of chosen frames: ground truth (left) beside the prediction (right), both
+//     coloured by residual flow (flow − pose flow) on the same colour wheel;
+//   * the predictions in OpenSceneFlow's layout: <dir>/<scene>.h5 holding every dataset of the
+//     scene plus `prediction` (absolute flow [N, 3] float32) in each evaluated frame's group, and
+//     <dir>/index_eval.pkl listing the evaluated frames — `teflow eval --data <dir>
+//     --prediction prediction` scores them to the same numbers.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -16,6 +25,35 @@
 
 namespace teflow {
 
+struct TEFLOW_API EvalFrame {
+  const Scene* scene = nullptr;
+  int64_t t = 0;
+};
+
+/// Every target frame t of every scene (TargetFrames(size, history)), scene by scene. With
+/// `max_frames` > 0 and fewer than that many frames wanted: that many, spread evenly (the first
+/// and last included) so a short validation still sees every scene.
+TEFLOW_API std::vector<EvalFrame> EvalFrames(const std::vector<const Scene*>& scenes, int64_t history,
+                                             int64_t max_frames = 0);
+
+/// Resolve "SCENE:T" entries against the scenes. Throws ConfigError naming the entry and what
+/// exists (the scene names, or the frame range of that scene) when one does not resolve.
+TEFLOW_API std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries,
+                                                  const std::vector<const Scene*>& scenes, int64_t history,
+                                                  const std::string& what);
+
+struct TEFLOW_API EvalOutputs {
+  std::vector<EvalFrame> bev_frames;  ///< drawn when evaluated (frames not in the evaluation are ignored)
+  std::string bev_dir;                ///< <bev_dir>/<scene>_<t>.png
+  std::string predictions_dir;        ///< empty = predictions are not written
+  std::string method_label;           ///< shown above the prediction image
+};
+
+TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames,
+                                       const WindowOptions& window, const std::vector<MetricRequest>& metrics,
+                                       const std::string& label, const EvalOutputs& outputs = {});
+
+/// All target frames of `scenes`.
 TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<const Scene*>& scenes,
                                        const WindowOptions& window, const std::vector<MetricRequest>& metrics,
                                        const std::string& label);

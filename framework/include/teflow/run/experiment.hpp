@@ -103,11 +103,31 @@ struct TEFLOW_API SchedulerSection {
   TEFLOW_ARG(std::string, name) = "none";
   TEFLOW_ARG(std::int64_t, step_size) = 9;
   TEFLOW_ARG(double, gamma) = 0.5;
+  TEFLOW_ARG(std::int64_t, warmup_epochs) = 1;
+  TEFLOW_ARG(double, min_lr_factor) = 0.1;
   template <class V>
   void Visit(V& v) {
-    v.Choice("name", name_, {"none", "step"}, "learning-rate schedule, stepped once per epoch");
+    v.Choice("name", name_, {"none", "step", "cosine"},
+             "learning-rate schedule, set once per epoch (step: StepLR; cosine: OpenSceneFlow's WarmupCosLR)");
     v.Field("step_size", step_size_, "epochs between decays (step)");
     v.Field("gamma", gamma_, "decay factor (step)");
+    v.Field("warmup_epochs", warmup_epochs_, "epochs of linear warm-up, lr*(e+1)/W (cosine)");
+    v.Field("min_lr_factor", min_lr_factor_, "the cosine ends at min_lr_factor * lr (cosine; reference 0.1)");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+/// Validation during training: the eval split's frames scored after every `every` epochs, the
+/// checkpoint with the lowest `monitor` kept as best.pt.
+struct TEFLOW_API ValidationSection {
+  TEFLOW_ARG(std::int64_t, every) = 1;
+  TEFLOW_ARG(std::string, monitor) = "bucketed_epe.dynamic.mean";
+  TEFLOW_ARG(std::int64_t, max_frames) = 0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("every", every_, "validate after every N epochs and after the last (0 = never; no best.pt)");
+    v.Field("monitor", monitor_, "metric key whose lowest value selects best.pt");
+    v.Field("max_frames", max_frames_, "frames scored per validation, spread evenly (0 = all)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -121,6 +141,8 @@ struct TEFLOW_API TrainSection {
   TEFLOW_ARG(double, grad_clip) = 5.0;
   TEFLOW_ARG(std::int64_t, max_steps) = 0;
   TEFLOW_ARG(std::int64_t, seed) = 42069;
+  TEFLOW_ARG(std::int64_t, checkpoint_every) = 50;
+  TEFLOW_ARG(ValidationSection, validation) = {};
   template <class V>
   void Visit(V& v) {
     v.Field("epochs", epochs_, "passes over the training windows");
@@ -131,6 +153,9 @@ struct TEFLOW_API TrainSection {
     v.Field("grad_clip", grad_clip_, "clip the global gradient L2 norm (0 = off)");
     v.Field("max_steps", max_steps_, "stop after this many steps (0 = no limit)");
     v.Field("seed", seed_, "seed of initialisation and shuffling");
+    v.Field("checkpoint_every", checkpoint_every_,
+            "steps between checkpoints inside an epoch (0 = only at the end of each epoch)");
+    v.Field("validation", validation_, "validation during training and the best checkpoint");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -138,11 +163,22 @@ struct TEFLOW_API TrainSection {
 struct TEFLOW_API EvalSection {
   TEFLOW_ARG(std::vector<PluginRef>, metrics) = {};
   TEFLOW_ARG(std::string, split) = "val";
+  TEFLOW_ARG(std::string, checkpoint) = "best";
+  TEFLOW_ARG(std::vector<std::string>, bev_frames) = {};
+  TEFLOW_ARG(std::int64_t, bev_auto) = 2;
+  TEFLOW_ARG(bool, write_predictions) = false;
   template <class V>
   void Visit(V& v) {
     v.Field("metrics", metrics_, "metric plugins, each accumulated over the whole split");
     v.Choice("split", split_, {"val", "train"}, "scenes evaluated");
+    v.Choice("checkpoint", checkpoint_, {"best", "last"},
+             "weights evaluated: best.pt of the validation (last when no validation ran) or the final model.pt");
+    v.Field("bev_frames", bev_frames_, "frames drawn as bird's-eye images, ground truth beside prediction: 'SCENE:T'");
+    v.Field("bev_auto", bev_auto_, "with bev_frames empty: this many frames spread over the first eval scene");
+    v.Field("write_predictions", write_predictions_,
+            "write predictions/<scene>.h5 in OpenSceneFlow's layout (dataset 'prediction'), scored by teflow eval");
   }
+  void Validate(OptionsCheck& c) const;
 };
 
 struct TEFLOW_API RuntimeSection {

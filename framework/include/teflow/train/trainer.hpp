@@ -5,10 +5,21 @@
 // generator seeded by (seed, epoch). Per step: a batch of `batch_size` windows, the backbone's
 // residual flow, the supervisor's terms, Σ weight·term, backward, gradient-norm clipping, the
 // optimizer step (Adam or AdamW). A non-finite loss skips the step (as the reference skips NaN
-// loss items) and is counted. The step scheduler multiplies lr by gamma every step_size epochs.
+// loss items) and is counted. The learning rate is set once per epoch e (as Lightning steps the
+// reference's schedulers): `step` multiplies lr by gamma every step_size epochs; `cosine` is
+// OpenSceneFlow's WarmupCosLR: lr·(e+1)/W for e < W, then
+// min_lr + ½(lr − min_lr)(1 + cos(π(e − W)/(E − W))) with min_lr = min_lr_factor·lr.
+//
+// Validation (train.validation, when `validation_scenes` is not empty): after every `every`
+// epochs and after the last one, the backbone is scored on those scenes (eval mode, no
+// gradients); the lowest `monitor` value so far is saved as best.pt (model only) and best.json.
+//
 // Writes into `output_dir`: metrics.jsonl and metrics.csv (one line per step: epoch, step, lr,
-// total and every term, seconds), checkpoint.pt after each epoch (model + optimizer, written to
-// a temporary file and renamed) and model.pt at the end.
+// total and every term, seconds), validation.csv (one line per validation: epoch, step, every
+// metric value), loss.png (the curves, redrawn after every epoch), checkpoint.pt every
+// `checkpoint_every` steps and after each epoch (model, optimizer, position in the epoch, the
+// running counters, the best value, LibTorch's CPU generator state), model.pt at the end. Every
+// file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
 //
 // Fault injection for the resume test: with TEFLOW_FAULT_KILL_AT_STEP=N in the environment the
 // process sends itself SIGKILL right after step N (no cleanup, as a crash or `kill -9`).
@@ -25,6 +36,7 @@
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"
 #include "teflow/data/window_builder.hpp"
+#include "teflow/eval/evaluator.hpp"
 #include "teflow/run/experiment.hpp"
 
 namespace teflow {
@@ -35,10 +47,14 @@ struct TEFLOW_API TrainJob {
   WindowOptions window;              ///< history, range, ground removal
   TrainSection train;
   std::string output_dir;
-  /// Continue from output_dir/checkpoint.pt when it exists: model, optimizer and step counter of
-  /// the last finished epoch; the metrics logs are cut back to that step. Because the shuffle of
-  /// an epoch depends only on (seed, epoch), the result equals an uninterrupted run (test).
+  /// Continue from output_dir/checkpoint.pt when it exists, at the step it was written (mid-epoch
+  /// checkpoints included); the logs are cut back to that step. Because the shuffle of an epoch
+  /// depends only on (seed, epoch), the result equals an uninterrupted run (test).
   bool resume = false;
+  /// Validation scenes (ground truth needed); empty = no validation, no best.pt.
+  std::vector<const Scene*> validation_scenes;
+  WindowOptions validation_window;
+  std::vector<MetricRequest> validation_metrics;  ///< must produce train.validation.monitor
 };
 
 struct TEFLOW_API TrainResult {
@@ -48,7 +64,14 @@ struct TEFLOW_API TrainResult {
   int64_t constant_steps = 0;  ///< the loss did not depend on the prediction (no gradient; no update)
   double seconds = 0;
   double last_loss = 0;       ///< mean total loss of the last epoch's steps
+  int64_t validations = 0;    ///< validations run by this call (not those before a resume)
+  int64_t best_step = -1;     ///< the step of best.pt, −1 when there is none
+  int64_t best_epoch = -1;
+  double best_value = 0;      ///< its monitored value (NaN when there is no best.pt)
 };
+
+/// The learning rate of `epoch` (0-based) under the schedule of `train`.
+TEFLOW_API double LearningRate(const TrainSection& train, int64_t epoch);
 
 /// Throws DataError when no scene has a target frame, ConfigError for an unknown optimizer.
 TEFLOW_API TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job);

@@ -22,7 +22,11 @@ class TEFLOW_API Image {
   /// Ignores pixels outside the image.
   void Set(int x, int y, Rgb c);
   void FillRect(int x0, int y0, int x1, int y1, Rgb c);
-  /// Text in a built-in 5x7 pixel font (digits, a-z, A-Z as lower case, and " .,:-/%()=+<>"),
+  /// A straight line from (x0, y0) to (x1, y1), both ends included, `thickness` pixels wide.
+  void DrawLine(int x0, int y0, int x1, int y1, Rgb c, int thickness = 1);
+  /// Copy `other` with its top-left corner at (x, y); pixels outside this image are dropped.
+  void Paste(const Image& other, int x, int y);
+  /// Text in a built-in 5x7 pixel font (digits, a-z, A-Z as lower case, and " .,:-_*/%()=+<>"),
   /// `scale` pixels per font pixel; unknown characters draw as a box.
   void DrawText(int x, int y, const std::string& text, Rgb c, int scale = 2);
   /// Writes an 8-bit RGB PNG. Throws teflow::Error naming the path when it cannot.
