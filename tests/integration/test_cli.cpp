@@ -159,6 +159,12 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   const fs::path variant = dir / "b/ablate_pool/both";
   EXPECT_TRUE(fs::exists(variant / "checkpoint.pt"));
   EXPECT_FALSE(fs::exists(variant / "DONE"));
+  // Resuming under a changed option is refused and leaves the checkpoint as it was.
+  const Result changed = RunCommand(command("b") + " --resume --set train.lr=0.001");
+  EXPECT_EQ(changed.code, 1) << changed.output;
+  EXPECT_NE(changed.output.find("checkpoint.pt was written under another configuration (line "), std::string::npos)
+      << changed.output;
+  EXPECT_NE(changed.output.find("lr: 0.001' now, '  lr: 2.0e-3' in the checkpoint"), std::string::npos) << changed.output;
   const Result resumed = RunCommand(command("b") + " --resume");
   ASSERT_EQ(resumed.code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("at step 10 (epoch 2, 2 of 8 steps done)"), std::string::npos) << resumed.output;

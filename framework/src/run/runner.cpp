@@ -156,6 +156,9 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   job.train = c.train();
   job.output_dir = dir.string();
   job.resume = resume;
+  for (const char* section : {"data", "labels", "model", "supervisor", "train"}) {
+    if (const ConfigNode* n = FindAtPath(v.tree, section)) job.config_yaml += std::string(section) + ":\n" + n->ToYaml(2);
+  }
   DataSplit validation_split;  // the val split: the eval split's scenes when that is val
   if (c.train().validation().every() > 0) {
     const DataSplit* validation = &eval;
@@ -329,6 +332,9 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       TEFLOW_LOG(kInfo) << "variant " << v.name << ": finished earlier (" << (dir / "DONE").string()
                         << "), skipped";
       continue;
+    }
+    if (options.resume && fs::exists(dir / "checkpoint.pt") && fs::exists(dir / "config.yaml")) {
+      continue;  // the run continues under the configuration it started with (the trainer checks it)
     }
     WriteFileAtomically((dir / "config.yaml").string(), "# resolved configuration of variant " + v.name +
                                                  " (profile " + plan.profile + ")\n" + v.tree.ToYaml());

@@ -83,8 +83,10 @@ struct Progress {
   int64_t best_step = -1, best_epoch = -1;
 };
 
-void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const Progress& p, const fs::path& path) {
+void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const Progress& p, const std::string& config,
+                    const fs::path& path) {
   torch::serialize::OutputArchive model, opt, root;
+  root.write("config", c10::IValue(config));
   backbone.save(model);
   optimizer.save(opt);
   root.write("model", model);
@@ -109,13 +111,35 @@ void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, cons
   SaveAtomically(root, path);
 }
 
-Progress LoadCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const fs::path& path) {
+// The first line where two configurations differ, as "line N: 'a' here, 'b' in the checkpoint".
+std::string FirstDifference(const std::string& now, const std::string& then) {
+  std::istringstream a(now), b(then);
+  std::string la, lb;
+  for (int line = 1;; ++line) {
+    const bool more_a = static_cast<bool>(std::getline(a, la)), more_b = static_cast<bool>(std::getline(b, lb));
+    if (!more_a && !more_b) return "";
+    if (!more_a) la = "<end>";
+    if (!more_b) lb = "<end>";
+    if (la != lb) return "line " + std::to_string(line) + ": '" + la + "' now, '" + lb + "' in the checkpoint";
+  }
+}
+
+Progress LoadCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const std::string& config,
+                        const fs::path& path) {
   torch::serialize::InputArchive root, model, opt;
   try {
     root.load_from(path.string());
   } catch (const c10::Error& e) {
     throw DataError(path.generic_string() + ": not a readable teflow checkpoint (" + e.what_without_backtrace() +
                     "); delete it to train this variant from the start");
+  }
+  if (c10::IValue stored; !config.empty() && root.try_read("config", stored) && stored.isString()) {
+    const std::string difference = FirstDifference(config, stored.toStringRef());
+    if (!difference.empty()) {
+      throw ConfigError(path.generic_string() + " was written under another configuration (" + difference +
+                        "); --resume continues only the same run: restore the settings, or delete the variant's "
+                        "folder to train it again");
+    }
   }
   root.read("model", model);
   root.read("optimizer", opt);
@@ -254,7 +278,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   Progress p;
   torch::manual_seed(static_cast<uint64_t>(t.seed()));
   if (job.resume && fs::exists(checkpoint)) {
-    p = LoadCheckpoint(backbone, *optimizer, checkpoint);
+    p = LoadCheckpoint(backbone, *optimizer, job.config_yaml, checkpoint);
     result.resumed_from_step = p.steps;
     CutLog(dir / "metrics.jsonl", p.steps, false);
     CutLog(dir / "metrics.csv", p.steps, true);
@@ -355,7 +379,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       if (t.checkpoint_every() > 0 && p.steps % t.checkpoint_every() == 0 && !epoch_ends) {
         jsonl.flush();
         csv.flush();
-        SaveCheckpoint(backbone, *optimizer, p, checkpoint);
+        SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
       }
       if (p.steps == kill_at) {
         jsonl.flush();
@@ -384,7 +408,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       }
     }
     p.batches_done = per_epoch;
-    SaveCheckpoint(backbone, *optimizer, p, checkpoint);
+    SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
     draw_curve();
     result.last_loss = p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
   }

@@ -18,7 +18,8 @@
 // total and every term, seconds), validation.csv (one line per validation: epoch, step, every
 // metric value), loss.png (the curves, redrawn after every epoch), checkpoint.pt every
 // `checkpoint_every` steps and after each epoch (model, optimizer, position in the epoch, the
-// running counters, the best value, LibTorch's CPU generator state), model.pt at the end. Every
+// running counters, the best value, LibTorch's CPU generator state, the resolved configuration),
+// model.pt at the end. Every
 // file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
 //
 // Fault injection for the resume test: with TEFLOW_FAULT_KILL_AT_STEP=N in the environment the
@@ -51,6 +52,11 @@ struct TEFLOW_API TrainJob {
   /// checkpoints included); the logs are cut back to that step. Because the shuffle of an epoch
   /// depends only on (seed, epoch), the result equals an uninterrupted run (test).
   bool resume = false;
+  /// The resolved configuration of everything that shapes training (data, labels, model,
+  /// supervisor, train), stored in every checkpoint. Resuming from a checkpoint written under a
+  /// different one is refused (ConfigError naming the first differing line), so a changed option
+  /// never continues a run silently. Empty = not checked.
+  std::string config_yaml;
   /// Validation scenes (ground truth needed); empty = no validation, no best.pt.
   std::vector<const Scene*> validation_scenes;
   WindowOptions validation_window;
