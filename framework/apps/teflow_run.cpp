@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   app.add_option("--set", sets, "override a value: --set train.lr=1e-3 (repeatable, applied last)");
   app.add_option("--only", only, "run only these variants (comma-separated)")->delimiter(',');
   app.add_flag("--dry-run", dry_run, "print the resolved plan of every variant and exit");
-  app.add_flag("--resume", resume, "skip variants that finished earlier (their DONE marker); continuing from checkpoints arrives with training");
+  app.add_flag("--resume", resume, "skip variants that finished earlier (their DONE marker) and continue the others from their checkpoint.pt (refused when the configuration changed)");
   app.add_option("--threads", threads, "LibTorch threads (0 = all cores; default: runtime.threads)");
   app.add_option("--plugin-dir", plugin_dirs, "extra plugin folder (repeatable)");
   app.add_option("--log-level", log_level, "debug | info | warn | error");

@@ -64,17 +64,19 @@ TEST(LinePlot, ASeriesIsDrawnWhereItsValuesAreAndNonPositiveValuesBreakALogLine)
   // y = 1 for x in 0..10, then y = 3 at x = 10: the chart's y range is [1, 3] padded by 4 %.
   const Image img = RenderLinePlot({{"a", {0, 5, 10}, {1, 1, 3}, blue, false}},
                                    PlotOptions().width(500).height(300).title("t"));
-  // The plot area spans x 80..480, y 34..254; the flat part sits near the bottom at y = 254 - (1 - 0.92) / 2.16 * 220.
-  const int y = 254 - static_cast<int>(std::lround((1 - 0.92) / 2.16 * 220));
+  // The plot area spans x 80..480 and y 60..254 (the legend row under the title above it); the flat
+  // part sits near the bottom at y = 254 - (1 - 0.92) / 2.16 * 194.
+  const int y = 254 - static_cast<int>(std::lround((1 - 0.92) / 2.16 * 194));
   int hits = 0;
   for (int dy = -2; dy <= 2; ++dy) hits += Same(img.At(180, y + dy), blue);
   EXPECT_GE(hits, 1);
-  EXPECT_FALSE(Same(img.At(180, 60), blue));
+  EXPECT_FALSE(Same(img.At(180, 100), blue));
+  EXPECT_TRUE(Same(img.At(90, 39), blue));  // the legend's colour bar: x 80..104, y 37..41
   // On a log axis a zero breaks the line: no pixel of the series between x = 0 and x = 5.
   const Image log = RenderLinePlot({{"b", {0, 5, 10}, {1, 0, 1}, blue, false}},
                                    PlotOptions().width(500).height(300).log_y(true));
   bool drawn_between = false;
-  for (int yy = 34; yy <= 254; ++yy) drawn_between |= Same(log.At(200, yy), blue);
+  for (int yy = 60; yy <= 254; ++yy) drawn_between |= Same(log.At(200, yy), blue);
   EXPECT_FALSE(drawn_between);
 }
 

@@ -275,6 +275,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   const fs::path checkpoint = dir / "checkpoint.pt";
   const fs::path validation_csv = dir / "validation.csv";
   TrainResult result;
+  result.last_loss = std::nan("");  // until an epoch ends in this call
   Progress p;
   torch::manual_seed(static_cast<uint64_t>(t.seed()));
   if (job.resume && fs::exists(checkpoint)) {

@@ -46,7 +46,17 @@ std::vector<double> NiceTicks(double lo, double hi, int count) {
 Image RenderLinePlot(const std::vector<PlotSeries>& series, const PlotOptions& o) {
   Image img(o.width(), o.height(), {255, 255, 255});
   img.DrawText(10, 8, o.title(), {0, 0, 0}, 2);
-  const int left = 80, right = o.width() - 20, top = 34, bottom = o.height() - 46;
+  // The legend sits in rows under the title, outside the plot area, so it never hides a curve.
+  const int left = 80, right = o.width() - 20, bottom = o.height() - 46;
+  std::vector<std::pair<int, int>> legend_at;  // top-left of each entry
+  int lx = left, ly = 32;
+  for (const PlotSeries& s : series) {
+    const int width = 32 + 12 * static_cast<int>(s.name.size()) + 24;
+    if (lx + width > right && lx > left) lx = left, ly += 20;
+    legend_at.push_back({lx, ly});
+    lx += width;
+  }
+  const int top = series.empty() ? 34 : ly + 28;
   const auto usable = [&](double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!o.log_y() || y > 0); };
   const auto yv = [&](double y) { return o.log_y() ? std::log10(y) : y; };
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
@@ -112,14 +122,10 @@ Image RenderLinePlot(const std::vector<PlotSeries>& series, const PlotOptions& o
       last_x = x, last_y = y, have_last = true;
     }
   }
-  int widest = 0;
-  for (const PlotSeries& s : series) widest = std::max(widest, static_cast<int>(s.name.size()));
-  const int lx = right - 12 * widest - 40;
   for (std::size_t k = 0; k < series.size(); ++k) {
-    const int y = top + 8 + 20 * static_cast<int>(k);
-    img.FillRect(lx - 4, y - 4, right - 4, y + 18, {255, 255, 255});
-    img.FillRect(lx, y + 5, lx + 24, y + 9, series[k].colour);
-    img.DrawText(lx + 32, y, series[k].name, series[k].colour, 2);
+    const auto [x, y] = legend_at[k];
+    img.FillRect(x, y + 5, x + 24, y + 9, series[k].colour);
+    img.DrawText(x + 32, y, series[k].name, series[k].colour, 2);
   }
   return img;
 }
