@@ -171,6 +171,9 @@ int main(int argc, char** argv) {
   supervise->add_option("--history", sup.history, "past frames in the window")->capture_default_str();
   supervise->add_option("--range", sup.range, "xmin ymin zmin xmax ymax zmax (default: the backbone's point_cloud_range, else all)")
       ->expected(6);
+  supervise->add_option("--labels", sup.labels,
+                        "folder of label sidecars, e.g. the cache/labels-<hash>/ the runner logs (default: the scene's own "
+                        "labels, else the label chain in memory)");
   supervise->add_option("--checkpoint", sup.checkpoint, "model.pt of a trained backbone (default: zero prediction)");
   supervise->add_option("--backbone", sup.backbone, "the checkpoint's backbone plugin");
   supervise->add_option("--backbone-set", sup_backbone_sets, "backbone option as trained, e.g. --backbone-set planes=16 (repeatable)");

@@ -136,6 +136,21 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(zero.output.find("variant both, profile smoke"), std::string::npos) << zero.output;
   EXPECT_NE(zero.output.find("prediction: zero"), std::string::npos) << zero.output;
   EXPECT_EQ(static_term(zero.output), 0.0) << zero.output;
+  // The label stage's sidecars instead of labelling the scene again: the same window, the same terms.
+  fs::path sidecars;
+  for (const auto& e : fs::directory_iterator(dir / "cache"))
+    if (e.path().filename().string().rfind("labels-", 0) == 0) sidecars = e.path();
+  ASSERT_FALSE(sidecars.empty());
+  const Result cached = RunCommand(supervise + " --labels " + sidecars.string());
+  ASSERT_EQ(cached.code, 0) << cached.output;
+  EXPECT_NE(cached.output.find("labels: label sidecar " + (sidecars / "scene-0.h5").generic_string()), std::string::npos)
+      << cached.output;
+  EXPECT_NE(zero.output.find("labels: label chain"), std::string::npos) << zero.output;
+  const auto after_labels = [](const std::string& text) { return text.substr(text.find("\nprediction: ")); };
+  EXPECT_EQ(after_labels(cached.output), after_labels(zero.output));
+  const Result missing = RunCommand(supervise + " --labels " + (dir / "nowhere").string());
+  EXPECT_EQ(missing.code, 1) << missing.output;
+  EXPECT_NE(missing.output.find("nowhere/scene-0.h5: no labels for scene scene-0"), std::string::npos) << missing.output;
   const Result trained = RunCommand(supervise + " --checkpoint " + (dir / "runs/ablate_pool/both/model.pt").string());
   ASSERT_EQ(trained.code, 0) << trained.output;
   EXPECT_NE(trained.output.find("prediction: backbone/deltaflow from"), std::string::npos) << trained.output;

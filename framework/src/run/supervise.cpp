@@ -88,6 +88,10 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   const Scene* source = &scene;
   if (scene.Read(request.frame).dynamic.defined()) {
     result.labels_from = "the scene's dufo / dufocluster datasets";
+  } else if (!request.labels.empty()) {
+    labelled = std::make_unique<LabelledScene>(scene, LoadSceneLabels(request.labels, scene));
+    source = labelled.get();
+    result.labels_from = "label sidecar " + (fs::path(request.labels) / (scene.name() + ".h5")).generic_string();
   } else {
     const std::vector<PluginRef> chain = request.label_chain.empty() ? DefaultLabelChain() : request.label_chain;
     TEFLOW_LOG(kInfo) << "supervise: " << scene.name() << " has no dufo labels; labelling it with " << ChainText(chain);

@@ -28,6 +28,8 @@ struct TEFLOW_API SuperviseRequest {
   ConfigNode supervisor_options = ConfigNode::Map();  ///< the supervisor's options (--set key=value)
   int64_t history = 3;              ///< past frames in the window (at least what the plugins need)
   std::vector<double> range;        ///< [xmin, ymin, zmin, xmax, ymax, zmax] (empty: the backbone's or all)
+  std::string labels;               ///< folder of label sidecars (the label stage's labels-<hash>/);
+                                    ///< "" = the scene's own datasets, else the chain
   std::vector<PluginRef> label_chain;  ///< labels when the scene has none (empty: DUFOMap + HDBSCAN)
   std::string checkpoint;           ///< model.pt of a trained backbone ("" = zero prediction)
   std::string backbone;             ///< the checkpoint's backbone plugin; without a checkpoint it
@@ -44,6 +46,8 @@ struct TEFLOW_API SuperviseResult {
   Supervision supervision;
 };
 
+/// Labels, in this order: the scene's own dufo / dufocluster datasets; the sidecar
+/// <labels>/<scene>.h5 (a DataError naming it when absent); the label chain run in memory.
 /// Throws DataError (missing scene or frame, t+1 absent), ConfigError / PluginNotFoundError (bad
 /// options, unknown plugin, checkpoint without --backbone).
 TEFLOW_API SuperviseResult RunSupervise(const SuperviseRequest& request);
