@@ -106,13 +106,15 @@ EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& fr
       open_scene = at.scene;
       for (int64_t i = 0; i < scene.size(); ++i) scene_frames.push_back(scene.Read(i));
     }
-    const Frame frame = scene.Read(at.t);
+    // When writing, the scene is already in memory: no second read of frames t and t+1.
+    const auto t = static_cast<std::size_t>(at.t);
+    const Frame frame = write ? scene_frames.at(t) : scene.Read(at.t);
     bar.Advance(1);
     if (!frame.flow.defined()) {
       evaluator.Note(scene.name() + ": frames without ground-truth flow are not evaluated");
       continue;
     }
-    const torch::Tensor next_pose = scene.Read(at.t + 1).pose;
+    const torch::Tensor next_pose = write ? scene_frames.at(t + 1).pose : scene.Read(at.t + 1).pose;
     Batch batch;
     batch.windows.push_back(BuildWindow(scene, at.t, window));
     const torch::Tensor residual = backbone.Forward(batch).front().to(torch::kCPU, torch::kFloat32);
@@ -121,7 +123,7 @@ EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& fr
     prediction.index_add_(0, batch.windows.front().point_index, residual);
     evaluator.Add(frame, next_pose, prediction);
     if (write) {
-      scene_frames[static_cast<std::size_t>(at.t)].extra["prediction"] = prediction;
+      scene_frames[t].extra["prediction"] = prediction;
       index.push_back({scene.name(), frame.key});
     }
     if (!outputs.bev_dir.empty() && Contains(outputs.bev_frames, at)) {
