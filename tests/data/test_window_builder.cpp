@@ -3,8 +3,13 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <filesystem>
+
+#include <unistd.h>
 
 #include "teflow/core/error.hpp"
+#include "teflow/data/h5_scene.hpp"
+#include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/geometry/rigid.hpp"
 
@@ -141,6 +146,72 @@ TEST_F(WindowTest, BadTargetsAndFramesAreClearErrors) {
   Frame bad = MakeFrame(Pose(0, 0, 0), torch::zeros({3, 2}));
   InMemoryScene broken("broken", {bad, bad});
   EXPECT_THROW(BuildWindow(broken, 0, WindowOptions()), ShapeError);
+}
+
+// Ground truth by hand. Frame 0 at the origin, frame 1 at x = 1 yawed 90°, frame 2 at x = 2.
+// Frame 1's point (1, 0, 0) is world (1, 1, 0); its object moves +0.5 m along world x, so it ends at
+// world (1.5, 1, 0) = (−0.5, 1, 0) in frame 2: flow = (−1.5, 1, 0), pose flow = (−2, 1, 0) (static
+// position (−1, 1, 0)), residual (0.5, 0, 0) in frame 2's axes. Frame 0's point (1, 0, 0) moves +0.3 m
+// along world y: it ends at (0.3, 0, 0) in frame 1, flow (−0.7, 0, 0), static position (0, 0, 0),
+// residual (0.3, 0, 0) in frame 1's axes = (0, 0.3, 0) in frame 2's (the window's).
+TEST_F(WindowTest, GroundTruthIsTheResidualFlowInTheWindowsAxesAndOnlyWhenAskedFor) {
+  std::vector<Frame> frames;
+  for (int64_t i = 0; i < scene->size(); ++i) frames.push_back(scene->Read(i));
+  frames[0].flow = torch::tensor({{-0.7f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}});
+  frames[0].instance_id = torch::tensor({4, 0, 0, 0}, torch::kInt16);
+  frames[0].flow_category = torch::tensor({19, 0, 0, 0}, torch::kUInt8);
+  frames[1].flow = torch::tensor({{-1.5f, 1.f, 0.f}, {0.f, 0.f, 0.f}});
+  frames[1].flow_is_valid = torch::tensor({true, false});
+  frames[1].instance_id = torch::tensor({3, 0}, torch::kInt16);
+  frames[1].flow_category = torch::tensor({19, 0}, torch::kUInt8);
+  const InMemoryScene with_flow("toy", frames);
+  const WindowOptions options = WindowOptions().history(1).range({-10, -10, -3, 10, 10, 3});
+  const Window plain = BuildWindow(with_flow, 1, options);
+  EXPECT_FALSE(plain.gt_flow.defined());
+  EXPECT_FALSE(plain.frames[1].gt_flow.defined());
+  const Window w = BuildWindow(with_flow, 1, WindowOptions(options).with_ground_truth(true));
+  ASSERT_TRUE(HasGroundTruth(w));
+  EXPECT_TRUE(torch::allclose(w.gt_flow[0], torch::tensor({0.5f, 0.f, 0.f}), 0, 1e-6)) << w.gt_flow;
+  EXPECT_TRUE(torch::equal(w.gt_valid, torch::tensor({true, false})));
+  EXPECT_TRUE(torch::equal(w.gt_instance, torch::tensor({3, 0}, torch::kInt64)));
+  EXPECT_TRUE(torch::equal(w.gt_category, torch::tensor({19, 0}, torch::kInt64)));
+  EXPECT_FALSE(w.frames[0].gt_flow.defined());  // frame 2 has no flow (the scene's last frame)
+  ASSERT_TRUE(w.frames[1].gt_flow.defined());   // history frame 0: its kept row 0
+  EXPECT_TRUE(torch::allclose(w.frames[1].gt_flow, torch::tensor({{0.f, 0.3f, 0.f}}), 0, 1e-6)) << w.frames[1].gt_flow;
+  EXPECT_TRUE(torch::equal(w.frames[1].gt_instance, torch::tensor({4}, torch::kInt64)));
+  Window stripped = w;
+  StripGroundTruth(stripped);
+  EXPECT_FALSE(HasGroundTruth(stripped));
+  EXPECT_FALSE(stripped.frames[1].gt_flow.defined());
+}
+
+// A synthetic scene written to .h5 and read back: the window's ground truth is the file's flow minus
+// the pose flow, flow_is_valid, categories and instances, row for row through point_index.
+TEST(WindowGroundTruth, EqualsTheH5DataOfASyntheticScene) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("teflow_window_gt_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "synth.h5").string();
+  WriteH5Scene(path, GenerateSynthScene(SynthPresetNamed("smoke"), 42069, 0, 5));
+  const H5Scene scene(path);
+  const Window w = BuildWindow(scene, 2, WindowOptions().history(1).with_ground_truth(true).range({-19.2, -19.2, -3, 19.2, 19.2, 3}));
+  const Frame f = scene.Read(2), next = scene.Read(3);
+  const torch::Tensor residual = (f.flow - PoseFlow(f.points, f.pose, next.pose)).index_select(0, w.point_index);
+  ASSERT_TRUE(HasGroundTruth(w));
+  EXPECT_GT(w.points.size(0), 100);
+  EXPECT_TRUE(torch::allclose(w.gt_flow, residual, 0, 1e-5));
+  EXPECT_TRUE(torch::equal(w.gt_valid, f.flow_is_valid.to(torch::kBool).index_select(0, w.point_index)));
+  EXPECT_TRUE(torch::equal(w.gt_instance, f.instance_id.to(torch::kInt64).index_select(0, w.point_index)));
+  EXPECT_TRUE(torch::equal(w.gt_category, f.flow_category.to(torch::kInt64).index_select(0, w.point_index)));
+  EXPECT_GT((w.gt_flow.norm(2, 1) >= 0.05).sum().item<int64_t>(), 0);  // something moves: not vacuous
+  // Frame t+1's own ground truth (to t+2) lies in t+2's axes and is rotated into t+1's.
+  const Frame after = scene.Read(4);
+  const WindowFrame& n = w.frames.front();
+  const torch::Tensor rotation = RelativePose(after.pose, next.pose).slice(0, 0, 3).slice(1, 0, 3).to(torch::kFloat32);
+  const torch::Tensor next_residual =
+      (next.flow - PoseFlow(next.points, next.pose, after.pose)).index_select(0, n.point_index).matmul(rotation.t());
+  EXPECT_TRUE(torch::allclose(n.gt_flow, next_residual, 0, 1e-5));
+  fs::remove_all(dir);
 }
 
 }  // namespace

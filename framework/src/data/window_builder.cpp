@@ -1,6 +1,7 @@
 #include "teflow/data/window_builder.hpp"
 
 #include <algorithm>
+#include <map>
 
 #include <torch/torch.h>
 
@@ -67,8 +68,57 @@ torch::Tensor KeptRows(const Frame& frame, const torch::Tensor& moved, const Win
   return torch::nonzero(keep).squeeze(1);
 }
 
-WindowFrame MakeWindowFrame(const Frame& frame, int offset, int64_t index, const torch::Tensor& transform,
-                            const WindowOptions& o) {
+// Poses of the scene's frames that the window builder has read already (index -> [4, 4] float64),
+// so the ground truth of a history frame does not read its next frame again.
+using KnownPoses = std::map<int64_t, torch::Tensor>;
+
+// The pose of the frame after `frame` (scene index `index`): known, or read from the scene, as the
+// evaluation takes the pose flow; from the stored `ego_motion` (pose · ego_motion⁻¹) when the next
+// frame is not in the scene; undefined when neither exists.
+torch::Tensor NextPose(const Scene& scene, const Frame& frame, int64_t index, const KnownPoses& known) {
+  if (const auto it = known.find(index + 1); it != known.end()) return it->second;
+  if (index + 1 < scene.size()) return scene.Read(index + 1).pose;
+  if (frame.ego_motion.defined()) return frame.pose.matmul(RigidInverse(frame.ego_motion));
+  return torch::Tensor();
+}
+
+struct GroundTruthRows {
+  torch::Tensor flow, valid, category, instance;
+};
+
+// Ground truth of `rows` of `frame`. OpenSceneFlow's flow is q − p with q the point's position at the
+// next frame in that frame's coordinates, so the residual q − E·p (E: this frame to the next, from
+// the poses) is a vector in the next frame's axes; it is rotated into the window's (frame t+1's)
+// axes by next_pose → window_pose (undefined window_pose: the next frame is t+1 itself). Undefined
+// fields when the frame has no flow or no next pose.
+GroundTruthRows GroundTruthOf(const Frame& frame, const torch::Tensor& rows, const torch::Tensor& next_pose,
+                              const torch::Tensor& window_pose) {
+  GroundTruthRows gt;
+  if (!frame.flow.defined() || !next_pose.defined()) return gt;
+  if (frame.flow.dim() != 2 || frame.flow.size(0) != frame.size() || frame.flow.size(1) != 3) {
+    throw ShapeError("frame " + frame.key + " of scene " + frame.scene + ": flow must be [" + std::to_string(frame.size()) +
+                     ", 3], got " + c10::str(frame.flow.sizes()));
+  }
+  const torch::Tensor p = frame.points.index_select(0, rows);
+  const torch::Tensor ego = RelativePose(frame.pose, next_pose);
+  torch::Tensor residual = frame.flow.to(torch::kFloat32).index_select(0, rows) - (TransformPoints(p, ego) - p);
+  if (window_pose.defined()) {
+    const torch::Tensor rotation = RelativePose(next_pose, window_pose).slice(0, 0, 3).slice(1, 0, 3).to(torch::kFloat32);
+    residual = residual.matmul(rotation.t());
+  }
+  gt.flow = residual.contiguous();
+  gt.valid = torch::isfinite(gt.flow).all(1);
+  if (frame.flow_is_valid.defined()) gt.valid &= frame.flow_is_valid.to(torch::kBool).index_select(0, rows);
+  const int64_t m = rows.size(0);
+  gt.category = frame.flow_category.defined() ? frame.flow_category.to(torch::kInt64).index_select(0, rows)
+                                              : torch::zeros({m}, torch::kInt64);
+  gt.instance = frame.instance_id.defined() ? frame.instance_id.to(torch::kInt64).index_select(0, rows)
+                                            : torch::zeros({m}, torch::kInt64);
+  return gt;
+}
+
+WindowFrame MakeWindowFrame(const Scene& scene, const Frame& frame, int offset, int64_t index, const torch::Tensor& transform,
+                            const torch::Tensor& window_pose, const KnownPoses& known, const WindowOptions& o) {
   const torch::Tensor moved = transform.defined() ? TransformPoints(frame.points, transform) : frame.points;
   WindowFrame wf;
   wf.offset = offset;
@@ -78,10 +128,25 @@ WindowFrame MakeWindowFrame(const Frame& frame, int offset, int64_t index, const
   if (o.with_labels() && frame.dynamic.defined()) {
     wf.dynamic = frame.dynamic.to(torch::kBool).index_select(0, wf.point_index);
   }
+  if (o.with_labels() && frame.cluster.defined()) {
+    wf.cluster = frame.cluster.to(torch::kInt64).index_select(0, wf.point_index);
+  }
+  if (o.with_ground_truth() && frame.flow.defined()) {
+    GroundTruthRows gt = GroundTruthOf(frame, wf.point_index, NextPose(scene, frame, index, known), window_pose);
+    wf.gt_flow = gt.flow;
+    wf.gt_valid = gt.valid;
+    wf.gt_category = gt.category;
+    wf.gt_instance = gt.instance;
+  }
   return wf;
 }
 
 }  // namespace
+
+void StripGroundTruth(Window& window) {
+  window.gt_flow = window.gt_valid = window.gt_category = window.gt_instance = torch::Tensor();
+  for (WindowFrame& f : window.frames) f.gt_flow = f.gt_valid = f.gt_category = f.gt_instance = torch::Tensor();
+}
 
 Window BuildWindow(const Scene& scene, int64_t t, const WindowOptions& options) {
   if (t < 0 || t + 1 >= scene.size()) {
@@ -109,8 +174,17 @@ Window BuildWindow(const Scene& scene, int64_t t, const WindowOptions& options) 
     if (current.dynamic.defined()) w.dynamic = current.dynamic.to(torch::kBool).index_select(0, w.point_index);
     if (current.cluster.defined()) w.cluster = current.cluster.to(torch::kInt64).index_select(0, w.point_index);
   }
+  if (options.with_ground_truth()) {
+    // Frame t's next frame is t+1: the residual is in the window's axes already.
+    GroundTruthRows gt = GroundTruthOf(current, w.point_index, next.pose, torch::Tensor());
+    w.gt_flow = gt.flow;
+    w.gt_valid = gt.valid;
+    w.gt_category = gt.category;
+    w.gt_instance = gt.instance;
+  }
 
-  w.frames.push_back(MakeWindowFrame(next, +1, t + 1, torch::Tensor(), options));
+  KnownPoses known = {{t, current.pose}, {t + 1, next.pose}};
+  w.frames.push_back(MakeWindowFrame(scene, next, +1, t + 1, torch::Tensor(), next.pose, known, options));
   // History clamps at the scene start, so early windows repeat frame 0: read and check each
   // distinct frame once (frame t is already in hand).
   int64_t last_index = t;
@@ -121,9 +195,10 @@ Window BuildWindow(const Scene& scene, int64_t t, const WindowOptions& options) 
       past = scene.Read(index);
       CheckFrame(past, FrameName(scene, index));
       last_index = index;
+      known[index] = past.pose;
     }
-    w.frames.push_back(MakeWindowFrame(past, -static_cast<int>(k), index, RelativePose(past.pose, next.pose),
-                                       options));
+    w.frames.push_back(MakeWindowFrame(scene, past, -static_cast<int>(k), index, RelativePose(past.pose, next.pose),
+                                       next.pose, known, options));
   }
   return w;
 }

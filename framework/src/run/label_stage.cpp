@@ -77,13 +77,39 @@ void WritePosesText(const fs::path& path, const SceneLabels& labels) {
   if (!text.empty()) WriteFileAtomically(path.string(), text);
 }
 
+// What a segmenter that is not an oracle is given: the scene with every ground-truth field of its
+// frames cleared (flow, validity, classes, instances, eval mask and the synthetic world's hit kinds),
+// so a self-supervised label can never read the answer.
+class GroundTruthFreeScene final : public Scene {
+ public:
+  explicit GroundTruthFreeScene(const Scene& scene) : scene_(scene) {}
+  std::string name() const override { return scene_.name(); }
+  int64_t size() const override { return scene_.size(); }
+  std::string FrameKey(int64_t index) const override { return scene_.FrameKey(index); }
+  Frame Read(int64_t index) const override {
+    Frame f = scene_.Read(index);
+    f.flow = f.flow_is_valid = f.flow_category = f.instance_id = f.eval_mask = torch::Tensor();
+    f.extra.erase("synth_hit");
+    return f;
+  }
+
+ private:
+  const Scene& scene_;
+};
+
+struct ChainLink {
+  std::shared_ptr<Segmenter> segmenter;
+  bool oracle = false;  // registered with TEFLOW_ORACLE_PLUGIN: sees the ground truth
+};
+
 // The chain's segmenters, checking that every consumed key is produced by an earlier link;
 // `keys` receives the produced keys in order.
-std::vector<std::shared_ptr<Segmenter>> BuildChain(const std::vector<PluginRef>& chain, std::vector<std::string>& keys) {
-  std::vector<std::shared_ptr<Segmenter>> links;
+std::vector<ChainLink> BuildChain(const std::vector<PluginRef>& chain, std::vector<std::string>& keys) {
+  std::vector<ChainLink> links;
   for (std::size_t i = 0; i < chain.size(); ++i) {
-    auto link = Registry::Global().Create<Segmenter>(chain[i].name(), chain[i].options(),
-                                                     "labels.chain[" + std::to_string(i) + "]");
+    const std::string context = "labels.chain[" + std::to_string(i) + "]";
+    const bool oracle = Registry::Global().Find(Segmenter::kKind, chain[i].name(), context).info.oracle;
+    auto link = Registry::Global().Create<Segmenter>(chain[i].name(), chain[i].options(), context);
     for (const std::string& key : link->Consumes()) {
       if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
         throw ConfigError("labels.chain[" + std::to_string(i) + "] (" + chain[i].name() + ") needs label '" + key +
@@ -92,15 +118,16 @@ std::vector<std::shared_ptr<Segmenter>> BuildChain(const std::vector<PluginRef>&
       }
     }
     for (const std::string& key : link->Produces()) keys.push_back(key);
-    links.push_back(std::move(link));
+    links.push_back({std::move(link), oracle});
   }
   return links;
 }
 
 // Every link over one scene; progress per link into `bar` when given.
-SceneLabels RunChain(const Scene& scene, const std::vector<std::shared_ptr<Segmenter>>& links,
-                     const std::vector<PluginRef>& chain, int threads, ProgressBar* bar) {
+SceneLabels RunChain(const Scene& scene, const std::vector<ChainLink>& links, const std::vector<PluginRef>& chain,
+                     int threads, ProgressBar* bar) {
   SceneLabels labels(scene.size());
+  const GroundTruthFreeScene without_ground_truth(scene);
   for (std::size_t l = 0; l < links.size(); ++l) {
     SegmenterContext context;
     context.threads = threads;
@@ -110,7 +137,7 @@ SceneLabels RunChain(const Scene& scene, const std::vector<std::shared_ptr<Segme
         if (target > bar->done()) bar->Advance(target - bar->done(), chain[l].name());
       };
     }
-    links[l]->Label(scene, labels, context);
+    links[l].segmenter->Label(links[l].oracle ? scene : without_ground_truth, labels, context);
   }
   return labels;
 }
@@ -137,7 +164,7 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
   LabelStageReport report;
   report.folder = LabelFolder(split, chain, cache_dir);
   report.scenes = static_cast<int64_t>(split.scenes.size());
-  const std::vector<std::shared_ptr<Segmenter>> links = BuildChain(chain, report.keys);
+  const std::vector<ChainLink> links = BuildChain(chain, report.keys);
   fs::create_directories(report.folder);
   WriteFileAtomically((fs::path(report.folder) / "chain.yaml").string(), ChainYaml(split, chain));
   for (const auto& scene : split.scenes) {

@@ -10,6 +10,11 @@
 //                 "Penalty on the residual-flow magnitude (a regularizer)");
 // `FlowMagnitude` must derive from the interface and have `using Options = ...;` and a constructor
 // taking `const Options&`. No static initializers are involved.
+//
+// A plugin that reads the ground truth (a supervised loss, ground-truth labels) registers with
+// TEFLOW_ORACLE_PLUGIN instead (same arguments): only oracle plugins are given the ground truth
+// (SupervisorNeeds::ground_truth; segmenters otherwise see scenes without it), and every report
+// row that uses one is marked.
 #pragma once
 
 #include <cstdint>
@@ -20,7 +25,7 @@
 #include "teflow/core/version.hpp"
 
 /// Bump whenever a public teflow/ header changes a layout or a virtual function.
-#define TEFLOW_PLUGIN_ABI_VERSION 2u
+#define TEFLOW_PLUGIN_ABI_VERSION 3u
 
 #if defined(_GLIBCXX_USE_CXX11_ABI)
 #define TEFLOW_CXX11_ABI _GLIBCXX_USE_CXX11_ABI
@@ -49,7 +54,7 @@ using PluginDescriptorFn = const TeflowPluginDescriptor*();
 using PluginRegisterFn = void(Registry&);
 }  // namespace teflow
 
-#define TEFLOW_PLUGIN(ImplClass, InterfaceClass, plugin_name, plugin_summary)                  \
+#define TEFLOW_PLUGIN_WITH_ACCESS(ImplClass, InterfaceClass, plugin_name, plugin_summary, oracle)  \
   namespace {                                                                                  \
   const TeflowPluginDescriptor* teflow_plugin_descriptor_impl() {                               \
     static const TeflowPluginDescriptor descriptor = {                                         \
@@ -59,8 +64,13 @@ using PluginRegisterFn = void(Registry&);
     return &descriptor;                                                                        \
   }                                                                                            \
   void teflow_plugin_register_impl(::teflow::Registry& registry) {                             \
-    registry.Register<InterfaceClass, ImplClass>(plugin_name, plugin_summary);                 \
+    registry.Register<InterfaceClass, ImplClass>(plugin_name, plugin_summary, oracle);         \
   }                                                                                            \
   }                                                                                            \
   BOOST_DLL_ALIAS(teflow_plugin_descriptor_impl, teflow_plugin_descriptor)                     \
   BOOST_DLL_ALIAS(teflow_plugin_register_impl, teflow_plugin_register)
+
+#define TEFLOW_PLUGIN(ImplClass, InterfaceClass, plugin_name, plugin_summary) \
+  TEFLOW_PLUGIN_WITH_ACCESS(ImplClass, InterfaceClass, plugin_name, plugin_summary, false)
+#define TEFLOW_ORACLE_PLUGIN(ImplClass, InterfaceClass, plugin_name, plugin_summary) \
+  TEFLOW_PLUGIN_WITH_ACCESS(ImplClass, InterfaceClass, plugin_name, plugin_summary, true)

@@ -27,6 +27,9 @@ struct TEFLOW_API PluginInfo {
   std::string name;
   std::string summary;
   std::string library;  ///< the shared library it came from ("" when registered in-process)
+  /// Reads the ground truth (TEFLOW_ORACLE_PLUGIN): a supervised loss or ground-truth labels. Only
+  /// such plugins are given it, and the report marks every row that uses one.
+  bool oracle = false;
   std::string Key() const { return kind + "/" + name; }
 };
 
@@ -63,7 +66,7 @@ class TEFLOW_API Registry {
   /// Register `Impl` (derived from `Interface`, constructible from `Impl::Options`) as
   /// `<Interface::kKind>/<name>`. Called from the TEFLOW_PLUGIN entry point.
   template <class Interface, class Impl>
-  void Register(const char* name, const char* summary);
+  void Register(const char* name, const char* summary, bool oracle = false);
 
   bool Has(const std::string& kind, const std::string& name) const;
   /// The entry of kind/name. Throws PluginNotFoundError listing every available key of that kind
@@ -101,7 +104,7 @@ TEFLOW_API std::string PlannedPluginNote(const std::string& kind, const std::str
 TEFLOW_API std::vector<std::string> PlannedPluginKeys(const std::string& kind = "");
 
 template <class Interface, class Impl>
-void Registry::Register(const char* name, const char* summary) {
+void Registry::Register(const char* name, const char* summary, bool oracle) {
   static_assert(std::is_base_of_v<Interface, Impl>, "Impl must derive from Interface");
   using Options = typename Impl::Options;
   static_assert(std::is_constructible_v<Impl, const Options&>,
@@ -110,6 +113,7 @@ void Registry::Register(const char* name, const char* summary) {
   entry.info.kind = Interface::kKind;
   entry.info.name = name;
   entry.info.summary = summary;
+  entry.info.oracle = oracle;
   entry.create = [](const ConfigNode& options) -> std::shared_ptr<void> {
     std::shared_ptr<Interface> object = std::make_shared<Impl>(OptionsFromConfig<Options>(options));
     return std::static_pointer_cast<void>(object);

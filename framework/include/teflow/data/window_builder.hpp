@@ -9,7 +9,14 @@
 //  * points are kept iff finite and inside `range` = [xmin, ymin, zmin, xmax, ymax, zmax]
 //    (min <= p < max on the transformed coordinates; an empty range keeps everything);
 //  * pose_flow = T_t·p − p for frame t's kept points; point_index maps them back, so predictions
-//    can be written for every original point (the others get pose flow).
+//    can be written for every original point (the others get pose flow);
+//  * with `with_ground_truth` (oracle plugins and the framework's measurements only, batch.hpp),
+//    the gt_* fields of frame t and of every other frame that has a `flow`. OpenSceneFlow's flow is
+//    q − p with q the point's position at the frame's next frame, in that frame's coordinates, so
+//    the residual q − E·p (E = the frame's motion to its next frame from the two poses, as the
+//    evaluation takes the pose flow; from the stored `ego_motion` when the next frame is not in the
+//    scene) lies in the next frame's axes: for frame t those are t+1's already, other frames' are
+//    rotated into t+1's axes; validity = flow_is_valid ∧ finite.
 #pragma once
 
 #include <vector>
@@ -26,12 +33,15 @@ struct TEFLOW_API WindowOptions {
   TEFLOW_ARG(bool, remove_ground) = true;
   TEFLOW_ARG(std::vector<double>, range) = {};
   TEFLOW_ARG(bool, with_labels) = true;
+  TEFLOW_ARG(bool, with_ground_truth) = false;
   template <class V>
   void Visit(V& v) {
     v.Field("history", history_, "past frames t-1 ... t-h besides t and t+1");
     v.Field("remove_ground", remove_ground_, "drop points of the frame's ground mask");
     v.Field("range", range_, "[xmin, ymin, zmin, xmax, ymax, zmax] in frame t+1 (empty = all)");
     v.Field("with_labels", with_labels_, "copy dynamic/cluster labels when the frames have them");
+    v.Field("with_ground_truth", with_ground_truth_,
+            "fill the gt_* fields where the data has flow (oracle plugins and measurements only)");
   }
   void Validate(OptionsCheck& c) const;
 };

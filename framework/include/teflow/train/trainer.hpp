@@ -83,7 +83,8 @@ TEFLOW_API double LearningRate(const TrainSection& train, int64_t epoch);
 TEFLOW_API TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job);
 
 /// The window options a backbone and a supervisor need together: history = the deepest past frame
-/// either asks for; `range` = the backbone's point_cloud_range option when it has one.
+/// either asks for; `range` = the backbone's point_cloud_range option when it has one; ground truth
+/// only when the supervisor asks for it (CreateSupervisor has checked that it may).
 TEFLOW_API WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor,
                                     const std::vector<double>& range);
 

@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_deflow_loss LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME deflow KIND supervisor SOURCES deflow_loss.cpp TEST test_deflow_loss.cpp)

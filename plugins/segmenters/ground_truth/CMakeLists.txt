@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_ground_truth_segmenter LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME ground_truth KIND segmenter SOURCES ground_truth_segmenter.cpp TEST test_ground_truth_segmenter.cpp)
