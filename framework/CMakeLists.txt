@@ -65,6 +65,7 @@ add_library(teflow_core SHARED
   src/eval/evaluator.cpp
   src/eval/eval_report.cpp
   src/eval/stored_predictions.cpp
+  src/eval/target_quality.cpp
   src/geometry/compact_kdtree.cpp
   src/geometry/morton_order.cpp
   src/geometry/chamfer.cpp
@@ -86,6 +87,7 @@ add_library(teflow_core SHARED
   src/losses/moved_cluster_target.cpp
   src/losses/seflow_terms.cpp
   src/run/experiment.cpp
+  src/run/targets_stage.cpp
   src/run/runner.cpp
   src/run/session.cpp
   src/run/data_stage.cpp

@@ -54,6 +54,7 @@ teflow_test(test_framework SOURCES
   framework/test_experiment.cpp
   framework/test_progress.cpp
   framework/test_report.cpp
+  framework/test_ground_truth_access.cpp
   viz/test_bev.cpp
   viz/test_plots.cpp
   train/test_schedule.cpp)
@@ -72,14 +73,17 @@ teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_vo
 teflow_test(test_nn SOURCES nn/test_sparse_conv.cpp nn/test_encoders.cpp)
 teflow_test(test_cluster SOURCES cluster/test_hdbscan.cpp)
 teflow_test(test_losses SOURCES losses/test_temporal_ensembling.cpp)
-teflow_test(test_eval SOURCES eval/test_evaluator.cpp eval/test_evaluate_backbone.cpp)
+teflow_test(test_eval SOURCES eval/test_evaluator.cpp eval/test_evaluate_backbone.cpp eval/test_target_quality.cpp)
 add_dependencies(test_eval teflow_metric_threeway_epe teflow_metric_bucketed_epe teflow_metric_range_epe)
+teflow_test(test_rungs SOURCES train/test_supervised_ceiling.cpp)
+add_dependencies(test_rungs teflow_backbone_deltaflow teflow_supervisor_deflow)
 teflow_test(test_plugin_loader SOURCES framework/test_plugin_loader.cpp)
 add_dependencies(test_plugin_loader ${TEFLOW_TEST_PLUGINS})
 teflow_test(test_cli SOURCES integration/test_cli.cpp)
 add_dependencies(test_cli teflow_run teflow_main teflow_backbone_deltaflow teflow_supervisor_flow_magnitude teflow_supervisor_teflow
   teflow_supervisor_seflow teflow_supervisor_seflowpp teflow_metric_threeway_epe
-  teflow_metric_bucketed_epe teflow_metric_range_epe teflow_segmenter_dufomap teflow_segmenter_hdbscan)
+  teflow_metric_bucketed_epe teflow_metric_range_epe teflow_segmenter_dufomap teflow_segmenter_hdbscan
+  teflow_segmenter_ground_truth teflow_supervisor_deflow)
 
 # ---- every shipped experiment end to end under the smoke profile (labels, training, evaluation,
 # report), each in its own output and cache folder so they can run in parallel

@@ -13,7 +13,12 @@
 //                [--backbone NAME [--backbone-set key=v]]
 //                                         one window through a supervisor: every cluster's candidate
 //                                         pool, votes, winner, target and error
+//   teflow targets EXPERIMENT.yaml [--profile P] [--variant V[,W]] [--set a.b=v] [--max-windows N]
+//                                         every variant's supervision targets and labels against the
+//                                         ground truth, without training (targets.json per variant)
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -40,6 +45,7 @@
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
 #include "teflow/run/supervise.hpp"
+#include "teflow/run/targets_stage.hpp"
 #include "teflow/viz/bev.hpp"
 
 namespace {
@@ -52,7 +58,9 @@ int ListPlugins(const std::string& kind, const std::string& key, const teflow::P
       throw teflow::ConfigError("plugin key '" + key + "' must be kind/name, e.g. supervisor/flow_magnitude");
     }
     const teflow::PluginEntry& entry = registry.Find(key.substr(0, slash), key.substr(slash + 1));
-    std::cout << entry.info.Key() << ": " << entry.info.summary << "\n  library: " << entry.info.library
+    std::cout << entry.info.Key() << ": " << entry.info.summary
+              << (entry.info.oracle ? "\n  oracle: reads the ground truth; report rows that use it are marked" : "")
+              << "\n  library: " << entry.info.library
               << "\n  options (YAML key, type, default, meaning):\n";
     const auto docs = entry.describe_options();
     std::size_t key_width = 4, type_width = 4, default_width = 7;  // columns as wide as their longest entry
@@ -70,7 +78,8 @@ int ListPlugins(const std::string& kind, const std::string& key, const teflow::P
   }
   const auto plugins = registry.List(kind);
   for (const teflow::PluginInfo& p : plugins) {
-    std::cout << p.Key() << "\n    " << p.summary << "\n    library: " << p.library << "\n";
+    std::cout << p.Key() << (p.oracle ? "   [oracle: reads the ground truth]" : "") << "\n    " << p.summary
+              << "\n    library: " << p.library << "\n";
   }
   std::cout << plugins.size() << " plugin(s) from " << report.searched.size() << " folder(s): "
             << teflow::JoinNames(report.searched) << "\n";
@@ -183,6 +192,17 @@ int main(int argc, char** argv) {
                         "take the supervisor, backbone and label chain from this experiment's variant (--set still applies)");
   supervise->add_option("--profile", sup_profile, "with --experiment: smoke | cpu | paper");
   supervise->add_option("--variant", sup_variant, "with --experiment: the variant (default: the first)");
+  auto* targets = app.add_subcommand(
+      "targets", "every variant's supervision targets and labels against the ground truth, without training");
+  std::string targets_file, targets_profile;
+  std::vector<std::string> targets_sets, targets_variants;
+  int64_t targets_max_windows = -1;
+  targets->add_option("experiment", targets_file, "experiment YAML")->required();
+  targets->add_option("--profile", targets_profile, "smoke | cpu | paper");
+  targets->add_option("--variant", targets_variants, "only these variants (comma-separated; default: all)")->delimiter(',');
+  targets->add_option("--set", targets_sets, "override, e.g. --set 'labels.chain=[{name: ground_truth}]' (repeatable)");
+  targets->add_option("--max-windows", targets_max_windows,
+                      "at most this many windows per variant, whole scenes in order (default: targets.max_windows, 0 = all)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -230,6 +250,48 @@ int main(int argc, char** argv) {
           std::cout << "wrote " << png << "\n";
         }
       }
+      return 0;
+    }
+    if (command == "targets") {
+      const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
+      if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
+      teflow::ExperimentRequest request;
+      request.profile = targets_profile;
+      request.only = targets_variants;
+      for (const std::string& s : targets_sets) request.overrides.push_back(teflow::ParseOverride(s));
+      const teflow::ExperimentPlan plan = teflow::LoadExperiment(targets_file, request);
+      teflow::SetThreads(plan.variants.front().config.runtime().threads());
+      std::vector<std::pair<std::string, teflow::TargetQuality>> rows;
+      std::vector<double> seconds;
+      for (const teflow::VariantPlan& v : plan.variants) {
+        const teflow::ExperimentConfig& c = v.config;
+        const auto start = std::chrono::steady_clock::now();
+        if (!c.labels().chain().empty()) {
+          const teflow::LabelStageReport r = teflow::RunLabelStage(teflow::OpenDataSplit(c.data(), "train"), c.labels().chain(),
+                                                                   c.data().cache_dir(), static_cast<int>(c.runtime().threads()));
+          TEFLOW_LOG(kInfo) << "labels: " << r.labelled << " scene(s) labelled, " << r.cached << " from cache -> " << r.folder;
+        }
+        const std::string dir =
+            (std::filesystem::path(c.runtime().output_dir()) / plan.meta().name() / v.name).string();
+        rows.emplace_back(v.name, teflow::RunTargetsStage(v, teflow::Registry::Global(), dir, targets_max_windows));
+        seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      }
+      std::size_t width = 8;
+      for (const auto& row : rows) width = std::max(width, row.first.size() + 2);
+      std::cout << "\nSupervision targets and labels against the ground truth: " << plan.file << ", profile " << plan.profile
+                << ", train split, zero prediction (m/frame; statistics over clusters moving in the ground truth)\n"
+                << std::left << std::setw(static_cast<int>(width)) << "variant" << teflow::TargetQualityHeader()
+                << "  windows  seconds\n";
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        char tail[64];
+        std::snprintf(tail, sizeof tail, "  %-7lld  %.1f", static_cast<long long>(rows[i].second.windows), seconds[i]);
+        std::cout << std::setw(static_cast<int>(width)) << rows[i].first << teflow::TargetQualityLine(rows[i].second) << tail << "\n";
+      }
+      for (const auto& row : rows)
+        if (!row.second.note.empty()) std::cout << "  " << row.first << ": " << row.second.note << "\n";
+      std::cout << "targets.json of each variant under "
+                << (std::filesystem::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name()).generic_string()
+                << "/\n";
       return 0;
     }
     if (command == "supervise") {

@@ -108,6 +108,27 @@ TEST(Experiment, VariantReplaceSwapsWholeNodesAndProfilesApplyPerVariant) {
             std::string::npos);
 }
 
+TEST(Experiment, AVariantsExtendsMergesFragmentsIntoThatVariantOnly) {
+  ExperimentRequest request;
+  request.profile = "quick";
+  request.only = {"paper", "released"};
+  const ExperimentPlan plan = LoadExperiment(Fixture("exp_variant_extends.yaml"), request);
+  ASSERT_EQ(plan.variants.size(), 2u);
+  EXPECT_FALSE(plan.variants[0].config.supervisor().options().Find("weight_formula"));
+  EXPECT_EQ(plan.variants[0].config.targets().max_windows(), 7);  // the targets section is accepted
+  const ExperimentConfig& released = plan.variants[1].config;
+  EXPECT_EQ(released.supervisor().options().At("weight_formula").AsString(), "reference");
+  EXPECT_EQ(released.supervisor().options().At("candidate_pool").AsString(), "both");  // merged, not replaced
+  EXPECT_EQ(released.supervisor().options().At("top_k").AsInt(), 3);                   // set wins over extends
+  EXPECT_EQ(released.train().epochs(), 4);  // the fragment wins over the profile (applied after it)
+  ExperimentRequest missing;
+  missing.profile = "quick";
+  missing.only = {"missing"};
+  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_variant_extends.yaml"), missing); })
+                .find("variants.missing.extends: "),
+            std::string::npos);
+}
+
 TEST(Experiment, ShippedAblatePoolResolvesForEveryProfile) {
   const std::string file = std::string(TEFLOW_SOURCE_DIR) + "/experiments/ablate_pool.yaml";
   for (const char* profile : {"smoke", "cpu", "paper"}) {

@@ -16,6 +16,10 @@ Supervision Supervisor::Inspect(const Batch& batch, const std::vector<torch::Ten
   return out;
 }
 
+std::vector<ClusterSupervision> Supervisor::Targets(const Batch& batch, const std::vector<torch::Tensor>& flow) {
+  return Inspect(batch, flow).clusters;
+}
+
 SupervisorNeeds SupervisorNeeds::WithLabels(std::vector<int> frames) {
   SupervisorNeeds needs;
   needs.frames = std::move(frames);
@@ -32,6 +36,31 @@ Supervision InspectableSupervisor::Inspect(const Batch& batch, const std::vector
   Supervision out;
   out.terms = Run(batch, flow, &out.clusters);
   return out;
+}
+
+std::shared_ptr<Supervisor> CreateSupervisor(const Registry& registry, const std::string& name, const ConfigNode& options,
+                                             const std::string& context) {
+  const PluginEntry& entry = registry.Find(Supervisor::kKind, name, context);
+  auto supervisor = registry.Create<Supervisor>(name, options, context);
+  if (supervisor->Needs().ground_truth && !entry.info.oracle) {
+    throw ConfigError((context.empty() ? std::string() : context + ": ") + "supervisor/" + name +
+                      " asks for the ground truth (SupervisorNeeds::ground_truth) but is not registered as an oracle "
+                      "(library " + (entry.info.library.empty() ? std::string("in-process") : entry.info.library) +
+                      "); a self-supervised loss must never see the ground truth. A supervised loss registers with "
+                      "TEFLOW_ORACLE_PLUGIN, which marks every report row that uses it");
+  }
+  return supervisor;
+}
+
+std::vector<ClusterSupervision> InspectableSupervisor::Targets(const Batch& batch, const std::vector<torch::Tensor>& flow) {
+  std::vector<ClusterSupervision> clusters;
+  RunTargets(batch, flow, clusters);
+  return clusters;
+}
+
+void InspectableSupervisor::RunTargets(const Batch& batch, const std::vector<torch::Tensor>& flow,
+                                       std::vector<ClusterSupervision>& clusters) const {
+  Run(batch, flow, &clusters);
 }
 
 void RequireFlowPerWindow(const std::string& plugin, const Batch& batch, const std::vector<torch::Tensor>& flow) {

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <regex>
 
+#include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/suggest.hpp"
 
@@ -43,6 +44,11 @@ void EvalSection::Validate(OptionsCheck& c) const {
   c.Require(bev_auto_ >= 0, "bev_auto", bev_auto_, "bev_auto >= 0 (0 = none)");
 }
 
+void TargetsSection::Validate(OptionsCheck& c) const {
+  c.Require(max_windows_ >= 0, "max_windows", max_windows_, "max_windows >= 0 (0 = every window)");
+  c.Require(moving_threshold_ >= 0, "moving_threshold", moving_threshold_, "moving_threshold >= 0");
+}
+
 void TrainSection::Validate(OptionsCheck& c) const {
   c.Require(epochs_ >= 1, "epochs", epochs_, "epochs >= 1");
   c.Require(batch_size_ >= 1, "batch_size", batch_size_, "batch_size >= 1");
@@ -67,7 +73,7 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::vector<std::string> kTopLevelKeys = {
-    "experiment", "data", "labels", "model", "supervisor", "train", "eval", "runtime",
+    "experiment", "data", "labels", "model", "supervisor", "train", "eval", "targets", "runtime",
     "plugin_dirs", "profiles", "variants"};
 
 ConfigNode Take(ConfigNode& root, const std::string& key) {
@@ -144,13 +150,30 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
                         ": a variant name is letters, digits, '_' or '-' (it becomes a folder name)");
     }
     internal::RequireMap(spec, "variant keys");
-    internal::RejectUnknownKeys(spec, {"description", "replace", "set", "profiles", "paper"}, "variant keys");
+    internal::RejectUnknownKeys(spec, {"description", "extends", "replace", "set", "profiles", "paper"}, "variant keys");
     VariantPlan variant;
     variant.name = name;
     if (const ConfigNode* d = spec.Find("description")) variant.description = d->AsString();
 
     ConfigNode cfg = root;
     if (profile_overrides) ApplyDottedMap(cfg, *profile_overrides);
+    if (const ConfigNode* extends = spec.Find("extends")) {
+      // Fragments deep-merged into this variant alone (e.g. base/teflow_released.yaml), relative to
+      // the experiment file like its own extends.
+      const std::vector<ConfigNode> files = extends->IsSequence() ? extends->items() : std::vector<ConfigNode>{*extends};
+      for (const ConfigNode& file : files) {
+        if (!file.IsScalar()) {
+          throw ConfigError(file.where().ToString() + ": variants." + name + ".extends: each entry is a file path");
+        }
+        const fs::path fragment = fs::path(path).parent_path() / file.AsString();
+        if (!fs::exists(fragment)) {
+          throw ConfigError(file.where().ToString() + ": variants." + name + ".extends: " + fragment.generic_string() +
+                            " does not exist (paths are relative to " + path + ")");
+        }
+        cfg = DeepMerge(cfg, LoadConfigFile(fragment.string()));
+      }
+      cfg.SetPaths();
+    }
     if (const ConfigNode* replace = spec.Find("replace")) {
       internal::RequireMap(*replace, "dotted paths and their new values");
       for (const auto& [dotted, value] : replace->entries()) SetAtPath(cfg, dotted, value, value.where());

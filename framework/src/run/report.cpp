@@ -7,6 +7,7 @@
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/number_text.hpp"
+#include "teflow/eval/target_quality.hpp"
 
 namespace teflow {
 namespace {
@@ -27,6 +28,13 @@ double Ours(const VariantResult& r, const std::string& key) {
   const auto it = r.values.find(key);
   return it == r.values.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
 }
+
+double Target(const VariantResult& r, const std::string& key) {
+  const auto it = r.targets.find(key);
+  return it == r.targets.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+}
+
+std::string Percent(double v) { return std::isfinite(v) ? Fixed(100.0 * v, 1) + " %" : "–"; }
 
 std::string Change(double v, double ref) {
   if (!std::isfinite(v) || !std::isfinite(ref) || ref == 0) return "–";
@@ -71,29 +79,76 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   md << "| variant |";
   for (const ReportColumn& col : columns) md << " " << label(col) << " (ours) | " << label(col) << " (paper) |";
   if (reference) md << " " << (columns.empty() ? "" : label(columns.front())) << " vs " << reference->name << " (ours / paper) |";
-  md << " steps | train s |\n|---|";
+  md << " target EPE (median) | labels DA | steps | train s |\n|---|";
   for (std::size_t i = 0; i < columns.size(); ++i) md << "---|---|";
   if (reference) md << "---|";
-  md << "---|---|\n";
+  md << "---|---|---|---|\n";
+  bool any_oracle = false;
   for (const VariantResult& r : results) {
-    md << "| " << r.name << (r.status == "ok" ? "" : " (" + r.status + ")") << " |";
+    any_oracle = any_oracle || !r.oracle.empty();
+    md << "| " << r.name << (r.oracle.empty() ? "" : " †") << (r.status == "ok" ? "" : " (" + r.status + ")") << " |";
     for (const ReportColumn& col : columns) md << " " << Fixed(Ours(r, col.key())) << " | " << Fixed(Paper(r, col.key())) << " |";
     if (reference) {
       md << " " << Change(Ours(r, first), Ours(*reference, first)) << " / " << Change(Paper(r, first), Paper(*reference, first))
          << " |";
     }
-    md << " " << r.steps << " | " << Fixed(r.train_seconds, 1) << " |\n";
+    md << " " << Fixed(Target(r, "targets.epe_median")) << " | " << Percent(Target(r, "labels.dynamic_accuracy")) << " | "
+       << r.steps << " | " << Fixed(r.train_seconds, 1) << " |\n";
   }
+  if (any_oracle) {
+    md << "\n† reads the ground truth (an oracle rung: a ceiling, not a self-supervised result):";
+    for (const VariantResult& r : results) {
+      if (r.oracle.empty()) continue;
+      md << " " << r.name << " (";
+      for (std::size_t i = 0; i < r.oracle.size(); ++i) md << (i ? ", " : "") << r.oracle[i];
+      md << ")";
+    }
+    md << ".\n";
+  }
+  md << "\n## Supervision targets and labels against the ground truth\n\nTrain split, before training (the internal "
+        "candidate is the zero prediction); per dynamic cluster the target against the mean ground-truth residual flow of "
+        "its points, m/frame (`teflow targets`, targets.json in each variant's folder). Statistics over clusters moving "
+        "in the ground truth (≥ targets.moving_threshold); not moving = clusters with a target whose truth is slower (label false positives, or slow objects).\n\n"
+        "| variant | moving clusters | median EPE | mean EPE | median angle | median rel. magnitude error | > 1 m/frame | "
+        "f2f change (truth) | no target | not moving | labels SA | labels DA | cluster purity |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const VariantResult& r : results) {
+    const auto count = [&](const char* key) {
+      const double v = Target(r, key);
+      return std::isfinite(v) ? std::to_string(static_cast<long long>(v)) : std::string("–");
+    };
+    md << "| " << r.name << (r.oracle.empty() ? "" : " †") << " | " << count("targets.moving") << " | "
+       << Fixed(Target(r, "targets.epe_median")) << " | " << Fixed(Target(r, "targets.epe_mean")) << " | "
+       << (std::isfinite(Target(r, "targets.angle_median_deg")) ? Fixed(Target(r, "targets.angle_median_deg"), 1) + "°" : "–")
+       << " | " << Percent(Target(r, "targets.magnitude_error_median")) << " | " << Percent(Target(r, "targets.share_over_1m"))
+       << " | " << Fixed(Target(r, "targets.f2f_change")) << " (" << Fixed(Target(r, "targets.truth_f2f_change")) << ") | "
+       << count("targets.without_target") << " | " << count("targets.not_moving") << " | "
+       << Percent(Target(r, "labels.static_accuracy")) << " | " << Percent(Target(r, "labels.dynamic_accuracy")) << " | "
+       << Percent(Target(r, "labels.cluster_purity")) << " |\n";
+  }
+  for (const VariantResult& r : results) {
+    if (!r.targets_note.empty()) md << "\n* " << r.name << ": " << r.targets_note;
+  }
+  md << "\n";
 
   std::ostringstream csv;
   csv << "variant,status,steps,train_seconds,eval_seconds";
   for (const ReportColumn& col : columns) csv << "," << col.key() << "," << col.key() << ".paper";
-  csv << "\n";
+  const std::vector<std::string> target_keys = [] {
+    std::vector<std::string> keys;
+    for (const auto& [key, value] : TargetQuality().Values()) keys.push_back(key);
+    return keys;
+  }();
+  for (const std::string& key : target_keys) csv << "," << key;
+  csv << ",oracle\n";
   for (const VariantResult& r : results) {
     csv << r.name << "," << (r.status == "ok" ? "ok" : "failed") << "," << r.steps << "," << r.train_seconds << ","
         << r.eval_seconds;
     for (const ReportColumn& col : columns) csv << "," << JsonNumber(Ours(r, col.key())) << "," << JsonNumber(Paper(r, col.key()));
-    csv << "\n";
+    for (const std::string& key : target_keys) csv << "," << JsonNumber(Target(r, key));
+    std::string oracle;
+    for (const std::string& o : r.oracle) oracle += (oracle.empty() ? "" : " ") + o;
+    csv << "," << oracle << "\n";
   }
 
   std::ostringstream js;
@@ -108,7 +163,12 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
     js << "}, \"paper\": {";
     for (std::size_t k = 0; k < columns.size(); ++k)
       js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << JsonNumber(Paper(r, columns[k].key()));
-    js << "}}";
+    js << "}, \"targets\": {";
+    for (std::size_t k = 0; k < target_keys.size(); ++k)
+      js << (k ? ", " : "") << "\"" << target_keys[k] << "\": " << JsonNumber(Target(r, target_keys[k]));
+    js << "}, \"targets_note\": " << JsonString(r.targets_note) << ", \"oracle\": [";
+    for (std::size_t k = 0; k < r.oracle.size(); ++k) js << (k ? ", " : "") << JsonString(r.oracle[k]);
+    js << "]}";
   }
   js << "]}\n";
   return {md.str(), csv.str(), js.str()};

@@ -10,6 +10,7 @@
 #include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
+#include "teflow/api/segmenter.hpp"
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
@@ -21,6 +22,7 @@
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/report.hpp"
+#include "teflow/run/targets_stage.hpp"
 #include "teflow/train/trainer.hpp"
 
 namespace teflow {
@@ -102,6 +104,23 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const s
   return {MetricRequest{name}};
 }
 
+// The plugins of a variant that read the ground truth: an oracle supervisor, and oracle segmenters
+// of the label chain when the supervisor uses labels.
+std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& registry) {
+  std::vector<std::string> out;
+  const ExperimentConfig& c = v.config;
+  if (!registry.Has(Supervisor::kKind, c.supervisor().name())) return out;
+  if (registry.Find(Supervisor::kKind, c.supervisor().name()).info.oracle) out.push_back("supervisor/" + c.supervisor().name());
+  const SupervisorNeeds needs =
+      CreateSupervisor(registry, c.supervisor().name(), c.supervisor().options(), Where(v.tree, "supervisor.name"))->Needs();
+  if (!needs.dynamic_labels && !needs.cluster_labels) return out;
+  for (const PluginRef& link : c.labels().chain()) {
+    if (registry.Has(Segmenter::kKind, link.name()) && registry.Find(Segmenter::kKind, link.name()).info.oracle)
+      out.push_back("segmenter/" + link.name());
+  }
+  return out;
+}
+
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
 void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, VariantResult& r) {
@@ -112,7 +131,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   }
   torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
   auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
-  auto supervisor = registry.Create<Supervisor>(c.supervisor().name(), c.supervisor().options(), Where(v.tree, "supervisor.name"));
+  auto supervisor = CreateSupervisor(registry, c.supervisor().name(), c.supervisor().options(), Where(v.tree, "supervisor.name"));
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
   const WindowOptions windows =
@@ -134,7 +153,16 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   for (const PluginRef& m : c.eval().metrics()) metrics.push_back({m.name(), m.options()});
   if (metrics.empty()) metrics = DefaultMetricRequests();
   WindowOptions eval_windows = windows;
-  eval_windows.with_labels(false);
+  eval_windows.with_labels(false).with_ground_truth(false);
+
+  // Stage targets: the supervisor's targets and the labels against the ground truth, before training.
+  if (c.targets().enabled()) {
+    const TargetQuality quality = RunTargetsStage(v, registry, dir.string());
+    r.targets = quality.Values();
+    r.targets_note = quality.note;
+  } else {
+    r.targets_note = "targets not measured (targets.enabled: false)";
+  }
 
   // The eval split and the frames to draw are checked before training, not after it.
   const DataSplit eval = OpenDataSplit(c.data(), c.eval().split());
@@ -306,7 +334,8 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
     for (const ResolvedPlugin& p : ResolvePlugins(v, registry)) {
       out << "    " << std::left << std::setw(28) << (p.kind + "/" + p.name) << std::setw(20) << p.yaml_path;
       if (p.built) {
-        out << "built\n      options (resolved):\n" << Indent(p.options.ToYaml(), 8);
+        out << "built" << (registry.Find(p.kind, p.name).info.oracle ? " (oracle: reads the ground truth)" : "")
+            << "\n      options (resolved):\n" << Indent(p.options.ToYaml(), 8);
       } else {
         out << "NOT BUILT YET: " << p.note << "\n";
         out << "      options (as written; validated once the plugin is built):\n"
@@ -410,11 +439,14 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     r.paper = v.paper;
     if (options.resume && fs::exists(dir / "DONE") && fs::exists(dir / "eval.json")) {
       r.values = ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
+      if (fs::exists(dir / "targets.json")) r.targets = ReadTargetsJson((dir / "targets.json").string(), &r.targets_note);
+      r.oracle = OraclePlugins(v, registry);
       ReadDone(dir / "DONE", r);
       results.push_back(r);
       continue;
     }
     try {
+      r.oracle = OraclePlugins(v, registry);
       RunVariant(v, registry, dir, options.resume, r);
     } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails, the others run
       r.status = "failed";

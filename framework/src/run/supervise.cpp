@@ -60,7 +60,7 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
                     std::to_string(scene.size() - 1) + "; a window needs t and t+1, so t in 0.." + std::to_string(scene.size() - 2));
   }
   const Registry& registry = Registry::Global();
-  auto supervisor = registry.Create<Supervisor>(request.supervisor, request.supervisor_options, "--supervisor");
+  auto supervisor = CreateSupervisor(registry, request.supervisor, request.supervisor_options, "--supervisor");
   std::shared_ptr<Backbone> backbone;  // shapes the window (frames, range); predicts with a checkpoint
   if (!request.checkpoint.empty() && request.backbone.empty()) {
     throw ConfigError("--checkpoint " + request.checkpoint + " needs --backbone NAME (the plugin it was trained as) or --experiment");

@@ -6,12 +6,14 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <torch/types.h>
 
 #include "teflow/core/export.hpp"
+#include "teflow/core/registry.hpp"
 #include "teflow/data/batch.hpp"
 
 namespace teflow {
@@ -29,6 +31,10 @@ struct TEFLOW_API SupervisorNeeds {
   std::vector<int> frames;
   bool dynamic_labels = false;  ///< Window::dynamic and WindowFrame::dynamic are required
   bool cluster_labels = false;  ///< Window::cluster is required
+  /// Window::gt_* are required (supervised losses). Only a plugin registered as an oracle
+  /// (TEFLOW_ORACLE_PLUGIN) may ask: CreateSupervisor refuses any other, and reports mark the rows
+  /// of oracle plugins.
+  bool ground_truth = false;
 
   /// `frames` plus dynamic and cluster labels (what the self-supervised losses need).
   static SupervisorNeeds WithLabels(std::vector<int> frames);
@@ -82,6 +88,10 @@ class TEFLOW_API Supervisor {
   /// Compute() plus, for every dynamic cluster, its candidates, votes, winner and target (for
   /// inspection; slower). The default returns Compute()'s terms and no clusters.
   virtual Supervision Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow);
+
+  /// Only the per-cluster records (what the targets stage and `teflow targets` measure): a plugin
+  /// may skip the terms that do not shape its targets. The default returns Inspect()'s clusters.
+  virtual std::vector<ClusterSupervision> Targets(const Batch& batch, const std::vector<torch::Tensor>& flow);
 };
 
 /// A supervisor whose Compute() and Inspect() share one body: implement Run(), which appends the
@@ -90,11 +100,21 @@ class TEFLOW_API InspectableSupervisor : public Supervisor {
  public:
   std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
   Supervision Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
+  std::vector<ClusterSupervision> Targets(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
 
  protected:
   virtual std::vector<LossTerm> Run(const Batch& batch, const std::vector<torch::Tensor>& flow,
                                     std::vector<ClusterSupervision>* clusters) const = 0;
+  /// Fills `clusters` for Targets(); the terms it returns are ignored. The default runs Run().
+  virtual void RunTargets(const Batch& batch, const std::vector<torch::Tensor>& flow,
+                          std::vector<ClusterSupervision>& clusters) const;
 };
+
+/// Creates supervisor `name` from `options` and checks its ground-truth access: a supervisor whose
+/// Needs() ask for ground truth but which is not registered as an oracle is refused (ConfigError
+/// naming it, `context` first). The one way the framework makes supervisors.
+TEFLOW_API std::shared_ptr<Supervisor> CreateSupervisor(const Registry& registry, const std::string& name,
+                                                        const ConfigNode& options, const std::string& context = "");
 
 /// Throws ShapeError unless there is one [N_i, 3] flow per window (`plugin` names the caller,
 /// e.g. "supervisor/teflow"; the message names the window's scene and frame).

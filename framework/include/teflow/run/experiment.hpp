@@ -181,6 +181,22 @@ struct TEFLOW_API EvalSection {
   void Validate(OptionsCheck& c) const;
 };
 
+/// Target quality (teflow/eval/target_quality.hpp): the supervisor's targets and the labels against
+/// the ground truth over the train split, before training (internal candidate = zero prediction).
+struct TEFLOW_API TargetsSection {
+  TEFLOW_ARG(bool, enabled) = true;
+  TEFLOW_ARG(std::int64_t, max_windows) = 0;
+  TEFLOW_ARG(double, moving_threshold) = 0.1;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled_, "measure the targets (targets.json, report columns) before training");
+    v.Field("max_windows", max_windows_, "at most this many windows, whole scenes in order (0 = every window)");
+    v.Field("moving_threshold", moving_threshold_,
+            "m/frame: clusters slower in the ground truth are counted as not moving, not as target errors");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
 struct TEFLOW_API RuntimeSection {
   TEFLOW_ARG(std::int64_t, threads) = 0;
   TEFLOW_ARG(std::string, device) = "cpu";
@@ -205,6 +221,7 @@ struct TEFLOW_API ExperimentConfig {
   TEFLOW_ARG(PluginRef, supervisor) = {};
   TEFLOW_ARG(TrainSection, train) = {};
   TEFLOW_ARG(EvalSection, eval) = {};
+  TEFLOW_ARG(TargetsSection, targets) = {};
   TEFLOW_ARG(RuntimeSection, runtime) = {};
   TEFLOW_ARG(std::vector<std::string>, plugin_dirs) = {};
   template <class V>
@@ -216,6 +233,7 @@ struct TEFLOW_API ExperimentConfig {
     v.Field("supervisor", supervisor_, "the training objective (kind supervisor)");
     v.Field("train", train_, "optimisation");
     v.Field("eval", eval_, "evaluation");
+    v.Field("targets", targets_, "target and label quality against the ground truth, before training");
     v.Field("runtime", runtime_, "threads, device, output folder");
     v.Field("plugin_dirs", plugin_dirs_, "extra folders searched for plugin libraries");
   }

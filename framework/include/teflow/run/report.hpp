@@ -1,6 +1,8 @@
 // teflow/run/report.hpp — the experiment's results table: one row per variant, our numbers beside
 // the paper's for every column of `experiment.columns`, and the relative change of the first
-// column against the reference variant (ours and the paper's), plus a note of the profile and data.
+// column against the reference variant (ours and the paper's), plus a note of the profile and data;
+// rows that use the ground truth (oracle plugins) are marked; a second table gives every row's
+// target and label quality (teflow/eval/target_quality.hpp).
 // Written by the runner as runs/<experiment>/report.md, report.csv and report.json.
 #pragma once
 
@@ -19,6 +21,13 @@ struct TEFLOW_API VariantResult {
   std::string status = "ok";             ///< "ok", or why there are no numbers ("failed: ...")
   std::map<std::string, double> values;  ///< metric key -> value (NaN when undefined)
   ConfigNode paper = ConfigNode::Map();  ///< column key -> the paper's number
+  /// Target and label quality before training (TargetQuality::Values(): "targets.epe_median", ...);
+  /// empty when not measured, with `targets_note` saying why (or what is missing).
+  std::map<std::string, double> targets;
+  std::string targets_note;
+  /// The plugins of this row that read the ground truth (e.g. "supervisor/deflow"); the report
+  /// marks the row.
+  std::vector<std::string> oracle;
   int64_t steps = 0;
   double train_seconds = 0;
   double eval_seconds = 0;

@@ -1,0 +1,31 @@
+// teflow/run/targets_stage.hpp — the targets stage of a variant (and `teflow targets`): the
+// supervisor's per-cluster targets and the label chain's labels against the ground truth of the
+// train split, without training (teflow/eval/target_quality.hpp has the definitions).
+//
+// Windows are shaped as training shapes them (the backbone's and the supervisor's Needs(), the
+// backbone's point_cloud_range) and carry the labels of the label stage's sidecars. The ground truth
+// is filled for the measurement only: a supervisor that is not an oracle is given the window
+// without it (StripGroundTruth). The prediction is zero (the start of training), so TeFlow's
+// internal candidate is zero and internal_only's targets are zero.
+#pragma once
+
+#include <string>
+
+#include "teflow/core/export.hpp"
+#include "teflow/core/registry.hpp"
+#include "teflow/eval/target_quality.hpp"
+#include "teflow/run/experiment.hpp"
+
+namespace teflow {
+
+/// Measures variant `v` over its train split (labels from the label stage's sidecars, which must
+/// exist when the chain is not empty: run RunLabelStage first) and writes `dir`/targets.json.
+/// `max_windows` < 0 takes the variant's targets.max_windows. A split without ground truth gives a
+/// result with a note, not an error.
+TEFLOW_API TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, const std::string& dir,
+                                         int64_t max_windows = -1);
+
+/// The targets.json of a variant measured earlier: its values (NaN for null) and its note.
+TEFLOW_API std::map<std::string, double> ReadTargetsJson(const std::string& path, std::string* note = nullptr);
+
+}  // namespace teflow
