@@ -16,6 +16,12 @@ torch::Tensor FrameDynamicMask(const WindowFrame& frame) {
   return frame.dynamic.defined() ? frame.dynamic.to(torch::kBool) : torch::zeros({m}, torch::kBool);
 }
 
+torch::Tensor FrameDynamicClusterMask(const WindowFrame& frame) {
+  torch::Tensor mask = FrameDynamicMask(frame);
+  if (frame.cluster.defined()) mask = mask & (frame.cluster > 0);
+  return mask;
+}
+
 torch::Tensor ZeroIfNan(const torch::Tensor& value) { return torch::nan_to_num(value, 0.0, 0.0, 0.0); }
 
 }  // namespace teflow

@@ -19,6 +19,10 @@
 // the backbone's `num_frames` sets the window (tab:frame: 2 frames = t and t+1 only). External candidates match against the other frame's dynamic points
 // (the paper) or all its points (external_targets: all, the shipped code). Not in the paper, off by
 // default: `max_candidate_motion` drops external candidates whose neighbour is implausibly far.
+// The released code's other two choices: `other_frame_labels: dynamic_clustered` (the other frames'
+// dynamic points are DUFOMap-dynamic *and* in an HDBSCAN cluster, its seflow_auto > 0; the paper:
+// DUFOMap-dynamic) for the external matching set and the dynamic chamfer, and `require_external`
+// (a cluster with no external candidate gets no target, instead of its internal candidate alone).
 #include <cmath>
 #include <map>
 #include <string>
@@ -47,6 +51,8 @@ struct TeflowLossOptions : EnsembleOptions {
   TEFLOW_ARG(std::string, loss_form) = "paper";
   TEFLOW_ARG(bool, detach_target) = false;
   TEFLOW_ARG(double, max_candidate_motion) = 0.0;
+  TEFLOW_ARG(std::string, other_frame_labels) = "dynamic";
+  TEFLOW_ARG(bool, require_external) = false;
   TEFLOW_ARG(double, truncate) = 4.0;
   TEFLOW_ARG(int64_t, min_dynamic_points) = 256;
   TEFLOW_ARG(SelfSupervisedWeights, weights) = {};
@@ -62,6 +68,10 @@ struct TeflowLossOptions : EnsembleOptions {
     v.Field("max_candidate_motion", max_candidate_motion_,
             "m per frame; > 0: an external candidate whose nearest neighbour is farther than this times |t'-t| is "
             "dropped (a plausibility gate, not in the paper; 0 = off)");
+    v.Choice("other_frame_labels", other_frame_labels_, {"dynamic", "dynamic_clustered"},
+             "dynamic points of the other frames: DUFOMap-dynamic (paper) or DUFOMap-dynamic and clustered (shipped code)");
+    v.Field("require_external", require_external_,
+            "a cluster without any external candidate gets no target (shipped code); false: the pool decides (paper)");
     v.Field("truncate", truncate_, "chamfer truncation for t+1 (squared metres; scaled by the frame gap)");
     v.Field("min_dynamic_points", min_dynamic_points_, "dynamic chamfer: points needed on both sides");
     v.Field("weights", weights_, "term weights");
@@ -85,6 +95,17 @@ class TeflowLoss final : public InspectableSupervisor {
  private:
   std::vector<LossTerm> Run(const Batch& batch, const std::vector<torch::Tensor>& flow,
                             std::vector<ClusterSupervision>* inspect) const override {
+    return RunTerms(batch, flow, inspect, /*every_term=*/true);
+  }
+
+  // The targets alone: the chamfer and static terms do not shape them and are skipped.
+  void RunTargets(const Batch& batch, const std::vector<torch::Tensor>& flow,
+                  std::vector<ClusterSupervision>& clusters) const override {
+    RunTerms(batch, flow, &clusters, /*every_term=*/false);
+  }
+
+  std::vector<LossTerm> RunTerms(const Batch& batch, const std::vector<torch::Tensor>& flow,
+                                 std::vector<ClusterSupervision>* inspect, bool every_term) const {
     RequireFlowPerWindow("supervisor/teflow", batch, flow);
     const auto& w = options_.weights();
     const auto options = flow.empty() ? torch::TensorOptions() : flow.front().options().requires_grad(false);
@@ -96,7 +117,7 @@ class TeflowLoss final : public InspectableSupervisor {
       const torch::Tensor& f = flow[s];
       const torch::Tensor p = win.points.to(f.scalar_type());
       const torch::Tensor dynamic = DynamicClusterMask(win);
-      if (w.chamfer() > 0 || w.dynamic_chamfer() > 0) {
+      if (every_term && (w.chamfer() > 0 || w.dynamic_chamfer() > 0)) {
         const std::vector<const WindowFrame*> frames = Select(win, options_.chamfer_frames());
         torch::Tensor c = torch::zeros({}, f.options()), d = torch::zeros({}, f.options());
         for (const WindowFrame* frame : frames) {
@@ -106,7 +127,7 @@ class TeflowLoss final : public InspectableSupervisor {
           const torch::Tensor q = frame->points.to(f.scalar_type());
           if (w.chamfer() > 0 && p.size(0) > 0 && q.size(0) > 0) c = c + weight * ZeroIfNan(TruncatedChamfer(moved, q, options_.truncate() * n).loss);
           if (w.dynamic_chamfer() > 0) {
-            const torch::Tensor dq = q.index({FrameDynamicMask(*frame)});
+            const torch::Tensor dq = q.index({OtherFrameDynamic(*frame)});
             if (dynamic.sum().item<int64_t>() > options_.min_dynamic_points() && dq.size(0) > options_.min_dynamic_points()) {
               d = d + weight * ZeroIfNan(TruncatedChamfer(moved.index({dynamic}), dq, options_.truncate() * n).loss);
             }
@@ -117,7 +138,7 @@ class TeflowLoss final : public InspectableSupervisor {
           dynamic_chamfer = dynamic_chamfer + d / static_cast<double>(frames.size());
         }
       }
-      if (w.static_flow() > 0) static_flow = static_flow + StaticFlowTerm(f, dynamic);
+      if (every_term && w.static_flow() > 0) static_flow = static_flow + StaticFlowTerm(f, dynamic);
       if (w.dynamic_cluster() > 0 && dynamic.any().item<bool>()) ClusterErrors(win, s, p, f, dynamic, point_errors, cluster_errors, inspect);
     }
     const double windows = static_cast<double>(std::max<std::size_t>(1, batch.size()));
@@ -132,6 +153,30 @@ class TeflowLoss final : public InspectableSupervisor {
             {"dynamic_chamfer", dynamic_chamfer / windows, w.dynamic_chamfer()},
             {"static_flow", static_flow / windows, w.static_flow()},
             {"dynamic_cluster", dcls, w.dynamic_cluster()}};
+  }
+
+  torch::Tensor OtherFrameDynamic(const WindowFrame& frame) const {
+    return options_.other_frame_labels() == "dynamic_clustered" ? FrameDynamicClusterMask(frame) : FrameDynamicMask(frame);
+  }
+
+  // [C] bool: cluster c has at least one external candidate (a matched row in some pool frame that
+  // the vote uses: with small_clusters skip, frames are skipped for clusters of <= K points).
+  torch::Tensor HasExternalCandidate(const ClusterEvidence& evidence) const {
+    const int64_t clusters = static_cast<int64_t>(evidence.start.size()) - 1;
+    std::vector<bool> any(static_cast<std::size_t>(clusters), false);
+    for (const torch::Tensor& d : evidence.displacement) {
+      if (!d.defined() || d.size(0) == 0) continue;
+      const torch::Tensor matched = torch::isfinite(d).all(1).contiguous();
+      const bool* m = matched.data_ptr<bool>();
+      for (int64_t c = 0; c < clusters; ++c) {
+        const int64_t a = evidence.start[static_cast<std::size_t>(c)], b = evidence.start[static_cast<std::size_t>(c + 1)];
+        if (options_.small_clusters() == "skip" && b - a <= options_.top_k()) continue;
+        for (int64_t i = a; i < b && !any[static_cast<std::size_t>(c)]; ++i) any[static_cast<std::size_t>(c)] = m[i];
+      }
+    }
+    torch::Tensor out = torch::zeros({clusters}, torch::kBool);
+    for (int64_t c = 0; c < clusters; ++c) out[c] = static_cast<bool>(any[static_cast<std::size_t>(c)]);
+    return out;
   }
 
   static std::vector<const WindowFrame*> Select(const Window& win, const std::string& which) {
@@ -159,7 +204,7 @@ class TeflowLoss final : public InspectableSupervisor {
     const torch::Tensor src = p.detach().index_select(0, rows).to(torch::kFloat32);
     for (const WindowFrame* frame : Select(win, options_.pool_frames())) {
       torch::Tensor targets = frame->points;
-      if (options_.external_targets() == "dynamic") targets = frame->points.index({FrameDynamicMask(*frame)});
+      if (options_.external_targets() == "dynamic") targets = frame->points.index({OtherFrameDynamic(*frame)});
       evidence.offsets.push_back(frame->offset);
       if (targets.size(0) == 0) {
         evidence.displacement.emplace_back();
@@ -180,7 +225,12 @@ class TeflowLoss final : public InspectableSupervisor {
     const torch::Tensor pred = f.index_select(0, rows);
     const torch::Tensor owner = torch::repeat_interleave(torch::arange(clusters, torch::kInt64), counts);  // [D] cluster of each row
     const torch::Tensor means = at::segment_reduce(pred, "mean", counts);  // rows are contiguous per cluster
-    const EnsembleTargets t = EnsembleClusterTargets(means, evidence, options_, inspect != nullptr);
+    EnsembleTargets t = EnsembleClusterTargets(means, evidence, options_, inspect != nullptr);
+    torch::Tensor no_external;  // [C] bool: targets dropped by require_external
+    if (options_.require_external() && options_.candidate_pool() != "internal") {
+      no_external = t.has_target & HasExternalCandidate(evidence).logical_not();
+      t.has_target = t.has_target & no_external.logical_not();
+    }
     const torch::Tensor targets = options_.detach_target() ? t.targets.detach() : t.targets;
     const torch::Tensor sq = (pred - targets.index_select(0, owner)).pow(2).sum(1);  // [D]
     const bool reference = options_.loss_form() == "reference";
@@ -194,6 +244,10 @@ class TeflowLoss final : public InspectableSupervisor {
     for (int64_t c = 0; c < clusters; ++c) {
       inspect->push_back(Describe(t.details[static_cast<std::size_t>(c)], window_index, ids[c].item<int64_t>(),
                                   count_values[c].item<int64_t>(), mean_values[c], sq_mean[c].item<double>()));
+      if (no_external.defined() && no_external[c].item<bool>()) {
+        inspect->back().winner = -1;
+        inspect->back().note = "no target: no external candidate (require_external)";
+      }
     }
   }
 

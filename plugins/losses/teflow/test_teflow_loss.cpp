@@ -75,6 +75,38 @@ TEST(TeflowLoss, ZeroAndPerfectPredictions) {
   EXPECT_EQ(Values(Make("{weights: {chamfer: 0}}")->Compute(batch, {torch::zeros({700, 3})})).at("chamfer"), 0.0);
 }
 
+// The released code's label and target choices. The other frames' moving points carry no cluster:
+// with other_frame_labels: dynamic_clustered they are not dynamic, so external matching (dynamic
+// points only) finds nothing and the dynamic chamfer has no other side; the pool then holds only the
+// zero internal candidate, which is a target unless require_external drops it.
+TEST(TeflowLoss, ReleasedCodesOtherFrameLabelsAndRequireExternal) {
+  teflow::Batch batch;
+  batch.windows = {MovingCluster()};
+  for (teflow::WindowFrame& f : batch.windows.front().frames) f.cluster = torch::zeros({f.points.size(0)}, torch::kInt64);
+  const torch::Tensor zero = torch::zeros({700, 3});
+  EXPECT_NEAR(Values(Make("{}")->Compute(batch, {zero})).at("dynamic_cluster"), 2.0, 1e-5);  // paper: dufo alone
+  const auto clustered = Values(Make("{other_frame_labels: dynamic_clustered}")->Compute(batch, {zero}));
+  EXPECT_NEAR(clustered.at("dynamic_cluster"), 0.0, 1e-9);  // target = internal zero
+  EXPECT_EQ(clustered.at("dynamic_chamfer"), 0.0);
+  auto strict = Make("{other_frame_labels: dynamic_clustered, require_external: true}");
+  const teflow::Supervision inspected = strict->Inspect(batch, {zero});
+  ASSERT_EQ(inspected.clusters.size(), 1u);
+  EXPECT_EQ(inspected.clusters.front().winner, -1);
+  EXPECT_NE(inspected.clusters.front().note.find("require_external"), std::string::npos);
+  // With the clusters present in the other frames, the external candidates are back: target (0, 1, 0).
+  for (teflow::WindowFrame& f : batch.windows.front().frames) f.cluster = f.dynamic.to(torch::kInt64);
+  EXPECT_NEAR(Values(strict->Compute(batch, {zero})).at("dynamic_cluster"), 2.0, 1e-5);
+  // Targets() (the targets stage's call, which skips the chamfer terms) gives Inspect()'s records.
+  const std::vector<teflow::ClusterSupervision> targets = strict->Targets(batch, {zero});
+  const teflow::Supervision full = strict->Inspect(batch, {zero});
+  ASSERT_EQ(targets.size(), 1u);
+  ASSERT_EQ(full.clusters.size(), 1u);
+  EXPECT_EQ(targets.front().winner, full.clusters.front().winner);
+  for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(targets.front().target[k], full.clusters.front().target[k]);
+  EXPECT_NEAR(targets.front().target[1], 1.0, 1e-6);
+  EXPECT_THROW(Make("{other_frame_labels: clustered}"), teflow::ConfigError);
+}
+
 TEST(TeflowLoss, FiniteOnEmptyAndStaticWindowsAndChecksShapes) {
   auto loss = Make("{}");
   teflow::Window still = MovingCluster();

@@ -18,6 +18,11 @@ TEFLOW_API torch::Tensor DynamicClusterMask(const Window& window);
 /// [M] bool: the dynamic label of another frame of the window (all false when it has none).
 TEFLOW_API torch::Tensor FrameDynamicMask(const WindowFrame& frame);
 
+/// [M] bool: another frame's dynamic label and a cluster (frame.cluster > 0), the released TeFlow
+/// code's `seflow_auto > 0` for the other frames; all false when the frame has no dynamic label,
+/// the plain dynamic label when it has no clusters.
+TEFLOW_API torch::Tensor FrameDynamicClusterMask(const WindowFrame& frame);
+
 /// The chamfer loss with NaN (no pair within the truncation) replaced by 0, as the losses count it.
 TEFLOW_API torch::Tensor ZeroIfNan(const torch::Tensor& value);
 
