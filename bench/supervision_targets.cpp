@@ -100,9 +100,9 @@ int main(int argc, char** argv) {
       const teflow::Frame& f = scene_frames[static_cast<std::size_t>(t)];
       const torch::Tensor to_next = teflow::RelativePose(f.pose, scene_frames[static_cast<std::size_t>(t + 1)].pose);
       const torch::Tensor pose_flow = teflow::TransformPoints(f.points, to_next) - f.points;
-      // Ground-truth residual flow of the window's points, rotated into frame t+1's axes.
-      const torch::Tensor rotation = to_next.slice(0, 0, 3).slice(1, 0, 3).to(torch::kFloat32);
-      const torch::Tensor residual = (f.flow - pose_flow).index_select(0, w.point_index).matmul(rotation.t());
+      // Ground-truth residual flow of the window's points: flow − pose flow is already in frame t+1's
+      // axes (the flow ends at the point's position in frame t+1's coordinates).
+      const torch::Tensor residual = (f.flow - pose_flow).index_select(0, w.point_index);
       const torch::Tensor instance = f.instance_id.index_select(0, w.point_index).to(torch::kInt64);
       const torch::Tensor dynamic = teflow::DynamicClusterMask(w);
       const teflow::WindowFrame* next = nullptr;
