@@ -123,24 +123,6 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   for (const char* v : {"internal_only", "external_only", "both"})
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "targets.json")) << v;
   EXPECT_NE(r.output.find("## Supervision targets and labels against the ground truth"), std::string::npos) << r.output;
-  // `teflow targets`: the same measurement without training; with ground-truth labels every label
-  // accuracy and the purity are 100 %.
-  const std::string targets = std::string(TEFLOW_TOOL_BINARY) + " targets " + Shipped() + " --profile smoke --set data.cache_dir=" +
-                              (dir / "cache").string() + " --set runtime.output_dir=" + (dir / "targets").string();
-  const Result measured = RunCommand(targets);
-  ASSERT_EQ(measured.code, 0) << measured.output;
-  EXPECT_NE(measured.output.find("Supervision targets and labels against the ground truth"), std::string::npos) << measured.output;
-  for (const char* v : {"internal_only  ", "external_only  ", "both  "}) EXPECT_NE(measured.output.find(v), std::string::npos) << v;
-  EXPECT_TRUE(fs::exists(dir / "targets/ablate_pool/both/targets.json"));
-  const Result oracle = RunCommand(targets + " --variant both --set 'labels.chain=[{name: ground_truth}]'");
-  ASSERT_EQ(oracle.code, 0) << oracle.output;
-  const std::size_t both_at = oracle.output.find("\nboth  ");
-  ASSERT_NE(both_at, std::string::npos) << oracle.output;
-  const std::string line = oracle.output.substr(both_at, oracle.output.find('\n', both_at + 1) - both_at);
-  int perfect = 0;
-  for (std::size_t at = line.find("100.0 %"); at != std::string::npos; at = line.find("100.0 %", at + 1)) ++perfect;
-  EXPECT_EQ(perfect, 3) << oracle.output;  // static accuracy, dynamic accuracy, purity
-  EXPECT_EQ(oracle.output.find("internal_only  "), std::string::npos) << oracle.output;
   // `teflow supervise` with the trained model of a variant: its supervisor, backbone and labels come
   // from the experiment; the prediction is the checkpoint's (non-zero on static points).
   fs::path train_data;
@@ -177,6 +159,25 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   ASSERT_EQ(trained.code, 0) << trained.output;
   EXPECT_NE(trained.output.find("prediction: backbone/deltaflow from"), std::string::npos) << trained.output;
   EXPECT_GT(static_term(trained.output), 0.0) << trained.output;
+  // `teflow targets`: the same measurement without training; with ground-truth labels every label
+  // accuracy and the purity are 100 %. (Last: the ground-truth chain adds a second label folder to
+  // the cache, which the sidecar search above would see.)
+  const std::string targets = std::string(TEFLOW_TOOL_BINARY) + " targets " + Shipped() + " --profile smoke --set data.cache_dir=" +
+                              (dir / "cache").string() + " --set runtime.output_dir=" + (dir / "targets").string();
+  const Result measured = RunCommand(targets);
+  ASSERT_EQ(measured.code, 0) << measured.output;
+  EXPECT_NE(measured.output.find("Supervision targets and labels against the ground truth"), std::string::npos) << measured.output;
+  for (const char* v : {"internal_only  ", "external_only  ", "both  "}) EXPECT_NE(measured.output.find(v), std::string::npos) << v;
+  EXPECT_TRUE(fs::exists(dir / "targets/ablate_pool/both/targets.json"));
+  const Result oracle = RunCommand(targets + " --variant both --set 'labels.chain=[{name: ground_truth}]'");
+  ASSERT_EQ(oracle.code, 0) << oracle.output;
+  const std::size_t both_at = oracle.output.find("\nboth  ");
+  ASSERT_NE(both_at, std::string::npos) << oracle.output;
+  const std::string line = oracle.output.substr(both_at, oracle.output.find('\n', both_at + 1) - both_at);
+  int perfect = 0;
+  for (std::size_t at = line.find("100.0 %"); at != std::string::npos; at = line.find("100.0 %", at + 1)) ++perfect;
+  EXPECT_EQ(perfect, 3) << oracle.output;  // static accuracy, dynamic accuracy, purity
+  EXPECT_EQ(oracle.output.find("internal_only  "), std::string::npos) << oracle.output;
   fs::remove_all(dir);
 }
 
