@@ -139,16 +139,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
 
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
-  std::vector<const Scene*> train_scenes;
-  const std::string folder = LabelFolder(train, c.labels().chain(), c.data().cache_dir());
-  for (const auto& scene : train.scenes) {
-    if (c.labels().chain().empty()) {
-      train_scenes.push_back(scene.get());
-      continue;
-    }
-    labelled.push_back(std::make_unique<LabelledScene>(*scene, LoadSceneLabels(folder, *scene)));
-    train_scenes.push_back(labelled.back().get());
-  }
+  const std::vector<const Scene*> train_scenes = LabelledTrainScenes(c, train, labelled);
   std::vector<MetricRequest> metrics;
   for (const PluginRef& m : c.eval().metrics()) metrics.push_back({m.name(), m.options()});
   if (metrics.empty()) metrics = DefaultMetricRequests();
@@ -157,7 +148,9 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
 
   // Stage targets: the supervisor's targets and the labels against the ground truth, before training.
   if (c.targets().enabled()) {
-    const TargetQuality quality = RunTargetsStage(v, registry, dir.string());
+    const TargetQuality quality =
+        MeasureTargets(*supervisor, c.supervisor().name(), registry.Find(Supervisor::kKind, c.supervisor().name()).info.oracle,
+                       train_scenes, windows, c.targets().max_windows(), c.targets().moving_threshold(), v.name, dir.string());
     r.targets = quality.Values();
     r.targets_note = quality.note;
   } else {

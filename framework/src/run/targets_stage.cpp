@@ -23,23 +23,8 @@ namespace teflow {
 
 namespace fs = std::filesystem;
 
-TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, const std::string& dir, int64_t max_windows) {
-  const ExperimentConfig& c = v.config;
-  if (max_windows < 0) max_windows = c.targets().max_windows();
-  const std::string supervisor_name = c.supervisor().name();
-  auto supervisor = CreateSupervisor(registry, supervisor_name, c.supervisor().options(), "supervisor.name");
-  const bool oracle = registry.Find(Supervisor::kKind, supervisor_name).info.oracle;
-  BackboneNeeds backbone_needs = BackboneNeeds::ForFrames(2);
-  std::vector<double> range;
-  if (registry.Has(Backbone::kKind, c.model().name())) {
-    backbone_needs = registry.Create<Backbone>(c.model().name(), c.model().options(), "model.name")->Needs();
-    range = PointCloudRange(c.model().options());
-  }
-  WindowOptions windows = WindowsFor(backbone_needs, supervisor->Needs(), range);
-  windows.with_ground_truth(true);
-
-  const DataSplit train = OpenDataSplit(c.data(), "train");
-  std::vector<std::unique_ptr<LabelledScene>> labelled;
+std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c, const DataSplit& train,
+                                              std::vector<std::unique_ptr<LabelledScene>>& labelled) {
   std::vector<const Scene*> scenes;
   const std::string folder = LabelFolder(train, c.labels().chain(), c.data().cache_dir());
   for (const auto& scene : train.scenes) {
@@ -50,6 +35,13 @@ TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, co
     labelled.push_back(std::make_unique<LabelledScene>(*scene, LoadSceneLabels(folder, *scene)));
     scenes.push_back(labelled.back().get());
   }
+  return scenes;
+}
+
+TargetQuality MeasureTargets(Supervisor& supervisor, const std::string& supervisor_name, bool oracle,
+                             const std::vector<const Scene*>& scenes, WindowOptions windows, int64_t max_windows,
+                             double moving_threshold, const std::string& label, const std::string& dir) {
+  windows.with_ground_truth(true);
   std::vector<std::pair<const Scene*, int64_t>> samples;
   for (const Scene* scene : scenes) {
     for (int64_t t : TargetFrames(scene->size(), windows.history())) {
@@ -58,9 +50,9 @@ TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, co
     }
   }
   TargetQualityOptions options;
-  options.moving_threshold = c.targets().moving_threshold();
+  options.moving_threshold = moving_threshold;
   TargetQualityAccumulator accumulator(options);
-  ProgressBar bar("targets " + v.name, static_cast<long>(samples.size()));
+  ProgressBar bar("targets " + label, static_cast<long>(samples.size()));
   torch::NoGradGuard no_grad;
   for (const auto& [scene, t] : samples) {
     const Window with_truth = BuildWindow(*scene, t, windows);
@@ -69,11 +61,8 @@ TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, co
     if (!oracle) StripGroundTruth(batch.windows.front());
     const std::vector<torch::Tensor> zero = {torch::zeros({with_truth.points.size(0), 3})};
     std::vector<ClusterSupervision> records;
-    if (oracle && !HasGroundTruth(with_truth)) {
-      // An oracle cannot be inspected without its ground truth; the labels are still measured.
-    } else {
-      records = supervisor->Targets(batch, zero);
-    }
+    // An oracle cannot be inspected without its ground truth; the labels are still measured.
+    if (!oracle || HasGroundTruth(with_truth)) records = supervisor.Targets(batch, zero);
     accumulator.Add(with_truth, records);
     bar.Advance(1);
   }
@@ -87,9 +76,27 @@ TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, co
   }
   fs::create_directories(dir);
   WriteFileAtomically((fs::path(dir) / "targets.json").string(), q.ToJson());
-  TEFLOW_LOG(kInfo) << "stage targets: " << v.name << ": " << q.windows << " windows, " << q.moving << " moving clusters"
+  TEFLOW_LOG(kInfo) << "stage targets: " << label << ": " << q.windows << " windows, " << q.moving << " moving clusters"
                     << (q.note.empty() ? "" : " (" + q.note + ")") << " -> " << (fs::path(dir) / "targets.json").generic_string();
   return q;
+}
+
+TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, const std::string& dir, int64_t max_windows) {
+  const ExperimentConfig& c = v.config;
+  const std::string supervisor_name = c.supervisor().name();
+  auto supervisor = CreateSupervisor(registry, supervisor_name, c.supervisor().options(), "supervisor.name");
+  BackboneNeeds backbone_needs = BackboneNeeds::ForFrames(2);
+  std::vector<double> range;
+  if (registry.Has(Backbone::kKind, c.model().name())) {
+    backbone_needs = registry.Create<Backbone>(c.model().name(), c.model().options(), "model.name")->Needs();
+    range = PointCloudRange(c.model().options());
+  }
+  const DataSplit train = OpenDataSplit(c.data(), "train");
+  std::vector<std::unique_ptr<LabelledScene>> labelled;
+  return MeasureTargets(*supervisor, supervisor_name, registry.Find(Supervisor::kKind, supervisor_name).info.oracle,
+                        LabelledTrainScenes(c, train, labelled), WindowsFor(backbone_needs, supervisor->Needs(), range),
+                        max_windows < 0 ? c.targets().max_windows() : max_windows, c.targets().moving_threshold(), v.name,
+                        dir);
 }
 
 std::map<std::string, double> ReadTargetsJson(const std::string& path, std::string* note) {

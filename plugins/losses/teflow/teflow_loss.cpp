@@ -163,7 +163,7 @@ class TeflowLoss final : public InspectableSupervisor {
   // the vote uses: with small_clusters skip, frames are skipped for clusters of <= K points).
   torch::Tensor HasExternalCandidate(const ClusterEvidence& evidence) const {
     const int64_t clusters = static_cast<int64_t>(evidence.start.size()) - 1;
-    std::vector<bool> any(static_cast<std::size_t>(clusters), false);
+    std::vector<uint8_t> any(static_cast<std::size_t>(clusters), 0);
     for (const torch::Tensor& d : evidence.displacement) {
       if (!d.defined() || d.size(0) == 0) continue;
       const torch::Tensor matched = torch::isfinite(d).all(1).contiguous();
@@ -171,12 +171,10 @@ class TeflowLoss final : public InspectableSupervisor {
       for (int64_t c = 0; c < clusters; ++c) {
         const int64_t a = evidence.start[static_cast<std::size_t>(c)], b = evidence.start[static_cast<std::size_t>(c + 1)];
         if (options_.small_clusters() == "skip" && b - a <= options_.top_k()) continue;
-        for (int64_t i = a; i < b && !any[static_cast<std::size_t>(c)]; ++i) any[static_cast<std::size_t>(c)] = m[i];
+        for (int64_t i = a; i < b && !any[static_cast<std::size_t>(c)]; ++i) any[static_cast<std::size_t>(c)] = m[i] ? 1 : 0;
       }
     }
-    torch::Tensor out = torch::zeros({clusters}, torch::kBool);
-    for (int64_t c = 0; c < clusters; ++c) out[c] = static_cast<bool>(any[static_cast<std::size_t>(c)]);
-    return out;
+    return torch::tensor(std::vector<int64_t>(any.begin(), any.end()), torch::kInt64).to(torch::kBool);
   }
 
   static std::vector<const WindowFrame*> Select(const Window& win, const std::string& which) {

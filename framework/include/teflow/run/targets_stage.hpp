@@ -9,14 +9,32 @@
 // internal candidate is zero and internal_only's targets are zero.
 #pragma once
 
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "teflow/core/export.hpp"
 #include "teflow/core/registry.hpp"
+#include "teflow/data/labelled_scene.hpp"
+#include "teflow/data/window_builder.hpp"
 #include "teflow/eval/target_quality.hpp"
+#include "teflow/run/data_stage.hpp"
 #include "teflow/run/experiment.hpp"
 
 namespace teflow {
+
+/// The train split of `c` with the label stage's labels attached (the sidecars must exist when the
+/// chain is not empty; an empty chain gives the scenes as they are). `labelled` owns the wrappers.
+TEFLOW_API std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c, const DataSplit& train,
+                                                         std::vector<std::unique_ptr<LabelledScene>>& labelled);
+
+/// The measurement itself, on pieces the caller has built: `supervisor` over the windows of
+/// `scenes` shaped by `windows` (ground truth is added here and hidden from a non-oracle
+/// supervisor), at most `max_windows` (0 = all, whole scenes in order); writes `dir`/targets.json.
+TEFLOW_API TargetQuality MeasureTargets(Supervisor& supervisor, const std::string& supervisor_name, bool oracle,
+                                        const std::vector<const Scene*>& scenes, WindowOptions windows,
+                                        int64_t max_windows, double moving_threshold, const std::string& label,
+                                        const std::string& dir);
 
 /// Measures variant `v` over its train split (labels from the label stage's sidecars, which must
 /// exist when the chain is not empty: run RunLabelStage first) and writes `dir`/targets.json.
