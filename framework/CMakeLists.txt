@@ -57,6 +57,7 @@ add_library(teflow_core SHARED
   src/viz/loss_curve.cpp
   src/data/window_builder.cpp
   src/data/labelled_scene.cpp
+  src/train/augment.cpp
   src/train/trainer.cpp
   src/eval/evaluate_backbone.cpp
   src/run/report.cpp

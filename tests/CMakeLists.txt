@@ -57,7 +57,8 @@ teflow_test(test_framework SOURCES
   framework/test_ground_truth_access.cpp
   viz/test_bev.cpp
   viz/test_plots.cpp
-  train/test_schedule.cpp)
+  train/test_schedule.cpp
+  train/test_augment.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp

@@ -26,6 +26,8 @@ train:
   scheduler: {name: step, step_size: 9, gamma: 0.5}
   grad_clip: 5.0
   seed: 42069
+  augment:                # OpenSceneFlow's train_aug (the reference trains TeFlow and DeltaFlow with it):
+    enabled: true         # supervised cpu profile, seed 42069, batch 1: 0.911 with it, 1.016 without (docs/experiments.md)
 
 eval:
   split: val

@@ -49,6 +49,17 @@ void TargetsSection::Validate(OptionsCheck& c) const {
   c.Require(moving_threshold_ >= 0, "moving_threshold", moving_threshold_, "moving_threshold >= 0");
 }
 
+void AugmentSection::Validate(OptionsCheck& c) const {
+  c.Require(height_p_ >= 0 && height_p_ <= 1, "height_p", height_p_, "0 <= height_p <= 1");
+  c.Require(height_range_.size() == 2 && height_range_[0] <= height_range_[1], "height_range",
+            height_range_.size() == 2 ? "[" + std::to_string(height_range_[0]) + ", " + std::to_string(height_range_[1]) + "]"
+                                      : std::to_string(height_range_.size()) + " values",
+            "two values [low, high] with low <= high");
+  c.Require(flip_p_ >= 0 && flip_p_ <= 1, "flip_p", flip_p_, "0 <= flip_p <= 1");
+  c.Require(jitter_sigma_ >= 0, "jitter_sigma", jitter_sigma_, "jitter_sigma >= 0 (0 = no jitter)");
+  c.Require(jitter_clip_ >= 0, "jitter_clip", jitter_clip_, "jitter_clip >= 0");
+}
+
 void TrainSection::Validate(OptionsCheck& c) const {
   c.Require(epochs_ >= 1, "epochs", epochs_, "epochs >= 1");
   c.Require(batch_size_ >= 1, "batch_size", batch_size_, "batch_size >= 1");

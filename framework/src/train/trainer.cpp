@@ -21,6 +21,7 @@
 #include "teflow/core/files.hpp"
 #include "teflow/core/progress.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
+#include "teflow/train/augment.hpp"
 #include "teflow/viz/loss_curve.hpp"
 
 namespace teflow {
@@ -329,9 +330,13 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     std::shuffle(order.begin(), order.end(), rng);
     for (int64_t& b = p.batches_done; b < per_epoch && p.steps < total;) {
       Batch windows;
+      // The augmentation of a step depends only on (seed, epoch, step in the epoch): a resumed run draws the same.
+      std::seed_seq augment_seed{static_cast<uint64_t>(t.seed()), static_cast<uint64_t>(epoch), static_cast<uint64_t>(b)};
+      std::mt19937_64 augment_rng(augment_seed);
       for (int64_t i = b * batch; i < std::min<int64_t>((b + 1) * batch, static_cast<int64_t>(order.size())); ++i) {
         const Sample& s = samples[order[static_cast<std::size_t>(i)]];
         windows.windows.push_back(BuildWindow(*s.scene, s.t, job.window));
+        if (t.augment().enabled()) AugmentWindow(windows.windows.back(), t.augment(), augment_rng);
       }
       optimizer->zero_grad();
       const std::vector<torch::Tensor> flow = backbone.Forward(windows);

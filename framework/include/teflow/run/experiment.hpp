@@ -132,6 +132,28 @@ struct TEFLOW_API ValidationSection {
   void Validate(OptionsCheck& c) const;
 };
 
+/// Training-time augmentation of every window (OpenSceneFlow's `train_aug`: RandomHeight,
+/// RandomFlip, RandomJitter, in that order; teflow/train/augment.hpp). Never applied to
+/// validation, evaluation or the target measurement.
+struct TEFLOW_API AugmentSection {
+  TEFLOW_ARG(bool, enabled) = false;
+  TEFLOW_ARG(double, height_p) = 0.8;
+  TEFLOW_ARG(std::vector<double>, height_range) = {-0.5, 2.0};
+  TEFLOW_ARG(double, flip_p) = 0.2;
+  TEFLOW_ARG(double, jitter_sigma) = 0.01;
+  TEFLOW_ARG(double, jitter_clip) = 0.05;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled_, "augment the training windows (the reference trains TeFlow and DeltaFlow with it)");
+    v.Field("height_p", height_p_, "probability of shifting every point of the window by h ~ U(height_range) in z");
+    v.Field("height_range", height_range_, "[low, high] of the height shift, metres (reference: [-0.5, 2.0])");
+    v.Field("flip_p", flip_p_, "probability of mirroring x, and independently y (points and flows)");
+    v.Field("jitter_sigma", jitter_sigma_, "sd of the per-point noise added to every frame's coordinates, metres");
+    v.Field("jitter_clip", jitter_clip_, "the noise is clipped to +-jitter_clip, metres");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
 struct TEFLOW_API TrainSection {
   TEFLOW_ARG(std::int64_t, epochs) = 3;
   TEFLOW_ARG(std::int64_t, batch_size) = 2;
@@ -143,6 +165,7 @@ struct TEFLOW_API TrainSection {
   TEFLOW_ARG(std::int64_t, seed) = 42069;
   TEFLOW_ARG(std::int64_t, checkpoint_every) = 50;
   TEFLOW_ARG(ValidationSection, validation) = {};
+  TEFLOW_ARG(AugmentSection, augment) = {};
   template <class V>
   void Visit(V& v) {
     v.Field("epochs", epochs_, "passes over the training windows");
@@ -156,6 +179,7 @@ struct TEFLOW_API TrainSection {
     v.Field("checkpoint_every", checkpoint_every_,
             "steps between checkpoints inside an epoch (0 = only at the end of each epoch)");
     v.Field("validation", validation_, "validation during training and the best checkpoint");
+    v.Field("augment", augment_, "augmentation of the training windows");
   }
   void Validate(OptionsCheck& c) const;
 };
