@@ -90,6 +90,7 @@ add_library(teflow_core SHARED
   src/run/experiment.cpp
   src/run/targets_stage.cpp
   src/run/runner.cpp
+  src/run/seed_summary.cpp
   src/run/session.cpp
   src/run/data_stage.cpp
   src/run/label_stage.cpp

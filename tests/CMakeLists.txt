@@ -55,6 +55,7 @@ teflow_test(test_framework SOURCES
   framework/test_progress.cpp
   framework/test_report.cpp
   framework/test_ground_truth_access.cpp
+  framework/test_seed_summary.cpp
   viz/test_bev.cpp
   viz/test_plots.cpp
   train/test_schedule.cpp

@@ -43,6 +43,7 @@
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/run/seed_summary.hpp"
 #include "teflow/run/session.hpp"
 #include "teflow/run/supervise.hpp"
 #include "teflow/run/targets_stage.hpp"
@@ -203,6 +204,13 @@ int main(int argc, char** argv) {
   targets->add_option("--set", targets_sets, "override, e.g. --set 'labels.chain=[{name: ground_truth}]' (repeatable)");
   targets->add_option("--max-windows", targets_max_windows,
                       "at most this many windows per variant, whole scenes in order (default: targets.max_windows, 0 = all)");
+  auto* seeds = app.add_subcommand(
+      "seeds", "several runs of one experiment summarised: each variant's mean ± sd and the paper's orderings, held or not");
+  std::vector<std::string> seeds_reports;
+  std::string seeds_key = "bucketed_epe.dynamic.mean", seeds_out;
+  seeds->add_option("reports", seeds_reports, "report.json of each run, e.g. runs/seed-*/ablate_pool/report.json")->required();
+  seeds->add_option("--key", seeds_key, "metric key (default: bucketed_epe.dynamic.mean)");
+  seeds->add_option("--out", seeds_out, "also write the markdown to this file");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -407,6 +415,15 @@ int main(int argc, char** argv) {
         teflow::WriteIndexPkl((std::filesystem::path(out_dir) / "index_eval.pkl").string(), eval);
         std::cout << "wrote index_total.pkl (" << total.size() << " frames) and index_eval.pkl (" << eval.size()
                   << " frames)\n";
+      }
+      return 0;
+    }
+    if (command == "seeds") {
+      const std::string text = teflow::SeedSummaryMarkdown(teflow::SummarizeReports(seeds_reports, seeds_key));
+      std::cout << text;
+      if (!seeds_out.empty()) {
+        teflow::WriteFileAtomically(seeds_out, text);
+        std::cout << "wrote " << seeds_out << "\n";
       }
       return 0;
     }
