@@ -17,6 +17,13 @@ std::string ShortestDouble(double v, const char* nan_text, bool inf_as_nan_text)
   return buf;
 }
 
+std::string FixedDecimal(double v, int digits, const char* non_finite) {
+  if (non_finite != nullptr && !std::isfinite(v)) return non_finite;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
 }  // namespace teflow
 
 namespace teflow {

@@ -12,12 +12,7 @@
 namespace teflow {
 namespace {
 
-std::string Fixed(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "–";
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
+std::string Fixed(double v, int digits = 3) { return FixedDecimal(v, digits, "–"); }
 
 double Paper(const VariantResult& r, const std::string& key) {
   const ConfigNode* n = r.paper.Find(key);

@@ -1,7 +1,6 @@
 #include "teflow/run/seed_summary.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <sstream>
@@ -10,6 +9,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
+#include "teflow/core/number_text.hpp"
 
 namespace teflow {
 namespace {
@@ -76,12 +76,7 @@ std::vector<std::string> RunHeadings(const std::vector<std::string>& files) {
   }
 }
 
-std::string Fixed(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "—";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+std::string Fixed(double v) { return FixedDecimal(v, 3, "—"); }
 
 }  // namespace
 

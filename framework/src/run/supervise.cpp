@@ -37,11 +37,7 @@ std::string Vector(const std::array<double, 3>& v) {
   return "[" + JsonNumber(v[0]) + ", " + JsonNumber(v[1]) + ", " + JsonNumber(v[2]) + "]";
 }
 
-std::string Fixed(double v, int digits = 3) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
+std::string Fixed(double v, int digits = 3) { return FixedDecimal(v, digits); }
 
 double Norm(const std::array<double, 3>& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
