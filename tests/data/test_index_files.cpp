@@ -32,6 +32,18 @@ TEST(IndexFiles, ReadsThePicklesPythonWrote) {
   EXPECT_TRUE(BuildIndexEval(Fixtures()).empty());  // margins of 10 frames leave nothing of 3
 }
 
+TEST(IndexFiles, ScenesWithoutAnEvaluatedFrameAreNamedWithTheReason) {
+  const auto none = BuildIndexEval(Fixtures());
+  const auto short_scene = IndexEvalShortfalls(Fixtures(), none);
+  ASSERT_EQ(short_scene.size(), 1u);
+  EXPECT_EQ(short_scene[0].rfind("osf_scene: 3 frames, too short for index_eval (at least 21 frames", 0), 0u)
+      << short_scene[0];
+  const auto sparse = IndexEvalShortfalls(Fixtures(), BuildIndexEval(Fixtures(), 2, 0, 100), 2, 0, 100);
+  ASSERT_EQ(sparse.size(), 1u);
+  EXPECT_NE(sparse[0].find("at least 100 non-ground points"), std::string::npos) << sparse[0];
+  EXPECT_TRUE(IndexEvalShortfalls(Fixtures(), BuildIndexEval(Fixtures(), 2, 0, 5), 2, 0, 5).empty());
+}
+
 TEST(IndexFiles, WrittenIndexReadsBackHereAndInPython) {
   const std::string path = (fs::temp_directory_path() / ("teflow_index_" + std::to_string(getpid()) + ".pkl")).string();
   const std::vector<IndexEntry> entries = {{"scene-a", "100"}, {"scene-a", "200"}, {"scène-b", "300"}};

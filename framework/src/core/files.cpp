@@ -1,5 +1,7 @@
 #include "teflow/core/files.hpp"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -25,6 +27,15 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes) {
   }
   fs::rename(tmp, target, ec);
   if (ec) throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+}
+
+bool IsWritable(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::perms perms = fs::status(path, ec).permissions();
+  if (ec || perms == fs::perms::unknown) return false;
+  const fs::perms any_write = fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write;
+  return (perms & any_write) != fs::perms::none && ::access(path.c_str(), W_OK) == 0;
 }
 
 std::string ReadFileText(const std::string& path) {

@@ -11,6 +11,7 @@
 #include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
+#include "teflow/data/label_keys.hpp"
 
 namespace teflow {
 namespace {
@@ -344,6 +345,45 @@ void WriteDataset(hid_t group, const std::string& key, const torch::Tensor& valu
   }
 }
 
+// The number of points of a frame group: the rows of its "lidar" dataset.
+int64_t PointCount(hid_t group, const Context& ctx) {
+  if (H5Lexists(group, "lidar", H5P_DEFAULT) <= 0) throw DataError(ctx.Where("lidar") + ": missing");
+  H5Id dataset(H5Dopen2(group, "lidar", H5P_DEFAULT), H5Dclose);
+  H5Id space(H5Dget_space(dataset.get()), H5Sclose);
+  hsize_t dims[2] = {0, 0};
+  if (!dataset.ok() || H5Sget_simple_extent_ndims(space.get()) != 2) throw DataError(ctx.Where("lidar") + ": not an (N, >=3) array");
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  return static_cast<int64_t>(dims[0]);
+}
+
+// Overwrite the existing dataset `key` of `group` with `t` when its type and shape are those `t`
+// would be written with (no new file space, so relabelling a file does not grow it); replace it
+// otherwise, or create it.
+void ReplaceDataset(hid_t group, const std::string& key, const torch::Tensor& t, const std::string& where) {
+  if (H5Lexists(group, key.c_str(), H5P_DEFAULT) > 0) {
+    bool same = false;
+    {
+      H5Id dataset(H5Dopen2(group, key.c_str(), H5P_DEFAULT), H5Dclose);
+      H5Id type(H5Dget_type(dataset.get()), H5Tclose);
+      H5Id space(H5Dget_space(dataset.get()), H5Sclose);
+      H5Id wanted(FileTypeOf(t.scalar_type()), H5Tclose);
+      std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(0, H5Sget_simple_extent_ndims(space.get()))));
+      H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+      same = wanted.ok() && H5Tequal(type.get(), wanted.get()) > 0 &&
+             dims == std::vector<hsize_t>(t.sizes().begin(), t.sizes().end());
+      if (same && t.numel() > 0) {
+        H5Id mem(MemTypeOf(t.scalar_type(), wanted.get()), H5Tclose);
+        if (H5Dwrite(dataset.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data_ptr()) < 0) {
+          throw DataError(where + ": key '" + key + "': writing failed (disk full?)");
+        }
+      }
+    }
+    if (same) return;
+    if (H5Ldelete(group, key.c_str(), H5P_DEFAULT) < 0) throw DataError(where + ": key '" + key + "': cannot replace it");
+  }
+  WriteDataset(group, key, t, where);
+}
+
 // The tensor of `key` as it goes to disk: the stored dtype when the frame came from a file, the
 // canonical one otherwise; eval_mask as (N, 1).
 torch::Tensor ForDisk(const Frame& f, const std::string& key, const torch::Tensor& value) {
@@ -414,12 +454,9 @@ void WriteH5Prediction(const std::string& path, const std::string& frame_key, co
   if (SpecOf(method)) {
     throw DataError(ctx.Where(method) + ": a prediction cannot use the name of a layout key");
   }
-  H5Id dataset(H5Dopen2(group.get(), "lidar", H5P_DEFAULT), H5Dclose);
-  H5Id space(H5Dget_space(dataset.get()), H5Sclose);
-  hsize_t dims[2] = {0, 0};
-  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
-  if (flow.dim() != 2 || flow.size(0) != static_cast<int64_t>(dims[0]) || flow.size(1) != 3) {
-    throw DataError(ctx.Where(method) + ": a prediction is absolute flow for all " + std::to_string(dims[0]) +
+  const int64_t n = PointCount(group.get(), ctx);
+  if (flow.dim() != 2 || flow.size(0) != n || flow.size(1) != 3) {
+    throw DataError(ctx.Where(method) + ": a prediction is absolute flow for all " + std::to_string(n) +
                     " points, (N, 3) float32; got " + DescribeShape(flow.sizes().vec()));
   }
   if (H5Lexists(group.get(), method.c_str(), H5P_DEFAULT) > 0) H5Ldelete(group.get(), method.c_str(), H5P_DEFAULT);
@@ -465,6 +502,52 @@ std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(const std::string
     for (const std::string& key : ListLinks(group.get())) out[i][key] = ReadDataset(group.get(), key, ctx);
   }
   return out;
+}
+
+}  // namespace teflow
+
+namespace teflow {
+
+void WriteH5LabelsIntoScene(const std::string& source, const std::string& destination,
+                            const std::vector<std::string>& frame_keys,
+                            const std::vector<std::map<std::string, torch::Tensor>>& labels) {
+  if (frame_keys.size() != labels.size()) {
+    throw DataError(source + ": " + std::to_string(frame_keys.size()) + " frame keys for " +
+                    std::to_string(labels.size()) + " frames of labels");
+  }
+  { H5Id probe = OpenFile(source, H5F_ACC_RDONLY); }  // a clear error for a missing or broken file
+  const std::string tmp = destination + ".tmp";
+  std::error_code ec;
+  fs::copy_file(source, tmp, fs::copy_options::overwrite_existing, ec);
+  if (ec) throw DataError(destination + ": cannot write a copy of " + source + " there: " + ec.message());
+  try {
+    {
+      H5Id file = OpenFile(tmp, H5F_ACC_RDWR);
+      for (std::size_t i = 0; i < frame_keys.size(); ++i) {
+        const Context ctx{source, frame_keys[i]};
+        H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
+        if (!group.ok()) throw DataError(ctx.Where("") + ": no such frame group (the scene changed since it was labelled?)");
+        const int64_t n = PointCount(group.get(), ctx);
+        for (const auto& [key, value] : labels[i]) {
+          if (SpecOf(key) && !FindOpenSceneFlowLabelKey(key)) {
+            throw DataError(ctx.Where(key) + ": a label cannot use the name of a scene dataset");
+          }
+          const torch::Tensor t = value.contiguous().cpu();
+          if (t.dim() != 1 || t.size(0) != n) {
+            throw DataError(ctx.Where(key) + ": a label has one value per point, (" + std::to_string(n) + ",); got " +
+                            DescribeShape(t.sizes().vec()));
+          }
+          ReplaceDataset(group.get(), key, t, ctx.Where(""));
+        }
+      }
+      if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw DataError(destination + ": flushing failed (disk full?)");
+    }
+    fs::rename(tmp, destination, ec);
+    if (ec) throw DataError(destination + ": cannot move the labelled file into place: " + ec.message());
+  } catch (...) {
+    fs::remove(tmp, ec);
+    throw;
+  }
 }
 
 }  // namespace teflow

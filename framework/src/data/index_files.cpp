@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <variant>
 
@@ -208,6 +209,34 @@ std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval, 
     }
   }
   return entries;
+}
+
+std::vector<std::string> IndexEvalShortfalls(const std::string& folder, const std::vector<IndexEntry>& eval,
+                                             int interval, int margin, int64_t min_points) {
+  std::set<std::string> evaluated;
+  for (const IndexEntry& e : eval) evaluated.insert(e.scene);
+  std::vector<std::string> lines;
+  const int64_t shortest = 2 * static_cast<int64_t>(margin) + 1;
+  for (const std::string& f : SceneFiles(folder)) {
+    const H5Scene scene(f);
+    if (evaluated.count(scene.name())) continue;
+    if (scene.size() < shortest) {
+      lines.push_back(scene.name() + ": " + std::to_string(scene.size()) + " frames, too short for index_eval (at least " +
+                      std::to_string(shortest) + " frames: evaluated frames start " + std::to_string(margin) +
+                      " frames after a scene's start and stop " + std::to_string(margin) + " before its end)");
+      continue;
+    }
+    int64_t most = 0;
+    for (int64_t i = margin; i < scene.size() - margin; i += interval) {
+      const Frame frame = scene.Read(i);
+      const int64_t ground = frame.ground_mask.defined() ? frame.ground_mask.sum().item<int64_t>() : 0;
+      most = std::max(most, frame.size() - ground);
+    }
+    lines.push_back(scene.name() + ": no evaluated frame: index_eval keeps frames with at least " +
+                    std::to_string(min_points) + " non-ground points, and its candidates have at most " +
+                    std::to_string(most));
+  }
+  return lines;
 }
 
 }  // namespace teflow

@@ -8,7 +8,8 @@
 //   "dufocluster" [N] int16   clusters of the dynamic points: 0 = not dynamic or noise, k >= 1
 //   "cluster"     [N] int16   clusters of all non-ground points: 0 = ground or noise, k >= 1
 // (The losses shift cluster ids k >= 1 to k + 1 when they read them, as OpenSceneFlow's
-// autolabel does; files keep the convention above.)
+// autolabel does; files keep the convention above.) teflow/data/label_keys.hpp lists the keys
+// OpenSceneFlow's training reads from scene files.
 #pragma once
 
 #include <cstdint>

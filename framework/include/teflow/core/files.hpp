@@ -12,6 +12,11 @@ namespace teflow {
 /// the file.
 TEFLOW_API void WriteFileAtomically(const std::string& path, const std::string& bytes);
 
+/// Whether this process may write `path` (a file or a folder): access(2) allows it and the mode
+/// has a write bit — so a folder made read-only with chmod counts as read-only even for root,
+/// whom access(2) would let write. A path that does not exist is not writable.
+TEFLOW_API bool IsWritable(const std::string& path);
+
 /// The whole content of `path`. Throws Error naming the file when it cannot be read.
 TEFLOW_API std::string ReadFileText(const std::string& path);
 

@@ -60,8 +60,6 @@ class TEFLOW_API H5Scene final : public Scene {
 /// Throws DataError for frames whose tensors disagree with the layout (naming frame and key).
 TEFLOW_API void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames);
 
-/// Add (or replace) the dataset `method` — predicted absolute flow [N, 3] float32 for all N points
-/// of the frame — in group `frame_key` of an existing scene file, as OpenSceneFlow's save.py does.
 /// A label sidecar file: one group per frame key holding that frame's label datasets (OpenSceneFlow
 /// keys "dufo" uint8, "dufocluster" / "cluster" int16, each [N]), written atomically.
 TEFLOW_API void WriteH5Labels(const std::string& path, const std::vector<std::string>& frame_keys,
@@ -71,7 +69,22 @@ TEFLOW_API void WriteH5Labels(const std::string& path, const std::vector<std::st
 TEFLOW_API std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(const std::string& path,
                                                                           const std::vector<std::string>& frame_keys);
 
+/// Add (or replace) the dataset `method` — predicted absolute flow [N, 3] float32 for all N points
+/// of the frame — in group `frame_key` of an existing scene file, as OpenSceneFlow's save.py does.
 TEFLOW_API void WriteH5Prediction(const std::string& path, const std::string& frame_key,
                                   const std::string& method, const torch::Tensor& flow);
+
+/// Scene file `source` with label datasets added to its frame groups, at `destination` (may equal
+/// `source`: in place). The file is copied byte for byte to `<destination>.tmp`, each label
+/// (one value per point, [N], stored in its tensor's dtype) replaces or adds the dataset of its
+/// name in its frame's group — overwritten in place when type and shape match, so relabelling
+/// does not grow the file — and the copy is renamed over `destination`: readers never see a half
+/// written file, and every other dataset, attribute and group stays exactly as it was. Throws
+/// DataError naming file, group and key for a missing group, a label whose length is not the
+/// frame's point count, a label named like a scene dataset that is not an OpenSceneFlow label key
+/// (data/label_keys.hpp), or a destination that cannot be written (the temporary file is removed).
+TEFLOW_API void WriteH5LabelsIntoScene(const std::string& source, const std::string& destination,
+                                       const std::vector<std::string>& frame_keys,
+                                       const std::vector<std::map<std::string, torch::Tensor>>& labels);
 
 }  // namespace teflow

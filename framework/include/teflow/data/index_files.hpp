@@ -39,4 +39,11 @@ TEFLOW_API std::vector<IndexEntry> BuildIndexTotal(const std::string& folder);
 TEFLOW_API std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval = 5, int margin = 10,
                                                   int64_t min_points = 10000);
 
+/// One line per scene of `folder` that gives `eval` (BuildIndexEval's result with the same
+/// arguments) no frame, saying why: fewer than 2 · margin + 1 frames (21 by default), or too few
+/// non-ground points in every candidate frame (naming the most found). Empty when every scene has
+/// an evaluated frame.
+TEFLOW_API std::vector<std::string> IndexEvalShortfalls(const std::string& folder, const std::vector<IndexEntry>& eval,
+                                                        int interval = 5, int margin = 10, int64_t min_points = 10000);
+
 }  // namespace teflow
