@@ -44,6 +44,7 @@ add_library(teflow_core SHARED
   src/data/kitti.cpp
   src/data/h5_scene.cpp
   src/data/index_files.cpp
+  src/data/label_keys.cpp
   src/data/synth/synth_presets.cpp
   src/data/synth/synth_layout.cpp
   src/data/synth/synth_raycast.cpp
@@ -93,6 +94,7 @@ add_library(teflow_core SHARED
   src/run/seed_summary.cpp
   src/run/session.cpp
   src/run/data_stage.cpp
+  src/run/label_export.cpp
   src/run/label_stage.cpp
   src/run/supervise.cpp)
 add_library(teflow::core ALIAS teflow_core)

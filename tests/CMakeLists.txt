@@ -67,7 +67,8 @@ teflow_test(test_data SOURCES
   data/test_synth.cpp
   data/test_data_stage.cpp
   data/test_index_files.cpp
-  data/test_label_stage.cpp)
+  data/test_label_stage.cpp
+  data/test_label_export.cpp)
 add_dependencies(test_data teflow_segmenter_dufomap teflow_segmenter_hdbscan)
 target_include_directories(test_data SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_link_libraries(test_data PRIVATE ${TEFLOW_HDF5_LIBRARY})

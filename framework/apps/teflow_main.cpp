@@ -6,6 +6,8 @@
 //   teflow version
 //   teflow label EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V] [--split train|val]
 //                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
+//                [--into-scenes | --into-copies DIR]   and write the labels into the scene files
+//                                         (OpenSceneFlow's dufo/dufocluster/... in each frame group)
 //   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
 //                                         score predictions stored in .h5 scenes (any codebase's)
 //   teflow supervise --data DIR --scene S --frame T [--supervisor NAME] [--set key=v] [--json OUT]
@@ -42,6 +44,7 @@
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/experiment.hpp"
+#include "teflow/run/label_export.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/seed_summary.hpp"
 #include "teflow/run/session.hpp"
@@ -169,6 +172,16 @@ int main(int argc, char** argv) {
   label->add_option("--split", label_split, "train | val")->check(CLI::IsMember({"train", "val"}));
   label->add_option("--viz", label_viz, "write one bird's-eye PNG of the labels per scene into this folder");
   label->add_option("--viz-frame", label_viz_frame, "frame drawn by --viz (default: the middle frame)");
+  bool label_into_scenes = false;
+  std::string label_into_copies;
+  auto* into_scenes = label->add_flag(
+      "--into-scenes", label_into_scenes,
+      "also write the labels into each frame group of the .h5 scene files (OpenSceneFlow names: dufo, dufocluster, "
+      "cluster, nnd), so OpenSceneFlow's training reads them with ssl_label: seflow_auto; refused for read-only data");
+  label->add_option("--into-copies", label_into_copies,
+                    "like --into-scenes, but into labelled copies of the scenes in this folder (with index_total.pkl and "
+                    "index_eval.pkl); works for any data source")
+      ->excludes(into_scenes);
   auto* supervise = app.add_subcommand("supervise", "one window through a supervisor: candidates, votes, winner and target of every cluster");
   teflow::SuperviseRequest sup;
   std::vector<std::string> sup_sets, sup_backbone_sets;
@@ -242,6 +255,26 @@ int main(int argc, char** argv) {
       std::cout << split.description << "\nlabels (" << teflow::JoinNames(r.keys) << "): " << r.labelled
                 << " scene(s) labelled, " << r.cached << " from cache, in " << r.folder << "\n";
       for (const std::string& line : r.scene_lines) std::cout << "  " << line << "\n";
+      if (label_into_scenes || !label_into_copies.empty()) {
+        if (label_into_scenes && c.data().source().rfind("synth:", 0) == 0) {
+          throw teflow::ConfigError("--into-scenes: data.source " + c.data().source() +
+                                    " reads its scenes from teflow's cache, which must not change; use --into-copies DIR, "
+                                    "or write the scenes with `teflow synth --out DIR --index` and label "
+                                    "--set data.source=h5:DIR");
+        }
+        const teflow::LabelExportReport e = teflow::ExportLabelsToScenes(split, r.folder, label_into_copies);
+        std::cout << "labels written into " << e.scenes << " scene file(s), " << e.frames << " frames, in " << e.folder
+                  << ": " << (e.keys.empty() ? std::string("none") : teflow::JoinNames(e.keys)) << "\n";
+        if (!e.ssl_labels.empty()) {
+          std::cout << "  OpenSceneFlow reads them with ssl_label: " << teflow::JoinNames(e.ssl_labels, " or ") << "\n";
+        }
+        if (!e.kept_in_sidecar.empty()) {
+          std::cout << "  kept in the sidecar only (not OpenSceneFlow labels): " << teflow::JoinNames(e.kept_in_sidecar)
+                    << "\n";
+        }
+        std::cout << "  " << e.index << "\n";
+        for (const std::string& w : e.warnings) std::cerr << "teflow: warning: " << w << "\n";
+      }
       if (!label_viz.empty()) {
         std::filesystem::create_directories(label_viz);
         for (const auto& scene : split.scenes) {
@@ -415,6 +448,9 @@ int main(int argc, char** argv) {
         teflow::WriteIndexPkl((std::filesystem::path(out_dir) / "index_eval.pkl").string(), eval);
         std::cout << "wrote index_total.pkl (" << total.size() << " frames) and index_eval.pkl (" << eval.size()
                   << " frames)\n";
+        for (const std::string& line : teflow::IndexEvalShortfalls(out_dir, eval)) {
+          std::cerr << "teflow: warning: " << line << "\n";
+        }
       }
       return 0;
     }

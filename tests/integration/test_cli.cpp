@@ -411,3 +411,36 @@ TEST(Cli, SuperviseShowsEveryClusterPoolAndEachSwitchChangesIt) {
 }
 
 }  // namespace
+
+namespace {
+
+// What an OpenSceneFlow user does: scenes with index files, labels written into them, read back.
+TEST(Cli, LabelIntoScenesWritesOpenSceneFlowsLabelsAndSynthNamesScenesTooShortToEvaluate) {
+  const fs::path dir = TempDir("label_into");
+  const std::string tool = TEFLOW_TOOL_BINARY;
+  const std::string data = (dir / "train").string();
+  const Result synth = RunCommand(tool + " synth --preset smoke --scenes 1 --frames 6 --index --out " + data);
+  ASSERT_EQ(synth.code, 0) << synth.output;
+  EXPECT_NE(synth.output.find("warning: synth-smoke-42069-0: 6 frames, too short for index_eval (at least 21 frames"),
+            std::string::npos)
+      << synth.output;
+  const std::string label = tool + " label " + Shipped() + " --profile smoke --set data.cache_dir=" + (dir / "cache").string();
+  const Result in_place = RunCommand(label + " --set data.source=h5:" + data + " --into-scenes");
+  ASSERT_EQ(in_place.code, 0) << in_place.output;
+  EXPECT_NE(in_place.output.find("labels written into 1 scene file(s), 6 frames, in " + data + ": dufo, dufocluster"),
+            std::string::npos)
+      << in_place.output;
+  EXPECT_NE(in_place.output.find("OpenSceneFlow reads them with ssl_label: seflow_auto"), std::string::npos);
+  EXPECT_NE(in_place.output.find("index files of " + data + " left as they are"), std::string::npos) << in_place.output;
+  // The synthetic cache is never written into; copies of it are.
+  const Result cache = RunCommand(label + " --into-scenes");
+  EXPECT_EQ(cache.code, 1) << cache.output;
+  EXPECT_NE(cache.output.find("reads its scenes from teflow's cache, which must not change; use --into-copies DIR"),
+            std::string::npos)
+      << cache.output;
+  const Result both = RunCommand(label + " --into-scenes --into-copies " + (dir / "copies").string());
+  EXPECT_EQ(both.code, 2) << "the two are exclusive: " << both.output;
+  fs::remove_all(dir);
+}
+
+}  // namespace

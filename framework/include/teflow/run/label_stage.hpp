@@ -1,6 +1,7 @@
 // teflow/run/label_stage.hpp — runs an experiment's `labels.chain` of segmenters once per scene
 // and keeps the results as label sidecar files (OpenSceneFlow keys; the scene files themselves
-// are never modified, so read-only datasets work):
+// are not modified, so read-only datasets work; run/label_export.hpp writes the labels into
+// them when asked):
 //
 //   <cache_dir>/labels-<key>/<scene>.h5     one group per frame: "dufo", "dufocluster", ...
 //   <cache_dir>/labels-<key>/chain.yaml     the resolved chain and the data it labelled
