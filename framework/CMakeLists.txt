@@ -59,6 +59,7 @@ add_library(teflow_core SHARED
   src/data/window_builder.cpp
   src/data/labelled_scene.cpp
   src/train/augment.cpp
+  src/train/objective.cpp
   src/train/trainer.cpp
   src/eval/evaluate_backbone.cpp
   src/run/report.cpp
@@ -95,6 +96,7 @@ add_library(teflow_core SHARED
   src/run/session.cpp
   src/run/data_stage.cpp
   src/run/label_export.cpp
+  src/run/objective_parts.cpp
   src/run/label_stage.cpp
   src/run/supervise.cpp)
 add_library(teflow::core ALIAS teflow_core)

@@ -59,7 +59,8 @@ teflow_test(test_framework SOURCES
   viz/test_bev.cpp
   viz/test_plots.cpp
   train/test_schedule.cpp
-  train/test_augment.cpp)
+  train/test_augment.cpp
+  train/test_objective.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp
@@ -86,7 +87,7 @@ teflow_test(test_cli SOURCES integration/test_cli.cpp)
 add_dependencies(test_cli teflow_run teflow_main teflow_backbone_deltaflow teflow_supervisor_flow_magnitude teflow_supervisor_teflow
   teflow_supervisor_seflow teflow_supervisor_seflowpp teflow_metric_threeway_epe
   teflow_metric_bucketed_epe teflow_metric_range_epe teflow_segmenter_dufomap teflow_segmenter_hdbscan
-  teflow_segmenter_ground_truth teflow_supervisor_deflow)
+  teflow_segmenter_ground_truth teflow_supervisor_deflow teflow_supervisor_smoothness)
 
 # ---- every shipped experiment end to end under the smoke profile (labels, training, evaluation,
 # report), each in its own output and cache folder so they can run in parallel
@@ -109,5 +110,5 @@ set_tests_properties(experiment.ablate_loss.smoke PROPERTIES
 # ---- the example plugin built out of tree against an installed teflow (what a user does)
 add_test(NAME install.out_of_tree_plugin
   COMMAND ${CMAKE_COMMAND} -E env bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/out_of_tree_plugin.sh
-          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/plugins/losses/flow_magnitude)
+          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/plugins/losses/smoothness ${PROJECT_SOURCE_DIR}/experiments)
 set_tests_properties(install.out_of_tree_plugin PROPERTIES TIMEOUT 900 LABELS install)

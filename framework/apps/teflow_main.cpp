@@ -2,7 +2,8 @@
 //
 //   teflow plugins [--kind K] [KEY]       every plugin with kind, summary and library; KEY
 //                                         (kind/name) prints that plugin's options
-//   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V]
+//   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML] [--add-supervisor YAML]
+//                [--variant V]
 //   teflow version
 //   teflow label EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V] [--split train|val]
 //                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
@@ -46,9 +47,11 @@
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/label_export.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/run/objective_parts.hpp"
 #include "teflow/run/seed_summary.hpp"
 #include "teflow/run/session.hpp"
 #include "teflow/run/supervise.hpp"
+#include "override_flags.hpp"
 #include "teflow/run/targets_stage.hpp"
 #include "teflow/viz/bev.hpp"
 
@@ -117,13 +120,14 @@ int main(int argc, char** argv) {
   std::string kind, key;
   plugins->add_option("--kind", kind, "only this kind: backbone | supervisor | segmenter | metric | solver");
   plugins->add_option("key", key, "kind/name: print this plugin's options");
+  plugins->add_option("--plugin-dir", plugin_dirs, "extra plugin folder, e.g. an out-of-tree build's plugins/ (repeatable)");
 
   auto* config = app.add_subcommand("config", "print the resolved configuration of an experiment variant");
   std::string file, profile, variant;
-  std::vector<std::string> sets;
+  teflow_apps::OverrideFlags config_overrides;
   config->add_option("experiment", file, "experiment YAML")->required();
   config->add_option("--profile", profile, "smoke | cpu | paper");
-  config->add_option("--set", sets, "override: --set a.b=v (repeatable)");
+  config_overrides.AddTo(config);
   config->add_option("--variant", variant, "variant name (default: the first)");
 
   app.add_subcommand("version", "print versions");
@@ -163,11 +167,11 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("--csv", eval_csv, "write key,value rows to this CSV file");
   auto* label = app.add_subcommand("label", "run an experiment's label chain over its data (cached label sidecars)");
   std::string label_file, label_profile, label_variant, label_split = "train", label_viz;
-  std::vector<std::string> label_sets;
+  teflow_apps::OverrideFlags label_overrides;
   int label_viz_frame = -1;
   label->add_option("experiment", label_file, "experiment YAML (its data: and labels: sections)")->required();
   label->add_option("--profile", label_profile, "smoke | cpu | paper");
-  label->add_option("--set", label_sets, "override, e.g. --set data.source=kitti:DIR (repeatable)");
+  label_overrides.AddTo(label);
   label->add_option("--variant", label_variant, "variant name (default: the first)");
   label->add_option("--split", label_split, "train | val")->check(CLI::IsMember({"train", "val"}));
   label->add_option("--viz", label_viz, "write one bird's-eye PNG of the labels per scene into this folder");
@@ -184,13 +188,15 @@ int main(int argc, char** argv) {
       ->excludes(into_scenes);
   auto* supervise = app.add_subcommand("supervise", "one window through a supervisor: candidates, votes, winner and target of every cluster");
   teflow::SuperviseRequest sup;
-  std::vector<std::string> sup_sets, sup_backbone_sets;
+  std::vector<std::string> sup_sets, sup_backbone_sets, sup_adds;
   std::string sup_json;
   supervise->add_option("--data", sup.data, "folder of OpenSceneFlow .h5 scenes")->required();
   supervise->add_option("--scene", sup.scene, "scene name (file name, with or without .h5)")->required();
   supervise->add_option("--frame", sup.frame, "target frame t (0-based)")->required();
   supervise->add_option("--supervisor", sup.supervisor, "supervisor plugin")->capture_default_str();
   supervise->add_option("--set", sup_sets, "supervisor option, e.g. --set candidate_pool=external --set weights.chamfer=0 (repeatable)");
+  supervise->add_option("--add-supervisor", sup_adds,
+                        "add a supervisor's weighted terms, e.g. --add-supervisor '{name: smoothness, weight: 0.1}' (repeatable)");
   supervise->add_option("--history", sup.history, "past frames in the window")->capture_default_str();
   supervise->add_option("--range", sup.range, "xmin ymin zmin xmax ymax zmax (default: the backbone's point_cloud_range, else all)")
       ->expected(6);
@@ -209,12 +215,13 @@ int main(int argc, char** argv) {
   auto* targets = app.add_subcommand(
       "targets", "every variant's supervision targets and labels against the ground truth, without training");
   std::string targets_file, targets_profile;
-  std::vector<std::string> targets_sets, targets_variants;
+  std::vector<std::string> targets_variants;
+  teflow_apps::OverrideFlags targets_overrides;
   int64_t targets_max_windows = -1;
   targets->add_option("experiment", targets_file, "experiment YAML")->required();
   targets->add_option("--profile", targets_profile, "smoke | cpu | paper");
   targets->add_option("--variant", targets_variants, "only these variants (comma-separated; default: all)")->delimiter(',');
-  targets->add_option("--set", targets_sets, "override, e.g. --set 'labels.chain=[{name: ground_truth}]' (repeatable)");
+  targets_overrides.AddTo(targets);
   targets->add_option("--max-windows", targets_max_windows,
                       "at most this many windows per variant, whole scenes in order (default: targets.max_windows, 0 = all)");
   auto* seeds = app.add_subcommand(
@@ -244,7 +251,7 @@ int main(int argc, char** argv) {
       teflow::ExperimentRequest request;
       request.profile = label_profile;
       if (!label_variant.empty()) request.only = {label_variant};
-      for (const std::string& s : label_sets) request.overrides.push_back(teflow::ParseOverride(s));
+      request.overrides = label_overrides.Parse();
       const teflow::ExperimentPlan plan = teflow::LoadExperiment(label_file, request);
       const teflow::ExperimentConfig& c = plan.variants.front().config;
       if (c.labels().chain().empty()) throw teflow::ConfigError(label_file + ": labels.chain is empty: nothing to run");
@@ -299,7 +306,7 @@ int main(int argc, char** argv) {
       teflow::ExperimentRequest request;
       request.profile = targets_profile;
       request.only = targets_variants;
-      for (const std::string& s : targets_sets) request.overrides.push_back(teflow::ParseOverride(s));
+      request.overrides = targets_overrides.Parse();
       const teflow::ExperimentPlan plan = teflow::LoadExperiment(targets_file, request);
       teflow::SetThreads(plan.variants.front().config.runtime().threads());
       std::vector<std::pair<std::string, teflow::TargetQuality>> rows;
@@ -346,8 +353,10 @@ int main(int argc, char** argv) {
         const teflow::ExperimentPlan plan = teflow::LoadExperiment(sup_experiment, request);
         const teflow::ExperimentConfig& c = plan.variants.front().config;
         if (supervise->count("--supervisor") == 0) {
+          const std::vector<teflow::ObjectivePart> parts = teflow::ObjectiveParts(c.supervisor(), plan.variants.front().tree);
           sup.supervisor = c.supervisor().name();
           sup.supervisor_options = c.supervisor().options();
+          sup.added.assign(parts.begin() + 1, parts.end());
         }
         if (supervise->count("--backbone") == 0 && !teflow::Registry::Global().Has("solver", c.model().name())) {
           sup.backbone = c.model().name();
@@ -359,6 +368,11 @@ int main(int argc, char** argv) {
         throw teflow::ConfigError("--profile and --variant need --experiment");
       }
       for (const std::string& s : sup_sets) teflow::ApplyOverride(sup.supervisor_options, teflow::ParseOverride(s));
+      for (const std::string& s : sup_adds) {
+        const teflow::Override add = teflow::ParseAddSupervisor(s);
+        const auto term = teflow::OptionsFromConfig<teflow::SupervisorTerm>(add.value);
+        sup.added.push_back({term.name(), term.options(), term.weight(), add.value.where().ToString()});
+      }
       for (const std::string& s : sup_backbone_sets) {
         teflow::ApplyOverride(sup.backbone_options, teflow::ParseOverride(s, "--backbone-set"));
       }
@@ -467,7 +481,7 @@ int main(int argc, char** argv) {
       teflow::ExperimentRequest request;
       request.profile = profile;
       if (!variant.empty()) request.only = {variant};
-      for (const std::string& s : sets) request.overrides.push_back(teflow::ParseOverride(s));
+      request.overrides = config_overrides.Parse();
       const teflow::ExperimentPlan plan = teflow::LoadExperiment(file, request);
       std::cout << "# " << plan.file << ", variant " << plan.variants.front().name << ", profile "
                 << plan.profile << "\n"

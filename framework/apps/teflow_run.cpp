@@ -1,6 +1,7 @@
 // teflow-run — run an experiment YAML end to end (label, train, evaluate, report).
 //
 //   teflow-run experiments/ablate_pool.yaml [--profile smoke|cpu|paper] [--set a.b=v ...]
+//              [--replace a.b=YAML ...] [--add-supervisor YAML ...]
 //              [--only VARIANT[,VARIANT]] [--dry-run] [--resume]
 //
 // Exit codes: 0 ok, 1 error (message says what and where), 2 bad command line,
@@ -17,18 +18,20 @@
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/runner.hpp"
 #include "teflow/run/session.hpp"
+#include "override_flags.hpp"
 
 int main(int argc, char** argv) {
   teflow::UsePassiveOpenMpWait(argv);
   CLI::App app{"teflow-run " TEFLOW_VERSION_STRING
                ": run a teflow experiment (one YAML per paper table) end to end"};
   std::string file, profile, log_level = "info";
-  std::vector<std::string> sets, only, plugin_dirs;
+  std::vector<std::string> only, plugin_dirs;
+  teflow_apps::OverrideFlags overrides;
   bool dry_run = false, resume = false;
   long long threads = -1;
   app.add_option("experiment", file, "experiment YAML, e.g. experiments/ablate_pool.yaml")->required();
   app.add_option("--profile", profile, "smoke | cpu | paper (default: the file's default_profile)");
-  app.add_option("--set", sets, "override a value: --set train.lr=1e-3 (repeatable, applied last)");
+  overrides.AddTo(&app);
   app.add_option("--only", only, "run only these variants (comma-separated)")->delimiter(',');
   app.add_flag("--dry-run", dry_run, "print the resolved plan of every variant and exit");
   app.add_flag("--resume", resume, "skip variants that finished earlier (their DONE marker) and continue the others from their checkpoint.pt (refused when the configuration changed)");
@@ -46,7 +49,7 @@ int main(int argc, char** argv) {
     teflow::ExperimentRequest request;
     request.profile = profile;
     request.only = only;
-    for (const std::string& s : sets) request.overrides.push_back(teflow::ParseOverride(s));
+    request.overrides = overrides.Parse();
     const teflow::ExperimentPlan plan = teflow::LoadExperiment(file, request);
 
     // Plugins are loaded before any tensor exists.

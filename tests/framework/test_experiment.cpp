@@ -108,6 +108,63 @@ TEST(Experiment, VariantReplaceSwapsWholeNodesAndProfilesApplyPerVariant) {
             std::string::npos);
 }
 
+TEST(Experiment, CommandLineReplaceSwapsASectionAndAddSupervisorAppendsToTheObjective) {
+  ExperimentRequest request;
+  request.profile = "quick";
+  request.only = {"base"};
+  // --set of a new name keeps the inherited options; --replace drops them; --set after it adjusts.
+  request.overrides = {ParseOverride("supervisor={name: smoothness, options: {k: 4}}", "--replace", Override::Mode::kReplace),
+                       ParseAddSupervisor("{name: seflow, weight: 0.5}"), ParseAddSupervisor("{name: deflow}"),
+                       ParseOverride("supervisor.options.radius=2")};
+  const ExperimentPlan plan = LoadExperiment(Fixture("exp_replace.yaml"), request);
+  const SupervisorSection& s = plan.variants[0].config.supervisor();
+  EXPECT_EQ(s.name(), "smoothness");
+  EXPECT_EQ(s.options().Keys(), (std::vector<std::string>{"k", "radius"}));
+  ASSERT_EQ(s.add().size(), 2u);
+  EXPECT_EQ(s.add()[0].name(), "seflow");
+  EXPECT_DOUBLE_EQ(s.add()[0].weight(), 0.5);
+  EXPECT_EQ(s.add()[1].name(), "deflow");
+  EXPECT_DOUBLE_EQ(s.add()[1].weight(), 1.0);
+  EXPECT_EQ(plan.variants[0].tree.At("supervisor").At("add").items()[0].At("name").where().ToString(),
+            "--add-supervisor {name: seflow, weight: 0.5}");
+  EXPECT_NE(ErrorOf([] { ParseAddSupervisor("[a, b]"); }).find("--add-supervisor [a, b]: expected a map with at least a name"),
+            std::string::npos);
+  ExperimentRequest negative;
+  negative.profile = "quick";
+  negative.overrides = {ParseAddSupervisor("{name: seflow, weight: -2}")};
+  const std::string e = ErrorOf([&] { LoadExperiment(Fixture("exp_replace.yaml"), negative); });
+  EXPECT_NE(e.find("--add-supervisor {name: seflow, weight: -2}: supervisor.add[0].weight = -2. Violated constraint: "
+                   "weight >= 0 and finite"),
+            std::string::npos)
+      << e;
+}
+
+TEST(Experiment, PaperNumbersAreWithheldWhenTheCommandLineChangesTheMethod) {
+  ExperimentRequest request;
+  request.profile = "quick";
+  request.only = {"small"};
+  EXPECT_EQ(LoadExperiment(Fixture("exp_basic.yaml"), request).variants[0].paper_withheld, "");
+  request.overrides = {ParseOverride("train.lr=1e-3")};  // the recipe, not the method
+  EXPECT_EQ(LoadExperiment(Fixture("exp_basic.yaml"), request).variants[0].paper_withheld, "");
+  request.overrides = {ParseAddSupervisor("{name: smoothness, weight: 0.1}")};
+  EXPECT_EQ(LoadExperiment(Fixture("exp_basic.yaml"), request).variants[0].paper_withheld,
+            "the command line changed its supervisor, so the paper's numbers belong to another configuration");
+  request.overrides = {ParseOverride("model.name=flow4d"), ParseOverride("data.source=h5:somewhere")};
+  EXPECT_EQ(LoadExperiment(Fixture("exp_basic.yaml"), request).variants[0].paper_withheld,
+            "the command line changed its model and data kind, so the paper's numbers belong to another configuration");
+}
+
+TEST(Experiment, AFileThatExtendsAnotherDropsAnInheritedVariantByNullingIt) {
+  ExperimentRequest request;
+  request.profile = "quick";
+  const ExperimentPlan plan = LoadExperiment(Fixture("exp_drop_variant.yaml"), request);
+  ASSERT_EQ(plan.variants.size(), 1u);
+  EXPECT_EQ(plan.variants[0].name, "small");
+  request.only = {"big"};
+  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_drop_variant.yaml"), request); }).find("has no variant 'big'"),
+            std::string::npos);
+}
+
 TEST(Experiment, AVariantsExtendsMergesFragmentsIntoThatVariantOnly) {
   ExperimentRequest request;
   request.profile = "quick";

@@ -111,6 +111,9 @@ TEST(Options, ConstraintsAreReportedCeresStyleAllAtOnce) {
   EXPECT_NE(e.find("weight = -1. Violated constraint: weight >= 0"), std::string::npos) << e;
   EXPECT_NE(e.find("iterations = 0. Violated constraint: iterations >= 1"), std::string::npos) << e;
   EXPECT_NE(ErrorOf("{inner: {k: 0}}").find("k = 0. Violated constraint: k > 0"), std::string::npos);
+  // Each violation points at its key (file:line:column and path), not only at the map it is in.
+  EXPECT_NE(e.find("opts.yaml:1:10: model.options.weight = -1. Violated constraint"), std::string::npos) << e;
+  EXPECT_NE(e.find("opts.yaml:1:26: model.options.iterations = 0. Violated constraint"), std::string::npos) << e;
 }
 
 TEST(Options, ToConfigWritesEveryFieldAndRoundTrips) {

@@ -444,3 +444,64 @@ TEST(Cli, LabelIntoScenesWritesOpenSceneFlowsLabelsAndSynthNamesScenesTooShortTo
 }
 
 }  // namespace
+
+namespace {
+
+// Composing and swapping supervisors from the command line, as a loss author does.
+TEST(Cli, SupervisorsAreSwappedAndAddedFromTheCommandLineWithHelpfulErrors) {
+  const std::string run = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --dry-run --only both";
+  // --set of another name keeps TeFlow's options: the message says how to swap the section.
+  Result r = RunCommand(run + " --set supervisor.name=smoothness");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("unknown key 'candidate_pool'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(--set supervisor.name=smoothness renamed the plugin but kept the options of "), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("use --replace 'supervisor={name: smoothness}')"), std::string::npos) << r.output;
+  // --replace swaps it; --add-supervisor adds one; the row no longer carries the paper's numbers.
+  r = RunCommand(run + " --replace 'supervisor={name: smoothness, options: {k: 4}}' --add-supervisor "
+                       "'{name: flow_magnitude, weight: 0.5}'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("supervisor/smoothness"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("supervisor/flow_magnitude"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("paper numbers not shown: the command line changed its supervisor"), std::string::npos) << r.output;
+  // A constraint violated on the command line names the argument, not the file's line.
+  r = RunCommand(run + " --set supervisor.options.top_k=0");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("--set supervisor.options.top_k=0: supervisor.options.top_k = 0. Violated constraint: top_k >= 1"),
+            std::string::npos)
+      << r.output;
+  // An unknown plugin says where plugins are searched and how to add a folder.
+  r = RunCommand(run + " --add-supervisor '{name: my_smooth}'");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("no supervisor plugin named 'my_smooth'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("a plugin built elsewhere is found with --plugin-dir DIR or TEFLOW_PLUGIN_PATH=DIR"), std::string::npos)
+      << r.output;
+  r = RunCommand(run + " --plugin-dir /nonexistent/teflow-plugins");
+  EXPECT_NE(r.output.find("plugin folder /nonexistent/teflow-plugins does not exist"), std::string::npos) << r.output;
+  // `teflow plugins --plugin-dir` lists a folder's plugins.
+  r = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " plugins --plugin-dir " + TEFLOW_TEST_PLUGIN_DIR + "/good");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("supervisor/test_good"), std::string::npos) << r.output;
+}
+
+// The composed objective trains and logs every term; the label stage is skipped when nothing
+// reads labels.
+TEST(Cli, AnAddedRegulariserTrainsBesideTeFlowAndIsLoggedAsItsOwnTerm) {
+  const fs::path dir = TempDir("compose");
+  const std::string common = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both --set runtime.output_dir=" +
+                             (dir / "runs").string() + " --set data.cache_dir=" + (dir / "cache").string();
+  Result r = RunCommand(common + " --add-supervisor '{name: smoothness, weight: 0.1}'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string csv = ReadText(dir / "runs/ablate_pool/both/metrics.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "epoch,step,lr,loss,teflow.chamfer,teflow.dynamic_chamfer,teflow.static_flow,teflow.dynamic_cluster,"
+            "smoothness.smoothness,seconds");
+  EXPECT_NE(ReadText(dir / "runs/ablate_pool/report.md").find("Paper numbers not shown for both"), std::string::npos);
+  r = RunCommand(common + " --replace 'supervisor={name: smoothness}' --set runtime.output_dir=" + (dir / "alone").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("stage labels: both: skipped, its objective (smoothness) uses no labels"), std::string::npos)
+      << r.output;
+  fs::remove_all(dir);
+}
+
+}  // namespace

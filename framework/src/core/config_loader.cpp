@@ -125,23 +125,13 @@ ConfigNode LoadConfigFile(const std::string& path) {
   return tree;
 }
 
-Override ParseOverride(const std::string& argument, const std::string& origin) {
-  const std::string where = origin + " " + argument;
-  const std::size_t eq = argument.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw ConfigError(where + ": expected KEY=VALUE with a dotted key, e.g. --set train.lr=1e-3");
-  }
-  Override result;
-  result.path = argument.substr(0, eq);
-  const std::string text = argument.substr(eq + 1);
-  if (text.empty()) {
-    throw ConfigError(where + ": empty value; write " + result.path + "='' for an empty string or " +
-                      result.path + "=null");
-  }
+namespace {
+
+// A command-line value parsed as YAML, every node located at the argument itself (line/column of
+// a one-line string say little).
+ConfigNode ParseArgumentValue(const std::string& text, const std::string& where) {
   const SourceLocation location{where, 0, 0};
   ConfigNode value = ParseYaml(text, where);
-  // Every node of the value points at the argument itself (line/column of a one-line string say
-  // little); keep the file-less location everywhere.
   struct Relocate {
     static void Apply(ConfigNode& n, const SourceLocation& loc) {
       n.SetLocation(loc);
@@ -150,18 +140,68 @@ Override ParseOverride(const std::string& argument, const std::string& origin) {
     }
   };
   Relocate::Apply(value, location);
-  result.value = std::move(value);
-  ValidateKeyPath(result.path, location);  // now, so the error names the argument
+  return value;
+}
+
+}  // namespace
+
+Override ParseOverride(const std::string& argument, const std::string& origin, Override::Mode mode) {
+  const std::string where = origin + " " + argument;
+  const std::size_t eq = argument.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError(where + ": expected KEY=VALUE with a dotted key, e.g. " + origin +
+                      (mode == Override::Mode::kReplace ? " 'supervisor={name: seflow}'" : " train.lr=1e-3"));
+  }
+  Override result;
+  result.mode = mode;
+  result.path = argument.substr(0, eq);
+  const std::string text = argument.substr(eq + 1);
+  if (text.empty()) {
+    throw ConfigError(where + ": empty value; write " + result.path + "='' for an empty string or " +
+                      result.path + "=null");
+  }
+  result.value = ParseArgumentValue(text, where);
+  ValidateKeyPath(result.path, SourceLocation{where, 0, 0});  // now, so the error names the argument
+  return result;
+}
+
+Override ParseAddSupervisor(const std::string& yaml) {
+  const std::string where = "--add-supervisor " + yaml;
+  Override result;
+  result.mode = Override::Mode::kAppend;
+  result.path = "supervisor.add";
+  result.value = ParseArgumentValue(yaml, where);
+  if (!result.value.IsMap() || !result.value.Find("name")) {
+    throw ConfigError(where + ": expected a map with at least a name, e.g. --add-supervisor "
+                              "'{name: smoothness, weight: 0.1, options: {k: 8}}'");
+  }
   return result;
 }
 
 void ApplyOverride(ConfigNode& root, const Override& override_value) {
   const SourceLocation& origin = override_value.value.where();
   const ConfigNode* existing = FindAtPath(root, override_value.path);
-  if (existing && existing->IsMap() && override_value.value.IsMap()) {
-    SetAtPath(root, override_value.path, DeepMerge(*existing, override_value.value), origin);
-  } else {
-    SetAtPath(root, override_value.path, override_value.value, origin);
+  switch (override_value.mode) {
+    case Override::Mode::kReplace:
+      SetAtPath(root, override_value.path, override_value.value, origin);
+      break;
+    case Override::Mode::kAppend: {
+      ConfigNode list = existing && !existing->IsNull() ? *existing : ConfigNode::Sequence(origin);
+      if (!list.IsSequence()) {
+        throw ConfigError(origin.ToString() + ": " + override_value.path + " is a " + list.TypeName() +
+                          " (at " + existing->where().ToString() + "), not a list to add to");
+      }
+      list.Append(override_value.value);
+      SetAtPath(root, override_value.path, list, origin);
+      break;
+    }
+    case Override::Mode::kMerge:
+      if (existing && existing->IsMap() && override_value.value.IsMap()) {
+        SetAtPath(root, override_value.path, DeepMerge(*existing, override_value.value), origin);
+      } else {
+        SetAtPath(root, override_value.path, override_value.value, origin);
+      }
+      break;
   }
   root.SetPaths();
 }

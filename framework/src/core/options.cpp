@@ -10,7 +10,11 @@
 namespace teflow {
 
 void OptionsCheck::Fail(const std::string& key, const std::string& value, const std::string& rule) {
-  failures_.push_back(key + " = " + value + ". Violated constraint: " + rule);
+  // Point at the key's own node when the YAML has it: its file:line:column, or the --set argument
+  // that gave the value, rather than the map it is in.
+  const ConfigNode* at = node_ && node_->IsMap() ? node_->Find(key) : nullptr;
+  failures_.push_back((at ? at->where().ToString() + ": " + at->path() : key) + " = " + value +
+                      ". Violated constraint: " + rule);
 }
 
 void OptionsCheck::ThrowIfFailed() const {

@@ -4,6 +4,7 @@
 #include <regex>
 
 #include "teflow/core/error.hpp"
+#include "teflow/core/plugin_loader.hpp"
 #include "teflow/core/suggest.hpp"
 
 namespace teflow {
@@ -88,6 +89,11 @@ const PluginEntry& Registry::Find(const std::string& kind, const std::string& na
     if (e.info.name == name) message += "\n  note: " + e.info.Key() + " exists, with kind " + e.info.kind;
   }
   message += "\n  list them all with: teflow plugins";
+  if (note.empty()) {
+    message += "\n  plugin folders searched: " + JoinNames(PluginSearchPath(), ", ") +
+               " and an experiment's plugin_dirs; a plugin built elsewhere is found with --plugin-dir DIR or "
+               "TEFLOW_PLUGIN_PATH=DIR (its build's plugins/ folder)";
+  }
   throw PluginNotFoundError(message);
 }
 

@@ -1,5 +1,7 @@
 #include "teflow/run/experiment.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <regex>
 
@@ -13,6 +15,11 @@ void ExperimentMeta::Validate(OptionsCheck& c) const {
   static const std::regex kName("[A-Za-z0-9_\\-]+");
   c.Require(std::regex_match(name_, kName), "name", "'" + name_ + "'",
             "name is letters, digits, '_' or '-' (it becomes a folder name)");
+}
+
+void SupervisorTerm::Validate(OptionsCheck& c) const {
+  c.Require(!name_.empty(), "name", "\"\"", "name is set");
+  c.Require(std::isfinite(weight_) && weight_ >= 0, "weight", weight_, "weight >= 0 and finite");
 }
 
 void DataSection::Validate(OptionsCheck& c) const {
@@ -104,6 +111,37 @@ void ApplyDottedMap(ConfigNode& cfg, const ConfigNode& overrides) {
   }
 }
 
+// The parts of a configuration a paper number belongs to: the model plugin, the whole objective
+// (supervisor, its options, added supervisors), the label chain and the kind of data.
+std::string Aspect(const ConfigNode& cfg, const std::string& aspect) {
+  const auto flow = [&](const std::string& path) {
+    const ConfigNode* n = FindAtPath(cfg, path);
+    return n ? n->ToFlow() : std::string("null");
+  };
+  if (aspect == "model") return flow("model.name");
+  if (aspect == "supervisor") return flow("supervisor");
+  if (aspect == "labels") return flow("labels.chain");
+  const ConfigNode* source = FindAtPath(cfg, "data.source");
+  const std::string text = source && source->IsScalar() ? source->text() : "";
+  return text.substr(0, text.find(':'));
+}
+
+// Which of those the command line changed, as a sentence for the report ("" when none).
+std::string ChangedMethod(const ConfigNode& as_defined, const ConfigNode& resolved) {
+  std::vector<std::string> changed;
+  for (const char* aspect : {"model", "supervisor", "labels", "data kind"}) {
+    if (Aspect(as_defined, aspect) != Aspect(resolved, aspect)) changed.push_back(aspect);
+  }
+  if (changed.empty()) return "";
+  std::string list = changed.back();
+  if (changed.size() > 1) {
+    changed.pop_back();
+    list = JoinNames(changed, ", ") + " and " + list;
+  }
+  return "the command line changed its " + list +
+         ", so the paper's numbers belong to another configuration";
+}
+
 }  // namespace
 
 ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& request) {
@@ -138,8 +176,11 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
   if (profile_overrides) internal::RequireMap(*profile_overrides, "dotted overrides");
   plan.profile = profile;
 
-  // No variants: the experiment itself is the only row.
-  std::vector<ConfigNode::MapEntry> rows = variants.entries();
+  // No variants: the experiment itself is the only row. A variant set to null (`big: null` in a
+  // file that extends another) is dropped.
+  std::vector<ConfigNode::MapEntry> rows;
+  for (const auto& row : variants.entries())
+    if (!row.second.IsNull()) rows.push_back(row);
   if (rows.empty()) rows.emplace_back("default", ConfigNode::Map());
   std::vector<std::string> names;
   for (const auto& row : rows) names.push_back(row.first);
@@ -208,10 +249,12 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
         ApplyDottedMap(cfg, *mine);
       }
     }
+    const ConfigNode as_defined = cfg;
     for (const Override& o : request.overrides) ApplyOverride(cfg, o);
     cfg.SetPaths();
     variant.config = OptionsFromConfig<ExperimentConfig>(cfg);
     variant.tree = cfg;
+    variant.paper_withheld = ChangedMethod(as_defined, cfg);
 
     if (const ConfigNode* paper = spec.Find("paper")) {
       internal::RequireMap(*paper, "paper numbers (column key: value)");

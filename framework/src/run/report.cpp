@@ -90,6 +90,9 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
     md << " " << Fixed(Target(r, "targets.epe_median")) << " | " << Percent(Target(r, "labels.dynamic_accuracy")) << " | "
        << r.steps << " | " << Fixed(r.train_seconds, 1) << " |\n";
   }
+  for (const VariantResult& r : results) {
+    if (!r.paper_withheld.empty()) md << "\nPaper numbers not shown for " << r.name << ": " << r.paper_withheld << ".\n";
+  }
   if (any_oracle) {
     md << "\n† reads the ground truth (an oracle rung: a ceiling, not a self-supervised result):";
     for (const VariantResult& r : results) {
@@ -161,7 +164,8 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
     js << "}, \"targets\": {";
     for (std::size_t k = 0; k < target_keys.size(); ++k)
       js << (k ? ", " : "") << "\"" << target_keys[k] << "\": " << JsonNumber(Target(r, target_keys[k]));
-    js << "}, \"targets_note\": " << JsonString(r.targets_note) << ", \"oracle\": [";
+    js << "}, \"targets_note\": " << JsonString(r.targets_note) << ", \"paper_withheld\": " << JsonString(r.paper_withheld)
+       << ", \"oracle\": [";
     for (std::size_t k = 0; k < r.oracle.size(); ++k) js << (k ? ", " : "") << JsonString(r.oracle[k]);
     js << "]}";
   }

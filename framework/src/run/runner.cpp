@@ -21,6 +21,7 @@
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/run/objective_parts.hpp"
 #include "teflow/run/report.hpp"
 #include "teflow/run/targets_stage.hpp"
 #include "teflow/train/trainer.hpp"
@@ -33,17 +34,21 @@ namespace fs = std::filesystem;
 struct PluginSlot {
   std::vector<std::string> kinds;  // accepted kinds, first is the default
   std::string yaml_path;
-  const PluginRef* ref;
+  PluginRef ref;
 };
 
 std::vector<PluginSlot> Slots(const ExperimentConfig& c) {
   std::vector<PluginSlot> slots;
   for (std::size_t i = 0; i < c.labels().chain().size(); ++i)
-    slots.push_back({{"segmenter"}, "labels.chain[" + std::to_string(i) + "]", &c.labels().chain()[i]});
-  slots.push_back({{"backbone", "solver"}, "model", &c.model()});
-  slots.push_back({{"supervisor"}, "supervisor", &c.supervisor()});
+    slots.push_back({{"segmenter"}, "labels.chain[" + std::to_string(i) + "]", c.labels().chain()[i]});
+  slots.push_back({{"backbone", "solver"}, "model", c.model()});
+  slots.push_back({{"supervisor"}, "supervisor", PluginRef().name(c.supervisor().name()).options(c.supervisor().options())});
+  for (std::size_t i = 0; i < c.supervisor().add().size(); ++i) {
+    const SupervisorTerm& t = c.supervisor().add()[i];
+    slots.push_back({{"supervisor"}, "supervisor.add[" + std::to_string(i) + "]", PluginRef().name(t.name()).options(t.options())});
+  }
   for (std::size_t i = 0; i < c.eval().metrics().size(); ++i)
-    slots.push_back({{"metric"}, "eval.metrics[" + std::to_string(i) + "]", &c.eval().metrics()[i]});
+    slots.push_back({{"metric"}, "eval.metrics[" + std::to_string(i) + "]", c.eval().metrics()[i]});
   return slots;
 }
 
@@ -107,18 +112,26 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const s
 // The plugins of a variant that read the ground truth: an oracle supervisor, and oracle segmenters
 // of the label chain when the supervisor uses labels.
 std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& registry) {
-  std::vector<std::string> out;
   const ExperimentConfig& c = v.config;
-  if (!registry.Has(Supervisor::kKind, c.supervisor().name())) return out;
-  if (registry.Find(Supervisor::kKind, c.supervisor().name()).info.oracle) out.push_back("supervisor/" + c.supervisor().name());
-  const SupervisorNeeds needs =
-      CreateSupervisor(registry, c.supervisor().name(), c.supervisor().options(), Where(v.tree, "supervisor.name"))->Needs();
-  if (!needs.dynamic_labels && !needs.cluster_labels) return out;
+  const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
+  for (const ObjectivePart& part : parts)
+    if (!registry.Has(Supervisor::kKind, part.name)) return {};
+  std::vector<std::string> out = OracleParts(registry, parts);
+  if (!NeedsLabels(CreateObjective(registry, parts)->Needs())) return out;
   for (const PluginRef& link : c.labels().chain()) {
     if (registry.Has(Segmenter::kKind, link.name()) && registry.Find(Segmenter::kKind, link.name()).info.oracle)
       out.push_back("segmenter/" + link.name());
   }
   return out;
+}
+
+// Whether the variant's objective reads labels (true when a supervisor is not built: the plugins
+// stage reports that).
+bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
+  const std::vector<ObjectivePart> parts = ObjectiveParts(v.config.supervisor(), v.tree);
+  for (const ObjectivePart& part : parts)
+    if (!registry.Has(Supervisor::kKind, part.name)) return true;
+  return NeedsLabels(CreateObjective(registry, parts)->Needs());
 }
 
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
@@ -131,7 +144,8 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   }
   torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
   auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
-  auto supervisor = CreateSupervisor(registry, c.supervisor().name(), c.supervisor().options(), Where(v.tree, "supervisor.name"));
+  const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
+  auto supervisor = CreateObjective(registry, parts);
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
   const WindowOptions windows =
@@ -139,7 +153,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
 
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
-  const std::vector<const Scene*> train_scenes = LabelledTrainScenes(c, train, labelled);
+  const std::vector<const Scene*> train_scenes = LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs()));
   std::vector<MetricRequest> metrics;
   for (const PluginRef& m : c.eval().metrics()) metrics.push_back({m.name(), m.options()});
   if (metrics.empty()) metrics = DefaultMetricRequests();
@@ -149,8 +163,8 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   // Stage targets: the supervisor's targets and the labels against the ground truth, before training.
   if (c.targets().enabled()) {
     const TargetQuality quality =
-        MeasureTargets(*supervisor, c.supervisor().name(), registry.Find(Supervisor::kKind, c.supervisor().name()).info.oracle,
-                       train_scenes, windows, c.targets().max_windows(), c.targets().moving_threshold(), v.name, dir.string());
+        MeasureTargets(*supervisor, DescribeObjective(parts), !OracleParts(registry, parts).empty(), train_scenes, windows,
+                       c.targets().max_windows(), c.targets().moving_threshold(), v.name, dir.string());
     r.targets = quality.Values();
     r.targets_note = quality.note;
   } else {
@@ -244,22 +258,37 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
                                                    Number(r.train_seconds) + "\neval_seconds " + Number(r.eval_seconds) + "\n");
 }
 
+// When the command line renamed a plugin with --set (which keeps the section's other keys, e.g.
+// the old plugin's options), how to swap the whole section instead; "" otherwise.
+std::string ReplaceHint(const ConfigNode& tree, const std::string& yaml_path) {
+  const ConfigNode* name = FindAtPath(tree, yaml_path + ".name");
+  if (!name || name->where().line != 0 || name->where().file.rfind("--set ", 0) != 0) return "";
+  const ConfigNode* options = FindAtPath(tree, yaml_path + ".options");
+  if (!options || options->where().file == name->where().file) return "";
+  return "\n  (" + name->where().file + " renamed the plugin but kept the options of " + options->where().ToString() +
+         "; to swap the whole section use --replace '" + yaml_path + "={name: " + name->text() + "}')";
+}
+
 }  // namespace
 
 std::vector<ResolvedPlugin> ResolvePlugins(const VariantPlan& variant, const Registry& registry) {
   std::vector<ResolvedPlugin> out;
   for (const PluginSlot& slot : Slots(variant.config)) {
-    if (slot.ref->name().empty()) continue;
+    if (slot.ref.name().empty()) continue;
     ResolvedPlugin r;
     r.yaml_path = slot.yaml_path;
-    r.name = slot.ref->name();
+    r.name = slot.ref.name();
     r.where = Where(variant.tree, slot.yaml_path + ".name");
-    r.options = slot.ref->options();
+    r.options = slot.ref.options();
     for (const std::string& kind : slot.kinds) {
       if (registry.Has(kind, r.name)) {
         r.kind = kind;
         r.built = true;
-        r.options = registry.Find(kind, r.name).resolve_options(slot.ref->options());
+        try {
+          r.options = registry.Find(kind, r.name).resolve_options(slot.ref.options());
+        } catch (const ConfigError& e) {
+          throw ConfigError(e.what() + ReplaceHint(variant.tree, slot.yaml_path));
+        }
         break;
       }
     }
@@ -298,6 +327,9 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
     const ExperimentConfig& c = v.config;
     out << "\n== variant " << (i + 1) << "/" << plan.variants.size() << ": " << v.name << " ==\n";
     if (!v.description.empty()) out << "  " << v.description << "\n";
+    if (!v.paper_withheld.empty() && !v.paper.entries().empty()) {
+      out << "  paper numbers not shown: " << v.paper_withheld << "\n";
+    }
     out << "  output      " << VariantDir(plan, v).generic_string() << "/\n";
     const DataSection& d = c.data();
     out << "  data        " << d.source() << " (" << d.train_scenes() << " train + " << d.val_scenes()
@@ -388,6 +420,11 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     for (const VariantPlan& v : plan.variants) {
       const ExperimentConfig& c = v.config;
       if (c.labels().chain().empty()) continue;
+      if (!VariantNeedsLabels(v, registry)) {
+        TEFLOW_LOG(kInfo) << "stage labels: " << v.name << ": skipped, its objective ("
+                          << DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) << ") uses no labels";
+        continue;
+      }
       const ConfigNode* data_node = FindAtPath(v.tree, "data");
       const ConfigNode* chain_node = FindAtPath(v.tree, "labels");
       const std::string key = (data_node ? data_node->ToFlow() : "") + "|" + (chain_node ? chain_node->ToFlow() : "");
@@ -429,7 +466,8 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     const fs::path dir = VariantDir(plan, v);
     VariantResult r;
     r.name = v.name;
-    r.paper = v.paper;
+    r.paper = v.paper_withheld.empty() ? v.paper : ConfigNode::Map();
+    if (!v.paper.entries().empty()) r.paper_withheld = v.paper_withheld;
     if (options.resume && fs::exists(dir / "DONE") && fs::exists(dir / "eval.json")) {
       r.values = ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
       if (fs::exists(dir / "targets.json")) r.targets = ReadTargetsJson((dir / "targets.json").string(), &r.targets_note);

@@ -1,5 +1,6 @@
 #include "teflow/run/supervise.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <memory>
@@ -56,7 +57,9 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
                     std::to_string(scene.size() - 1) + "; a window needs t and t+1, so t in 0.." + std::to_string(scene.size() - 2));
   }
   const Registry& registry = Registry::Global();
-  auto supervisor = CreateSupervisor(registry, request.supervisor, request.supervisor_options, "--supervisor");
+  std::vector<ObjectivePart> parts = {{request.supervisor, request.supervisor_options, 1.0, "--supervisor"}};
+  parts.insert(parts.end(), request.added.begin(), request.added.end());
+  auto supervisor = CreateObjective(registry, parts);
   std::shared_ptr<Backbone> backbone;  // shapes the window (frames, range); predicts with a checkpoint
   if (!request.checkpoint.empty() && request.backbone.empty()) {
     throw ConfigError("--checkpoint " + request.checkpoint + " needs --backbone NAME (the plugin it was trained as) or --experiment");
@@ -160,9 +163,13 @@ std::string SuperviseText(const SuperviseResult& r) {
   out << r.scene << " frame " << r.frame << " (" << r.frame_key << "): " << r.points << " points, " << r.dynamic_points
       << " dynamic and clustered; frames";
   for (int o : r.frame_offsets) out << " " << (o > 0 ? "+" : "") << o;
-  out << "\nlabels: " << r.labels_from << "\nprediction: " << r.prediction << "\n\nterm              value                   weight\n";
+  std::size_t width = 18;
+  for (const LossTerm& t : r.supervision.terms) width = std::max(width, t.name.size() + 2);
+  out << "\nlabels: " << r.labels_from << "\nprediction: " << r.prediction << "\n\n" << std::left
+      << std::setw(static_cast<int>(width)) << "term" << std::setw(24) << "value" << "weight\n";
   for (const LossTerm& t : r.supervision.terms) {
-    out << std::left << std::setw(18) << t.name << std::setw(24) << ShortestDouble(t.value.item<double>()) << ShortestDouble(t.weight) << "\n";
+    out << std::left << std::setw(static_cast<int>(width)) << t.name << std::setw(24)
+        << ShortestDouble(t.value.item<double>()) << ShortestDouble(t.weight) << "\n";
   }
   if (r.supervision.clusters.empty()) {
     out << "\n(no cluster records: no dynamic cluster qualified, or this supervisor does not report them)\n";

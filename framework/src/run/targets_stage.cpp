@@ -17,6 +17,7 @@
 #include "teflow/data/window_builder.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/run/objective_parts.hpp"
 #include "teflow/train/trainer.hpp"
 
 namespace teflow {
@@ -24,11 +25,11 @@ namespace teflow {
 namespace fs = std::filesystem;
 
 std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c, const DataSplit& train,
-                                              std::vector<std::unique_ptr<LabelledScene>>& labelled) {
+                                              std::vector<std::unique_ptr<LabelledScene>>& labelled, bool needs_labels) {
   std::vector<const Scene*> scenes;
   const std::string folder = LabelFolder(train, c.labels().chain(), c.data().cache_dir());
   for (const auto& scene : train.scenes) {
-    if (c.labels().chain().empty()) {
+    if (c.labels().chain().empty() || !needs_labels) {
       scenes.push_back(scene.get());
       continue;
     }
@@ -83,8 +84,8 @@ TargetQuality MeasureTargets(Supervisor& supervisor, const std::string& supervis
 
 TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, const std::string& dir, int64_t max_windows) {
   const ExperimentConfig& c = v.config;
-  const std::string supervisor_name = c.supervisor().name();
-  auto supervisor = CreateSupervisor(registry, supervisor_name, c.supervisor().options(), "supervisor.name");
+  const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
+  auto supervisor = CreateObjective(registry, parts);
   BackboneNeeds backbone_needs = BackboneNeeds::ForFrames(2);
   std::vector<double> range;
   if (registry.Has(Backbone::kKind, c.model().name())) {
@@ -93,8 +94,9 @@ TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, co
   }
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
-  return MeasureTargets(*supervisor, supervisor_name, registry.Find(Supervisor::kKind, supervisor_name).info.oracle,
-                        LabelledTrainScenes(c, train, labelled), WindowsFor(backbone_needs, supervisor->Needs(), range),
+  return MeasureTargets(*supervisor, DescribeObjective(parts), !OracleParts(registry, parts).empty(),
+                        LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs())),
+                        WindowsFor(backbone_needs, supervisor->Needs(), range),
                         max_windows < 0 ? c.targets().max_windows() : max_windows, c.targets().moving_threshold(), v.name,
                         dir);
 }

@@ -38,6 +38,38 @@ struct TEFLOW_API PluginRef {
   void Validate(OptionsCheck& c) const { c.Require(!name_.empty(), "name", "\"\"", "name is set"); }
 };
 
+/// A supervisor added to the objective (`supervisor.add` entries): its terms are scaled by
+/// `weight` and logged as <name>.<term>.
+struct TEFLOW_API SupervisorTerm {
+  TEFLOW_ARG(std::string, name) = "";
+  TEFLOW_ARG(double, weight) = 1.0;
+  TEFLOW_ARG(ConfigNode, options) = ConfigNode::Map();
+  template <class V>
+  void Visit(V& v) {
+    v.Field("name", name_, "registry name of the supervisor (kind supervisor)");
+    v.Field("weight", weight_, "multiplier of every term of this supervisor");
+    v.Field("options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+/// The training objective: a supervisor plugin, plus any number of supervisors added to it (e.g. a
+/// regulariser beside TeFlow). With `add` empty the objective is the supervisor itself; otherwise
+/// the framework's composition (train/objective.hpp): every part's terms, prefixed with its name,
+/// each part's weight applied, their needs merged.
+struct TEFLOW_API SupervisorSection {
+  TEFLOW_ARG(std::string, name) = "";
+  TEFLOW_ARG(ConfigNode, options) = ConfigNode::Map();
+  TEFLOW_ARG(std::vector<SupervisorTerm>, add) = {};
+  template <class V>
+  void Visit(V& v) {
+    v.Field("name", name_, "registry name of the supervisor (kind supervisor)");
+    v.Field("options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
+    v.Field("add", add_, "more supervisors whose weighted terms are added: [{name, weight, options}, ...]");
+  }
+  void Validate(OptionsCheck& c) const { c.Require(!name_.empty(), "name", "\"\"", "name is set"); }
+};
+
 /// One column of the results table: a metric value key and its heading.
 struct TEFLOW_API ReportColumn {
   TEFLOW_ARG(std::string, key) = "";    ///< e.g. "bucketed_epe.dynamic.mean"
@@ -242,7 +274,7 @@ struct TEFLOW_API ExperimentConfig {
   TEFLOW_ARG(DataSection, data) = {};
   TEFLOW_ARG(LabelsSection, labels) = {};
   TEFLOW_ARG(PluginRef, model) = {};
-  TEFLOW_ARG(PluginRef, supervisor) = {};
+  TEFLOW_ARG(SupervisorSection, supervisor) = {};
   TEFLOW_ARG(TrainSection, train) = {};
   TEFLOW_ARG(EvalSection, eval) = {};
   TEFLOW_ARG(TargetsSection, targets) = {};
@@ -270,6 +302,9 @@ struct TEFLOW_API VariantPlan {
   ConfigNode tree;          ///< the resolved YAML (for saving and printing)
   ExperimentConfig config;  ///< the same, validated into structs
   ConfigNode paper;         ///< map column key -> paper number (may be empty)
+  /// Why the paper's numbers are withheld from this row (the command line changed its model,
+  /// supervisor, labels or kind of data, so they belong to another configuration); empty if not.
+  std::string paper_withheld;
 };
 
 struct TEFLOW_API ExperimentPlan {
@@ -282,7 +317,7 @@ struct TEFLOW_API ExperimentPlan {
 
 struct TEFLOW_API ExperimentRequest {
   std::string profile;                 ///< "" = the file's default_profile
-  std::vector<Override> overrides;     ///< --set, applied last
+  std::vector<Override> overrides;     ///< --set / --replace / --add-supervisor, applied last in order
   std::vector<std::string> only;       ///< variant names; empty = all
 };
 

@@ -21,6 +21,8 @@ struct TEFLOW_API VariantResult {
   std::string status = "ok";             ///< "ok", or why there are no numbers ("failed: ...")
   std::map<std::string, double> values;  ///< metric key -> value (NaN when undefined)
   ConfigNode paper = ConfigNode::Map();  ///< column key -> the paper's number
+  /// Why the row shows no paper numbers although the file has them (VariantPlan::paper_withheld).
+  std::string paper_withheld;
   /// Target and label quality before training (TargetQuality::Values(): "targets.epe_median", ...);
   /// empty when not measured, with `targets_note` saying why (or what is missing).
   std::map<std::string, double> targets;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "teflow/api/supervisor.hpp"
+#include "teflow/train/objective.hpp"
 #include "teflow/core/config.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/run/experiment.hpp"
@@ -26,6 +27,7 @@ struct TEFLOW_API SuperviseRequest {
   int64_t frame = 0;                ///< target frame t (0-based)
   std::string supervisor = "teflow";
   ConfigNode supervisor_options = ConfigNode::Map();  ///< the supervisor's options (--set key=value)
+  std::vector<ObjectivePart> added;  ///< supervisors added to it (an experiment's supervisor.add)
   int64_t history = 3;              ///< past frames in the window (at least what the plugins need)
   std::vector<double> range;        ///< [xmin, ymin, zmin, xmax, ymax, zmax] (empty: the backbone's or all)
   std::string labels;               ///< folder of label sidecars (the label stage's labels-<hash>/);

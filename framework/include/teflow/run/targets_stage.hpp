@@ -24,9 +24,11 @@
 namespace teflow {
 
 /// The train split of `c` with the label stage's labels attached (the sidecars must exist when the
-/// chain is not empty; an empty chain gives the scenes as they are). `labelled` owns the wrappers.
+/// chain is not empty and `needs_labels`; otherwise the scenes as they are). `labelled` owns the
+/// wrappers.
 TEFLOW_API std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c, const DataSplit& train,
-                                                         std::vector<std::unique_ptr<LabelledScene>>& labelled);
+                                                         std::vector<std::unique_ptr<LabelledScene>>& labelled,
+                                                         bool needs_labels = true);
 
 /// The measurement itself, on pieces the caller has built: `supervisor` over the windows of
 /// `scenes` shaped by `windows` (ground truth is added here and hidden from a non-oracle
