@@ -263,12 +263,6 @@ int main(int argc, char** argv) {
                 << " scene(s) labelled, " << r.cached << " from cache, in " << r.folder << "\n";
       for (const std::string& line : r.scene_lines) std::cout << "  " << line << "\n";
       if (label_into_scenes || !label_into_copies.empty()) {
-        if (label_into_scenes && c.data().source().rfind("synth:", 0) == 0) {
-          throw teflow::ConfigError("--into-scenes: data.source " + c.data().source() +
-                                    " reads its scenes from teflow's cache, which must not change; use --into-copies DIR, "
-                                    "or write the scenes with `teflow synth --out DIR --index` and label "
-                                    "--set data.source=h5:DIR");
-        }
         const teflow::LabelExportReport e = teflow::ExportLabelsToScenes(split, r.folder, label_into_copies);
         std::cout << "labels written into " << e.scenes << " scene file(s), " << e.frames << " frames, in " << e.folder
                   << ": " << (e.keys.empty() ? std::string("none") : teflow::JoinNames(e.keys)) << "\n";
@@ -370,8 +364,8 @@ int main(int argc, char** argv) {
       for (const std::string& s : sup_sets) teflow::ApplyOverride(sup.supervisor_options, teflow::ParseOverride(s));
       for (const std::string& s : sup_adds) {
         const teflow::Override add = teflow::ParseAddSupervisor(s);
-        const auto term = teflow::OptionsFromConfig<teflow::SupervisorTerm>(add.value);
-        sup.added.push_back({term.name(), term.options(), term.weight(), add.value.where().ToString()});
+        sup.added.push_back(teflow::ObjectivePartOf(teflow::OptionsFromConfig<teflow::SupervisorTerm>(add.value),
+                                                    add.value.where().ToString()));
       }
       for (const std::string& s : sup_backbone_sets) {
         teflow::ApplyOverride(sup.backbone_options, teflow::ParseOverride(s, "--backbone-set"));

@@ -459,8 +459,7 @@ void WriteH5Prediction(const std::string& path, const std::string& frame_key, co
     throw DataError(ctx.Where(method) + ": a prediction is absolute flow for all " + std::to_string(n) +
                     " points, (N, 3) float32; got " + DescribeShape(flow.sizes().vec()));
   }
-  if (H5Lexists(group.get(), method.c_str(), H5P_DEFAULT) > 0) H5Ldelete(group.get(), method.c_str(), H5P_DEFAULT);
-  WriteDataset(group.get(), method, flow.to(torch::kFloat32), ctx.Where(""));
+  ReplaceDataset(group.get(), method, flow.to(torch::kFloat32).contiguous(), ctx.Where(""));
 }
 
 }  // namespace teflow

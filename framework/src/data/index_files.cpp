@@ -9,6 +9,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <utility>
 #include <variant>
 
 #include "teflow/core/error.hpp"
@@ -198,15 +199,28 @@ std::vector<IndexEntry> BuildIndexTotal(const std::string& folder) {
   return entries;
 }
 
+namespace {
+
+// OpenSceneFlow's candidate frames of a scene for index_eval — margin, margin + interval, ...
+// before size − margin — with each one's non-ground point count.
+std::vector<std::pair<std::string, int64_t>> EvalCandidates(const H5Scene& scene, int interval, int margin) {
+  std::vector<std::pair<std::string, int64_t>> out;
+  for (int64_t i = margin; i < scene.size() - margin; i += interval) {
+    const Frame frame = scene.Read(i);
+    const int64_t ground = frame.ground_mask.defined() ? frame.ground_mask.sum().item<int64_t>() : 0;
+    out.emplace_back(frame.key, frame.size() - ground);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval, int margin, int64_t min_points) {
   std::vector<IndexEntry> entries;
   for (const std::string& f : SceneFiles(folder)) {
     const H5Scene scene(f);
-    for (int64_t i = margin; i < scene.size() - margin; i += interval) {
-      const Frame frame = scene.Read(i);
-      const int64_t ground = frame.ground_mask.defined() ? frame.ground_mask.sum().item<int64_t>() : 0;
-      if (frame.size() - ground >= min_points) entries.push_back({scene.name(), frame.key});
-    }
+    for (const auto& [key, non_ground] : EvalCandidates(scene, interval, margin))
+      if (non_ground >= min_points) entries.push_back({scene.name(), key});
   }
   return entries;
 }
@@ -227,11 +241,7 @@ std::vector<std::string> IndexEvalShortfalls(const std::string& folder, const st
       continue;
     }
     int64_t most = 0;
-    for (int64_t i = margin; i < scene.size() - margin; i += interval) {
-      const Frame frame = scene.Read(i);
-      const int64_t ground = frame.ground_mask.defined() ? frame.ground_mask.sum().item<int64_t>() : 0;
-      most = std::max(most, frame.size() - ground);
-    }
+    for (const auto& candidate : EvalCandidates(scene, interval, margin)) most = std::max(most, candidate.second);
     lines.push_back(scene.name() + ": no evaluated frame: index_eval keeps frames with at least " +
                     std::to_string(min_points) + " non-ground points, and its candidates have at most " +
                     std::to_string(most));

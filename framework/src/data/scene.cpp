@@ -8,6 +8,12 @@ Scene::~Scene() = default;
 
 std::string Scene::FrameKey(int64_t index) const { return Read(index).key; }
 
+std::vector<std::string> FrameKeys(const Scene& scene) {
+  std::vector<std::string> keys;
+  for (int64_t i = 0; i < scene.size(); ++i) keys.push_back(scene.FrameKey(i));
+  return keys;
+}
+
 InMemoryScene::InMemoryScene(std::string name, std::vector<Frame> frames)
     : name_(std::move(name)), frames_(std::move(frames)) {}
 InMemoryScene::~InMemoryScene() = default;

@@ -95,16 +95,20 @@ DataSplit OpenDataSplit(const DataSection& data, const std::string& split) {
   const std::string& source = data.source();
   const std::size_t colon = source.find(':');
   const std::string kind = source.substr(0, colon), rest = source.substr(colon + 1);
-  if (kind == "synth") return OpenSynth(data, rest, split);
-  if (kind == "h5") return OpenH5Folder(rest, split);
-  if (kind == "kitti") {
-    DataSplit out;
+  DataSplit out;
+  if (kind == "synth") {
+    out = OpenSynth(data, rest, split);
+  } else if (kind == "h5") {
+    out = OpenH5Folder(rest, split);
+  } else if (kind == "kitti") {
     out.location = rest;
     out.scenes.push_back(std::make_unique<KittiSequence>(rest));
     out.description = "kitti:" + rest + " " + split + ": 1 sequence, " + std::to_string(out.scenes[0]->size()) + " frames";
-    return out;
+  } else {
+    throw ConfigError("data.source '" + source + "': use synth:<preset>, h5:<folder> or kitti:<folder>");
   }
-  throw ConfigError("data.source '" + source + "': use synth:<preset>, h5:<folder> or kitti:<folder>");
+  out.source = source;
+  return out;
 }
 
 }  // namespace teflow

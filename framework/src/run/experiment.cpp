@@ -254,7 +254,6 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
     cfg.SetPaths();
     variant.config = OptionsFromConfig<ExperimentConfig>(cfg);
     variant.tree = cfg;
-    variant.paper_withheld = ChangedMethod(as_defined, cfg);
 
     if (const ConfigNode* paper = spec.Find("paper")) {
       internal::RequireMap(*paper, "paper numbers (column key: value)");
@@ -263,6 +262,7 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
       internal::RejectUnknownKeys(*paper, columns, "columns (experiment.columns keys)");
       for (const auto& entry : paper->entries()) entry.second.AsDouble();  // numbers only
       variant.paper = *paper;
+      variant.paper_withheld = ChangedMethod(as_defined, cfg);
     }
     plan.variants.push_back(std::move(variant));
   }

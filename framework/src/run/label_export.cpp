@@ -21,12 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> FrameKeysOf(const Scene& scene) {
-  std::vector<std::string> keys;
-  for (int64_t i = 0; i < scene.size(); ++i) keys.push_back(scene.FrameKey(i));
-  return keys;
-}
-
 // Every frame's OpenSceneFlow labels in OpenSceneFlow's dtypes; the other keys are noted.
 std::vector<std::map<std::string, torch::Tensor>> OpenSceneFlowLabels(const SceneLabels& labels,
                                                                        std::set<std::string>& written,
@@ -107,6 +101,11 @@ LabelExportReport ExportLabelsToScenes(const DataSplit& split, const std::string
   const bool in_place = copies_dir.empty();
   std::error_code ec;
   if (in_place) {
+    if (split.source.rfind("synth:", 0) == 0) {
+      throw DataError("--into-scenes: data.source " + split.source +
+                      " reads its scenes from teflow's cache, which must not change; use --into-copies DIR, or write the "
+                      "scenes with `teflow synth --out DIR --index` and label --set data.source=h5:DIR");
+    }
     RequireWritableScenes(split);
     report.folder = split.location;
   } else {
@@ -123,7 +122,7 @@ LabelExportReport ExportLabelsToScenes(const DataSplit& split, const std::string
   for (const auto& scene : split.scenes) {
     const SceneLabels labels = LoadSceneLabels(label_folder, *scene);
     const auto frames = OpenSceneFlowLabels(labels, written, kept);
-    const std::vector<std::string> keys = FrameKeysOf(*scene);
+    const std::vector<std::string> keys = FrameKeys(*scene);
     const auto* h5 = dynamic_cast<const H5Scene*>(scene.get());
     const std::string target = in_place ? h5->path() : (fs::path(copies_dir) / (scene->name() + ".h5")).string();
     if (h5) {

@@ -35,12 +35,6 @@ std::string ChainYaml(const DataSplit& split, const std::vector<PluginRef>& chai
   return s.str();
 }
 
-std::vector<std::string> FrameKeys(const Scene& scene) {
-  std::vector<std::string> keys;
-  for (int64_t i = 0; i < scene.size(); ++i) keys.push_back(scene.FrameKey(i));
-  return keys;
-}
-
 std::string SceneLine(const Scene& scene, const SceneLabels& labels) {
   double points = 0, dynamic = 0, clusters = 0;
   for (const auto& frame : labels.frames) {

@@ -16,14 +16,13 @@ std::vector<ObjectivePart> ObjectiveParts(const SupervisorSection& section, cons
   std::vector<ObjectivePart> parts;
   parts.push_back({section.name(), section.options(), 1.0, Where(tree, "supervisor.name")});
   for (std::size_t i = 0; i < section.add().size(); ++i) {
-    const SupervisorTerm& t = section.add()[i];
-    parts.push_back({t.name(), t.options(), t.weight(), Where(tree, "supervisor.add[" + std::to_string(i) + "].name")});
+    parts.push_back(ObjectivePartOf(section.add()[i], Where(tree, "supervisor.add[" + std::to_string(i) + "].name")));
   }
   return parts;
 }
 
-std::shared_ptr<Supervisor> CreateVariantObjective(const VariantPlan& v, const Registry& registry) {
-  return CreateObjective(registry, ObjectiveParts(v.config.supervisor(), v.tree));
+ObjectivePart ObjectivePartOf(const SupervisorTerm& term, const std::string& where) {
+  return {term.name(), term.options(), term.weight(), where};
 }
 
 }  // namespace teflow

@@ -109,6 +109,15 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const s
   return {MetricRequest{name}};
 }
 
+// Whether the variant's objective reads labels (true when a supervisor is not built: the plugins
+// stage reports that).
+bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
+  const std::vector<ObjectivePart> parts = ObjectiveParts(v.config.supervisor(), v.tree);
+  for (const ObjectivePart& part : parts)
+    if (!registry.Has(Supervisor::kKind, part.name)) return true;
+  return NeedsLabels(CreateObjective(registry, parts)->Needs());
+}
+
 // The plugins of a variant that read the ground truth: an oracle supervisor, and oracle segmenters
 // of the label chain when the supervisor uses labels.
 std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& registry) {
@@ -117,21 +126,12 @@ std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& reg
   for (const ObjectivePart& part : parts)
     if (!registry.Has(Supervisor::kKind, part.name)) return {};
   std::vector<std::string> out = OracleParts(registry, parts);
-  if (!NeedsLabels(CreateObjective(registry, parts)->Needs())) return out;
+  if (!VariantNeedsLabels(v, registry)) return out;
   for (const PluginRef& link : c.labels().chain()) {
     if (registry.Has(Segmenter::kKind, link.name()) && registry.Find(Segmenter::kKind, link.name()).info.oracle)
       out.push_back("segmenter/" + link.name());
   }
   return out;
-}
-
-// Whether the variant's objective reads labels (true when a supervisor is not built: the plugins
-// stage reports that).
-bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
-  const std::vector<ObjectivePart> parts = ObjectiveParts(v.config.supervisor(), v.tree);
-  for (const ObjectivePart& part : parts)
-    if (!registry.Has(Supervisor::kKind, part.name)) return true;
-  return NeedsLabels(CreateObjective(registry, parts)->Needs());
 }
 
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
@@ -327,9 +327,7 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
     const ExperimentConfig& c = v.config;
     out << "\n== variant " << (i + 1) << "/" << plan.variants.size() << ": " << v.name << " ==\n";
     if (!v.description.empty()) out << "  " << v.description << "\n";
-    if (!v.paper_withheld.empty() && !v.paper.entries().empty()) {
-      out << "  paper numbers not shown: " << v.paper_withheld << "\n";
-    }
+    if (!v.paper_withheld.empty()) out << "  paper numbers not shown: " << v.paper_withheld << "\n";
     out << "  output      " << VariantDir(plan, v).generic_string() << "/\n";
     const DataSection& d = c.data();
     out << "  data        " << d.source() << " (" << d.train_scenes() << " train + " << d.val_scenes()
@@ -467,7 +465,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     VariantResult r;
     r.name = v.name;
     r.paper = v.paper_withheld.empty() ? v.paper : ConfigNode::Map();
-    if (!v.paper.entries().empty()) r.paper_withheld = v.paper_withheld;
+    r.paper_withheld = v.paper_withheld;
     if (options.resume && fs::exists(dir / "DONE") && fs::exists(dir / "eval.json")) {
       r.values = ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
       if (fs::exists(dir / "targets.json")) r.targets = ReadTargetsJson((dir / "targets.json").string(), &r.targets_note);

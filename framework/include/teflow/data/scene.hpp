@@ -26,6 +26,9 @@ class TEFLOW_API Scene {
   virtual std::string FrameKey(int64_t index) const;
 };
 
+/// Every frame's key, in frame order (Scene::FrameKey of 0 .. size − 1).
+TEFLOW_API std::vector<std::string> FrameKeys(const Scene& scene);
+
 /// A scene held in memory (tests, synthetic data before it is written).
 class TEFLOW_API InMemoryScene final : public Scene {
  public:

@@ -303,7 +303,8 @@ struct TEFLOW_API VariantPlan {
   ExperimentConfig config;  ///< the same, validated into structs
   ConfigNode paper;         ///< map column key -> paper number (may be empty)
   /// Why the paper's numbers are withheld from this row (the command line changed its model,
-  /// supervisor, labels or kind of data, so they belong to another configuration); empty if not.
+  /// supervisor, labels or kind of data, so they belong to another configuration); empty if not,
+  /// and always for a row without paper numbers.
   std::string paper_withheld;
 };
 

@@ -44,8 +44,9 @@ TEFLOW_API std::vector<std::string> SupportedSslLabels(const std::vector<std::st
 /// Write the labels of every scene of `split` — read from the sidecars in `label_folder`, where
 /// RunLabelStage left them — into the scene files (`copies_dir` empty) or into labelled copies in
 /// `copies_dir` (created when missing; must not be the split's own folder). Throws DataError naming
-/// the folder or file: a read-only folder or file (in place), a scene that is not an .h5 file (in
-/// place), a scene without labels, or labels that no longer fit the scene.
+/// the folder or file: a synthetic source (its scenes are teflow's cache), a read-only folder or
+/// file, a scene that is not an .h5 file (those three in place), a scene without labels, or labels
+/// that no longer fit the scene.
 TEFLOW_API LabelExportReport ExportLabelsToScenes(const DataSplit& split, const std::string& label_folder,
                                                   const std::string& copies_dir);
 

@@ -15,7 +15,7 @@ namespace teflow {
 /// `tree` is the variant's resolved YAML (VariantPlan::tree), for the locations.
 TEFLOW_API std::vector<ObjectivePart> ObjectiveParts(const SupervisorSection& section, const ConfigNode& tree);
 
-/// The variant's objective, created (CreateObjective).
-TEFLOW_API std::shared_ptr<Supervisor> CreateVariantObjective(const VariantPlan& v, const Registry& registry);
+/// One `supervisor.add` entry as a part, named at `where`.
+TEFLOW_API ObjectivePart ObjectivePartOf(const SupervisorTerm& term, const std::string& where);
 
 }  // namespace teflow
