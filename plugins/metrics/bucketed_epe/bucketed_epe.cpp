@@ -10,6 +10,9 @@
 //   Static_c  = EPE(c, 0)                           (metres)
 //   Dynamic_c = nanmean_{k ≥ 1} EPE(c, k) / mean_speed(c, k)   (unitless)
 //   Mean      = nanmean over the five classes (BACKGROUND's Dynamic is always NaN).
+// With `per_bucket: true` the table (eval.txt) also lists every non-empty dynamic cell — points,
+// mean speed, mean error, their ratio — and each class's Dynamic split at 0.4 m/frame, to show
+// which buckets a class's value comes from (every bucket weighs the same, however few its points).
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -34,11 +37,14 @@ constexpr int kBuckets = 51;
 struct BucketedEpeOptions {
   TEFLOW_ARG(std::string, range_shape) = "radius";
   TEFLOW_ARG(double, max_range) = 35.0;
+  TEFLOW_ARG(bool, per_bucket) = false;
   template <class V>
   void Visit(V& v) {
     v.Choice("range_shape", range_shape_, {"radius", "box", "none"},
              "radius: ‖xy‖₂ <= max_range (OpenSceneFlow); box: ‖xy‖∞ < max_range (official); none");
     v.Field("max_range", max_range_, "metres");
+    v.Field("per_bucket", per_bucket_,
+            "also list every non-empty dynamic bucket (points, speed, error, ratio) in the table");
   }
   void Validate(OptionsCheck& c) const { c.Require(max_range_ > 0, "max_range", max_range_, "max_range > 0"); }
 };
@@ -124,10 +130,44 @@ class BucketedEpe final : public Metric {
                     v[static_cast<std::size_t>(r + 6)].value);
       out += line;
     }
+    if (options_.per_bucket()) out += BucketTable();
     return out;
   }
 
  private:
+  // Every non-empty dynamic cell of each moving class, and the class's Dynamic split into the
+  // buckets below and from kSlowEdge m/frame (the unweighted means that make up Dynamic_c).
+  std::string BucketTable() const {
+    constexpr double kSlowEdge = 0.4;
+    std::string out = "\n  per bucket (m/frame): class, speed bucket, points, mean speed, mean error, error / speed\n";
+    char line[160];
+    for (int cls = 1; cls < kClasses; ++cls) {
+      std::vector<double> slow, fast;
+      for (int b = 1; b < kBuckets; ++b) {
+        const std::size_t cell = static_cast<std::size_t>(cls * kBuckets + b);
+        if (count_[cell] <= 0) continue;
+        const double speed = speed_[cell] / count_[cell], err = err_[cell] / count_[cell];
+        const double lo = edges_[static_cast<std::size_t>(b)];
+        const std::string hi = b + 1 < kBuckets ? FormatEdge(edges_[static_cast<std::size_t>(b + 1)]) : std::string("inf");
+        std::snprintf(line, sizeof line, "  %-16s [%s, %s) %9.0f %8.3f %8.3f %8.3f\n",
+                      MetaClassNames()[static_cast<std::size_t>(cls)], FormatEdge(lo).c_str(), hi.c_str(),
+                      count_[cell], speed, err, err / speed);
+        out += line;
+        (lo < kSlowEdge ? slow : fast).push_back(err / speed);
+      }
+      std::snprintf(line, sizeof line, "  %-16s below %.1f: %zu buckets, mean ratio %.4f; from %.1f: %zu buckets, mean ratio %.4f\n",
+                    MetaClassNames()[static_cast<std::size_t>(cls)], kSlowEdge, slow.size(), NanMean(slow), kSlowEdge,
+                    fast.size(), NanMean(fast));
+      out += line;
+    }
+    return out;
+  }
+  static std::string FormatEdge(double edge) {
+    char text[16];
+    std::snprintf(text, sizeof text, "%.2f", edge);
+    return text;
+  }
+
   Options options_;
   std::vector<double> edges_;
   std::vector<double> err_, speed_, count_;  // [class][bucket]

@@ -81,4 +81,29 @@ TEST(BucketedEpe, RangeOptionsAndPointWeightedAccumulation) {
   EXPECT_THROW(Make("{range_shape: square}"), teflow::ConfigError);
 }
 
+TEST(BucketedEpe, PerBucketTableListsEveryNonEmptyDynamicCell) {
+  // The toy frame's two kept moving car points: speed 0.5, error 0.1 each, in bucket [0.48, 0.52).
+  auto detailed = Make("{per_bucket: true}");
+  detailed->Add(ToyMetricFrame());
+  const std::string table = detailed->Table();
+  EXPECT_NE(table.find("CAR              [0.48, 0.52)         2    0.500    0.100    0.200"), std::string::npos) << table;
+  EXPECT_NE(table.find("CAR              below 0.4: 0 buckets, mean ratio nan; from 0.4: 1 buckets, mean ratio 0.2000"),
+            std::string::npos) << table;
+  // A second car point at 0.1 m/frame, 0.05 off: a slow bucket of its own, weighing as much as the fast one.
+  teflow::MetricFrame f = ToyMetricFrame();
+  f.category = torch::tensor({0, 0, 19, 19, 16, 19, 19}, torch::kUInt8);
+  f.gt_flow = f.pose_flow + torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {0.1f, 0.f, 0.f},
+                                           {0.f, 0.f, 0.f}, {1.0f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
+  f.prediction = f.gt_flow + torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.1f, 0.f, 0.f}, {0.f, 0.05f, 0.f},
+                                            {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}});
+  auto two = Make("{per_bucket: true}");
+  two->Add(f);
+  EXPECT_NE(two->Table().find("[0.08, 0.12)         1    0.100    0.050    0.500"), std::string::npos) << two->Table();
+  EXPECT_NEAR(ValuesByKey(*two)["bucketed_epe.dynamic.car"], (0.2 + 0.5) / 2.0, 1e-6);
+  // Off by default: the table is the class summary only.
+  auto plain = Make("{}");
+  plain->Add(ToyMetricFrame());
+  EXPECT_EQ(plain->Table().find("per bucket"), std::string::npos);
+}
+
 }  // namespace
