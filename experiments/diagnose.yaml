@@ -2,6 +2,8 @@
 # piece at a time with the ground truth, to see which piece loses the most.
 #   teflow-run experiments/diagnose.yaml [--profile smoke|cpu|paper]
 #   teflow targets experiments/diagnose.yaml      # the target-quality table alone, no training
+# supervised_balanced is the ceiling with deflowLoss averaged per object instead of per point (not
+# the reference's loss; measured better on the cpu profile: docs/experiments.md, 2026-12-18).
 # Reading it (docs/experiments.md): supervised → teflow_gt_labels is what TeFlow's loss costs with
 # perfect labels; teflow_gt_labels → teflow what the label chain's labels cost; teflow → seflow
 # what temporal ensembling gains over SeFlow's two-frame target. Rows marked † read the ground truth.
@@ -12,7 +14,7 @@ experiment:
   title: "Ground-truth rungs: supervised ceiling, TeFlow with oracle labels, TeFlow, SeFlow"
   description: >
     Not a table of the paper: a diagnosis. (a) the supervised ceiling (OpenSceneFlow's deflowLoss on
-    the ground truth), (b) TeFlow's loss with ground-truth labels (dynamic mask and instances),
+    the ground truth; (a') the same averaged per object), (b) TeFlow's loss with ground-truth labels (dynamic mask and instances),
     (c) TeFlow with the label chain (DUFOMap + HDBSCAN), (d) SeFlow with the label chain. The
     paper column: TeFlow's Argoverse 2 row (tab:candidate_pool, both) and SeFlow's (tab:big_av2,
     where it ran two frames; here it runs on the same five-frame backbone as the other rows). The
@@ -31,6 +33,9 @@ variants:
   supervised:
     description: "(a) supervised ceiling: deflowLoss on the ground-truth residual flow (oracle)"
     replace: {supervisor: {name: deflow, options: {}}}
+  supervised_balanced:
+    description: "(a') the ceiling with each object weighing the same (deflowLoss per object, balance: instances; oracle)"
+    replace: {supervisor: {name: deflow, options: {balance: instances}}}
   teflow_gt_labels:
     description: "(b) TeFlow's loss with ground-truth labels (oracle labels: dynamic = residual >= 0.05 m/frame, clusters = instances)"
     replace: {labels: {chain: [{name: ground_truth}]}}

@@ -13,6 +13,10 @@
 // (an empty group adds 0). deflowLoss = epe_slow + epe_medium + epe_fast per window; the batch
 // reduction is the reference's sum over windows (`batch_reduction: sum`) or their mean (`mean`).
 // The thresholds are options (`speed_edges`, m/s).
+// `balance: instances` (not in the reference) replaces each group's point mean by the mean over
+// the group's objects of each object's mean EPE (Window::gt_instance; the points of no object,
+// id 0, count as one more unit): a pedestrian then weighs as much as a bus, as it does in the
+// bucket-normalised metric, whose classes are averaged unweighted.
 #include <string>
 #include <vector>
 
@@ -44,6 +48,7 @@ struct DeflowOptions {
   TEFLOW_ARG(std::vector<double>, speed_edges) = {0.4, 1.0};
   TEFLOW_ARG(double, frame_seconds) = 0.1;
   TEFLOW_ARG(std::string, batch_reduction) = "sum";
+  TEFLOW_ARG(std::string, balance) = "points";
   TEFLOW_ARG(DeflowWeights, weights) = {};
   template <class V>
   void Visit(V& v) {
@@ -51,6 +56,9 @@ struct DeflowOptions {
     v.Field("frame_seconds", frame_seconds_, "seconds per frame: speed = ‖ground-truth residual‖ / frame_seconds");
     v.Choice("batch_reduction", batch_reduction_, {"sum", "mean"},
              "sum over the windows of a batch (the reference) or their mean");
+    v.Choice("balance", balance_, {"points", "instances"},
+             "points: each group's mean over its points (the reference); instances: the mean over the group's "
+             "objects of each object's mean (points of no object, instance 0, are one more unit)");
     v.Field("weights", weights_, "per speed-group weights {epe_slow, epe_medium, epe_fast}");
   }
   void Validate(OptionsCheck& c) const {
@@ -89,9 +97,17 @@ class DeflowLoss final : public Supervisor {
       const torch::Tensor speed = g.norm(2, 1) / options_.frame_seconds();
       const double lo = options_.speed_edges()[0], hi = options_.speed_edges()[1];
       const torch::Tensor masks[3] = {speed < lo, (speed >= lo) & (speed <= hi), speed > hi};
+      const bool by_instance = options_.balance() == "instances";
+      if (by_instance && (!w.gt_instance.defined() || w.gt_instance.size(0) != f.size(0))) {
+        throw ShapeError("supervisor/deflow: balance: instances needs the instance ids of window " + std::to_string(s) +
+                         " (" + w.scene + ", frame " + std::to_string(w.frame_index) +
+                         "): the data needs OpenSceneFlow's instance dataset");
+      }
+      const torch::Tensor instance = by_instance ? w.gt_instance.to(f.device()).index({keep}) : torch::Tensor();
       for (int k = 0; k < 3; ++k) {
         const torch::Tensor in = e.index({masks[k]});
-        if (in.size(0) > 0) groups[k] = groups[k] + in.mean();
+        if (in.size(0) == 0) continue;
+        groups[k] = groups[k] + (by_instance ? MeanOfInstanceMeans(in, instance.index({masks[k]})) : in.mean());
       }
     }
     if (options_.batch_reduction() == "mean" && batch.size() > 0) {
@@ -102,6 +118,16 @@ class DeflowLoss final : public Supervisor {
   }
 
  private:
+  // values [M] float, ids [M] int64 → mean over the distinct ids of each id's mean value (autograd
+  // flows through the per-id sums).
+  static torch::Tensor MeanOfInstanceMeans(const torch::Tensor& values, const torch::Tensor& ids) {
+    const auto [unique, inverse] = torch::_unique(ids, /*sorted=*/false, /*return_inverse=*/true);
+    const int64_t n = unique.size(0);
+    const torch::Tensor sums = torch::zeros({n}, values.options()).index_add(0, inverse, values);
+    const torch::Tensor counts = torch::zeros({n}, values.options()).index_add(0, inverse, torch::ones_like(values));
+    return (sums / counts).mean();
+  }
+
   Options options_;
 };
 

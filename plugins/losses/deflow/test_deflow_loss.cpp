@@ -85,6 +85,33 @@ TEST(DeflowLoss, AWindowWithoutGroundTruthIsAClearError) {
   EXPECT_THROW(Make("{speed_edges: [1.0, 0.4]}"), teflow::ConfigError);
 }
 
+// Four fast points (0.5 m/frame): three of object 7, 0.1 off each, one of object 9, 0.5 off.
+// Point mean (the reference): (3·0.1 + 0.5) / 4 = 0.2; object mean: (0.1 + 0.5) / 2 = 0.3.
+TEST(DeflowLoss, InstanceBalanceAveragesEachObjectOnce) {
+  teflow::Window w;
+  w.scene = "hand";
+  w.points = torch::zeros({4, 3});
+  w.gt_flow = torch::tensor({0.3f, 0.4f, 0.f}).repeat({4, 1});
+  w.gt_valid = torch::ones({4}, torch::kBool);
+  w.gt_category = torch::zeros({4}, torch::kInt64);
+  w.gt_instance = torch::tensor({7, 7, 7, 9}, torch::kInt64);
+  const torch::Tensor f = w.gt_flow + torch::tensor({{0.f, 0.f, 0.1f}, {0.f, 0.f, 0.1f}, {0.f, 0.f, 0.1f}, {0.f, 0.f, 0.5f}});
+  teflow::Batch one;
+  one.windows = {w};
+  EXPECT_NEAR(Values(Make("{}")->Compute(one, {f})).at("epe_fast"), 0.2, 1e-6);
+  auto balanced = Make("{balance: instances}");
+  EXPECT_NEAR(Values(balanced->Compute(one, {f})).at("epe_fast"), 0.3, 1e-6);
+  // Its gradient through the per-object sums.
+  one.windows.front().gt_flow = one.windows.front().gt_flow.to(torch::kFloat64);
+  const double error = teflow::testing::MaxGradientError(
+      [&](const torch::Tensor& x) { return teflow::TotalLoss(balanced->Compute(one, {x})); }, f.to(torch::kFloat64));
+  EXPECT_LT(error, 1e-6);
+  // Without instance ids it says what is missing; an unknown balance is refused.
+  one.windows.front().gt_instance = torch::Tensor();
+  EXPECT_THROW(balanced->Compute(one, {f.to(torch::kFloat64)}), teflow::ShapeError);
+  EXPECT_THROW(Make("{balance: classes}"), teflow::ConfigError);
+}
+
 TEST(DeflowLoss, GradientMatchesFiniteDifferences) {
   auto loss = Make("{}");
   teflow::Batch one;
