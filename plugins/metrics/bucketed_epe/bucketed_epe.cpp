@@ -23,6 +23,7 @@
 
 #include "teflow/api/metric.hpp"
 #include "teflow/data/categories.hpp"
+#include "teflow/core/number_text.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
 
@@ -105,7 +106,7 @@ class BucketedEpe final : public Metric {
       std::vector<double> normalized;
       for (int b = 1; b < kBuckets; ++b) {
         const std::size_t cell = c0 + static_cast<std::size_t>(b);
-        if (count_[cell] > 0) normalized.push_back((err_[cell] / count_[cell]) / (speed_[cell] / count_[cell]));
+        if (count_[cell] > 0) normalized.push_back(CellRatio(cell));
       }
       dynamics.push_back(NanMean(normalized));
     }
@@ -146,14 +147,13 @@ class BucketedEpe final : public Metric {
       for (int b = 1; b < kBuckets; ++b) {
         const std::size_t cell = static_cast<std::size_t>(cls * kBuckets + b);
         if (count_[cell] <= 0) continue;
-        const double speed = speed_[cell] / count_[cell], err = err_[cell] / count_[cell];
         const double lo = edges_[static_cast<std::size_t>(b)];
-        const std::string hi = b + 1 < kBuckets ? FormatEdge(edges_[static_cast<std::size_t>(b + 1)]) : std::string("inf");
+        const std::string hi = b + 1 < kBuckets ? FixedDecimal(edges_[static_cast<std::size_t>(b + 1)], 2) : std::string("inf");
         std::snprintf(line, sizeof line, "  %-16s [%s, %s) %9.0f %8.3f %8.3f %8.3f\n",
-                      MetaClassNames()[static_cast<std::size_t>(cls)], FormatEdge(lo).c_str(), hi.c_str(),
-                      count_[cell], speed, err, err / speed);
+                      MetaClassNames()[static_cast<std::size_t>(cls)], FixedDecimal(lo, 2).c_str(), hi.c_str(),
+                      count_[cell], speed_[cell] / count_[cell], err_[cell] / count_[cell], CellRatio(cell));
         out += line;
-        (lo < kSlowEdge ? slow : fast).push_back(err / speed);
+        (lo < kSlowEdge ? slow : fast).push_back(CellRatio(cell));
       }
       std::snprintf(line, sizeof line, "  %-16s below %.1f: %zu buckets, mean ratio %.4f; from %.1f: %zu buckets, mean ratio %.4f\n",
                     MetaClassNames()[static_cast<std::size_t>(cls)], kSlowEdge, slow.size(), NanMean(slow), kSlowEdge,
@@ -162,11 +162,8 @@ class BucketedEpe final : public Metric {
     }
     return out;
   }
-  static std::string FormatEdge(double edge) {
-    char text[16];
-    std::snprintf(text, sizeof text, "%.2f", edge);
-    return text;
-  }
+  // A non-empty cell's mean error over its mean speed (the term Dynamic_c averages).
+  double CellRatio(std::size_t cell) const { return (err_[cell] / count_[cell]) / (speed_[cell] / count_[cell]); }
 
   Options options_;
   std::vector<double> edges_;
