@@ -20,7 +20,7 @@
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/config_loader.hpp"
-#include "teflow/core/openmp_wait.hpp"
+#include "teflow/core/process_environment.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
@@ -50,7 +50,7 @@ double Seconds(F f) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  teflow::UsePassiveOpenMpWait(argv);
+  teflow::PrepareComputeEnvironment(argv);
   std::string backbone = "deltaflow", config = "cpu";
   int repeats = 3, threads = 2;
   bool keep_ground = false;

@@ -7,7 +7,7 @@
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
-#include "teflow/core/openmp_wait.hpp"
+#include "teflow/core/process_environment.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/geometry/voxel.hpp"
@@ -95,7 +95,7 @@ BENCHMARK(DenseGemm)
 }  // namespace
 
 int main(int argc, char** argv) {
-  teflow::UsePassiveOpenMpWait(argv);
+  teflow::PrepareComputeEnvironment(argv);
   at::set_num_threads(2);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -1,44 +1,98 @@
-# Comparison with the self-supervised baselines of tab:big_av2 that teflow implements: SeFlow (two
-# frames), SeFlow++ (three frames) and TeFlow (five), all feed-forward on the DeltaFlow backbone
-# (the paper's SeFlow row used DeFlow, SeFlow++ DeFlowPP). The optimisation baselines of the table
-# (ego-motion flow, NSFP, FastNSF, ICP-Flow) are solver plugins that are not built yet.
-#   teflow-run experiments/compare_baselines.yaml [--profile smoke|cpu|paper]
+# Comparison with the baselines of tab:big_av2 that teflow implements: the ego-motion flow, the
+# optimisation baselines (FastNSF, NSFP: solver plugins fitted per frame pair at test time, no
+# training stage) and the self-supervised feed-forward methods SeFlow (two frames), SeFlow++ (three)
+# and TeFlow (five), all three on the DeltaFlow backbone (the paper's SeFlow row used DeFlow,
+# SeFlow++ DeFlowPP). ICP-Flow and ZeroFlow's distillation are not built yet (issue 17).
+#   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
+# The `baselines` profile is the cpu profile's data and training with every row scored on the same
+# 8 val frames (t >= 3, spread evenly), so the solvers (minutes per frame on 2 cores) fit beside
+# the learned rows.
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
   name: compare_baselines
-  title: Self-supervised feed-forward baselines (SeFlow, SeFlow++, TeFlow)
+  title: Baselines of tab:big_av2 (ego-motion, FastNSF, NSFP, SeFlow, SeFlow++, TeFlow)
   paper_table: tab:big_av2
   description: >
-    Each supervisor with its own number of frames, the same backbone and labels. Paper numbers:
-    Argoverse 2 test leaderboard; Three-way EPE converted from cm to m.
+    The same data and evaluator for every row; solvers fit each evaluated pair, the feed-forward
+    rows train a DeltaFlow with their own supervisor and number of frames. Paper numbers:
+    Argoverse 2 test leaderboard; Three-way EPE converted from cm to m, runtime per sequence
+    (about 157 frames, the paper's GPUs) in seconds. The runtime column here is 157 times the
+    measured mean seconds per frame of the model call alone (this machine, CPU).
   reference_variant: teflow
-  default_profile: cpu
+  default_profile: baselines
   columns:
+    - {key: threeway_epe.three_way, label: 3-way}
+    - {key: threeway_epe.epe_fd, label: FD}
+    - {key: threeway_epe.epe_fs, label: FS}
+    - {key: threeway_epe.epe_bs, label: BS}
     - {key: bucketed_epe.dynamic.mean, label: Mean}
     - {key: bucketed_epe.dynamic.car, label: CAR}
     - {key: bucketed_epe.dynamic.other_vehicles, label: OTHER}
     - {key: bucketed_epe.dynamic.pedestrian, label: PED.}
     - {key: bucketed_epe.dynamic.wheeled_vru, label: VRU}
-    - {key: threeway_epe.three_way, label: 3-way (m)}
+    - {key: runtime.seconds_per_frame, label: s/frame}
+    - {key: runtime.seconds_per_157_frames, label: s/seq}
+
+profiles:
+  baselines:
+    data.source: synth:cpu
+    data.train_scenes: 8
+    data.val_scenes: 2
+    data.frames_per_scene: 40
+    train.epochs: 3
+    train.scheduler.step_size: 2
+    model.options.voxel_size: [0.3, 0.3, 0.3]
+    model.options.point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
+    model.options.planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]
+    eval.max_frames: 8
+    eval.first_frame: 3           # TeFlow's history: every row scores the same 8 frames
 
 variants:
+  ego_motion:
+    description: Ego-motion flow (zero residual)
+    replace: {model: {name: ego_motion}}
+    paper: {threeway_epe.three_way: 0.1813, threeway_epe.epe_fd: 0.5335, threeway_epe.epe_fs: 0.0103,
+            threeway_epe.epe_bs: 0.0, bucketed_epe.dynamic.mean: 1.0, bucketed_epe.dynamic.car: 1.0,
+            bucketed_epe.dynamic.other_vehicles: 1.0, bucketed_epe.dynamic.pedestrian: 1.0,
+            bucketed_epe.dynamic.wheeled_vru: 1.0}
+  fastnsf:
+    description: FastNSF (ICCV 2023), 2 frames, fitted per pair
+    replace: {model: {name: fastnsf, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
+    profiles:
+      smoke: {model.options.iterations: 20, model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+    paper: {threeway_epe.three_way: 0.1118, threeway_epe.epe_fd: 0.1634, threeway_epe.epe_fs: 0.0814,
+            threeway_epe.epe_bs: 0.0907, bucketed_epe.dynamic.mean: 0.383, bucketed_epe.dynamic.car: 0.296,
+            bucketed_epe.dynamic.other_vehicles: 0.413, bucketed_epe.dynamic.pedestrian: 0.500,
+            bucketed_epe.dynamic.wheeled_vru: 0.322, runtime.seconds_per_157_frames: 720}
+  nsfp:
+    description: NSFP (NeurIPS 2021), 2 frames, fitted per pair
+    replace: {model: {name: nsfp, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
+    profiles:
+      smoke: {model.options.iterations: 20, model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+    paper: {threeway_epe.three_way: 0.0606, threeway_epe.epe_fd: 0.1158, threeway_epe.epe_fs: 0.0316,
+            threeway_epe.epe_bs: 0.0344, bucketed_epe.dynamic.mean: 0.422, bucketed_epe.dynamic.car: 0.251,
+            bucketed_epe.dynamic.other_vehicles: 0.331, bucketed_epe.dynamic.pedestrian: 0.722,
+            bucketed_epe.dynamic.wheeled_vru: 0.383, runtime.seconds_per_157_frames: 3600}
   seflow:
     description: SeFlow (ECCV 2024), 2 frames
     replace: {supervisor: {name: seflow, options: {}}}
     set: {model.options.num_frames: 2}
-    paper: {bucketed_epe.dynamic.mean: 0.309, bucketed_epe.dynamic.car: 0.214,
+    paper: {threeway_epe.three_way: 0.0486, threeway_epe.epe_fd: 0.1214, threeway_epe.epe_fs: 0.0184,
+            threeway_epe.epe_bs: 0.0060, bucketed_epe.dynamic.mean: 0.309, bucketed_epe.dynamic.car: 0.214,
             bucketed_epe.dynamic.other_vehicles: 0.291, bucketed_epe.dynamic.pedestrian: 0.464,
-            bucketed_epe.dynamic.wheeled_vru: 0.265, threeway_epe.three_way: 0.0486}
+            bucketed_epe.dynamic.wheeled_vru: 0.265, runtime.seconds_per_157_frames: 7.2}
   seflowpp:
     description: SeFlow++ (HiMo), 3 frames
     replace: {supervisor: {name: seflowpp, options: {}}}
     set: {model.options.num_frames: 3}
-    paper: {bucketed_epe.dynamic.mean: 0.264, bucketed_epe.dynamic.car: 0.209,
+    paper: {threeway_epe.three_way: 0.0440, threeway_epe.epe_fd: 0.1099, threeway_epe.epe_fs: 0.0144,
+            threeway_epe.epe_bs: 0.0079, bucketed_epe.dynamic.mean: 0.264, bucketed_epe.dynamic.car: 0.209,
             bucketed_epe.dynamic.other_vehicles: 0.272, bucketed_epe.dynamic.pedestrian: 0.367,
-            bucketed_epe.dynamic.wheeled_vru: 0.210, threeway_epe.three_way: 0.0440}
+            bucketed_epe.dynamic.wheeled_vru: 0.210, runtime.seconds_per_157_frames: 10}
   teflow:
     description: TeFlow, 5 frames (proposed)
-    paper: {bucketed_epe.dynamic.mean: 0.205, bucketed_epe.dynamic.car: 0.163,
+    paper: {threeway_epe.three_way: 0.0357, threeway_epe.epe_fd: 0.0853, threeway_epe.epe_fs: 0.0149,
+            threeway_epe.epe_bs: 0.0070, bucketed_epe.dynamic.mean: 0.205, bucketed_epe.dynamic.car: 0.163,
             bucketed_epe.dynamic.other_vehicles: 0.227, bucketed_epe.dynamic.pedestrian: 0.253,
-            bucketed_epe.dynamic.wheeled_vru: 0.177, threeway_epe.three_way: 0.0357}
+            bucketed_epe.dynamic.wheeled_vru: 0.177, runtime.seconds_per_157_frames: 8}

@@ -34,11 +34,12 @@ add_library(teflow_core SHARED
   src/core/plugin_loader.cpp
   src/core/log.cpp
   src/core/progress.cpp
-  src/core/openmp_wait.cpp
+  src/core/process_environment.cpp
   src/api/supervisor.cpp
   src/api/metric.cpp
   src/api/segmenter.cpp
   src/api/backbone.cpp
+  src/api/solver.cpp
   src/data/scene.cpp
   src/data/categories.cpp
   src/data/kitti.cpp
@@ -62,6 +63,8 @@ add_library(teflow_core SHARED
   src/train/objective.cpp
   src/train/trainer.cpp
   src/eval/evaluate_backbone.cpp
+  src/eval/evaluate_solver.cpp
+  src/solvers/neural_prior.cpp
   src/run/report.cpp
   src/geometry/rigid.cpp
   src/geometry/knn.cpp
@@ -73,6 +76,7 @@ add_library(teflow_core SHARED
   src/geometry/morton_order.cpp
   src/geometry/chamfer.cpp
   src/geometry/voxel.cpp
+  src/geometry/distance_transform.cpp
   src/nn/rulebook.cpp
   src/nn/sparse_tensor.cpp
   src/nn/sparse_conv.cpp

@@ -56,6 +56,7 @@ teflow_test(test_framework SOURCES
   framework/test_report.cpp
   framework/test_ground_truth_access.cpp
   framework/test_seed_summary.cpp
+  framework/test_process_environment.cpp
   viz/test_bev.cpp
   viz/test_plots.cpp
   train/test_schedule.cpp
@@ -73,11 +74,12 @@ teflow_test(test_data SOURCES
 add_dependencies(test_data teflow_segmenter_dufomap teflow_segmenter_hdbscan)
 target_include_directories(test_data SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_link_libraries(test_data PRIVATE ${TEFLOW_HDF5_LIBRARY})
-teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_voxel.cpp)
+teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_voxel.cpp geometry/test_distance_transform.cpp)
 teflow_test(test_nn SOURCES nn/test_sparse_conv.cpp nn/test_encoders.cpp)
 teflow_test(test_cluster SOURCES cluster/test_hdbscan.cpp)
 teflow_test(test_losses SOURCES losses/test_temporal_ensembling.cpp)
-teflow_test(test_eval SOURCES eval/test_evaluator.cpp eval/test_evaluate_backbone.cpp eval/test_target_quality.cpp)
+teflow_test(test_eval SOURCES eval/test_evaluator.cpp eval/test_evaluate_backbone.cpp eval/test_evaluate_solver.cpp
+  eval/test_target_quality.cpp)
 add_dependencies(test_eval teflow_metric_threeway_epe teflow_metric_bucketed_epe teflow_metric_range_epe)
 teflow_test(test_rungs SOURCES train/test_supervised_ceiling.cpp)
 add_dependencies(test_rungs teflow_backbone_deltaflow teflow_supervisor_deflow)

@@ -33,7 +33,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
-#include "teflow/core/openmp_wait.hpp"
+#include "teflow/core/process_environment.hpp"
 #include "teflow/core/progress.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/core/suggest.hpp"
@@ -108,7 +108,7 @@ int ListPlugins(const std::string& kind, const std::string& key, const teflow::P
 }  // namespace
 
 int main(int argc, char** argv) {
-  teflow::UsePassiveOpenMpWait(argv);
+  teflow::PrepareComputeEnvironment(argv);
   CLI::App app{"teflow " TEFLOW_VERSION_STRING ": tools of the teflow scene-flow framework"};
   app.require_subcommand(1);
   std::vector<std::string> plugin_dirs;
@@ -307,6 +307,11 @@ int main(int argc, char** argv) {
       std::vector<double> seconds;
       for (const teflow::VariantPlan& v : plan.variants) {
         const teflow::ExperimentConfig& c = v.config;
+        if (teflow::Registry::Global().Has("solver", c.model().name())) {
+          TEFLOW_LOG(kInfo) << "targets: " << v.name << ": skipped, solver/" << c.model().name()
+                            << " is fitted at test time and has no supervision targets";
+          continue;
+        }
         const auto start = std::chrono::steady_clock::now();
         if (!c.labels().chain().empty()) {
           const teflow::LabelStageReport r = teflow::RunLabelStage(teflow::OpenDataSplit(c.data(), "train"), c.labels().chain(),

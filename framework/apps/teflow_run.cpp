@@ -13,7 +13,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
-#include "teflow/core/openmp_wait.hpp"
+#include "teflow/core/process_environment.hpp"
 #include "teflow/core/version.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/runner.hpp"
@@ -21,7 +21,7 @@
 #include "override_flags.hpp"
 
 int main(int argc, char** argv) {
-  teflow::UsePassiveOpenMpWait(argv);
+  teflow::PrepareComputeEnvironment(argv);
   CLI::App app{"teflow-run " TEFLOW_VERSION_STRING
                ": run a teflow experiment (one YAML per paper table) end to end"};
   std::string file, profile, log_level = "info";

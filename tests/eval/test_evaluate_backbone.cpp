@@ -113,9 +113,12 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
   request.prediction = "prediction";
   const EvalReport outside = EvaluateStoredPredictions(request);
   ASSERT_EQ(outside.frames, inside.frames);
-  ASSERT_EQ(outside.values.size(), inside.values.size());
+  // In process the report also times the model (runtime.*, the last values); stored predictions
+  // have no model to time.
+  ASSERT_EQ(inside.values.size(), outside.values.size() + 2);
+  EXPECT_EQ(inside.values[outside.values.size()].key, "runtime.seconds_per_frame");
   int finite = 0;
-  for (std::size_t i = 0; i < inside.values.size(); ++i) {
+  for (std::size_t i = 0; i < outside.values.size(); ++i) {
     EXPECT_EQ(outside.values[i].key, inside.values[i].key);
     if (std::isnan(inside.values[i].value)) {
       EXPECT_TRUE(std::isnan(outside.values[i].value)) << inside.values[i].key;

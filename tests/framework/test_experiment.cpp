@@ -211,7 +211,7 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
       {"ablate_pool", 3, "both", 0.265},       {"ablate_voting", 4, "teflow", 0.265},
       {"ablate_params", 7, "default", 0.265},  {"ablate_frames", 6, "teflow_5", 0.265},
       {"ablate_loss", 5, "all", 0.265},        {"ablate_dcls", 3, "both", 0.265},
-      {"ablate_backbone", 2, "deltaflow", 0.265}, {"compare_baselines", 3, "teflow", 0.205}};
+      {"ablate_backbone", 2, "deltaflow", 0.265}, {"compare_baselines", 6, "teflow", 0.205}};
   for (const auto& [name, count, reference, mean] : shipped) {
     for (const char* profile : {"smoke", "cpu", "paper"}) {
       ExperimentRequest request;
@@ -249,6 +249,19 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
   EXPECT_EQ(variant("ablate_loss", "dcls").config.supervisor().options().At("weights").At("chamfer").AsDouble(), 0.0);
   EXPECT_EQ(variant("ablate_dcls", "point").config.supervisor().options().At("dcls_terms").AsString(), "point");
   EXPECT_EQ(variant("compare_baselines", "seflowpp").config.supervisor().name(), "seflowpp");
+  // A solver row replaces the whole model section: no DeltaFlow profile key reaches the solver.
+  const VariantPlan nsfp = variant("compare_baselines", "nsfp");
+  EXPECT_EQ(nsfp.config.model().name(), "nsfp");
+  EXPECT_EQ(nsfp.config.model().options().At("iterations").AsInt(), 20);  // its smoke entry
+  EXPECT_EQ(nsfp.config.model().options().Find("planes"), nullptr);
+  ExperimentRequest baselines;
+  baselines.profile = "baselines";
+  const ExperimentPlan compare =
+      LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml", baselines);
+  for (const VariantPlan& v : compare.variants) {
+    EXPECT_EQ(v.config.eval().max_frames(), 8) << v.name;
+    EXPECT_EQ(v.config.eval().first_frame(), 3) << v.name;
+  }
 }
 
 }  // namespace

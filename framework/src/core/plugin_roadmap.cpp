@@ -12,9 +12,6 @@ namespace {
 
 const std::vector<std::pair<std::string, std::string>>& Roadmap() {
   static const std::vector<std::pair<std::string, std::string>> roadmap = {
-      {"solver/ego_motion", "ego-motion-only flow baseline (a later issue)"},
-      {"solver/nsfp", "Neural Scene Flow Prior test-time optimization (a later issue)"},
-      {"solver/fastnsf", "Fast Neural Scene Flow (a later issue)"},
       {"solver/icpflow", "ICP-Flow rigid-cluster registration (a later issue)"},
   };
   return roadmap;

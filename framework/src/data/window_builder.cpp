@@ -143,6 +143,16 @@ WindowFrame MakeWindowFrame(const Scene& scene, const Frame& frame, int offset, 
 
 }  // namespace
 
+const WindowFrame& RequireFrame(const Window& window, int offset, const char* owner) {
+  for (const WindowFrame& f : window.frames)
+    if (f.offset == offset) return f;
+  std::string have;
+  for (const WindowFrame& f : window.frames) have += (have.empty() ? "" : ", ") + std::to_string(f.offset);
+  throw ShapeError(std::string(owner) + ": window " + window.scene + " frame " + std::to_string(window.frame_index) +
+                   " has no frame at offset " + std::to_string(offset) + " (it has: " + (have.empty() ? "none" : have) +
+                   "); the window builder must be given the model's Needs().frames");
+}
+
 void StripGroundTruth(Window& window) {
   window.gt_flow = window.gt_valid = window.gt_category = window.gt_instance = torch::Tensor();
   for (WindowFrame& f : window.frames) f.gt_flow = f.gt_valid = f.gt_category = f.gt_instance = torch::Tensor();

@@ -1,6 +1,7 @@
 #include "teflow/eval/evaluate_backbone.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 
 #include <torch/torch.h>
@@ -82,12 +83,13 @@ std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries, 
   return out;
 }
 
-EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames, const WindowOptions& window,
-                            const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs) {
+EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame>& frames, const WindowOptions& window,
+                        const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs) {
   Evaluator evaluator(metrics);
   ProgressBar bar("eval " + label, static_cast<long>(frames.size()));
-  backbone.eval();
-  torch::NoGradGuard no_grad;
+  double model_seconds = 0.0;
+  int64_t model_calls = 0, iterations = 0;
+  bool counted_iterations = false;
   // Predictions are written scene by scene: every frame of the scene, `prediction` where evaluated.
   const bool write = !outputs.predictions_dir.empty();
   std::vector<IndexEntry> index;
@@ -115,12 +117,24 @@ EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& fr
       continue;
     }
     const torch::Tensor next_pose = write ? scene_frames.at(t + 1).pose : scene.Read(at.t + 1).pose;
-    Batch batch;
-    batch.windows.push_back(BuildWindow(scene, at.t, window));
-    const torch::Tensor residual = backbone.Forward(batch).front().to(torch::kCPU, torch::kFloat32);
+    const Window built = BuildWindow(scene, at.t, window);
+    int64_t steps = -1;
+    const auto started = std::chrono::steady_clock::now();
+    const torch::Tensor residual = model(built, steps).to(torch::kCPU, torch::kFloat32);
+    model_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    ++model_calls;
+    if (steps >= 0) {
+      iterations += steps;
+      counted_iterations = true;
+    }
+    if (residual.dim() != 2 || residual.size(1) != 3 || residual.size(0) != built.points.size(0)) {
+      throw ShapeError("eval " + label + ": " + scene.name() + " frame " + std::to_string(at.t) + ": the model returned " +
+                       c10::str(residual.sizes()) + " for " + std::to_string(built.points.size(0)) +
+                       " points; expected [N, 3]");
+    }
     const torch::Tensor pose_flow = PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
     torch::Tensor prediction = pose_flow.clone();
-    prediction.index_add_(0, batch.windows.front().point_index, residual);
+    prediction.index_add_(0, built.point_index, residual);
     evaluator.Add(frame, next_pose, prediction);
     if (write) {
       scene_frames[t].extra["prediction"] = prediction;
@@ -135,8 +149,29 @@ EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& fr
   if (write) WriteIndexPkl((fs::path(outputs.predictions_dir) / "index_eval.pkl").string(), index);
   bar.Finish();
   EvalReport report = evaluator.Report();
+  if (model_calls > 0) {
+    const double per_frame = model_seconds / static_cast<double>(model_calls);
+    report.values.push_back({"runtime.seconds_per_frame", per_frame});
+    report.values.push_back({"runtime.seconds_per_157_frames", 157.0 * per_frame});
+    if (counted_iterations) {
+      report.values.push_back(
+          {"runtime.iterations_per_frame", static_cast<double>(iterations) / static_cast<double>(model_calls)});
+    }
+  }
   report.context.push_back({"evaluated", label});
   return report;
+}
+
+EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames, const WindowOptions& window,
+                            const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs) {
+  backbone.eval();
+  torch::NoGradGuard no_grad;
+  const ResidualFlowFn forward = [&backbone](const Window& w, int64_t&) {
+    Batch batch;
+    batch.windows.push_back(w);
+    return backbone.Forward(batch).front();
+  };
+  return EvaluateFlow(forward, frames, window, metrics, label, outputs);
 }
 
 EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<const Scene*>& scenes, const WindowOptions& window,

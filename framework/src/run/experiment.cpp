@@ -49,6 +49,8 @@ void EvalSection::Validate(OptionsCheck& c) const {
   for (const std::string& f : bev_frames_)
     c.Require(std::regex_match(f, kFrame), "bev_frames", "'" + f + "'", "each entry is SCENE:T, e.g. scene-0:12");
   c.Require(bev_auto_ >= 0, "bev_auto", bev_auto_, "bev_auto >= 0 (0 = none)");
+  c.Require(max_frames_ >= 0, "max_frames", max_frames_, "max_frames >= 0 (0 = every target frame)");
+  c.Require(first_frame_ >= 0, "first_frame", first_frame_, "first_frame >= 0");
 }
 
 void TargetsSection::Validate(OptionsCheck& c) const {

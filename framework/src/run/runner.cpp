@@ -1,5 +1,6 @@
 #include "teflow/run/runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/api/segmenter.hpp"
+#include "teflow/api/solver.hpp"
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
@@ -19,6 +21,7 @@
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/labelled_scene.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
+#include "teflow/eval/evaluate_solver.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/objective_parts.hpp"
@@ -112,6 +115,7 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const s
 // Whether the variant's objective reads labels (true when a supervisor is not built: the plugins
 // stage reports that).
 bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
+  if (registry.Has(Solver::kKind, v.config.model().name())) return false;  // a solver reads no labels
   const std::vector<ObjectivePart> parts = ObjectiveParts(v.config.supervisor(), v.tree);
   for (const ObjectivePart& part : parts)
     if (!registry.Has(Supervisor::kKind, part.name)) return true;
@@ -122,6 +126,7 @@ bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
 // of the label chain when the supervisor uses labels.
 std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& registry) {
   const ExperimentConfig& c = v.config;
+  if (registry.Has(Solver::kKind, c.model().name())) return {};  // no supervisor, no labels are used
   const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
   for (const ObjectivePart& part : parts)
     if (!registry.Has(Supervisor::kKind, part.name)) return {};
@@ -134,13 +139,96 @@ std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& reg
   return out;
 }
 
+// What every variant's evaluation needs: the eval split's scenes, the frames scored, the metrics
+// and where images and predictions go. Checked before training, not after it.
+struct EvalPlan {
+  DataSplit split;
+  std::vector<const Scene*> scenes;
+  std::vector<EvalFrame> frames;
+  std::vector<MetricRequest> metrics;
+  EvalOutputs outputs;
+};
+
+EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions& eval_windows) {
+  const ExperimentConfig& c = v.config;
+  EvalPlan plan;
+  for (const PluginRef& m : c.eval().metrics()) plan.metrics.push_back({m.name(), m.options()});
+  if (plan.metrics.empty()) plan.metrics = DefaultMetricRequests();
+  plan.split = OpenDataSplit(c.data(), c.eval().split());
+  for (const auto& scene : plan.split.scenes) plan.scenes.push_back(scene.get());
+  // TargetFrames(size, h) starts at t = h: a later first frame is a deeper "history" for the range.
+  plan.frames = EvalFrames(plan.scenes, std::max(eval_windows.history(), c.eval().first_frame()), c.eval().max_frames());
+  EvalOutputs& outputs = plan.outputs;
+  outputs.method_label = v.name;
+  outputs.bev_dir = (dir / "bev").string();
+  outputs.bev_frames = ParseEvalFrames(c.eval().bev_frames(), plan.scenes, eval_windows.history(),
+                                       Where(v.tree, "eval.bev_frames") + ": eval.bev_frames");
+  if (c.eval().bev_frames().empty() && !plan.scenes.empty() && c.eval().bev_auto() > 0) {
+    // bev_auto of the evaluated frames of the first scene, spread evenly (both ends included).
+    std::vector<EvalFrame> first;
+    for (const EvalFrame& f : plan.frames)
+      if (f.scene == plan.scenes.front()) first.push_back(f);
+    const auto n = static_cast<int64_t>(first.size()), want = std::min<int64_t>(c.eval().bev_auto(), n);
+    for (int64_t i = 0; i < want; ++i) {
+      const int64_t at = want == 1 ? 0 : (i * (n - 1) + (want - 1) / 2) / (want - 1);
+      outputs.bev_frames.push_back(first[static_cast<std::size_t>(at)]);
+    }
+  }
+  if (c.eval().write_predictions()) outputs.predictions_dir = (dir / "predictions").string();
+  return plan;
+}
+
+// Logs where images and predictions went and writes eval.json, eval.txt and DONE.
+void FinishEval(const VariantPlan& v, const fs::path& dir, const EvalPlan& plan, EvalReport& report,
+                std::chrono::steady_clock::time_point started, VariantResult& r) {
+  if (!plan.outputs.bev_frames.empty()) {
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << plan.outputs.bev_frames.size()
+                      << " bird's-eye image(s), ground truth beside prediction -> " << (dir / "bev").generic_string() << "/";
+  }
+  if (!plan.outputs.predictions_dir.empty()) {
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": predictions (dataset 'prediction') -> "
+                      << plan.outputs.predictions_dir << "/ (score with: teflow eval --data " << plan.outputs.predictions_dir
+                      << " --pred prediction)";
+  }
+  report.context.push_back({"data", plan.split.description});
+  r.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  for (const MetricValue& m : report.values) r.values[m.key] = m.value;
+  WriteFileAtomically((dir / "eval.json").string(), report.ToJson());
+  WriteFileAtomically((dir / "eval.txt").string(), report.ToText());
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << report.frames << " frames in " << Number(r.eval_seconds)
+                    << " s -> " << (dir / "eval.json").generic_string();
+  WriteFileAtomically((dir / "DONE").string(), "steps " + std::to_string(r.steps) + "\ntrain_seconds " +
+                                                   Number(r.train_seconds) + "\neval_seconds " + Number(r.eval_seconds) + "\n");
+}
+
+// An optimisation baseline: no labels, no targets, no training; the solver fits each evaluated
+// window at test time (seeded by train.seed) and is scored like a backbone.
+void RunSolverVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, VariantResult& r) {
+  const ExperimentConfig& c = v.config;
+  auto solver = registry.Create<Solver>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
+  const WindowOptions windows =
+      WindowsForSolver(solver->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
+  EvalPlan plan = PlanEval(v, dir, windows);
+  r.targets_note = "a solver (" + c.model().name() + ") has no supervision targets and no training stage";
+  SolverContext context;
+  context.threads = static_cast<int>(c.runtime().threads());
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": solver/" << c.model().name() << " on " << plan.frames.size()
+                    << " frame(s) of the " << c.eval().split() << " split (no training stage)";
+  const auto t0 = std::chrono::steady_clock::now();
+  EvalReport report = EvaluateSolver(*solver, context, static_cast<uint64_t>(c.train().seed()), plan.frames, windows,
+                                     plan.metrics, v.name, plan.outputs);
+  report.context.push_back({"solver", c.model().name()});
+  FinishEval(v, dir, plan, report, t0, r);
+}
+
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
 void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, VariantResult& r) {
   const ExperimentConfig& c = v.config;
-  if (!registry.Has("backbone", c.model().name())) {
-    throw ConfigError(Where(v.tree, "model.name") + ": model '" + c.model().name() +
-                      "' is not a backbone; running solvers (optimisation baselines) arrives with their issue");
+  if (registry.Has(Solver::kKind, c.model().name())) {
+    RunSolverVariant(v, registry, dir, r);
+    return;
   }
   torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
   auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
@@ -154,9 +242,6 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
   const std::vector<const Scene*> train_scenes = LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs()));
-  std::vector<MetricRequest> metrics;
-  for (const PluginRef& m : c.eval().metrics()) metrics.push_back({m.name(), m.options()});
-  if (metrics.empty()) metrics = DefaultMetricRequests();
   WindowOptions eval_windows = windows;
   eval_windows.with_labels(false).with_ground_truth(false);
 
@@ -172,17 +257,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   }
 
   // The eval split and the frames to draw are checked before training, not after it.
-  const DataSplit eval = OpenDataSplit(c.data(), c.eval().split());
-  std::vector<const Scene*> eval_scenes;
-  for (const auto& scene : eval.scenes) eval_scenes.push_back(scene.get());
-  EvalOutputs outputs;
-  outputs.method_label = v.name;
-  outputs.bev_dir = (dir / "bev").string();
-  outputs.bev_frames = ParseEvalFrames(c.eval().bev_frames(), eval_scenes, eval_windows.history(),
-                                       Where(v.tree, "eval.bev_frames") + ": eval.bev_frames");
-  if (c.eval().bev_frames().empty() && !eval_scenes.empty() && c.eval().bev_auto() > 0) {
-    outputs.bev_frames = EvalFrames({eval_scenes.front()}, eval_windows.history(), c.eval().bev_auto());
-  }
+  EvalPlan plan = PlanEval(v, dir, eval_windows);
 
   TrainJob job;
   job.label = v.name;
@@ -196,14 +271,14 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   }
   DataSplit validation_split;  // the val split: the eval split's scenes when that is val
   if (c.train().validation().every() > 0) {
-    const DataSplit* validation = &eval;
+    const DataSplit* validation = &plan.split;
     if (c.eval().split() != "val") {
       validation_split = OpenDataSplit(c.data(), "val");
       validation = &validation_split;
     }
     for (const auto& scene : validation->scenes) job.validation_scenes.push_back(scene.get());
     job.validation_window = eval_windows;
-    job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), metrics);
+    job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), plan.metrics);
   }
   const TrainResult trained = Train(*backbone, *supervisor, job);
   r.steps = trained.steps;
@@ -234,28 +309,9 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   }
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << weights;
   const auto t0 = std::chrono::steady_clock::now();
-  if (c.eval().write_predictions()) outputs.predictions_dir = (dir / "predictions").string();
-  EvalReport report =
-      EvaluateBackbone(*backbone, EvalFrames(eval_scenes, eval_windows.history()), eval_windows, metrics, v.name, outputs);
+  EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs);
   report.context.push_back({"weights", weights});
-  if (!outputs.bev_frames.empty()) {
-    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << outputs.bev_frames.size()
-                      << " bird's-eye image(s), ground truth beside prediction -> " << (dir / "bev").generic_string() << "/";
-  }
-  if (!outputs.predictions_dir.empty()) {
-    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": predictions (dataset 'prediction') -> "
-                      << outputs.predictions_dir << "/ (score with: teflow eval --data " << outputs.predictions_dir
-                      << " --prediction prediction)";
-  }
-  report.context.push_back({"data", eval.description});
-  r.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  for (const MetricValue& m : report.values) r.values[m.key] = m.value;
-  WriteFileAtomically((dir / "eval.json").string(), report.ToJson());
-  WriteFileAtomically((dir / "eval.txt").string(), report.ToText());
-  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << report.frames << " frames in " << Number(r.eval_seconds)
-                    << " s -> " << (dir / "eval.json").generic_string();
-  WriteFileAtomically((dir / "DONE").string(), "steps " + std::to_string(r.steps) + "\ntrain_seconds " +
-                                                   Number(r.train_seconds) + "\neval_seconds " + Number(r.eval_seconds) + "\n");
+  FinishEval(v, dir, plan, report, t0, r);
 }
 
 // When the command line renamed a plugin with --set (which keeps the section's other keys, e.g.
@@ -334,14 +390,20 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
         << " val scenes x " << d.frames_per_scene() << " frames, seed " << d.seed() << ", cache "
         << d.cache_dir() << "/)\n";
     const TrainSection& t = c.train();
-    out << "  train       " << t.epochs() << " epochs, batch " << t.batch_size() << ", " << t.optimizer()
-        << " lr " << Number(t.lr());
-    if (t.scheduler().name() == "step")
-      out << ", step lr x" << Number(t.scheduler().gamma()) << " every " << t.scheduler().step_size()
-          << " epochs";
-    out << ", grad clip " << Number(t.grad_clip()) << ", seed " << t.seed();
-    if (t.max_steps() > 0) out << ", at most " << t.max_steps() << " steps";
-    out << "\n  eval        split " << c.eval().split() << "\n";
+    if (registry.Has(Solver::kKind, c.model().name())) {
+      out << "  train       none: solver/" << c.model().name() << " is fitted per evaluated pair (seed " << t.seed()
+          << " + k for the k-th)";
+    } else {
+      out << "  train       " << t.epochs() << " epochs, batch " << t.batch_size() << ", " << t.optimizer() << " lr "
+          << Number(t.lr());
+      if (t.scheduler().name() == "step")
+        out << ", step lr x" << Number(t.scheduler().gamma()) << " every " << t.scheduler().step_size() << " epochs";
+      out << ", grad clip " << Number(t.grad_clip()) << ", seed " << t.seed();
+      if (t.max_steps() > 0) out << ", at most " << t.max_steps() << " steps";
+    }
+    out << "\n  eval        split " << c.eval().split()
+        << (c.eval().max_frames() > 0 ? ", " + std::to_string(c.eval().max_frames()) + " frames spread evenly" : "")
+        << (c.eval().first_frame() > 0 ? ", from t = " + std::to_string(c.eval().first_frame()) : "") << "\n";
     out << "  runtime     threads " << c.runtime().threads()
         << (c.runtime().threads() == 0 ? " (all cores)" : "") << ", device " << c.runtime().device()
         << "\n";
@@ -419,8 +481,11 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       const ExperimentConfig& c = v.config;
       if (c.labels().chain().empty()) continue;
       if (!VariantNeedsLabels(v, registry)) {
-        TEFLOW_LOG(kInfo) << "stage labels: " << v.name << ": skipped, its objective ("
-                          << DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) << ") uses no labels";
+        TEFLOW_LOG(kInfo) << "stage labels: " << v.name << ": skipped, "
+                          << (registry.Has(Solver::kKind, c.model().name())
+                                  ? "solver/" + c.model().name() + " reads no labels"
+                                  : "its objective (" + DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) +
+                                        ") uses no labels");
         continue;
       }
       const ConfigNode* data_node = FindAtPath(v.tree, "data");

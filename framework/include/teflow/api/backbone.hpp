@@ -42,7 +42,4 @@ class TEFLOW_API Backbone : public torch::nn::Module {
   torch::Device ParameterDevice() const;
 };
 
-/// The frame of `window` at `offset`, or a ShapeError naming the window, the offset and `owner`.
-TEFLOW_API const WindowFrame& RequireFrame(const Window& window, int offset, const char* owner);
-
 }  // namespace teflow

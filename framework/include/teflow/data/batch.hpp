@@ -61,6 +61,9 @@ struct TEFLOW_API Window {
 /// Clears every gt_* field of the window and its frames (what a non-oracle plugin is given).
 TEFLOW_API void StripGroundTruth(Window& window);
 
+/// The frame of `window` at `offset`, or a ShapeError naming the window, the offset and `owner`.
+TEFLOW_API const WindowFrame& RequireFrame(const Window& window, int offset, const char* owner);
+
 /// True when the window carries frame t's ground truth (gt_flow defined).
 inline bool HasGroundTruth(const Window& window) { return window.gt_flow.defined(); }
 

@@ -1,8 +1,10 @@
-// teflow/eval/evaluate_backbone.hpp — a trained backbone over the evaluation frames of a set of
-// scenes: for every chosen (scene, t) with ground truth, the window's residual flow (eval mode, no
-// gradients) plus the pose flow is the prediction for frame t's kept points; every other point
-// (ground, outside the range) gets the pose flow alone, as in OpenSceneFlow. The metrics are those
-// of teflow/eval/evaluator.hpp.
+// teflow/eval/evaluate_backbone.hpp — a model over the evaluation frames of a set of scenes: for
+// every chosen (scene, t) with ground truth, the window's residual flow plus the pose flow is the
+// prediction for frame t's kept points; every other point (ground, outside the range) gets the
+// pose flow alone, as in OpenSceneFlow. The metrics are those of teflow/eval/evaluator.hpp.
+// EvaluateFlow is the loop for any residual-flow function (timed per call); EvaluateBackbone runs
+// a trained backbone through it (eval mode, no gradients), EvaluateSolver
+// (teflow/eval/evaluate_solver.hpp) an optimisation baseline.
 //
 // On request it also writes
 //   * bird's-eye images of chosen frames: ground truth (left) beside the prediction (right), both
@@ -10,10 +12,11 @@
 //   * the predictions in OpenSceneFlow's layout: <dir>/<scene>.h5 holding every dataset of the
 //     scene plus `prediction` (absolute flow [N, 3] float32) in each evaluated frame's group, and
 //     <dir>/index_eval.pkl listing the evaluated frames — `teflow eval --data <dir>
-//     --prediction prediction` scores them to the same numbers.
+//     --pred prediction` scores them to the same numbers.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -49,6 +52,20 @@ struct TEFLOW_API EvalOutputs {
   std::string method_label;           ///< shown above the prediction image
 };
 
+/// The residual flow of one window: [N, 3] float32 for window.points (any device). `iterations`
+/// may be set to the optimisation steps the model took (solvers).
+using ResidualFlowFn = std::function<torch::Tensor(const Window& window, int64_t& iterations)>;
+
+/// The evaluation loop every model shares. Besides the metrics' values the report carries
+///   runtime.seconds_per_frame       mean wall time of one `model` call (the window built, not scored)
+///   runtime.seconds_per_157_frames  157 times that: the paper's "runtime per sequence" (an
+///                                   Argoverse 2 sequence has about 157 frames)
+///   runtime.iterations_per_frame    mean `iterations` (only when some call set it)
+TEFLOW_API EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame>& frames,
+                                   const WindowOptions& window, const std::vector<MetricRequest>& metrics,
+                                   const std::string& label, const EvalOutputs& outputs = {});
+
+/// A backbone in eval mode without gradients (EvaluateFlow over Backbone::Forward).
 TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames,
                                        const WindowOptions& window, const std::vector<MetricRequest>& metrics,
                                        const std::string& label, const EvalOutputs& outputs = {});

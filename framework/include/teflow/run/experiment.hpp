@@ -223,9 +223,16 @@ struct TEFLOW_API EvalSection {
   TEFLOW_ARG(std::vector<std::string>, bev_frames) = {};
   TEFLOW_ARG(std::int64_t, bev_auto) = 2;
   TEFLOW_ARG(bool, write_predictions) = false;
+  TEFLOW_ARG(std::int64_t, max_frames) = 0;
+  TEFLOW_ARG(std::int64_t, first_frame) = 0;
   template <class V>
   void Visit(V& v) {
     v.Field("metrics", metrics_, "metric plugins, each accumulated over the whole split");
+    v.Field("max_frames", max_frames_,
+            "frames scored, spread evenly over the split, first and last included (0 = every target frame)");
+    v.Field("first_frame", first_frame_,
+            "first frame t scored in each scene, at least the model's history (rows with different histories "
+            "then score the same frames)");
     v.Choice("split", split_, {"val", "train"}, "scenes evaluated");
     v.Choice("checkpoint", checkpoint_, {"best", "last"},
              "weights evaluated: best.pt of the validation (last when no validation ran) or the final model.pt");

@@ -1,0 +1,104 @@
+// teflow/solvers/neural_prior.hpp — the pieces NSFP (Li et al., NeurIPS 2021) and FastNSF (Li et
+// al., ICCV 2023) share, as OpenSceneFlow's src/models/basic/nsfp_module.py defines them:
+//
+//   NeuralPrior: the coordinate MLP f(x) = W_L σ(… σ(W_1 σ(W_0 x + b_0) + b_1) …) + b_L,
+//     x [N, 3] float32 → flow [N, 3] float32; layer_size ≥ 1 hidden layers of width filter_size
+//     (input 3 → F, then layer_size − 1 layers F → F, then F → 3), σ = ReLU or sigmoid.
+//     layer_size 0: one Linear(3 → 3). Default initialisation is LibTorch's Linear one (the same
+//     as PyTorch's, what NSFP uses); XavierInit() is FastNSF's init_weights (Xavier-uniform
+//     weights, zero bias).
+//   EarlyStopping (mode min, absolute min_delta): step(v) is false for the first value; then a
+//     NaN stops; v < best − min_delta resets the count and becomes the best; otherwise the count
+//     grows and the run stops once it reaches `patience`. patience 0 never stops.
+//   NeuralPriorOptions: the options both solvers share (the reference's defaults), visited by
+//     each solver's own options struct before its own keys.
+//   FitNeuralPrior: the loop both run — every iteration evaluate (flow, loss) = step(); keep the
+//     flow of the lowest loss so far (≤; the first always); early stopping on the loss; then
+//     backward and one Adam step (lr, no weight decay) on `parameters`; at most `iterations`.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <torch/nn/module.h>
+#include <torch/nn/modules/container/sequential.h>
+#include <torch/types.h>
+
+#include "teflow/api/solver.hpp"
+#include "teflow/core/export.hpp"
+#include "teflow/core/options.hpp"
+
+namespace teflow {
+
+struct TEFLOW_API NeuralPriorOptions {
+  TEFLOW_ARG(int64_t, filter_size) = 128;
+  TEFLOW_ARG(int64_t, layer_size) = 8;
+  TEFLOW_ARG(std::string, act_fn) = "relu";
+  TEFLOW_ARG(int64_t, iterations) = 5000;
+  TEFLOW_ARG(double, lr) = 8e-3;
+  TEFLOW_ARG(double, min_delta) = 5e-5;
+  TEFLOW_ARG(int64_t, early_patience) = 30;
+  TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-51.2, -51.2, -3.0, 51.2, 51.2, 3.0};
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("filter_size", filter_size_, "width of every hidden layer");
+    v.Field("layer_size", layer_size_, "hidden layers of each MLP (the reference's 8)");
+    v.Choice("act_fn", act_fn_, {"relu", "sigmoid"}, "activation after every hidden layer");
+    v.Field("iterations", iterations_, "at most this many Adam steps per pair (itr_num)");
+    v.Field("lr", lr_, "Adam learning rate");
+    v.Field("min_delta", min_delta_, "an iteration improves when the loss drops by more than this");
+    v.Field("early_patience", early_patience_, "stop after this many iterations without improvement (0 = never)");
+    v.Field("point_cloud_range", point_cloud_range_, "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+/// One iteration's forward pass: the flow of P0 ([N, 3], differentiable) and the loss ([]).
+using NeuralPriorStep = std::function<std::pair<torch::Tensor, torch::Tensor>()>;
+
+/// The pair both solvers fit: P0 = window.points, P1 = frame t+1's points ([N, 3], [M, 3] float32,
+/// contiguous, detached), and `result` set to the ego-motion answer (zero residual flow). False
+/// when either is empty: then `result` is the answer. ShapeError naming `owner` without frame t+1.
+TEFLOW_API bool NeuralPriorInputs(const Window& window, const char* owner, torch::Tensor& p0, torch::Tensor& p1,
+                                  SolverResult& result);
+
+/// The shared optimisation loop (above): sets result.iterations and result.losses, and
+/// result.flow to the kept flow (detached) unless every loss was NaN (then it is left as it was).
+TEFLOW_API void FitNeuralPrior(const std::vector<torch::Tensor>& parameters, const NeuralPriorOptions& options,
+                               const NeuralPriorStep& step, SolverResult& result);
+
+class TEFLOW_API NeuralPriorImpl : public torch::nn::Module {
+ public:
+  NeuralPriorImpl(int64_t filter_size, int64_t layer_size, const std::string& activation);
+  torch::Tensor forward(const torch::Tensor& x);
+  /// FastNSF's init_weights: xavier_uniform_ on every weight, biases 0.
+  void XavierInit();
+  torch::nn::Sequential layers;
+};
+TORCH_MODULE(NeuralPrior);
+
+/// An independent copy of `net` (same architecture, same parameter values): NSFP's
+/// copy.deepcopy(net) for the backward network.
+TEFLOW_API NeuralPrior CloneNeuralPrior(const NeuralPrior& net, int64_t filter_size, int64_t layer_size,
+                                        const std::string& activation);
+
+class TEFLOW_API EarlyStopping {
+ public:
+  EarlyStopping(int64_t patience, double min_delta) : patience_(patience), min_delta_(min_delta) {}
+  /// True when the optimisation should stop after this value.
+  bool Step(double value);
+  int64_t bad_steps() const { return bad_; }
+
+ private:
+  int64_t patience_;
+  double min_delta_;
+  bool started_ = false;
+  double best_ = 0.0;
+  int64_t bad_ = 0;
+};
+
+}  // namespace teflow

@@ -1,0 +1,7 @@
+#include "teflow/api/solver.hpp"
+
+namespace teflow {
+
+Solver::~Solver() = default;
+
+}  // namespace teflow

@@ -1,0 +1,41 @@
+#include "teflow/eval/evaluate_solver.hpp"
+
+#include <algorithm>
+
+#include <torch/torch.h>
+
+#include "teflow/core/error.hpp"
+
+namespace teflow {
+
+WindowOptions WindowsForSolver(const SolverNeeds& needs, const std::vector<double>& range) {
+  int64_t history = 0;
+  bool next = false;
+  for (int o : needs.frames) {
+    history = std::max<int64_t>(history, -o);
+    next = next || o == 1;
+  }
+  if (!next) throw ConfigError("solver: Needs().frames must contain +1 (the frame the flow points to)");
+  WindowOptions w;
+  w.history(history).range(range).with_labels(false).with_ground_truth(false);
+  return w;
+}
+
+EvalReport EvaluateSolver(Solver& solver, const SolverContext& context, uint64_t seed, const std::vector<EvalFrame>& frames,
+                          const WindowOptions& window, const std::vector<MetricRequest>& metrics, const std::string& label,
+                          const EvalOutputs& outputs) {
+  uint64_t k = 0;
+  const ResidualFlowFn solve = [&](const Window& w, int64_t& iterations) {
+    torch::manual_seed(seed + k++);
+    SolverResult result = solver.Solve(w, context);
+    if (!result.flow.defined()) {
+      throw ShapeError("solver " + label + ": " + w.scene + " frame " + std::to_string(w.frame_index) +
+                       ": Solve() returned no flow");
+    }
+    iterations = result.iterations;
+    return result.flow.detach();
+  };
+  return EvaluateFlow(solve, frames, window, metrics, label, outputs);
+}
+
+}  // namespace teflow

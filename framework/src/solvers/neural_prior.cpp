@@ -1,0 +1,114 @@
+#include "teflow/solvers/neural_prior.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include <torch/torch.h>
+
+#include "teflow/core/error.hpp"
+
+namespace teflow {
+
+NeuralPriorImpl::NeuralPriorImpl(int64_t filter_size, int64_t layer_size, const std::string& activation) {
+  if (activation != "relu" && activation != "sigmoid") {
+    throw ConfigError("neural prior: activation '" + activation + "' is not one of: relu, sigmoid");
+  }
+  const auto act = [&]() -> torch::nn::AnyModule {
+    if (activation == "relu") return torch::nn::AnyModule(torch::nn::ReLU());
+    return torch::nn::AnyModule(torch::nn::Sigmoid());
+  };
+  if (layer_size >= 1) {
+    layers->push_back(torch::nn::Linear(3, filter_size));
+    layers->push_back(act());
+    for (int64_t i = 0; i + 1 < layer_size; ++i) {
+      layers->push_back(torch::nn::Linear(filter_size, filter_size));
+      layers->push_back(act());
+    }
+    layers->push_back(torch::nn::Linear(filter_size, 3));
+  } else {
+    layers->push_back(torch::nn::Linear(3, 3));
+  }
+  register_module("layers", layers);
+}
+
+torch::Tensor NeuralPriorImpl::forward(const torch::Tensor& x) { return layers->forward(x); }
+
+void NeuralPriorImpl::XavierInit() {
+  torch::NoGradGuard no_grad;
+  for (auto& p : named_parameters()) {
+    if (p.key().find("weight") != std::string::npos) torch::nn::init::xavier_uniform_(p.value());
+    if (p.key().find("bias") != std::string::npos) p.value().zero_();
+  }
+}
+
+NeuralPrior CloneNeuralPrior(const NeuralPrior& net, int64_t filter_size, int64_t layer_size, const std::string& activation) {
+  NeuralPrior copy(filter_size, layer_size, activation);
+  torch::NoGradGuard no_grad;
+  const auto from = net->parameters();
+  auto to = copy->parameters();
+  for (std::size_t i = 0; i < from.size(); ++i) to[i].copy_(from[i]);
+  return copy;
+}
+
+bool EarlyStopping::Step(double value) {
+  if (patience_ == 0) return false;
+  if (!started_) {
+    started_ = true;
+    best_ = value;
+    return false;
+  }
+  if (std::isnan(value)) return true;
+  if (value < best_ - min_delta_) {
+    bad_ = 0;
+    best_ = value;
+  } else {
+    ++bad_;
+  }
+  return bad_ >= patience_;
+}
+
+void NeuralPriorOptions::Validate(OptionsCheck& c) const {
+  c.Require(filter_size_ >= 1, "filter_size", filter_size_, "filter_size >= 1");
+  c.Require(layer_size_ >= 0, "layer_size", layer_size_, "layer_size >= 0");
+  c.Require(iterations_ >= 1, "iterations", iterations_, "iterations >= 1");
+  c.Require(lr_ > 0, "lr", lr_, "lr > 0");
+  c.Require(min_delta_ >= 0, "min_delta", min_delta_, "min_delta >= 0");
+  c.Require(early_patience_ >= 0, "early_patience", early_patience_, "early_patience >= 0 (0 = never stop early)");
+  c.Require(point_cloud_range_.size() == 6, "point_cloud_range", point_cloud_range_.size(), "six numbers");
+}
+
+bool NeuralPriorInputs(const Window& window, const char* owner, torch::Tensor& p0, torch::Tensor& p1,
+                       SolverResult& result) {
+  const WindowFrame& next = RequireFrame(window, 1, owner);
+  p0 = window.points.detach().to(torch::kFloat32).contiguous();
+  p1 = next.points.detach().to(torch::kFloat32).contiguous();
+  result.flow = torch::zeros({p0.size(0), 3}, torch::kFloat32);
+  return p0.size(0) > 0 && p1.size(0) > 0;
+}
+
+void FitNeuralPrior(const std::vector<torch::Tensor>& parameters, const NeuralPriorOptions& options,
+                    const NeuralPriorStep& step, SolverResult& result) {
+  torch::AutoGradMode grad(true);
+  torch::optim::Adam adam(parameters, torch::optim::AdamOptions(options.lr()).weight_decay(0.0));
+  EarlyStopping early(options.early_patience(), options.min_delta());
+  double best = std::numeric_limits<double>::infinity();
+  result.iterations = 0;
+  result.losses.clear();
+  for (int64_t it = 0; it < options.iterations(); ++it) {
+    adam.zero_grad();
+    const auto [flow, loss] = step();
+    const double value = loss.item<double>();
+    result.iterations = it + 1;
+    result.losses.push_back(value);
+    if (value <= best) {  // never for NaN: a fit that is NaN throughout keeps the flow it was given
+      best = value;
+      result.flow = flow.detach().clone();
+    }
+    if (early.Step(value)) break;
+    loss.backward();
+    adam.step();
+  }
+}
+
+}  // namespace teflow
+

@@ -1,0 +1,2 @@
+# solver/ego_motion — no options.
+{}
