@@ -217,6 +217,7 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   ASSERT_EQ(a.size(), b.size());
   ASSERT_FALSE(a.empty());
   for (const auto& [key, value] : a) {
+    if (key.rfind("runtime.", 0) == 0) continue;  // wall times of the evaluation: never equal
     if (std::isnan(value)) {
       EXPECT_TRUE(std::isnan(b.at(key))) << key;
     } else {

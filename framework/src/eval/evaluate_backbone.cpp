@@ -40,18 +40,22 @@ bool Contains(const std::vector<EvalFrame>& frames, const EvalFrame& f) {
 
 }  // namespace
 
+std::vector<EvalFrame> SpreadEvenly(const std::vector<EvalFrame>& frames, int64_t count) {
+  if (count <= 0 || static_cast<int64_t>(frames.size()) <= count) return frames;
+  std::vector<EvalFrame> spread;
+  const double n = static_cast<double>(frames.size() - 1);
+  for (int64_t i = 0; i < count; ++i) {
+    const double at = count == 1 ? 0.0 : n * static_cast<double>(i) / static_cast<double>(count - 1);
+    spread.push_back(frames[static_cast<std::size_t>(at + 0.5)]);
+  }
+  return spread;
+}
+
 std::vector<EvalFrame> EvalFrames(const std::vector<const Scene*>& scenes, int64_t history, int64_t max_frames) {
   std::vector<EvalFrame> all;
   for (const Scene* s : scenes)
     for (int64_t t : TargetFrames(s->size(), history)) all.push_back({s, t});
-  if (max_frames <= 0 || static_cast<int64_t>(all.size()) <= max_frames) return all;
-  std::vector<EvalFrame> spread;
-  const double n = static_cast<double>(all.size() - 1);
-  for (int64_t i = 0; i < max_frames; ++i) {
-    const double at = max_frames == 1 ? 0.0 : n * static_cast<double>(i) / static_cast<double>(max_frames - 1);
-    spread.push_back(all[static_cast<std::size_t>(at + 0.5)]);
-  }
-  return spread;
+  return SpreadEvenly(all, max_frames);
 }
 
 std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries, const std::vector<const Scene*>& scenes,

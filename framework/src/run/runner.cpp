@@ -168,11 +168,7 @@ EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions
     std::vector<EvalFrame> first;
     for (const EvalFrame& f : plan.frames)
       if (f.scene == plan.scenes.front()) first.push_back(f);
-    const auto n = static_cast<int64_t>(first.size()), want = std::min<int64_t>(c.eval().bev_auto(), n);
-    for (int64_t i = 0; i < want; ++i) {
-      const int64_t at = want == 1 ? 0 : (i * (n - 1) + (want - 1) / 2) / (want - 1);
-      outputs.bev_frames.push_back(first[static_cast<std::size_t>(at)]);
-    }
+    outputs.bev_frames = SpreadEvenly(first, c.eval().bev_auto());
   }
   if (c.eval().write_predictions()) outputs.predictions_dir = (dir / "predictions").string();
   return plan;

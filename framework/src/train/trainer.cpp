@@ -396,8 +396,13 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     // End of the epoch: validate when due (and after the last), then the checkpoint and the curves.
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
     if (validating && ((epoch + 1) % val.every() == 0 || last)) {
-      const EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window,
-                                                 job.validation_metrics, job.label + " validation");
+      EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
+                                           job.label + " validation");
+      // validation.csv logs quality only: wall times (runtime.*) differ between identical runs, and
+      // a resumed run must log exactly the values of an uninterrupted one.
+      report.values.erase(std::remove_if(report.values.begin(), report.values.end(),
+                                         [](const MetricValue& m) { return m.key.rfind("runtime.", 0) == 0; }),
+                          report.values.end());
       backbone.train();
       ++result.validations;
       const double value = report.Value(val.monitor());

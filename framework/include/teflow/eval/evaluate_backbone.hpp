@@ -39,6 +39,10 @@ struct TEFLOW_API EvalFrame {
 TEFLOW_API std::vector<EvalFrame> EvalFrames(const std::vector<const Scene*>& scenes, int64_t history,
                                              int64_t max_frames = 0);
 
+/// `count` of `frames` spread evenly, the first and last included (all of them when count <= 0
+/// or there are no more than count).
+TEFLOW_API std::vector<EvalFrame> SpreadEvenly(const std::vector<EvalFrame>& frames, int64_t count);
+
 /// Resolve "SCENE:T" entries against the scenes. Throws ConfigError naming the entry and what
 /// exists (the scene names, or the frame range of that scene) when one does not resolve.
 TEFLOW_API std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries,
