@@ -112,10 +112,15 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const s
   return {MetricRequest{name}};
 }
 
+// Whether the variant's model is an optimisation baseline (no labels, targets or training).
+bool IsSolverVariant(const ExperimentConfig& c, const Registry& registry) {
+  return registry.Has(Solver::kKind, c.model().name());
+}
+
 // Whether the variant's objective reads labels (true when a supervisor is not built: the plugins
 // stage reports that).
 bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
-  if (registry.Has(Solver::kKind, v.config.model().name())) return false;  // a solver reads no labels
+  if (IsSolverVariant(v.config, registry)) return false;  // a solver reads no labels
   const std::vector<ObjectivePart> parts = ObjectiveParts(v.config.supervisor(), v.tree);
   for (const ObjectivePart& part : parts)
     if (!registry.Has(Supervisor::kKind, part.name)) return true;
@@ -126,7 +131,7 @@ bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
 // of the label chain when the supervisor uses labels.
 std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& registry) {
   const ExperimentConfig& c = v.config;
-  if (registry.Has(Solver::kKind, c.model().name())) return {};  // no supervisor, no labels are used
+  if (IsSolverVariant(c, registry)) return {};  // no supervisor, no labels are used
   const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
   for (const ObjectivePart& part : parts)
     if (!registry.Has(Supervisor::kKind, part.name)) return {};
@@ -222,7 +227,7 @@ void RunSolverVariant(const VariantPlan& v, const Registry& registry, const fs::
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
 void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, VariantResult& r) {
   const ExperimentConfig& c = v.config;
-  if (registry.Has(Solver::kKind, c.model().name())) {
+  if (IsSolverVariant(c, registry)) {
     RunSolverVariant(v, registry, dir, r);
     return;
   }
@@ -386,7 +391,7 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
         << " val scenes x " << d.frames_per_scene() << " frames, seed " << d.seed() << ", cache "
         << d.cache_dir() << "/)\n";
     const TrainSection& t = c.train();
-    if (registry.Has(Solver::kKind, c.model().name())) {
+    if (IsSolverVariant(c, registry)) {
       out << "  train       none: solver/" << c.model().name() << " is fitted per evaluated pair (seed " << t.seed()
           << " + k for the k-th)";
     } else {
@@ -478,7 +483,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       if (c.labels().chain().empty()) continue;
       if (!VariantNeedsLabels(v, registry)) {
         TEFLOW_LOG(kInfo) << "stage labels: " << v.name << ": skipped, "
-                          << (registry.Has(Solver::kKind, c.model().name())
+                          << (IsSolverVariant(c, registry)
                                   ? "solver/" + c.model().name() + " reads no labels"
                                   : "its objective (" + DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) +
                                         ") uses no labels");

@@ -17,7 +17,6 @@
 #include <torch/torch.h>
 
 #include "teflow/api/solver.hpp"
-#include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/distance_transform.hpp"

@@ -15,7 +15,6 @@
 #include <torch/torch.h>
 
 #include "teflow/api/solver.hpp"
-#include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/knn.hpp"
@@ -58,7 +57,6 @@ class Nsfp final : public Solver {
     SolverResult result;
     if (!NeuralPriorInputs(window, "solver/nsfp", p0, p1, result)) return result;  // the pose flow alone
 
-    torch::AutoGradMode grad(true);
     const Options& o = options_;
     NeuralPrior forward(o.filter_size(), o.layer_size(), o.act_fn());
     NeuralPrior backward = CloneNeuralPrior(forward, o.filter_size(), o.layer_size(), o.act_fn());
