@@ -1,8 +1,8 @@
 # Comparison with the baselines of tab:big_av2 that teflow implements: the ego-motion flow, the
-# optimisation baselines (FastNSF, NSFP: solver plugins fitted per frame pair at test time, no
-# training stage) and the self-supervised feed-forward methods SeFlow (two frames), SeFlow++ (three)
+# optimisation baselines (FastNSF, NSFP, ICP-Flow: solver plugins fitted per frame pair at test
+# time, no training stage) and the self-supervised feed-forward methods SeFlow (two frames), SeFlow++ (three)
 # and TeFlow (five), all three on the DeltaFlow backbone (the paper's SeFlow row used DeFlow,
-# SeFlow++ DeFlowPP). ICP-Flow and ZeroFlow's distillation are not built yet (issue 17).
+# SeFlow++ DeFlowPP). ZeroFlow's distillation is not built yet (issue 17).
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
 # The `baselines` profile is the cpu profile's data and training with every row scored on the same
 # 8 val frames (t >= 3, spread evenly), so the solvers (minutes per frame on 2 cores) fit beside
@@ -11,7 +11,7 @@ extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
   name: compare_baselines
-  title: Baselines of tab:big_av2 (ego-motion, FastNSF, NSFP, SeFlow, SeFlow++, TeFlow)
+  title: Baselines of tab:big_av2 (ego-motion, FastNSF, NSFP, ICP-Flow, SeFlow, SeFlow++, TeFlow)
   paper_table: tab:big_av2
   description: >
     The same data and evaluator for every row; solvers fit each evaluated pair, the feed-forward
@@ -74,6 +74,15 @@ variants:
             threeway_epe.epe_bs: 0.0344, bucketed_epe.dynamic.mean: 0.422, bucketed_epe.dynamic.car: 0.251,
             bucketed_epe.dynamic.other_vehicles: 0.331, bucketed_epe.dynamic.pedestrian: 0.722,
             bucketed_epe.dynamic.wheeled_vru: 0.383, runtime.seconds_per_157_frames: 3600}
+  icpflow:
+    description: ICP-Flow (CVPR 2024), 2 frames, clusters registered per pair
+    replace: {model: {name: icpflow, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
+    profiles:
+      smoke: {model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+    paper: {threeway_epe.three_way: 0.0650, threeway_epe.epe_fd: 0.1369, threeway_epe.epe_fs: 0.0332,
+            threeway_epe.epe_bs: 0.0250, bucketed_epe.dynamic.mean: 0.331, bucketed_epe.dynamic.car: 0.195,
+            bucketed_epe.dynamic.other_vehicles: 0.331, bucketed_epe.dynamic.pedestrian: 0.435,
+            bucketed_epe.dynamic.wheeled_vru: 0.363}
   seflow:
     description: SeFlow (ECCV 2024), 2 frames
     replace: {supervisor: {name: seflow, options: {}}}

@@ -64,11 +64,11 @@ TEST_F(Loader, MisspelledNameGetsADidYouMean) {
                 .find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
             std::string::npos);
   // A planned, not-yet-built plugin is suggested too, and named as such when asked for exactly.
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("solver", "icpflo"); })
-                .find("(did you mean 'icpflow'?)"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_label"); })
+                .find("(did you mean 'pseudo_labels'?)"),
             std::string::npos);
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("solver", "icpflow"); })
-                .find("solver/icpflow is part of teflow but not built yet"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_labels"); })
+                .find("supervisor/pseudo_labels is part of teflow but not built yet"),
             std::string::npos);
   // Misspelled kind.
   EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisr", "test_good"); })

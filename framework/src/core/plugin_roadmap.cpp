@@ -1,5 +1,5 @@
-// The plugins teflow plans (DESIGN.md §1) that this tree does not build yet. When one is built,
-// the registry finds it first and the note here is never shown; remove its line then.
+// The plugins teflow plans (DESIGN.md §1, the open issues) that this tree does not build yet. When
+// one is built, the registry finds it first and the note here is never shown; remove its line then.
 #include <algorithm>
 #include <string>
 #include <utility>
@@ -12,7 +12,7 @@ namespace {
 
 const std::vector<std::pair<std::string, std::string>>& Roadmap() {
   static const std::vector<std::pair<std::string, std::string>> roadmap = {
-      {"solver/icpflow", "ICP-Flow rigid-cluster registration (a later issue)"},
+      {"supervisor/pseudo_labels", "ZeroFlow-style distillation of stored flows (a later issue)"},
   };
   return roadmap;
 }

@@ -1,0 +1,15 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_icpflow LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+set(_icpflow_parts translation_histogram.cpp point_to_point_icp.cpp segment_matching.cpp)
+teflow_add_plugin(NAME icpflow KIND solver SOURCES icpflow.cpp ${_icpflow_parts} TEST test_icpflow.cpp
+                  LIBS Eigen3::Eigen)
+# The test also checks the parts directly (histogram, Umeyama, ICP, matching), so it compiles them.
+if(TARGET test_solver_icpflow)
+  target_sources(test_solver_icpflow PRIVATE ${_icpflow_parts})
+  target_link_libraries(test_solver_icpflow PRIVATE Eigen3::Eigen)
+endif()

@@ -1,0 +1,150 @@
+// solver/icpflow — ICP-Flow (Lin & Caesar, CVPR 2024) as OpenSceneFlow runs it
+// (src/models/icpflow.py, src/models/basic/icpflow_lib.py; defaults from conf/model/icpflow.yaml):
+//
+//   P0 = frame t ego-compensated into t+1 ([N, 3], window.points), P1 = frame t+1 ([M, 3]), both
+//   without ground and cropped to point_cloud_range;
+//   1. HDBSCAN of [P1; P0] jointly (min_cluster_size, alpha 1, min_samples = min_cluster_size);
+//      the max_clusters largest clusters are kept (ties: the lower label), every other point is −1;
+//   2. segment_matching.hpp: the src (P0) and dst (P1) clusters paired, registered (histogram
+//      initialisation, point-to-point ICP), accepted and matched greedily;
+//   3. a matched src cluster moves with its transform T: residual flow T·p − p for p ∈ P0 (the
+//      reference applies T·T_ego to the raw points and subtracts the pose flow: the same thing);
+//      every other point keeps the ego motion (residual 0).
+// Answer: [N, 3] float32. iterations = ICP iterations summed over every registered pair.
+#include <algorithm>
+#include <map>
+#include <numeric>
+
+#include <torch/torch.h>
+
+#include "point_to_point_icp.hpp"
+#include "segment_matching.hpp"
+#include "teflow/api/solver.hpp"
+#include "teflow/cluster/hdbscan.hpp"
+#include "teflow/core/log.hpp"
+#include "teflow/core/options.hpp"
+#include "teflow/core/plugin_abi.hpp"
+
+namespace teflow::plugins {
+
+struct IcpFlowOptions {
+  TEFLOW_ARG(double, thres_dist) = 0.1;
+  TEFLOW_ARG(double, translation_frame) = 1.67;
+  TEFLOW_ARG(double, thres_iou) = 0.2;
+  TEFLOW_ARG(int64_t, max_points) = 10000;
+  TEFLOW_ARG(int64_t, min_cluster_size) = 20;
+  TEFLOW_ARG(int64_t, max_clusters) = 200;
+  TEFLOW_ARG(double, thres_box) = 0.1;
+  TEFLOW_ARG(double, thres_rot) = 0.1;
+  TEFLOW_ARG(double, thres_error) = 0.2;
+  TEFLOW_ARG(int64_t, icp_iterations) = 100;
+  TEFLOW_ARG(double, relative_rmse) = 1e-6;
+  TEFLOW_ARG(int64_t, top_k) = 5;
+  TEFLOW_ARG(int64_t, nms_kernel) = 11;
+  TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-51.2, -51.2, -3.0, 51.2, 51.2, 3.0};
+
+  template <class V>
+  void Visit(V& v) {
+    v.Field("thres_dist", thres_dist_, "histogram cell, ICP correspondence and inlier distance (m)");
+    v.Field("translation_frame", translation_frame_, "largest motion of a cluster per frame (m): histogram range, checks");
+    v.Field("thres_iou", thres_iou_, "smallest min(IoU_src, IoU_dst) of an accepted pair");
+    v.Field("max_points", max_points_, "segments larger than this are randomly subsampled to it");
+    v.Field("min_cluster_size", min_cluster_size_, "HDBSCAN's smallest cluster, and the smallest matched segment");
+    v.Field("max_clusters", max_clusters_, "clusters kept after HDBSCAN (the largest)");
+    v.Field("thres_box", thres_box_, "smallest ratio of matching bounding-box sides (min/max)");
+    v.Field("thres_rot", thres_rot_, "largest roll and pitch of an accepted pair, as a fraction of 90 degrees");
+    v.Field("thres_error", thres_error_, "largest min(mean NN error src, dst) of a kept match (m)");
+    v.Field("icp_iterations", icp_iterations_, "ICP iterations per pair at most");
+    v.Field("relative_rmse", relative_rmse_, "ICP stops when the RMSE falls by at most this fraction");
+    v.Field("top_k", top_k_, "histogram peaks tried besides the zero translation");
+    v.Field("nms_kernel", nms_kernel_, "non-maximum suppression window of the histogram (cells, odd)");
+    v.Field("point_cloud_range", point_cloud_range_, "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
+  }
+  void Validate(OptionsCheck& c) const {
+    c.Require(thres_dist_ > 0, "thres_dist", thres_dist_, "thres_dist > 0");
+    c.Require(translation_frame_ > thres_dist_, "translation_frame", translation_frame_, "translation_frame > thres_dist");
+    c.Require(thres_iou_ >= 0 && thres_iou_ <= 1, "thres_iou", thres_iou_, "0 <= thres_iou <= 1");
+    c.Require(max_points_ >= 3, "max_points", max_points_, "max_points >= 3");
+    c.Require(min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
+    c.Require(max_clusters_ >= 1, "max_clusters", max_clusters_, "max_clusters >= 1");
+    c.Require(thres_box_ >= 0 && thres_box_ <= 1, "thres_box", thres_box_, "0 <= thres_box <= 1");
+    c.Require(thres_rot_ >= 0, "thres_rot", thres_rot_, "thres_rot >= 0");
+    c.Require(thres_error_ > 0, "thres_error", thres_error_, "thres_error > 0");
+    c.Require(icp_iterations_ >= 1, "icp_iterations", icp_iterations_, "icp_iterations >= 1");
+    c.Require(relative_rmse_ >= 0, "relative_rmse", relative_rmse_, "relative_rmse >= 0");
+    c.Require(top_k_ >= 1, "top_k", top_k_, "top_k >= 1");
+    c.Require(nms_kernel_ >= 1 && nms_kernel_ % 2 == 1, "nms_kernel", nms_kernel_, "an odd number >= 1");
+    c.Require(point_cloud_range_.size() == 6, "point_cloud_range", point_cloud_range_.size(), "six numbers");
+  }
+};
+
+// HDBSCAN labels with only the `keep` largest clusters (ties: the lower label); the rest −1.
+torch::Tensor KeepLargestClusters(const torch::Tensor& labels, int64_t keep) {
+  std::map<int64_t, int64_t> sizes;
+  const auto l = labels.accessor<int64_t, 1>();
+  for (int64_t i = 0; i < labels.size(0); ++i)
+    if (l[i] >= 0) ++sizes[l[i]];
+  std::vector<std::pair<int64_t, int64_t>> by_size(sizes.begin(), sizes.end());
+  std::stable_sort(by_size.begin(), by_size.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::vector<char> kept(by_size.empty() ? 0 : static_cast<std::size_t>(sizes.rbegin()->first + 1), 0);
+  for (std::size_t k = 0; k < by_size.size() && static_cast<int64_t>(k) < keep; ++k)
+    kept[static_cast<std::size_t>(by_size[k].first)] = 1;
+  torch::Tensor out = labels.clone();
+  auto o = out.accessor<int64_t, 1>();
+  for (int64_t i = 0; i < out.size(0); ++i)
+    if (o[i] >= 0 && !kept[static_cast<std::size_t>(o[i])]) o[i] = -1;
+  return out;
+}
+
+class IcpFlow final : public Solver {
+ public:
+  using Options = IcpFlowOptions;
+  explicit IcpFlow(const Options& options) : options_(options) {}
+
+  SolverNeeds Needs() const override { return {}; }
+
+  SolverResult Solve(const Window& window, const SolverContext& context) override {
+    const WindowFrame& next = RequireFrame(window, 1, "solver/icpflow");
+    const torch::Tensor p0 = window.points.detach().to(torch::kFloat32).contiguous();
+    const torch::Tensor p1 = next.points.detach().to(torch::kFloat32).contiguous();
+    SolverResult result;
+    result.flow = torch::zeros({p0.size(0), 3}, torch::kFloat32);
+    if (p0.size(0) == 0 || p1.size(0) == 0) return result;
+
+    const Options& o = options_;
+    HdbscanOptions clustering;
+    clustering.min_cluster_size(o.min_cluster_size()).alpha(1.0).threads(context.threads);
+    const torch::Tensor labels =
+        KeepLargestClusters(Hdbscan(torch::cat({p1, p0}), clustering).labels, o.max_clusters());
+    const torch::Tensor dst_labels = labels.slice(0, 0, p1.size(0)).contiguous();
+    const torch::Tensor src_labels = labels.slice(0, p1.size(0)).contiguous();
+
+    icpflow::MatchingParams params;
+    params.thres_dist = o.thres_dist(), params.translation_frame = o.translation_frame();
+    params.thres_iou = o.thres_iou(), params.max_points = o.max_points();
+    params.min_cluster_size = o.min_cluster_size(), params.thres_box = o.thres_box();
+    params.thres_rot = o.thres_rot(), params.thres_error = o.thres_error();
+    params.icp_iterations = o.icp_iterations(), params.relative_rmse = o.relative_rmse();
+    params.top_k = o.top_k(), params.nms_kernel = o.nms_kernel();
+    const icpflow::MatchingOutcome outcome = icpflow::MatchSegments(p0, p1, src_labels, dst_labels, params, context.threads);
+
+    for (const icpflow::SegmentMatch& m : outcome.matches) {
+      const torch::Tensor rows = src_labels.eq(m.src_label).nonzero().select(1, 0);
+      const torch::Tensor points = p0.index_select(0, rows);
+      result.flow.index_copy_(0, rows, icpflow::Transformed(points, m.transform) - points);
+    }
+    result.iterations = outcome.icp_iterations;
+    TEFLOW_LOG(kDebug) << "solver/icpflow: " << window.scene << " frame " << window.frame_index << ": "
+                       << outcome.pairs_registered << " pairs registered, " << outcome.matches.size() << " matched";
+    return result;
+  }
+
+ private:
+  Options options_;
+};
+
+}  // namespace teflow::plugins
+
+TEFLOW_PLUGIN(teflow::plugins::IcpFlow, teflow::Solver, "icpflow",
+              "ICP-Flow: joint HDBSCAN clusters of both frames, histogram-initialised point-to-point ICP per pair, "
+              "greedy matching (test-time registration, no training)");
