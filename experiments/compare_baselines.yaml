@@ -2,7 +2,8 @@
 # optimisation baselines (FastNSF, NSFP, ICP-Flow: solver plugins fitted per frame pair at test
 # time, no training stage) and the self-supervised feed-forward methods SeFlow (two frames), SeFlow++ (three)
 # and TeFlow (five), all three on the DeltaFlow backbone (the paper's SeFlow row used DeFlow,
-# SeFlow++ DeFlowPP). ZeroFlow's distillation is not built yet (issue 17).
+# SeFlow++ DeFlowPP), and ZeroFlow's distillation of a teacher's flows into DeltaFlow (the paper's
+# ZeroFlow row distils NSFP into FastFlow3D; here the teacher is ICP-Flow except on the paper profile).
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
 # The `baselines` profile is the cpu profile's data and training with every row scored on the same
 # 8 val frames (t >= 3, spread evenly), so the solvers (minutes per frame on 2 cores) fit beside
@@ -11,7 +12,7 @@ extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
   name: compare_baselines
-  title: Baselines of tab:big_av2 (ego-motion, FastNSF, NSFP, ICP-Flow, SeFlow, SeFlow++, TeFlow)
+  title: Baselines of tab:big_av2 (ego-motion, FastNSF, NSFP, ICP-Flow, ZeroFlow, SeFlow, SeFlow++, TeFlow)
   paper_table: tab:big_av2
   description: >
     The same data and evaluator for every row; solvers fit each evaluated pair, the feed-forward
@@ -83,6 +84,26 @@ variants:
             threeway_epe.epe_bs: 0.0250, bucketed_epe.dynamic.mean: 0.331, bucketed_epe.dynamic.car: 0.195,
             bucketed_epe.dynamic.other_vehicles: 0.331, bucketed_epe.dynamic.pedestrian: 0.435,
             bucketed_epe.dynamic.wheeled_vru: 0.363}
+  zeroflow:
+    description: >-
+      ZeroFlow-style distillation (ICLR 2024): DeltaFlow, 2 frames, trained on a teacher's flows of
+      the train split (segmenter/teacher_flow + supervisor/pseudo_labels); the teacher is ICP-Flow
+      on the cpu-sized profiles (0.13 s per frame here) and NSFP on the paper profile, as ZeroFlow
+      distils NSFP (27 s per frame here: 2.3 h for the baselines profile's 312 train frames)
+    replace:
+      supervisor: {name: pseudo_labels, options: {key: teacher}}
+      labels:
+        chain:
+          - name: teacher_flow
+            options: {key: teacher, solver: {name: icpflow, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
+    set: {model.options.num_frames: 2}
+    profiles:
+      paper:
+        labels.chain: [{name: teacher_flow, options: {key: teacher, solver: {name: nsfp}}}]
+    paper: {threeway_epe.three_way: 0.0494, threeway_epe.epe_fd: 0.1177, threeway_epe.epe_fs: 0.0174,
+            threeway_epe.epe_bs: 0.0131, bucketed_epe.dynamic.mean: 0.439, bucketed_epe.dynamic.car: 0.238,
+            bucketed_epe.dynamic.other_vehicles: 0.258, bucketed_epe.dynamic.pedestrian: 0.808,
+            bucketed_epe.dynamic.wheeled_vru: 0.452, runtime.seconds_per_157_frames: 5.4}
   seflow:
     description: SeFlow (ECCV 2024), 2 frames
     replace: {supervisor: {name: seflow, options: {}}}

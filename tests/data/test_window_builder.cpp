@@ -9,6 +9,7 @@
 
 #include "teflow/core/error.hpp"
 #include "teflow/data/h5_scene.hpp"
+#include "teflow/data/labelled_scene.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/geometry/rigid.hpp"
@@ -112,6 +113,32 @@ TEST_F(WindowTest, TargetFrameMovesIntoNextFrameWithPoseFlowAndIndexMap) {
   EXPECT_TRUE(torch::allclose(w.frames[1].points, torch::tensor({{-1.f, 0.f, 0.f}}), 0, 1e-6));
   EXPECT_EQ(w.frames[1].point_index.item<int64_t>(), 0);
   EXPECT_TRUE(torch::equal(w.frames[1].dynamic, torch::tensor({true})));
+}
+
+// Frame 1's stored absolute flow = pose flow + (0.5, 0, 0) on its first point, + (0, 0.25, 0) on its
+// second: the window's stored_flow is that residual; as a label ([N, 3] float32) it reaches the
+// frame through AttachFrameLabels; a missing key names itself and the frame's [N, 3] datasets.
+TEST_F(WindowTest, StoredFlowIsTheResidualOfTheFramesDatasetAndAMissingOneIsNamed) {
+  const Window plain = BuildWindow(*scene, 1, WindowOptions());
+  const torch::Tensor residual = torch::tensor({{0.5f, 0.f, 0.f}, {0.f, 0.25f, 0.f}});
+  Frame f1 = scene->Read(1);
+  std::map<std::string, torch::Tensor> labels = {{"teacher", plain.pose_flow + residual}, {"dufo", torch::zeros({2}, torch::kUInt8)}};
+  AttachFrameLabels(f1, labels);
+  ASSERT_TRUE(f1.extra.count("teacher"));
+  EXPECT_FALSE(f1.extra.count("dufo"));  // only flow-like labels become datasets
+  const InMemoryScene with_teacher("toy", {scene->Read(0), f1, scene->Read(2)});
+  const Window w = BuildWindow(with_teacher, 1, WindowOptions().stored_flow("teacher"));
+  ASSERT_TRUE(w.stored_flow.defined());
+  EXPECT_TRUE(torch::allclose(w.stored_flow, residual, 0, 1e-6)) << w.stored_flow;
+  EXPECT_FALSE(BuildWindow(with_teacher, 1, WindowOptions()).stored_flow.defined());
+  try {
+    BuildWindow(with_teacher, 1, WindowOptions().stored_flow("nsfp"));
+    ADD_FAILURE() << "no error";
+  } catch (const DataError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("no stored flow 'nsfp'"), std::string::npos) << m;
+    EXPECT_NE(m.find("datasets of the frame: teacher"), std::string::npos) << m;
+  }
 }
 
 TEST_F(WindowTest, GroundNanAndRangeAreDroppedFromTheTargetFrame) {

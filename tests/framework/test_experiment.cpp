@@ -211,7 +211,7 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
       {"ablate_pool", 3, "both", 0.265},       {"ablate_voting", 4, "teflow", 0.265},
       {"ablate_params", 7, "default", 0.265},  {"ablate_frames", 6, "teflow_5", 0.265},
       {"ablate_loss", 5, "all", 0.265},        {"ablate_dcls", 3, "both", 0.265},
-      {"ablate_backbone", 2, "deltaflow", 0.265}, {"compare_baselines", 7, "teflow", 0.205}};
+      {"ablate_backbone", 2, "deltaflow", 0.265}, {"compare_baselines", 8, "teflow", 0.205}};
   for (const auto& [name, count, reference, mean] : shipped) {
     for (const char* profile : {"smoke", "cpu", "paper"}) {
       ExperimentRequest request;

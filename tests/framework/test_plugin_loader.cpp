@@ -8,6 +8,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/core/plugin_loader.hpp"
+#include "teflow/core/plugin_roadmap.hpp"
 #include "test_helpers.hpp"
 
 namespace teflow {
@@ -64,11 +65,12 @@ TEST_F(Loader, MisspelledNameGetsADidYouMean) {
                 .find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
             std::string::npos);
   // A planned, not-yet-built plugin is suggested too, and named as such when asked for exactly.
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_label"); })
-                .find("(did you mean 'pseudo_labels'?)"),
+  AddPlannedPlugin("supervisor", "pseudo_labels_next", "a planned test entry (not built)");
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_labels_nex"); })
+                .find("(did you mean 'pseudo_labels_next'?)"),
             std::string::npos);
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_labels"); })
-                .find("supervisor/pseudo_labels is part of teflow but not built yet"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_labels_next"); })
+                .find("supervisor/pseudo_labels_next is part of teflow but not built yet"),
             std::string::npos);
   // Misspelled kind.
   EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisr", "test_good"); })

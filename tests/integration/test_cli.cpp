@@ -301,7 +301,7 @@ TEST(Cli, PluginsListsTheExamplePluginAndItsOptions) {
   EXPECT_NE(r.output.find("supervisor/flow_magnitude"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("Residual-flow magnitude regularizer"), std::string::npos);
   EXPECT_NE(r.output.find("libteflow_supervisor_flow_magnitude.so"), std::string::npos);
-  EXPECT_NE(r.output.find("planned, not built yet:"), std::string::npos);
+  EXPECT_EQ(r.output.find("planned, not built yet:"), std::string::npos) << r.output;  // every planned plugin is built
   r = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " plugins supervisor/flow_magnitude");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("norm"), std::string::npos);

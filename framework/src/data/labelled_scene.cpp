@@ -9,6 +9,12 @@ namespace teflow {
 void AttachFrameLabels(Frame& frame, const std::map<std::string, torch::Tensor>& labels) {
   if (labels.count("dufo")) frame.dynamic = labels.at("dufo").to(torch::kBool);
   if (labels.count("dufocluster")) frame.cluster = labels.at("dufocluster");
+  // A flow-like label ([N, 3] float32, e.g. segmenter/teacher_flow's) is a dataset of the frame.
+  for (const auto& [key, value] : labels) {
+    if (value.dim() == 2 && value.size(0) == frame.size() && value.size(1) == 3 &&
+        value.scalar_type() == torch::kFloat32)
+      frame.extra[key] = value;
+  }
 }
 
 LabelledScene::LabelledScene(const Scene& scene, SceneLabels labels) : scene_(scene), labels_(std::move(labels)) {

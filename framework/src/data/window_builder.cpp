@@ -141,6 +141,26 @@ WindowFrame MakeWindowFrame(const Scene& scene, const Frame& frame, int offset, 
   return wf;
 }
 
+// Frame t's stored absolute flow `key` minus the window's pose flow at its kept rows: a vector in
+// t+1's axes, as the residual of the ground truth (GroundTruthOf) is.
+torch::Tensor StoredResidual(const Frame& frame, const std::string& where, const Window& w, const std::string& key) {
+  const auto it = frame.extra.find(key);
+  if (it == frame.extra.end()) {
+    std::string flows;
+    for (const auto& [name, value] : frame.extra)
+      if (value.dim() == 2 && value.size(0) == frame.size() && value.size(1) == 3) flows += (flows.empty() ? "" : ", ") + name;
+    throw DataError(where + ": no stored flow '" + key + "' (the supervisor's stored_flow); [N, 3] datasets of the frame: " +
+                    (flows.empty() ? std::string("none") : flows) +
+                    " — write it with a label chain link (segmenter/teacher_flow) or into the scene files");
+  }
+  const torch::Tensor& flow = it->second;
+  if (flow.dim() != 2 || flow.size(0) != frame.size() || flow.size(1) != 3) {
+    throw ShapeError(where + ": stored flow '" + key + "' must be [" + std::to_string(frame.size()) + ", 3], got " +
+                     c10::str(flow.sizes()));
+  }
+  return (flow.to(torch::kFloat32).index_select(0, w.point_index) - w.pose_flow).contiguous();
+}
+
 }  // namespace
 
 const WindowFrame& RequireFrame(const Window& window, int offset, const char* owner) {
@@ -184,6 +204,7 @@ Window BuildWindow(const Scene& scene, int64_t t, const WindowOptions& options) 
     if (current.dynamic.defined()) w.dynamic = current.dynamic.to(torch::kBool).index_select(0, w.point_index);
     if (current.cluster.defined()) w.cluster = current.cluster.to(torch::kInt64).index_select(0, w.point_index);
   }
+  if (!options.stored_flow().empty()) w.stored_flow = StoredResidual(current, FrameName(scene, t), w, options.stored_flow());
   if (options.with_ground_truth()) {
     // Frame t's next frame is t+1: the residual is in the window's axes already.
     GroundTruthRows gt = GroundTruthOf(current, w.point_index, next.pose, torch::Tensor());

@@ -47,6 +47,12 @@ std::string SceneLine(const Scene& scene, const SceneLabels& labels) {
     if (cluster != frame.end() && cluster->second.numel() > 0) clusters += cluster->second.max().item<double>();
   }
   char line[256];
+  if (points == 0 && !labels.frames.empty() && !labels.frames.front().empty()) {  // no dynamic labels: name the keys
+    std::string keys;
+    for (const auto& [key, value] : labels.frames.front()) keys += (keys.empty() ? "" : ", ") + key;
+    std::snprintf(line, sizeof line, "%s: %zu frames, labels %s", scene.name().c_str(), labels.frames.size(), keys.c_str());
+    return line;
+  }
   const double frames = static_cast<double>(std::max<std::size_t>(1, labels.frames.size()));
   std::snprintf(line, sizeof line, "%s: %zu frames, %.0f points per frame, %.2f %% dynamic, %.1f clusters per frame",
                 scene.name().c_str(), labels.frames.size(), points / frames, points > 0 ? 100 * dynamic / points : 0.0,

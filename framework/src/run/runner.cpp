@@ -244,7 +244,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   std::vector<std::unique_ptr<LabelledScene>> labelled;
   const std::vector<const Scene*> train_scenes = LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs()));
   WindowOptions eval_windows = windows;
-  eval_windows.with_labels(false).with_ground_truth(false);
+  eval_windows.with_labels(false).with_ground_truth(false).stored_flow("");  // val frames carry no labels
 
   // Stage targets: the supervisor's targets and the labels against the ground truth, before training.
   if (c.targets().enabled()) {

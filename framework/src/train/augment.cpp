@@ -50,6 +50,7 @@ AugmentDraw AugmentWindow(Window& window, const AugmentSection& a, std::mt19937_
   window.original = Points(window.original, signs, d.height, noise);
   window.pose_flow = Vectors(window.pose_flow, signs);
   window.gt_flow = Vectors(window.gt_flow, signs);
+  window.stored_flow = Vectors(window.stored_flow, signs);
   for (WindowFrame& f : window.frames) {
     const torch::Tensor n = jitter && f.points.defined() ? Jitter(f.points.size(0), a, rng) : torch::Tensor();
     f.points = Points(f.points, signs, d.height, n);

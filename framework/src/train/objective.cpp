@@ -25,6 +25,11 @@ class ComposedSupervisor final : public Supervisor {
       merged.dynamic_labels = merged.dynamic_labels || n.dynamic_labels;
       merged.cluster_labels = merged.cluster_labels || n.cluster_labels;
       merged.ground_truth = merged.ground_truth || n.ground_truth;
+      if (!n.stored_flow.empty() && !merged.stored_flow.empty() && n.stored_flow != merged.stored_flow) {
+        throw ConfigError("supervisor: the composed parts read different stored flows ('" + merged.stored_flow +
+                          "' and '" + n.stored_flow + "'); a window carries one (Window::stored_flow)");
+      }
+      if (!n.stored_flow.empty()) merged.stored_flow = n.stored_flow;
     }
     std::sort(merged.frames.begin(), merged.frames.end());
     merged.frames.erase(std::unique(merged.frames.begin(), merged.frames.end()), merged.frames.end());

@@ -222,7 +222,7 @@ WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& s
   for (int o : backbone.frames) history = std::max<int64_t>(history, -o);
   for (int o : supervisor.frames) history = std::max<int64_t>(history, -o);
   WindowOptions w;
-  w.history(history).range(range).with_ground_truth(supervisor.ground_truth);
+  w.history(history).range(range).with_ground_truth(supervisor.ground_truth).stored_flow(supervisor.stored_flow);
   return w;
 }
 

@@ -35,6 +35,11 @@ struct TEFLOW_API SupervisorNeeds {
   /// (TEFLOW_ORACLE_PLUGIN) may ask: CreateSupervisor refuses any other, and reports mark the rows
   /// of oracle plugins.
   bool ground_truth = false;
+  /// Name of a per-frame dataset holding a stored flow to learn from (a teacher's absolute flow
+  /// t → t+1 for every point, OpenSceneFlow's prediction convention: a scene file's dataset or a
+  /// label of the chain, e.g. segmenter/teacher_flow's), copied into Window::stored_flow as residual
+  /// flow; empty = none. A non-empty name makes the label stage run (the chain may produce it).
+  std::string stored_flow;
 
   /// `frames` plus dynamic and cluster labels (what the self-supervised losses need).
   static SupervisorNeeds WithLabels(std::vector<int> frames);

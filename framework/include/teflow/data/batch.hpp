@@ -50,6 +50,9 @@ struct TEFLOW_API Window {
   torch::Tensor pose_flow;  ///< [N, 3] float32: rigid ego-motion flow of those points
   torch::Tensor dynamic;    ///< [N] bool dynamic label, or undefined
   torch::Tensor cluster;    ///< [N] int64 cluster id (0 = none), or undefined
+  /// [N, 3] float32 residual flow read from the frame's dataset WindowOptions::stored_flow (a
+  /// teacher's flow minus pose_flow, in t+1 axes like every vector here), or undefined.
+  torch::Tensor stored_flow;
   // Ground truth of frame t -> t+1 (see above): undefined unless with_ground_truth and the data has it.
   torch::Tensor gt_flow;      ///< [N, 3] float32 residual flow = flow − pose_flow, t+1 axes (m/frame)
   torch::Tensor gt_valid;     ///< [N] bool: flow_is_valid and finite

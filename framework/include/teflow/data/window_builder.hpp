@@ -16,7 +16,10 @@
 //    the residual q − E·p (E = the frame's motion to its next frame from the two poses, as the
 //    evaluation takes the pose flow; from the stored `ego_motion` when the next frame is not in the
 //    scene) lies in the next frame's axes: for frame t those are t+1's already, other frames' are
-//    rotated into t+1's axes; validity = flow_is_valid ∧ finite.
+//    rotated into t+1's axes; validity = flow_is_valid ∧ finite;
+//  * with `stored_flow` = K, frame t's dataset K (Frame::extra, [N, 3] absolute flow t → t+1 as a
+//    prediction is stored) minus pose_flow at the kept rows → Window::stored_flow; a frame without K
+//    is a DataError naming scene, frame and K and listing the [N, 3] datasets it has.
 #pragma once
 
 #include <vector>
@@ -34,6 +37,7 @@ struct TEFLOW_API WindowOptions {
   TEFLOW_ARG(std::vector<double>, range) = {};
   TEFLOW_ARG(bool, with_labels) = true;
   TEFLOW_ARG(bool, with_ground_truth) = false;
+  TEFLOW_ARG(std::string, stored_flow) = "";
   template <class V>
   void Visit(V& v) {
     v.Field("history", history_, "past frames t-1 ... t-h besides t and t+1");
@@ -42,6 +46,8 @@ struct TEFLOW_API WindowOptions {
     v.Field("with_labels", with_labels_, "copy dynamic/cluster labels when the frames have them");
     v.Field("with_ground_truth", with_ground_truth_,
             "fill the gt_* fields where the data has flow (oracle plugins and measurements only)");
+    v.Field("stored_flow", stored_flow_,
+            "frame t's dataset of absolute flow [N, 3] to copy into Window::stored_flow as residual flow (empty = none)");
   }
   void Validate(OptionsCheck& c) const;
 };

@@ -24,7 +24,9 @@
 namespace teflow {
 
 /// Whether a supervisor with these needs reads the label stage's labels.
-inline bool NeedsLabels(const SupervisorNeeds& needs) { return needs.dynamic_labels || needs.cluster_labels; }
+inline bool NeedsLabels(const SupervisorNeeds& needs) {
+  return needs.dynamic_labels || needs.cluster_labels || !needs.stored_flow.empty();
+}
 
 /// One supervisor of an objective.
 struct TEFLOW_API ObjectivePart {

@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_pseudo_labels LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME pseudo_labels KIND supervisor SOURCES pseudo_labels_loss.cpp TEST test_pseudo_labels_loss.cpp)

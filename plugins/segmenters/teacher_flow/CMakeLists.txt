@@ -1,0 +1,11 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_teacher_flow LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME teacher_flow KIND segmenter SOURCES teacher_flow.cpp TEST test_teacher_flow.cpp)
+# The tests run the teacher with two solvers built beside it.
+if(TARGET test_segmenter_teacher_flow AND TARGET teflow_solver_icpflow AND TARGET teflow_solver_ego_motion)
+  add_dependencies(test_segmenter_teacher_flow teflow_solver_icpflow teflow_solver_ego_motion)
+endif()
