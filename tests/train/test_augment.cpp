@@ -22,6 +22,7 @@ Window TwoPointWindow() {
   w.pose_flow = torch::tensor({{0.5F, 0.0F, 0.0F}, {0.5F, 0.1F, 0.0F}});
   w.original = w.points - w.pose_flow;
   w.gt_flow = torch::tensor({{1.0F, -0.5F, 0.1F}, {0.0F, 0.0F, 0.0F}});
+  w.stored_flow = torch::tensor({{0.2F, 0.3F, -0.1F}, {0.0F, 1.0F, 0.0F}});  // a teacher's residual
   WindowFrame next;
   next.offset = 1;
   next.points = torch::tensor({{2.0F, 1.5F, 0.6F}});
@@ -41,6 +42,7 @@ TEST(Augment, HeightAndBothFlipsByHand) {
   EXPECT_TRUE(d.flip_x && d.flip_y);
   EXPECT_TRUE(torch::allclose(w.points, torch::tensor({{-1.0F, -2.0F, 2.0F}, {3.0F, -4.0F, 2.5F}})));
   EXPECT_TRUE(torch::allclose(w.gt_flow, torch::tensor({{-1.0F, 0.5F, 0.1F}, {0.0F, 0.0F, 0.0F}})));
+  EXPECT_TRUE(torch::allclose(w.stored_flow, torch::tensor({{-0.2F, -0.3F, -0.1F}, {0.0F, -1.0F, 0.0F}})));  // mirrored with the points
   EXPECT_TRUE(torch::allclose(w.pose_flow, torch::tensor({{-0.5F, 0.0F, 0.0F}, {-0.5F, -0.1F, 0.0F}})));
   EXPECT_TRUE(torch::allclose(w.points - w.original, w.pose_flow));  // the ego-motion still maps original to points
   EXPECT_TRUE(torch::allclose(w.frames[0].points, torch::tensor({{-2.0F, -1.5F, 2.1F}})));
