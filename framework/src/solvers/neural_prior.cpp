@@ -77,15 +77,6 @@ void NeuralPriorOptions::Validate(OptionsCheck& c) const {
   c.Require(point_cloud_range_.size() == 6, "point_cloud_range", point_cloud_range_.size(), "six numbers");
 }
 
-bool NeuralPriorInputs(const Window& window, const char* owner, torch::Tensor& p0, torch::Tensor& p1,
-                       SolverResult& result) {
-  const WindowFrame& next = RequireFrame(window, 1, owner);
-  p0 = window.points.detach().to(torch::kFloat32).contiguous();
-  p1 = next.points.detach().to(torch::kFloat32).contiguous();
-  result.flow = torch::zeros({p0.size(0), 3}, torch::kFloat32);
-  return p0.size(0) > 0 && p1.size(0) > 0;
-}
-
 void FitNeuralPrior(const std::vector<torch::Tensor>& parameters, const NeuralPriorOptions& options,
                     const NeuralPriorStep& step, SolverResult& result) {
   torch::AutoGradMode grad(true);

@@ -11,6 +11,7 @@
 // stage like any other (the key of the cache hashes the solver and its options), so the teacher
 // runs once per train split.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <torch/torch.h>
@@ -63,17 +64,20 @@ class TeacherFlow final : public Segmenter {
 
   void Label(const Scene& scene, SceneLabels& labels, const SegmenterContext& context) override {
     const int64_t n = scene.size();
+    Frame frame = n > 0 ? scene.Read(0) : Frame();  // frame t; each frame is read here once
     for (int64_t t = 0; t < n; ++t) {
-      const Frame frame = scene.Read(t);
       torch::Tensor flow = torch::zeros({frame.size(), 3}, torch::kFloat32);
+      Frame next;
       if (t + 1 < n) {
+        next = scene.Read(t + 1);
         const Window window = BuildWindow(scene, t, windows_);
         torch::manual_seed(static_cast<uint64_t>(options_.seed() + t));
         const SolverResult r = solver_->Solve(window, {context.threads});
-        flow = PoseFlow(frame.points, frame.pose, scene.Read(t + 1).pose);
+        flow = PoseFlow(frame.points, frame.pose, next.pose);
         flow.index_add_(0, window.point_index, r.flow.to(torch::kFloat32));
       }
       labels.frames[static_cast<std::size_t>(t)][options_.key()] = flow.contiguous();
+      frame = std::move(next);
       if (context.progress) context.progress(t + 1, n);
     }
   }

@@ -52,7 +52,7 @@ class FastNsf final : public Solver {
   SolverResult Solve(const Window& window, const SolverContext&) override {
     torch::Tensor p0, p1;
     SolverResult result;
-    if (!NeuralPriorInputs(window, "solver/fastnsf", p0, p1, result)) return result;  // the pose flow alone
+    if (!SolverPairInputs(window, "solver/fastnsf", p0, p1, result)) return result;  // the pose flow alone
 
     const Options& o = options_;
     const double g = o.grid_factor();

@@ -13,7 +13,6 @@
 // Answer: [N, 3] float32. iterations = ICP iterations summed over every registered pair.
 #include <algorithm>
 #include <map>
-#include <numeric>
 
 #include <torch/torch.h>
 
@@ -104,12 +103,9 @@ class IcpFlow final : public Solver {
   SolverNeeds Needs() const override { return {}; }
 
   SolverResult Solve(const Window& window, const SolverContext& context) override {
-    const WindowFrame& next = RequireFrame(window, 1, "solver/icpflow");
-    const torch::Tensor p0 = window.points.detach().to(torch::kFloat32).contiguous();
-    const torch::Tensor p1 = next.points.detach().to(torch::kFloat32).contiguous();
+    torch::Tensor p0, p1;
     SolverResult result;
-    result.flow = torch::zeros({p0.size(0), 3}, torch::kFloat32);
-    if (p0.size(0) == 0 || p1.size(0) == 0) return result;
+    if (!SolverPairInputs(window, "solver/icpflow", p0, p1, result)) return result;  // the pose flow alone
 
     const Options& o = options_;
     HdbscanOptions clustering;

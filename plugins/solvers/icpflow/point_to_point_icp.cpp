@@ -52,14 +52,6 @@ torch::Tensor Transformed(const torch::Tensor& points, const Eigen::Matrix4d& tr
   return TransformPoints(points, t);
 }
 
-Eigen::Matrix4d RigidInverse4(const Eigen::Matrix4d& transform) {
-  Eigen::Matrix4d inverse = Eigen::Matrix4d::Identity();
-  const Eigen::Matrix3d rt = transform.topLeftCorner<3, 3>().transpose();
-  inverse.topLeftCorner<3, 3>() = rt;
-  inverse.topRightCorner<3, 1>() = -rt * transform.topRightCorner<3, 1>();
-  return inverse;
-}
-
 IcpOutcome PointToPointIcp(const torch::Tensor& src, const torch::Tensor& dst, const KdTree& dst_tree,
                            const Eigen::Matrix4d& init, double max_distance, int64_t max_iterations,
                            double relative_rmse) {

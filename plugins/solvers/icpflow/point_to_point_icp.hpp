@@ -43,7 +43,4 @@ IcpOutcome PointToPointIcp(const torch::Tensor& src, const torch::Tensor& dst, c
 /// `points` [n, 3] float32 transformed by `transform` (p' = R p + t), float32.
 torch::Tensor Transformed(const torch::Tensor& points, const Eigen::Matrix4d& transform);
 
-/// The rigid inverse [Rᵀ | −Rᵀ t].
-Eigen::Matrix4d RigidInverse4(const Eigen::Matrix4d& transform);
-
 }  // namespace teflow::plugins::icpflow

@@ -9,6 +9,7 @@
 #include <set>
 #include <utility>
 
+#include <Eigen/Geometry>
 #include <torch/torch.h>
 
 #include "point_to_point_icp.hpp"
@@ -142,7 +143,7 @@ SegmentRegistration RegisterSegments(const torch::Tensor& src, const torch::Tens
   const double error_init = MeanNearestDistance(Transformed(a, init), tree_b);
   const double error_icp = MeanNearestDistance(Transformed(a, icp.transform), tree_b);
   out.transform = error_icp >= error_init ? init : icp.transform;
-  if (swapped) out.transform = RigidInverse4(out.transform);
+  if (swapped) out.transform = Eigen::Isometry3d(out.transform).inverse(Eigen::Isometry).matrix();
   return out;
 }
 
@@ -196,20 +197,15 @@ MatchingOutcome MatchSegments(const torch::Tensor& src_points, const torch::Tens
     }
     return pairs;
   };
-  std::set<int64_t> src_set, dst_set, all_labels;
+  std::set<int64_t> src_set, dst_set;
   for (const auto& [l, rows] : src_rows) src_set.insert(l);
   for (const auto& [l, rows] : dst_rows) dst_set.insert(l);
-  // The reference's label union includes −1 (noise) when either frame has it.
-  all_labels.insert(src_set.begin(), src_set.end());
-  all_labels.insert(dst_set.begin(), dst_set.end());
-  const bool any_noise = src_labels.lt(0).any().item<bool>() || dst_labels.lt(0).any().item<bool>();
-  const std::size_t union_size = all_labels.size() + (any_noise ? 1 : 0);
 
   // Stage 1: the same label on both sides.
   outcome.matches = RunStage(sane_pairs(src_set, dst_set, true), src_points, dst_points, src_rows, dst_rows, params,
                              threads, 1, outcome);
-  if (outcome.matches.size() >= union_size) return outcome;
-  // Stage 2: what stage 1 left, every src label with every dst label.
+  // Stage 2: what stage 1 left, every src label with every dst label (nothing when stage 1 matched
+  // every label: the reference's skip of this stage).
   for (const SegmentMatch& m : outcome.matches) {
     src_set.erase(m.src_label);
     dst_set.erase(m.dst_label);

@@ -55,7 +55,7 @@ class Nsfp final : public Solver {
   SolverResult Solve(const Window& window, const SolverContext& context) override {
     torch::Tensor p0, p1;
     SolverResult result;
-    if (!NeuralPriorInputs(window, "solver/nsfp", p0, p1, result)) return result;  // the pose flow alone
+    if (!SolverPairInputs(window, "solver/nsfp", p0, p1, result)) return result;  // the pose flow alone
 
     const Options& o = options_;
     NeuralPrior forward(o.filter_size(), o.layer_size(), o.act_fn());

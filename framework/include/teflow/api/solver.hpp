@@ -52,4 +52,11 @@ class TEFLOW_API Solver {
   virtual SolverResult Solve(const Window& window, const SolverContext& context) = 0;
 };
 
+/// The pair a two-frame solver fits: P0 = window.points, P1 = frame t+1's points ([N, 3], [M, 3]
+/// float32, contiguous, detached), and `result` set to the ego-motion answer (zero residual flow).
+/// False when either is empty: then `result` is the answer. ShapeError naming `owner` without
+/// frame t+1.
+TEFLOW_API bool SolverPairInputs(const Window& window, const char* owner, torch::Tensor& p0, torch::Tensor& p1,
+                                 SolverResult& result);
+
 }  // namespace teflow

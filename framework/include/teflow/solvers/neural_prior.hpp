@@ -60,12 +60,6 @@ struct TEFLOW_API NeuralPriorOptions {
 /// One iteration's forward pass: the flow of P0 ([N, 3], differentiable) and the loss ([]).
 using NeuralPriorStep = std::function<std::pair<torch::Tensor, torch::Tensor>()>;
 
-/// The pair both solvers fit: P0 = window.points, P1 = frame t+1's points ([N, 3], [M, 3] float32,
-/// contiguous, detached), and `result` set to the ego-motion answer (zero residual flow). False
-/// when either is empty: then `result` is the answer. ShapeError naming `owner` without frame t+1.
-TEFLOW_API bool NeuralPriorInputs(const Window& window, const char* owner, torch::Tensor& p0, torch::Tensor& p1,
-                                  SolverResult& result);
-
 /// The shared optimisation loop (above): sets result.iterations and result.losses, and
 /// result.flow to the kept flow (detached) unless every loss was NaN (then it is left as it was).
 TEFLOW_API void FitNeuralPrior(const std::vector<torch::Tensor>& parameters, const NeuralPriorOptions& options,
