@@ -38,7 +38,8 @@ DataSplit OpenSynth(const DataSection& d, const std::string& preset_name, const 
   const SynthPreset preset = SynthPresetNamed(preset_name);
   const fs::path folder = fs::path(d.cache_dir()) / ("synth-" + preset_name + "-" + CacheKey(preset, d)) / split;
   fs::create_directories(folder);
-  const int64_t first = split == "train" ? 0 : d.train_scenes();
+  const int64_t val_first = d.val_first_scene() < 0 ? d.train_scenes() : d.val_first_scene();
+  const int64_t first = split == "train" ? 0 : val_first;
   const int64_t count = split == "train" ? d.train_scenes() : d.val_scenes();
   DataSplit out;
   out.location = folder.string();

@@ -28,6 +28,8 @@ void DataSection::Validate(OptionsCheck& c) const {
             "source is synth:<preset>, h5:<folder> or kitti:<folder>");
   c.Require(train_scenes_ >= 0, "train_scenes", train_scenes_, "train_scenes >= 0");
   c.Require(val_scenes_ >= 0, "val_scenes", val_scenes_, "val_scenes >= 0");
+  c.Require(val_first_scene_ == -1 || val_first_scene_ >= train_scenes_, "val_first_scene", val_first_scene_,
+            "val_first_scene is -1 (after the train scenes) or >= train_scenes (val must not reuse a train scene)");
   c.Require(frames_per_scene_ >= 2, "frames_per_scene", frames_per_scene_, "frames_per_scene >= 2");
 }
 

@@ -108,6 +108,7 @@ struct TEFLOW_API DataSection {
   TEFLOW_ARG(std::string, cache_dir) = "cache";
   TEFLOW_ARG(std::int64_t, train_scenes) = 8;
   TEFLOW_ARG(std::int64_t, val_scenes) = 2;
+  TEFLOW_ARG(std::int64_t, val_first_scene) = -1;
   TEFLOW_ARG(std::int64_t, frames_per_scene) = 40;
   TEFLOW_ARG(std::int64_t, seed) = 42069;
   template <class V>
@@ -117,6 +118,9 @@ struct TEFLOW_API DataSection {
     v.Field("cache_dir", cache_dir_, "where generated scenes and labels are cached");
     v.Field("train_scenes", train_scenes_, "scenes used for training (synthetic: generated)");
     v.Field("val_scenes", val_scenes_, "scenes used for evaluation (synthetic: generated)");
+    v.Field("val_first_scene", val_first_scene_,
+            "synthetic: index of the first val scene; -1 = right after the train scenes (set it to compare "
+            "runs with different train_scenes on the same val scenes)");
     v.Field("frames_per_scene", frames_per_scene_, "frames per synthetic scene (10 Hz)");
     v.Field("seed", seed_, "seed of the synthetic world");
   }
