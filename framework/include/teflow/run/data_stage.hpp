@@ -7,8 +7,8 @@
 //   kitti:<folder>   one KITTI odometry sequence
 //
 // Splits: for synth, train = scenes 0 .. train_scenes−1 and val = the next val_scenes (different
-// worlds; `val_first_scene` moves them, so runs with different train_scenes can share val scenes); h5 and kitti sources serve the same scenes to both splits (point `source` at the split's
-// own folder).
+// worlds; `val_first_scene` moves them, so runs with different train_scenes share val scenes); h5
+// and kitti sources serve the same scenes to both splits (point `source` at the split's own folder).
 #pragma once
 
 #include <memory>
