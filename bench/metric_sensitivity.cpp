@@ -24,7 +24,6 @@
 #include <cstdio>
 #include <functional>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include <torch/torch.h>
@@ -33,6 +32,7 @@
 #include "teflow/data/window_builder.hpp"
 #include "teflow/eval/evaluator.hpp"
 #include "teflow/geometry/rigid.hpp"
+#include "teflow/geometry/voxel.hpp"
 #include "teflow/run/session.hpp"
 
 namespace {
@@ -57,12 +57,6 @@ torch::Tensor GroupMean(const torch::Tensor& values, const torch::Tensor& group)
   torch::Tensor counts = torch::zeros({ids.size(0)}, values.options()).index_add_(0, inverse, torch::ones({inverse.size(0)}, values.options()));
   out.index_put_({keep}, (sums / counts.unsqueeze(1)).index_select(0, inverse));
   return out;
-}
-
-// [N] int64 voxel id of every point on a `voxel`-metre grid (points within ±1 km).
-torch::Tensor VoxelIds(const torch::Tensor& points, double voxel) {
-  const torch::Tensor c = torch::floor(points.to(torch::kFloat64) / voxel).to(torch::kInt64) + 4096;
-  return (c.select(1, 0) * 8192 + c.select(1, 1)) * 8192 + c.select(1, 2);
 }
 
 }  // namespace
@@ -134,7 +128,9 @@ int main(int argc, char** argv) {
                   }});
   for (double v : {voxel / 2, voxel, voxel * 2})
     rows.push_back({"voxel mean " + std::to_string(v).substr(0, 4),
-                    [v](const Scored& s) { return GroupMean(s.residual, VoxelIds(s.frame->points, v)); }});
+                    [v](const Scored& s) {
+                      return GroupMean(s.residual, teflow::Voxelize(s.frame->points, {v, v, v}).point_voxel);
+                    }});
 
   std::printf("metric_sensitivity: preset %s, world seed %ld, scenes %d-%d, %zu frames (t = %d ... %d each)\n",
               preset.c_str(), seed, first_scene, first_scene + scenes - 1, scored.size(), history, frames - 2);
