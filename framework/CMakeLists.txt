@@ -61,6 +61,7 @@ add_library(teflow_core SHARED
   src/data/labelled_scene.cpp
   src/train/augment.cpp
   src/train/objective.cpp
+  src/train/step_profile.cpp
   src/train/trainer.cpp
   src/eval/evaluate_backbone.cpp
   src/eval/evaluate_solver.cpp

@@ -61,7 +61,8 @@ teflow_test(test_framework SOURCES
   viz/test_plots.cpp
   train/test_schedule.cpp
   train/test_augment.cpp
-  train/test_objective.cpp)
+  train/test_objective.cpp
+  train/test_step_profile.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp

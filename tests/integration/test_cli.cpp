@@ -84,13 +84,20 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"), std::string::npos);
   EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled, 0 from cache"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("stage train: internal_only: 4 steps"), std::string::npos) << r.output;
+  // Where the training time went, per part of the step (step_profile.json has the same parts).
+  EXPECT_NE(r.output.find("internal_only: 4 steps, "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" s/step: window "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("stage eval: both: 4 frames"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("| internal_only | "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("Mean vs both (ours / paper)"), std::string::npos) << r.output;
   for (const char* v : {"internal_only", "external_only", "both"}) {
     for (const char* f : {"model.pt", "checkpoint.pt", "metrics.jsonl", "metrics.csv", "eval.json", "eval.txt", "DONE",
-                          "validation.csv", "best.pt", "best.json", "loss.png"})
+                          "validation.csv", "best.pt", "best.json", "loss.png", "step_profile.json"})
       EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / f)) << v << "/" << f;
+    const std::string profile = teflow::ReadFileText((dir / "runs/ablate_pool" / v / "step_profile.json").string());
+    EXPECT_EQ(profile.rfind("{\"steps\": 4, ", 0), 0u) << profile;
+    for (const char* part : {"window", "forward", "supervision", "backward", "optimizer", "logging", "validation", "checkpoint"})
+      EXPECT_NE(profile.find("\"name\": \"" + std::string(part) + "\""), std::string::npos) << part << " in " << profile;
     // bev_auto 2 over the val scene (scene-2) target frames 3..6: its first and last.
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_3.png")) << v;
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_6.png")) << v;

@@ -22,6 +22,7 @@
 #include "teflow/core/progress.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/train/augment.hpp"
+#include "teflow/train/step_profile.hpp"
 #include "teflow/viz/loss_curve.hpp"
 
 namespace teflow {
@@ -319,6 +320,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   backbone.train();
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("train " + job.label, static_cast<long>(total));
+  StepProfile profile;  // this call's steps (a resumed run profiles the steps after the resume)
   if (p.steps > 0) bar.Advance(static_cast<long>(p.steps), "resumed");
   for (; p.epoch < t.epochs() && p.steps < total; ++p.epoch, p.batches_done = 0, p.epoch_loss = 0, p.epoch_steps = 0) {
     const int64_t epoch = p.epoch;
@@ -329,6 +331,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     std::mt19937_64 rng(static_cast<uint64_t>(t.seed()) * 1000003u + static_cast<uint64_t>(epoch));
     std::shuffle(order.begin(), order.end(), rng);
     for (int64_t& b = p.batches_done; b < per_epoch && p.steps < total;) {
+      StepTimer timer(profile);
       Batch windows;
       // The augmentation of a step depends only on (seed, epoch, step in the epoch): a resumed run draws the same.
       std::seed_seq augment_seed{static_cast<uint64_t>(t.seed()), static_cast<uint64_t>(epoch), static_cast<uint64_t>(b)};
@@ -338,11 +341,14 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         windows.windows.push_back(BuildWindow(*s.scene, s.t, job.window));
         if (t.augment().enabled()) AugmentWindow(windows.windows.back(), t.augment(), augment_rng);
       }
+      timer.Lap("window");
       optimizer->zero_grad();
       const std::vector<torch::Tensor> flow = backbone.Forward(windows);
+      timer.Lap("forward");
       const std::vector<LossTerm> terms = supervisor.Compute(windows, flow);
       const torch::Tensor loss = TotalLoss(terms);
       const double value = loss.item<double>();
+      timer.Lap("supervision");
       ++p.steps;
       ++b;
       if (!std::isfinite(value)) {
@@ -356,8 +362,10 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         ++p.epoch_steps;
       } else {
         loss.backward();
+        timer.Lap("backward");
         if (t.grad_clip() > 0) torch::nn::utils::clip_grad_norm_(params, t.grad_clip());
         optimizer->step();
+        timer.Lap("optimizer");
         p.epoch_loss += value;
         ++p.epoch_steps;
       }
@@ -387,6 +395,8 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         csv.flush();
         SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
       }
+      timer.Lap("logging");
+      profile.CountStep();
       if (p.steps == kill_at) {
         jsonl.flush();
         csv.flush();
@@ -394,6 +404,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       }
     }
     // End of the epoch: validate when due (and after the last), then the checkpoint and the curves.
+    StepTimer epoch_end(profile);
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
     if (validating && ((epoch + 1) % val.every() == 0 || last)) {
       EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
@@ -418,12 +429,18 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         WriteBest(backbone, dir, val.monitor(), p);
       }
     }
+    epoch_end.Lap("validation");
     p.batches_done = per_epoch;
     SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
     draw_curve();
+    epoch_end.Lap("checkpoint");
     result.last_loss = p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
   }
   bar.Finish();
+  if (profile.steps() > 0) {
+    WriteFileAtomically((dir / "step_profile.json").string(), profile.Json());
+    TEFLOW_LOG(kInfo) << "train " << job.label << ": " << profile.Summary() << " (-> step_profile.json)";
+  }
   torch::serialize::OutputArchive model;
   backbone.save(model);
   SaveAtomically(model, dir / "model.pt");

@@ -19,7 +19,9 @@
 // metric value), loss.png (the curves, redrawn after every epoch), checkpoint.pt every
 // `checkpoint_every` steps and after each epoch (model, optimizer, position in the epoch, the
 // running counters, the best value, LibTorch's CPU generator state, the resolved configuration),
-// model.pt at the end. Every
+// model.pt and step_profile.json (the seconds of each part of the steps: window building, forward,
+// supervision, backward, optimizer, logging, validation, checkpoints; teflow/train/step_profile.hpp)
+// at the end. Every
 // file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
 //
 // Fault injection for the resume test: with TEFLOW_FAULT_KILL_AT_STEP=N in the environment the
