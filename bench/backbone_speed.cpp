@@ -18,6 +18,7 @@
 
 #include <torch/torch.h>
 
+#include "timing.hpp"
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/process_environment.hpp"
@@ -29,22 +30,13 @@
 
 namespace {
 
+using teflow_bench::Median;
+using teflow_bench::Seconds;
+
 double PeakMiB() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return static_cast<double>(u.ru_maxrss) / 1024.0;
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-template <class F>
-double Seconds(F f) {
-  const auto t0 = std::chrono::steady_clock::now();
-  f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace

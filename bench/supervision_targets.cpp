@@ -22,6 +22,7 @@
 
 #include <torch/torch.h>
 
+#include "timing.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/geometry/knn.hpp"
@@ -34,6 +35,8 @@
 #include "teflow/viz/image.hpp"
 
 namespace {
+
+using teflow_bench::Median;
 
 struct Sample {
   double epe = 0, angle_deg = 0, magnitude = 0;
@@ -58,12 +61,6 @@ double Mean(const std::vector<double>& v) {
   for (double x : v) s += x;
   return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
 }
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
