@@ -22,6 +22,7 @@ PACKAGES=(
   libyaml-cpp-dev libboost-dev libboost-filesystem-dev libcli11-dev
   libeigen3-dev libflann-dev liblz4-dev libceres-dev libhdf5-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libgloo-dev             # the Gloo headers c10d needs (data-parallel training; not pulled in by libtorch-dev)
 )
 
 step() { printf '\n==> %s\n' "$*"; }

@@ -12,7 +12,8 @@ endforeach()
 # the project; DUFOMap's SA/DA on synthetic scenes; the accuracy of SeFlow/TeFlow targets; backbone
 # time and memory per window; the solvers' time per iteration and per pair; what each kind of
 # prediction error costs in the metric.
-foreach(tool hdbscan_parity dufomap_quality supervision_targets backbone_speed solver_speed metric_sensitivity)
+foreach(tool hdbscan_parity dufomap_quality supervision_targets backbone_speed solver_speed metric_sensitivity
+    allreduce_speed)
   add_executable(${tool} ${tool}.cpp)
   target_link_libraries(${tool} PRIVATE teflow_core)
   teflow_set_warnings(${tool})

@@ -18,6 +18,14 @@ find_package(PNG REQUIRED)
 find_path(TEFLOW_FLANN_INCLUDE flann/flann.hpp REQUIRED)
 find_library(TEFLOW_LZ4_LIBRARY NAMES lz4 REQUIRED)  # libpng-dev, for the bird's-eye images
 
+# Gloo's headers (libgloo-dev): LibTorch's c10d headers include them (data-parallel training);
+# libtorch-dev does not depend on the package.
+find_path(TEFLOW_GLOO_INCLUDE gloo/config.h)
+if(NOT TEFLOW_GLOO_INCLUDE)
+  message(FATAL_ERROR "gloo/config.h not found: install libgloo-dev (./setup.sh does), which "
+                      "LibTorch's c10d headers need for data-parallel training")
+endif()
+
 set(TEFLOW_GENERATED_INCLUDE ${PROJECT_BINARY_DIR}/generated/include)
 configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/teflow/core/version.hpp @ONLY)
 
@@ -62,6 +70,11 @@ add_library(teflow_core SHARED
   src/train/augment.cpp
   src/train/objective.cpp
   src/train/step_profile.cpp
+  src/dist/launch_environment.cpp
+  src/dist/process_group.cpp
+  src/dist/gradient_averager.cpp
+  src/dist/shard.cpp
+  src/dist/local_launcher.cpp
   src/train/trainer.cpp
   src/eval/evaluate_backbone.cpp
   src/eval/evaluate_solver.cpp
