@@ -2,11 +2,17 @@
 //
 //   teflow-run experiments/ablate_pool.yaml [--profile smoke|cpu|paper] [--set a.b=v ...]
 //              [--replace a.b=YAML ...] [--add-supervisor YAML ...]
-//              [--only VARIANT[,VARIANT]] [--dry-run] [--resume]
+//              [--only VARIANT[,VARIANT]] [--dry-run] [--resume] [--nproc N]
+//
+// Data-parallel: --nproc N starts N ranks of this command on this machine (teflow/dist/
+// local_launcher.hpp); a command started by torchrun, srun or mpirun with their launch variables
+// joins that job instead (teflow/dist/launch_environment.hpp). Rank 0 prints and writes everything.
 //
 // Exit codes: 0 ok, 1 error (message says what and where), 2 bad command line,
 // 3 stopped at a stage this build does not have yet.
+#include <cstdlib>
 #include <iostream>
+#include <memory>
 
 #include <CLI/CLI.hpp>
 
@@ -15,6 +21,9 @@
 #include "teflow/core/log.hpp"
 #include "teflow/core/process_environment.hpp"
 #include "teflow/core/version.hpp"
+#include "teflow/dist/launch_environment.hpp"
+#include "teflow/dist/local_launcher.hpp"
+#include "teflow/dist/process_group.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/runner.hpp"
 #include "teflow/run/session.hpp"
@@ -22,6 +31,23 @@
 
 int main(int argc, char** argv) {
   teflow::PrepareComputeEnvironment(argv);
+  // --nproc N: this process only starts the ranks and waits for them.
+  int nproc = 0;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  teflow::DistributedEnvironment env;
+  try {
+    args = teflow::StripNproc(args, nproc);
+    env = teflow::ReadDistributedEnvironment(std::getenv);
+    if (nproc > 1 && env.distributed()) {
+      throw teflow::DistributedError("--nproc " + std::to_string(nproc) + " inside a job that a launcher started (" +
+                                     env.launcher + ", world size " + std::to_string(env.world_size) +
+                                     "): give one or the other");
+    }
+    if (nproc > 1) return teflow::LaunchLocalRanks("/proc/self/exe", args, nproc);
+  } catch (const teflow::Error& e) {
+    std::cerr << "teflow-run: error: " << e.what() << "\n";
+    return teflow::kRunUsage;
+  }
   CLI::App app{"teflow-run " TEFLOW_VERSION_STRING
                ": run a teflow experiment (one YAML per paper table) end to end"};
   std::string file, profile, log_level = "info";
@@ -38,14 +64,19 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "LibTorch threads (0 = all cores; default: runtime.threads)");
   app.add_option("--plugin-dir", plugin_dirs, "extra plugin folder (repeatable)");
   app.add_option("--log-level", log_level, "debug | info | warn | error");
+  app.add_option("--nproc", nproc, "data-parallel: start N ranks on this machine (see README, \"Several processes and machines\")");
   try {
-    app.parse(argc, argv);
+    std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+    app.parse(reversed);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : teflow::kRunUsage;
   }
 
   try {
     teflow::SetLogLevel(teflow::ParseLogLevel(log_level));
+    if (env.rank > 0 && teflow::ParseLogLevel(log_level) < teflow::LogLevel::kWarn) {
+      teflow::SetLogLevel(teflow::LogLevel::kWarn);  // rank 0 reports; the others speak up only for problems
+    }
     teflow::ExperimentRequest request;
     request.profile = profile;
     request.only = only;
@@ -63,12 +94,28 @@ int main(int argc, char** argv) {
       return teflow::kRunError;
     }
     if (!dry_run) {
-      const int used = teflow::SetThreads(threads >= 0 ? threads : plan.variants.front().config.runtime().threads());
+      long long wanted = threads >= 0 ? threads : plan.variants.front().config.runtime().threads();
+      const char* per_rank = std::getenv("TEFLOW_THREADS_PER_RANK");  // set by --nproc
+      if (wanted == 0 && per_rank != nullptr) wanted = std::max(1, std::atoi(per_rank));
+      const int used = teflow::SetThreads(wanted);
       TEFLOW_LOG(kInfo) << "LibTorch intra-op threads: " << used;
+    }
+    std::unique_ptr<teflow::ProcessGroup> group;
+    if (env.distributed() && !dry_run) {
+      teflow::ProcessGroup::Options o;
+      if (const char* seconds = std::getenv("TEFLOW_DIST_TIMEOUT_S"); seconds != nullptr && std::atof(seconds) > 0) {
+        o.timeout = std::chrono::milliseconds(static_cast<long long>(std::atof(seconds) * 1000));
+      }
+      group = teflow::ProcessGroup::Join(env, o);
+      TEFLOW_LOG(kInfo) << "data-parallel: rank " << env.rank << " of " << env.world_size << " (" << env.launcher
+                        << " variables), rendezvous " << (env.store_file.empty() ? env.master_addr + ":" + std::to_string(env.master_port)
+                                                                       : env.store_file)
+                        << ", collective timeout " << o.timeout.count() / 1000.0 << " s";
     }
     teflow::RunOptions options;
     options.dry_run = dry_run;
     options.resume = resume;
+    options.group = group.get();
     return teflow::RunExperiment(plan, teflow::Registry::Global(), options, std::cout);
   } catch (const teflow::Error& e) {
     std::cerr << "teflow-run: error: " << e.what() << "\n";

@@ -72,6 +72,32 @@ TEST(Cli, DryRunOfTheShippedExperimentWorksForEveryProfile) {
       << paper.output;
 }
 
+// --nproc 2: two ranks on loopback train each step on 2 x batch_size windows; rank 0 alone prints,
+// writes and reports (the data-parallel arithmetic itself: tests/dist/test_distributed.cpp).
+TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
+  const fs::path dir = TempDir("nproc");
+  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+                              " --profile smoke --only both --nproc 2 --set runtime.output_dir=" + (dir / "runs").string() +
+                              " --set data.cache_dir=" + (dir / "cache").string();
+  const Result r = RunCommand(command);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("--nproc 2: ranks 0..1 started on 127.0.0.1:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("data-parallel: rank 0 of 2 (torchrun variables)"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("data-parallel: rank 1 of 2"), std::string::npos) << "rank 1 logs warnings only\n" << r.output;
+  EXPECT_NE(r.output.find("stage train: both: 4 steps"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("| both | "), std::string::npos) << r.output;
+  const fs::path variant = dir / "runs/ablate_pool/both";
+  for (const char* f : {"model.pt", "checkpoint.pt", "metrics.csv", "eval.json", "DONE", "step_profile.json", "best.pt"})
+    EXPECT_TRUE(fs::exists(variant / f)) << f;
+  std::ifstream csv(variant / "metrics.csv");
+  int lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 1 + 4);  // one writer: the header and four steps, not eight
+  const Result bad = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --nproc 0");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--nproc 0: expected a number of ranks from 1 to 4096"), std::string::npos) << bad.output;
+}
+
 TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   const fs::path dir = TempDir("main");
   const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +

@@ -20,6 +20,7 @@
 #include "teflow/core/number_text.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/labelled_scene.hpp"
+#include "teflow/dist/process_group.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/eval/evaluate_solver.hpp"
 #include "teflow/run/data_stage.hpp"
@@ -225,9 +226,12 @@ void RunSolverVariant(const VariantPlan& v, const Registry& registry, const fs::
 
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
-void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, VariantResult& r) {
+void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, ProcessGroup* group,
+                VariantResult& r) {
   const ExperimentConfig& c = v.config;
+  const bool lead = group == nullptr || group->rank() == 0;  // measures targets, evaluates, reports
   if (IsSolverVariant(c, registry)) {
+    if (!lead) return;  // a solver fits each evaluated pair on rank 0
     RunSolverVariant(v, registry, dir, r);
     return;
   }
@@ -247,7 +251,9 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   eval_windows.with_labels(false).with_ground_truth(false).stored_flow("");  // val frames carry no labels
 
   // Stage targets: the supervisor's targets and the labels against the ground truth, before training.
-  if (c.targets().enabled()) {
+  if (!lead) {
+    r.targets_note = "targets measured by rank 0";
+  } else if (c.targets().enabled()) {
     const TargetQuality quality =
         MeasureTargets(*supervisor, DescribeObjective(parts), !OracleParts(registry, parts).empty(), train_scenes, windows,
                        c.targets().max_windows(), c.targets().moving_threshold(), v.name, dir.string());
@@ -281,9 +287,11 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
     job.validation_window = eval_windows;
     job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), plan.metrics);
   }
+  job.group = group;
   const TrainResult trained = Train(*backbone, *supervisor, job);
   r.steps = trained.steps;
   r.train_seconds = trained.seconds;
+  if (!lead) return;
   TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in " << Number(trained.seconds)
                     << " s, last epoch mean loss " << Number(trained.last_loss)
                     << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) + " non-finite steps skipped" : "")
@@ -437,11 +445,17 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     PrintPlan(plan, registry, out);
     return kRunOk;
   }
+  ProcessGroup* const group = options.group;
+  const bool lead = group == nullptr || group->rank() == 0;
   // Stage: config — resolve plugins of every variant first (fails fast on a misspelled name),
   // then save each variant's resolved configuration.
   std::vector<std::vector<ResolvedPlugin>> resolved;
   for (const VariantPlan& v : plan.variants) resolved.push_back(ResolvePlugins(v, registry));
+  // Ranks other than 0 wait until rank 0 has written the configurations, the data and the labels
+  // (hours for a large dataset; a rank 0 that fails ends the wait at once), then read the caches.
+  if (!lead) group->Barrier(std::chrono::hours(24));
   for (const VariantPlan& v : plan.variants) {
+    if (!lead) break;
     const fs::path dir = VariantDir(plan, v);
     if (options.resume && fs::exists(dir / "DONE")) {
       TEFLOW_LOG(kInfo) << "variant " << v.name << ": finished earlier (" << (dir / "DONE").string()
@@ -460,6 +474,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
   // section, both splits.
   std::vector<std::string> opened;
   for (const VariantPlan& v : plan.variants) {
+    if (!lead) break;
     const std::string key = FindAtPath(v.tree, "data") ? FindAtPath(v.tree, "data")->ToFlow() : "";
     if (std::find(opened.begin(), opened.end(), key) != opened.end()) continue;
     opened.push_back(key);
@@ -477,7 +492,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       if (p.yaml_path.rfind("labels.", 0) == 0 && !p.built) chain_built = false;
   }
   std::vector<std::string> labelled;
-  if (chain_built) {
+  if (chain_built && lead) {
     for (const VariantPlan& v : plan.variants) {
       const ExperimentConfig& c = v.config;
       if (c.labels().chain().empty()) continue;
@@ -523,7 +538,9 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
         << "Nothing was trained or evaluated; no numbers are reported.\n";
     return kRunStageUnavailable;
   }
-  // Stages train, eval, report — per variant; one failure does not lose the others.
+  if (group && lead) group->Barrier(std::chrono::hours(24));  // the caches are ready
+  // Stages train, eval, report — per variant; one failure does not lose the others (in a
+  // data-parallel job it ends the job: the other ranks are inside the same training).
   std::vector<VariantResult> results;
   int failures = 0;
   for (const VariantPlan& v : plan.variants) {
@@ -540,9 +557,16 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       results.push_back(r);
       continue;
     }
+    if (group) {  // every rank starts the variant together; rank 0 may still be evaluating the last one
+      group->Barrier(std::chrono::hours(24));
+      r.oracle = OraclePlugins(v, registry);
+      RunVariant(v, registry, dir, options.resume, group, r);
+      results.push_back(r);
+      continue;
+    }
     try {
       r.oracle = OraclePlugins(v, registry);
-      RunVariant(v, registry, dir, options.resume, r);
+      RunVariant(v, registry, dir, options.resume, nullptr, r);
     } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails, the others run
       r.status = "failed";
       ++failures;
@@ -554,6 +578,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     }
     results.push_back(r);
   }
+  if (!lead) return kRunOk;
   const ExperimentReport report = BuildReport(plan, results);
   const fs::path root = fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name();
   WriteFileAtomically((root / "report.md").string(), report.markdown);

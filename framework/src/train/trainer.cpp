@@ -20,6 +20,9 @@
 #include "teflow/core/number_text.hpp"
 #include "teflow/core/files.hpp"
 #include "teflow/core/progress.hpp"
+#include "teflow/dist/gradient_averager.hpp"
+#include "teflow/dist/process_group.hpp"
+#include "teflow/dist/shard.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/train/augment.hpp"
 #include "teflow/train/step_profile.hpp"
@@ -83,6 +86,7 @@ struct Progress {
   int64_t epoch_steps = 0;
   double best_value = std::nan("");
   int64_t best_step = -1, best_epoch = -1;
+  int64_t global_batch = 0;  // windows per step over all ranks (0: a checkpoint from before it was recorded)
 };
 
 void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const Progress& p, const std::string& config,
@@ -105,6 +109,7 @@ void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, cons
   root.write("best_value", f64(p.best_value));
   root.write("best_step", i64(p.best_step));
   root.write("best_epoch", i64(p.best_epoch));
+  root.write("global_batch", i64(p.global_batch));
   at::Generator generator = at::detail::getDefaultCPUGenerator();
   {
     std::lock_guard<std::mutex> lock(generator.mutex());
@@ -169,6 +174,7 @@ Progress LoadCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, 
   f64("best_value", p.best_value);
   i64("best_step", p.best_step);
   i64("best_epoch", p.best_epoch);
+  i64("global_batch", p.global_batch);
   if (torch::Tensor v; root.try_read("cpu_rng_state", v)) {
     at::Generator generator = at::detail::getDefaultCPUGenerator();
     std::lock_guard<std::mutex> lock(generator.mutex());
@@ -244,8 +250,11 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     throw DataError("train " + job.label + ": no scene has a target frame with " + std::to_string(job.window.history()) +
                     " past frames and a next frame");
   }
+  ProcessGroup* const group = job.group;
+  const int world = group ? group->world_size() : 1, rank = group ? group->rank() : 0;
+  const bool writer = rank == 0;  // the one rank that writes files, validates and draws progress
   const int64_t batch = std::max<int64_t>(1, t.batch_size());
-  const int64_t per_epoch = (static_cast<int64_t>(samples.size()) + batch - 1) / batch;
+  const int64_t per_epoch = ShardedStepsPerEpoch(samples.size(), batch, world);
   int64_t total = per_epoch * t.epochs();
   if (t.max_steps() > 0) total = std::min(total, t.max_steps());
   const ValidationSection& val = t.validation();
@@ -282,10 +291,18 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   torch::manual_seed(static_cast<uint64_t>(t.seed()));
   if (job.resume && fs::exists(checkpoint)) {
     p = LoadCheckpoint(backbone, *optimizer, job.config_yaml, checkpoint);
+    if (p.global_batch > 0 && p.global_batch != batch * world) {
+      throw ConfigError(checkpoint.generic_string() + " was trained with " + std::to_string(p.global_batch) +
+                        " windows per step over all ranks; this run has " + std::to_string(batch * world) + " (" +
+                        std::to_string(world) + " rank(s) x train.batch_size " + std::to_string(batch) +
+                        "): --resume needs the same world size x batch size");
+    }
     result.resumed_from_step = p.steps;
-    CutLog(dir / "metrics.jsonl", p.steps, false);
-    CutLog(dir / "metrics.csv", p.steps, true);
-    CutLog(validation_csv, p.steps, true);
+    if (writer) {
+      CutLog(dir / "metrics.jsonl", p.steps, false);
+      CutLog(dir / "metrics.csv", p.steps, true);
+      CutLog(validation_csv, p.steps, true);
+    }
     if (p.batches_done >= per_epoch) {  // the checkpoint closed its epoch
       ++p.epoch;
       p.batches_done = 0;
@@ -295,18 +312,30 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     TEFLOW_LOG(kInfo) << "train " << job.label << ": resumed from " << checkpoint.generic_string() << " at step "
                       << p.steps << " (epoch " << p.epoch + 1 << ", " << p.batches_done << " of " << per_epoch
                       << " steps done)";
-  } else {
+  } else if (writer) {
     fs::remove(validation_csv);
     fs::remove(dir / "best.pt");
     fs::remove(dir / "best.json");
   }
+  p.global_batch = batch * world;
+  std::unique_ptr<GradientAverager> averager;
+  if (group) {  // every rank starts from rank 0's weights and batch-norm statistics
+    std::vector<torch::Tensor> state = params;
+    for (const torch::Tensor& b : backbone.buffers()) state.push_back(b);
+    BroadcastFromRankZero(state, *group);
+    averager = std::make_unique<GradientAverager>(params, *group);
+  }
   const auto mode = result.resumed_from_step >= 0 ? std::ios::app : std::ios::trunc;
-  std::ofstream jsonl(dir / "metrics.jsonl", mode);
-  std::ofstream csv(dir / "metrics.csv", mode);
+  std::ofstream jsonl, csv;  // rank 0 only: the other ranks' streams stay closed and ignore writes
+  if (writer) {
+    jsonl.open(dir / "metrics.jsonl", mode);
+    csv.open(dir / "metrics.csv", mode);
+  }
   bool csv_header = result.resumed_from_step > 0;
   const int64_t kill_at = FaultKillStep();
   const std::string curve_title = "train " + job.label;
   const auto draw_curve = [&]() {
+    if (!writer) return;
     jsonl.flush();
     csv.flush();
     try {
@@ -319,49 +348,70 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
 
   backbone.train();
   const auto start = std::chrono::steady_clock::now();
-  ProgressBar bar("train " + job.label, static_cast<long>(total));
+  ProgressBar::Options bar_options;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> quiet(writer ? nullptr : std::fopen("/dev/null", "w"), std::fclose);
+  if (quiet) bar_options.stream = quiet.get();
+  ProgressBar bar("train " + job.label, static_cast<long>(total), bar_options);
   StepProfile profile;  // this call's steps (a resumed run profiles the steps after the resume)
   if (p.steps > 0) bar.Advance(static_cast<long>(p.steps), "resumed");
   for (; p.epoch < t.epochs() && p.steps < total; ++p.epoch, p.batches_done = 0, p.epoch_loss = 0, p.epoch_steps = 0) {
     const int64_t epoch = p.epoch;
     const double lr = LearningRate(t, epoch);
-    for (auto& group : optimizer->param_groups()) group.options().set_lr(lr);
+    for (auto& param_group : optimizer->param_groups()) param_group.options().set_lr(lr);
     std::vector<std::size_t> order(samples.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::mt19937_64 rng(static_cast<uint64_t>(t.seed()) * 1000003u + static_cast<uint64_t>(epoch));
     std::shuffle(order.begin(), order.end(), rng);
     for (int64_t& b = p.batches_done; b < per_epoch && p.steps < total;) {
       StepTimer timer(profile);
+      if (group) group->MarkStep(p.steps + 1);
       Batch windows;
-      // The augmentation of a step depends only on (seed, epoch, step in the epoch): a resumed run draws the same.
-      std::seed_seq augment_seed{static_cast<uint64_t>(t.seed()), static_cast<uint64_t>(epoch), static_cast<uint64_t>(b)};
+      // The augmentation of a step depends only on (seed, epoch, step in the epoch[, rank]): a resumed run draws the same.
+      std::vector<uint64_t> seed_words{static_cast<uint64_t>(t.seed()), static_cast<uint64_t>(epoch), static_cast<uint64_t>(b)};
+      if (world > 1) seed_words.push_back(static_cast<uint64_t>(rank));
+      std::seed_seq augment_seed(seed_words.begin(), seed_words.end());
       std::mt19937_64 augment_rng(augment_seed);
-      for (int64_t i = b * batch; i < std::min<int64_t>((b + 1) * batch, static_cast<int64_t>(order.size())); ++i) {
-        const Sample& s = samples[order[static_cast<std::size_t>(i)]];
+      for (const std::size_t i : RankBatch(order, b, batch, rank, world)) {
+        const Sample& s = samples[i];
         windows.windows.push_back(BuildWindow(*s.scene, s.t, job.window));
         if (t.augment().enabled()) AugmentWindow(windows.windows.back(), t.augment(), augment_rng);
       }
       timer.Lap("window");
       optimizer->zero_grad();
+      if (averager) averager->BeginStep();
       const std::vector<torch::Tensor> flow = backbone.Forward(windows);
       timer.Lap("forward");
       const std::vector<LossTerm> terms = supervisor.Compute(windows, flow);
       const torch::Tensor loss = TotalLoss(terms);
-      const double value = loss.item<double>();
+      const double local_value = loss.item<double>();
       timer.Lap("supervision");
+      // What every rank must agree on: skip (any loss non-finite), no update (no loss depends on
+      // the prediction), the logged loss (the mean over the ranks).
+      bool non_finite = !std::isfinite(local_value), any_gradient = loss.requires_grad();
+      double value = local_value;
+      if (group) {
+        std::vector<torch::Tensor> agree{torch::tensor(
+            {non_finite ? 1.0 : 0.0, any_gradient ? 1.0 : 0.0, non_finite ? 0.0 : local_value}, torch::kFloat64)};
+        group->AllReduceSum(agree);
+        const torch::Tensor sums = agree.front();
+        non_finite = sums[0].item<double>() > 0;
+        any_gradient = sums[1].item<double>() > 0;
+        value = non_finite ? std::nan("") : sums[2].item<double>() / world;
+      }
       ++p.steps;
       ++b;
-      if (!std::isfinite(value)) {
+      if (non_finite) {
         ++p.skipped;
         TEFLOW_LOG(kWarn) << "train " << job.label << ": step " << p.steps << " has a non-finite loss; skipped";
-      } else if (!loss.requires_grad()) {
+      } else if (!any_gradient) {
         // No term depends on the prediction in this batch (e.g. only the dynamic cluster loss is
         // on and the windows have no dynamic cluster): nothing to learn from; the step counts.
         ++p.constant;
         p.epoch_loss += value;
         ++p.epoch_steps;
       } else {
-        loss.backward();
+        if (loss.requires_grad()) loss.backward();  // a rank without a gradient contributes zeros
+        if (averager) averager->FinishStep();
         timer.Lap("backward");
         if (t.grad_clip() > 0) torch::nn::utils::clip_grad_norm_(params, t.grad_clip());
         optimizer->step();
@@ -390,7 +440,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       postfix << "epoch " << epoch + 1 << "/" << t.epochs() << " loss=" << value;
       bar.Advance(1, postfix.str());
       const bool epoch_ends = b == per_epoch || p.steps == total;
-      if (t.checkpoint_every() > 0 && p.steps % t.checkpoint_every() == 0 && !epoch_ends) {
+      if (writer && t.checkpoint_every() > 0 && p.steps % t.checkpoint_every() == 0 && !epoch_ends) {
         jsonl.flush();
         csv.flush();
         SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
@@ -406,7 +456,9 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     // End of the epoch: validate when due (and after the last), then the checkpoint and the curves.
     StepTimer epoch_end(profile);
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
-    if (validating && ((epoch + 1) % val.every() == 0 || last)) {
+    if (validating && ((epoch + 1) % val.every() == 0 || last) && !writer) {
+      group->Barrier(std::chrono::hours(24));  // rank 0 validates (a lost rank 0 ends the wait at once)
+    } else if (validating && ((epoch + 1) % val.every() == 0 || last)) {
       EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
                                            job.label + " validation");
       // validation.csv logs quality only: wall times (runtime.*) differ between identical runs, and
@@ -428,22 +480,25 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         p.best_epoch = epoch;
         WriteBest(backbone, dir, val.monitor(), p);
       }
+      if (group) group->Barrier(std::chrono::hours(24));  // the others wait here for the validation
     }
     epoch_end.Lap("validation");
     p.batches_done = per_epoch;
-    SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
+    if (writer) SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
     draw_curve();
     epoch_end.Lap("checkpoint");
     result.last_loss = p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
   }
   bar.Finish();
-  if (profile.steps() > 0) {
+  if (writer && profile.steps() > 0) {
     WriteFileAtomically((dir / "step_profile.json").string(), profile.Json());
     TEFLOW_LOG(kInfo) << "train " << job.label << ": " << profile.Summary() << " (-> step_profile.json)";
   }
-  torch::serialize::OutputArchive model;
-  backbone.save(model);
-  SaveAtomically(model, dir / "model.pt");
+  if (writer) {
+    torch::serialize::OutputArchive model;
+    backbone.save(model);
+    SaveAtomically(model, dir / "model.pt");
+  }
   result.steps = p.steps;
   result.skipped_steps = p.skipped;
   result.constant_steps = p.constant;

@@ -23,9 +23,17 @@ enum RunExit : int {
   kRunStageUnavailable = 3  ///< ran every stage that exists; a later stage is not built yet
 };
 
+class ProcessGroup;
+
 struct TEFLOW_API RunOptions {
   bool dry_run = false;
   bool resume = false;
+  /// Data-parallel (teflow-run --nproc N, or a launcher's variables): this rank's group. Rank 0
+  /// runs the config, data and label stages while the others wait, then every rank trains each
+  /// variant on its shard (teflow/train/trainer.hpp); rank 0 alone measures targets, evaluates,
+  /// runs solver variants and writes the report. Any failure ends the whole job (a variant that
+  /// fails on one rank cannot go on on the others).
+  ProcessGroup* group = nullptr;
 };
 
 /// How one plugin named by a variant resolves against the registry.

@@ -24,6 +24,16 @@
 // at the end. Every
 // file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
 //
+// Data-parallel (`group` set, teflow/dist/): parameters and buffers start as rank 0's; each rank
+// trains on its slice of every global batch of world × batch_size windows (teflow/dist/shard.hpp;
+// one rank = exactly the single-process batches); gradients are averaged over the ranks in
+// buckets (teflow/dist/gradient_averager.hpp) before clipping; a step is skipped on every rank when
+// any rank's loss is non-finite; the logged loss is the mean over the ranks (the terms are rank
+// 0's). Only rank 0 writes files, draws the progress bar and validates (the others wait for it).
+// Augmentation draws per (seed, epoch, step, rank) when there is more than one rank. A checkpoint
+// records the global batch, so --resume continues with another world size when the windows done in
+// the epoch are a whole number of the new global batch.
+//
 // Fault injection for the resume test: with TEFLOW_FAULT_KILL_AT_STEP=N in the environment the
 // process sends itself SIGKILL right after step N (no cleanup, as a crash or `kill -9`).
 #pragma once
@@ -44,6 +54,8 @@
 
 namespace teflow {
 
+class ProcessGroup;
+
 struct TEFLOW_API TrainJob {
   std::string label;                 ///< shown by the progress bar (the variant's name)
   std::vector<const Scene*> scenes;  ///< training scenes, labels attached when the supervisor needs them
@@ -63,6 +75,8 @@ struct TEFLOW_API TrainJob {
   std::vector<const Scene*> validation_scenes;
   WindowOptions validation_window;
   std::vector<MetricRequest> validation_metrics;  ///< must produce train.validation.monitor
+  /// This rank's data-parallel group (teflow/dist/process_group.hpp); nullptr = one process.
+  ProcessGroup* group = nullptr;
 };
 
 struct TEFLOW_API TrainResult {
