@@ -12,6 +12,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <thread>
 
 #include "teflow/core/log.hpp"
@@ -77,6 +78,11 @@ int LaunchLocalRanks(const std::string& executable,
                      int nproc,
                      std::chrono::seconds grace) {
   if (nproc < 1) throw DistributedError("LaunchLocalRanks: nproc must be >= 1");
+  // The ranks run the file itself, so that `ps` and the ranks' own argv[0] name the program
+  // rather than a link such as /proc/self/exe.
+  std::error_code resolve_error;
+  const std::filesystem::path resolved = std::filesystem::canonical(executable, resolve_error);
+  const std::string program = resolve_error ? executable : resolved.string();
   const char* port_env = std::getenv("MASTER_PORT");
   const std::string port =
       port_env != nullptr && *port_env != '\0' ? port_env : std::to_string(FreeLoopbackPort());
@@ -109,17 +115,17 @@ int LaunchLocalRanks(const std::string& executable,
     std::vector<char*> envp, argv;
     for (std::string& kv : env) envp.push_back(kv.data());
     envp.push_back(nullptr);
-    std::vector<std::string> all = {executable};
+    std::vector<std::string> all = {program};
     all.insert(all.end(), args.begin(), args.end());
     for (std::string& a : all) argv.push_back(a.data());
     argv.push_back(nullptr);
     pid_t pid = 0;
     const int rc =
-        posix_spawn(&pid, executable.c_str(), nullptr, nullptr, argv.data(), envp.data());
+        posix_spawn(&pid, program.c_str(), nullptr, nullptr, argv.data(), envp.data());
     if (rc != 0) {
       for (pid_t p : pids) ::kill(p, SIGTERM);
       for (pid_t p : pids) ::waitpid(p, nullptr, 0);
-      throw DistributedError("--nproc: cannot start rank " + std::to_string(r) + " (" + executable +
+      throw DistributedError("--nproc: cannot start rank " + std::to_string(r) + " (" + program +
                              "): " + std::strerror(rc));
     }
     pids.push_back(pid);

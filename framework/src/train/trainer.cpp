@@ -456,9 +456,10 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     // End of the epoch: validate when due (and after the last), then the checkpoint and the curves.
     StepTimer epoch_end(profile);
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
-    if (validating && ((epoch + 1) % val.every() == 0 || last) && !writer) {
+    const bool validate_now = validating && ((epoch + 1) % val.every() == 0 || last);
+    if (validate_now && !writer) {
       group->Barrier(std::chrono::hours(24));  // rank 0 validates (a lost rank 0 ends the wait at once)
-    } else if (validating && ((epoch + 1) % val.every() == 0 || last)) {
+    } else if (validate_now) {
       EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
                                            job.label + " validation");
       // validation.csv logs quality only: wall times (runtime.*) differ between identical runs, and

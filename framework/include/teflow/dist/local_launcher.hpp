@@ -18,7 +18,8 @@
 
 namespace teflow {
 
-/// `args` without the program name; `executable` is what to run (e.g. /proc/self/exe).
+/// `args` without the program name; `executable` is what to run (e.g. /proc/self/exe: the links
+/// are resolved, so the ranks' argv[0] is the program's real path).
 TEFLOW_API int LaunchLocalRanks(const std::string& executable,
                                 const std::vector<std::string>& args,
                                 int nproc,
