@@ -39,15 +39,31 @@ TEST(Progress, PlainModePrintsRateEtaAtIntervalsAndAtTheEnd) {
     EXPECT_EQ(bar.PlainLine(), "train v1: 40/100 (40%) 2.00 it/s, elapsed 00:20, ETA 00:30, loss=0.5");
     now_s = 50.0;
     bar.Advance(60);
-  }  // destructor finishes
+    bar.Finish();
+  }
+  {
+    ProgressBar left("labels scene-1", 10, options);  // an exception leaves the work: the bar says so
+    left.Advance(3);
+  }
   std::fclose(stream);
   const std::string out(buffer, size);
   std::free(buffer);
   EXPECT_EQ(out,
             "train v1: 40/100 (40%) 2.00 it/s, elapsed 00:20, ETA 00:30, loss=0.5\n"
             "train v1: 100/100 (100%) 2.00 it/s, elapsed 00:50, ETA 00:00, loss=0.5\n"
-            "train v1: 100/100 (100%) 2.00 it/s, elapsed 00:50, ETA 00:00, loss=0.5 (done)\n");
+            "train v1: 100/100 (100%) 2.00 it/s, elapsed 00:50, ETA 00:00, loss=0.5 (done)\n"
+            "labels scene-1: 3/10 (30%) 0.00 it/s, elapsed 00:00, ETA --:-- (stopped)\n");
   EXPECT_EQ(out.find('\r'), std::string::npos);
+}
+
+TEST(Progress, ANullStreamDrawsNothing) {
+  ProgressBar::Options options;
+  options.stream = nullptr;  // what the ranks of a job other than rank 0 use
+  ProgressBar bar("train v1", 4, options);
+  EXPECT_FALSE(bar.interactive());
+  bar.Advance(4);
+  bar.Finish();
+  EXPECT_EQ(bar.done(), 4);
 }
 
 }  // namespace

@@ -24,14 +24,18 @@ ProgressBar::ProgressBar(std::string label, long total) : ProgressBar(std::move(
 
 ProgressBar::ProgressBar(std::string label, long total, Options options)
     : label_(std::move(label)), total_(total), options_(std::move(options)) {
-  interactive_ = options_.interactive < 0 ? isatty(fileno(options_.stream)) != 0
-                                          : options_.interactive > 0;
+  interactive_ = options_.stream != nullptr && (options_.interactive < 0 ? isatty(fileno(options_.stream)) != 0
+                                                                        : options_.interactive > 0);
   start_ = options_.now();
   last_plain_ = start_;
-  if (interactive_) Draw(false);
+  if (interactive_) Draw(Line::kProgress);
 }
 
-ProgressBar::~ProgressBar() { Finish(); }
+ProgressBar::~ProgressBar() {
+  if (finished_) return;
+  finished_ = true;
+  Draw(Line::kStopped);
+}
 
 std::string ProgressBar::PlainLine() const {
   const double elapsed = std::chrono::duration<double>(options_.now() - start_).count();
@@ -57,25 +61,28 @@ void ProgressBar::Advance(long steps, const std::string& postfix) {
   done_ += steps;
   if (!postfix.empty()) postfix_ = postfix;
   if (interactive_) {
-    Draw(false);
+    Draw(Line::kProgress);
     return;
   }
   const auto now = options_.now();
   if (std::chrono::duration<double>(now - last_plain_).count() >= options_.plain_interval_s) {
     last_plain_ = now;
-    Draw(false);
+    Draw(Line::kProgress);
   }
 }
 
 void ProgressBar::Finish() {
   if (finished_) return;
   finished_ = true;
-  Draw(true);
+  Draw(Line::kDone);
 }
 
-void ProgressBar::Draw(bool final_line) {
+void ProgressBar::Draw(Line line) {
+  if (options_.stream == nullptr) return;
+  const bool final_line = line != Line::kProgress;
   if (!interactive_) {
-    std::fprintf(options_.stream, "%s%s\n", PlainLine().c_str(), final_line ? " (done)" : "");
+    std::fprintf(options_.stream, "%s%s\n", PlainLine().c_str(),
+                 line == Line::kDone ? " (done)" : line == Line::kStopped ? " (stopped)" : "");
     std::fflush(options_.stream);
     return;
   }
@@ -88,7 +95,8 @@ void ProgressBar::Draw(bool final_line) {
   const double rate = elapsed > 0 ? static_cast<double>(done_) / elapsed : 0.0;
   const double remaining = rate > 0 ? static_cast<double>(total_ - done_) / rate : -1.0;
   std::fprintf(options_.stream, "\r%s [%s] %ld/%ld %3.0f%% %.2f it/s %s %s %s\033[K%s", label_.c_str(),
-               bar.c_str(), done_, total_, 100.0 * fraction, rate, final_line ? "elapsed" : "ETA",
+               bar.c_str(), done_, total_, 100.0 * fraction, rate,
+               line == Line::kDone ? "elapsed" : line == Line::kStopped ? "stopped after" : "ETA",
                FormatDuration(final_line ? elapsed : remaining).c_str(), postfix_.c_str(),
                final_line ? "\n" : "");
   std::fflush(options_.stream);

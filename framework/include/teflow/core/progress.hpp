@@ -5,6 +5,8 @@
 // When the stream is not a terminal (CI, SLURM logs, pipes) it prints a plain line at most every
 // `plain_interval_s` seconds and at the end, never carriage returns:
 //   train internal_only: 45/100 (45%) 3.2 it/s, ETA 00:17, loss=0.412
+// The last line ends "(done)" after Finish(), "(stopped)" when the bar is destroyed unfinished (an
+// exception left the work).
 #pragma once
 
 #include <chrono>
@@ -21,7 +23,7 @@ class TEFLOW_API ProgressBar {
   using Clock = std::chrono::steady_clock;
 
   struct Options {
-    std::FILE* stream = stderr;
+    std::FILE* stream = stderr;  ///< nullptr: draw nothing (the ranks of a job other than rank 0)
     /// -1: detect with isatty(); 0: plain lines; 1: redrawn bar.
     int interactive = -1;
     double plain_interval_s = 10.0;
@@ -32,7 +34,7 @@ class TEFLOW_API ProgressBar {
 
   ProgressBar(std::string label, long total);
   ProgressBar(std::string label, long total, Options options);
-  ~ProgressBar();  ///< finishes the line if Finish() was not called
+  ~ProgressBar();  ///< ends the line "stopped" if Finish() was not called
   ProgressBar(const ProgressBar&) = delete;
   ProgressBar& operator=(const ProgressBar&) = delete;
 
@@ -47,7 +49,8 @@ class TEFLOW_API ProgressBar {
   std::string PlainLine() const;
 
  private:
-  void Draw(bool final_line);
+  enum class Line { kProgress, kDone, kStopped };
+  void Draw(Line line);
 
   std::string label_;
   long total_;
