@@ -9,6 +9,7 @@
 //                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
 //                [--into-scenes | --into-copies DIR]   and write the labels into the scene files
 //                                         (OpenSceneFlow's dufo/dufocluster/... in each frame group)
+//                [--nproc N]              the scenes shared out to N ranks (or a launcher's ranks)
 //   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
 //                                         score predictions stored in .h5 scenes (any codebase's)
 //   teflow supervise --data DIR --scene S --frame T [--supervisor NAME] [--set key=v] [--json OUT]
@@ -51,6 +52,7 @@
 #include "teflow/run/seed_summary.hpp"
 #include "teflow/run/session.hpp"
 #include "teflow/run/supervise.hpp"
+#include "data_parallel.hpp"
 #include "override_flags.hpp"
 #include "teflow/run/targets_stage.hpp"
 #include "teflow/viz/bev.hpp"
@@ -109,6 +111,19 @@ int ListPlugins(const std::string& kind, const std::string& key, const teflow::P
 
 int main(int argc, char** argv) {
   teflow::PrepareComputeEnvironment(argv);
+  // `teflow label ... --nproc N`: this process only starts the ranks and waits for them.
+  std::vector<std::string> args(argv + 1, argv + argc);
+  int nproc = 0;
+  teflow::DistributedEnvironment env;
+  if (std::find(args.begin(), args.end(), "label") != args.end()) {
+    try {
+      args = teflow_apps::ReadLaunch(args, nproc, env);
+      if (nproc > 1) return teflow::LaunchLocalRanks("/proc/self/exe", args, nproc);
+    } catch (const teflow::Error& e) {
+      std::cerr << "teflow: error: " << e.what() << "\n";
+      return 2;
+    }
+  }
   CLI::App app{"teflow " TEFLOW_VERSION_STRING ": tools of the teflow scene-flow framework"};
   app.require_subcommand(1);
   std::vector<std::string> plugin_dirs;
@@ -176,6 +191,9 @@ int main(int argc, char** argv) {
   label->add_option("--split", label_split, "train | val")->check(CLI::IsMember({"train", "val"}));
   label->add_option("--viz", label_viz, "write one bird's-eye PNG of the labels per scene into this folder");
   label->add_option("--viz-frame", label_viz_frame, "frame drawn by --viz (default: the middle frame)");
+  label->add_option("--nproc", nproc,
+                    "share the scenes out to N ranks on this machine (a job's ranks started by torchrun, srun or mpirun "
+                    "share them the same way; see README, \"Several processes and machines\")");
   bool label_into_scenes = false;
   std::string label_into_copies;
   auto* into_scenes = label->add_flag(
@@ -232,12 +250,13 @@ int main(int argc, char** argv) {
   seeds->add_option("--key", seeds_key, "metric key (default: bucketed_epe.dynamic.mean)");
   seeds->add_option("--out", seeds_out, "also write the markdown to this file");
   try {
-    app.parse(argc, argv);
+    std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+    app.parse(reversed);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    teflow::SetLogLevel(teflow::ParseLogLevel(log_level));
+    teflow_apps::QuietOtherRanks(env, teflow::ParseLogLevel(log_level));
     const std::string command = app.get_subcommands().front()->get_name();
     if (command == "version") {
       std::cout << "teflow " << TEFLOW_VERSION_STRING << ", LibTorch " << TEFLOW_TORCH_VERSION_MAJOR << "."
@@ -255,12 +274,20 @@ int main(int argc, char** argv) {
       const teflow::ExperimentPlan plan = teflow::LoadExperiment(label_file, request);
       const teflow::ExperimentConfig& c = plan.variants.front().config;
       if (c.labels().chain().empty()) throw teflow::ConfigError(label_file + ": labels.chain is empty: nothing to run");
-      teflow::SetThreads(c.runtime().threads());
+      const int threads = teflow::SetThreads(teflow_apps::ThreadsForThisRank(c.runtime().threads()));
+      const std::unique_ptr<teflow::ProcessGroup> group = teflow_apps::JoinLaunchedJob(env);
+      // Rank 0 opens (for a synthetic source: generates) the scenes before the others read them.
+      if (group && group->rank() > 0) group->Barrier(teflow::kStageWait);
       const teflow::DataSplit split = teflow::OpenDataSplit(c.data(), label_split);
-      const teflow::LabelStageReport r =
-          teflow::RunLabelStage(split, c.labels().chain(), c.data().cache_dir(), static_cast<int>(c.runtime().threads()));
+      if (group && group->rank() == 0) group->Barrier(teflow::kStageWait);
+      const teflow::LabelStageReport r = teflow::RunLabelStage(split, c.labels().chain(), c.data().cache_dir(),
+                                                               threads, group.get());
+      if (group && group->rank() > 0) return 0;  // rank 0 reports, exports and draws
       std::cout << split.description << "\nlabels (" << teflow::JoinNames(r.keys) << "): " << r.labelled
-                << " scene(s) labelled, " << r.cached << " from cache, in " << r.folder << "\n";
+                << " scene(s) labelled"
+                << (r.ranks > 1 ? " by " + std::to_string(r.ranks) + " ranks (" + std::to_string(r.labelled_here) + " by rank 0)"
+                                : std::string())
+                << ", " << r.cached << " from cache, in " << r.folder << "\n";
       for (const std::string& line : r.scene_lines) std::cout << "  " << line << "\n";
       if (label_into_scenes || !label_into_copies.empty()) {
         const teflow::LabelExportReport e = teflow::ExportLabelsToScenes(split, r.folder, label_into_copies);

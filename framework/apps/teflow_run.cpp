@@ -21,12 +21,10 @@
 #include "teflow/core/log.hpp"
 #include "teflow/core/process_environment.hpp"
 #include "teflow/core/version.hpp"
-#include "teflow/dist/launch_environment.hpp"
-#include "teflow/dist/local_launcher.hpp"
-#include "teflow/dist/process_group.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/runner.hpp"
 #include "teflow/run/session.hpp"
+#include "data_parallel.hpp"
 #include "override_flags.hpp"
 
 int main(int argc, char** argv) {
@@ -36,13 +34,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   teflow::DistributedEnvironment env;
   try {
-    args = teflow::StripNproc(args, nproc);
-    env = teflow::ReadDistributedEnvironment(std::getenv);
-    if (nproc > 1 && env.distributed()) {
-      throw teflow::DistributedError("--nproc " + std::to_string(nproc) + " inside a job that a launcher started (" +
-                                     env.launcher + ", world size " + std::to_string(env.world_size) +
-                                     "): give one or the other");
-    }
+    args = teflow_apps::ReadLaunch(args, nproc, env);
     if (nproc > 1) return teflow::LaunchLocalRanks("/proc/self/exe", args, nproc);
   } catch (const teflow::Error& e) {
     std::cerr << "teflow-run: error: " << e.what() << "\n";
@@ -73,10 +65,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    teflow::SetLogLevel(teflow::ParseLogLevel(log_level));
-    if (env.rank > 0 && teflow::ParseLogLevel(log_level) < teflow::LogLevel::kWarn) {
-      teflow::SetLogLevel(teflow::LogLevel::kWarn);  // rank 0 reports; the others speak up only for problems
-    }
+    teflow_apps::QuietOtherRanks(env, teflow::ParseLogLevel(log_level));
     teflow::ExperimentRequest request;
     request.profile = profile;
     request.only = only;
@@ -94,24 +83,11 @@ int main(int argc, char** argv) {
       return teflow::kRunError;
     }
     if (!dry_run) {
-      long long wanted = threads >= 0 ? threads : plan.variants.front().config.runtime().threads();
-      const char* per_rank = std::getenv("TEFLOW_THREADS_PER_RANK");  // set by --nproc
-      if (wanted == 0 && per_rank != nullptr) wanted = std::max(1, std::atoi(per_rank));
-      const int used = teflow::SetThreads(wanted);
+      const int used = teflow::SetThreads(
+          teflow_apps::ThreadsForThisRank(threads >= 0 ? threads : plan.variants.front().config.runtime().threads()));
       TEFLOW_LOG(kInfo) << "LibTorch intra-op threads: " << used;
     }
-    std::unique_ptr<teflow::ProcessGroup> group;
-    if (env.distributed() && !dry_run) {
-      teflow::ProcessGroup::Options o;
-      if (const char* seconds = std::getenv("TEFLOW_DIST_TIMEOUT_S"); seconds != nullptr && std::atof(seconds) > 0) {
-        o.timeout = std::chrono::milliseconds(static_cast<long long>(std::atof(seconds) * 1000));
-      }
-      group = teflow::ProcessGroup::Join(env, o);
-      TEFLOW_LOG(kInfo) << "data-parallel: rank " << env.rank << " of " << env.world_size << " (" << env.launcher
-                        << " variables), rendezvous " << (env.store_file.empty() ? env.master_addr + ":" + std::to_string(env.master_port)
-                                                                       : env.store_file)
-                        << ", collective timeout " << o.timeout.count() / 1000.0 << " s";
-    }
+    const std::unique_ptr<teflow::ProcessGroup> group = dry_run ? nullptr : teflow_apps::JoinLaunchedJob(env);
     teflow::RunOptions options;
     options.dry_run = dry_run;
     options.resume = resume;

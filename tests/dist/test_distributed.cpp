@@ -2,6 +2,8 @@
 // the per-rank batches, two ranks against one process on the global batch (TCP store and file
 // store, with and without bucketing and overlap), and a killed rank reported by name.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <torch/torch.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,6 +19,7 @@
 #include <vector>
 
 #include "teflow/core/files.hpp"
+#include "teflow/data/h5_scene.hpp"
 #include "teflow/dist/launch_environment.hpp"
 #include "teflow/dist/local_launcher.hpp"
 #include "teflow/dist/shard.hpp"
@@ -146,6 +149,18 @@ TEST(Shard, RanksTakeDisjointSlicesOfEachGlobalBatch) {
   EXPECT_THROW(RankBatch(order, 0, 2, 2, 2), DistributedError);
 }
 
+// Scenes shared out once for a stage (labels): the costliest first, each to the least-loaded rank.
+TEST(Shard, ShareByCostGivesTheCostliestJobToTheLeastLoadedRank) {
+  // By hand: 5->r0 (5,0), 3->r1 (5,3), 3->r1 (5,6), 2->r0 (7,6), 2->r1 (7,8), 1->r0 (8,8).
+  EXPECT_EQ(ShareByCost({5, 3, 3, 2, 2, 1}, 2), (std::vector<int>{0, 1, 1, 0, 1, 0}));
+  EXPECT_EQ(ShareByCost({1, 8, 1}, 2), (std::vector<int>{1, 0, 1}));  // the long scene alone on rank 0
+  EXPECT_EQ(ShareByCost({4, 4}, 1), (std::vector<int>{0, 0}));
+  EXPECT_EQ(ShareByCost({1, 1}, 3), (std::vector<int>{0, 1}));  // rank 2 idle
+  EXPECT_TRUE(ShareByCost({}, 2).empty());
+  EXPECT_THROW(ShareByCost({1, -1}, 2), DistributedError);
+  EXPECT_THROW(ShareByCost({1}, 0), DistributedError);
+}
+
 // ---- real processes on loopback
 
 fs::path TempDir(const std::string& name) {
@@ -263,6 +278,83 @@ TEST(DataParallel, WhenRankZeroDiesTheOthersSayItsStoreIsGone) {
   EXPECT_NE(j.log1.find("rank 0, which hosts the store at 127.0.0.1:"), std::string::npos)
       << j.log1;
   EXPECT_LT(j.seconds, 5.0 + 15.0) << j.log1;
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+// `teflow label --nproc 2`: the scenes are shared out, each labelled once by one rank into the one
+// cache folder, and the labels equal those of one process labelling every scene (with 2 threads
+// against the ranks' 1 each, so thread-count dependence would show).
+struct Command {
+  int code = -1;
+  std::string output;
+};
+
+Command Shell(const std::string& command, const fs::path& log) {
+  Command c;
+  const int status = std::system((command + " > " + log.string() + " 2>&1").c_str());
+  c.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  c.output = ReadFileText(log.string());
+  return c;
+}
+
+fs::path OnlyLabelFolder(const fs::path& cache) {
+  std::vector<fs::path> found;
+  for (const auto& e : fs::directory_iterator(cache))
+    if (e.path().filename().string().rfind("labels-", 0) == 0) found.push_back(e.path());
+  EXPECT_EQ(found.size(), 1u) << cache;
+  return found.empty() ? cache : found.front();
+}
+
+TEST(DataParallel, TwoRanksLabelTheScenesOneProcessLabels) {
+  const fs::path dir = TempDir("labels");
+  const std::string label = std::string(TEFLOW_TOOL_BINARY) + " label " + TEFLOW_SOURCE_DIR +
+                            "/experiments/ablate_pool.yaml --profile smoke --set data.source=synth:cpu --set data.train_scenes=3 "
+                            "--set data.cache_dir=";
+  const Command one = Shell(label + (dir / "one").string() + " --set runtime.threads=2", dir / "one.log");
+  ASSERT_EQ(one.code, 0) << one.output;
+  EXPECT_NE(one.output.find("3 scene(s) labelled, 0 from cache"), std::string::npos) << one.output;
+  const Command two = Shell(label + (dir / "two").string() + " --nproc 2", dir / "two.log");
+  ASSERT_EQ(two.code, 0) << two.output;
+  EXPECT_NE(two.output.find("3 scene(s) labelled by 2 ranks ("), std::string::npos) << two.output;
+  EXPECT_EQ(two.output.find("data-parallel: rank 1 of 2"), std::string::npos) << "rank 1 logs warnings only\n" << two.output;
+  // Every scene's line in rank 0's report, once.
+  for (const char* scene : {"\n  scene-0: ", "\n  scene-1: ", "\n  scene-2: "}) {
+    const std::size_t at = two.output.find(scene);
+    EXPECT_NE(at, std::string::npos) << scene << " in\n" << two.output;
+    EXPECT_EQ(two.output.find(scene, at + 1), std::string::npos) << scene << " twice in\n" << two.output;
+  }
+  const fs::path labels_one = OnlyLabelFolder(dir / "one"), labels_two = OnlyLabelFolder(dir / "two");
+  int scenes = 0;
+  int64_t dynamic = 0, clustered = 0;
+  for (const auto& e : fs::directory_iterator(labels_one)) {
+    if (e.path().extension() != ".h5") continue;
+    const std::string name = e.path().filename().string();
+    ASSERT_TRUE(fs::exists(labels_two / name)) << name << " not labelled by the 2 ranks";
+    std::vector<std::string> keys;  // the sidecar's frame groups are the scene's
+    for (const auto& s : fs::recursive_directory_iterator(dir / "one"))
+      if (s.path().filename() == name && s.path().parent_path().filename() == "train") keys = H5Scene(s.path().string()).frame_keys();
+    ASSERT_FALSE(keys.empty()) << "scene file of " << name;
+    const auto a = ReadH5Labels(e.path().string(), keys), b = ReadH5Labels((labels_two / name).string(), keys);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t f = 0; f < a.size(); ++f) {
+      ASSERT_EQ(a[f].size(), b[f].size()) << name << " frame " << f;
+      for (const auto& [key, value] : a[f]) {
+        ASSERT_TRUE(b[f].count(key)) << name << " frame " << f << " " << key;
+        EXPECT_TRUE(torch::equal(value, b[f].at(key))) << name << " frame " << f << " " << key;
+        if (key == "dufo") dynamic += value.sum().item<int64_t>();
+        if (key == "dufocluster") clustered += (value > 0).sum().item<int64_t>();
+      }
+    }
+    ++scenes;
+  }
+  EXPECT_EQ(scenes, 3);
+  EXPECT_GT(dynamic, 0) << "no dynamic label to compare";
+  EXPECT_GT(clustered, 0) << "no cluster label to compare";
+  // Again on 2 ranks: everything from the cache.
+  const Command again = Shell(label + (dir / "two").string() + " --nproc 2", dir / "again.log");
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("0 scene(s) labelled by 2 ranks (0 by rank 0), 3 from cache"), std::string::npos)
+      << again.output;
   if (!HasFailure()) fs::remove_all(dir);
 }
 

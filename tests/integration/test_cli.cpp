@@ -84,15 +84,37 @@ TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
   EXPECT_NE(r.output.find("--nproc 2: ranks 0..1 started on 127.0.0.1:"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("data-parallel: rank 0 of 2 (torchrun variables)"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("data-parallel: rank 1 of 2"), std::string::npos) << "rank 1 logs warnings only\n" << r.output;
+  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled by 2 ranks (1 by rank 0), 0 from cache"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("stage train: both: 4 steps"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("| both | "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" epoch(s), batch 1 on 2 ranks (global batch 2)"), std::string::npos) << r.output;
   const fs::path variant = dir / "runs/ablate_pool/both";
+  EXPECT_NE(teflow::ReadFileText((variant / "DONE").string()).find("ranks 2\n"), std::string::npos);
   for (const char* f : {"model.pt", "checkpoint.pt", "metrics.csv", "eval.json", "DONE", "step_profile.json", "best.pt"})
     EXPECT_TRUE(fs::exists(variant / f)) << f;
   std::ifstream csv(variant / "metrics.csv");
   int lines = 0;
   for (std::string line; std::getline(csv, line);) ++lines;
   EXPECT_EQ(lines, 1 + 4);  // one writer: the header and four steps, not eight
+  // --resume on another number of ranks: accepted when train.batch_size keeps the global batch (2),
+  // refused with both numbers otherwise.
+  fs::remove(variant / "DONE");
+  const std::string one_process = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+                                  " --profile smoke --only both --resume --set runtime.output_dir=" + (dir / "runs").string() +
+                                  " --set data.cache_dir=" + (dir / "cache").string();
+  const Result other_batch = RunCommand(one_process);
+  EXPECT_EQ(other_batch.code, 1) << other_batch.output;
+  EXPECT_NE(other_batch.output.find("was trained with 2 windows per step over all ranks; this run has 1 (1 rank(s) x "
+                                    "train.batch_size 1): --resume needs the same global batch"),
+            std::string::npos)
+      << other_batch.output;
+  const Result same_global = RunCommand(one_process + " --set train.batch_size=2");
+  EXPECT_EQ(same_global.code, 0) << same_global.output;
+  EXPECT_NE(same_global.output.find("train both: resumed from "), std::string::npos) << same_global.output;
+  EXPECT_NE(same_global.output.find(" at step 4 "), std::string::npos) << same_global.output;
+  EXPECT_TRUE(fs::exists(variant / "DONE"));
   const Result bad = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --nproc 0");
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--nproc 0: expected a number of ranks from 1 to 4096"), std::string::npos) << bad.output;

@@ -16,6 +16,8 @@
 #include "teflow/core/registry.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/h5_scene.hpp"
+#include "teflow/dist/process_group.hpp"
+#include "teflow/dist/shard.hpp"
 
 namespace fs = std::filesystem;
 
@@ -160,27 +162,54 @@ std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& ch
 }
 
 LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir,
-                               int threads) {
+                               int threads, ProcessGroup* group) {
   LabelStageReport report;
   report.folder = LabelFolder(split, chain, cache_dir);
   report.scenes = static_cast<int64_t>(split.scenes.size());
+  report.ranks = group ? group->world_size() : 1;
+  const int rank = group ? group->rank() : 0;
   const std::vector<ChainLink> links = BuildChain(chain, report.keys);
-  fs::create_directories(report.folder);
-  WriteFileAtomically((fs::path(report.folder) / "chain.yaml").string(), ChainYaml(split, chain));
-  for (const auto& scene : split.scenes) {
-    const fs::path file = fs::path(report.folder) / (scene->name() + ".h5");
-    if (fs::exists(file)) {
-      ++report.cached;
-      report.scene_lines.push_back(SceneLine(*scene, LoadSceneLabels(report.folder, *scene)));
-      continue;
-    }
-    ProgressBar bar("labels " + scene->name(), static_cast<long>(links.size()) * 100);
-    const SceneLabels labels = RunChain(*scene, links, chain, threads, &bar);
+  const auto sidecar = [&](const Scene& scene) { return fs::path(report.folder) / (scene.name() + ".h5"); };
+  // Which scenes need labels, seen by every rank before any rank writes one; then shared out.
+  std::vector<std::size_t> pending;
+  std::vector<int64_t> frames;
+  for (std::size_t i = 0; i < split.scenes.size(); ++i) {
+    if (fs::exists(sidecar(*split.scenes[i]))) continue;
+    pending.push_back(i);
+    frames.push_back(split.scenes[i]->size());
+  }
+  if (rank == 0) {
+    fs::create_directories(report.folder);
+    WriteFileAtomically((fs::path(report.folder) / "chain.yaml").string(), ChainYaml(split, chain));
+  }
+  if (group) group->Barrier(kStageWait);
+  const std::vector<int> owner = ShareByCost(frames, report.ranks);
+  std::vector<int> labelled_by(split.scenes.size(), -1);
+  for (std::size_t p = 0; p < pending.size(); ++p) {
+    const Scene& scene = *split.scenes[pending[p]];
+    labelled_by[pending[p]] = owner[p];
+    if (owner[p] != rank) continue;
+    ProgressBar::Options bar_options;
+    if (rank != 0) bar_options.stream = nullptr;  // rank 0 draws its share; the others' scenes are in its report
+    ProgressBar bar("labels " + scene.name(), static_cast<long>(links.size()) * 100, bar_options);
+    const SceneLabels labels = RunChain(scene, links, chain, threads, &bar);
     bar.Finish();
-    WritePosesText(fs::path(report.folder) / (scene->name() + ".poses.txt"), labels);
-    WriteH5Labels(file.string(), FrameKeys(*scene), labels.frames);
-    ++report.labelled;
-    report.scene_lines.push_back(SceneLine(*scene, labels));
+    WritePosesText(fs::path(report.folder) / (scene.name() + ".poses.txt"), labels);
+    WriteH5Labels(sidecar(scene).string(), FrameKeys(scene), labels.frames);
+    ++report.labelled_here;
+  }
+  report.labelled = static_cast<int64_t>(pending.size());
+  report.cached = report.scenes - report.labelled;
+  if (group) group->Barrier(kStageWait);  // every share written
+  for (std::size_t i = 0; i < split.scenes.size(); ++i) {
+    const Scene& scene = *split.scenes[i];
+    if (rank != 0 && labelled_by[i] != rank) continue;
+    if (!fs::exists(sidecar(scene))) {
+      throw DataError(sidecar(scene).string() + ": rank " + std::to_string(labelled_by[i]) + " labelled scene " +
+                      scene.name() + " but its sidecar is not in the folder rank 0 sees: data.cache_dir must be a folder "
+                      "every rank shares (one machine, or a shared filesystem)");
+    }
+    report.scene_lines.push_back(SceneLine(scene, LoadSceneLabels(report.folder, scene)));
   }
   return report;
 }

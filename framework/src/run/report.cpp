@@ -1,5 +1,6 @@
 #include "teflow/run/report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -38,6 +39,20 @@ std::string Change(double v, double ref) {
   return s.str();
 }
 
+// " on 2 ranks (global batch 8)" when a row was trained data-parallel ("2–4 ranks" when rows differ),
+// "" when every row was trained by one process.
+std::string TrainedOnRanks(const std::vector<VariantResult>& results, int64_t batch) {
+  int low = 0, high = 0;
+  for (const VariantResult& r : results) {
+    if (r.steps == 0) continue;  // not trained (a solver, a failed row)
+    low = low == 0 ? r.ranks : std::min(low, r.ranks);
+    high = std::max(high, r.ranks);
+  }
+  if (high <= 1) return "";
+  if (low == high) return " on " + std::to_string(high) + " ranks (global batch " + std::to_string(high * batch) + ")";
+  return " on " + std::to_string(low) + "–" + std::to_string(high) + " ranks (rows differ: see report.json)";
+}
+
 }  // namespace
 
 std::map<std::string, double> ReadMetricsJson(const std::string& json_text, const std::string& origin) {
@@ -67,7 +82,7 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   md << "Experiment `" << meta.name() << "`" << (meta.paper_table().empty() ? "" : ", paper table `" + meta.paper_table() + "`")
      << ". Profile `" << plan.profile << "`; data `" << c.data().source() << "` (" << c.data().train_scenes() << " train + "
      << c.data().val_scenes() << " val scenes × " << c.data().frames_per_scene() << " frames); " << c.train().epochs()
-     << " epoch(s), batch " << c.train().batch_size()
+     << " epoch(s), batch " << c.train().batch_size() << TrainedOnRanks(results, c.train().batch_size())
      << (c.train().max_steps() > 0 ? ", at most " + std::to_string(c.train().max_steps()) + " steps" : std::string())
      << ". Ours is measured by this run; the paper's numbers are Argoverse 2 at paper scale, so compare the ordering of "
         "the rows, not the values, unless the profile is `paper` on real data.\n\n";
@@ -155,7 +170,7 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   for (std::size_t i = 0; i < results.size(); ++i) {
     const VariantResult& r = results[i];
     js << (i ? ", " : "") << "{\"name\": \"" << r.name << "\", \"ok\": " << (r.status == "ok" ? "true" : "false")
-       << ", \"steps\": " << r.steps << ", \"train_seconds\": " << JsonNumber(r.train_seconds) << ", \"ours\": {";
+       << ", \"steps\": " << r.steps << ", \"ranks\": " << r.ranks << ", \"train_seconds\": " << JsonNumber(r.train_seconds) << ", \"ours\": {";
     for (std::size_t k = 0; k < columns.size(); ++k)
       js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << JsonNumber(Ours(r, columns[k].key()));
     js << "}, \"paper\": {";

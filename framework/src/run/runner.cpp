@@ -85,6 +85,7 @@ void ReadDone(const fs::path& path, VariantResult& r) {
   double value = 0;
   while (in >> key >> value) {
     if (key == "steps") r.steps = static_cast<int64_t>(value);
+    if (key == "ranks") r.ranks = static_cast<int>(value);
     if (key == "train_seconds") r.train_seconds = value;
     if (key == "eval_seconds") r.eval_seconds = value;
   }
@@ -199,7 +200,8 @@ void FinishEval(const VariantPlan& v, const fs::path& dir, const EvalPlan& plan,
   WriteFileAtomically((dir / "eval.txt").string(), report.ToText());
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << report.frames << " frames in " << Number(r.eval_seconds)
                     << " s -> " << (dir / "eval.json").generic_string();
-  WriteFileAtomically((dir / "DONE").string(), "steps " + std::to_string(r.steps) + "\ntrain_seconds " +
+  WriteFileAtomically((dir / "DONE").string(), "steps " + std::to_string(r.steps) + "\nranks " + std::to_string(r.ranks) +
+                                                   "\ntrain_seconds " +
                                                    Number(r.train_seconds) + "\neval_seconds " + Number(r.eval_seconds) + "\n");
 }
 
@@ -290,6 +292,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   job.group = group;
   const TrainResult trained = Train(*backbone, *supervisor, job);
   r.steps = trained.steps;
+  r.ranks = group ? group->world_size() : 1;
   r.train_seconds = trained.seconds;
   if (!lead) return;
   TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in " << Number(trained.seconds)
@@ -451,9 +454,9 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
   // then save each variant's resolved configuration.
   std::vector<std::vector<ResolvedPlugin>> resolved;
   for (const VariantPlan& v : plan.variants) resolved.push_back(ResolvePlugins(v, registry));
-  // Ranks other than 0 wait until rank 0 has written the configurations, the data and the labels
-  // (hours for a large dataset; a rank 0 that fails ends the wait at once), then read the caches.
-  if (!lead) group->Barrier(std::chrono::hours(24));
+  // Ranks other than 0 wait until rank 0 has written the configurations and the data (a rank 0
+  // that fails ends the wait at once), then read the caches; all ranks share the labelling.
+  if (!lead) group->Barrier(kStageWait);
   for (const VariantPlan& v : plan.variants) {
     if (!lead) break;
     const fs::path dir = VariantDir(plan, v);
@@ -484,15 +487,18 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     }
   }
 
+  if (group && lead) group->Barrier(kStageWait);  // configurations and data are ready
+
   // Stage: labels — the label chain over the train split of every distinct (data, chain), once the
-  // chain's segmenters are built; cached in label sidecars.
+  // chain's segmenters are built; cached in label sidecars. In a data-parallel job every rank
+  // labels its share of the scenes (the same sequence of stages on every rank).
   bool chain_built = true;
   for (std::size_t i = 0; i < plan.variants.size(); ++i) {
     for (const ResolvedPlugin& p : resolved[i])
       if (p.yaml_path.rfind("labels.", 0) == 0 && !p.built) chain_built = false;
   }
   std::vector<std::string> labelled;
-  if (chain_built && lead) {
+  if (chain_built) {
     for (const VariantPlan& v : plan.variants) {
       const ExperimentConfig& c = v.config;
       if (c.labels().chain().empty()) continue;
@@ -510,10 +516,14 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       if (std::find(labelled.begin(), labelled.end(), key) != labelled.end()) continue;
       labelled.push_back(key);
       const DataSplit train = OpenDataSplit(c.data(), "train");
-      const LabelStageReport r =
-          RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), static_cast<int>(c.runtime().threads()));
-      TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled << " labelled, "
-                        << r.cached << " from cache -> " << r.folder;
+      // runtime.threads 0 = the threads this process was given (cores / ranks under --nproc).
+      const int threads = c.runtime().threads() > 0 ? static_cast<int>(c.runtime().threads()) : at::get_num_threads();
+      const LabelStageReport r = RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), threads, group);
+      TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled << " labelled"
+                        << (r.ranks > 1 ? " by " + std::to_string(r.ranks) + " ranks (" + std::to_string(r.labelled_here) +
+                                              " by rank 0)"
+                                        : std::string())
+                        << ", " << r.cached << " from cache -> " << r.folder;
       for (const std::string& line : r.scene_lines) TEFLOW_LOG(kInfo) << "  " << line;
     }
   }
@@ -527,6 +537,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     }
   }
   if (!missing.empty()) {
+    if (!lead) return kRunStageUnavailable;  // rank 0 says which
     out << "\nteflow-run: stopped at stage 'plugins': " << missing.size()
         << " plugin(s) this experiment needs are not built in this tree yet:\n";
     for (const std::string& m : missing) out << "  - " << m << "\n";
@@ -538,7 +549,6 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
         << "Nothing was trained or evaluated; no numbers are reported.\n";
     return kRunStageUnavailable;
   }
-  if (group && lead) group->Barrier(std::chrono::hours(24));  // the caches are ready
   // Stages train, eval, report — per variant; one failure does not lose the others (in a
   // data-parallel job it ends the job: the other ranks are inside the same training).
   std::vector<VariantResult> results;
@@ -558,7 +568,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       continue;
     }
     if (group) {  // every rank starts the variant together; rank 0 may still be evaluating the last one
-      group->Barrier(std::chrono::hours(24));
+      group->Barrier(kStageWait);
       r.oracle = OraclePlugins(v, registry);
       RunVariant(v, registry, dir, options.resume, group, r);
       results.push_back(r);

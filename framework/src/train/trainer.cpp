@@ -131,6 +131,21 @@ std::string FirstDifference(const std::string& now, const std::string& then) {
   }
 }
 
+// `config` (the runner's "train:\n  key: value" sections) without the train section's batch_size
+// line: a checkpoint that records its global batch is checked against that instead, so a run may
+// resume on another number of ranks with the batch per rank that keeps the global batch.
+std::string WithoutTrainBatchSize(const std::string& config) {
+  std::istringstream in(config);
+  std::string out, line;
+  bool in_train = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] != ' ') in_train = line == "train:";
+    if (in_train && line.rfind("  batch_size: ", 0) == 0) continue;
+    out += line + "\n";
+  }
+  return out;
+}
+
 Progress LoadCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const std::string& config,
                         const fs::path& path) {
   torch::serialize::InputArchive root, model, opt;
@@ -140,8 +155,12 @@ Progress LoadCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, 
     throw DataError(path.generic_string() + ": not a readable teflow checkpoint (" + e.what_without_backtrace() +
                     "); delete it to train this variant from the start");
   }
+  torch::Tensor recorded_batch;  // checked by the caller against ranks x batch size
+  const bool global_batch_recorded = root.try_read("global_batch", recorded_batch);
   if (c10::IValue stored; !config.empty() && root.try_read("config", stored) && stored.isString()) {
-    const std::string difference = FirstDifference(config, stored.toStringRef());
+    const std::string difference =
+        global_batch_recorded ? FirstDifference(WithoutTrainBatchSize(config), WithoutTrainBatchSize(stored.toStringRef()))
+                              : FirstDifference(config, stored.toStringRef());
     if (!difference.empty()) {
       throw ConfigError(path.generic_string() + " was written under another configuration (" + difference +
                         "); --resume continues only the same run: restore the settings, or delete the variant's "
@@ -295,7 +314,8 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       throw ConfigError(checkpoint.generic_string() + " was trained with " + std::to_string(p.global_batch) +
                         " windows per step over all ranks; this run has " + std::to_string(batch * world) + " (" +
                         std::to_string(world) + " rank(s) x train.batch_size " + std::to_string(batch) +
-                        "): --resume needs the same world size x batch size");
+                        "): --resume needs the same global batch (on another number of ranks, set "
+                        "train.batch_size to keep it)");
     }
     result.resumed_from_step = p.steps;
     if (writer) {
@@ -349,8 +369,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   backbone.train();
   const auto start = std::chrono::steady_clock::now();
   ProgressBar::Options bar_options;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> quiet(writer ? nullptr : std::fopen("/dev/null", "w"), std::fclose);
-  if (quiet) bar_options.stream = quiet.get();
+  if (!writer) bar_options.stream = nullptr;  // rank 0 draws the job's progress
   ProgressBar bar("train " + job.label, static_cast<long>(total), bar_options);
   StepProfile profile;  // this call's steps (a resumed run profiles the steps after the resume)
   if (p.steps > 0) bar.Advance(static_cast<long>(p.steps), "resumed");
@@ -458,7 +477,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
     const bool validate_now = validating && ((epoch + 1) % val.every() == 0 || last);
     if (validate_now && !writer) {
-      group->Barrier(std::chrono::hours(24));  // rank 0 validates (a lost rank 0 ends the wait at once)
+      group->Barrier(kStageWait);  // rank 0 validates (a lost rank 0 ends the wait at once)
     } else if (validate_now) {
       EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
                                            job.label + " validation");
@@ -481,7 +500,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         p.best_epoch = epoch;
         WriteBest(backbone, dir, val.monitor(), p);
       }
-      if (group) group->Barrier(std::chrono::hours(24));  // the others wait here for the validation
+      if (group) group->Barrier(kStageWait);  // the others wait here for the validation
     }
     epoch_end.Lap("validation");
     p.batches_done = per_epoch;

@@ -22,6 +22,11 @@
 
 namespace teflow {
 
+/// How long a rank waits at a barrier for another rank's stage (labelling a dataset, validating,
+/// evaluating: hours on a large one). A rank that is gone ends the wait at once (its sockets
+/// close); this only bounds a rank that is alive but stuck.
+inline constexpr std::chrono::hours kStageWait{24};
+
 class TEFLOW_API ProcessGroup {
  public:
   struct Options {

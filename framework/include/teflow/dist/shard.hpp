@@ -1,4 +1,5 @@
-// teflow/dist/shard.hpp — which samples each rank trains on in a step of a data-parallel job.
+// teflow/dist/shard.hpp — which samples each rank trains on in a step of a data-parallel job, and
+// which scenes each rank labels or scores in a stage that is shared out once (ShareByCost).
 //
 // Every rank shuffles the epoch's samples with the same seed (the trainer's (seed, epoch) draw), so
 // all hold the same `order`. Global step k of the epoch covers order[k·B, (k+1)·B), B = world ×
@@ -28,5 +29,12 @@ TEFLOW_API std::vector<std::size_t> RankBatch(const std::vector<std::size_t>& or
                                               int64_t local_batch,
                                               int rank,
                                               int world_size);
+
+/// The rank that handles each of `costs.size()` jobs (a scene's frames, say): the costliest job
+/// first (ties: the lower index), each to the rank with the least cost so far (ties: the lower
+/// rank) — the longest-processing-time rule, whose largest load is at most 4/3 of the best
+/// possible. Deterministic, so every rank computes the same owners without talking. Throws
+/// DistributedError for world_size < 1 or a negative cost.
+TEFLOW_API std::vector<int> ShareByCost(const std::vector<int64_t>& costs, int world_size);
 
 }  // namespace teflow

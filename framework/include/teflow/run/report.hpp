@@ -31,6 +31,7 @@ struct TEFLOW_API VariantResult {
   /// marks the row.
   std::vector<std::string> oracle;
   int64_t steps = 0;
+  int ranks = 1;  ///< processes that trained it (a data-parallel job: each step's batch is ranks × train.batch_size)
   double train_seconds = 0;
   double eval_seconds = 0;
 };
