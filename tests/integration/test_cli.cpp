@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -40,6 +41,27 @@ fs::path TempDir(const std::string& name) {
   fs::path dir = fs::temp_directory_path() / ("teflow_test_cli_" + name + "_" + std::to_string(getpid()));
   fs::create_directories(dir);
   return dir;
+}
+
+// Every metric of `a` in `b` within `tolerance`, and no other; the runtime values (wall time) aside.
+void ExpectSameMetrics(const std::map<std::string, double>& a, const std::map<std::string, double>& b, double tolerance) {
+  std::size_t compared = 0;
+  for (const auto& [key, value] : a) {
+    if (key.rfind("runtime.", 0) == 0) continue;
+    const auto it = b.find(key);
+    if (it == b.end()) {
+      ADD_FAILURE() << key << " missing";
+      continue;
+    }
+    if (std::isnan(value)) {
+      EXPECT_TRUE(std::isnan(it->second)) << key;
+    } else {
+      EXPECT_NEAR(value, it->second, tolerance) << key;
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 5u);
+  EXPECT_EQ(a.size(), b.size());
 }
 
 std::string Write(const fs::path& dir, const std::string& name, const std::string& text) {
@@ -100,6 +122,8 @@ TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
   EXPECT_EQ(lines, 1 + 4);  // one writer: the header and four steps, not eight
   // --resume on another number of ranks: accepted when train.batch_size keeps the global batch (2),
   // refused with both numbers otherwise.
+  const std::map<std::string, double> two_ranks_eval =
+      teflow::ReadMetricsJson(teflow::ReadFileText((variant / "eval.json").string()), "2-rank eval.json");
   fs::remove(variant / "DONE");
   const std::string one_process = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
                                   " --profile smoke --only both --resume --set runtime.output_dir=" + (dir / "runs").string() +
@@ -115,9 +139,40 @@ TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
   EXPECT_NE(same_global.output.find("train both: resumed from "), std::string::npos) << same_global.output;
   EXPECT_NE(same_global.output.find(" at step 4 "), std::string::npos) << same_global.output;
   EXPECT_TRUE(fs::exists(variant / "DONE"));
+  // The 2 ranks evaluated rank 0's weights frame by frame between them; one process evaluating the
+  // same weights (best.pt) gets the same numbers.
+  const std::map<std::string, double> one_process_eval =
+      teflow::ReadMetricsJson(teflow::ReadFileText((variant / "eval.json").string()), "1-process eval.json");
+  ExpectSameMetrics(two_ranks_eval, one_process_eval, 1e-6);
   const Result bad = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --nproc 0");
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--nproc 0: expected a number of ranks from 1 to 4096"), std::string::npos) << bad.output;
+}
+
+// Solver variants on 2 ranks: each solves its share of the frames (7 of them, so the last round is
+// partial), rank 0 scores them all: the numbers of one process.
+TEST(Cli, NprocTwoSharesTheSolverFramesAndScoresThemAsOneProcess) {
+  const fs::path dir = TempDir("nproc_solvers");
+  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + (std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml") +
+                              " --profile smoke --only ego_motion,icpflow --set data.cache_dir=" + (dir / "cache").string() +
+                              " --set runtime.output_dir=";
+  const Result one = RunCommand(command + (dir / "one").string());
+  ASSERT_EQ(one.code, 0) << one.output;
+  const Result two = RunCommand(command + (dir / "two").string() + " --nproc 2");
+  ASSERT_EQ(two.code, 0) << two.output;
+  EXPECT_NE(two.output.find("stage eval: icpflow: solver/icpflow on 7 frame(s) of the val split, shared by 2 ranks"),
+            std::string::npos)
+      << two.output;
+  for (const char* v : {"ego_motion", "icpflow"}) {
+    const auto metrics = [&](const char* run) {
+      const fs::path file = dir / run / "compare_baselines" / v / "eval.json";
+      return teflow::ReadMetricsJson(teflow::ReadFileText(file.string()), file.string());
+    };
+    SCOPED_TRACE(v);
+    ExpectSameMetrics(metrics("one"), metrics("two"), 0.0);
+  }
+  EXPECT_NE(teflow::ReadFileText((dir / "two/compare_baselines/icpflow/eval.json").string()).find("\"ranks\": \"2\""),
+            std::string::npos);
 }
 
 TEST(Cli, MainJobTrainsEvaluatesAndReports) {

@@ -10,6 +10,7 @@
 #include "teflow/core/progress.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/index_files.hpp"
+#include "teflow/dist/process_group.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/viz/bev.hpp"
 
@@ -88,14 +89,19 @@ std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries, 
 }
 
 EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame>& frames, const WindowOptions& window,
-                        const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs) {
+                        const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs,
+                        ProcessGroup* group) {
+  const int world = group ? group->world_size() : 1, rank = group ? group->rank() : 0;
+  const bool lead = rank == 0;  // scores, draws and writes
   Evaluator evaluator(metrics);
-  ProgressBar bar("eval " + label, static_cast<long>(frames.size()));
+  ProgressBar::Options bar_options;
+  if (!lead) bar_options.stream = nullptr;
+  ProgressBar bar("eval " + label, static_cast<long>(frames.size()), bar_options);
   double model_seconds = 0.0;
   int64_t model_calls = 0, iterations = 0;
   bool counted_iterations = false;
   // Predictions are written scene by scene: every frame of the scene, `prediction` where evaluated.
-  const bool write = !outputs.predictions_dir.empty();
+  const bool write = lead && !outputs.predictions_dir.empty();
   std::vector<IndexEntry> index;
   const Scene* open_scene = nullptr;
   std::vector<Frame> scene_frames;
@@ -105,48 +111,118 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
     scene_frames.clear();
   };
   if (write) fs::create_directories(outputs.predictions_dir);
-  for (const EvalFrame& at : frames) {
+  // Frame t and the pose of t+1; when writing, from the scene already in memory (frames in order).
+  const auto read = [&](const EvalFrame& at, Frame& frame, torch::Tensor& next_pose) {
     const Scene& scene = *at.scene;
     if (write && at.scene != open_scene) {
       flush();
       open_scene = at.scene;
       for (int64_t i = 0; i < scene.size(); ++i) scene_frames.push_back(scene.Read(i));
     }
-    // When writing, the scene is already in memory: no second read of frames t and t+1.
     const auto t = static_cast<std::size_t>(at.t);
-    const Frame frame = write ? scene_frames.at(t) : scene.Read(at.t);
-    bar.Advance(1);
-    if (!frame.flow.defined()) {
-      evaluator.Note(scene.name() + ": frames without ground-truth flow are not evaluated");
-      continue;
-    }
-    const torch::Tensor next_pose = write ? scene_frames.at(t + 1).pose : scene.Read(at.t + 1).pose;
-    const Window built = BuildWindow(scene, at.t, window);
-    int64_t steps = -1;
+    frame = write ? scene_frames.at(t) : scene.Read(at.t);
+    if (frame.flow.defined()) next_pose = write ? scene_frames.at(t + 1).pose : scene.Read(at.t + 1).pose;
+  };
+  // The model's absolute flow for every point of `frame` [N, 3] float32 (the pose flow where it
+  // predicts nothing); `seconds` and `steps` of the call.
+  const auto predict = [&](const EvalFrame& at, const Frame& frame, const torch::Tensor& next_pose, double& seconds,
+                           int64_t& steps) {
+    const Window built = BuildWindow(*at.scene, at.t, window);
     const auto started = std::chrono::steady_clock::now();
     const torch::Tensor residual = model(built, steps).to(torch::kCPU, torch::kFloat32);
-    model_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (residual.dim() != 2 || residual.size(1) != 3 || residual.size(0) != built.points.size(0)) {
+      throw ShapeError("eval " + label + ": " + at.scene->name() + " frame " + std::to_string(at.t) +
+                       ": the model returned " + c10::str(residual.sizes()) + " for " +
+                       std::to_string(built.points.size(0)) + " points; expected [N, 3]");
+    }
+    torch::Tensor prediction = PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
+    prediction.index_add_(0, built.point_index, residual);
+    return prediction;
+  };
+  const auto count = [&](double seconds, int64_t steps) {
+    model_seconds += seconds;
     ++model_calls;
     if (steps >= 0) {
       iterations += steps;
       counted_iterations = true;
     }
-    if (residual.dim() != 2 || residual.size(1) != 3 || residual.size(0) != built.points.size(0)) {
-      throw ShapeError("eval " + label + ": " + scene.name() + " frame " + std::to_string(at.t) + ": the model returned " +
-                       c10::str(residual.sizes()) + " for " + std::to_string(built.points.size(0)) +
-                       " points; expected [N, 3]");
+  };
+  const auto score = [&](const EvalFrame& at, const Frame& frame, const torch::Tensor& next_pose,
+                         const torch::Tensor& prediction) {
+    bar.Advance(1);
+    if (!prediction.defined()) {
+      evaluator.Note(at.scene->name() + ": frames without ground-truth flow are not evaluated");
+      return;
     }
-    const torch::Tensor pose_flow = PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
-    torch::Tensor prediction = pose_flow.clone();
-    prediction.index_add_(0, built.point_index, residual);
     evaluator.Add(frame, next_pose, prediction);
     if (write) {
-      scene_frames[t].extra["prediction"] = prediction;
-      index.push_back({scene.name(), frame.key});
+      scene_frames[static_cast<std::size_t>(at.t)].extra["prediction"] = prediction;
+      index.push_back({at.scene->name(), frame.key});
     }
     if (!outputs.bev_dir.empty() && Contains(outputs.bev_frames, at)) {
+      const torch::Tensor pose_flow = PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
       WriteBevPair(frame, at.t, pose_flow, prediction, outputs.method_label.empty() ? label : outputs.method_label,
-                   fs::path(outputs.bev_dir) / (scene.name() + "_" + std::to_string(at.t) + ".png"));
+                   fs::path(outputs.bev_dir) / (at.scene->name() + "_" + std::to_string(at.t) + ".png"));
+    }
+  };
+  // Rounds of `world` frames: rank r predicts frame begin + r; the predictions are summed into one
+  // buffer (each row written by one rank, zeros elsewhere: exact), and rank 0 scores the round in
+  // frame order, so the metrics are those of one process given the same predictions.
+  for (std::size_t begin = 0; begin < frames.size(); begin += static_cast<std::size_t>(world)) {
+    const std::size_t end = std::min(frames.size(), begin + static_cast<std::size_t>(world));
+    const std::size_t mine = begin + static_cast<std::size_t>(rank);
+    Frame frame;
+    torch::Tensor next_pose, prediction;
+    double seconds = 0.0;
+    int64_t steps = -1;
+    if (mine < end) {
+      read(frames[mine], frame, next_pose);
+      if (frame.flow.defined()) prediction = predict(frames[mine], frame, next_pose, seconds, steps);
+    }
+    if (!group) {
+      if (prediction.defined()) count(seconds, steps);
+      score(frames[mine], frame, next_pose, prediction);
+      continue;
+    }
+    // Per rank of the round: rows of its prediction (-1: none, no ground truth), seconds, steps.
+    torch::Tensor stats = torch::zeros({3, world}, torch::kFloat64);
+    if (mine < end) {
+      stats[0][rank] = prediction.defined() ? static_cast<double>(prediction.size(0)) : -1.0;
+      stats[1][rank] = seconds;
+      stats[2][rank] = static_cast<double>(steps);
+    }
+    std::vector<torch::Tensor> exchange{stats};
+    group->AllReduceSum(exchange);
+    std::vector<double> rows(static_cast<std::size_t>(world)), round_seconds(rows), round_steps(rows);
+    const auto got = exchange[0].accessor<double, 2>();
+    for (int r = 0; r < world; ++r) {
+      rows[r] = got[0][r];
+      round_seconds[r] = got[1][r];
+      round_steps[r] = got[2][r];
+    }
+    std::vector<int64_t> offset(static_cast<std::size_t>(world) + 1, 0);
+    for (int r = 0; r < world; ++r) offset[r + 1] = offset[r] + std::max<int64_t>(0, static_cast<int64_t>(rows[r]));
+    torch::Tensor all = torch::zeros({offset.back(), 3}, torch::kFloat32);
+    if (prediction.defined()) all.narrow(0, offset[rank], prediction.size(0)).copy_(prediction);
+    if (offset.back() > 0) {
+      std::vector<torch::Tensor> predictions{all};
+      group->AllReduceSum(predictions);
+      all = predictions[0];
+    }
+    for (std::size_t k = begin; k < end; ++k) {
+      const int r = static_cast<int>(k - begin);
+      if (rows[r] >= 0) count(round_seconds[r], static_cast<int64_t>(round_steps[r]));
+      if (!lead) continue;
+      Frame f;
+      torch::Tensor f_next;
+      if (k == mine) {
+        f = frame;
+        f_next = next_pose;
+      } else {
+        read(frames[k], f, f_next);
+      }
+      score(frames[k], f, f_next, rows[r] >= 0 ? all.narrow(0, offset[r], static_cast<int64_t>(rows[r])) : torch::Tensor());
     }
   }
   flush();
@@ -163,11 +239,13 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
     }
   }
   report.context.push_back({"evaluated", label});
+  if (world > 1) report.context.push_back({"ranks", std::to_string(world)});
   return report;
 }
 
 EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames, const WindowOptions& window,
-                            const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs) {
+                            const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs,
+                            ProcessGroup* group) {
   backbone.eval();
   torch::NoGradGuard no_grad;
   const ResidualFlowFn forward = [&backbone](const Window& w, int64_t&) {
@@ -175,7 +253,7 @@ EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& fr
     batch.windows.push_back(w);
     return backbone.Forward(batch).front();
   };
-  return EvaluateFlow(forward, frames, window, metrics, label, outputs);
+  return EvaluateFlow(forward, frames, window, metrics, label, outputs, group);
 }
 
 EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<const Scene*>& scenes, const WindowOptions& window,

@@ -1,6 +1,9 @@
 #include "teflow/eval/evaluate_solver.hpp"
 
 #include <algorithm>
+#include <map>
+#include <string>
+#include <utility>
 
 #include <torch/torch.h>
 
@@ -23,10 +26,11 @@ WindowOptions WindowsForSolver(const SolverNeeds& needs, const std::vector<doubl
 
 EvalReport EvaluateSolver(Solver& solver, const SolverContext& context, uint64_t seed, const std::vector<EvalFrame>& frames,
                           const WindowOptions& window, const std::vector<MetricRequest>& metrics, const std::string& label,
-                          const EvalOutputs& outputs) {
-  uint64_t k = 0;
+                          const EvalOutputs& outputs, ProcessGroup* group) {
+  std::map<std::pair<std::string, int64_t>, uint64_t> position;  // (scene, t) -> k, its place in `frames`
+  for (std::size_t k = 0; k < frames.size(); ++k) position.emplace(std::make_pair(frames[k].scene->name(), frames[k].t), k);
   const ResidualFlowFn solve = [&](const Window& w, int64_t& iterations) {
-    torch::manual_seed(seed + k++);
+    torch::manual_seed(seed + position.at({w.scene, w.frame_index}));
     SolverResult result = solver.Solve(w, context);
     if (!result.flow.defined()) {
       throw ShapeError("solver " + label + ": " + w.scene + " frame " + std::to_string(w.frame_index) +
@@ -35,7 +39,7 @@ EvalReport EvaluateSolver(Solver& solver, const SolverContext& context, uint64_t
     iterations = result.iterations;
     return result.flow.detach();
   };
-  return EvaluateFlow(solve, frames, window, metrics, label, outputs);
+  return EvaluateFlow(solve, frames, window, metrics, label, outputs, group);
 }
 
 }  // namespace teflow

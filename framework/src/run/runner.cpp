@@ -20,6 +20,7 @@
 #include "teflow/core/number_text.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/labelled_scene.hpp"
+#include "teflow/dist/gradient_averager.hpp"
 #include "teflow/dist/process_group.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/eval/evaluate_solver.hpp"
@@ -205,9 +206,17 @@ void FinishEval(const VariantPlan& v, const fs::path& dir, const EvalPlan& plan,
                                                    Number(r.train_seconds) + "\neval_seconds " + Number(r.eval_seconds) + "\n");
 }
 
+// The worker threads of a stage (segmenters, solvers): runtime.threads, or when that is 0 (all
+// cores) the threads this process was given (cores / ranks under --nproc).
+int StageThreads(const ExperimentConfig& c) {
+  return c.runtime().threads() > 0 ? static_cast<int>(c.runtime().threads()) : at::get_num_threads();
+}
+
 // An optimisation baseline: no labels, no targets, no training; the solver fits each evaluated
-// window at test time (seeded by train.seed) and is scored like a backbone.
-void RunSolverVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, VariantResult& r) {
+// window at test time (seeded by train.seed) and is scored like a backbone. In a data-parallel
+// job every rank solves its share of the frames and rank 0 scores and writes.
+void RunSolverVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, ProcessGroup* group,
+                      VariantResult& r) {
   const ExperimentConfig& c = v.config;
   auto solver = registry.Create<Solver>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
@@ -216,14 +225,16 @@ void RunSolverVariant(const VariantPlan& v, const Registry& registry, const fs::
   EvalPlan plan = PlanEval(v, dir, windows);
   r.targets_note = "a solver (" + c.model().name() + ") has no supervision targets and no training stage";
   SolverContext context;
-  context.threads = static_cast<int>(c.runtime().threads());
+  context.threads = StageThreads(c);
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": solver/" << c.model().name() << " on " << plan.frames.size()
-                    << " frame(s) of the " << c.eval().split() << " split (no training stage)";
+                    << " frame(s) of the " << c.eval().split() << " split"
+                    << (group ? ", shared by " + std::to_string(group->world_size()) + " ranks" : std::string())
+                    << " (no training stage)";
   const auto t0 = std::chrono::steady_clock::now();
   EvalReport report = EvaluateSolver(*solver, context, static_cast<uint64_t>(c.train().seed()), plan.frames, windows,
-                                     plan.metrics, v.name, plan.outputs);
+                                     plan.metrics, v.name, plan.outputs, group);
   report.context.push_back({"solver", c.model().name()});
-  FinishEval(v, dir, plan, report, t0, r);
+  if (group == nullptr || group->rank() == 0) FinishEval(v, dir, plan, report, t0, r);
 }
 
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
@@ -233,8 +244,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   const ExperimentConfig& c = v.config;
   const bool lead = group == nullptr || group->rank() == 0;  // measures targets, evaluates, reports
   if (IsSolverVariant(c, registry)) {
-    if (!lead) return;  // a solver fits each evaluated pair on rank 0
-    RunSolverVariant(v, registry, dir, r);
+    RunSolverVariant(v, registry, dir, group, r);
     return;
   }
   torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
@@ -294,7 +304,6 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   r.steps = trained.steps;
   r.ranks = group ? group->world_size() : 1;
   r.train_seconds = trained.seconds;
-  if (!lead) return;
   TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in " << Number(trained.seconds)
                     << " s, last epoch mean loss " << Number(trained.last_loss)
                     << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) + " non-finite steps skipped" : "")
@@ -305,7 +314,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
 
   // The weights evaluated: best.pt (the lowest validation value) unless eval.checkpoint is last.
   std::string weights = "model.pt (after the last step)";
-  if (c.eval().checkpoint() == "best") {
+  if (c.eval().checkpoint() == "best" && lead) {  // rank 0 chooses and loads; the others get its weights below
     if (fs::exists(dir / "best.pt")) {
       torch::serialize::InputArchive archive;
       archive.load_from((dir / "best.pt").string());
@@ -320,10 +329,16 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
     }
   }
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << weights;
+  if (group) {  // every rank evaluates rank 0's weights and batch-norm statistics on its share of the frames
+    std::vector<torch::Tensor> state = backbone->parameters();
+    for (const torch::Tensor& b : backbone->buffers()) state.push_back(b);
+    torch::NoGradGuard no_grad;
+    BroadcastFromRankZero(state, *group);
+  }
   const auto t0 = std::chrono::steady_clock::now();
-  EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs);
+  EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs, group);
   report.context.push_back({"weights", weights});
-  FinishEval(v, dir, plan, report, t0, r);
+  if (lead) FinishEval(v, dir, plan, report, t0, r);
 }
 
 // When the command line renamed a plugin with --set (which keeps the section's other keys, e.g.
@@ -516,9 +531,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       if (std::find(labelled.begin(), labelled.end(), key) != labelled.end()) continue;
       labelled.push_back(key);
       const DataSplit train = OpenDataSplit(c.data(), "train");
-      // runtime.threads 0 = the threads this process was given (cores / ranks under --nproc).
-      const int threads = c.runtime().threads() > 0 ? static_cast<int>(c.runtime().threads()) : at::get_num_threads();
-      const LabelStageReport r = RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), threads, group);
+      const LabelStageReport r = RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), StageThreads(c), group);
       TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled << " labelled"
                         << (r.ranks > 1 ? " by " + std::to_string(r.ranks) + " ranks (" + std::to_string(r.labelled_here) +
                                               " by rank 0)"

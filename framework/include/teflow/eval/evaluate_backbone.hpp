@@ -28,6 +28,8 @@
 
 namespace teflow {
 
+class ProcessGroup;
+
 struct TEFLOW_API EvalFrame {
   const Scene* scene = nullptr;
   int64_t t = 0;
@@ -65,14 +67,24 @@ using ResidualFlowFn = std::function<torch::Tensor(const Window& window, int64_t
 ///   runtime.seconds_per_157_frames  157 times that: the paper's "runtime per sequence" (an
 ///                                   Argoverse 2 sequence has about 157 frames)
 ///   runtime.iterations_per_frame    mean `iterations` (only when some call set it)
+///
+/// With `group` (a data-parallel job; every rank calls it with the same arguments and the same
+/// model) the frames are shared out in rounds: in round j rank r runs the model on frame
+/// j·ranks + r, the round's predictions are summed into one buffer on every rank (each row is
+/// written by one rank, so the sum is exact), and rank 0 alone scores them in frame order, draws
+/// and writes. Rank 0's report is the one-process report given the same predictions (the runtime
+/// values are the mean over every rank's calls); the other ranks' reports have no metric values.
 TEFLOW_API EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame>& frames,
                                    const WindowOptions& window, const std::vector<MetricRequest>& metrics,
-                                   const std::string& label, const EvalOutputs& outputs = {});
+                                   const std::string& label, const EvalOutputs& outputs = {},
+                                   ProcessGroup* group = nullptr);
 
-/// A backbone in eval mode without gradients (EvaluateFlow over Backbone::Forward).
+/// A backbone in eval mode without gradients (EvaluateFlow over Backbone::Forward). With
+/// `group`, every rank must hold the same weights (BroadcastFromRankZero).
 TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames,
                                        const WindowOptions& window, const std::vector<MetricRequest>& metrics,
-                                       const std::string& label, const EvalOutputs& outputs = {});
+                                       const std::string& label, const EvalOutputs& outputs = {},
+                                       ProcessGroup* group = nullptr);
 
 /// All target frames of `scenes`.
 TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<const Scene*>& scenes,

@@ -1,8 +1,8 @@
 // teflow/eval/evaluate_solver.hpp — an optimisation baseline (teflow/api/solver.hpp) over the
 // evaluation frames: the same loop, metrics, images and prediction files as a trained backbone
-// (EvaluateFlow), with every Solve() timed. Before the k-th window (k = 0, 1, ... in frame order)
-// the torch generator is seeded with seed + k, so a solver's random initialisation is reproducible
-// frame by frame and independent of which frames were evaluated before it.
+// (EvaluateFlow), with every Solve() timed. Before the window of frames[k] the torch generator is
+// seeded with seed + k, so a solver's random initialisation is reproducible frame by frame, and
+// the same whichever rank of a data-parallel job (`group`, see EvaluateFlow) solves the frame.
 #pragma once
 
 #include <cstdint>
@@ -18,7 +18,7 @@ namespace teflow {
 TEFLOW_API EvalReport EvaluateSolver(Solver& solver, const SolverContext& context, uint64_t seed,
                                      const std::vector<EvalFrame>& frames, const WindowOptions& window,
                                      const std::vector<MetricRequest>& metrics, const std::string& label,
-                                     const EvalOutputs& outputs = {});
+                                     const EvalOutputs& outputs = {}, ProcessGroup* group = nullptr);
 
 /// The window options a solver needs: history = its deepest past frame, `range` its
 /// point_cloud_range option (empty = no crop), no labels, no ground truth.
