@@ -185,6 +185,7 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
   if (group) group->Barrier(kStageWait);
   const std::vector<int> owner = ShareByCost(frames, report.ranks);
   std::vector<int> labelled_by(split.scenes.size(), -1);
+  std::vector<std::string> lines(split.scenes.size());  // of the scenes labelled here, from memory
   for (std::size_t p = 0; p < pending.size(); ++p) {
     const Scene& scene = *split.scenes[pending[p]];
     labelled_by[pending[p]] = owner[p];
@@ -196,6 +197,7 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
     bar.Finish();
     WritePosesText(fs::path(report.folder) / (scene.name() + ".poses.txt"), labels);
     WriteH5Labels(sidecar(scene).string(), FrameKeys(scene), labels.frames);
+    lines[pending[p]] = SceneLine(scene, labels);
     ++report.labelled_here;
   }
   report.labelled = static_cast<int64_t>(pending.size());
@@ -203,7 +205,11 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
   if (group) group->Barrier(kStageWait);  // every share written
   for (std::size_t i = 0; i < split.scenes.size(); ++i) {
     const Scene& scene = *split.scenes[i];
-    if (rank != 0 && labelled_by[i] != rank) continue;
+    if (!lines[i].empty()) {
+      report.scene_lines.push_back(lines[i]);
+      continue;
+    }
+    if (rank != 0) continue;  // rank 0 reports the cached scenes and the other ranks' shares
     if (!fs::exists(sidecar(scene))) {
       throw DataError(sidecar(scene).string() + ": rank " + std::to_string(labelled_by[i]) + " labelled scene " +
                       scene.name() + " but its sidecar is not in the folder rank 0 sees: data.cache_dir must be a folder "
