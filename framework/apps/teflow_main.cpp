@@ -249,6 +249,10 @@ int main(int argc, char** argv) {
   seeds->add_option("reports", seeds_reports, "report.json of each run, e.g. runs/seed-*/ablate_pool/report.json")->required();
   seeds->add_option("--key", seeds_key, "metric key (default: bucketed_epe.dynamic.mean)");
   seeds->add_option("--out", seeds_out, "also write the markdown to this file");
+  double seeds_noise_sd = 0;
+  seeds->add_option("--noise-sd", seeds_noise_sd,
+                    "the sd to judge a variant with one run against (e.g. the seed spread measured for the profile; default 0: "
+                    "one run holds an ordering when its values are ordered)");
   try {
     std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
     app.parse(reversed);
@@ -495,7 +499,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (command == "seeds") {
-      const std::string text = teflow::SeedSummaryMarkdown(teflow::SummarizeReports(seeds_reports, seeds_key));
+      const std::string text = teflow::SeedSummaryMarkdown(teflow::SummarizeReports(seeds_reports, seeds_key, seeds_noise_sd));
       std::cout << text;
       if (!seeds_out.empty()) {
         teflow::WriteFileAtomically(seeds_out, text);

@@ -107,6 +107,33 @@ TEST_F(SeedSummaryTest, AFailedRunIsNoValueAndOneRunHasZeroSd) {
   EXPECT_EQ(one.held, 3);
 }
 
+// One run judged against a given noise sd: internal 1.0, external 0.9, both 0.5 (paper: both <
+// external < internal). Gaps 0.1 (external < internal), 0.5 (both < internal), 0.4 (both <
+// external); with noise 0.3 only the two gaps above 0.3 hold. A variant with several runs keeps
+// its own sd.
+TEST_F(SeedSummaryTest, OneRunIsJudgedAgainstTheGivenNoiseSd) {
+  const std::string z = Write("z", Report("ablate_pool", 1.0, 0.9, "0.5"));
+  const SeedSummary s = SummarizeReports({z}, "m", 0.3);
+  ASSERT_EQ(s.orderings.size(), 3u);
+  for (const SeedOrdering& o : s.orderings) {
+    EXPECT_NEAR(o.larger_sd, 0.3, 1e-12);
+    EXPECT_EQ(o.held, o.gap > 0.3) << o.better << " < " << o.worse << " gap " << o.gap;
+  }
+  EXPECT_EQ(s.held, 2);
+  const std::string md = SeedSummaryMarkdown(s);
+  EXPECT_NE(md.find("- external_only < internal_only: not held (gap 0.100, larger sd 0.300)"), std::string::npos) << md;
+  EXPECT_NE(md.find("judged against the given noise sd, 0.300"), std::string::npos) << md;
+  // Three runs: the variants' own sds (0.1 each, as in MeansSdsAndOrderingsByHand), not the noise.
+  const SeedSummary three = SummarizeReports({Write("s1", Report("ablate_pool", 1.0, 0.9, "0.5")),
+                                              Write("s2", Report("ablate_pool", 1.2, 0.7, "0.6")),
+                                              Write("s3", Report("ablate_pool", 1.1, 0.8, "0.7"))},
+                                             "m", 0.3);
+  for (const SeedOrdering& o : three.orderings) EXPECT_NEAR(o.larger_sd, 0.1, 1e-12);
+  EXPECT_EQ(SeedSummaryMarkdown(three).find("noise sd"), std::string::npos);
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] { SummarizeReports({z}, "m", -0.1); }).find("--noise-sd -0.100000: expected a standard deviation >= 0"),
+            std::string::npos);
+}
+
 TEST_F(SeedSummaryTest, ClearErrors) {
   const std::string a = Write("a", Report("ablate_pool", 1.0, 0.9, "0.5"));
   const std::string b = Write("b", Report("ablate_frames", 1.0, 0.9, "0.5"));

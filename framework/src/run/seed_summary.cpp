@@ -1,5 +1,6 @@
 #include "teflow/run/seed_summary.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -80,11 +81,14 @@ std::string Fixed(double v) { return FixedDecimal(v, 3, "—"); }
 
 }  // namespace
 
-SeedSummary SummarizeReports(const std::vector<std::string>& files, const std::string& key) {
+SeedSummary SummarizeReports(const std::vector<std::string>& files, const std::string& key, double noise_sd) {
   if (files.empty()) throw ConfigError("no report.json given: name one or more runs' report files");
   if (key.empty()) throw ConfigError("--key is empty: give a metric key such as bucketed_epe.dynamic.mean");
+  if (!(noise_sd >= 0) || !std::isfinite(noise_sd))
+    throw ConfigError("--noise-sd " + std::to_string(noise_sd) + ": expected a standard deviation >= 0 (e.g. the seed spread measured for the profile)");
   SeedSummary s;
   s.key = key;
+  s.noise_sd = noise_sd;
   s.runs = RunHeadings(files);
   std::vector<std::vector<ReportVariant>> reports;
   for (const std::string& f : files) {
@@ -126,7 +130,8 @@ SeedSummary SummarizeReports(const std::vector<std::string>& files, const std::s
       o.judged = a.runs == runs && b.runs == runs;
       if (o.judged) {
         o.gap = b.mean - a.mean;
-        o.larger_sd = std::max(a.sd, b.sd);
+        const auto judged_sd = [&](const SeedVariant& v) { return v.runs > 1 ? v.sd : noise_sd; };
+        o.larger_sd = std::max(judged_sd(a), judged_sd(b));
         o.held = a.mean < b.mean && o.gap > o.larger_sd;
         ++s.judged;
         s.held += o.held ? 1 : 0;
@@ -159,6 +164,9 @@ std::string SeedSummaryMarkdown(const SeedSummary& s) {
     }
     out << (o.held ? "held" : "not held") << " (gap " << Fixed(o.gap) << ", larger sd " << Fixed(o.larger_sd) << ")\n";
   }
+  const bool single = std::any_of(s.variants.begin(), s.variants.end(), [](const SeedVariant& v) { return v.runs == 1; });
+  if (s.noise_sd > 0 && single)
+    out << "\nA variant with one run is judged against the given noise sd, " << Fixed(s.noise_sd) << ".\n";
   out << "\nHeld: " << s.held << " of " << s.judged << " judged orderings\n";
   return out.str();
 }
