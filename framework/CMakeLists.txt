@@ -95,6 +95,7 @@ add_library(teflow_core SHARED
   src/nn/sparse_tensor.cpp
   src/nn/sparse_conv.cpp
   src/nn/sparse_batch_norm.cpp
+  src/nn/sync_batch_norm.cpp
   src/nn/voxel_grid.cpp
   src/nn/pillar_feature_net.cpp
   src/nn/point_head.cpp

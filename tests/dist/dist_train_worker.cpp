@@ -1,11 +1,15 @@
 // A rank of a small data-parallel training job, for test_distributed: a 3-16-16-3 MLP regresses a
 // fixed nonlinear map on 24 windows of 32 points; the loss is a mean over the windows of the batch
 // (per-window MSE), so W ranks with batch b must end where one process with batch W·b ends.
+// With --bn a batch norm follows the first layer and each step runs the batch's windows as one
+// forward (its statistics are the batch's); --sync-bn synchronises it over the ranks
+// (teflow/nn/sync_batch_norm.hpp), so that W ranks again end where one process ends.
 // The job comes from the launch variables (teflow/dist/launch_environment.hpp); without them it is
-// one process. Writes the final parameters, one per line (%.9g), to <out>.<rank>.
+// one process. Writes the final parameters, then the buffers (the batch norm's running statistics),
+// one value per line (%.9g), to <out>.<rank>.
 //
 //   dist_train_worker --out PREFIX [--batch 2] [--epochs 3] [--timeout-ms 20000]
-//                     [--bucket-bytes N] [--no-overlap] [--die-at STEP --die-rank R]
+//                     [--bucket-bytes N] [--no-overlap] [--bn [--sync-bn]] [--die-at STEP --die-rank R]
 #include <torch/torch.h>
 
 #include <csignal>
@@ -20,6 +24,8 @@
 #include "teflow/dist/launch_environment.hpp"
 #include "teflow/dist/process_group.hpp"
 #include "teflow/dist/shard.hpp"
+#include "teflow/nn/sparse_batch_norm.hpp"
+#include "teflow/nn/sync_batch_norm.hpp"
 
 namespace {
 
@@ -27,7 +33,7 @@ struct Args {
   std::string out;
   int64_t batch = 2, epochs = 3, timeout_ms = 20000,
           bucket_bytes = teflow::GradientAverager::kDefaultBucketBytes;
-  bool overlap = true;
+  bool overlap = true, bn = false, sync_bn = false;
   int64_t die_at = -1;
   int die_rank = 1;
 };
@@ -55,6 +61,10 @@ Args Parse(int argc, char** argv) {
       a.bucket_bytes = std::stoll(next());
     else if (k == "--no-overlap")
       a.overlap = false;
+    else if (k == "--bn")
+      a.bn = true;
+    else if (k == "--sync-bn")
+      a.sync_bn = true;
     else if (k == "--die-at")
       a.die_at = std::stoll(next());
     else if (k == "--die-rank")
@@ -66,6 +76,26 @@ Args Parse(int argc, char** argv) {
   }
   return a;
 }
+
+// 3-16-16-3 with tanh; with `bn`, a batch-wide batch norm after the first layer, which then has no
+// bias (as a convolution before a batch norm: the norm removes it, so its gradient is rounding
+// noise, which Adam would turn into steps of the full learning rate).
+struct NetImpl : torch::nn::Module {
+  explicit NetImpl(bool bn) {
+    l1 = register_module("l1", torch::nn::Linear(torch::nn::LinearOptions(3, 16).bias(!bn)));
+    if (bn) norm = register_module("norm", teflow::sparse::SparseBatchNorm(16));
+    l2 = register_module("l2", torch::nn::Linear(16, 16));
+    l3 = register_module("l3", torch::nn::Linear(16, 3));
+  }
+  torch::Tensor forward(torch::Tensor x) {
+    x = l1->forward(x);
+    if (norm) x = norm->forward(x);
+    return l3->forward(torch::tanh(l2->forward(torch::tanh(x))));
+  }
+  torch::nn::Linear l1{nullptr}, l2{nullptr}, l3{nullptr};
+  teflow::sparse::SparseBatchNorm norm{nullptr};
+};
+TORCH_MODULE(Net);
 
 }  // namespace
 
@@ -82,11 +112,7 @@ int main(int argc, char** argv) {
     }
     // Ranks start from different weights on purpose: the broadcast must make them rank 0's.
     torch::manual_seed(7 + env.rank);
-    torch::nn::Sequential net(torch::nn::Linear(3, 16),
-                              torch::nn::Tanh(),
-                              torch::nn::Linear(16, 16),
-                              torch::nn::Tanh(),
-                              torch::nn::Linear(16, 3));
+    Net net(args.bn);
     if (group) teflow::BroadcastFromRankZero(net->parameters(), *group);
     // The data: the same on every rank.
     torch::manual_seed(11);
@@ -100,7 +126,7 @@ int main(int argc, char** argv) {
     std::unique_ptr<teflow::GradientAverager> averager;
     if (group)
       averager = std::make_unique<teflow::GradientAverager>(
-          net->parameters(), *group, args.bucket_bytes, args.overlap);
+          net->parameters(), *group, args.bucket_bytes, args.overlap && !args.sync_bn);
     const int world = env.world_size;
     int64_t step = 0;
     for (int64_t epoch = 0; epoch < args.epochs; ++epoch) {
@@ -117,11 +143,22 @@ int main(int argc, char** argv) {
         adam.zero_grad();
         if (averager) averager->BeginStep();
         torch::Tensor loss = torch::zeros({});
-        for (std::size_t s : mine) {
-          const int64_t i = static_cast<int64_t>(s);
-          loss = loss + torch::mse_loss(net->forward(x[i]), y[i]);
+        if (args.bn) {  // one forward over the batch: every window has 32 points, so the MSE of the
+                        // concatenation is the mean of the windows' MSEs
+          std::vector<torch::Tensor> xs, ys;
+          for (std::size_t s : mine) {
+            xs.push_back(x[static_cast<int64_t>(s)]);
+            ys.push_back(y[static_cast<int64_t>(s)]);
+          }
+          teflow::sparse::SyncBatchNormScope scope(args.sync_bn ? group.get() : nullptr);
+          loss = torch::mse_loss(net->forward(torch::cat(xs)), torch::cat(ys));
+        } else {
+          for (std::size_t s : mine) {
+            const int64_t i = static_cast<int64_t>(s);
+            loss = loss + torch::mse_loss(net->forward(x[i]), y[i]);
+          }
+          loss = loss / static_cast<double>(mine.size());
         }
-        loss = loss / static_cast<double>(mine.size());
         loss.backward();
         if (averager) averager->FinishStep();
         torch::nn::utils::clip_grad_norm_(net->parameters(), 5.0);
@@ -130,10 +167,12 @@ int main(int argc, char** argv) {
     }
     std::ofstream out(args.out + "." + std::to_string(env.rank));
     char text[64];
-    for (const torch::Tensor& p : net->parameters()) {
-      const torch::Tensor v = p.detach().reshape({-1}).contiguous();
+    std::vector<torch::Tensor> state = net->parameters();
+    for (const torch::Tensor& b : net->buffers()) state.push_back(b);
+    for (const torch::Tensor& p : state) {
+      const torch::Tensor v = p.detach().reshape({-1}).to(torch::kFloat64).contiguous();
       for (int64_t i = 0; i < v.numel(); ++i) {
-        std::snprintf(text, sizeof text, "%.9g\n", static_cast<double>(v[i].item<float>()));
+        std::snprintf(text, sizeof text, "%.9g\n", v[i].item<double>());
         out << text;
       }
     }

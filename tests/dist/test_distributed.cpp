@@ -22,7 +22,10 @@
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/dist/launch_environment.hpp"
 #include "teflow/dist/local_launcher.hpp"
+#include "teflow/dist/process_group.hpp"
 #include "teflow/dist/shard.hpp"
+#include "teflow/nn/sparse_batch_norm.hpp"
+#include "teflow/nn/sync_batch_norm.hpp"
 
 namespace teflow {
 namespace {
@@ -215,10 +218,10 @@ Job RunTwoRanks(const fs::path& dir, const std::string& vars, const std::string&
   return j;
 }
 
-std::vector<double> OneProcess(const fs::path& dir, int64_t batch) {
+std::vector<double> OneProcess(const fs::path& dir, int64_t batch, const std::string& args = "") {
   const std::string command = std::string(TEFLOW_DIST_WORKER) + " --out " +
-                              (dir / "single").string() + " --batch " + std::to_string(batch) +
-                              " > " + (dir / "single.log").string() + " 2>&1";
+                              (dir / "single").string() + " --batch " + std::to_string(batch) + " " +
+                              args + " > " + (dir / "single.log").string() + " 2>&1";
   EXPECT_EQ(std::system(command.c_str()), 0) << ReadFileText((dir / "single.log").string());
   return ReadParameters(dir / "single.0");
 }
@@ -242,6 +245,90 @@ TEST(DataParallel, TwoRanksEndWhereOneProcessOnTheGlobalBatchEnds) {
   }
   // A different global batch ends elsewhere: the comparison above can fail.
   EXPECT_GT(MaxAbsDifference(OneProcess(dir, 2), single), 1e-3);
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+// The synchronised batch norm on a group of one rank is LibTorch's training-mode BatchNorm1d:
+// output, the gradients of input, weight and bias, and the running statistics. One site: the
+// running statistics normalise and stay (as SparseBatchNorm without a group); no site: empty.
+TEST(SyncBatchNorm, OnOneRankItIsLibTorchsBatchNorm) {
+  const fs::path dir = TempDir("syncbn1");
+  DistributedEnvironment env;
+  env.store_file = (dir / "store").string();
+  const std::unique_ptr<ProcessGroup> group = ProcessGroup::Join(env, ProcessGroup::Options{});
+  torch::manual_seed(3);
+  torch::nn::BatchNorm1d reference(torch::nn::BatchNorm1dOptions(5).momentum(0.2));
+  torch::nn::BatchNorm1d synced(torch::nn::BatchNorm1dOptions(5).momentum(0.2));
+  {
+    torch::NoGradGuard no_grad;
+    for (torch::nn::BatchNorm1d* bn : {&reference, &synced}) {
+      (*bn)->weight.copy_(torch::linspace(0.5, 1.5, 5));
+      (*bn)->bias.copy_(torch::linspace(-1, 1, 5));
+    }
+  }
+  const torch::Tensor x = torch::randn({37, 5}) * 3 + 2, r = torch::randn({37, 5});
+  const torch::Tensor xa = x.clone().requires_grad_(true), xb = x.clone().requires_grad_(true);
+  const torch::Tensor ya = reference->forward(xa), yb = sparse::SyncBatchNormTrain(xb, *synced, *group);
+  EXPECT_TRUE(torch::allclose(ya, yb, 1e-5, 1e-5));
+  (ya * r).sum().backward();
+  (yb * r).sum().backward();
+  EXPECT_TRUE(torch::allclose(xa.grad(), xb.grad(), 1e-5, 1e-5)) << (xa.grad() - xb.grad()).abs().max();
+  EXPECT_TRUE(torch::allclose(reference->weight.grad(), synced->weight.grad(), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(reference->bias.grad(), synced->bias.grad(), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(reference->running_mean, synced->running_mean, 1e-6, 1e-6));
+  EXPECT_TRUE(torch::allclose(reference->running_var, synced->running_var, 1e-6, 1e-6));  // unbiased, as LibTorch's
+  EXPECT_EQ(synced->num_batches_tracked.item<int64_t>(), 1);
+  // The gradient with respect to the input sums to zero per channel (the mean is subtracted).
+  EXPECT_LT(xb.grad().sum(0).abs().max().item<double>(), 1e-4);
+  const torch::Tensor mean = synced->running_mean.clone();
+  const torch::Tensor one = sparse::SyncBatchNormTrain(torch::ones({1, 5}), *synced, *group);
+  EXPECT_TRUE(torch::equal(synced->running_mean, mean));
+  EXPECT_TRUE(torch::allclose(
+      one, (torch::ones({1, 5}) - mean) / (synced->running_var + 1e-5).sqrt() * synced->weight + synced->bias, 1e-5, 1e-5));
+  EXPECT_EQ(sparse::SyncBatchNormTrain(torch::zeros({0, 5}), *synced, *group).size(0), 0);
+  // Inside a scope a batch-wide SparseBatchNorm synchronises (its running statistics move like the
+  // reference's); a per-window one trains on its own statistics, and outside a scope neither does.
+  sparse::SparseBatchNorm wide(5), window(5, 1e-5, 0.1, /*per_window=*/true);
+  EXPECT_EQ(sparse::SyncBatchNormGroup(), nullptr);
+  {
+    sparse::SyncBatchNormScope scope(group.get());
+    EXPECT_EQ(sparse::SyncBatchNormGroup(), group.get());
+    {
+      sparse::SyncBatchNormScope inner(nullptr);
+      EXPECT_EQ(sparse::SyncBatchNormGroup(), nullptr);
+    }
+    EXPECT_EQ(sparse::SyncBatchNormGroup(), group.get());
+    wide->forward(x);
+    window->forward(x);
+  }
+  EXPECT_EQ(sparse::SyncBatchNormGroup(), nullptr);
+  EXPECT_TRUE(torch::allclose(wide->bn->running_mean, window->bn->running_mean, 1e-6, 1e-6));
+  EXPECT_TRUE(window->per_window());
+  EXPECT_FALSE(wide->per_window());
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+// A batch norm over the batch: each rank's statistics are those of its half of the global batch,
+// so two ranks end elsewhere than one process; synchronised, they end where it ends, running
+// statistics included (the last 16 + 16 + 1 values: running mean, running var, batches tracked).
+TEST(DataParallel, SyncBatchNormMakesTwoRanksOneProcessOnTheGlobalBatch) {
+  const fs::path dir = TempDir("syncbn");
+  const std::vector<double> single = OneProcess(dir, 4, "--bn");
+  ASSERT_EQ(single.size(), 3u * 16 + 2 * 16 + 16 * 16 + 16 + 16 * 3 + 3 + 2 * 16 + 1)
+      << ReadFileText((dir / "single.log").string());
+  EXPECT_EQ(single.back(), 18.0);  // batches tracked: one per step
+  const Job synced = RunTwoRanks(dir, "MASTER_PORT=" + std::to_string(FreeLoopbackPort()), "--batch 2 --bn --sync-bn");
+  ASSERT_EQ(synced.rc0, 0) << synced.log0;
+  ASSERT_EQ(synced.rc1, 0) << synced.log1;
+  const std::vector<double> s0 = ReadParameters(dir / "p.0"), s1 = ReadParameters(dir / "p.1");
+  EXPECT_EQ(MaxAbsDifference(s0, s1), 0.0) << "the ranks must hold identical parameters and statistics";
+  EXPECT_LE(MaxAbsDifference(s0, single), 1e-5);
+  const Job local = RunTwoRanks(dir, "MASTER_PORT=" + std::to_string(FreeLoopbackPort()), "--batch 2 --bn");
+  ASSERT_EQ(local.rc0, 0) << local.log0;
+  ASSERT_EQ(local.rc1, 0) << local.log1;
+  const std::vector<double> l0 = ReadParameters(dir / "p.0"), l1 = ReadParameters(dir / "p.1");
+  EXPECT_GT(MaxAbsDifference(l0, single), 1e-4) << "per-rank statistics must differ from the global batch's";
+  EXPECT_GT(MaxAbsDifference(l0, l1), 0.0) << "each rank's running statistics are its own";
   if (!HasFailure()) fs::remove_all(dir);
 }
 

@@ -149,6 +149,27 @@ TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
   EXPECT_NE(bad.output.find("--nproc 0: expected a number of ranks from 1 to 4096"), std::string::npos) << bad.output;
 }
 
+// train.sync_batch_norm: the plan and the log say so, and the 2 ranks train to the end (their
+// synchronised batch norms meet in every forward and backward; the arithmetic is tested in
+// tests/dist/test_distributed.cpp).
+TEST(Cli, NprocTwoWithSyncBatchNormTrainsAndSaysSo) {
+  const fs::path dir = TempDir("nproc_syncbn");
+  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+                              " --profile smoke --only both --set train.sync_batch_norm=true --set runtime.output_dir=" +
+                              (dir / "runs").string() + " --set data.cache_dir=" + (dir / "cache").string();
+  const Result plan = RunCommand(command + " --dry-run");
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  EXPECT_NE(plan.output.find(", batch norm synchronised over the ranks"), std::string::npos) << plan.output;
+  const Result r = RunCommand(command + " --nproc 2");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("train both: batch norm synchronised over 2 ranks"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stage train: both: 4 steps"), std::string::npos) << r.output;
+  // One process: the option has no effect and the log does not claim it.
+  const Result one = RunCommand(command + " --set runtime.output_dir=" + (dir / "one").string());
+  ASSERT_EQ(one.code, 0) << one.output;
+  EXPECT_EQ(one.output.find("batch norm synchronised over"), std::string::npos) << one.output;
+}
+
 // Solver variants on 2 ranks: each solves its share of the frames (7 of them, so the last round is
 // partial), rank 0 scores them all: the numbers of one process.
 TEST(Cli, NprocTwoSharesTheSolverFramesAndScoresThemAsOneProcess) {

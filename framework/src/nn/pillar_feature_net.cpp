@@ -15,7 +15,7 @@ torch::nn::Linear XavierLinear(int64_t in, int64_t out, bool bias) {
 
 PillarFeatureNetImpl::PillarFeatureNetImpl(int64_t channels, VoxelGrid grid) : grid_(grid) {
   linear = register_module("linear", XavierLinear(9, channels, /*bias=*/false));
-  norm = register_module("norm", SparseBatchNorm(channels, /*eps=*/1e-3, /*momentum=*/0.01));
+  norm = register_module("norm", SparseBatchNorm(channels, /*eps=*/1e-3, /*momentum=*/0.01, /*per_window=*/true));
 }
 
 EncodedFrame PillarFeatureNetImpl::forward(const torch::Tensor& points) {

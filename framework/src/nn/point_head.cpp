@@ -9,7 +9,7 @@ namespace teflow::sparse {
 PointHeadImpl::PointHeadImpl(int64_t voxel_channels, int64_t point_channels) {
   const int64_t c = voxel_channels + point_channels;
   hidden = register_module("hidden", XavierLinear(c, c));
-  norm = register_module("norm", SparseBatchNorm(c));
+  norm = register_module("norm", SparseBatchNorm(c, /*eps=*/1e-5, /*momentum=*/0.1, /*per_window=*/true));
   output = register_module("output", XavierLinear(c, 3));
 }
 

@@ -427,6 +427,7 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
         out << ", step lr x" << Number(t.scheduler().gamma()) << " every " << t.scheduler().step_size() << " epochs";
       out << ", grad clip " << Number(t.grad_clip()) << ", seed " << t.seed();
       if (t.max_steps() > 0) out << ", at most " << t.max_steps() << " steps";
+      if (t.sync_batch_norm()) out << ", batch norm synchronised over the ranks";
     }
     out << "\n  eval        split " << c.eval().split()
         << (c.eval().max_frames() > 0 ? ", " + std::to_string(c.eval().max_frames()) + " frames spread evenly" : "")

@@ -24,6 +24,7 @@
 #include "teflow/dist/process_group.hpp"
 #include "teflow/dist/shard.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
+#include "teflow/nn/sync_batch_norm.hpp"
 #include "teflow/train/augment.hpp"
 #include "teflow/train/step_profile.hpp"
 #include "teflow/viz/loss_curve.hpp"
@@ -338,12 +339,19 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     fs::remove(dir / "best.json");
   }
   p.global_batch = batch * world;
+  const bool sync_batch_norm = group != nullptr && t.sync_batch_norm();
+  if (sync_batch_norm && writer) {
+    TEFLOW_LOG(kInfo) << "train " << job.label << ": batch norm synchronised over " << world << " ranks";
+  }
   std::unique_ptr<GradientAverager> averager;
   if (group) {  // every rank starts from rank 0's weights and batch-norm statistics
     std::vector<torch::Tensor> state = params;
     for (const torch::Tensor& b : backbone.buffers()) state.push_back(b);
     BroadcastFromRankZero(state, *group);
-    averager = std::make_unique<GradientAverager>(params, *group);
+    // Synchronised batch norms all-reduce inside the backward; bucket all-reduces started by hooks
+    // during the backward could then be ordered differently on two ranks, so they wait for its end.
+    averager = std::make_unique<GradientAverager>(params, *group, GradientAverager::kDefaultBucketBytes,
+                                                  /*overlap=*/!sync_batch_norm);
   }
   const auto mode = result.resumed_from_step >= 0 ? std::ios::app : std::ios::trunc;
   std::ofstream jsonl, csv;  // rank 0 only: the other ranks' streams stay closed and ignore writes
@@ -398,7 +406,11 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       timer.Lap("window");
       optimizer->zero_grad();
       if (averager) averager->BeginStep();
-      const std::vector<torch::Tensor> flow = backbone.Forward(windows);
+      std::vector<torch::Tensor> flow;
+      {
+        sparse::SyncBatchNormScope scope(sync_batch_norm ? group : nullptr);
+        flow = backbone.Forward(windows);
+      }
       timer.Lap("forward");
       const std::vector<LossTerm> terms = supervisor.Compute(windows, flow);
       const torch::Tensor loss = TotalLoss(terms);
@@ -429,7 +441,16 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         p.epoch_loss += value;
         ++p.epoch_steps;
       } else {
-        if (loss.requires_grad()) loss.backward();  // a rank without a gradient contributes zeros
+        if (loss.requires_grad()) {
+          loss.backward();
+        } else if (sync_batch_norm) {
+          // A rank without a gradient contributes zeros, and must still meet the other ranks in the
+          // synchronised batch norms' backward all-reduces: a zero through the prediction.
+          torch::Tensor zero;
+          for (const torch::Tensor& f : flow)
+            if (f.requires_grad()) zero = zero.defined() ? zero + f.sum() * 0 : f.sum() * 0;
+          if (zero.defined()) zero.backward();
+        }
         if (averager) averager->FinishStep();
         timer.Lap("backward");
         if (t.grad_clip() > 0) torch::nn::utils::clip_grad_norm_(params, t.grad_clip());

@@ -3,6 +3,12 @@
 // BN: eps 1e-5, momentum 0.1 by default). A level with fewer than two sites in training (tiny
 // grids at the deepest level) is normalised with the running statistics and leaves them
 // unchanged instead of failing; an empty level passes through.
+//
+// Data-parallel (inside a SyncBatchNormScope, `train.sync_batch_norm`): a batch-wide layer
+// (per_window false: MinkUNet's and Flow4D's, which see every window of the rank's batch at once)
+// trains with the statistics of all ranks' sites (teflow/nn/sync_batch_norm.hpp). A per-window
+// layer (the pillar encoder's and the point head's, called once per window and frame) is left
+// alone: one window lives on one rank, so its statistics are already those of one process.
 #pragma once
 
 #include <cstdint>
@@ -17,10 +23,14 @@ namespace teflow::sparse {
 
 class TEFLOW_API SparseBatchNormImpl : public torch::nn::Module {
  public:
-  explicit SparseBatchNormImpl(int64_t channels, double eps = 1e-5, double momentum = 0.1);
+  explicit SparseBatchNormImpl(int64_t channels, double eps = 1e-5, double momentum = 0.1, bool per_window = false);
   torch::Tensor forward(const torch::Tensor& features);
   SparseTensor forward(const SparseTensor& x) { return x.Replace(forward(x.features)); }
+  bool per_window() const { return per_window_; }
   torch::nn::BatchNorm1d bn{nullptr};
+
+ private:
+  bool per_window_;
 };
 TORCH_MODULE(SparseBatchNorm);
 

@@ -202,6 +202,7 @@ struct TEFLOW_API TrainSection {
   TEFLOW_ARG(std::int64_t, checkpoint_every) = 50;
   TEFLOW_ARG(ValidationSection, validation) = {};
   TEFLOW_ARG(AugmentSection, augment) = {};
+  TEFLOW_ARG(bool, sync_batch_norm) = false;
   template <class V>
   void Visit(V& v) {
     v.Field("epochs", epochs_, "passes over the training windows");
@@ -216,6 +217,9 @@ struct TEFLOW_API TrainSection {
             "steps between checkpoints inside an epoch (0 = only at the end of each epoch)");
     v.Field("validation", validation_, "validation during training and the best checkpoint");
     v.Field("augment", augment_, "augmentation of the training windows");
+    v.Field("sync_batch_norm", sync_batch_norm_,
+            "data-parallel: the batch-wide batch norms train with the statistics of every rank's windows "
+            "(PyTorch's SyncBatchNorm; no effect on one process)");
   }
   void Validate(OptionsCheck& c) const;
 };

@@ -30,6 +30,8 @@
 // buckets (teflow/dist/gradient_averager.hpp) before clipping; a step is skipped on every rank when
 // any rank's loss is non-finite; the logged loss is the mean over the ranks (the terms are rank
 // 0's). Only rank 0 writes files, draws the progress bar and validates (the others wait for it).
+// With train.sync_batch_norm the backbone's batch-wide batch norms use the statistics of all ranks'
+// windows (teflow/nn/sync_batch_norm.hpp); the gradient buckets then start after the backward.
 // Augmentation draws per (seed, epoch, step, rank) when there is more than one rank. A checkpoint
 // records the global batch, so --resume continues with another world size when the windows done in
 // the epoch are a whole number of the new global batch.
