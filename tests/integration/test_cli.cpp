@@ -124,6 +124,13 @@ TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
   // refused with both numbers otherwise.
   const std::map<std::string, double> two_ranks_eval =
       teflow::ReadMetricsJson(teflow::ReadFileText((variant / "eval.json").string()), "2-rank eval.json");
+  // The validation during training was shared by the ranks too; on the smoke profile it scores the
+  // eval frames, so best.pt's validation value is its evaluation's (and one process's, below).
+  EXPECT_NE(r.output.find("validation after epoch 1 (step 4, 4 frames shared by 2 ranks)"), std::string::npos) << r.output;
+  const std::string best = teflow::ReadFileText((variant / "best.json").string());
+  const std::size_t at = best.find("\"value\": ");
+  ASSERT_NE(at, std::string::npos) << best;
+  EXPECT_NEAR(std::stod(best.substr(at + 9)), two_ranks_eval.at("bucketed_epe.dynamic.mean"), 1e-9) << best;
   fs::remove(variant / "DONE");
   const std::string one_process = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
                                   " --profile smoke --only both --resume --set runtime.output_dir=" + (dir / "runs").string() +

@@ -272,7 +272,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   }
   ProcessGroup* const group = job.group;
   const int world = group ? group->world_size() : 1, rank = group ? group->rank() : 0;
-  const bool writer = rank == 0;  // the one rank that writes files, validates and draws progress
+  const bool writer = rank == 0;  // the one rank that writes files, scores the validation and draws progress
   const int64_t batch = std::max<int64_t>(1, t.batch_size());
   const int64_t per_epoch = ShardedStepsPerEpoch(samples.size(), batch, world);
   int64_t total = per_epoch * t.epochs();
@@ -497,31 +497,36 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     StepTimer epoch_end(profile);
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
     const bool validate_now = validating && ((epoch + 1) % val.every() == 0 || last);
-    if (validate_now && !writer) {
-      group->Barrier(kStageWait);  // rank 0 validates (a lost rank 0 ends the wait at once)
-    } else if (validate_now) {
-      EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
-                                           job.label + " validation");
-      // validation.csv logs quality only: wall times (runtime.*) differ between identical runs, and
-      // a resumed run must log exactly the values of an uninterrupted one.
-      report.values.erase(std::remove_if(report.values.begin(), report.values.end(),
-                                         [](const MetricValue& m) { return m.key.rfind("runtime.", 0) == 0; }),
-                          report.values.end());
-      backbone.train();
-      ++result.validations;
-      const double value = report.Value(val.monitor());
-      AppendValidation(validation_csv, report, epoch, p.steps);
-      const bool better = std::isfinite(value) && (!std::isfinite(p.best_value) || value < p.best_value);
-      TEFLOW_LOG(kInfo) << "train " << job.label << ": validation after epoch " << epoch + 1 << " (step " << p.steps
-                        << ", " << report.frames << " frames): " << val.monitor() << " = " << ShortestDouble(value)
-                        << (better ? " (best so far -> best.pt)" : "");
-      if (better) {
-        p.best_value = value;
-        p.best_step = p.steps;
-        p.best_epoch = epoch;
-        WriteBest(backbone, dir, val.monitor(), p);
+    if (validate_now) {
+      if (group) {  // every rank validates its share of the frames with rank 0's weights and statistics
+        std::vector<torch::Tensor> state = params;
+        for (const torch::Tensor& b : backbone.buffers()) state.push_back(b);
+        BroadcastFromRankZero(state, *group);
       }
-      if (group) group->Barrier(kStageWait);  // the others wait here for the validation
+      EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
+                                           job.label + " validation", {}, group);
+      backbone.train();
+      if (writer) {
+        // validation.csv logs quality only: wall times (runtime.*) differ between identical runs, and
+        // a resumed run must log exactly the values of an uninterrupted one.
+        report.values.erase(std::remove_if(report.values.begin(), report.values.end(),
+                                           [](const MetricValue& m) { return m.key.rfind("runtime.", 0) == 0; }),
+                            report.values.end());
+        ++result.validations;
+        const double value = report.Value(val.monitor());
+        AppendValidation(validation_csv, report, epoch, p.steps);
+        const bool better = std::isfinite(value) && (!std::isfinite(p.best_value) || value < p.best_value);
+        TEFLOW_LOG(kInfo) << "train " << job.label << ": validation after epoch " << epoch + 1 << " (step " << p.steps
+                          << ", " << report.frames << " frames" << (group ? " shared by " + std::to_string(world) + " ranks" : "")
+                          << "): " << val.monitor() << " = " << ShortestDouble(value) << (better ? " (best so far -> best.pt)" : "");
+        if (better) {
+          p.best_value = value;
+          p.best_step = p.steps;
+          p.best_epoch = epoch;
+          WriteBest(backbone, dir, val.monitor(), p);
+        }
+      }
+      if (group) group->Barrier(kStageWait);  // the others wait while rank 0 writes best.pt
     }
     epoch_end.Lap("validation");
     p.batches_done = per_epoch;

@@ -29,7 +29,9 @@
 // one rank = exactly the single-process batches); gradients are averaged over the ranks in
 // buckets (teflow/dist/gradient_averager.hpp) before clipping; a step is skipped on every rank when
 // any rank's loss is non-finite; the logged loss is the mean over the ranks (the terms are rank
-// 0's). Only rank 0 writes files, draws the progress bar and validates (the others wait for it).
+// 0's). Only rank 0 writes files and draws the progress bar. Validation is shared: every rank
+// predicts its share of the frames with rank 0's weights and statistics (broadcast first), rank 0
+// scores them (EvaluateFlow), so the values are those of one process with rank 0's model.
 // With train.sync_batch_norm the backbone's batch-wide batch norms use the statistics of all ranks'
 // windows (teflow/nn/sync_batch_norm.hpp); the gradient buckets then start after the backward.
 // Augmentation draws per (seed, epoch, step, rank) when there is more than one rank. A checkpoint
