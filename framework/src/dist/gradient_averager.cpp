@@ -181,6 +181,12 @@ const std::vector<int64_t>& GradientAverager::BucketParameters(int64_t b) const 
   return state_->buckets.at(static_cast<std::size_t>(b)).params;
 }
 
+void BroadcastFromRankZero(const torch::nn::Module& module, ProcessGroup& group) {
+  std::vector<torch::Tensor> state = module.parameters();
+  for (const torch::Tensor& b : module.buffers()) state.push_back(b);
+  BroadcastFromRankZero(state, group);
+}
+
 void BroadcastFromRankZero(const std::vector<torch::Tensor>& tensors, ProcessGroup& group) {
   if (group.world_size() == 1) return;
   std::map<c10::ScalarType, std::vector<torch::Tensor>> by_type;

@@ -16,12 +16,14 @@ torch::Tensor SparseBatchNormImpl::forward(const torch::Tensor& features) {
     if (ProcessGroup* group = SyncBatchNormGroup()) return SyncBatchNormTrain(features, *bn, *group);
   }
   if (features.size(0) == 0) return features;
-  if (is_training() && features.size(0) < 2) {
-    const auto& o = bn->options;
-    return torch::batch_norm(features, bn->weight, bn->bias, bn->running_mean, bn->running_var, /*training=*/false,
-                             o.momentum().value_or(0.1), o.eps(), /*cudnn_enabled=*/true);
-  }
+  if (is_training() && features.size(0) < 2) return NormaliseWithRunningStatistics(features, *bn);
   return bn->forward(features);
+}
+
+torch::Tensor NormaliseWithRunningStatistics(const torch::Tensor& features, torch::nn::BatchNorm1dImpl& bn) {
+  const auto& o = bn.options;
+  return torch::batch_norm(features, bn.weight, bn.bias, bn.running_mean, bn.running_var, /*training=*/false,
+                           o.momentum().value_or(0.1), o.eps(), /*cudnn_enabled=*/true);
 }
 
 }  // namespace teflow::sparse

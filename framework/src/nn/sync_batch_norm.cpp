@@ -4,6 +4,8 @@
 
 #include <cstdint>
 
+#include "teflow/nn/sparse_batch_norm.hpp"
+
 namespace teflow::sparse {
 namespace {
 
@@ -58,7 +60,7 @@ torch::Tensor SyncBatchNormTrain(const torch::Tensor& features, torch::nn::Batch
   const int64_t c = features.size(1);
   const auto& o = bn.options;
   torch::Tensor mean, invstd;
-  double count = 0, momentum = 0;
+  double count = 0;
   {
     torch::NoGradGuard no_grad;
     const torch::Tensor x64 = features.detach().to(torch::kFloat64);
@@ -66,17 +68,14 @@ torch::Tensor SyncBatchNormTrain(const torch::Tensor& features, torch::nn::Batch
         torch::cat({x64.sum(0), (x64 * x64).sum(0), torch::full({1}, static_cast<double>(features.size(0)), x64.options())})};
     group.AllReduceSum(stats);
     count = stats[0][2 * c].item<double>();
-    if (count < 2) {  // every rank sees the same count: all take this branch together
-      return torch::batch_norm(features, bn.weight, bn.bias, bn.running_mean, bn.running_var, /*training=*/false,
-                               o.momentum().value_or(0.1), o.eps(), /*cudnn_enabled=*/true);
-    }
+    if (count < 2) return NormaliseWithRunningStatistics(features, bn);  // the same count on every rank
     const torch::Tensor mean64 = stats[0].slice(0, 0, c) / count;
     const torch::Tensor var64 = (stats[0].slice(0, c, 2 * c) / count - mean64 * mean64).clamp_min(0);
     mean = mean64.to(features.scalar_type());
     invstd = (var64 + o.eps()).rsqrt().to(features.scalar_type());
     if (o.track_running_stats()) {
       bn.num_batches_tracked.add_(1);
-      momentum = o.momentum().has_value() ? *o.momentum() : 1.0 / bn.num_batches_tracked.item<double>();
+      const double momentum = o.momentum().has_value() ? *o.momentum() : 1.0 / bn.num_batches_tracked.item<double>();
       bn.running_mean.mul_(1 - momentum).add_(mean64.to(bn.running_mean.scalar_type()) * momentum);
       bn.running_var.mul_(1 - momentum).add_((var64 * (count / (count - 1))).to(bn.running_var.scalar_type()) * momentum);
     }

@@ -329,12 +329,8 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
     }
   }
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << weights;
-  if (group) {  // every rank evaluates rank 0's weights and batch-norm statistics on its share of the frames
-    std::vector<torch::Tensor> state = backbone->parameters();
-    for (const torch::Tensor& b : backbone->buffers()) state.push_back(b);
-    torch::NoGradGuard no_grad;
-    BroadcastFromRankZero(state, *group);
-  }
+  // every rank evaluates rank 0's weights and batch-norm statistics on its share of the frames
+  if (group) BroadcastFromRankZero(*backbone, *group);
   const auto t0 = std::chrono::steady_clock::now();
   EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs, group);
   report.context.push_back({"weights", weights});

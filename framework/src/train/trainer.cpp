@@ -345,9 +345,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   }
   std::unique_ptr<GradientAverager> averager;
   if (group) {  // every rank starts from rank 0's weights and batch-norm statistics
-    std::vector<torch::Tensor> state = params;
-    for (const torch::Tensor& b : backbone.buffers()) state.push_back(b);
-    BroadcastFromRankZero(state, *group);
+    BroadcastFromRankZero(backbone, *group);
     // Synchronised batch norms all-reduce inside the backward; bucket all-reduces started by hooks
     // during the backward could then be ordered differently on two ranks, so they wait for its end.
     averager = std::make_unique<GradientAverager>(params, *group, GradientAverager::kDefaultBucketBytes,
@@ -498,11 +496,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
     const bool validate_now = validating && ((epoch + 1) % val.every() == 0 || last);
     if (validate_now) {
-      if (group) {  // every rank validates its share of the frames with rank 0's weights and statistics
-        std::vector<torch::Tensor> state = params;
-        for (const torch::Tensor& b : backbone.buffers()) state.push_back(b);
-        BroadcastFromRankZero(state, *group);
-      }
+      if (group) BroadcastFromRankZero(backbone, *group);  // every rank validates with rank 0's model
       EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
                                            job.label + " validation", {}, group);
       backbone.train();

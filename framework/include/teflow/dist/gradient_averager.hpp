@@ -15,6 +15,7 @@
 // clip → optimizer.step(). Every parameter must be float32 and on the CPU (Gloo's CPU path).
 #pragma once
 
+#include <torch/nn/module.h>
 #include <torch/types.h>
 
 #include <cstdint>
@@ -57,5 +58,8 @@ class TEFLOW_API GradientAverager {
 /// one broadcast per dtype.
 TEFLOW_API void BroadcastFromRankZero(const std::vector<torch::Tensor>& tensors,
                                       ProcessGroup& group);
+/// The same for a module's parameters and buffers (its batch-norm statistics): every rank then
+/// holds rank 0's model.
+TEFLOW_API void BroadcastFromRankZero(const torch::nn::Module& module, ProcessGroup& group);
 
 }  // namespace teflow

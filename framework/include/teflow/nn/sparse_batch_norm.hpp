@@ -34,4 +34,8 @@ class TEFLOW_API SparseBatchNormImpl : public torch::nn::Module {
 };
 TORCH_MODULE(SparseBatchNorm);
 
+/// features [N, C] normalised with bn's running statistics, which stay unchanged (the fallback for
+/// fewer than two sites in training, with or without synchronisation).
+TEFLOW_API torch::Tensor NormaliseWithRunningStatistics(const torch::Tensor& features, torch::nn::BatchNorm1dImpl& bn);
+
 }  // namespace teflow::sparse
