@@ -70,6 +70,7 @@ add_library(teflow_core SHARED
   src/train/augment.cpp
   src/train/objective.cpp
   src/train/step_profile.cpp
+  src/train/model_file.cpp
   src/dist/launch_environment.cpp
   src/dist/process_group.cpp
   src/dist/gradient_averager.cpp
@@ -117,7 +118,8 @@ add_library(teflow_core SHARED
   src/run/label_export.cpp
   src/run/objective_parts.cpp
   src/run/label_stage.cpp
-  src/run/supervise.cpp)
+  src/run/supervise.cpp
+  src/run/predict.cpp)
 add_library(teflow::core ALIAS teflow_core)
 set_target_properties(teflow_core PROPERTIES
   EXPORT_NAME core

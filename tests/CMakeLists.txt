@@ -62,7 +62,8 @@ teflow_test(test_framework SOURCES
   train/test_schedule.cpp
   train/test_augment.cpp
   train/test_objective.cpp
-  train/test_step_profile.cpp)
+  train/test_step_profile.cpp
+  train/test_model_file.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp

@@ -17,6 +17,10 @@
 //                [--backbone NAME [--backbone-set key=v]]
 //                                         one window through a supervisor: every cluster's candidate
 //                                         pool, votes, winner, target and error
+//   teflow predict --checkpoint best.pt --data SOURCE [--out DIR] [--experiment EXP.yaml ...]
+//                                         a trained backbone over any data: predictions in
+//                                         OpenSceneFlow's layout, scored where there is ground truth
+//                                         (predict_command.hpp)
 //   teflow targets EXPERIMENT.yaml [--profile P] [--variant V[,W]] [--set a.b=v] [--max-windows N]
 //                                         every variant's supervision targets and labels against the
 //                                         ground truth, without training (targets.json per variant)
@@ -54,6 +58,7 @@
 #include "teflow/run/supervise.hpp"
 #include "data_parallel.hpp"
 #include "override_flags.hpp"
+#include "predict_command.hpp"
 #include "teflow/run/targets_stage.hpp"
 #include "teflow/viz/bev.hpp"
 
@@ -230,6 +235,8 @@ int main(int argc, char** argv) {
                         "take the supervisor, backbone and label chain from this experiment's variant (--set still applies)");
   supervise->add_option("--profile", sup_profile, "with --experiment: smoke | cpu | paper");
   supervise->add_option("--variant", sup_variant, "with --experiment: the variant (default: the first)");
+  teflow_apps::PredictCommand predict;
+  predict.AddTo(app);
   auto* targets = app.add_subcommand(
       "targets", "every variant's supervision targets and labels against the ground truth, without training");
   std::string targets_file, targets_profile;
@@ -413,6 +420,12 @@ int main(int argc, char** argv) {
         std::cout << "wrote " << sup_json << "\n";
       }
       return 0;
+    }
+    if (command == "predict") {
+      const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
+      if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
+      teflow::SetThreads(0);
+      return predict.Run();
     }
     if (command == "eval") {
       const teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);

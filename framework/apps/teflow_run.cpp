@@ -3,6 +3,8 @@
 //   teflow-run experiments/ablate_pool.yaml [--profile smoke|cpu|paper] [--set a.b=v ...]
 //              [--replace a.b=YAML ...] [--add-supervisor YAML ...]
 //              [--only VARIANT[,VARIANT]] [--dry-run] [--resume] [--nproc N]
+//              [--only VARIANT --evaluate-only --checkpoint FILE]   one model file's numbers in
+//                                                                  the report, without training
 //
 // Data-parallel: --nproc N starts N ranks of this command on this machine (teflow/dist/
 // local_launcher.hpp); a command started by torchrun, srun or mpirun with their launch variables
@@ -45,7 +47,8 @@ int main(int argc, char** argv) {
   std::string file, profile, log_level = "info";
   std::vector<std::string> only, plugin_dirs;
   teflow_apps::OverrideFlags overrides;
-  bool dry_run = false, resume = false;
+  bool dry_run = false, resume = false, evaluate_only = false;
+  std::string checkpoint;
   long long threads = -1;
   app.add_option("experiment", file, "experiment YAML, e.g. experiments/ablate_pool.yaml")->required();
   app.add_option("--profile", profile, "smoke | cpu | paper (default: the file's default_profile)");
@@ -53,6 +56,10 @@ int main(int argc, char** argv) {
   app.add_option("--only", only, "run only these variants (comma-separated)")->delimiter(',');
   app.add_flag("--dry-run", dry_run, "print the resolved plan of every variant and exit");
   app.add_flag("--resume", resume, "skip variants that finished earlier (their DONE marker) and continue the others from their checkpoint.pt (refused when the configuration changed)");
+  app.add_flag("--evaluate-only", evaluate_only,
+               "no labels, no training: evaluate the --checkpoint model file as the one --only variant, into its folder "
+               "and the report");
+  app.add_option("--checkpoint", checkpoint, "with --evaluate-only: a best.pt or model.pt (of this or another run)");
   app.add_option("--threads", threads, "LibTorch threads (0 = all cores; default: runtime.threads)");
   app.add_option("--plugin-dir", plugin_dirs, "extra plugin folder (repeatable)");
   app.add_option("--log-level", log_level, "debug | info | warn | error");
@@ -66,6 +73,9 @@ int main(int argc, char** argv) {
 
   try {
     teflow_apps::QuietOtherRanks(env, teflow::ParseLogLevel(log_level));
+    if (evaluate_only != !checkpoint.empty()) {
+      throw teflow::ConfigError("--evaluate-only and --checkpoint FILE go together (evaluate FILE without training)");
+    }
     teflow::ExperimentRequest request;
     request.profile = profile;
     request.only = only;
@@ -91,6 +101,7 @@ int main(int argc, char** argv) {
     teflow::RunOptions options;
     options.dry_run = dry_run;
     options.resume = resume;
+    options.evaluate_checkpoint = checkpoint;
     options.group = group.get();
     return teflow::RunExperiment(plan, teflow::Registry::Global(), options, std::cout);
   } catch (const teflow::Error& e) {

@@ -1,11 +1,17 @@
 // The data stage: synthetic scenes generated once into a parameter-keyed cache; h5 and kitti sources.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
+#include "teflow/data/h5_scene.hpp"
+#include "teflow/data/index_files.hpp"
+#include "teflow/data/synth.hpp"
+#include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "../framework/test_helpers.hpp"
 
@@ -66,6 +72,78 @@ TEST(DataStage, H5AndKittiSourcesAndTheirErrors) {
     const DataSplit k = OpenDataSplit(DataSection().source("kitti:" + kitti), "train");
     EXPECT_EQ(k.scenes.at(0)->size(), 20);
   }
+}
+
+// OpenSceneFlow's dataset layout: h5:<root> reads <root>/train and <root>/val; the val split is
+// evaluated on the frames of its index_eval.pkl (those with a window), and wrong layouts or
+// index entries are errors naming the folder, file and entry.
+TEST(DataStage, OpenSceneFlowRootServesTrainAndValAndTheEvalIndexPicksTheFrames) {
+  const fs::path root = fs::temp_directory_path() / ("teflow_osf_root_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  for (const char* split : {"train", "val"}) {
+    fs::create_directories(root / split);
+    for (int i = 0; i < 2; ++i) {
+      const std::vector<Frame> frames = GenerateSynthScene(SynthPresetNamed("smoke"), split[0] == 't' ? 1 : 2, i, 6);
+      WriteH5Scene((root / split / (frames.front().scene + ".h5")).string(), frames);
+    }
+  }
+  const DataSection d = DataSection().source("h5:" + root.string());
+  const DataSplit train = OpenDataSplit(d, "train"), val = OpenDataSplit(d, "val");
+  EXPECT_EQ(train.location, (root / "train").string());
+  EXPECT_EQ(val.location, (root / "val").string());
+  ASSERT_EQ(val.scenes.size(), 2u);
+  EXPECT_NE(train.scenes[0]->Read(0).points.size(0), 0);
+  EXPECT_FALSE(torch::equal(train.scenes[0]->Read(0).points, val.scenes[0]->Read(0).points));  // other worlds
+  // No index: every frame with a window (history 2: t = 2, 3, 4 of each scene).
+  EXPECT_TRUE(val.eval_index.empty());
+  EXPECT_EQ(SplitEvalFrames(val, 2).size(), 6u);
+  // An index: its frames only; the entry at t = 1 has no 2-frame history and is left out, with a note.
+  const std::string s0 = val.scenes[0]->name(), s1 = val.scenes[1]->name();
+  WriteIndexPkl((root / "val/index_eval.pkl").string(),
+                {{s0, val.scenes[0]->FrameKey(1)}, {s0, val.scenes[0]->FrameKey(3)}, {s1, val.scenes[1]->FrameKey(4)}});
+  const DataSplit indexed = OpenDataSplit(d, "val");
+  EXPECT_EQ(indexed.eval_index, (root / "val/index_eval.pkl").string());
+  ASSERT_EQ(indexed.eval_frames.size(), 3u);
+  std::string note;
+  const std::vector<EvalFrame> frames = SplitEvalFrames(indexed, 2, 0, 0, &note);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].scene->name(), s0);
+  EXPECT_EQ(frames[0].t, 3);
+  EXPECT_EQ(frames[1].scene->name(), s1);
+  EXPECT_EQ(frames[1].t, 4);
+  EXPECT_NE(note.find("1 of the 3 frames of " + indexed.eval_index + " have fewer than 2 frames before them"),
+            std::string::npos)
+      << note;
+  EXPECT_EQ(SplitEvalFrames(indexed, 2, 0, 1).size(), 1u);  // max_frames spreads the index's frames
+  // An entry naming a scene or a frame that is not there.
+  WriteIndexPkl((root / "val/index_eval.pkl").string(), {{"scene-9", "0"}});
+  std::string e = test::ErrorOf<DataError>([&] { OpenDataSplit(d, "val"); });
+  EXPECT_NE(e.find("index_eval.pkl: entry 0 [scene-9, 0]: no scene scene-9.h5 in " + (root / "val").string()),
+            std::string::npos)
+      << e;
+  WriteIndexPkl((root / "val/index_eval.pkl").string(), {{s1, "not-a-frame"}});
+  e = test::ErrorOf<DataError>([&] { OpenDataSplit(d, "val"); });
+  EXPECT_NE(e.find("scene " + s1 + " has no frame group not-a-frame (its 6 frames are "), std::string::npos) << e;
+  // data.val: the val split's own source (here the root), beside a synthetic train split; messages
+  // name the key that was used.
+  fs::remove(root / "val/index_eval.pkl");
+  const fs::path cache = root / "cache";
+  const DataSection mixed = DataSection().source("synth:smoke").cache_dir(cache.string()).train_scenes(1).frames_per_scene(3)
+                                .val("h5:" + root.string());
+  EXPECT_EQ(OpenDataSplit(mixed, "val").location, (root / "val").string());
+  EXPECT_EQ(OpenDataSplit(mixed, "train").scenes.at(0)->size(), 3);  // synthetic
+  e = test::ErrorOf<DataError>([&] { OpenDataSplit(DataSection(mixed).val("h5:" + (root / "nowhere").string()), "val"); });
+  EXPECT_NE(e.find("data.val h5:" + (root / "nowhere").string() + ": no such folder"), std::string::npos) << e;
+  e = test::ErrorOf([&] { OptionsFromConfig<DataSection>(ParseYaml("{train: 'nfs:/data'}", "exp.yaml")); });
+  EXPECT_NE(e.find("train is empty (= source), synth:<preset>, h5:<folder> or kitti:<folder>"), std::string::npos) << e;
+  // A root with train/ but no val/.
+  fs::remove_all(root / "val");
+  e = test::ErrorOf<DataError>([&] { OpenDataSplit(d, "val"); });
+  EXPECT_NE(e.find("data.source h5:" + root.string() + ": an OpenSceneFlow dataset root (it has train/) without val/"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(OpenDataSplit(d, "train").scenes.size(), 2u);  // the train split is still there
+  fs::remove_all(root);
 }
 
 }  // namespace

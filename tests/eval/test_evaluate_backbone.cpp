@@ -15,6 +15,7 @@
 #include "teflow/data/synth.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/eval/stored_predictions.hpp"
+#include "teflow/geometry/rigid.hpp"
 #include "teflow/run/session.hpp"
 #include "teflow/viz/image.hpp"
 
@@ -135,6 +136,45 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
   // One pair: the two views side by side.
   ASSERT_TRUE(fs::exists(dir / "bev/scene-0_2.png"));
   EXPECT_FALSE(fs::exists(dir / "bev/scene-0_3.png"));
+  fs::remove_all(dir);
+}
+
+TEST_F(EvaluateBackboneTest, FramesWithoutGroundTruthArePredictedAndWrittenOnRequestNotScored) {
+  const fs::path dir = fs::temp_directory_path() / ("teflow_test_eval_unscored_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  std::vector<Frame> frames = GenerateSynthScene(SynthPresetNamed("smoke"), 42069, 1, 6);
+  for (Frame& f : frames) f.flow = torch::Tensor();  // a test split: no ground truth
+  const InMemoryScene unlabelled("scene-1", frames);
+  const std::vector<const Scene*> scenes = {Scenes().front(), &unlabelled};
+  HalfRightBackbone backbone;
+  WindowOptions window;
+  window.history(1);
+  for (const bool on_request : {false, true}) {
+    const fs::path out = dir / (on_request ? "all" : "scored");
+    EvalOutputs outputs;
+    outputs.predictions_dir = out.string();
+    outputs.predict_unscored = on_request;
+    const EvalReport report =
+        EvaluateBackbone(backbone, EvalFrames(scenes, 1), window, DefaultMetricRequests(), "half_right", outputs);
+    EXPECT_EQ(report.frames, 4) << on_request;  // scene-0's t = 1..4 only
+    EXPECT_EQ(ReadIndexPkl((out / "index_eval.pkl").string()).size(), 4u) << on_request;
+    H5Scene stored((out / "scene-1.h5").string());
+    ASSERT_EQ(stored.size(), 6);
+    EXPECT_EQ(stored.Read(2).extra.count("prediction"), on_request ? 1u : 0u);
+    EXPECT_EQ(stored.Read(0).extra.count("prediction"), 0u);  // not a target frame
+    if (on_request) {
+      // The written prediction is the pose flow plus the model's 0.5 m along x right of the sensor.
+      const Frame f = stored.Read(2);
+      ASSERT_EQ(f.extra.at("prediction").sizes(), f.points.sizes());
+      const torch::Tensor residual = f.extra.at("prediction") - PoseFlow(f.points, f.pose, stored.Read(3).pose).to(torch::kFloat32);
+      EXPECT_NEAR(residual.select(1, 0).max().item<double>(), 0.5, 1e-4);
+      EXPECT_NEAR(residual.select(1, 0).min().item<double>(), 0.0, 1e-4);
+      EXPECT_NE(std::find_if(report.notes.begin(), report.notes.end(),
+                             [](const std::string& n) { return n.find("(their predictions are written, not indexed)") !=
+                                                               std::string::npos; }),
+                report.notes.end());
+    }
+  }
   fs::remove_all(dir);
 }
 

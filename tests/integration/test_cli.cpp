@@ -14,6 +14,8 @@
 #include <string>
 
 #include "teflow/core/files.hpp"
+#include "teflow/data/h5_scene.hpp"
+#include "teflow/data/index_files.hpp"
 #include "teflow/run/report.hpp"
 
 namespace {
@@ -297,6 +299,77 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   ASSERT_EQ(trained.code, 0) << trained.output;
   EXPECT_NE(trained.output.find("prediction: backbone/deltaflow from"), std::string::npos) << trained.output;
   EXPECT_GT(static_term(trained.output), 0.0) << trained.output;
+  // `teflow predict` on a variant's best.pt over the val split: the backbone comes from the file's
+  // record, and `teflow eval` scores the written predictions to the run's own eval.json.
+  fs::path val_data;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "cache"))
+    if (e.path().filename() == "scene-2.h5" && e.path().parent_path().filename() == "val") val_data = e.path().parent_path();
+  ASSERT_FALSE(val_data.empty());
+  const std::string tool = TEFLOW_TOOL_BINARY;
+  const Result predicted = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/both/best.pt").string() +
+                                      " --data " + val_data.string() + " --out " + (dir / "pred").string() + " --json " +
+                                      (dir / "predict.json").string());
+  ASSERT_EQ(predicted.code, 0) << predicted.output;
+  EXPECT_NE(predicted.output.find("model   backbone/deltaflow (recorded in "), std::string::npos) << predicted.output;
+  EXPECT_NE(predicted.output.find("frames  4 predicted (3 past frames each), 4 scored"), std::string::npos)
+      << predicted.output;
+  EXPECT_NE(predicted.output.find(" s per frame"), std::string::npos) << predicted.output;
+  EXPECT_TRUE(fs::exists(dir / "pred/scene-2.h5"));
+  EXPECT_TRUE(fs::exists(dir / "pred/index_eval.pkl"));
+  const Result rescored = RunCommand(tool + " eval --data " + (dir / "pred").string() + " --pred prediction --json " +
+                                     (dir / "rescored.json").string());
+  ASSERT_EQ(rescored.code, 0) << rescored.output;
+  const auto run_values =
+      teflow::ReadMetricsJson(teflow::ReadFileText((dir / "runs/ablate_pool/both/eval.json").string()), "eval.json");
+  for (const fs::path& other : {dir / "predict.json", dir / "rescored.json", dir / "evaluated/ablate_pool/both/eval.json"}) {
+    if (other.filename() == "eval.json") {
+      // `teflow-run --evaluate-only --checkpoint`: the same file as variant `both` of a fresh folder,
+      // no labels, no training; the folder of the trained run is refused, as is more than one variant.
+      const std::string evaluate = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --set data.cache_dir=" +
+                                   (dir / "cache").string() + " --evaluate-only --checkpoint " +
+                                   (dir / "runs/ablate_pool/both/best.pt").string();
+      const Result evaluated = RunCommand(evaluate + " --only both --set runtime.output_dir=" + (dir / "evaluated").string());
+      ASSERT_EQ(evaluated.code, 0) << evaluated.output;
+      EXPECT_NE(evaluated.output.find("(--evaluate-only: no labels, no training)"), std::string::npos) << evaluated.output;
+      EXPECT_EQ(evaluated.output.find("stage train:"), std::string::npos) << evaluated.output;
+      EXPECT_NE(evaluated.output.find("| both | "), std::string::npos) << evaluated.output;
+      EXPECT_TRUE(fs::exists(dir / "evaluated/ablate_pool/report.md"));
+      const Result refused = RunCommand(evaluate + " --only both --set runtime.output_dir=" + (dir / "runs").string());
+      EXPECT_EQ(refused.code, 1) << refused.output;
+      EXPECT_NE(refused.output.find("holds a trained run of variant both; it is kept"), std::string::npos) << refused.output;
+      const Result two = RunCommand(evaluate + " --only both,internal_only --set runtime.output_dir=" + (dir / "two").string());
+      EXPECT_EQ(two.code, 1) << two.output;
+      EXPECT_NE(two.output.find("scores one model file as one variant; choose it with --only (variants: "), std::string::npos) << two.output;
+    }
+    const auto values = teflow::ReadMetricsJson(teflow::ReadFileText(other.string()), other.string());
+    std::size_t compared = 0;
+    for (const auto& [key, value] : run_values) {
+      if (key.rfind("runtime.", 0) == 0) continue;
+      ASSERT_TRUE(values.count(key)) << key << " missing in " << other;
+      if (std::isnan(value)) {
+        EXPECT_TRUE(std::isnan(values.at(key))) << key << " in " << other;
+      } else {
+        EXPECT_NEAR(values.at(key), value, 1e-5 * std::abs(value) + 1e-12) << key << " in " << other;
+      }
+      ++compared;
+    }
+    EXPECT_GT(compared, 5u) << other;
+  }
+  // A model file that is not one, and data without a window: errors that name them.
+  const Result not_model = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/report.md").string() +
+                                      " --data " + val_data.string());
+  EXPECT_EQ(not_model.code, 1) << not_model.output;
+  EXPECT_NE(not_model.output.find("report.md: not a LibTorch model file"), std::string::npos) << not_model.output;
+  const Result no_data = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/both/best.pt").string() +
+                                    " --data " + (dir / "nowhere").string());
+  EXPECT_EQ(no_data.code, 1) << no_data.output;
+  EXPECT_NE(no_data.output.find("--data " + (dir / "nowhere").string() + ": not a folder"), std::string::npos)
+      << no_data.output;
+  // `teflow supervise --checkpoint` without --backbone reads the record too.
+  const Result recorded = RunCommand(tool + " supervise --data " + train_data.string() + " --scene scene-0 --frame 3 --checkpoint " +
+                                     (dir / "runs/ablate_pool/both/model.pt").string());
+  ASSERT_EQ(recorded.code, 0) << recorded.output;
+  EXPECT_NE(recorded.output.find("prediction: backbone/deltaflow from"), std::string::npos) << recorded.output;
   // `teflow targets`: the same measurement without training; with ground-truth labels every label
   // accuracy and the purity are 100 %. (Last: the ground-truth chain adds a second label folder to
   // the cache, which the sidecar search above would see.)
@@ -316,6 +389,46 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   for (std::size_t at = line.find("100.0 %"); at != std::string::npos; at = line.find("100.0 %", at + 1)) ++perfect;
   EXPECT_EQ(perfect, 3) << oracle.output;  // static accuracy, dynamic accuracy, purity
   EXPECT_EQ(oracle.output.find("internal_only  "), std::string::npos) << oracle.output;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, TrainsAndEvaluatesOnAnOpenSceneFlowDatasetRoot) {
+  // <root>/train and <root>/val as OpenSceneFlow keeps them, with the val folder's index_eval.pkl
+  // naming the frames to evaluate; the shipped experiment runs on it through data.source alone.
+  const fs::path dir = TempDir("osf_root"), root = dir / "av2";
+  const std::string tool = TEFLOW_TOOL_BINARY;
+  ASSERT_EQ(RunCommand(tool + " synth --preset smoke --scenes 2 --frames 8 --index --out " + (root / "train").string()).code, 0);
+  ASSERT_EQ(RunCommand(tool + " synth --preset smoke --seed 5 --scenes 1 --frames 8 --out " + (root / "val").string()).code, 0);
+  const std::string val_scene = "synth-smoke-5-0";
+  const teflow::H5Scene scene((root / "val" / (val_scene + ".h5")).string());
+  teflow::WriteIndexPkl((root / "val/index_eval.pkl").string(), {{val_scene, scene.FrameKey(3)}, {val_scene, scene.FrameKey(5)}});
+  const std::string run = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both --set data.source=h5:" +
+                          root.string() + " --set data.cache_dir=" + (dir / "cache").string();
+  const Result r = RunCommand(run + " --set runtime.output_dir=" + (dir / "runs").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("stage data: h5:" + (root / "train").string() + " train: 2 scenes, 16 frames"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("h5:" + (root / "val").string() + " val: 1 scenes, 8 frames, 2 eval frames (index_eval.pkl)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stage eval: both: the frames of " + (root / "val/index_eval.pkl").string() + " (2)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("stage eval: both: 2 frames"), std::string::npos) << r.output;
+  // `teflow predict` over the same root scores the same two frames.
+  const Result predicted = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/both/model.pt").string() +
+                                      " --data h5:" + root.string());
+  ASSERT_EQ(predicted.code, 0) << predicted.output;
+  EXPECT_NE(predicted.output.find("frames  2 predicted (3 past frames each), 2 scored"), std::string::npos)
+      << predicted.output;
+  // A root without its val folder: the message names the root and what is missing.
+  fs::rename(root / "val", dir / "val-elsewhere");
+  const Result missing = RunCommand(run + " --set runtime.output_dir=" + (dir / "runs2").string());
+  EXPECT_EQ(missing.code, 1) << missing.output;
+  EXPECT_NE(missing.output.find("data.source h5:" + root.string() + ": an OpenSceneFlow dataset root (it has train/) without val/"),
+            std::string::npos)
+      << missing.output;
   fs::remove_all(dir);
 }
 

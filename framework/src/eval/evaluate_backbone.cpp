@@ -111,6 +111,8 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
     scene_frames.clear();
   };
   if (write) fs::create_directories(outputs.predictions_dir);
+  // Whether the model runs on a frame: those with ground truth, and the others on request.
+  const auto wanted = [&](const Frame& frame) { return frame.flow.defined() || outputs.predict_unscored; };
   // Frame t and the pose of t+1; when writing, from the scene already in memory (frames in order).
   const auto read = [&](const EvalFrame& at, Frame& frame, torch::Tensor& next_pose) {
     const Scene& scene = *at.scene;
@@ -121,7 +123,7 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
     }
     const auto t = static_cast<std::size_t>(at.t);
     frame = write ? scene_frames.at(t) : scene.Read(at.t);
-    if (frame.flow.defined()) next_pose = write ? scene_frames.at(t + 1).pose : scene.Read(at.t + 1).pose;
+    if (wanted(frame)) next_pose = write ? scene_frames.at(t + 1).pose : scene.Read(at.t + 1).pose;
   };
   // The model's absolute flow for every point of `frame` [N, 3] float32 (the pose flow where it
   // predicts nothing); `seconds` and `steps` of the call.
@@ -151,16 +153,19 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
   const auto score = [&](const EvalFrame& at, const Frame& frame, const torch::Tensor& next_pose,
                          const torch::Tensor& prediction) {
     bar.Advance(1);
-    if (!prediction.defined()) {
-      evaluator.Note(at.scene->name() + ": frames without ground-truth flow are not evaluated");
-      return;
+    const bool scored = prediction.defined() && frame.flow.defined();
+    if (!scored) {
+      evaluator.Note(at.scene->name() + ": frames without ground-truth flow are not evaluated" +
+                     (prediction.defined() && write ? std::string(" (their predictions are written, not indexed)")
+                                                    : std::string()));
+    } else {
+      evaluator.Add(frame, next_pose, prediction);
     }
-    evaluator.Add(frame, next_pose, prediction);
-    if (write) {
+    if (write && prediction.defined()) {
       scene_frames[static_cast<std::size_t>(at.t)].extra["prediction"] = prediction;
-      index.push_back({at.scene->name(), frame.key});
+      if (scored) index.push_back({at.scene->name(), frame.key});  // index_eval.pkl: the scored frames
     }
-    if (!outputs.bev_dir.empty() && Contains(outputs.bev_frames, at)) {
+    if (scored && !outputs.bev_dir.empty() && Contains(outputs.bev_frames, at)) {
       const torch::Tensor pose_flow = PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
       WriteBevPair(frame, at.t, pose_flow, prediction, outputs.method_label.empty() ? label : outputs.method_label,
                    fs::path(outputs.bev_dir) / (at.scene->name() + "_" + std::to_string(at.t) + ".png"));
@@ -178,7 +183,7 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
     int64_t steps = -1;
     if (mine < end) {
       read(frames[mine], frame, next_pose);
-      if (frame.flow.defined()) prediction = predict(frames[mine], frame, next_pose, seconds, steps);
+      if (wanted(frame)) prediction = predict(frames[mine], frame, next_pose, seconds, steps);
     }
     if (!group) {
       if (prediction.defined()) count(seconds, steps);

@@ -4,14 +4,19 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/progress.hpp"
+#include "teflow/core/suggest.hpp"
 #include "teflow/data/h5_scene.hpp"
+#include "teflow/data/index_files.hpp"
 #include "teflow/data/kitti.hpp"
 #include "teflow/data/synth.hpp"
+#include "teflow/eval/evaluate_backbone.hpp"
 
 namespace teflow {
 namespace {
@@ -69,14 +74,47 @@ DataSplit OpenSynth(const DataSection& d, const std::string& preset_name, const 
   return out;
 }
 
-DataSplit OpenH5Folder(const std::string& folder, const std::string& split) {
+// The entries of `index` (an index_eval.pkl) as (scene, frame) positions in `out.scenes`.
+void ReadEvalIndex(const std::string& index, DataSplit& out) {
+  std::map<std::string, std::size_t> scene_of;
+  for (std::size_t i = 0; i < out.scenes.size(); ++i) scene_of[out.scenes[i]->name()] = i;
+  std::map<std::size_t, std::map<std::string, int64_t>> frame_of;  // filled per scene on first use
+  const std::vector<IndexEntry> entries = ReadIndexPkl(index);
+  for (std::size_t k = 0; k < entries.size(); ++k) {
+    const IndexEntry& e = entries[k];
+    const auto scene = scene_of.find(e.scene);
+    if (scene == scene_of.end()) {
+      std::vector<std::string> names;
+      for (const auto& [name, i] : scene_of) names.push_back(name);
+      throw DataError(index + ": entry " + std::to_string(k) + " [" + e.scene + ", " + e.timestamp + "]: no scene " +
+                      e.scene + ".h5 in " + out.location + DidYouMean(e.scene, names) + " (the folder has " +
+                      std::to_string(names.size()) + " scenes)");
+    }
+    auto& frames = frame_of[scene->second];
+    if (frames.empty()) {
+      const std::vector<std::string> keys = FrameKeys(*out.scenes[scene->second]);
+      for (std::size_t t = 0; t < keys.size(); ++t) frames[keys[t]] = static_cast<int64_t>(t);
+    }
+    const auto frame = frames.find(e.timestamp);
+    if (frame == frames.end()) {
+      const Scene& s = *out.scenes[scene->second];
+      throw DataError(index + ": entry " + std::to_string(k) + " [" + e.scene + ", " + e.timestamp +
+                      "]: scene " + e.scene + " has no frame group " + e.timestamp + " (its " + std::to_string(s.size()) +
+                      " frames are " + s.FrameKey(0) + " ... " + s.FrameKey(s.size() - 1) + ")");
+    }
+    out.eval_frames.emplace_back(scene->second, frame->second);
+  }
+  out.eval_index = index;
+}
+
+DataSplit OpenH5Folder(const std::string& folder, const std::string& split, const std::string& key) {
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) throw DataError("data.source h5:" + folder + ": no such folder");
+  if (!fs::is_directory(folder, ec)) throw DataError(key + " h5:" + folder + ": no such folder");
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(folder, ec))
     if (e.path().extension() == ".h5") files.push_back(e.path().string());
   std::sort(files.begin(), files.end());
-  if (files.empty()) throw DataError("data.source h5:" + folder + ": the folder has no .h5 scene files");
+  if (files.empty()) throw DataError(key + " h5:" + folder + ": the folder has no .h5 scene files");
   DataSplit out;
   out.location = folder;
   int64_t frames = 0;
@@ -89,27 +127,78 @@ DataSplit OpenH5Folder(const std::string& folder, const std::string& split) {
   return out;
 }
 
+// h5:<root>: OpenSceneFlow's <root>/train and <root>/val when either is there, else the folder itself.
+DataSplit OpenH5Source(const std::string& root, const std::string& split, const std::string& key) {
+  std::error_code ec;
+  const bool layout = fs::is_directory(fs::path(root) / "train", ec) || fs::is_directory(fs::path(root) / "val", ec);
+  if (!layout) return OpenH5Folder(root, split, key);
+  const fs::path folder = fs::path(root) / split;
+  if (!fs::is_directory(folder, ec)) {
+    throw DataError(key + " h5:" + root + ": an OpenSceneFlow dataset root (it has " +
+                    (split == "val" ? "train/" : "val/") + ") without " + split + "/, the " + split +
+                    " split's folder; expected " + (fs::path(root) / "train").generic_string() + " and " +
+                    (fs::path(root) / "val").generic_string() + ", each with .h5 scenes and index_total.pkl" +
+                    " (val: and index_eval.pkl)");
+  }
+  DataSplit out = OpenH5Folder(folder.string(), split, key);
+  const fs::path index = folder / "index_eval.pkl";
+  if (split == "val") {
+    if (fs::exists(index)) {
+      ReadEvalIndex(index.string(), out);
+      out.description += ", " + std::to_string(out.eval_frames.size()) + " eval frames (index_eval.pkl)";
+    } else {
+      TEFLOW_LOG(kWarn) << key << " h5:" << root << ": " << folder.generic_string()
+                        << " has no index_eval.pkl; every frame with a window is evaluated (OpenSceneFlow evaluates "
+                           "the index's frames only; `teflow synth --index` shows how one is built)";
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 DataSplit OpenDataSplit(const DataSection& data, const std::string& split) {
   if (split != "train" && split != "val") throw ConfigError("data split '" + split + "': use train or val");
-  const std::string& source = data.source();
+  const std::string& own = split == "train" ? data.train() : data.val();
+  const std::string& source = own.empty() ? data.source() : own;
+  const std::string key = own.empty() ? "data.source" : "data." + split;  // named in every message
   const std::size_t colon = source.find(':');
   const std::string kind = source.substr(0, colon), rest = source.substr(colon + 1);
   DataSplit out;
   if (kind == "synth") {
     out = OpenSynth(data, rest, split);
   } else if (kind == "h5") {
-    out = OpenH5Folder(rest, split);
+    out = OpenH5Source(rest, split, key);
   } else if (kind == "kitti") {
     out.location = rest;
     out.scenes.push_back(std::make_unique<KittiSequence>(rest));
     out.description = "kitti:" + rest + " " + split + ": 1 sequence, " + std::to_string(out.scenes[0]->size()) + " frames";
   } else {
-    throw ConfigError("data.source '" + source + "': use synth:<preset>, h5:<folder> or kitti:<folder>");
+    throw ConfigError(key + " '" + source + "': use synth:<preset>, h5:<folder> or kitti:<folder>");
   }
   out.source = source;
   return out;
+}
+
+std::vector<EvalFrame> SplitEvalFrames(const DataSplit& split, int64_t history, int64_t first_frame, int64_t max_frames,
+                                       std::string* note) {
+  std::vector<const Scene*> scenes;
+  for (const auto& scene : split.scenes) scenes.push_back(scene.get());
+  std::vector<EvalFrame> frames = EvalFrames(scenes, std::max(history, first_frame));
+  if (!split.eval_index.empty()) {
+    std::set<std::pair<const Scene*, int64_t>> listed;
+    for (const auto& [scene, t] : split.eval_frames) listed.insert({scenes.at(scene), t});
+    std::vector<EvalFrame> kept;
+    for (const EvalFrame& f : frames)
+      if (listed.count({f.scene, f.t})) kept.push_back(f);
+    if (note && kept.size() < listed.size()) {
+      *note = std::to_string(listed.size() - kept.size()) + " of the " + std::to_string(listed.size()) + " frames of " +
+              split.eval_index + " have fewer than " + std::to_string(std::max(history, first_frame)) +
+              " frames before them or none after: not evaluated";
+    }
+    frames = std::move(kept);
+  }
+  return SpreadEvenly(frames, max_frames);
 }
 
 }  // namespace teflow

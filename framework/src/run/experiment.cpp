@@ -26,6 +26,10 @@ void DataSection::Validate(OptionsCheck& c) const {
   static const std::regex kSource("(synth|h5|kitti):.+");
   c.Require(std::regex_match(source_, kSource), "source", "'" + source_ + "'",
             "source is synth:<preset>, h5:<folder> or kitti:<folder>");
+  c.Require(train_.empty() || std::regex_match(train_, kSource), "train", "'" + train_ + "'",
+            "train is empty (= source), synth:<preset>, h5:<folder> or kitti:<folder>");
+  c.Require(val_.empty() || std::regex_match(val_, kSource), "val", "'" + val_ + "'",
+            "val is empty (= source), synth:<preset>, h5:<folder> or kitti:<folder>");
   c.Require(train_scenes_ >= 0, "train_scenes", train_scenes_, "train_scenes >= 0");
   c.Require(val_scenes_ >= 0, "val_scenes", val_scenes_, "val_scenes >= 0");
   c.Require(val_first_scene_ == -1 || val_first_scene_ >= train_scenes_, "val_first_scene", val_first_scene_,

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -29,6 +30,7 @@
 #include "teflow/run/objective_parts.hpp"
 #include "teflow/run/report.hpp"
 #include "teflow/run/targets_stage.hpp"
+#include "teflow/train/model_file.hpp"
 #include "teflow/train/trainer.hpp"
 
 namespace teflow {
@@ -165,7 +167,12 @@ EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions
   plan.split = OpenDataSplit(c.data(), c.eval().split());
   for (const auto& scene : plan.split.scenes) plan.scenes.push_back(scene.get());
   // TargetFrames(size, h) starts at t = h: a later first frame is a deeper "history" for the range.
-  plan.frames = EvalFrames(plan.scenes, std::max(eval_windows.history(), c.eval().first_frame()), c.eval().max_frames());
+  std::string note;
+  plan.frames = SplitEvalFrames(plan.split, eval_windows.history(), c.eval().first_frame(), c.eval().max_frames(), &note);
+  if (!plan.split.eval_index.empty()) {
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": the frames of " << plan.split.eval_index << " ("
+                      << plan.frames.size() << ")" << (note.empty() ? std::string() : "; " + note);
+  }
   EvalOutputs& outputs = plan.outputs;
   outputs.method_label = v.name;
   outputs.bev_dir = (dir / "bev").string();
@@ -299,6 +306,8 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
     job.validation_window = eval_windows;
     job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), plan.metrics);
   }
+  job.model.name = c.model().name();
+  job.model.options = registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
   job.group = group;
   const TrainResult trained = Train(*backbone, *supervisor, job);
   r.steps = trained.steps;
@@ -316,9 +325,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   std::string weights = "model.pt (after the last step)";
   if (c.eval().checkpoint() == "best" && lead) {  // rank 0 chooses and loads; the others get its weights below
     if (fs::exists(dir / "best.pt")) {
-      torch::serialize::InputArchive archive;
-      archive.load_from((dir / "best.pt").string());
-      backbone->load(archive);
+      LoadModelWeights(*backbone, (dir / "best.pt").string(), "backbone/" + c.model().name());
       weights = "best.pt (step " + std::to_string(trained.best_step) + ", epoch " + std::to_string(trained.best_epoch + 1) +
                 ", validation " + c.train().validation().monitor() + " " + Number(trained.best_value) + ")";
     } else {
@@ -335,6 +342,42 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs, group);
   report.context.push_back({"weights", weights});
   if (lead) FinishEval(v, dir, plan, report, t0, r);
+}
+
+// --evaluate-only --checkpoint FILE: the variant's backbone with FILE's weights, evaluated as the
+// variant would be after training (the same windows, eval frames, metrics and outputs); no labels,
+// targets or training (RunExperiment has refused a folder that holds a trained run).
+void EvaluateCheckpointVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, const std::string& file,
+                               VariantResult& r) {
+  const ExperimentConfig& c = v.config;
+  if (IsSolverVariant(c, registry)) {
+    throw ConfigError("--evaluate-only: variant " + v.name + " is solver/" + c.model().name() +
+                      ", fitted per pair at test time; it has no model file to evaluate");
+  }
+  auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  if (const std::optional<ModelRecord> record = ReadModelRecord(file)) {
+    const ConfigNode options = registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
+    if (record->name != c.model().name() || record->options.ToFlow() != options.ToFlow()) {
+      throw ConfigError("--checkpoint " + file + " is backbone/" + record->name + " " + record->options.ToFlow() +
+                        "; variant " + v.name + " builds backbone/" + c.model().name() + " " + options.ToFlow() +
+                        ": choose the variant it was trained as (--only) or set its model options");
+    }
+  }
+  LoadModelWeights(*backbone, file, "backbone/" + c.model().name() + " of variant " + v.name);
+  backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
+  auto supervisor = CreateObjective(registry, ObjectiveParts(c.supervisor(), v.tree));  // shapes the windows as in training
+  const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
+  WindowOptions eval_windows =
+      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
+  eval_windows.with_labels(false).with_ground_truth(false).stored_flow("");
+  EvalPlan plan = PlanEval(v, dir, eval_windows);
+  r.targets_note = "targets not measured (--evaluate-only)";
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << file << " (--evaluate-only: no labels, no training)";
+  const auto t0 = std::chrono::steady_clock::now();
+  EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs);
+  report.context.push_back({"weights", file + " (--evaluate-only)"});
+  WriteFileAtomically((dir / "evaluated_from.txt").string(), file + "\n");
+  FinishEval(v, dir, plan, report, t0, r);
 }
 
 // When the command line renamed a plugin with --set (which keeps the section's other keys, e.g.
@@ -409,7 +452,11 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
     if (!v.paper_withheld.empty()) out << "  paper numbers not shown: " << v.paper_withheld << "\n";
     out << "  output      " << VariantDir(plan, v).generic_string() << "/\n";
     const DataSection& d = c.data();
-    out << "  data        " << d.source() << " (" << d.train_scenes() << " train + " << d.val_scenes()
+    out << "  data        "
+        << (d.train().empty() && d.val().empty()
+                ? d.source()
+                : "train " + (d.train().empty() ? d.source() : d.train()) + ", val " + (d.val().empty() ? d.source() : d.val()))
+        << " (" << d.train_scenes() << " train + " << d.val_scenes()
         << " val scenes x " << d.frames_per_scene() << " frames, seed " << d.seed() << ", cache "
         << d.cache_dir() << "/)\n";
     const TrainSection& t = c.train();
@@ -462,6 +509,21 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
   }
   ProcessGroup* const group = options.group;
   const bool lead = group == nullptr || group->rank() == 0;
+  const bool evaluate_only = !options.evaluate_checkpoint.empty();
+  if (evaluate_only && plan.variants.size() != 1) {
+    std::vector<std::string> names;
+    for (const VariantPlan& v : plan.variants) names.push_back(v.name);
+    throw ConfigError("--evaluate-only scores one model file as one variant; choose it with --only (variants: " +
+                      JoinNames(names) + ")");
+  }
+  if (evaluate_only && group) throw ConfigError("--evaluate-only runs in one process (no --nproc)");
+  if (evaluate_only) {  // before the config stage writes into the folder
+    const fs::path dir = VariantDir(plan, plan.variants.front());
+    if (fs::exists(dir / "checkpoint.pt") || (fs::exists(dir / "DONE") && !fs::exists(dir / "evaluated_from.txt"))) {
+      throw ConfigError("--evaluate-only: " + dir.generic_string() + " holds a trained run of variant " +
+                        plan.variants.front().name + "; it is kept. Write the evaluation elsewhere: --set runtime.output_dir=DIR");
+    }
+  }
   // Stage: config — resolve plugins of every variant first (fails fast on a misspelled name),
   // then save each variant's resolved configuration.
   std::vector<std::vector<ResolvedPlugin>> resolved;
@@ -510,7 +572,7 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       if (p.yaml_path.rfind("labels.", 0) == 0 && !p.built) chain_built = false;
   }
   std::vector<std::string> labelled;
-  if (chain_built) {
+  if (chain_built && !evaluate_only) {
     for (const VariantPlan& v : plan.variants) {
       const ExperimentConfig& c = v.config;
       if (c.labels().chain().empty()) continue;
@@ -586,7 +648,11 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     }
     try {
       r.oracle = OraclePlugins(v, registry);
-      RunVariant(v, registry, dir, options.resume, nullptr, r);
+      if (evaluate_only) {
+        EvaluateCheckpointVariant(v, registry, dir, options.evaluate_checkpoint, r);
+      } else {
+        RunVariant(v, registry, dir, options.resume, nullptr, r);
+      }
     } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails, the others run
       r.status = "failed";
       ++failures;

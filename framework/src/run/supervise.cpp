@@ -18,6 +18,7 @@
 #include "teflow/data/window_builder.hpp"
 #include "teflow/losses/window_labels.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/train/model_file.hpp"
 #include "teflow/train/trainer.hpp"
 
 namespace teflow {
@@ -61,20 +62,22 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   parts.insert(parts.end(), request.added.begin(), request.added.end());
   auto supervisor = CreateObjective(registry, parts);
   std::shared_ptr<Backbone> backbone;  // shapes the window (frames, range); predicts with a checkpoint
-  if (!request.checkpoint.empty() && request.backbone.empty()) {
-    throw ConfigError("--checkpoint " + request.checkpoint + " needs --backbone NAME (the plugin it was trained as) or --experiment");
-  }
-  if (!request.backbone.empty()) backbone = registry.Create<Backbone>(request.backbone, request.backbone_options, "--backbone");
-  if (!request.checkpoint.empty()) {
-    if (!fs::exists(request.checkpoint)) throw DataError("--checkpoint " + request.checkpoint + " does not exist");
-    torch::serialize::InputArchive archive;
-    try {
-      archive.load_from(request.checkpoint);
-      backbone->load(archive);
-    } catch (const c10::Error& e) {
-      throw DataError("--checkpoint " + request.checkpoint + ": not a model.pt of backbone/" + request.backbone +
-                      " with these options: " + e.what_without_backtrace());
+  std::string backbone_name = request.backbone;
+  ConfigNode backbone_options = request.backbone_options;
+  if (!request.checkpoint.empty() && backbone_name.empty()) {
+    // The model file's record (teflow/train/model_file.hpp) says what it is.
+    const std::optional<ModelRecord> record = ReadModelRecord(request.checkpoint);
+    if (!record) {
+      throw ConfigError("--checkpoint " + request.checkpoint +
+                        " records no backbone (written by an earlier teflow); give --backbone NAME (the plugin it was "
+                        "trained as) or --experiment");
     }
+    backbone_name = record->name;
+    backbone_options = record->options;
+  }
+  if (!backbone_name.empty()) backbone = registry.Create<Backbone>(backbone_name, backbone_options, "--backbone");
+  if (!request.checkpoint.empty()) {
+    LoadModelWeights(*backbone, request.checkpoint, "backbone/" + backbone_name + " with these options");
     backbone->eval();
   }
 
@@ -99,7 +102,7 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
     result.labels_from = "label chain " + ChainText(chain);
   }
   std::vector<double> range = request.range;
-  if (range.empty() && backbone) range = PointCloudRange(request.backbone_options);
+  if (range.empty() && backbone) range = PointCloudRange(backbone_options);
   WindowOptions windows = WindowsFor(backbone ? backbone->Needs() : BackboneNeeds::ForFrames(request.history + 2),
                                      supervisor->Needs(), range);
   windows.history(std::max(windows.history(), request.history));
@@ -114,7 +117,7 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
     torch::NoGradGuard no_grad;
     flow = backbone->Forward(batch);
     flow.front() = flow.front().to(torch::kCPU, torch::kFloat32);
-    result.prediction = "backbone/" + request.backbone + " from " + request.checkpoint;
+    result.prediction = "backbone/" + backbone_name + " from " + request.checkpoint;
   } else {
     flow = {torch::zeros({result.points, 3})};
     result.prediction = "zero (the start of training)";

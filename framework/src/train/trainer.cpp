@@ -26,6 +26,7 @@
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/nn/sync_batch_norm.hpp"
 #include "teflow/train/augment.hpp"
+#include "teflow/train/model_file.hpp"
 #include "teflow/train/step_profile.hpp"
 #include "teflow/viz/loss_curve.hpp"
 
@@ -38,13 +39,6 @@ struct Sample {
   const Scene* scene;
   int64_t t;
 };
-
-// Saves `archive` to `path` through a temporary file and a rename (never a half-written file).
-void SaveAtomically(torch::serialize::OutputArchive& archive, const fs::path& path) {
-  const fs::path tmp = path.string() + ".tmp";
-  archive.save_to(tmp.string());
-  fs::rename(tmp, path);
-}
 
 // Keeps the lines of a metrics log that belong to steps <= `last_step` (and the CSV header).
 void CutLog(const fs::path& path, int64_t last_step, bool csv) {
@@ -116,7 +110,7 @@ void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, cons
     std::lock_guard<std::mutex> lock(generator.mutex());
     root.write("cpu_rng_state", generator.get_state());
   }
-  SaveAtomically(root, path);
+  SaveArchiveAtomically(root, path.string());
 }
 
 // The first line where two configurations differ, as "line N: 'a' here, 'b' in the checkpoint".
@@ -217,10 +211,9 @@ void AppendValidation(const fs::path& path, const EvalReport& report, int64_t ep
   out << "\n";
 }
 
-void WriteBest(Backbone& backbone, const fs::path& dir, const std::string& monitor, const Progress& p) {
-  torch::serialize::OutputArchive model;
-  backbone.save(model);
-  SaveAtomically(model, dir / "best.pt");
+void WriteBest(Backbone& backbone, const ModelRecord& record, const fs::path& dir, const std::string& monitor,
+               const Progress& p) {
+  SaveModelFile(backbone, record, (dir / "best.pt").string());
   WriteFileAtomically((dir / "best.json").string(), "{\"monitor\": " + JsonString(monitor) + ", \"value\": " +
                                                         JsonNumber(p.best_value) + ", \"epoch\": " +
                                                         std::to_string(p.best_epoch) + ", \"step\": " +
@@ -304,6 +297,8 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   const fs::path dir(job.output_dir);
   fs::create_directories(dir);
   const fs::path checkpoint = dir / "checkpoint.pt";
+  ModelRecord record = job.model;  // written into best.pt and model.pt
+  if (!record.name.empty()) record.window_history = job.window.history();
   const fs::path validation_csv = dir / "validation.csv";
   TrainResult result;
   result.last_loss = std::nan("");  // until an epoch ends in this call
@@ -517,7 +512,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
           p.best_value = value;
           p.best_step = p.steps;
           p.best_epoch = epoch;
-          WriteBest(backbone, dir, val.monitor(), p);
+          WriteBest(backbone, record, dir, val.monitor(), p);
         }
       }
       if (group) group->Barrier(kStageWait);  // the others wait while rank 0 writes best.pt
@@ -535,9 +530,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     TEFLOW_LOG(kInfo) << "train " << job.label << ": " << profile.Summary() << " (-> step_profile.json)";
   }
   if (writer) {
-    torch::serialize::OutputArchive model;
-    backbone.save(model);
-    SaveAtomically(model, dir / "model.pt");
+    SaveModelFile(backbone, record, (dir / "model.pt").string());
   }
   result.steps = p.steps;
   result.skipped_steps = p.skipped;

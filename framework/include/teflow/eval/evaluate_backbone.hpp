@@ -56,6 +56,9 @@ struct TEFLOW_API EvalOutputs {
   std::string bev_dir;                ///< <bev_dir>/<scene>_<t>.png
   std::string predictions_dir;        ///< empty = predictions are not written
   std::string method_label;           ///< shown above the prediction image
+  /// Also predict the frames that have no ground-truth flow (data without labels, e.g. a test
+  /// split): written with the others, not scored, counted in the report's notes.
+  bool predict_unscored = false;
 };
 
 /// The residual flow of one window: [N, 3] float32 for window.points (any device). `iterations`

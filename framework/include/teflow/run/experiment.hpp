@@ -105,6 +105,8 @@ struct TEFLOW_API ExperimentMeta {
 
 struct TEFLOW_API DataSection {
   TEFLOW_ARG(std::string, source) = "synth:cpu";
+  TEFLOW_ARG(std::string, train) = "";
+  TEFLOW_ARG(std::string, val) = "";
   TEFLOW_ARG(std::string, cache_dir) = "cache";
   TEFLOW_ARG(std::int64_t, train_scenes) = 8;
   TEFLOW_ARG(std::int64_t, val_scenes) = 2;
@@ -114,7 +116,10 @@ struct TEFLOW_API DataSection {
   template <class V>
   void Visit(V& v) {
     v.Field("source", source_,
-            "synth:<preset> | h5:<folder of OpenSceneFlow .h5 scenes> | kitti:<sequence folder>");
+            "synth:<preset> | h5:<OpenSceneFlow dataset root (train/, val/) or a folder of .h5 scenes> | "
+            "kitti:<sequence folder>");
+    v.Field("train", train_, "the train split's own source (same forms as source; \"\" = source)");
+    v.Field("val", val_, "the val split's own source (same forms as source; \"\" = source)");
     v.Field("cache_dir", cache_dir_, "where generated scenes and labels are cached");
     v.Field("train_scenes", train_scenes_, "scenes used for training (synthetic: generated)");
     v.Field("val_scenes", val_scenes_, "scenes used for evaluation (synthetic: generated)");

@@ -34,6 +34,11 @@ struct TEFLOW_API RunOptions {
   /// runs solver variants and writes the report. Any failure ends the whole job (a variant that
   /// fails on one rank cannot go on on the others).
   ProcessGroup* group = nullptr;
+  /// teflow-run --evaluate-only --checkpoint FILE: the one selected variant is not trained; its
+  /// backbone gets FILE's weights (checked against the file's record, teflow/train/model_file.hpp)
+  /// and is evaluated as after training, into the variant's folder and the report. A folder that
+  /// holds a trained run is refused (nothing finished is overwritten). Empty = train as usual.
+  std::string evaluate_checkpoint;
 };
 
 /// How one plugin named by a variant resolves against the registry.

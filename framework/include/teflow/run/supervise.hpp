@@ -2,9 +2,10 @@
 // the record of every dynamic cluster (candidate pool: vector, source frame, weight; votes; winner;
 // target; the cluster's error), so a user can see why a cluster got its target.
 //
-// The prediction is zero (the start of training) or a trained backbone's (`checkpoint`, with the
-// backbone's name and options as it was trained; `teflow supervise --experiment` takes them, the
-// supervisor and the label chain from an experiment variant). Labels come from the scene's own
+// The prediction is zero (the start of training) or a trained backbone's (`checkpoint`: the
+// backbone's name and options come from the file's record, teflow/train/model_file.hpp, unless
+// `backbone` is given; `teflow supervise --experiment` takes them, the supervisor and the label
+// chain from an experiment variant). Labels come from the scene's own
 // `dufo` / `dufocluster` datasets when frame t has them, otherwise from `label_chain` run over the
 // scene in memory (the experiments' default chain, DUFOMap + HDBSCAN, when empty).
 #pragma once
@@ -34,8 +35,9 @@ struct TEFLOW_API SuperviseRequest {
                                     ///< "" = the scene's own datasets, else the chain
   std::vector<PluginRef> label_chain;  ///< labels when the scene has none (empty: DUFOMap + HDBSCAN)
   std::string checkpoint;           ///< model.pt of a trained backbone ("" = zero prediction)
-  std::string backbone;             ///< the checkpoint's backbone plugin; without a checkpoint it
-                                    ///< only shapes the window (its frames and point_cloud_range)
+  std::string backbone;             ///< the checkpoint's backbone plugin ("" = the file's record);
+                                    ///< without a checkpoint it only shapes the window (its frames
+                                    ///< and point_cloud_range)
   ConfigNode backbone_options = ConfigNode::Map();
   int threads = 0;
 };
@@ -51,7 +53,7 @@ struct TEFLOW_API SuperviseResult {
 /// Labels, in this order: the scene's own dufo / dufocluster datasets; the sidecar
 /// <labels>/<scene>.h5 (a DataError naming it when absent); the label chain run in memory.
 /// Throws DataError (missing scene or frame, t+1 absent), ConfigError / PluginNotFoundError (bad
-/// options, unknown plugin, checkpoint without --backbone).
+/// options, unknown plugin, a checkpoint that records no backbone and no --backbone).
 TEFLOW_API SuperviseResult RunSupervise(const SuperviseRequest& request);
 
 /// JSON: the request, the window, the terms and every cluster record.

@@ -19,9 +19,9 @@
 // metric value), loss.png (the curves, redrawn after every epoch), checkpoint.pt every
 // `checkpoint_every` steps and after each epoch (model, optimizer, position in the epoch, the
 // running counters, the best value, LibTorch's CPU generator state, the resolved configuration),
-// model.pt and step_profile.json (the seconds of each part of the steps: window building, forward,
-// supervision, backward, optimizer, logging, validation, checkpoints; teflow/train/step_profile.hpp)
-// at the end. Every
+// model.pt (like best.pt: the weights and the model's record, teflow/train/model_file.hpp) and
+// step_profile.json (the seconds of each part of the steps: window building, forward, supervision,
+// backward, optimizer, logging, validation, checkpoints; teflow/train/step_profile.hpp) at the end. Every
 // file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
 //
 // Data-parallel (`group` set, teflow/dist/): parameters and buffers start as rank 0's; each rank
@@ -55,6 +55,7 @@
 #include "teflow/data/window_builder.hpp"
 #include "teflow/eval/evaluator.hpp"
 #include "teflow/run/experiment.hpp"
+#include "teflow/train/model_file.hpp"
 
 namespace teflow {
 
@@ -75,6 +76,9 @@ struct TEFLOW_API TrainJob {
   /// different one is refused (ConfigError naming the first differing line), so a changed option
   /// never continues a run silently. Empty = not checked.
   std::string config_yaml;
+  /// What the backbone is (plugin name, resolved options), recorded in best.pt and model.pt with the
+  /// window's history (teflow/train/model_file.hpp); an empty name writes the weights alone.
+  ModelRecord model;
   /// Validation scenes (ground truth needed); empty = no validation, no best.pt.
   std::vector<const Scene*> validation_scenes;
   WindowOptions validation_window;

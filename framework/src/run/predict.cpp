@@ -1,0 +1,66 @@
+#include "teflow/run/predict.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <optional>
+
+#include <torch/torch.h>
+
+#include "teflow/api/backbone.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/log.hpp"
+#include "teflow/core/number_text.hpp"
+#include "teflow/core/registry.hpp"
+#include "teflow/eval/evaluate_backbone.hpp"
+#include "teflow/run/data_stage.hpp"
+#include "teflow/train/trainer.hpp"
+
+namespace teflow {
+
+PredictResult RunPredict(const PredictRequest& request) {
+  PredictResult result;
+  const std::optional<ModelRecord> recorded = ReadModelRecord(request.checkpoint);
+  if (!recorded && request.fallback.name.empty()) {
+    throw ConfigError(request.checkpoint +
+                      " records no backbone (written by an earlier teflow); name the experiment that trained it: "
+                      "--experiment EXP.yaml [--variant V] [--profile P]");
+  }
+  const ModelRecord& record = recorded ? *recorded : request.fallback;
+  result.model = "backbone/" + record.name + (recorded ? " (recorded in " : " (from the experiment; not recorded in ") +
+                 request.checkpoint + ")";
+  const std::shared_ptr<Backbone> backbone =
+      Registry::Global().Create<Backbone>(record.name, record.options, request.checkpoint + ": model record");
+  LoadModelWeights(*backbone, request.checkpoint, "backbone/" + record.name + " with the recorded options");
+
+  WindowOptions window = WindowsFor(backbone->Needs(), SupervisorNeeds{}, PointCloudRange(record.options));
+  // The run's windows may have been deeper (a supervisor that looks further back): the record says.
+  window.history(std::max(window.history(), record.window_history));
+  window.with_labels(false).with_ground_truth(false).stored_flow("");
+  result.history = window.history();
+
+  const DataSplit split = OpenDataSplit(request.data, request.split);
+  result.data = split.description;
+  std::string note;
+  const std::vector<EvalFrame> frames =
+      SplitEvalFrames(split, window.history(), request.first_frame, request.max_frames, &note);
+  if (!note.empty()) {
+    TEFLOW_LOG(kWarn) << "predict: " << note;
+  }
+  if (frames.empty()) {
+    throw DataError(split.description + ": no frame has " + std::to_string(window.history()) +
+                    " past frames and a next frame (the window of backbone/" + record.name + ")");
+  }
+  result.predicted = static_cast<int64_t>(frames.size());
+  TEFLOW_LOG(kInfo) << "predict: " << result.model << " over " << frames.size() << " frame(s) of " << split.description
+                    << (request.out.empty() ? std::string() : " -> " + request.out + "/");
+  EvalOutputs outputs;
+  outputs.predictions_dir = request.out;
+  outputs.predict_unscored = true;
+  outputs.method_label = record.name;
+  result.report = EvaluateBackbone(*backbone, frames, window, request.metrics, "predict", outputs);
+  result.report.context.push_back({"checkpoint", request.checkpoint});
+  result.report.context.push_back({"data", split.description});
+  return result;
+}
+
+}  // namespace teflow
