@@ -113,8 +113,14 @@ variants:
             bucketed_epe.dynamic.other_vehicles: 0.291, bucketed_epe.dynamic.pedestrian: 0.464,
             bucketed_epe.dynamic.wheeled_vru: 0.265, runtime.seconds_per_157_frames: 7.2}
   seflowpp:
-    description: SeFlow++ (HiMo), 3 frames
-    replace: {supervisor: {name: seflowpp, options: {}}}
+    description: SeFlow++ (HiMo), 3 frames, on its own labels (seflowpp_auto)
+    replace:
+      supervisor: {name: seflowpp, options: {}}
+      labels:
+        chain:
+          - {name: dufomap, options: {resolution: 0.15, d_s: 0.2, d_p: 1}}
+          - {name: hdbscan, options: {input: non_ground, min_cluster_size: 20, cluster_selection_epsilon: 0.7, alpha: 1.1}}
+          - {name: seflowpp_auto}
     set: {model.options.num_frames: 3}
     paper: {threeway_epe.three_way: 0.0440, threeway_epe.epe_fd: 0.1099, threeway_epe.epe_fs: 0.0144,
             threeway_epe.epe_bs: 0.0079, bucketed_epe.dynamic.mean: 0.264, bucketed_epe.dynamic.car: 0.209,

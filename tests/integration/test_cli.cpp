@@ -692,6 +692,21 @@ TEST(Cli, LabelIntoScenesWritesOpenSceneFlowsLabelsAndSynthNamesScenesTooShortTo
       << cache.output;
   const Result both = RunCommand(label + " --into-scenes --into-copies " + (dir / "copies").string());
   EXPECT_EQ(both.code, 2) << "the two are exclusive: " << both.output;
+  // SeFlow++'s chain (compare_baselines' seflowpp row): dufo, cluster, nnd into the scene files,
+  // which OpenSceneFlow reads with ssl_label=seflowpp_auto; the label itself stays in the sidecar.
+  const std::string baselines = std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml";
+  const Result seflowpp = RunCommand(tool + " label " + baselines + " --profile smoke --variant seflowpp --set data.cache_dir=" +
+                                     (dir / "cache").string() + " --set data.source=h5:" + data + " --into-copies " +
+                                     (dir / "pp").string());
+  ASSERT_EQ(seflowpp.code, 0) << seflowpp.output;
+  EXPECT_NE(seflowpp.output.find("labels (dufo, cluster, nnd, seflowpp_auto): 1 scene(s) labelled"), std::string::npos)
+      << seflowpp.output;
+  EXPECT_NE(seflowpp.output.find("6 frames, in " + (dir / "pp").string() + ": dufo, cluster, nnd"), std::string::npos)
+      << seflowpp.output;
+  EXPECT_NE(seflowpp.output.find("OpenSceneFlow reads them with ssl_label: seflowpp_auto"), std::string::npos)
+      << seflowpp.output;
+  EXPECT_NE(seflowpp.output.find("kept in the sidecar only (not OpenSceneFlow labels): seflowpp_auto"), std::string::npos)
+      << seflowpp.output;
   fs::remove_all(dir);
 }
 

@@ -7,8 +7,14 @@
 namespace teflow {
 
 void AttachFrameLabels(Frame& frame, const std::map<std::string, torch::Tensor>& labels) {
-  if (labels.count("dufo")) frame.dynamic = labels.at("dufo").to(torch::kBool);
-  if (labels.count("dufocluster")) frame.cluster = labels.at("dufocluster");
+  if (const auto seflowpp = labels.find("seflowpp_auto"); seflowpp != labels.end()) {
+    // SeFlow++'s labels (segmenter/seflowpp_auto): dynamic = in a dynamic cluster, the cluster its id.
+    frame.dynamic = seflowpp->second > 0;
+    frame.cluster = seflowpp->second;
+  } else {
+    if (labels.count("dufo")) frame.dynamic = labels.at("dufo").to(torch::kBool);
+    if (labels.count("dufocluster")) frame.cluster = labels.at("dufocluster");
+  }
   // A flow-like label ([N, 3] float32, e.g. segmenter/teacher_flow's) is a dataset of the frame.
   for (const auto& [key, value] : labels) {
     if (value.dim() == 2 && value.size(0) == frame.size() && value.size(1) == 3 &&

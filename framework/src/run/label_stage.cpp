@@ -40,6 +40,14 @@ std::string ChainYaml(const DataSplit& split, const std::vector<PluginRef>& chai
 std::string SceneLine(const Scene& scene, const SceneLabels& labels) {
   double points = 0, dynamic = 0, clusters = 0;
   for (const auto& frame : labels.frames) {
+    // The labels training reads: SeFlow++'s when the chain made them, else dufo and dufocluster.
+    if (const auto seflowpp = frame.find("seflowpp_auto"); seflowpp != frame.end()) {
+      const torch::Tensor ids = seflowpp->second.to(torch::kInt64);
+      points += static_cast<double>(ids.size(0));
+      dynamic += (ids > 0).sum().item<double>();
+      clusters += static_cast<double>(std::get<0>(at::_unique(ids.masked_select(ids > 0))).numel());
+      continue;
+    }
     const auto dufo = frame.find("dufo");
     if (dufo != frame.end()) {
       points += static_cast<double>(dufo->second.size(0));

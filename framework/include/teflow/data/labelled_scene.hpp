@@ -15,7 +15,9 @@
 namespace teflow {
 
 /// Sets `frame.dynamic` from `labels["dufo"]` and `frame.cluster` from `labels["dufocluster"]`
-/// when present (one frame's entry of SceneLabels), and puts every flow-like label ([N, 3]
+/// when present (one frame's entry of SceneLabels) — or, when the chain made SeFlow++'s labels,
+/// both from `labels["seflowpp_auto"]` (dynamic = label > 0, cluster = label; OpenSceneFlow's
+/// ssl_label=seflowpp_auto) — and puts every flow-like label ([N, 3]
 /// float32, e.g. segmenter/teacher_flow's teacher) into `frame.extra` under its key, where a
 /// supervisor's stored_flow finds it.
 TEFLOW_API void AttachFrameLabels(Frame& frame, const std::map<std::string, torch::Tensor>& labels);

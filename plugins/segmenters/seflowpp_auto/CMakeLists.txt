@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_seflowpp_auto LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME seflowpp_auto KIND segmenter SOURCES seflowpp_auto.cpp TEST test_seflowpp_auto.cpp)
