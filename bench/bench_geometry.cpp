@@ -9,6 +9,7 @@
 
 #include "teflow/data/synth.hpp"
 #include "teflow/geometry/chamfer.hpp"
+#include "teflow/geometry/device_nearest.hpp"
 #include "teflow/geometry/knn.hpp"
 #include "teflow/geometry/voxel.hpp"
 
@@ -33,6 +34,18 @@ void TwoWayNearest(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(a.size(0));
 }
 BENCHMARK(TwoWayNearest)->Args({10000, 2})->Args({30000, 2})->Args({88000, 1})->Args({88000, 2})->Unit(benchmark::kMillisecond);
+
+// The same two directions through LibTorch operations (teflow/geometry/device_nearest.hpp): the
+// path CUDA tensors take, here on the CPU to compare with the trees.
+void TwoWayNearestTorch(benchmark::State& state) {
+  const auto [a, b] = Pair(state.range(0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(teflow::TorchNearest(a, b, 1).index.data_ptr());
+    benchmark::DoNotOptimize(teflow::TorchNearest(b, a, 1).index.data_ptr());
+  }
+  state.counters["points"] = static_cast<double>(a.size(0));
+}
+BENCHMARK(TwoWayNearestTorch)->Arg(10000)->Arg(30000)->Unit(benchmark::kMillisecond);
 
 // Split of the two-way cost: one tree build and one batched query direction, per back end
 // (0 = compact, 1 = FLANN) and leaf size (0 = the back end's default).

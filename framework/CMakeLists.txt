@@ -83,6 +83,7 @@ add_library(teflow_core SHARED
   src/run/report.cpp
   src/geometry/rigid.cpp
   src/geometry/knn.cpp
+  src/geometry/device_nearest.cpp
   src/eval/evaluator.cpp
   src/eval/eval_report.cpp
   src/eval/stored_predictions.cpp

@@ -5,7 +5,7 @@
 #include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
-#include "teflow/geometry/knn.hpp"
+#include "teflow/geometry/device_nearest.hpp"
 
 namespace teflow {
 
@@ -21,14 +21,15 @@ ChamferTerms TruncatedChamfer(const torch::Tensor& a, const torch::Tensor& b, do
   torch::Tensor found0, found1;  // only with τ > 0: a nearest neighbour within τ
   {
     torch::NoGradGuard no_grad;
+    // The k-d tree on the CPU, LibTorch operations on a GPU (teflow/geometry/device_nearest.hpp).
     if (truncate > 0) {  // bounded searches: pairs beyond τ never enter the loss
-      out.index0 = KdTree(b, KnnBackend::kCompact, 0, threads).NearestWithin(a, truncate, threads).index.squeeze(1);
-      out.index1 = KdTree(a, KnnBackend::kCompact, 0, threads).NearestWithin(b, truncate, threads).index.squeeze(1);
+      out.index0 = NearestWithinOnDevice(a, b, truncate, SearchPath::kAuto, threads).index.squeeze(1);
+      out.index1 = NearestWithinOnDevice(b, a, truncate, SearchPath::kAuto, threads).index.squeeze(1);
       found0 = out.index0 >= 0;
       found1 = out.index1 >= 0;
     } else {
-      out.index0 = KdTree(b, KnnBackend::kCompact, 0, threads).Query(a, 1, threads).index.squeeze(1);
-      out.index1 = KdTree(a, KnnBackend::kCompact, 0, threads).Query(b, 1, threads).index.squeeze(1);
+      out.index0 = NearestOnDevice(a, b, 1, SearchPath::kAuto, threads).index.squeeze(1);
+      out.index1 = NearestOnDevice(b, a, 1, SearchPath::kAuto, threads).index.squeeze(1);
     }
   }
   const auto distances = [](const torch::Tensor& from, const torch::Tensor& to, const torch::Tensor& index,

@@ -2,7 +2,7 @@
 
 #include <torch/torch.h>
 
-#include "teflow/geometry/knn.hpp"
+#include "teflow/geometry/device_nearest.hpp"
 #include "teflow/losses/moved_cluster_target.hpp"
 #include "teflow/losses/window_labels.hpp"
 
@@ -23,7 +23,7 @@ void MovedClusterTerm::Add(std::size_t window_index, const Window& window, const
   ++qualifying_;
   const torch::Tensor q = next.points.to(f.scalar_type());
   const torch::Tensor dyn_q = FrameDynamicMask(next);
-  const KnnResult nn = NearestNeighbors(p.detach().to(torch::kFloat32), next.points.to(torch::kFloat32), 1);
+  const KnnResult nn = NearestOnDevice(p.detach(), next.points, 1);  // on the tensors' device
   const torch::Tensor d = nn.dist2.squeeze(1), idx = nn.index.squeeze(1);
   fallback_.push_back(d.index({d <= truncate_}).to(f.scalar_type()));
   const torch::Tensor cluster = window.cluster.to(torch::kInt64);

@@ -35,7 +35,7 @@
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/chamfer.hpp"
-#include "teflow/geometry/knn.hpp"
+#include "teflow/geometry/device_nearest.hpp"
 #include "teflow/losses/seflow_terms.hpp"
 #include "teflow/losses/term_weights.hpp"
 #include "teflow/losses/temporal_ensembling.hpp"
@@ -211,12 +211,12 @@ class TeflowLoss final : public InspectableSupervisor {
       const torch::Tensor t32 = targets.to(torch::kFloat32);
       if (options_.max_candidate_motion() > 0) {  // the gate: a bounded search; no match -> NaN row
         const double radius = options_.max_candidate_motion() * std::abs(frame->offset);
-        const torch::Tensor nn = KdTree(t32).NearestWithin(src, radius * radius).index.squeeze(1);
+        const torch::Tensor nn = NearestWithinOnDevice(src, t32, radius * radius).index.squeeze(1);
         const torch::Tensor d = t32.index_select(0, nn.clamp_min(0)) - src;
         evidence.displacement.push_back(d.masked_fill((nn < 0).unsqueeze(1), std::nan("")));
         continue;
       }
-      const torch::Tensor nn = NearestNeighbors(src, t32, 1).index.squeeze(1);
+      const torch::Tensor nn = NearestOnDevice(src, t32, 1).index.squeeze(1);
       evidence.displacement.push_back(t32.index_select(0, nn) - src);
     }
     // Internal candidates: the mean predicted flow of each cluster.

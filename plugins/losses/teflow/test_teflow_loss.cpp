@@ -8,6 +8,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_loader.hpp"
+#include "teflow/geometry/device_nearest.hpp"
 #include "teflow/testing/finite_difference.hpp"
 
 namespace {
@@ -143,6 +144,24 @@ TEST(TeflowLoss, FiniteOnEmptyAndStaticWindowsAndChecksShapes) {
   auto total = [&](const torch::Tensor& flow) { return teflow::TotalLoss(single_loss->Compute(one, {flow})); };
   EXPECT_LT(teflow::testing::MaxGradientError(total, x), 1e-5);
   EXPECT_THROW(Make("{candidate_pool: all}"), teflow::ConfigError);
+}
+
+// The searches the loss makes (chamfer, external candidates, the gate) on the GPU path — LibTorch
+// operations instead of k-d trees (teflow/geometry/device_nearest.hpp) — give the same terms.
+TEST(TeflowLoss, TheDeviceSearchPathGivesTheSameTerms) {
+  teflow::Batch batch;
+  batch.windows = {MovingCluster()};
+  torch::manual_seed(3);
+  const torch::Tensor flow = torch::randn({700, 3}) * 0.3;
+  for (const char* options : {"{}", "{max_candidate_motion: 2.0}", "{pool_frames: adjacent, weight_formula: reference}"}) {
+    std::map<std::string, double> terms[2];
+    for (int path = 0; path < 2; ++path) {
+      const teflow::ScopedSearchPath scope(path == 0 ? teflow::SearchPath::kTree : teflow::SearchPath::kTorch);
+      terms[path] = Values(Make(options)->Compute(batch, {flow}));
+    }
+    ASSERT_EQ(terms[0].size(), terms[1].size());
+    for (const auto& [name, value] : terms[0]) EXPECT_NEAR(terms[1].at(name), value, 1e-5 * std::max(1.0, value)) << options << " " << name;
+  }
 }
 
 TEST(TeflowLoss, GradientsMatchFiniteDifferences) {
