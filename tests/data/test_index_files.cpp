@@ -7,6 +7,7 @@
 
 #include "teflow/core/error.hpp"
 #include "teflow/data/index_files.hpp"
+#include "../framework/test_helpers.hpp"
 
 namespace teflow {
 namespace {
@@ -82,6 +83,25 @@ TEST(IndexFiles, MalformedFilesAreClearErrors) {
   EXPECT_NE(error(write("triple.pkl", std::string("\x80\x02](](X\x01\x00\x00\x00" "aee.", 15))).find("entry 0 is not a [scene_id, timestamp] pair"),
             std::string::npos);
   EXPECT_NE(error((dir / "missing.pkl").string()).find("cannot read"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// Found by fuzzing (tests/fuzz/fuzz_index_pickle.cpp): a list appended into itself (a reference
+// cycle that leaked) and lists nested a million deep (a recursion that would overflow the stack
+// when freed) are refused as what they are, not pairs, and cost nothing.
+TEST(IndexFiles, SelfContainingAndDeeplyNestedListsAreRefusedCleanly) {
+  const fs::path dir = fs::temp_directory_path() / ("teflow_index_cycle_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string cycle = (dir / "cycle.pkl").string();
+  // PROTO 2, EMPTY_LIST, MEMOIZE, MARK, BINGET 0 (the list itself), APPENDS, STOP
+  std::ofstream(cycle, std::ios::binary) << std::string("\x80\x02\x5d\x94\x28\x68\x00\x65\x2e", 9);
+  EXPECT_NE(test::ErrorOf<DataError>([&] { ReadIndexPkl(cycle); }).find("entry 0 is not a [scene_id, timestamp] pair"),
+            std::string::npos);
+  const std::string deep = (dir / "deep.pkl").string();
+  const std::size_t levels = 1000000;
+  std::ofstream(deep, std::ios::binary) << std::string("\x80\x02") + std::string(levels, ']') + std::string(levels - 1, 'a') + ".";
+  EXPECT_NE(test::ErrorOf<DataError>([&] { ReadIndexPkl(deep); }).find("entry 0 is not a [scene_id, timestamp] pair"),
+            std::string::npos);
   fs::remove_all(dir);
 }
 

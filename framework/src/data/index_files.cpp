@@ -23,12 +23,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The unpickler's values: strings, lists (shared so memoised lists see later appends), marks.
+// The unpickler's values: strings, marks and lists. A list is a position in the reader's arena of
+// lists (so memoised lists see later appends), never an owning pointer: a pickle that appends a list
+// into itself or nests lists without end (found by fuzzing: shared_ptr cycles leaked) costs no
+// memory beyond the arena and no recursion when it is freed.
 struct Mark {};
-struct Value;
-using List = std::shared_ptr<std::vector<Value>>;
+struct ListRef {
+  std::size_t at;
+};
 struct Value {
-  std::variant<Mark, std::string, List> v;
+  std::variant<Mark, std::string, ListRef> v;
 };
 
 class Reader {
@@ -43,7 +47,10 @@ class Reader {
       switch (op) {
         case 0x80: Take(1); break;                                 // PROTO
         case 0x95: Take(8); break;                                 // FRAME
-        case ']': stack_.push_back({std::make_shared<std::vector<Value>>()}); break;  // EMPTY_LIST
+        case ']':                                                  // EMPTY_LIST
+          lists_.emplace_back();
+          stack_.push_back({ListRef{lists_.size() - 1}});
+          break;
         case '(': stack_.push_back({Mark{}}); break;               // MARK
         case 0x8c: Push(Take(Uint(1))); break;                     // SHORT_BINUNICODE
         case 'X': Push(Take(Uint(4))); break;                      // BINUNICODE
@@ -55,15 +62,15 @@ class Reader {
         case 'j': stack_.push_back(Memo(Uint(4), at)); break;      // LONG_BINGET
         case 'a': {                                                // APPEND
           Value item = Pop(at);
-          ListAt(stack_.size() - 1, at)->push_back(item);
+          lists_[ListAt(stack_.size() - 1, at)].push_back(item);
           break;
         }
         case 'e': {                                                // APPENDS
           std::size_t mark = stack_.size();
           while (mark > 0 && !std::holds_alternative<Mark>(stack_[mark - 1].v)) --mark;
           if (mark == 0) Fail("APPENDS without MARK", at);
-          List list = ListAt(mark - 2, at);
-          for (std::size_t i = mark; i < stack_.size(); ++i) list->push_back(stack_[i]);
+          const std::size_t list = ListAt(mark - 2, at);
+          for (std::size_t i = mark; i < stack_.size(); ++i) lists_[list].push_back(stack_[i]);
           stack_.resize(mark - 1);
           break;
         }
@@ -114,16 +121,23 @@ class Reader {
     if (it == memo_.end()) Fail("memo entry " + std::to_string(key) + " is not defined", at);
     return it->second;
   }
-  List ListAt(std::size_t index, std::size_t at) const {
-    if (index >= stack_.size() || !std::holds_alternative<List>(stack_[index].v)) Fail("append to a non-list", at);
-    return std::get<List>(stack_[index].v);
+  std::size_t ListAt(std::size_t index, std::size_t at) const {
+    if (index >= stack_.size() || !std::holds_alternative<ListRef>(stack_[index].v)) Fail("append to a non-list", at);
+    return std::get<ListRef>(stack_[index].v).at;
   }
+
+ public:
+  /// The items of a list value (after Run()).
+  const std::vector<Value>& Items(const ListRef& list) const { return lists_.at(list.at); }
+
+ private:
 
   const std::string& b_;
   const std::string& path_;
   std::size_t pos_ = 0;
   std::vector<Value> stack_;
   std::map<std::uint64_t, Value> memo_;
+  std::vector<std::vector<Value>> lists_;  // every list made, by position
 };
 
 void PutString(std::string& out, const std::string& s) {
@@ -141,17 +155,19 @@ std::vector<IndexEntry> ReadIndexPkl(const std::string& path) {
   std::ostringstream s;
   s << in.rdbuf();
   const std::string bytes = s.str();
-  const Value root = Reader(bytes, path).Run();
-  if (!std::holds_alternative<List>(root.v)) throw DataError(path + ": the index is not a list");
+  Reader reader(bytes, path);
+  const Value root = reader.Run();
+  if (!std::holds_alternative<ListRef>(root.v)) throw DataError(path + ": the index is not a list");
   std::vector<IndexEntry> entries;
-  const auto& list = *std::get<List>(root.v);
+  const std::vector<Value>& list = reader.Items(std::get<ListRef>(root.v));
   for (std::size_t i = 0; i < list.size(); ++i) {
-    const auto* pair = std::get_if<List>(&list[i].v);
-    if (!pair || (*pair)->size() != 2 || !std::holds_alternative<std::string>((**pair)[0].v) ||
-        !std::holds_alternative<std::string>((**pair)[1].v)) {
+    const auto* ref = std::get_if<ListRef>(&list[i].v);
+    const std::vector<Value>* pair = ref ? &reader.Items(*ref) : nullptr;
+    if (!pair || pair->size() != 2 || !std::holds_alternative<std::string>((*pair)[0].v) ||
+        !std::holds_alternative<std::string>((*pair)[1].v)) {
       throw DataError(path + ": entry " + std::to_string(i) + " is not a [scene_id, timestamp] pair of strings");
     }
-    entries.push_back({std::get<std::string>((**pair)[0].v), std::get<std::string>((**pair)[1].v)});
+    entries.push_back({std::get<std::string>((*pair)[0].v), std::get<std::string>((*pair)[1].v)});
   }
   return entries;
 }
