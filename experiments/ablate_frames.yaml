@@ -1,8 +1,17 @@
 # Window-length ablation (tab:frame): TeFlow with 2, 4, 5, 6 and 8 input frames, and two-frame
 # SeFlow, all on the DeltaFlow backbone. The window is the backbone's num_frames; TeFlow's pool and
-# chamfer use every frame of it (t-h ... t-1 and t+1).
+# chamfer use every frame of it (t-h ... t-1 and t+1, Eq. full_pool).
 #   teflow-run experiments/ablate_frames.yaml [--profile smoke|cpu|paper]
-extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
+# TeFlow trains with the released code's recipe (base/teflow_released.yaml) except its pool and
+# chamfer frames: the released code uses only t-1 and t+1, which would leave the window length
+# nothing to do but widen the backbone's input. On the cpu profile this recipe's targets (median /
+# mean error 0.094 / 0.326 m/frame at 5 frames) beat the paper-literal options' (0.157 / 1.195), and
+# every TeFlow row trained better over three seeds (means 0.84-0.90 against 0.89-1.07; docs/
+# experiments.md, "ablate_frames on the released recipe with the whole window").
+extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/teflow_released.yaml, base/profiles.yaml]
+
+supervisor:
+  options: {pool_frames: all, chamfer_frames: all}
 
 experiment:
   name: ablate_frames
