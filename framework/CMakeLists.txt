@@ -38,7 +38,6 @@ add_library(teflow_core SHARED
   src/core/config_loader.cpp
   src/core/options.cpp
   src/core/registry.cpp
-  src/core/plugin_roadmap.cpp
   src/core/plugin_loader.cpp
   src/core/log.cpp
   src/core/progress.cpp
@@ -67,9 +66,11 @@ add_library(teflow_core SHARED
   src/viz/loss_curve.cpp
   src/data/window_builder.cpp
   src/data/labelled_scene.cpp
+  src/data/scene_labels.cpp
   src/train/augment.cpp
   src/train/objective.cpp
   src/train/step_profile.cpp
+  src/train/train_options.cpp
   src/train/model_file.cpp
   src/dist/launch_environment.cpp
   src/dist/process_group.cpp
@@ -112,6 +113,8 @@ add_library(teflow_core SHARED
   src/losses/seflow_terms.cpp
   src/run/experiment.cpp
   src/run/targets_stage.cpp
+  src/run/plan_printer.cpp
+  src/run/plugin_resolution.cpp
   src/run/runner.cpp
   src/run/seed_summary.cpp
   src/run/session.cpp
@@ -155,6 +158,21 @@ foreach(app teflow_run teflow_main)
   teflow_set_warnings(${app})
   teflow_use_torch_pch(${app})
 endforeach()
+# `teflow`: one file per subcommand (apps/commands/<name>_command.cpp), main only dispatches
+target_sources(teflow_main PRIVATE
+  apps/commands/command.cpp
+  apps/commands/config_command.cpp
+  apps/commands/eval_command.cpp
+  apps/commands/label_command.cpp
+  apps/commands/plugins_command.cpp
+  apps/commands/predict_command.cpp
+  apps/commands/seeds_command.cpp
+  apps/commands/supervise_command.cpp
+  apps/commands/synth_command.cpp
+  apps/commands/targets_command.cpp
+  apps/commands/version_command.cpp
+  apps/commands/viz_command.cpp)
+target_include_directories(teflow_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/apps)
 set_target_properties(teflow_run PROPERTIES OUTPUT_NAME teflow-run)
 set_target_properties(teflow_main PROPERTIES OUTPUT_NAME teflow)
 

@@ -112,7 +112,7 @@ foreach(_file ${_teflow_experiments})
             --set runtime.output_dir=${_dir}/runs --set data.cache_dir=${_dir}/cache)
   set_tests_properties(experiment.${_name}.smoke PROPERTIES TIMEOUT 600 LABELS experiment
     PASS_REGULAR_EXPRESSION "Report: .*/report.md"
-    FAIL_REGULAR_EXPRESSION "variant\\(s\\) failed;NOT BUILT YET")
+    FAIL_REGULAR_EXPRESSION "variant\\(s\\) failed")
 endforeach()
 # With only the dynamic cluster loss on and no dynamic point in the smoke scenes, the steps have
 # no gradient: counted and reported, not a crash.
@@ -124,3 +124,14 @@ add_test(NAME install.out_of_tree_plugin
   COMMAND ${CMAKE_COMMAND} -E env bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/out_of_tree_plugin.sh
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/plugins/losses/smoothness ${PROJECT_SOURCE_DIR}/experiments)
 set_tests_properties(install.out_of_tree_plugin PROPERTIES TIMEOUT 900 LABELS install)
+
+# ---- the framework's includes point down its layers (framework/layers.txt), and the check itself
+# refuses an upward include (a fixture whose core header includes run/)
+add_test(NAME layers.framework_includes_point_down
+  COMMAND bash ${PROJECT_SOURCE_DIR}/framework/check_layers.sh ${PROJECT_SOURCE_DIR}/framework)
+add_test(NAME layers.an_upward_include_is_refused
+  COMMAND bash ${PROJECT_SOURCE_DIR}/framework/check_layers.sh ${CMAKE_CURRENT_SOURCE_DIR}/framework/layers_fixture)
+set_tests_properties(layers.an_upward_include_is_refused PROPERTIES
+  PASS_REGULAR_EXPRESSION "core/upward_include.hpp:2: layer core includes teflow/run/"
+  FAIL_REGULAR_EXPRESSION "downward_include;every include points down")
+set_tests_properties(layers.framework_includes_point_down layers.an_upward_include_is_refused PROPERTIES LABELS layers)

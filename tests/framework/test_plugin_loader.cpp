@@ -8,7 +8,6 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/core/plugin_loader.hpp"
-#include "teflow/core/plugin_roadmap.hpp"
 #include "test_helpers.hpp"
 
 namespace teflow {
@@ -63,14 +62,6 @@ TEST_F(Loader, MisspelledNameGetsADidYouMean) {
   loader.LoadLibrary(Lib("good", "good"));
   EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "test_god"); })
                 .find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
-            std::string::npos);
-  // A planned, not-yet-built plugin is suggested too, and named as such when asked for exactly.
-  AddPlannedPlugin("supervisor", "pseudo_labels_next", "a planned test entry (not built)");
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_labels_nex"); })
-                .find("(did you mean 'pseudo_labels_next'?)"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "pseudo_labels_next"); })
-                .find("supervisor/pseudo_labels_next is part of teflow but not built yet"),
             std::string::npos);
   // Misspelled kind.
   EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisr", "test_good"); })

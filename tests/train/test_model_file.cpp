@@ -36,7 +36,8 @@ TEST(ModelFile, RecordAndWeightsRoundTrip) {
   SaveModelFile(*written, record, (dir / "best.pt").string());
   EXPECT_FALSE(fs::exists(dir / "best.pt.tmp"));
 
-  const std::optional<ModelRecord> read = ReadModelRecord((dir / "best.pt").string());
+  const ModelFile file((dir / "best.pt").string());
+  const std::optional<ModelRecord>& read = file.record();
   ASSERT_TRUE(read.has_value());
   EXPECT_EQ(read->name, "deltaflow");
   EXPECT_EQ(read->window_history, 3);
@@ -48,7 +49,7 @@ TEST(ModelFile, RecordAndWeightsRoundTrip) {
   torch::manual_seed(4);
   torch::nn::Linear loaded(4, 2);
   ASSERT_FALSE(torch::equal(loaded->weight, written->weight));
-  LoadModelWeights(*loaded, (dir / "best.pt").string(), "a Linear(4, 2)");
+  file.LoadWeightsInto(*loaded, "a Linear(4, 2)");
   EXPECT_TRUE(torch::equal(loaded->weight, written->weight));
   EXPECT_TRUE(torch::equal(loaded->bias, written->bias));
 }
@@ -57,22 +58,22 @@ TEST(ModelFile, AFileWithoutARecordReadsAsNone) {
   const fs::path dir = TempDir("model_file_plain");
   torch::nn::Linear module(3, 3);
   SaveModelFile(*module, ModelRecord{}, (dir / "model.pt").string());  // no name: the weights alone
-  EXPECT_FALSE(ReadModelRecord((dir / "model.pt").string()).has_value());
+  EXPECT_FALSE(ModelFile((dir / "model.pt").string()).record().has_value());
   // ... as does a plain torch::save of the module (what LibTorch programs write).
   torch::serialize::OutputArchive archive;
   module->save(archive);
   archive.save_to((dir / "torch.pt").string());
-  EXPECT_FALSE(ReadModelRecord((dir / "torch.pt").string()).has_value());
+  EXPECT_FALSE(ModelFile((dir / "torch.pt").string()).record().has_value());
 }
 
 TEST(ModelFile, BrokenFilesAreDataErrorsNamingThem) {
   const fs::path dir = TempDir("model_file_broken");
   const std::string missing = (dir / "missing.pt").string();
-  EXPECT_NE(test::ErrorOf<DataError>([&] { ReadModelRecord(missing); }).find(missing + ": no such model file"),
+  EXPECT_NE(test::ErrorOf<DataError>([&] { ModelFile{missing}; }).find(missing + ": no such model file"),
             std::string::npos);
   const std::string text = (dir / "text.pt").string();
   std::ofstream(text) << "not an archive";
-  EXPECT_NE(test::ErrorOf<DataError>([&] { ReadModelRecord(text); }).find(text + ": not a LibTorch model file"),
+  EXPECT_NE(test::ErrorOf<DataError>([&] { ModelFile{text}; }).find(text + ": not a LibTorch model file"),
             std::string::npos);
   // Weights of another shape: the module and the file named, no c10::Error escaping.
   torch::nn::Linear small(2, 2), large(5, 5);
@@ -80,7 +81,7 @@ TEST(ModelFile, BrokenFilesAreDataErrorsNamingThem) {
   record.name = "tiny";
   SaveModelFile(*small, record, (dir / "small.pt").string());
   const std::string message =
-      test::ErrorOf<DataError>([&] { LoadModelWeights(*large, (dir / "small.pt").string(), "backbone/tiny"); });
+      test::ErrorOf<DataError>([&] { ModelFile((dir / "small.pt").string()).LoadWeightsInto(*large, "backbone/tiny"); });
   EXPECT_NE(message.find("small.pt: its tensors do not fit backbone/tiny"), std::string::npos) << message;
 }
 

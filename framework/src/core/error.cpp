@@ -16,7 +16,6 @@ TEFLOW_DEFINE_ERROR(PluginAbiError, PluginLoadError)
 TEFLOW_DEFINE_ERROR(DuplicatePluginError, PluginLoadError)
 TEFLOW_DEFINE_ERROR(DataError, Error)
 TEFLOW_DEFINE_ERROR(ShapeError, Error)
-TEFLOW_DEFINE_ERROR(StageUnavailableError, Error)
 
 #undef TEFLOW_DEFINE_ERROR
 

@@ -75,25 +75,16 @@ const PluginEntry& Registry::Find(const std::string& kind, const std::string& na
                               "; kinds: " + JoinNames(kinds));
   }
   const std::vector<std::string> names = Names(kind);
-  std::vector<std::string> known = names;
-  for (const std::string& key : PlannedPluginKeys(kind)) known.push_back(key.substr(kind.size() + 1));
-  std::string message = lead + "no " + kind + " plugin named '" + name + "'" + DidYouMean(name, known) +
+  std::string message = lead + "no " + kind + " plugin named '" + name + "'" + DidYouMean(name, names) +
                         "\n  available " + kind + " plugins: " + JoinNames(names);
-  const std::string note = PlannedPluginNote(kind, name);
-  if (!note.empty()) {
-    message = lead + kind + "/" + name + " is part of teflow but not built yet: " + note +
-              "\n  available " + kind + " plugins: " + JoinNames(names);
-  }
   // Another kind may have it (e.g. `model: {name: nsfp}` is a solver, not a backbone).
   for (const PluginEntry& e : impl_->entries) {
     if (e.info.name == name) message += "\n  note: " + e.info.Key() + " exists, with kind " + e.info.kind;
   }
   message += "\n  list them all with: teflow plugins";
-  if (note.empty()) {
-    message += "\n  plugin folders searched: " + JoinNames(PluginSearchPath(), ", ") +
-               " and an experiment's plugin_dirs; a plugin built elsewhere is found with --plugin-dir DIR or "
-               "TEFLOW_PLUGIN_PATH=DIR (its build's plugins/ folder)";
-  }
+  message += "\n  plugin folders searched: " + JoinNames(PluginSearchPath(), ", ") +
+             " and an experiment's plugin_dirs; a plugin built elsewhere is found with --plugin-dir DIR or "
+             "TEFLOW_PLUGIN_PATH=DIR (its build's plugins/ folder)";
   throw PluginNotFoundError(message);
 }
 

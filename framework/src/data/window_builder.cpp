@@ -22,6 +22,11 @@ void WindowOptions::Validate(OptionsCheck& c) const {
   }
 }
 
+WindowOptions EvaluationWindows(WindowOptions trained) {
+  trained.with_labels(false).with_ground_truth(false).stored_flow("");
+  return trained;
+}
+
 std::vector<int64_t> TargetFrames(int64_t size, int64_t history) {
   std::vector<int64_t> targets;
   if (size < 2) return targets;

@@ -20,8 +20,8 @@ WindowOptions WindowsForSolver(const SolverNeeds& needs, const std::vector<doubl
   }
   if (!next) throw ConfigError("solver: Needs().frames must contain +1 (the frame the flow points to)");
   WindowOptions w;
-  w.history(history).range(range).with_labels(false).with_ground_truth(false);
-  return w;
+  w.history(history).range(range);
+  return EvaluationWindows(w);
 }
 
 EvalReport EvaluateSolver(Solver& solver, const SolverContext& context, uint64_t seed, const std::vector<EvalFrame>& frames,

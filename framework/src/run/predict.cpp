@@ -19,7 +19,8 @@ namespace teflow {
 
 PredictResult RunPredict(const PredictRequest& request) {
   PredictResult result;
-  const std::optional<ModelRecord> recorded = ReadModelRecord(request.checkpoint);
+  const ModelFile model_file(request.checkpoint);
+  const std::optional<ModelRecord>& recorded = model_file.record();
   if (!recorded && request.fallback.name.empty()) {
     throw ConfigError(request.checkpoint +
                       " records no backbone (written by an earlier teflow); name the experiment that trained it: "
@@ -30,12 +31,11 @@ PredictResult RunPredict(const PredictRequest& request) {
                  request.checkpoint + ")";
   const std::shared_ptr<Backbone> backbone =
       Registry::Global().Create<Backbone>(record.name, record.options, request.checkpoint + ": model record");
-  LoadModelWeights(*backbone, request.checkpoint, "backbone/" + record.name + " with the recorded options");
+  model_file.LoadWeightsInto(*backbone, "backbone/" + record.name + " with the recorded options");
 
-  WindowOptions window = WindowsFor(backbone->Needs(), SupervisorNeeds{}, PointCloudRange(record.options));
+  WindowOptions window = EvaluationWindows(WindowsFor(backbone->Needs(), SupervisorNeeds{}, PointCloudRange(record.options)));
   // The run's windows may have been deeper (a supervisor that looks further back): the record says.
   window.history(std::max(window.history(), record.window_history));
-  window.with_labels(false).with_ground_truth(false).stored_flow("");
   result.history = window.history();
 
   const DataSplit split = OpenDataSplit(request.data, request.split);

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <optional>
 #include <ostream>
 #include <sstream>
@@ -32,54 +31,16 @@
 #include "teflow/run/targets_stage.hpp"
 #include "teflow/train/model_file.hpp"
 #include "teflow/train/trainer.hpp"
+#include "variant_helpers.hpp"
 
 namespace teflow {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct PluginSlot {
-  std::vector<std::string> kinds;  // accepted kinds, first is the default
-  std::string yaml_path;
-  PluginRef ref;
-};
-
-std::vector<PluginSlot> Slots(const ExperimentConfig& c) {
-  std::vector<PluginSlot> slots;
-  for (std::size_t i = 0; i < c.labels().chain().size(); ++i)
-    slots.push_back({{"segmenter"}, "labels.chain[" + std::to_string(i) + "]", c.labels().chain()[i]});
-  slots.push_back({{"backbone", "solver"}, "model", c.model()});
-  slots.push_back({{"supervisor"}, "supervisor", PluginRef().name(c.supervisor().name()).options(c.supervisor().options())});
-  for (std::size_t i = 0; i < c.supervisor().add().size(); ++i) {
-    const SupervisorTerm& t = c.supervisor().add()[i];
-    slots.push_back({{"supervisor"}, "supervisor.add[" + std::to_string(i) + "]", PluginRef().name(t.name()).options(t.options())});
-  }
-  for (std::size_t i = 0; i < c.eval().metrics().size(); ++i)
-    slots.push_back({{"metric"}, "eval.metrics[" + std::to_string(i) + "]", c.eval().metrics()[i]});
-  return slots;
-}
-
-std::string Where(const ConfigNode& tree, const std::string& path) {
-  const ConfigNode* n = FindAtPath(tree, path);
-  return n ? n->where().ToString() : "<default>";
-}
-
-fs::path VariantDir(const ExperimentPlan& plan, const VariantPlan& v) {
-  return fs::path(v.config.runtime().output_dir()) / plan.meta().name() / v.name;
-}
-
-std::string Indent(const std::string& text, int spaces) {
-  std::istringstream in(text);
-  std::string line, out;
-  while (std::getline(in, line)) out += std::string(static_cast<std::size_t>(spaces), ' ') + line + "\n";
-  return out;
-}
-
-std::string Number(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using run_detail::IsSolverVariant;
+using run_detail::Number;
+using run_detail::VariantDir;
+using run_detail::Where;
 
 // DONE holds "steps N\ntrain_seconds S\neval_seconds E\n".
 void ReadDone(const fs::path& path, VariantResult& r) {
@@ -117,19 +78,10 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const s
   return {MetricRequest{name}};
 }
 
-// Whether the variant's model is an optimisation baseline (no labels, targets or training).
-bool IsSolverVariant(const ExperimentConfig& c, const Registry& registry) {
-  return registry.Has(Solver::kKind, c.model().name());
-}
-
-// Whether the variant's objective reads labels (true when a supervisor is not built: the plugins
-// stage reports that).
+// Whether the variant's objective reads labels.
 bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
   if (IsSolverVariant(v.config, registry)) return false;  // a solver reads no labels
-  const std::vector<ObjectivePart> parts = ObjectiveParts(v.config.supervisor(), v.tree);
-  for (const ObjectivePart& part : parts)
-    if (!registry.Has(Supervisor::kKind, part.name)) return true;
-  return NeedsLabels(CreateObjective(registry, parts)->Needs());
+  return NeedsLabels(CreateObjective(registry, ObjectiveParts(v.config.supervisor(), v.tree))->Needs());
 }
 
 // The plugins of a variant that read the ground truth: an oracle supervisor, and oracle segmenters
@@ -266,8 +218,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
   const std::vector<const Scene*> train_scenes = LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs()));
-  WindowOptions eval_windows = windows;
-  eval_windows.with_labels(false).with_ground_truth(false).stored_flow("");  // val frames carry no labels
+  const WindowOptions eval_windows = EvaluationWindows(windows);
 
   // Stage targets: the supervisor's targets and the labels against the ground truth, before training.
   if (!lead) {
@@ -325,7 +276,7 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   std::string weights = "model.pt (after the last step)";
   if (c.eval().checkpoint() == "best" && lead) {  // rank 0 chooses and loads; the others get its weights below
     if (fs::exists(dir / "best.pt")) {
-      LoadModelWeights(*backbone, (dir / "best.pt").string(), "backbone/" + c.model().name());
+      ModelFile((dir / "best.pt").string()).LoadWeightsInto(*backbone, "backbone/" + c.model().name());
       weights = "best.pt (step " + std::to_string(trained.best_step) + ", epoch " + std::to_string(trained.best_epoch + 1) +
                 ", validation " + c.train().validation().monitor() + " " + Number(trained.best_value) + ")";
     } else {
@@ -355,7 +306,8 @@ void EvaluateCheckpointVariant(const VariantPlan& v, const Registry& registry, c
                       ", fitted per pair at test time; it has no model file to evaluate");
   }
   auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
-  if (const std::optional<ModelRecord> record = ReadModelRecord(file)) {
+  const ModelFile model_file(file);
+  if (const std::optional<ModelRecord>& record = model_file.record()) {
     const ConfigNode options = registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
     if (record->name != c.model().name() || record->options.ToFlow() != options.ToFlow()) {
       throw ConfigError("--checkpoint " + file + " is backbone/" + record->name + " " + record->options.ToFlow() +
@@ -363,13 +315,12 @@ void EvaluateCheckpointVariant(const VariantPlan& v, const Registry& registry, c
                         ": choose the variant it was trained as (--only) or set its model options");
     }
   }
-  LoadModelWeights(*backbone, file, "backbone/" + c.model().name() + " of variant " + v.name);
+  model_file.LoadWeightsInto(*backbone, "backbone/" + c.model().name() + " of variant " + v.name);
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
   auto supervisor = CreateObjective(registry, ObjectiveParts(c.supervisor(), v.tree));  // shapes the windows as in training
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
-  WindowOptions eval_windows =
-      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
-  eval_windows.with_labels(false).with_ground_truth(false).stored_flow("");
+  const WindowOptions eval_windows = EvaluationWindows(
+      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{}));
   EvalPlan plan = PlanEval(v, dir, eval_windows);
   r.targets_note = "targets not measured (--evaluate-only)";
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << file << " (--evaluate-only: no labels, no training)";
@@ -380,126 +331,7 @@ void EvaluateCheckpointVariant(const VariantPlan& v, const Registry& registry, c
   FinishEval(v, dir, plan, report, t0, r);
 }
 
-// When the command line renamed a plugin with --set (which keeps the section's other keys, e.g.
-// the old plugin's options), how to swap the whole section instead; "" otherwise.
-std::string ReplaceHint(const ConfigNode& tree, const std::string& yaml_path) {
-  const ConfigNode* name = FindAtPath(tree, yaml_path + ".name");
-  if (!name || name->where().line != 0 || name->where().file.rfind("--set ", 0) != 0) return "";
-  const ConfigNode* options = FindAtPath(tree, yaml_path + ".options");
-  if (!options || options->where().file == name->where().file) return "";
-  return "\n  (" + name->where().file + " renamed the plugin but kept the options of " + options->where().ToString() +
-         "; to swap the whole section use --replace '" + yaml_path + "={name: " + name->text() + "}')";
-}
-
 }  // namespace
-
-std::vector<ResolvedPlugin> ResolvePlugins(const VariantPlan& variant, const Registry& registry) {
-  std::vector<ResolvedPlugin> out;
-  for (const PluginSlot& slot : Slots(variant.config)) {
-    if (slot.ref.name().empty()) continue;
-    ResolvedPlugin r;
-    r.yaml_path = slot.yaml_path;
-    r.name = slot.ref.name();
-    r.where = Where(variant.tree, slot.yaml_path + ".name");
-    r.options = slot.ref.options();
-    for (const std::string& kind : slot.kinds) {
-      if (registry.Has(kind, r.name)) {
-        r.kind = kind;
-        r.built = true;
-        try {
-          r.options = registry.Find(kind, r.name).resolve_options(slot.ref.options());
-        } catch (const ConfigError& e) {
-          throw ConfigError(e.what() + ReplaceHint(variant.tree, slot.yaml_path));
-        }
-        break;
-      }
-    }
-    if (!r.built) {
-      for (const std::string& kind : slot.kinds) {
-        const std::string note = PlannedPluginNote(kind, r.name);
-        if (!note.empty()) {
-          r.kind = kind;
-          r.note = note;
-          break;
-        }
-      }
-    }
-    if (!r.built && r.note.empty()) {
-      // Unknown everywhere: the registry's message lists what exists and suggests a name.
-      registry.Find(slot.kinds.front(), r.name, r.where + ": " + slot.yaml_path + ".name");
-    }
-    out.push_back(std::move(r));
-  }
-  return out;
-}
-
-void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostream& out) {
-  const ExperimentMeta& meta = plan.meta();
-  out << "Experiment " << meta.name();
-  if (!meta.title().empty()) out << ": " << meta.title();
-  out << "\n  file     " << plan.file << "\n  profile  " << plan.profile;
-  if (!plan.profiles.empty()) out << "   (profiles: " << JoinNames(plan.profiles) << ")";
-  if (!meta.paper_table().empty()) out << "\n  paper    table " << meta.paper_table();
-  std::vector<std::string> names;
-  for (const VariantPlan& v : plan.variants) names.push_back(v.name);
-  out << "\n  variants " << plan.variants.size() << ": " << JoinNames(names) << "\n";
-
-  for (std::size_t i = 0; i < plan.variants.size(); ++i) {
-    const VariantPlan& v = plan.variants[i];
-    const ExperimentConfig& c = v.config;
-    out << "\n== variant " << (i + 1) << "/" << plan.variants.size() << ": " << v.name << " ==\n";
-    if (!v.description.empty()) out << "  " << v.description << "\n";
-    if (!v.paper_withheld.empty()) out << "  paper numbers not shown: " << v.paper_withheld << "\n";
-    out << "  output      " << VariantDir(plan, v).generic_string() << "/\n";
-    const DataSection& d = c.data();
-    out << "  data        "
-        << (d.train().empty() && d.val().empty()
-                ? d.source()
-                : "train " + (d.train().empty() ? d.source() : d.train()) + ", val " + (d.val().empty() ? d.source() : d.val()))
-        << " (" << d.train_scenes() << " train + " << d.val_scenes()
-        << " val scenes x " << d.frames_per_scene() << " frames, seed " << d.seed() << ", cache "
-        << d.cache_dir() << "/)\n";
-    const TrainSection& t = c.train();
-    if (IsSolverVariant(c, registry)) {
-      out << "  train       none: solver/" << c.model().name() << " is fitted per evaluated pair (seed " << t.seed()
-          << " + k for the k-th)";
-    } else {
-      out << "  train       " << t.epochs() << " epochs, batch " << t.batch_size() << ", " << t.optimizer() << " lr "
-          << Number(t.lr());
-      if (t.scheduler().name() == "step")
-        out << ", step lr x" << Number(t.scheduler().gamma()) << " every " << t.scheduler().step_size() << " epochs";
-      out << ", grad clip " << Number(t.grad_clip()) << ", seed " << t.seed();
-      if (t.max_steps() > 0) out << ", at most " << t.max_steps() << " steps";
-      if (t.sync_batch_norm()) out << ", batch norm synchronised over the ranks";
-    }
-    out << "\n  eval        split " << c.eval().split()
-        << (c.eval().max_frames() > 0 ? ", " + std::to_string(c.eval().max_frames()) + " frames spread evenly" : "")
-        << (c.eval().first_frame() > 0 ? ", from t = " + std::to_string(c.eval().first_frame()) : "") << "\n";
-    out << "  runtime     threads " << c.runtime().threads()
-        << (c.runtime().threads() == 0 ? " (all cores)" : "") << ", device " << c.runtime().device()
-        << "\n";
-    if (v.paper.size() > 0) {
-      out << "  paper      ";
-      for (const ReportColumn& col : c.experiment().columns()) {
-        if (const ConfigNode* p = v.paper.Find(col.key()))
-          out << " " << (col.label().empty() ? col.key() : col.label()) << " " << p->text();
-      }
-      out << "\n";
-    }
-    out << "  plugins\n";
-    for (const ResolvedPlugin& p : ResolvePlugins(v, registry)) {
-      out << "    " << std::left << std::setw(28) << (p.kind + "/" + p.name) << std::setw(20) << p.yaml_path;
-      if (p.built) {
-        out << "built" << (registry.Find(p.kind, p.name).info.oracle ? " (oracle: reads the ground truth)" : "")
-            << "\n      options (resolved):\n" << Indent(p.options.ToYaml(), 8);
-      } else {
-        out << "NOT BUILT YET: " << p.note << "\n";
-        out << "      options (as written; validated once the plugin is built):\n"
-            << Indent(p.options.ToYaml(), 8);
-      }
-    }
-  }
-}
 
 int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const RunOptions& options,
                   std::ostream& out) {
@@ -524,10 +356,9 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
                         plan.variants.front().name + "; it is kept. Write the evaluation elsewhere: --set runtime.output_dir=DIR");
     }
   }
-  // Stage: config — resolve plugins of every variant first (fails fast on a misspelled name),
-  // then save each variant's resolved configuration.
-  std::vector<std::vector<ResolvedPlugin>> resolved;
-  for (const VariantPlan& v : plan.variants) resolved.push_back(ResolvePlugins(v, registry));
+  // Stage: config — resolve plugins of every variant first (fails fast on a misspelled name or a
+  // bad option), then save each variant's resolved configuration.
+  for (const VariantPlan& v : plan.variants) ResolvePlugins(v, registry);
   // Ranks other than 0 wait until rank 0 has written the configurations and the data (a rank 0
   // that fails ends the wait at once), then read the caches; all ranks share the labelling.
   if (!lead) group->Barrier(kStageWait);
@@ -563,16 +394,11 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
 
   if (group && lead) group->Barrier(kStageWait);  // configurations and data are ready
 
-  // Stage: labels — the label chain over the train split of every distinct (data, chain), once the
-  // chain's segmenters are built; cached in label sidecars. In a data-parallel job every rank
-  // labels its share of the scenes (the same sequence of stages on every rank).
-  bool chain_built = true;
-  for (std::size_t i = 0; i < plan.variants.size(); ++i) {
-    for (const ResolvedPlugin& p : resolved[i])
-      if (p.yaml_path.rfind("labels.", 0) == 0 && !p.built) chain_built = false;
-  }
+  // Stage: labels — the label chain over the train split of every distinct (data, chain); cached
+  // in label sidecars. In a data-parallel job every rank labels its share of the scenes (the same
+  // sequence of stages on every rank).
   std::vector<std::string> labelled;
-  if (chain_built && !evaluate_only) {
+  if (!evaluate_only) {
     for (const VariantPlan& v : plan.variants) {
       const ExperimentConfig& c = v.config;
       if (c.labels().chain().empty()) continue;
@@ -600,27 +426,6 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     }
   }
 
-  // Stage: plugins — every plugin the experiment names must be built.
-  std::vector<std::string> missing;
-  for (std::size_t i = 0; i < plan.variants.size(); ++i) {
-    for (const ResolvedPlugin& p : resolved[i]) {
-      const std::string line = p.kind + "/" + p.name + ": " + p.note;
-      if (!p.built && std::find(missing.begin(), missing.end(), line) == missing.end()) missing.push_back(line);
-    }
-  }
-  if (!missing.empty()) {
-    if (!lead) return kRunStageUnavailable;  // rank 0 says which
-    out << "\nteflow-run: stopped at stage 'plugins': " << missing.size()
-        << " plugin(s) this experiment needs are not built in this tree yet:\n";
-    for (const std::string& m : missing) out << "  - " << m << "\n";
-    out << "Stages that ran: config (resolved configurations written under "
-        << (fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name()).generic_string()
-        << "/), data (scenes ready under " << plan.variants.front().config.data().cache_dir()
-        << "/ for synthetic sources)" << (labelled.empty() ? "" : ", labels (label sidecars under the same folder)")
-        << ".\nStages not available yet: " << (labelled.empty() ? "labels, " : "") << "train, eval, report.\n"
-        << "Nothing was trained or evaluated; no numbers are reported.\n";
-    return kRunStageUnavailable;
-  }
   // Stages train, eval, report — per variant; one failure does not lose the others (in a
   // data-parallel job it ends the job: the other ranks are inside the same training).
   std::vector<VariantResult> results;

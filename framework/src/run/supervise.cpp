@@ -64,9 +64,11 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   std::shared_ptr<Backbone> backbone;  // shapes the window (frames, range); predicts with a checkpoint
   std::string backbone_name = request.backbone;
   ConfigNode backbone_options = request.backbone_options;
-  if (!request.checkpoint.empty() && backbone_name.empty()) {
+  std::optional<ModelFile> model_file;
+  if (!request.checkpoint.empty()) model_file.emplace(request.checkpoint);
+  if (model_file && backbone_name.empty()) {
     // The model file's record (teflow/train/model_file.hpp) says what it is.
-    const std::optional<ModelRecord> record = ReadModelRecord(request.checkpoint);
+    const std::optional<ModelRecord>& record = model_file->record();
     if (!record) {
       throw ConfigError("--checkpoint " + request.checkpoint +
                         " records no backbone (written by an earlier teflow); give --backbone NAME (the plugin it was "
@@ -76,8 +78,8 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
     backbone_options = record->options;
   }
   if (!backbone_name.empty()) backbone = registry.Create<Backbone>(backbone_name, backbone_options, "--backbone");
-  if (!request.checkpoint.empty()) {
-    LoadModelWeights(*backbone, request.checkpoint, "backbone/" + backbone_name + " with these options");
+  if (model_file) {
+    model_file->LoadWeightsInto(*backbone, "backbone/" + backbone_name + " with these options");
     backbone->eval();
   }
 

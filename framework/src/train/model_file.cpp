@@ -50,10 +50,10 @@ void SaveModelFile(const torch::nn::Module& model, const ModelRecord& record, co
   SaveArchiveAtomically(archive, path);
 }
 
-std::optional<ModelRecord> ReadModelRecord(const std::string& path) {
-  torch::serialize::InputArchive archive = OpenArchive(path);
+ModelFile::ModelFile(const std::string& path)
+    : path_(path), archive_(std::make_unique<torch::serialize::InputArchive>(OpenArchive(path))) {
   c10::IValue stored;
-  if (!archive.try_read(kRecordKey, stored) || !stored.isString()) return std::nullopt;
+  if (!archive_->try_read(kRecordKey, stored) || !stored.isString()) return;
   ModelRecord record;
   try {
     const ConfigNode root = ParseYaml(stored.toStringRef(), path + " (" + kRecordKey + ")");
@@ -63,18 +63,19 @@ std::optional<ModelRecord> ReadModelRecord(const std::string& path) {
   } catch (const ConfigError& e) {
     throw DataError(path + ": its model record does not parse: " + e.what());
   }
-  return record;
+  record_ = std::move(record);
 }
 
-void LoadModelWeights(torch::nn::Module& model, const std::string& path, const std::string& what) {
-  torch::serialize::InputArchive archive = OpenArchive(path);
-  const std::string mismatch = path + ": its tensors do not fit " + what + " (another backbone or other options?): ";
+ModelFile::~ModelFile() = default;
+
+void ModelFile::LoadWeightsInto(torch::nn::Module& model, const std::string& what) const {
+  const std::string mismatch = path_ + ": its tensors do not fit " + what + " (another backbone or other options?): ";
   // LibTorch's load replaces each tensor whatever its shape, so the shapes are compared here.
   std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
   for (const auto& p : model.named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
   for (const auto& b : model.named_buffers()) shapes.emplace_back(b.key(), b.value().sizes().vec());
   try {
-    model.load(archive);
+    model.load(*archive_);
   } catch (const c10::Error& e) {
     throw DataError(mismatch + e.what_without_backtrace());
   }

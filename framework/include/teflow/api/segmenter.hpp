@@ -3,13 +3,7 @@
 // of an experiment; each link sees the labels of the earlier ones (DUFOMap's dynamic mask feeds
 // HDBSCAN's clustering).
 //
-// Label keys are OpenSceneFlow's h5 dataset names (reference/data-and-evaluation.md §2):
-//   "dufo"        [N] uint8   1 = dynamic (DUFOMap), 0 = static; always 0 on ground points
-//   "dufocluster" [N] int16   clusters of the dynamic points: 0 = not dynamic or noise, k >= 1
-//   "cluster"     [N] int16   clusters of all non-ground points: 0 = ground or noise, k >= 1
-// (The losses shift cluster ids k >= 1 to k + 1 when they read them, as OpenSceneFlow's
-// autolabel does; files keep the convention above.) teflow/data/label_keys.hpp lists the keys
-// OpenSceneFlow's training reads from scene files.
+// The labels travel in SceneLabels (teflow/data/scene_labels.hpp, with the keys and their dtypes).
 #pragma once
 
 #include <cstdint>
@@ -22,18 +16,9 @@
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"
+#include "teflow/data/scene_labels.hpp"
 
 namespace teflow {
-
-/// The labels of one scene: for every frame (scene order) its label tensors by key.
-struct TEFLOW_API SceneLabels {
-  std::vector<std::map<std::string, torch::Tensor>> frames;
-
-  explicit SceneLabels(int64_t frame_count = 0) : frames(static_cast<std::size_t>(frame_count)) {}
-  /// The tensor `key` of frame `frame`; throws DataError naming both when absent.
-  const torch::Tensor& At(int64_t frame, const std::string& key) const;
-  bool Has(int64_t frame, const std::string& key) const;
-};
 
 struct TEFLOW_API SegmenterContext {
   int threads = 0;  ///< worker threads; 0 = all cores

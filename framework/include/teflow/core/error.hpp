@@ -11,8 +11,7 @@
 //   │   ├── PluginAbiError     the descriptor disagrees with this teflow_core ("rebuild the plugin")
 //   │   └── DuplicatePluginError  two libraries register the same kind/name
 //   ├── DataError              bad input data (h5 group/key, file, frame)
-//   ├── ShapeError             a tensor contract at a plugin boundary was violated
-//   └── StageUnavailableError  a pipeline stage this build does not have yet
+//   └── ShapeError             a tensor contract at a plugin boundary was violated
 //
 // All destructors are defined out of line in libteflow_core.so (the key function), so the vtables
 // and type_info live once, in the core, and catch clauses work across plugin boundaries.
@@ -71,12 +70,6 @@ class TEFLOW_API ShapeError : public Error {
  public:
   explicit ShapeError(const std::string& message);
   ~ShapeError() override;
-};
-
-class TEFLOW_API StageUnavailableError : public Error {
- public:
-  explicit StageUnavailableError(const std::string& message);
-  ~StageUnavailableError() override;
 };
 
 }  // namespace teflow

@@ -96,13 +96,6 @@ class TEFLOW_API Registry {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Plugins that are part of teflow's plan but not built in this tree yet: a one-line note
-/// ("DeltaFlow backbone: arrives with the backbones issue"), or "" for any other key. Lets
-/// `teflow-run` say "not built yet" instead of "unknown plugin".
-TEFLOW_API std::string PlannedPluginNote(const std::string& kind, const std::string& name);
-/// Every planned key (kind/name), sorted.
-TEFLOW_API std::vector<std::string> PlannedPluginKeys(const std::string& kind = "");
-
 template <class Interface, class Impl>
 void Registry::Register(const char* name, const char* summary, bool oracle) {
   static_assert(std::is_base_of_v<Interface, Impl>, "Impl must derive from Interface");

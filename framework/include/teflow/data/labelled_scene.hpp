@@ -8,9 +8,9 @@
 
 #include <torch/types.h>
 
-#include "teflow/api/segmenter.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"
+#include "teflow/data/scene_labels.hpp"
 
 namespace teflow {
 

@@ -52,6 +52,11 @@ struct TEFLOW_API WindowOptions {
   void Validate(OptionsCheck& c) const;
 };
 
+/// The windows a model is evaluated on: `trained`'s history, range and ground handling, without
+/// labels, ground truth or stored flow (val frames carry none of them; metrics read the frames' own
+/// flow).
+TEFLOW_API WindowOptions EvaluationWindows(WindowOptions trained);
+
 /// The valid target frames of a scene of `size` frames with `history` past frames, as the
 /// reference's training index does: t in [history, size − 2] (clamped at both ends). Empty when the
 /// scene has fewer than 2 frames.

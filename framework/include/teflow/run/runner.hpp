@@ -1,8 +1,9 @@
 // teflow/run/runner.hpp — executes an ExperimentPlan stage by stage.
 //
-// Stages, in order: config -> plugins -> data -> labels -> train -> eval -> report. A stage that
-// this build does not have yet stops the run with a message naming the stage and what it needs;
-// nothing is pretended. --dry-run prints the resolved plan of every variant and runs nothing.
+// Stages, in order: config (every plugin resolved, its options validated) -> data -> labels ->
+// train -> eval -> report. --dry-run prints the resolved plan of every variant and runs nothing.
+// The implementation is split by concern: plugin_resolution.cpp (ResolvePlugins), plan_printer.cpp
+// (PrintPlan), runner.cpp (the stages).
 #pragma once
 
 #include <iosfwd>
@@ -19,8 +20,7 @@ namespace teflow {
 enum RunExit : int {
   kRunOk = 0,
   kRunError = 1,            ///< a teflow::Error (bad config, plugin missing, bad data)
-  kRunUsage = 2,            ///< bad command line
-  kRunStageUnavailable = 3  ///< ran every stage that exists; a later stage is not built yet
+  kRunUsage = 2             ///< bad command line
 };
 
 class ProcessGroup;
@@ -47,13 +47,11 @@ struct TEFLOW_API ResolvedPlugin {
   std::string name;
   std::string yaml_path;  ///< e.g. "labels.chain[1]"
   std::string where;      ///< file:line:column of its name
-  bool built = false;     ///< registered in this process
-  std::string note;       ///< planned but not built: what it is and where it comes from
-  ConfigNode options;     ///< resolved (all fields) when built, as written otherwise
+  ConfigNode options;     ///< resolved (all fields)
 };
 
-/// Resolve every plugin of a variant: registered ones validate their options; planned ones are
-/// reported as not built; any other name throws PluginNotFoundError with the available names.
+/// Resolve every plugin of a variant and validate its options; a name the registry does not have
+/// throws PluginNotFoundError with the available names.
 TEFLOW_API std::vector<ResolvedPlugin> ResolvePlugins(const VariantPlan& variant,
                                                       const Registry& registry);
 

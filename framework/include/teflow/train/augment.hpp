@@ -21,7 +21,7 @@
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/batch.hpp"
-#include "teflow/run/experiment.hpp"
+#include "teflow/train/train_options.hpp"
 
 namespace teflow {
 

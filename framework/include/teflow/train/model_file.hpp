@@ -9,11 +9,12 @@
 //   window_history: 3               # past frames of the windows it was trained and validated on
 //
 // so that `teflow predict` and `teflow supervise` rebuild the backbone from the file alone. Files
-// written before the record existed have no such key: ReadModelRecord says so and the caller asks
-// for the experiment that trained them.
+// written before the record existed have no such key: ModelFile::record() says so and the caller
+// asks for the experiment that trained them.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -24,6 +25,7 @@ namespace torch::nn {
 class Module;
 }
 namespace torch::serialize {
+class InputArchive;
 class OutputArchive;
 }
 
@@ -44,15 +46,30 @@ TEFLOW_API void SaveArchiveAtomically(torch::serialize::OutputArchive& archive, 
 /// Writes `model`'s parameters and buffers and, when `record` has a name, the record (atomically).
 TEFLOW_API void SaveModelFile(const torch::nn::Module& model, const ModelRecord& record, const std::string& path);
 
-/// The record of a model file; std::nullopt when the file has none (written before it was
-/// recorded). Throws DataError naming the file when it does not exist, is not a LibTorch archive,
-/// or holds a record that does not parse.
-TEFLOW_API std::optional<ModelRecord> ReadModelRecord(const std::string& path);
+/// A model file opened once: its record and its weights, read from the same archive.
+class TEFLOW_API ModelFile {
+ public:
+  /// Throws DataError naming the file when it does not exist, is not a LibTorch archive, or holds a
+  /// record that does not parse.
+  explicit ModelFile(const std::string& path);
+  ~ModelFile();
+  ModelFile(const ModelFile&) = delete;
+  ModelFile& operator=(const ModelFile&) = delete;
 
-/// Loads a model file's parameters and buffers into `model`. Throws DataError naming the file and
-/// `what` (e.g. "backbone/deltaflow with the recorded options") when it does not exist, lacks a
-/// tensor of the module, or holds one of another shape (another backbone, other options; LibTorch's
-/// own load would silently take that shape).
-TEFLOW_API void LoadModelWeights(torch::nn::Module& model, const std::string& path, const std::string& what);
+  const std::string& path() const { return path_; }
+  /// std::nullopt when the file has no record (written before it was recorded).
+  const std::optional<ModelRecord>& record() const { return record_; }
+
+  /// Loads the parameters and buffers into `model`. Throws DataError naming the file and `what`
+  /// (e.g. "backbone/deltaflow with the recorded options") when it lacks a tensor of the module or
+  /// holds one of another shape (another backbone, other options; LibTorch's own load would
+  /// silently take that shape).
+  void LoadWeightsInto(torch::nn::Module& model, const std::string& what) const;
+
+ private:
+  std::string path_;
+  std::unique_ptr<torch::serialize::InputArchive> archive_;
+  std::optional<ModelRecord> record_;
+};
 
 }  // namespace teflow

@@ -54,8 +54,8 @@
 #include "teflow/data/scene.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/eval/evaluator.hpp"
-#include "teflow/run/experiment.hpp"
 #include "teflow/train/model_file.hpp"
+#include "teflow/train/train_options.hpp"
 
 namespace teflow {
 

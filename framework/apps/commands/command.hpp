@@ -1,0 +1,56 @@
+// command.hpp — one `teflow` subcommand: its flags (AddTo, bound to the command's own fields) and
+// what it does (Run, after the command line is parsed). Each subcommand lives in its own file,
+// <name>_command.cpp, and is made by the factory declared here; teflow_main.cpp lists them.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "teflow/core/plugin_loader.hpp"
+#include "teflow/dist/launch_environment.hpp"
+#include "teflow/run/experiment.hpp"
+
+namespace teflow_apps {
+
+/// What every subcommand shares: the app-wide flags and the launcher's environment.
+struct CommandContext {
+  std::vector<std::string> plugin_dirs;  ///< --plugin-dir (repeatable)
+  std::string log_level = "info";        ///< --log-level
+  teflow::DistributedEnvironment env;    ///< this rank's place in a launched job (teflow label --nproc)
+  int nproc = 0;                         ///< --nproc of teflow label (read before the parse)
+};
+
+class Command {
+ public:
+  virtual ~Command() = default;
+  /// Adds the subcommand and its flags to `app`; returns it (parsed() says whether it was chosen).
+  virtual CLI::App* AddTo(CLI::App& app, CommandContext& context) = 0;
+  /// Runs the parsed command: the process's exit status. Throws teflow::Error on bad input.
+  virtual int Run(const CommandContext& context) = 0;
+};
+
+/// Loads this session's plugins; libraries that fail to load are a warning on stderr (the command
+/// may not need them).
+teflow::PluginLoadReport LoadPluginsWarningOnFailures(const std::vector<std::string>& plugin_dirs);
+
+/// The experiment `file` resolved for one variant (`variant`, or the first when empty) under
+/// `profile` (empty = the file's default) with the command line's `overrides`.
+teflow::ExperimentPlan LoadOneVariant(const std::string& file, const std::string& profile, const std::string& variant,
+                                      const std::vector<teflow::Override>& overrides = {});
+
+std::unique_ptr<Command> MakeVersionCommand();
+std::unique_ptr<Command> MakePluginsCommand();
+std::unique_ptr<Command> MakeConfigCommand();
+std::unique_ptr<Command> MakeSynthCommand();
+std::unique_ptr<Command> MakeVizCommand();
+std::unique_ptr<Command> MakeEvalCommand();
+std::unique_ptr<Command> MakeLabelCommand();
+std::unique_ptr<Command> MakeSuperviseCommand();
+std::unique_ptr<Command> MakePredictCommand();
+std::unique_ptr<Command> MakeTargetsCommand();
+std::unique_ptr<Command> MakeSeedsCommand();
+
+}  // namespace teflow_apps

@@ -1,0 +1,104 @@
+// teflow/train/train_options.hpp — the `train` section of an experiment (and its scheduler,
+// validation and augmentation sub-sections): what the trainer (teflow/train/trainer.hpp) reads.
+// The runner's experiment file (teflow/run/experiment.hpp) embeds it as ExperimentConfig::train().
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "teflow/core/export.hpp"
+#include "teflow/core/options.hpp"
+
+namespace teflow {
+
+struct TEFLOW_API SchedulerSection {
+  TEFLOW_ARG(std::string, name) = "none";
+  TEFLOW_ARG(std::int64_t, step_size) = 9;
+  TEFLOW_ARG(double, gamma) = 0.5;
+  TEFLOW_ARG(std::int64_t, warmup_epochs) = 1;
+  TEFLOW_ARG(double, min_lr_factor) = 0.1;
+  template <class V>
+  void Visit(V& v) {
+    v.Choice("name", name_, {"none", "step", "cosine"},
+             "learning-rate schedule, set once per epoch (step: StepLR; cosine: OpenSceneFlow's WarmupCosLR)");
+    v.Field("step_size", step_size_, "epochs between decays (step)");
+    v.Field("gamma", gamma_, "decay factor (step)");
+    v.Field("warmup_epochs", warmup_epochs_, "epochs of linear warm-up, lr*(e+1)/W (cosine)");
+    v.Field("min_lr_factor", min_lr_factor_, "the cosine ends at min_lr_factor * lr (cosine; reference 0.1)");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+/// Validation during training: the eval split's frames scored after every `every` epochs, the
+/// checkpoint with the lowest `monitor` kept as best.pt.
+struct TEFLOW_API ValidationSection {
+  TEFLOW_ARG(std::int64_t, every) = 1;
+  TEFLOW_ARG(std::string, monitor) = "bucketed_epe.dynamic.mean";
+  TEFLOW_ARG(std::int64_t, max_frames) = 0;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("every", every_, "validate after every N epochs and after the last (0 = never; no best.pt)");
+    v.Field("monitor", monitor_, "metric key whose lowest value selects best.pt");
+    v.Field("max_frames", max_frames_, "frames scored per validation, spread evenly (0 = all)");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+/// Training-time augmentation of every window (OpenSceneFlow's `train_aug`: RandomHeight,
+/// RandomFlip, RandomJitter, in that order; teflow/train/augment.hpp). Never applied to
+/// validation, evaluation or the target measurement.
+struct TEFLOW_API AugmentSection {
+  TEFLOW_ARG(bool, enabled) = false;
+  TEFLOW_ARG(double, height_p) = 0.8;
+  TEFLOW_ARG(std::vector<double>, height_range) = {-0.5, 2.0};
+  TEFLOW_ARG(double, flip_p) = 0.2;
+  TEFLOW_ARG(double, jitter_sigma) = 0.01;
+  TEFLOW_ARG(double, jitter_clip) = 0.05;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("enabled", enabled_, "augment the training windows (the reference trains TeFlow and DeltaFlow with it)");
+    v.Field("height_p", height_p_, "probability of shifting every point of the window by h ~ U(height_range) in z");
+    v.Field("height_range", height_range_, "[low, high] of the height shift, metres (reference: [-0.5, 2.0])");
+    v.Field("flip_p", flip_p_, "probability of mirroring x, and independently y (points and flows)");
+    v.Field("jitter_sigma", jitter_sigma_, "sd of the per-point noise added to every frame's coordinates, metres");
+    v.Field("jitter_clip", jitter_clip_, "the noise is clipped to +-jitter_clip, metres");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+struct TEFLOW_API TrainSection {
+  TEFLOW_ARG(std::int64_t, epochs) = 3;
+  TEFLOW_ARG(std::int64_t, batch_size) = 2;
+  TEFLOW_ARG(double, lr) = 2e-3;
+  TEFLOW_ARG(std::string, optimizer) = "adam";
+  TEFLOW_ARG(SchedulerSection, scheduler) = {};
+  TEFLOW_ARG(double, grad_clip) = 5.0;
+  TEFLOW_ARG(std::int64_t, max_steps) = 0;
+  TEFLOW_ARG(std::int64_t, seed) = 42069;
+  TEFLOW_ARG(std::int64_t, checkpoint_every) = 50;
+  TEFLOW_ARG(ValidationSection, validation) = {};
+  TEFLOW_ARG(AugmentSection, augment) = {};
+  TEFLOW_ARG(bool, sync_batch_norm) = false;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("epochs", epochs_, "passes over the training windows");
+    v.Field("batch_size", batch_size_, "windows per step");
+    v.Field("lr", lr_, "learning rate");
+    v.Choice("optimizer", optimizer_, {"adam", "adamw"}, "optimizer");
+    v.Field("scheduler", scheduler_, "learning-rate schedule");
+    v.Field("grad_clip", grad_clip_, "clip the global gradient L2 norm (0 = off)");
+    v.Field("max_steps", max_steps_, "stop after this many steps (0 = no limit)");
+    v.Field("seed", seed_, "seed of initialisation and shuffling");
+    v.Field("checkpoint_every", checkpoint_every_,
+            "steps between checkpoints inside an epoch (0 = only at the end of each epoch)");
+    v.Field("validation", validation_, "validation during training and the best checkpoint");
+    v.Field("augment", augment_, "augmentation of the training windows");
+    v.Field("sync_batch_norm", sync_batch_norm_,
+            "data-parallel: the batch-wide batch norms train with the statistics of every rank's windows "
+            "(PyTorch's SyncBatchNorm; no effect on one process)");
+  }
+  void Validate(OptionsCheck& c) const;
+};
+
+}  // namespace teflow

@@ -1,0 +1,1 @@
+#include "teflow/core/upward_include.hpp"  // run reaching down: allowed
