@@ -23,6 +23,7 @@ PACKAGES=(
   libeigen3-dev libflann-dev liblz4-dev libceres-dev libhdf5-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libgloo-dev             # the Gloo headers c10d needs (data-parallel training; not pulled in by libtorch-dev)
+  clang-format            # the formatting check of the test suite (tests/check_format.sh)
 )
 
 step() { printf '\n==> %s\n' "$*"; }

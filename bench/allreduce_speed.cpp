@@ -19,7 +19,6 @@
 #include <thread>
 #include <vector>
 
-#include "timing.hpp"
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/process_environment.hpp"
@@ -31,6 +30,7 @@
 #include "teflow/dist/local_launcher.hpp"
 #include "teflow/dist/process_group.hpp"
 #include "teflow/run/session.hpp"
+#include "timing.hpp"
 
 using teflow_bench::Median;
 using teflow_bench::Seconds;

@@ -9,6 +9,7 @@
 // Peak memory: the growth of the process's maximum resident set (getrusage) over the model's
 // construction, after the inference passes and after the training passes.
 #include <sys/resource.h>
+#include <torch/torch.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,9 +17,6 @@
 #include <string>
 #include <vector>
 
-#include <torch/torch.h>
-
-#include "timing.hpp"
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/process_environment.hpp"
@@ -27,6 +25,7 @@
 #include "teflow/data/window_builder.hpp"
 #include "teflow/nn/conv_profile.hpp"
 #include "teflow/run/session.hpp"
+#include "timing.hpp"
 
 namespace {
 
@@ -57,10 +56,14 @@ int main(int argc, char** argv) {
       return 2;
     }
     const std::string v = argv[++i];
-    if (a == "--backbone") backbone = v;
-    else if (a == "--config") config = v;
-    else if (a == "--repeats") repeats = std::stoi(v);
-    else if (a == "--threads") threads = std::stoi(v);
+    if (a == "--backbone")
+      backbone = v;
+    else if (a == "--config")
+      config = v;
+    else if (a == "--repeats")
+      repeats = std::stoi(v);
+    else if (a == "--threads")
+      threads = std::stoi(v);
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
@@ -72,27 +75,40 @@ int main(int argc, char** argv) {
   if (config == "cpu") {
     options = backbone == "deltaflow"
                   ? "{voxel_size: [0.3, 0.3, 0.3], planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]}"
-                  : "{voxel_size: [0.3, 0.3, 0.3], point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0], model_size: 8}";
+                  : "{voxel_size: [0.3, 0.3, 0.3], point_cloud_range: [-38.4, -38.4, -3.0, 38.4, "
+                    "38.4, 3.0], model_size: 8}";
   } else if (config == "paper") {
     options = "{}";
   } else {
     std::fprintf(stderr, "--config must be cpu or paper\n");
     return 2;
   }
-  const teflow::InMemoryScene scene("bench", teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 6));
+  const teflow::InMemoryScene scene(
+      "bench", teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 6));
   teflow::WindowOptions wo;
-  wo.history(3).remove_ground(!keep_ground).range(backbone == "flow4d" && config == "paper" ? std::vector<double>{-51.2, -51.2, -3.2, 51.2, 51.2, 3.2}
-                                                                 : std::vector<double>{-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});
+  wo.history(3)
+      .remove_ground(!keep_ground)
+      .range(backbone == "flow4d" && config == "paper"
+                 ? std::vector<double>{-51.2, -51.2, -3.2, 51.2, 51.2, 3.2}
+                 : std::vector<double>{-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});
   teflow::Batch batch;
   batch.windows.push_back(teflow::BuildWindow(scene, 4, wo));
   const double base = PeakMiB();
-  auto model = teflow::Registry::Global().Create<teflow::Backbone>(backbone, teflow::ParseYaml(options, "bench"));
+  auto model = teflow::Registry::Global().Create<teflow::Backbone>(
+      backbone, teflow::ParseYaml(options, "bench"));
   int64_t params = 0;
   for (const auto& p : model->parameters()) params += p.numel();
   const double after_model = PeakMiB();
-  std::printf("backbone/%s, %s configuration %s: %lld parameters; window: %lld points at t, %zu other frames; %d threads\n",
-              backbone.c_str(), config.c_str(), options.c_str(), static_cast<long long>(params),
-              static_cast<long long>(batch.windows[0].points.size(0)), batch.windows[0].frames.size(), threads);
+  std::printf(
+      "backbone/%s, %s configuration %s: %lld parameters; window: %lld points at t, %zu other "
+      "frames; %d threads\n",
+      backbone.c_str(),
+      config.c_str(),
+      options.c_str(),
+      static_cast<long long>(params),
+      static_cast<long long>(batch.windows[0].points.size(0)),
+      batch.windows[0].frames.size(),
+      threads);
 
   std::vector<double> inference, forward, training;
   model->eval();
@@ -119,15 +135,24 @@ int main(int argc, char** argv) {
     } else {
       const auto p = teflow::sparse::ConvProfileTotals();
       const double conv = p.rulebook_s + p.gather_s + p.gemm_s + p.scatter_s;
-      std::printf("profiled forward+backward %.3f s; sparse convolutions %.3f s (%.0f%%): %s; everything else %.3f s\n",
-                  total, conv, 100.0 * conv / total, p.ToText().c_str(), total - conv);
+      std::printf(
+          "profiled forward+backward %.3f s; sparse convolutions %.3f s (%.0f%%): %s; everything "
+          "else %.3f s\n",
+          total,
+          conv,
+          100.0 * conv / total,
+          p.ToText().c_str(),
+          total - conv);
     }
   }
   const double after_training = PeakMiB();
-  std::printf("inference (eval, no grad)  %8.1f ms   peak RSS growth %7.1f MiB\n", Median(inference) * 1e3,
+  std::printf("inference (eval, no grad)  %8.1f ms   peak RSS growth %7.1f MiB\n",
+              Median(inference) * 1e3,
               after_inference - after_model);
   std::printf("forward (train mode)       %8.1f ms\n", Median(forward) * 1e3);
-  std::printf("forward + backward         %8.1f ms   peak RSS growth %7.1f MiB (model %0.1f MiB)\n", Median(training) * 1e3,
-              after_training - after_model, after_model - base);
+  std::printf("forward + backward         %8.1f ms   peak RSS growth %7.1f MiB (model %0.1f MiB)\n",
+              Median(training) * 1e3,
+              after_training - after_model,
+              after_model - base);
   return 0;
 }

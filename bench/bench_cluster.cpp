@@ -14,7 +14,8 @@ namespace {
 
 torch::Tensor KittiNonGround(int64_t n) {
   static const torch::Tensor all = [] {
-    const std::string folder = std::string(TEFLOW_SOURCE_DIR) + "/../shared/data/kitti-odometry-00-0000-0019";
+    const std::string folder =
+        std::string(TEFLOW_SOURCE_DIR) + "/../shared/data/kitti-odometry-00-0000-0019";
     if (!std::filesystem::exists(folder)) return torch::Tensor();
     const torch::Tensor p = teflow::KittiSequence(folder).Read(0).points.to(torch::kFloat64);
     const torch::Tensor keep = (p.select(1, 2) > -1.4) & (p.slice(1, 0, 2).norm(2, 1) <= 35.0);
@@ -38,8 +39,14 @@ void HdbscanKitti(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(points.size(0));
   state.counters["clusters"] = static_cast<double>(clusters);
 }
-BENCHMARK(HdbscanKitti)->ArgNames({"n", "threads"})->Args({5000, 2})->Args({10000, 1})->Args({10000, 2})
-    ->Args({20000, 2})->Args({40000, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(HdbscanKitti)
+    ->ArgNames({"n", "threads"})
+    ->Args({5000, 2})
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->Args({20000, 2})
+    ->Args({40000, 2})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -22,7 +22,8 @@ void GenerateFrames(benchmark::State& state, const char* preset) {
     for (const auto& f : scene) points += f.size();
     benchmark::DoNotOptimize(scene.data());
   }
-  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   state.counters["points/frame"] = static_cast<double>(points) / static_cast<double>(frames);
 }
 BENCHMARK_CAPTURE(GenerateFrames, smoke, "smoke")->Unit(benchmark::kMillisecond);
@@ -31,7 +32,9 @@ BENCHMARK_CAPTURE(GenerateFrames, av2, "av2")->Unit(benchmark::kMillisecond);
 
 std::string SceneFile(const char* preset) {
   const fs::path path = fs::temp_directory_path() / (std::string("teflow_bench_") + preset + ".h5");
-  if (!fs::exists(path)) teflow::WriteH5Scene(path.string(), teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), 1, 0, 10));
+  if (!fs::exists(path))
+    teflow::WriteH5Scene(path.string(),
+                         teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), 1, 0, 10));
   return path.string();
 }
 
@@ -39,10 +42,12 @@ void ReadFrames(benchmark::State& state, const char* preset) {
   const teflow::H5Scene scene(SceneFile(preset));
   int64_t frames = 0;
   for (auto _ : state) {
-    for (int64_t i = 0; i < scene.size(); ++i) benchmark::DoNotOptimize(scene.Read(i).points.data_ptr());
+    for (int64_t i = 0; i < scene.size(); ++i)
+      benchmark::DoNotOptimize(scene.Read(i).points.data_ptr());
     frames += scene.size();
   }
-  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
 }
 BENCHMARK_CAPTURE(ReadFrames, cpu, "cpu")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(ReadFrames, av2, "av2")->Unit(benchmark::kMillisecond);
@@ -52,10 +57,12 @@ void BuildWindows(benchmark::State& state) {
   const auto options = teflow::WindowOptions().history(3).range({-38.4, -38.4, -3, 38.4, 38.4, 3});
   int64_t windows = 0;
   for (auto _ : state) {
-    for (int64_t t = 3; t + 1 < scene.size(); ++t) benchmark::DoNotOptimize(teflow::BuildWindow(scene, t, options).points.data_ptr());
+    for (int64_t t = 3; t + 1 < scene.size(); ++t)
+      benchmark::DoNotOptimize(teflow::BuildWindow(scene, t, options).points.data_ptr());
     windows += scene.size() - 4;
   }
-  state.counters["windows/s"] = benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kIsRate);
+  state.counters["windows/s"] =
+      benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BuildWindows)->Unit(benchmark::kMillisecond);
 

@@ -16,7 +16,8 @@
 namespace {
 
 std::pair<torch::Tensor, torch::Tensor> Pair(int64_t n) {
-  static const auto frames = teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 2);
+  static const auto frames =
+      teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 2);
   torch::manual_seed(0);
   auto take = [n](const torch::Tensor& p) {
     return n < p.size(0) ? p.index_select(0, torch::randperm(p.size(0)).slice(0, 0, n)) : p;
@@ -33,7 +34,12 @@ void TwoWayNearest(benchmark::State& state) {
   }
   state.counters["points"] = static_cast<double>(a.size(0));
 }
-BENCHMARK(TwoWayNearest)->Args({10000, 2})->Args({30000, 2})->Args({88000, 1})->Args({88000, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(TwoWayNearest)
+    ->Args({10000, 2})
+    ->Args({30000, 2})
+    ->Args({88000, 1})
+    ->Args({88000, 2})
+    ->Unit(benchmark::kMillisecond);
 
 // The same two directions through LibTorch operations (teflow/geometry/device_nearest.hpp): the
 // path CUDA tensors take, here on the CPU to compare with the trees.
@@ -49,25 +55,43 @@ BENCHMARK(TwoWayNearestTorch)->Arg(10000)->Arg(30000)->Unit(benchmark::kMillisec
 
 // Split of the two-way cost: one tree build and one batched query direction, per back end
 // (0 = compact, 1 = FLANN) and leaf size (0 = the back end's default).
-teflow::KnnBackend Backend(int64_t i) { return i == 0 ? teflow::KnnBackend::kCompact : teflow::KnnBackend::kFlann; }
+teflow::KnnBackend Backend(int64_t i) {
+  return i == 0 ? teflow::KnnBackend::kCompact : teflow::KnnBackend::kFlann;
+}
 
 void TreeBuild(benchmark::State& state) {
   const auto [a, b] = Pair(88000);
   for (auto _ : state) {
-    teflow::KdTree tree(b, Backend(state.range(0)), static_cast<int>(state.range(1)), static_cast<int>(state.range(2)));
+    teflow::KdTree tree(b,
+                        Backend(state.range(0)),
+                        static_cast<int>(state.range(1)),
+                        static_cast<int>(state.range(2)));
     benchmark::DoNotOptimize(tree.size());
   }
 }
-BENCHMARK(TreeBuild)->ArgNames({"flann", "leaf", "threads"})->Args({0, 0, 1})->Args({0, 0, 2})->Args({1, 0, 1})
+BENCHMARK(TreeBuild)
+    ->ArgNames({"flann", "leaf", "threads"})
+    ->Args({0, 0, 1})
+    ->Args({0, 0, 2})
+    ->Args({1, 0, 1})
     ->Unit(benchmark::kMillisecond);
 
 void TreeQuery(benchmark::State& state) {
   const auto [a, b] = Pair(88000);
   const teflow::KdTree tree(b, Backend(state.range(0)), static_cast<int>(state.range(1)));
-  for (auto _ : state) benchmark::DoNotOptimize(tree.Query(a, 1, static_cast<int>(state.range(2))).index.data_ptr());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(tree.Query(a, 1, static_cast<int>(state.range(2))).index.data_ptr());
 }
-BENCHMARK(TreeQuery)->ArgNames({"flann", "leaf", "threads"})->Args({0, 0, 1})->Args({0, 0, 2})->Args({0, 4, 1})
-    ->Args({0, 16, 1})->Args({0, 32, 1})->Args({1, 0, 1})->Args({1, 0, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(TreeQuery)
+    ->ArgNames({"flann", "leaf", "threads"})
+    ->Args({0, 0, 1})
+    ->Args({0, 0, 2})
+    ->Args({0, 4, 1})
+    ->Args({0, 16, 1})
+    ->Args({0, 32, 1})
+    ->Args({1, 0, 1})
+    ->Args({1, 0, 2})
+    ->Unit(benchmark::kMillisecond);
 
 // The fixed cost of a batched query (conversion, Morton ordering, un-permuting): 88k queries
 // against a one-point tree.
@@ -82,8 +106,11 @@ BENCHMARK(QueryOverhead)->Unit(benchmark::kMillisecond);
 // 3x3x3 sparse convolution's rulebook needs.
 void VoxelizeFrame(benchmark::State& state) {
   const auto [a, b] = Pair(88000);
-  for (auto _ : state) benchmark::DoNotOptimize(teflow::Voxelize(a, {0.2, 0.2, 0.2}, {-51.2, -51.2, -3.0}).coords.data_ptr());
-  state.counters["voxels"] = static_cast<double>(teflow::Voxelize(a, {0.2, 0.2, 0.2}).coords.size(0));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        teflow::Voxelize(a, {0.2, 0.2, 0.2}, {-51.2, -51.2, -3.0}).coords.data_ptr());
+  state.counters["voxels"] =
+      static_cast<double>(teflow::Voxelize(a, {0.2, 0.2, 0.2}).coords.size(0));
 }
 BENCHMARK(VoxelizeFrame)->Unit(benchmark::kMillisecond);
 
@@ -93,7 +120,8 @@ void NeighbourLookups(benchmark::State& state) {
   std::vector<torch::Tensor> shifted;
   for (int dx = -1; dx <= 1; ++dx)
     for (int dy = -1; dy <= 1; ++dy)
-      for (int dz = -1; dz <= 1; ++dz) shifted.push_back(coords + torch::tensor({dx, dy, dz}, torch::kInt32));
+      for (int dz = -1; dz <= 1; ++dz)
+        shifted.push_back(coords + torch::tensor({dx, dy, dz}, torch::kInt32));
   const torch::Tensor queries = torch::cat(shifted);
   for (auto _ : state) {
     const teflow::VoxelIndex index(coords);
@@ -111,7 +139,11 @@ void ChamferForwardBackward(benchmark::State& state) {
     benchmark::DoNotOptimize(x.grad().data_ptr());
   }
 }
-BENCHMARK(ChamferForwardBackward)->Arg(10000)->Arg(30000)->Arg(88000)->Unit(benchmark::kMillisecond);
+BENCHMARK(ChamferForwardBackward)
+    ->Arg(10000)
+    ->Arg(30000)
+    ->Arg(88000)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

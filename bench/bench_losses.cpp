@@ -1,9 +1,9 @@
 // The TeFlow loss per window, forward and backward, nearest-neighbour searches included: a
-// synthetic scene (`cpu` preset, and `av2` for a window of about 30k points) labelled by the project's own chain (DUFOMap + HDBSCAN), window of
-// target frame 4 with 3 history frames (5 frames, the paper's setting), ground removed, ±38.4 m.
-// Target (issue 7): ≤ 30 ms per window (the reference Python needs about 325 ms on this machine
-// class with a CPU k-d tree).
-// Run: build/bin/bench_losses --benchmark_min_time=1
+// synthetic scene (`cpu` preset, and `av2` for a window of about 30k points) labelled by the
+// project's own chain (DUFOMap + HDBSCAN), window of target frame 4 with 3 history frames (5
+// frames, the paper's setting), ground removed, ±38.4 m. Target (issue 7): ≤ 30 ms per window (the
+// reference Python needs about 325 ms on this machine class with a CPU k-d tree). Run:
+// build/bin/bench_losses --benchmark_min_time=1
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
@@ -28,9 +28,12 @@ teflow::Batch LabelledWindow(const std::string& preset) {
   static std::map<std::string, teflow::Batch> cache;
   if (cache.count(preset)) return cache.at(preset);
   const teflow::Batch batch = [&] {
-    std::vector<teflow::Frame> frames = teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), 42069, 0, 8);
-    const std::vector<teflow::PluginRef> chain = {teflow::PluginRef().name("dufomap"), teflow::PluginRef().name("hdbscan")};
-    teflow::AttachLabels(frames, teflow::LabelScene(teflow::InMemoryScene("bench", frames), chain, 0));
+    std::vector<teflow::Frame> frames =
+        teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), 42069, 0, 8);
+    const std::vector<teflow::PluginRef> chain = {teflow::PluginRef().name("dufomap"),
+                                                  teflow::PluginRef().name("hdbscan")};
+    teflow::AttachLabels(frames,
+                         teflow::LabelScene(teflow::InMemoryScene("bench", frames), chain, 0));
     teflow::InMemoryScene scene("bench", frames);
     teflow::WindowOptions options;
     options.history(3).range({-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});
@@ -44,11 +47,14 @@ teflow::Batch LabelledWindow(const std::string& preset) {
 
 void TeflowLossForwardBackward(benchmark::State& state) {
   const teflow::Batch batch = LabelledWindow(state.range(0) == 0 ? "cpu" : "av2");
-  static const char* kOptions[] = {"{}", "{weights: {dynamic_cluster: 0, dynamic_chamfer: 0, static_flow: 0}}",
-                                   "{weights: {chamfer: 0, dynamic_cluster: 0, static_flow: 0}}",
-                                   "{weights: {chamfer: 0, dynamic_chamfer: 0, static_flow: 0}}",
-                                   "{pool_frames: adjacent, chamfer_frames: adjacent}"};
-  auto loss = teflow::Registry::Global().Create<teflow::Supervisor>("teflow", teflow::ParseYaml(kOptions[state.range(1)], "bench"));
+  static const char* kOptions[] = {
+      "{}",
+      "{weights: {dynamic_cluster: 0, dynamic_chamfer: 0, static_flow: 0}}",
+      "{weights: {chamfer: 0, dynamic_cluster: 0, static_flow: 0}}",
+      "{weights: {chamfer: 0, dynamic_chamfer: 0, static_flow: 0}}",
+      "{pool_frames: adjacent, chamfer_frames: adjacent}"};
+  auto loss = teflow::Registry::Global().Create<teflow::Supervisor>(
+      "teflow", teflow::ParseYaml(kOptions[state.range(1)], "bench"));
   state.SetLabel(kOptions[state.range(1)]);
   const torch::Tensor init = torch::randn({batch.windows[0].points.size(0), 3}) * 0.05;
   for (auto _ : state) {
@@ -58,14 +64,22 @@ void TeflowLossForwardBackward(benchmark::State& state) {
   }
   const teflow::Window& w = batch.windows[0];
   state.counters["points"] = static_cast<double>(w.points.size(0));
-  state.counters["dynamic"] = static_cast<double>((w.dynamic & (w.cluster > 0)).sum().item<int64_t>());
+  state.counters["dynamic"] =
+      static_cast<double>((w.dynamic & (w.cluster > 0)).sum().item<int64_t>());
   state.counters["clusters"] = static_cast<double>(w.cluster.max().item<int64_t>());
   state.counters["frames"] = static_cast<double>(w.frames.size() + 1);
 }
 // Second argument: 0 = the whole loss; 1 = chamfer only; 2 = dynamic chamfer only; 3 = dynamic
 // cluster loss only; 4 = the shipped code's frames (t−1 and t+1 only).
-BENCHMARK(TeflowLossForwardBackward)->ArgNames({"av2", "terms"})->Args({0, 0})->Args({1, 0})->Args({1, 1})->Args({1, 2})
-    ->Args({1, 3})->Args({1, 4})->Unit(benchmark::kMillisecond);
+BENCHMARK(TeflowLossForwardBackward)
+    ->ArgNames({"av2", "terms"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Args({1, 3})
+    ->Args({1, 4})
+    ->Unit(benchmark::kMillisecond);
 
 // One chamfer of the loss alone: frame t moved by o·f against frame t+o of the av2 window
 // (argument: the frame's position in Window::frames, 0 = t+1, 1 = t−1, ...), forward + backward.
@@ -76,7 +90,9 @@ void WindowChamferForwardBackward(benchmark::State& state) {
   const torch::Tensor init = torch::randn({w.points.size(0), 3}) * 0.05;
   for (auto _ : state) {
     torch::Tensor flow = init.clone().requires_grad_(true);
-    teflow::TruncatedChamfer(w.points + static_cast<double>(frame.offset) * flow, frame.points, 4.0 * std::abs(frame.offset))
+    teflow::TruncatedChamfer(w.points + static_cast<double>(frame.offset) * flow,
+                             frame.points,
+                             4.0 * std::abs(frame.offset))
         .loss.backward();
     benchmark::DoNotOptimize(flow.grad().data_ptr());
   }
@@ -95,11 +111,15 @@ void PoolingAndVoting(benchmark::State& state) {
   const int64_t clusters = 30, points = 400;
   teflow::ClusterEvidence evidence;
   for (int64_t c = 0; c <= clusters; ++c) evidence.start.push_back(c * points);
-  const torch::Tensor velocity = (torch::randn({clusters, 1, 3}) * torch::tensor({1.0f, 1.0f, 0.05f})).expand({clusters, points, 3}).reshape({-1, 3});
+  const torch::Tensor velocity =
+      (torch::randn({clusters, 1, 3}) * torch::tensor({1.0f, 1.0f, 0.05f}))
+          .expand({clusters, points, 3})
+          .reshape({-1, 3});
   const torch::Tensor predicted = velocity + torch::randn({clusters * points, 3}) * 0.1;
   for (int offset : {+1, -1, -2, -3}) {
     evidence.offsets.push_back(offset);
-    evidence.displacement.push_back(velocity * static_cast<double>(offset) + torch::randn({clusters * points, 3}) * 0.2);
+    evidence.displacement.push_back(velocity * static_cast<double>(offset) +
+                                    torch::randn({clusters * points, 3}) * 0.2);
   }
   const torch::Tensor lengths = torch::full({clusters}, points, torch::kInt64);
   const teflow::EnsembleOptions options;
@@ -112,9 +132,12 @@ void PoolingAndVoting(benchmark::State& state) {
       for (int64_t c = 0; c < clusters; ++c) {
         std::vector<teflow::FrameEvidence> e;
         for (std::size_t f = 0; f < evidence.offsets.size(); ++f) {
-          e.push_back({evidence.offsets[f], evidence.displacement[f].slice(0, c * points, (c + 1) * points)});
+          e.push_back({evidence.offsets[f],
+                       evidence.displacement[f].slice(0, c * points, (c + 1) * points)});
         }
-        each.push_back(teflow::EnsembleClusterTarget(flow.slice(0, c * points, (c + 1) * points), e, options).target);
+        each.push_back(
+            teflow::EnsembleClusterTarget(flow.slice(0, c * points, (c + 1) * points), e, options)
+                .target);
       }
       targets = torch::stack(each);
     } else {

@@ -3,7 +3,8 @@
 // voxelized like the paper's DeltaFlow (0.15 m, grid 512 × 512 × 40). Features random.
 // Useful GFLOP/s = 2 · Σ_r pairs_r · C_in · C_out per application / time (empty kernel slots are
 // never multiplied, so this is the work a dense-per-site method would also have to do).
-// Run: build/bin/bench_sparse_conv --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+// Run: build/bin/bench_sparse_conv --benchmark_repetitions=3
+// --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
@@ -20,11 +21,13 @@ using teflow::sparse::SparseTensor;
 
 const SparseTensor& Sites() {
   static const SparseTensor sites = [] {
-    const teflow::InMemoryScene scene("bench", teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 3));
+    const teflow::InMemoryScene scene(
+        "bench", teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 3));
     teflow::WindowOptions options;
     options.range({-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});
     const teflow::Window w = teflow::BuildWindow(scene, 1, options);
-    const auto v = teflow::Voxelize(w.points, {0.15, 0.15, 0.15}, {-38.4, -38.4, -3.0}, std::array<int64_t, 3>{512, 512, 40});
+    const auto v = teflow::Voxelize(
+        w.points, {0.15, 0.15, 0.15}, {-38.4, -38.4, -3.0}, std::array<int64_t, 3>{512, 512, 40});
     const int64_t n = v.coords.size(0);
     const torch::Tensor coords = torch::cat({torch::zeros({n, 1}, torch::kInt32), v.coords}, 1);
     return SparseTensor::Create(torch::zeros({n, 1}), coords, {512, 512, 40}, 1);
@@ -35,7 +38,8 @@ const SparseTensor& Sites() {
 void RulebookBuild(benchmark::State& state) {
   const SparseTensor& s = Sites();
   int64_t pairs = 0;
-  for (auto _ : state) pairs = teflow::sparse::SubmanifoldRulebook(s.coords, s.spatial_shape, {3, 3, 3}).pairs();
+  for (auto _ : state)
+    pairs = teflow::sparse::SubmanifoldRulebook(s.coords, s.spatial_shape, {3, 3, 3}).pairs();
   state.counters["sites"] = static_cast<double>(s.rows());
   state.counters["pairs"] = static_cast<double>(pairs);
 }
@@ -45,7 +49,8 @@ void SubmConv(benchmark::State& state) {
   const SparseTensor& s = Sites();
   const int64_t c = state.range(0);
   const bool backward = state.range(1) != 0;
-  const auto backend = state.range(2) == 0 ? teflow::sparse::ConvBackend::kCpuKernel : teflow::sparse::ConvBackend::kTorchOps;
+  const auto backend = state.range(2) == 0 ? teflow::sparse::ConvBackend::kCpuKernel
+                                           : teflow::sparse::ConvBackend::kTorchOps;
   torch::manual_seed(0);
   const auto& rb = s.cache->Submanifold(s, {3, 3, 3});
   const torch::Tensor x = torch::randn({s.rows(), c}).requires_grad_(backward);
@@ -63,15 +68,26 @@ void SubmConv(benchmark::State& state) {
   state.counters["gather_ms"] = p.gather_s / it * 1e3;
   state.counters["gemm_ms"] = p.gemm_s / it * 1e3;
   state.counters["scatter_ms"] = p.scatter_s / it * 1e3;
-  const double macs = static_cast<double>(teflow::sparse::RulebookMacs(rb, c, c)) * (backward ? 3.0 : 1.0);
-  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * macs * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  const double macs =
+      static_cast<double>(teflow::sparse::RulebookMacs(rb, c, c)) * (backward ? 3.0 : 1.0);
+  state.counters["GFLOP/s"] =
+      benchmark::Counter(2.0 * macs * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["pairs"] = static_cast<double>(rb.pairs());
 }
 BENCHMARK(SubmConv)
     ->ArgNames({"C", "backward", "torch_ops"})
-    ->Args({16, 0, 0})->Args({32, 0, 0})->Args({64, 0, 0})->Args({128, 0, 0})->Args({256, 0, 0})
-    ->Args({32, 1, 0})->Args({64, 1, 0})->Args({128, 1, 0})
-    ->Args({32, 0, 1})->Args({64, 0, 1})->Args({128, 0, 1})->Args({64, 1, 1})
+    ->Args({16, 0, 0})
+    ->Args({32, 0, 0})
+    ->Args({64, 0, 0})
+    ->Args({128, 0, 0})
+    ->Args({256, 0, 0})
+    ->Args({32, 1, 0})
+    ->Args({64, 1, 0})
+    ->Args({128, 1, 0})
+    ->Args({32, 0, 1})
+    ->Args({64, 0, 1})
+    ->Args({128, 0, 1})
+    ->Args({64, 1, 1})
     ->Unit(benchmark::kMillisecond);
 
 // Dense float GEMM [rows, C] · [C, C] (the per-offset product shape) and 1024³.
@@ -83,13 +99,19 @@ void DenseGemm(benchmark::State& state) {
     torch::mm_out(out, a, b);
     benchmark::DoNotOptimize(out.data_ptr());
   }
-  state.counters["GFLOP/s"] =
-      benchmark::Counter(2.0 * static_cast<double>(rows * c * c) * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * static_cast<double>(rows * c * c) * 1e-9,
+                                                 benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(DenseGemm)
     ->ArgNames({"rows", "C"})
-    ->Args({2800, 32})->Args({2800, 64})->Args({2800, 128})
-    ->Args({8192, 32})->Args({8192, 64})->Args({8192, 128})->Args({8192, 256})->Args({1024, 1024})
+    ->Args({2800, 32})
+    ->Args({2800, 64})
+    ->Args({2800, 128})
+    ->Args({8192, 32})
+    ->Args({8192, 64})
+    ->Args({8192, 128})
+    ->Args({8192, 256})
+    ->Args({1024, 1024})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

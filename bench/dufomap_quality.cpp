@@ -2,20 +2,21 @@
 // defines them, on synthetic scenes with ground truth, and its time per frame.
 //
 //   build/bin/dufomap_quality [--preset cpu] [--scenes 1] [--frames 40] [--seed 42069]
-//                             [--set key=value ...]     (segmenter/dufomap options, e.g. resolution=0.1)
+//                             [--set key=value ...]     (segmenter/dufomap options, e.g.
+//                             resolution=0.1)
 //
 // SA = GT-static non-ground points labelled static / GT-static non-ground points; DA likewise for
 // GT-dynamic points (‖flow − pose flow‖ ≥ 0.05 m/frame); every frame with a next frame. Also per
 // range bin (3-D distance from the sensor), since void space is only observed where rays are
 // dense. Ground points are forced static by the segmenter and are left out of both.
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <chrono>
-#include <map>
 #include <cstdio>
+#include <map>
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/config_loader.hpp"
@@ -30,13 +31,21 @@ int main(int argc, char** argv) {
   unsigned long long seed = 42069;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i], value = argv[i + 1];
-    if (key == "--preset") preset = value;
-    else if (key == "--scenes") scenes = std::stoi(value);
-    else if (key == "--frames") frames = std::stoi(value);
-    else if (key == "--seed") seed = std::stoull(value);
-    else if (key == "--set") options_yaml += (options_yaml.empty() ? "" : ", ") + value.substr(0, value.find('=')) + ": " + value.substr(value.find('=') + 1);
+    if (key == "--preset")
+      preset = value;
+    else if (key == "--scenes")
+      scenes = std::stoi(value);
+    else if (key == "--frames")
+      frames = std::stoi(value);
+    else if (key == "--seed")
+      seed = std::stoull(value);
+    else if (key == "--set")
+      options_yaml += (options_yaml.empty() ? "" : ", ") + value.substr(0, value.find('=')) + ": " +
+                      value.substr(value.find('=') + 1);
     else {
-      std::fprintf(stderr, "unknown argument %s (see the header of bench/dufomap_quality.cpp)\n", key.c_str());
+      std::fprintf(stderr,
+                   "unknown argument %s (see the header of bench/dufomap_quality.cpp)\n",
+                   key.c_str());
       return 2;
     }
   }
@@ -58,7 +67,8 @@ int main(int argc, char** argv) {
   double seconds = 0;
   int64_t labelled_frames = 0, points = 0;
   for (int s = 0; s < scenes; ++s) {
-    const std::vector<teflow::Frame> scene_frames = teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), seed, s, frames);
+    const std::vector<teflow::Frame> scene_frames =
+        teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), seed, s, frames);
     teflow::InMemoryScene scene("synth", scene_frames);
     teflow::SceneLabels labels(static_cast<int64_t>(scene_frames.size()));
     const auto start = std::chrono::steady_clock::now();
@@ -81,7 +91,8 @@ int main(int argc, char** argv) {
       const torch::Tensor rows = (kept & moving).nonzero().squeeze(1);
       const torch::Tensor ids = f.instance_id.index_select(0, rows).to(torch::kInt64);
       const torch::Tensor found = label.index_select(0, rows).to(torch::kDouble);
-      const torch::Tensor speed = (f.flow - pose_flow).index_select(0, rows).norm(2, 1).to(torch::kDouble) * 10.0;
+      const torch::Tensor speed =
+          (f.flow - pose_flow).index_select(0, rows).norm(2, 1).to(torch::kDouble) * 10.0;
       const torch::Tensor dist = range.index_select(0, rows).to(torch::kDouble);
       const torch::Tensor cat = f.flow_category.index_select(0, rows).to(torch::kInt64);
       for (int64_t r = 0; r < rows.size(0); ++r) {
@@ -102,31 +113,62 @@ int main(int argc, char** argv) {
     }
   }
   double so = 0, sn = 0, dok = 0, dn = 0;
-  std::printf("preset %s, %d scene(s) x %d frames, options {%s}\n", preset.c_str(), scenes, frames, options_yaml.c_str());
-  std::printf("  %-10s %10s %10s %12s %12s\n", "range (m)", "SA %", "DA %", "static pts", "dynamic pts");
+  std::printf("preset %s, %d scene(s) x %d frames, options {%s}\n",
+              preset.c_str(),
+              scenes,
+              frames,
+              options_yaml.c_str());
+  std::printf(
+      "  %-10s %10s %10s %12s %12s\n", "range (m)", "SA %", "DA %", "static pts", "dynamic pts");
   for (std::size_t b = 0; b < bins; ++b) {
     so += s_ok[b], sn += s_n[b], dok += d_ok[b], dn += d_n[b];
     char range[32];
-    std::snprintf(range, sizeof range, b + 1 == bins ? "%.0f+" : "%.0f-%.0f", edges[b], edges[b + 1]);
-    std::printf("  %-10s %10.2f %10.2f %12.0f %12.0f\n", range, s_n[b] > 0 ? 100 * s_ok[b] / s_n[b] : 0.0,
-                d_n[b] > 0 ? 100 * d_ok[b] / d_n[b] : 0.0, s_n[b], d_n[b]);
+    std::snprintf(
+        range, sizeof range, b + 1 == bins ? "%.0f+" : "%.0f-%.0f", edges[b], edges[b + 1]);
+    std::printf("  %-10s %10.2f %10.2f %12.0f %12.0f\n",
+                range,
+                s_n[b] > 0 ? 100 * s_ok[b] / s_n[b] : 0.0,
+                d_n[b] > 0 ? 100 * d_ok[b] / d_n[b] : 0.0,
+                s_n[b],
+                d_n[b]);
   }
-  std::printf("  %-10s %10.2f %10.2f %12.0f %12.0f\n", "all", 100 * so / sn, dn > 0 ? 100 * dok / dn : 0.0, sn, dn);
-  std::printf("  DA of GT-dynamic points moving >= 1 m/s relative to the sensor: %.2f %% (%.0f points); "
-              "slower relative to the sensor (keeping pace with the ego): %.2f %% (%.0f points)\n",
-              fast_n > 0 ? 100 * fast_ok / fast_n : 0.0, fast_n, slow_n > 0 ? 100 * slow_ok / slow_n : 0.0, slow_n);
+  std::printf("  %-10s %10.2f %10.2f %12.0f %12.0f\n",
+              "all",
+              100 * so / sn,
+              dn > 0 ? 100 * dok / dn : 0.0,
+              sn,
+              dn);
+  std::printf(
+      "  DA of GT-dynamic points moving >= 1 m/s relative to the sensor: %.2f %% (%.0f points); "
+      "slower relative to the sensor (keeping pace with the ego): %.2f %% (%.0f points)\n",
+      fast_n > 0 ? 100 * fast_ok / fast_n : 0.0,
+      fast_n,
+      slow_n > 0 ? 100 * slow_ok / slow_n : 0.0,
+      slow_n);
   std::vector<std::pair<double, int64_t>> missed;
   for (const auto& [id, in] : instances) missed.push_back({in.points - in.found, id});
   std::sort(missed.rbegin(), missed.rend());
-  std::printf("  most-missed moving objects (scene*100000 + instance id):\n  %-10s %8s %9s %9s %9s %8s\n", "object",
-              "category", "points", "speed m/s", "range m", "DA %");
+  std::printf(
+      "  most-missed moving objects (scene*100000 + instance id):\n  %-10s %8s %9s %9s %9s %8s\n",
+      "object",
+      "category",
+      "points",
+      "speed m/s",
+      "range m",
+      "DA %");
   for (std::size_t k = 0; k < std::min<std::size_t>(8, missed.size()); ++k) {
     const Instance& in = instances[missed[k].second];
-    std::printf("  %-10lld %8d %9.0f %9.2f %9.1f %8.1f\n", static_cast<long long>(missed[k].second), in.category,
-                in.points, in.speed / in.points, in.range / in.points, 100 * in.found / in.points);
+    std::printf("  %-10lld %8d %9.0f %9.2f %9.1f %8.1f\n",
+                static_cast<long long>(missed[k].second),
+                in.category,
+                in.points,
+                in.speed / in.points,
+                in.range / in.points,
+                100 * in.found / in.points);
   }
-  std::printf("  labelling: %.1f ms per frame (%.0f points per frame), integration and segmentation\n",
-              1000 * seconds / static_cast<double>(labelled_frames),
-              static_cast<double>(points) / static_cast<double>(labelled_frames - scenes));
+  std::printf(
+      "  labelling: %.1f ms per frame (%.0f points per frame), integration and segmentation\n",
+      1000 * seconds / static_cast<double>(labelled_frames),
+      static_cast<double>(points) / static_cast<double>(labelled_frames - scenes));
   return 0;
 }

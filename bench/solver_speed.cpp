@@ -10,13 +10,13 @@
 // took and the seconds of that fit. ICP-Flow has no fixed-iteration mode: it always runs with its
 // defaults (iterations = ICP iterations over its registered pairs), and on the pair with the
 // ground REMOVED (it clusters non-ground points, as the reference does). "both" = nsfp, fastnsf.
+#include <torch/torch.h>
+
 #include <chrono>
 #include <cstdio>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/solver.hpp"
 #include "teflow/core/config_loader.hpp"
@@ -57,48 +57,65 @@ int main(int argc, char** argv) {
       return 2;
     }
     const std::string v = argv[++i];
-    if (a == "--solver") which = v;
-    else if (a == "--points") counts = v;
-    else if (a == "--iterations") iterations = std::stoi(v);
-    else if (a == "--threads") threads = std::stoi(v);
+    if (a == "--solver")
+      which = v;
+    else if (a == "--points")
+      counts = v;
+    else if (a == "--iterations")
+      iterations = std::stoi(v);
+    else if (a == "--threads")
+      threads = std::stoi(v);
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
     }
   }
-  if (which != "nsfp" && which != "fastnsf" && which != "icpflow" && which != "both" && which != "all") {
+  if (which != "nsfp" && which != "fastnsf" && which != "icpflow" && which != "both" &&
+      which != "all") {
     std::fprintf(stderr, "--solver must be nsfp, fastnsf, icpflow, both or all\n");
     return 2;
   }
   at::set_num_threads(threads);
   teflow::LoadSessionPlugins({});
-  const teflow::InMemoryScene scene("bench", teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 7));
+  const teflow::InMemoryScene scene(
+      "bench", teflow::GenerateSynthScene(teflow::SynthPresetNamed("av2"), 42069, 0, 7));
   teflow::WindowOptions wo;
   wo.remove_ground(false).with_labels(false).range({-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});
   const teflow::Window with_ground = teflow::BuildWindow(scene, 4, wo);
   wo.remove_ground(true);
   const teflow::Window without_ground = teflow::BuildWindow(scene, 4, wo);
-  std::printf("pair: %lld points at t, %lld at t+1 (ground kept; %lld and %lld without); %d threads; "
-              "%d iterations per timing\n",
-              static_cast<long long>(with_ground.points.size(0)),
-              static_cast<long long>(with_ground.frames[0].points.size(0)),
-              static_cast<long long>(without_ground.points.size(0)),
-              static_cast<long long>(without_ground.frames[0].points.size(0)), threads, iterations);
+  std::printf(
+      "pair: %lld points at t, %lld at t+1 (ground kept; %lld and %lld without); %d threads; "
+      "%d iterations per timing\n",
+      static_cast<long long>(with_ground.points.size(0)),
+      static_cast<long long>(with_ground.frames[0].points.size(0)),
+      static_cast<long long>(without_ground.points.size(0)),
+      static_cast<long long>(without_ground.frames[0].points.size(0)),
+      threads,
+      iterations);
   std::vector<int64_t> sizes;
   std::stringstream list(counts);
   for (std::string item; std::getline(list, item, ',');) sizes.push_back(std::stoll(item));
   std::vector<std::string> solvers{which};
   if (which == "both") solvers = {"nsfp", "fastnsf"};
   if (which == "all") solvers = {"nsfp", "fastnsf", "icpflow"};
-  std::printf("%-8s %8s %14s %12s %16s\n", "solver", "points", "s/iteration", "full: iters", "full: s/pair");
+  std::printf("%-8s %8s %14s %12s %16s\n",
+              "solver",
+              "points",
+              "s/iteration",
+              "full: iters",
+              "full: s/pair");
   for (const std::string& name : solvers) {
     const bool registration = name == "icpflow";
-    const auto defaults = teflow::Registry::Global().Create<teflow::Solver>(name, teflow::ParseYaml("{}", "bench"));
-    const auto fixed = registration ? defaults
-                                    : teflow::Registry::Global().Create<teflow::Solver>(
-                                          name, teflow::ParseYaml("{iterations: " + std::to_string(iterations) +
-                                                                      ", early_patience: 0}",
-                                                                  "bench"));
+    const auto defaults =
+        teflow::Registry::Global().Create<teflow::Solver>(name, teflow::ParseYaml("{}", "bench"));
+    const auto fixed = registration
+                           ? defaults
+                           : teflow::Registry::Global().Create<teflow::Solver>(
+                                 name,
+                                 teflow::ParseYaml("{iterations: " + std::to_string(iterations) +
+                                                       ", early_patience: 0}",
+                                                   "bench"));
     const teflow::Window& source = registration ? without_ground : with_ground;
     bool warm = false;
     for (int64_t n : sizes) {
@@ -111,8 +128,12 @@ int main(int argc, char** argv) {
         warm = true;
         const auto t0 = std::chrono::steady_clock::now();
         const teflow::SolverResult f = defaults->Solve(w, {threads});
-        std::printf("%-8s %8lld %14s %12lld %16.2f\n", name.c_str(), static_cast<long long>(n), "-",
-                    static_cast<long long>(f.iterations), Seconds(t0));
+        std::printf("%-8s %8lld %14s %12lld %16.2f\n",
+                    name.c_str(),
+                    static_cast<long long>(n),
+                    "-",
+                    static_cast<long long>(f.iterations),
+                    Seconds(t0));
         std::fflush(stdout);
         continue;
       }
@@ -126,10 +147,19 @@ int main(int argc, char** argv) {
       if (full) {
         t0 = std::chrono::steady_clock::now();
         const teflow::SolverResult f = defaults->Solve(w, {threads});
-        std::printf("%-8s %8lld %14.4f %12lld %16.2f\n", name.c_str(), static_cast<long long>(n), per_iteration,
-                    static_cast<long long>(f.iterations), Seconds(t0));
+        std::printf("%-8s %8lld %14.4f %12lld %16.2f\n",
+                    name.c_str(),
+                    static_cast<long long>(n),
+                    per_iteration,
+                    static_cast<long long>(f.iterations),
+                    Seconds(t0));
       } else {
-        std::printf("%-8s %8lld %14.4f %12s %16s\n", name.c_str(), static_cast<long long>(n), per_iteration, "-", "-");
+        std::printf("%-8s %8lld %14.4f %12s %16s\n",
+                    name.c_str(),
+                    static_cast<long long>(n),
+                    per_iteration,
+                    "-",
+                    "-");
       }
       std::fflush(stdout);
     }

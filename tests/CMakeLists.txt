@@ -135,3 +135,12 @@ set_tests_properties(layers.an_upward_include_is_refused PROPERTIES
   PASS_REGULAR_EXPRESSION "core/upward_include.hpp:2: layer core includes teflow/run/"
   FAIL_REGULAR_EXPRESSION "downward_include;every include points down")
 set_tests_properties(layers.framework_includes_point_down layers.an_upward_include_is_refused PROPERTIES LABELS layers)
+
+# ---- every C++ file is clang-formatted (.clang-format), and the check refuses a misformatted one
+add_test(NAME format.sources_are_clang_formatted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh)
+add_test(NAME format.a_misformatted_file_is_refused
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${CMAKE_CURRENT_SOURCE_DIR}/framework/format_fixture)
+set_tests_properties(format.sources_are_clang_formatted PROPERTIES SKIP_RETURN_CODE 77 LABELS format)
+set_tests_properties(format.a_misformatted_file_is_refused PROPERTIES LABELS format
+  PASS_REGULAR_EXPRESSION "misformatted.cpp: not clang-formatted"
+  FAIL_REGULAR_EXPRESSION "all clang-formatted;skipped")

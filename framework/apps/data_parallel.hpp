@@ -26,13 +26,15 @@ namespace teflow_apps {
 /// `args` (without the program name) minus --nproc N, and the launch variables; `nproc` > 1 means
 /// this process is the launcher. Throws DistributedError for a bad --nproc or for --nproc inside a
 /// job a launcher started.
-inline std::vector<std::string> ReadLaunch(const std::vector<std::string>& args, int& nproc,
+inline std::vector<std::string> ReadLaunch(const std::vector<std::string>& args,
+                                           int& nproc,
                                            teflow::DistributedEnvironment& env) {
   std::vector<std::string> rest = teflow::StripNproc(args, nproc);
   env = teflow::ReadDistributedEnvironment(std::getenv);
   if (nproc > 1 && env.distributed()) {
-    throw teflow::DistributedError("--nproc " + std::to_string(nproc) + " inside a job that a launcher started (" +
-                                   env.launcher + ", world size " + std::to_string(env.world_size) +
+    throw teflow::DistributedError("--nproc " + std::to_string(nproc) +
+                                   " inside a job that a launcher started (" + env.launcher +
+                                   ", world size " + std::to_string(env.world_size) +
                                    "): give one or the other");
   }
   return rest;
@@ -48,23 +50,28 @@ inline int64_t ThreadsForThisRank(int64_t requested) {
 
 /// The job's process group when the launch variables describe one (nullptr otherwise), with the
 /// timeout of TEFLOW_DIST_TIMEOUT_S; logs the rank and the rendezvous.
-inline std::unique_ptr<teflow::ProcessGroup> JoinLaunchedJob(const teflow::DistributedEnvironment& env) {
+inline std::unique_ptr<teflow::ProcessGroup> JoinLaunchedJob(
+    const teflow::DistributedEnvironment& env) {
   if (!env.distributed()) return nullptr;
   teflow::ProcessGroup::Options o;
-  if (const char* seconds = std::getenv("TEFLOW_DIST_TIMEOUT_S"); seconds != nullptr && std::atof(seconds) > 0) {
+  if (const char* seconds = std::getenv("TEFLOW_DIST_TIMEOUT_S");
+      seconds != nullptr && std::atof(seconds) > 0) {
     o.timeout = std::chrono::milliseconds(static_cast<long long>(std::atof(seconds) * 1000));
   }
   std::unique_ptr<teflow::ProcessGroup> group = teflow::ProcessGroup::Join(env, o);
-  TEFLOW_LOG(kInfo) << "data-parallel: rank " << env.rank << " of " << env.world_size << " (" << env.launcher
-                    << " variables), rendezvous "
-                    << (env.store_file.empty() ? env.master_addr + ":" + std::to_string(env.master_port) : env.store_file)
+  TEFLOW_LOG(kInfo) << "data-parallel: rank " << env.rank << " of " << env.world_size << " ("
+                    << env.launcher << " variables), rendezvous "
+                    << (env.store_file.empty()
+                            ? env.master_addr + ":" + std::to_string(env.master_port)
+                            : env.store_file)
                     << ", collective timeout " << o.timeout.count() / 1000.0 << " s";
   return group;
 }
 
 /// Ranks other than 0 log warnings and errors only (rank 0 reports).
 inline void QuietOtherRanks(const teflow::DistributedEnvironment& env, teflow::LogLevel wanted) {
-  teflow::SetLogLevel(env.rank > 0 && wanted < teflow::LogLevel::kWarn ? teflow::LogLevel::kWarn : wanted);
+  teflow::SetLogLevel(env.rank > 0 && wanted < teflow::LogLevel::kWarn ? teflow::LogLevel::kWarn
+                                                                       : wanted);
 }
 
 }  // namespace teflow_apps

@@ -8,10 +8,9 @@
 // Applied after everything in the file, in this order (so --set can adjust what --replace put).
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "teflow/core/config_loader.hpp"
 
@@ -21,17 +20,22 @@ struct OverrideFlags {
   std::vector<std::string> sets, replaces, adds;
 
   void AddTo(CLI::App* app) {
-    app->add_option("--set", sets, "override a value: --set train.lr=1e-3 (repeatable; maps are merged)");
-    app->add_option("--replace", replaces,
-                    "replace a whole section: --replace 'supervisor={name: smoothness, options: {k: 4}}' (repeatable)");
-    app->add_option("--add-supervisor", adds,
+    app->add_option(
+        "--set", sets, "override a value: --set train.lr=1e-3 (repeatable; maps are merged)");
+    app->add_option("--replace",
+                    replaces,
+                    "replace a whole section: --replace 'supervisor={name: smoothness, options: "
+                    "{k: 4}}' (repeatable)");
+    app->add_option("--add-supervisor",
+                    adds,
                     "add a supervisor's weighted terms to the objective: --add-supervisor "
                     "'{name: smoothness, weight: 0.1}' (repeatable)");
   }
 
   std::vector<teflow::Override> Parse() const {
     std::vector<teflow::Override> out;
-    for (const std::string& r : replaces) out.push_back(teflow::ParseOverride(r, "--replace", teflow::Override::Mode::kReplace));
+    for (const std::string& r : replaces)
+      out.push_back(teflow::ParseOverride(r, "--replace", teflow::Override::Mode::kReplace));
     for (const std::string& a : adds) out.push_back(teflow::ParseAddSupervisor(a));
     for (const std::string& s : sets) out.push_back(teflow::ParseOverride(s));
     return out;

@@ -3,34 +3,37 @@
 //
 //   teflow plugins [--kind K] [KEY]       every plugin with kind, summary and library; KEY
 //                                         (kind/name) prints that plugin's options
-//   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML] [--add-supervisor YAML]
+//   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML]
+//   [--add-supervisor YAML]
 //                [--variant V]
 //   teflow version
 //   teflow label EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V] [--split train|val]
 //                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
 //                [--into-scenes | --into-copies DIR]   and write the labels into the scene files
-//                                         (OpenSceneFlow's dufo/dufocluster/... in each frame group)
+//                                         (OpenSceneFlow's dufo/dufocluster/... in each frame
+//                                         group)
 //                [--nproc N]              the scenes shared out to N ranks (or a launcher's ranks)
 //   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
 //                                         score predictions stored in .h5 scenes (any codebase's)
 //   teflow supervise --data DIR --scene S --frame T [--supervisor NAME] [--set key=v] [--json OUT]
 //                [--experiment EXP.yaml [--profile P] [--variant V]] [--checkpoint model.pt]
 //                [--backbone NAME [--backbone-set key=v]]
-//                                         one window through a supervisor: every cluster's candidate
-//                                         pool, votes, winner, target and error
+//                                         one window through a supervisor: every cluster's
+//                                         candidate pool, votes, winner, target and error
 //   teflow predict --checkpoint best.pt --data SOURCE [--out DIR] [--experiment EXP.yaml ...]
 //                                         a trained backbone over any data: predictions in
-//                                         OpenSceneFlow's layout, scored where there is ground truth
+//                                         OpenSceneFlow's layout, scored where there is ground
+//                                         truth
 //   teflow targets EXPERIMENT.yaml [--profile P] [--variant V[,W]] [--set a.b=v] [--max-windows N]
-//                                         every variant's supervision targets and labels against the
-//                                         ground truth, without training (targets.json per variant)
+//                                         every variant's supervision targets and labels against
+//                                         the ground truth, without training (targets.json per
+//                                         variant)
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "commands/command.hpp"
 #include "data_parallel.hpp"

@@ -12,12 +12,13 @@
 //
 // Exit codes: 0 ok, 1 error (message says what and where), 2 bad command line,
 // 3 stopped at a stage this build does not have yet.
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <iostream>
 #include <memory>
 
-#include <CLI/CLI.hpp>
-
+#include "data_parallel.hpp"
+#include "override_flags.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
@@ -26,8 +27,6 @@
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/runner.hpp"
 #include "teflow/run/session.hpp"
-#include "data_parallel.hpp"
-#include "override_flags.hpp"
 
 int main(int argc, char** argv) {
   teflow::PrepareComputeEnvironment(argv);
@@ -50,20 +49,32 @@ int main(int argc, char** argv) {
   bool dry_run = false, resume = false, evaluate_only = false;
   std::string checkpoint;
   long long threads = -1;
-  app.add_option("experiment", file, "experiment YAML, e.g. experiments/ablate_pool.yaml")->required();
+  app.add_option("experiment", file, "experiment YAML, e.g. experiments/ablate_pool.yaml")
+      ->required();
   app.add_option("--profile", profile, "smoke | cpu | paper (default: the file's default_profile)");
   overrides.AddTo(&app);
   app.add_option("--only", only, "run only these variants (comma-separated)")->delimiter(',');
   app.add_flag("--dry-run", dry_run, "print the resolved plan of every variant and exit");
-  app.add_flag("--resume", resume, "skip variants that finished earlier (their DONE marker) and continue the others from their checkpoint.pt (refused when the configuration changed)");
-  app.add_flag("--evaluate-only", evaluate_only,
-               "no labels, no training: evaluate the --checkpoint model file as the one --only variant, into its folder "
+  app.add_flag("--resume",
+               resume,
+               "skip variants that finished earlier (their DONE marker) and continue the others "
+               "from their checkpoint.pt (refused when the configuration changed)");
+  app.add_flag("--evaluate-only",
+               evaluate_only,
+               "no labels, no training: evaluate the --checkpoint model file as the one --only "
+               "variant, into its folder "
                "and the report");
-  app.add_option("--checkpoint", checkpoint, "with --evaluate-only: a best.pt or model.pt (of this or another run)");
-  app.add_option("--threads", threads, "LibTorch threads (0 = all cores; default: runtime.threads)");
+  app.add_option("--checkpoint",
+                 checkpoint,
+                 "with --evaluate-only: a best.pt or model.pt (of this or another run)");
+  app.add_option(
+      "--threads", threads, "LibTorch threads (0 = all cores; default: runtime.threads)");
   app.add_option("--plugin-dir", plugin_dirs, "extra plugin folder (repeatable)");
   app.add_option("--log-level", log_level, "debug | info | warn | error");
-  app.add_option("--nproc", nproc, "data-parallel: start N ranks on this machine (see README, \"Several processes and machines\")");
+  app.add_option("--nproc",
+                 nproc,
+                 "data-parallel: start N ranks on this machine (see README, \"Several processes "
+                 "and machines\")");
   try {
     std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
     app.parse(reversed);
@@ -74,7 +85,8 @@ int main(int argc, char** argv) {
   try {
     teflow_apps::QuietOtherRanks(env, teflow::ParseLogLevel(log_level));
     if (evaluate_only != !checkpoint.empty()) {
-      throw teflow::ConfigError("--evaluate-only and --checkpoint FILE go together (evaluate FILE without training)");
+      throw teflow::ConfigError(
+          "--evaluate-only and --checkpoint FILE go together (evaluate FILE without training)");
     }
     teflow::ExperimentRequest request;
     request.profile = profile;
@@ -87,17 +99,18 @@ int main(int argc, char** argv) {
     dirs.insert(dirs.end(), plugin_dirs.begin(), plugin_dirs.end());
     const teflow::PluginLoadReport report = teflow::LoadSessionPlugins(dirs);
     if (!report.failures.empty()) {
-      std::cerr << "teflow-run: error: " << report.failures.size()
-                << " plugin librar" << (report.failures.size() == 1 ? "y" : "ies")
+      std::cerr << "teflow-run: error: " << report.failures.size() << " plugin librar"
+                << (report.failures.size() == 1 ? "y" : "ies")
                 << " on the plugin path failed to load:" << teflow::DescribeLoadFailures(report);
       return teflow::kRunError;
     }
     if (!dry_run) {
-      const int used = teflow::SetThreads(
-          teflow_apps::ThreadsForThisRank(threads >= 0 ? threads : plan.variants.front().config.runtime().threads()));
+      const int used = teflow::SetThreads(teflow_apps::ThreadsForThisRank(
+          threads >= 0 ? threads : plan.variants.front().config.runtime().threads()));
       TEFLOW_LOG(kInfo) << "LibTorch intra-op threads: " << used;
     }
-    const std::unique_ptr<teflow::ProcessGroup> group = dry_run ? nullptr : teflow_apps::JoinLaunchedJob(env);
+    const std::unique_ptr<teflow::ProcessGroup> group =
+        dry_run ? nullptr : teflow_apps::JoinLaunchedJob(env);
     teflow::RunOptions options;
     options.dry_run = dry_run;
     options.resume = resume;

@@ -17,7 +17,8 @@ namespace teflow {
 namespace {
 
 torch::Tensor ReadFixture(const std::string& name, torch::ScalarType dtype, int64_t columns) {
-  std::ifstream in(std::string(TEFLOW_SOURCE_DIR) + "/tests/cluster/fixtures/" + name, std::ios::binary);
+  std::ifstream in(std::string(TEFLOW_SOURCE_DIR) + "/tests/cluster/fixtures/" + name,
+                   std::ios::binary);
   std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const int64_t item = dtype == torch::kFloat64 ? 8 : 4;
   const auto rows = static_cast<int64_t>(bytes.size()) / (item * columns);
@@ -31,7 +32,8 @@ torch::Tensor Blob(int64_t n, std::vector<double> centre, double sigma, int seed
 }
 
 TEST(Hdbscan, CoreDistancesAndMstEqualBruteForce) {
-  const torch::Tensor p = torch::cat({Blob(400, {0, 0, 0}, 1.0, 1), Blob(300, {6, 1, 0}, 0.7, 2),
+  const torch::Tensor p = torch::cat({Blob(400, {0, 0, 0}, 1.0, 1),
+                                      Blob(300, {6, 1, 0}, 0.7, 2),
                                       torch::rand({100, 3}, torch::kFloat64) * 20 - 10});
   HdbscanOptions options;
   options.min_samples(5).alpha(1.2).min_cluster_size(10);
@@ -65,29 +67,34 @@ TEST(Hdbscan, CoreDistancesAndMstEqualBruteForce) {
   // Ascending weights, and every edge's weight is the mrd of its endpoints.
   const torch::Tensor w = r.mst.select(1, 2);
   EXPECT_TRUE((w.slice(0, 1) >= w.slice(0, 0, n - 2)).all().item<bool>());
-  const torch::Tensor a = r.mst.select(1, 0).to(torch::kInt64), b = r.mst.select(1, 1).to(torch::kInt64);
+  const torch::Tensor a = r.mst.select(1, 0).to(torch::kInt64),
+                      b = r.mst.select(1, 1).to(torch::kInt64);
   EXPECT_TRUE(torch::allclose(w, mrd.index({a, b}), 0, 1e-12));
 }
 
 TEST(Hdbscan, ReproducesTheReferenceLabelsOnATieFreeSet) {
   const torch::Tensor points = ReadFixture("blobs_points_f64.bin", torch::kFloat64, 3);
-  const torch::Tensor reference = ReadFixture("blobs_labels_reference_i32.bin", torch::kInt32, 1).to(torch::kInt64);
+  const torch::Tensor reference =
+      ReadFixture("blobs_labels_reference_i32.bin", torch::kInt32, 1).to(torch::kInt64);
   ASSERT_EQ(points.size(0), 260);
   ASSERT_EQ(reference.size(0), 260);
   HdbscanOptions options;  // min_cluster_size 20, ε 0, alpha 1
   const HdbscanResult r = Hdbscan(points, options);
   EXPECT_EQ(r.clusters, 3);
-  EXPECT_TRUE(torch::equal(r.labels, reference)) << "labels and their numbering match the reference";
+  EXPECT_TRUE(torch::equal(r.labels, reference))
+      << "labels and their numbering match the reference";
   EXPECT_EQ(AdjustedRandIndex(r.labels, reference), 1.0);
   // float32 input and one thread give the same answer.
   options.threads(1);
-  EXPECT_TRUE(torch::equal(Hdbscan(points.to(torch::kFloat32).to(torch::kFloat64), options).labels, reference));
+  EXPECT_TRUE(torch::equal(Hdbscan(points.to(torch::kFloat32).to(torch::kFloat64), options).labels,
+                           reference));
 }
 
 TEST(Hdbscan, EpsilonKeepsClustersCloserThanEpsilonTogether) {
   // A and B are 1.0 m apart and tight; C is 30 m away. Plain EOM finds three clusters; with
   // ε = 1.5 m A and B (born at about 1 m) are replaced by their parent (born at about 30 m).
-  const torch::Tensor p = torch::cat({Blob(40, {0, 0, 0}, 0.05, 3), Blob(40, {1.0, 0, 0}, 0.05, 4),
+  const torch::Tensor p = torch::cat({Blob(40, {0, 0, 0}, 0.05, 3),
+                                      Blob(40, {1.0, 0, 0}, 0.05, 4),
                                       Blob(40, {30, 0, 0}, 0.05, 5)});
   HdbscanOptions options;
   const HdbscanResult plain = Hdbscan(p, options);
@@ -110,7 +117,8 @@ TEST(Hdbscan, EdgeCases) {
   EXPECT_EQ(few.clusters, 0);
   EXPECT_TRUE((few.labels == -1).all().item<bool>());
   // Duplicate points (zero distances, infinite λ): two stacks of 50 identical points.
-  const torch::Tensor dup = torch::cat({torch::zeros({50, 3}, torch::kFloat64), torch::full({50, 3}, 10.0, torch::kFloat64)});
+  const torch::Tensor dup = torch::cat(
+      {torch::zeros({50, 3}, torch::kFloat64), torch::full({50, 3}, 10.0, torch::kFloat64)});
   const HdbscanResult d = Hdbscan(dup, options);
   EXPECT_EQ(d.clusters, 2);
   EXPECT_TRUE((d.labels.slice(0, 0, 50) == d.labels[0]).all().item<bool>());

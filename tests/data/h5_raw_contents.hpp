@@ -18,8 +18,8 @@ struct RawDataset {
   std::vector<hsize_t> dims;
   std::vector<char> bytes;
   bool operator==(const RawDataset& o) const {
-    return type_class == o.type_class && type_size == o.type_size && sign == o.sign && dims == o.dims &&
-           bytes == o.bytes;
+    return type_class == o.type_class && type_size == o.type_size && sign == o.sign &&
+           dims == o.dims && bytes == o.bytes;
   }
 };
 
@@ -27,7 +27,9 @@ inline std::map<std::string, RawDataset> RawContents(const std::string& path) {
   std::map<std::string, RawDataset> out;
   hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   H5Ovisit(
-      file, H5_INDEX_NAME, H5_ITER_INC,
+      file,
+      H5_INDEX_NAME,
+      H5_ITER_INC,
       [](hid_t root, const char* name, const H5O_info_t* info, void* data) -> herr_t {
         if (info->type != H5O_TYPE_DATASET) return 0;
         auto& map = *static_cast<std::map<std::string, RawDataset>*>(data);

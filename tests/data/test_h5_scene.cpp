@@ -8,18 +8,20 @@
 #include <fstream>
 #include <map>
 
+#include "../framework/test_helpers.hpp"
+#include "h5_raw_contents.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/window_builder.hpp"
-#include "../framework/test_helpers.hpp"
-#include "h5_raw_contents.hpp"
 
 namespace teflow {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string FixturePath() { return std::string(TEFLOW_SOURCE_DIR) + "/tests/data/fixtures/osf_scene.h5"; }
+std::string FixturePath() {
+  return std::string(TEFLOW_SOURCE_DIR) + "/tests/data/fixtures/osf_scene.h5";
+}
 
 fs::path Scratch(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("teflow_h5_" + std::to_string(getpid()));
@@ -87,26 +89,31 @@ TEST(H5Scene, PredictionsAreWrittenUnderTheMethodName) {
   const Frame f = H5Scene(out).Read(2);
   ASSERT_TRUE(f.extra.count("teflow"));
   EXPECT_TRUE(torch::equal(f.extra.at("teflow"), flow * 2));
-  EXPECT_NE(DataErrorOf([&] { WriteH5Prediction(out, "315966265459818000", "x", torch::zeros({7, 3})); })
-                .find("a prediction is absolute flow for all 8 points"),
+  EXPECT_NE(DataErrorOf([&] {
+              WriteH5Prediction(out, "315966265459818000", "x", torch::zeros({7, 3}));
+            }).find("a prediction is absolute flow for all 8 points"),
             std::string::npos);
-  EXPECT_NE(DataErrorOf([&] { WriteH5Prediction(out, "315966265459818000", "flow", flow); })
-                .find("cannot use the name of a layout key"),
+  EXPECT_NE(DataErrorOf([&] {
+              WriteH5Prediction(out, "315966265459818000", "flow", flow);
+            }).find("cannot use the name of a layout key"),
             std::string::npos);
-  EXPECT_NE(DataErrorOf([&] { WriteH5Prediction(out, "42", "x", flow); }).find("group 42: no such frame group"),
+  EXPECT_NE(DataErrorOf([&] {
+              WriteH5Prediction(out, "42", "x", flow);
+            }).find("group 42: no such frame group"),
             std::string::npos);
 }
 
 // A file with one group holding the given datasets, written with the raw HDF5 API.
-void WriteRaw(const std::string& path, const std::vector<std::pair<std::string, torch::Tensor>>& datasets) {
+void WriteRaw(const std::string& path,
+              const std::vector<std::pair<std::string, torch::Tensor>>& datasets) {
   hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   hid_t group = H5Gcreate2(file, "100", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   for (const auto& [name, t] : datasets) {
     std::vector<hsize_t> dims(t.sizes().begin(), t.sizes().end());
     hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-    hid_t type = t.scalar_type() == torch::kInt32 ? H5T_NATIVE_INT32
+    hid_t type = t.scalar_type() == torch::kInt32     ? H5T_NATIVE_INT32
                  : t.scalar_type() == torch::kFloat64 ? H5T_NATIVE_DOUBLE
-                                                       : H5T_NATIVE_FLOAT;
+                                                      : H5T_NATIVE_FLOAT;
     hid_t d = H5Dcreate2(group, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.contiguous().data_ptr());
     H5Dclose(d);
@@ -120,21 +127,27 @@ TEST(H5Scene, BadFilesNameFileGroupAndKey) {
   const std::string missing = Scratch("missing.h5").string();
   WriteRaw(missing, {{"lidar", torch::zeros({5, 3})}});
   std::string e = DataErrorOf([&] { H5Scene(missing).Read(0); });
-  EXPECT_NE(e.find(missing + ": group 100: key 'pose': missing (every frame needs lidar and pose); keys present: lidar"),
+  EXPECT_NE(e.find(missing + ": group 100: key 'pose': missing (every frame needs lidar and pose); "
+                             "keys present: lidar"),
             std::string::npos)
       << e;
 
   const std::string dtype = Scratch("dtype.h5").string();
   WriteRaw(dtype, {{"lidar", torch::zeros({5, 3}, torch::kInt32)}, {"pose", torch::eye(4)}});
   e = DataErrorOf([&] { H5Scene(dtype).Read(0); });
-  EXPECT_NE(e.find("group 100: key 'lidar': expected (N, 3) or more columns float32 (N = 5 points), got (5, 3) int32"),
+  EXPECT_NE(e.find("group 100: key 'lidar': expected (N, 3) or more columns float32 (N = 5 "
+                   "points), got (5, 3) int32"),
             std::string::npos)
       << e;
 
   const std::string shape = Scratch("shape.h5").string();
-  WriteRaw(shape, {{"lidar", torch::zeros({5, 3})}, {"pose", torch::eye(4)}, {"flow", torch::zeros({5, 2})}});
+  WriteRaw(
+      shape,
+      {{"lidar", torch::zeros({5, 3})}, {"pose", torch::eye(4)}, {"flow", torch::zeros({5, 2})}});
   e = DataErrorOf([&] { H5Scene(shape).Read(0); });
-  EXPECT_NE(e.find("key 'flow': expected (N, 3) float32 (N = 5 points), got (5, 2) float32"), std::string::npos) << e;
+  EXPECT_NE(e.find("key 'flow': expected (N, 3) float32 (N = 5 points), got (5, 2) float32"),
+            std::string::npos)
+      << e;
 
   const std::string truncated = Scratch("truncated.h5").string();
   {
@@ -151,7 +164,8 @@ TEST(H5Scene, BadFilesNameFileGroupAndKey) {
   const std::string text = Scratch("text.h5").string();
   std::ofstream(text) << "not hdf5\n";
   EXPECT_NE(DataErrorOf([&] { H5Scene{text}; }).find("not an HDF5 file"), std::string::npos);
-  EXPECT_NE(DataErrorOf([&] { H5Scene{"/nonexistent/x.h5"}; }).find("no such file"), std::string::npos);
+  EXPECT_NE(DataErrorOf([&] { H5Scene{"/nonexistent/x.h5"}; }).find("no such file"),
+            std::string::npos);
 }
 
 TEST(H5Scene, NanPointsAreKeptInTheFrameAndDroppedAndCountedByTheWindow) {
@@ -178,12 +192,16 @@ TEST(H5Scene, WriterRejectsFramesThatBreakTheLayout) {
   f.points = torch::zeros({4, 3});
   f.pose = torch::eye(4, torch::kFloat64);
   f.flow = torch::zeros({3, 3});
-  EXPECT_NE(DataErrorOf([&] { WriteH5Scene(Scratch("bad.h5").string(), {f}); })
-                .find("group 1: key 'flow': expected (N, 3) float32 (N = 4 points), got (3, 3) float32"),
-            std::string::npos);
+  EXPECT_NE(
+      DataErrorOf([&] {
+        WriteH5Scene(Scratch("bad.h5").string(), {f});
+      }).find("group 1: key 'flow': expected (N, 3) float32 (N = 4 points), got (3, 3) float32"),
+      std::string::npos);
   Frame g = f;
   g.flow = torch::Tensor();
-  EXPECT_NE(DataErrorOf([&] { WriteH5Scene(Scratch("dup.h5").string(), {g, g}); }).find("unique, non-empty key"),
+  EXPECT_NE(DataErrorOf([&] {
+              WriteH5Scene(Scratch("dup.h5").string(), {g, g});
+            }).find("unique, non-empty key"),
             std::string::npos);
 }
 

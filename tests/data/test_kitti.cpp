@@ -16,7 +16,8 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string SequenceDir() {
-  return (fs::path(TEFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "kitti-odometry-00-0000-0019").string();
+  return (fs::path(TEFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "kitti-odometry-00-0000-0019")
+      .string();
 }
 
 // Median over `queries` of the distance to the nearest point of `targets` (brute force, chunked).
@@ -31,7 +32,8 @@ double MedianNearestDistance(const torch::Tensor& queries, const torch::Tensor& 
 
 // Above-ground points within 30 m (the sensor is 1.73 m above the road).
 torch::Tensor AboveGround(const torch::Tensor& p) {
-  const torch::Tensor keep = (p.select(1, 2) > -1.3) & (p.select(1, 0).abs() < 30) & (p.select(1, 1).abs() < 30);
+  const torch::Tensor keep =
+      (p.select(1, 2) > -1.3) & (p.select(1, 0).abs() < 30) & (p.select(1, 1).abs() < 30);
   return p.index({keep});
 }
 
@@ -65,8 +67,10 @@ TEST(Kitti, ConvertedPosesAlignConsecutiveScansToAFewCentimetres) {
     const Frame a = seq.Read(i), b = seq.Read(i + 1);
     const torch::Tensor source = AboveGround(a.points);
     const torch::Tensor target = AboveGround(b.points);
-    const torch::Tensor sample = source.index_select(0, torch::randperm(source.size(0)).slice(0, 0, 600));
-    const double aligned = MedianNearestDistance(TransformPoints(sample, RelativePose(a.pose, b.pose)), target);
+    const torch::Tensor sample =
+        source.index_select(0, torch::randperm(source.size(0)).slice(0, 0, 600));
+    const double aligned =
+        MedianNearestDistance(TransformPoints(sample, RelativePose(a.pose, b.pose)), target);
     const double identity = MedianNearestDistance(sample, target);
     best_aligned = std::min(best_aligned, aligned);
     worst_aligned = std::max(worst_aligned, aligned);
@@ -75,8 +79,9 @@ TEST(Kitti, ConvertedPosesAlignConsecutiveScansToAFewCentimetres) {
     EXPECT_LT(aligned, 0.08) << "pair " << i;
     EXPECT_LT(aligned, identity) << "pair " << i;
   }
-  std::cout << "[ measured ] per-pair median NN distance, 19 pairs: converted poses " << best_aligned
-            << "-" << worst_aligned << " m, identity " << best_identity << "-" << worst_identity << " m\n";
+  std::cout << "[ measured ] per-pair median NN distance, 19 pairs: converted poses "
+            << best_aligned << "-" << worst_aligned << " m, identity " << best_identity << "-"
+            << worst_identity << " m\n";
 }
 
 TEST(Kitti, BadFoldersAndFilesNameWhatIsWrong) {
@@ -86,22 +91,27 @@ TEST(Kitti, BadFoldersAndFilesNameWhatIsWrong) {
     KittiSequence{dir.string()};
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("velodyne/ has no .bin scan"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("velodyne/ has no .bin scan"), std::string::npos)
+        << e.what();
   }
-  std::ofstream(dir / "velodyne" / "000000.bin", std::ios::binary) << std::string(20, '\0');  // 1.25 points
+  std::ofstream(dir / "velodyne" / "000000.bin", std::ios::binary)
+      << std::string(20, '\0');  // 1.25 points
   std::ofstream(dir / "calib.txt") << "P0: 1 2 3\n";
   try {
     KittiSequence{dir.string()};
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("calib.txt: no 'Tr:' line"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("calib.txt: no 'Tr:' line"), std::string::npos)
+        << e.what();
   }
   std::ofstream(dir / "calib.txt") << "Tr: 1 0 0 0 0 1 0 0 0 0 1 x\n";
   try {
     KittiSequence{dir.string()};
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("calib.txt:1: 'x' is not a finite number"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("calib.txt:1: 'x' is not a finite number"),
+              std::string::npos)
+        << e.what();
   }
   std::ofstream(dir / "calib.txt") << "Tr: 1 0 0 0 0 1 0 0 0 0 1 0\n";
   std::ofstream(dir / "poses.txt") << "1 0 0 0 0 1 0 0 0 0 1 0\n";
@@ -110,7 +120,9 @@ TEST(Kitti, BadFoldersAndFilesNameWhatIsWrong) {
     seq.Read(0);
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("20 bytes is not a whole number of points"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("20 bytes is not a whole number of points"),
+              std::string::npos)
+        << e.what();
   }
   fs::remove_all(dir);
 }

@@ -8,14 +8,14 @@
 
 #include <filesystem>
 
+#include "../framework/test_helpers.hpp"
+#include "h5_raw_contents.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/index_files.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_export.hpp"
-#include "../framework/test_helpers.hpp"
-#include "h5_raw_contents.hpp"
 
 namespace teflow {
 namespace {
@@ -31,10 +31,12 @@ struct Dataset {
 
 // Two smoke scenes of `frame_count` frames as .h5 files, and a hand-made label sidecar for each:
 // dufo = every third point, dufocluster = index mod 5 (stored int64, so the export must convert),
-// cluster = index mod 7, nnd = every second point, plus a refined pose that is no OpenSceneFlow label.
+// cluster = index mod 7, nnd = every second point, plus a refined pose that is no OpenSceneFlow
+// label.
 Dataset MakeDataset(const std::string& name, int frame_count) {
   Dataset d;
-  d.root = fs::temp_directory_path() / ("teflow_label_export_" + name + "_" + std::to_string(getpid()));
+  d.root =
+      fs::temp_directory_path() / ("teflow_label_export_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(d.root);
   d.scenes = d.root / "scenes";
   d.labels = d.root / "sidecars";
@@ -61,7 +63,8 @@ Dataset MakeDataset(const std::string& name, int frame_count) {
 }
 
 DataSplit OpenFolder(const fs::path& folder, const fs::path& cache) {
-  return OpenDataSplit(DataSection().source("h5:" + folder.string()).cache_dir(cache.string()), "train");
+  return OpenDataSplit(DataSection().source("h5:" + folder.string()).cache_dir(cache.string()),
+                       "train");
 }
 
 std::vector<char> Bytes(const torch::Tensor& t) {
@@ -71,7 +74,8 @@ std::vector<char> Bytes(const torch::Tensor& t) {
 }
 
 // What the export must have added to a file: per frame, each OpenSceneFlow label of the sidecar.
-void ExpectLabelsOf(const std::map<std::string, RawDataset>& after, const std::vector<Frame>& frames) {
+void ExpectLabelsOf(const std::map<std::string, RawDataset>& after,
+                    const std::vector<Frame>& frames) {
   for (const Frame& f : frames) {
     const torch::Tensor i = torch::arange(f.size());
     const RawDataset& dufo = after.at(f.key + "/dufo");
@@ -95,7 +99,8 @@ TEST(LabelExport, IntoScenesAddsTheLabelsAndLeavesEveryOtherDatasetByteForByte) 
   const DataSplit split = OpenFolder(d.scenes, d.root / "cache");
   ASSERT_EQ(split.scenes.size(), 2u);
   std::vector<std::map<std::string, RawDataset>> before;
-  for (const auto& scene : split.scenes) before.push_back(RawContents((d.scenes / (scene->name() + ".h5")).string()));
+  for (const auto& scene : split.scenes)
+    before.push_back(RawContents((d.scenes / (scene->name() + ".h5")).string()));
   ASSERT_EQ(before[0].count(d.frames[0][0].key + "/dufo"), 0u) << "the scene starts without labels";
 
   const LabelExportReport r = ExportLabelsToScenes(split, d.labels.string(), "");
@@ -115,13 +120,15 @@ TEST(LabelExport, IntoScenesAddsTheLabelsAndLeavesEveryOtherDatasetByteForByte) 
       ASSERT_TRUE(after.count(key)) << key;
       EXPECT_TRUE(after.at(key) == dataset) << key << " changed";
     }
-    EXPECT_EQ(after.size(), before[s].size() + 4 * d.frames[s].size()) << "four labels per frame, nothing else";
+    EXPECT_EQ(after.size(), before[s].size() + 4 * d.frames[s].size())
+        << "four labels per frame, nothing else";
     ExpectLabelsOf(after, d.frames[s]);
     // teflow's own reader sees them as the frame's labels.
     const Frame f = H5Scene(file).Read(1);
     EXPECT_TRUE(torch::equal(f.dynamic, torch::arange(f.size()) % 3 == 0));
   }
-  for (const auto& e : fs::directory_iterator(d.scenes)) EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+  for (const auto& e : fs::directory_iterator(d.scenes))
+    EXPECT_NE(e.path().extension(), ".tmp") << e.path();
 
   // Again: the same labels overwrite the datasets in place, so the files keep their size.
   const std::string first = (d.scenes / (split.scenes[0]->name() + ".h5")).string();
@@ -138,11 +145,15 @@ TEST(LabelExport, ReadOnlyDataIsRefusedWholeNamingTheFolderOrFile) {
   const DataSplit split = OpenFolder(d.scenes, d.root / "cache");
   const std::string first = (d.scenes / (split.scenes[0]->name() + ".h5")).string();
   const auto before = RawContents(first);
-  fs::permissions(d.scenes, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
-                                fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
-  const std::string folder_error = test::ErrorOf<DataError>([&] { ExportLabelsToScenes(split, d.labels.string(), ""); });
+  fs::permissions(d.scenes,
+                  fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                      fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  const std::string folder_error =
+      test::ErrorOf<DataError>([&] { ExportLabelsToScenes(split, d.labels.string(), ""); });
   fs::permissions(d.scenes, fs::perms::owner_all, fs::perm_options::add);
-  EXPECT_NE(folder_error.find(d.scenes.string() + ": the scene folder is read-only"), std::string::npos) << folder_error;
+  EXPECT_NE(folder_error.find(d.scenes.string() + ": the scene folder is read-only"),
+            std::string::npos)
+      << folder_error;
   EXPECT_NE(folder_error.find("--into-copies DIR"), std::string::npos) << folder_error;
   EXPECT_TRUE(RawContents(first) == before);
 
@@ -150,14 +161,17 @@ TEST(LabelExport, ReadOnlyDataIsRefusedWholeNamingTheFolderOrFile) {
   const std::string second = (d.scenes / (split.scenes[1]->name() + ".h5")).string();
   const auto second_before = RawContents(second);
   fs::permissions(second, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
-  const std::string file_error = test::ErrorOf<DataError>([&] { ExportLabelsToScenes(split, d.labels.string(), ""); });
+  const std::string file_error =
+      test::ErrorOf<DataError>([&] { ExportLabelsToScenes(split, d.labels.string(), ""); });
   fs::permissions(second, fs::perms::owner_write, fs::perm_options::add);
-  EXPECT_NE(file_error.find(second + ": the scene file is read-only"), std::string::npos) << file_error;
+  EXPECT_NE(file_error.find(second + ": the scene file is read-only"), std::string::npos)
+      << file_error;
   EXPECT_TRUE(RawContents(first) == before);
   EXPECT_TRUE(RawContents(second) == second_before);
 
   // Copies into the data's own folder are in-place writing under another name: refused.
-  const std::string same = test::ErrorOf<DataError>([&] { ExportLabelsToScenes(split, d.labels.string(), d.scenes.string()); });
+  const std::string same = test::ErrorOf<DataError>(
+      [&] { ExportLabelsToScenes(split, d.labels.string(), d.scenes.string()); });
   EXPECT_NE(same.find("use --into-scenes"), std::string::npos) << same;
   fs::remove_all(d.root);
 }
@@ -177,7 +191,8 @@ TEST(LabelExport, CopiesKeepTheSourceAndCarryIndexFilesNamingScenesTooShortToEva
   EXPECT_EQ(ReadIndexPkl((copies / "index_total.pkl").string()).size(), 8u);
   EXPECT_TRUE(ReadIndexPkl((copies / "index_eval.pkl").string()).empty());
   ASSERT_EQ(r.warnings.size(), 2u) << "both 4-frame scenes are too short for an evaluated frame";
-  EXPECT_NE(r.warnings[0].find("4 frames, too short for index_eval (at least 21 frames"), std::string::npos)
+  EXPECT_NE(r.warnings[0].find("4 frames, too short for index_eval (at least 21 frames"),
+            std::string::npos)
       << r.warnings[0];
   fs::remove_all(d.root);
 }
@@ -209,30 +224,39 @@ TEST(LabelExport, LabelsThatDoNotFitTheSceneAreClearErrors) {
   const Frame& f = d.frames[0][0];
   const std::string file = (d.scenes / (f.scene + ".h5")).string();
   const auto before = RawContents(file);
-  const std::string length = test::ErrorOf<DataError>(
-      [&] { WriteH5LabelsIntoScene(file, file, {f.key}, {{{"dufo", torch::zeros({f.size() + 1}, torch::kUInt8)}}}); });
-  EXPECT_NE(length.find("group " + f.key + ": key 'dufo': a label has one value per point, (" + std::to_string(f.size()) +
-                        ",)"),
+  const std::string length = test::ErrorOf<DataError>([&] {
+    WriteH5LabelsIntoScene(
+        file, file, {f.key}, {{{"dufo", torch::zeros({f.size() + 1}, torch::kUInt8)}}});
+  });
+  EXPECT_NE(length.find("group " + f.key + ": key 'dufo': a label has one value per point, (" +
+                        std::to_string(f.size()) + ",)"),
             std::string::npos)
       << length;
-  const std::string name = test::ErrorOf<DataError>(
-      [&] { WriteH5LabelsIntoScene(file, file, {f.key}, {{{"flow", torch::zeros({f.size()}, torch::kUInt8)}}}); });
-  EXPECT_NE(name.find("key 'flow': a label cannot use the name of a scene dataset"), std::string::npos) << name;
-  const std::string group =
-      test::ErrorOf<DataError>([&] { WriteH5LabelsIntoScene(file, file, {"123"}, {{{"dufo", torch::zeros({1})}}}); });
+  const std::string name = test::ErrorOf<DataError>([&] {
+    WriteH5LabelsIntoScene(
+        file, file, {f.key}, {{{"flow", torch::zeros({f.size()}, torch::kUInt8)}}});
+  });
+  EXPECT_NE(name.find("key 'flow': a label cannot use the name of a scene dataset"),
+            std::string::npos)
+      << name;
+  const std::string group = test::ErrorOf<DataError>([&] {
+    WriteH5LabelsIntoScene(file, file, {"123"}, {{{"dufo", torch::zeros({1})}}});
+  });
   EXPECT_NE(group.find("group 123: no such frame group"), std::string::npos) << group;
   EXPECT_TRUE(RawContents(file) == before) << "a failed write leaves the file as it was";
   EXPECT_FALSE(fs::exists(file + ".tmp"));
   // A scene without a sidecar names the missing label file.
   const DataSplit split = OpenFolder(d.scenes, d.root / "cache");
-  const std::string missing = test::ErrorOf<DataError>([&] { ExportLabelsToScenes(split, (d.root / "none").string(), ""); });
+  const std::string missing = test::ErrorOf<DataError>(
+      [&] { ExportLabelsToScenes(split, (d.root / "none").string(), ""); });
   EXPECT_NE(missing.find("no labels for scene"), std::string::npos) << missing;
   fs::remove_all(d.root);
 }
 
 TEST(LabelExport, SslLabelsNeedEveryKeyOfTheirFunction) {
   EXPECT_EQ(SupportedSslLabels({"dufo", "dufocluster"}), std::vector<std::string>{"seflow_auto"});
-  EXPECT_EQ(SupportedSslLabels({"dufo", "cluster", "nnd"}), std::vector<std::string>{"seflowpp_auto"});
+  EXPECT_EQ(SupportedSslLabels({"dufo", "cluster", "nnd"}),
+            std::vector<std::string>{"seflowpp_auto"});
   EXPECT_TRUE(SupportedSslLabels({"dufo"}).empty());
   EXPECT_TRUE(SupportedSslLabels({"dufocluster", "cluster", "nnd"}).empty());
 }

@@ -25,7 +25,12 @@ PluginRef Ref(const std::string& name, const std::string& options) {
 TEST(LabelStage, RunsOnceIntoKeyedSidecarsAndReadsThemBack) {
   LoadSessionPlugins({});
   const fs::path cache = fs::temp_directory_path() / ("teflow_labels_" + std::to_string(getpid()));
-  const DataSection d = DataSection().source("synth:cpu").cache_dir(cache.string()).train_scenes(1).val_scenes(1).frames_per_scene(8);
+  const DataSection d = DataSection()
+                            .source("synth:cpu")
+                            .cache_dir(cache.string())
+                            .train_scenes(1)
+                            .val_scenes(1)
+                            .frames_per_scene(8);
   const DataSplit train = OpenDataSplit(d, "train");
   const std::vector<PluginRef> chain = {Ref("dufomap", "{}"), Ref("hdbscan", "{}")};
   const LabelStageReport first = RunLabelStage(train, chain, cache.string(), 2);
@@ -40,7 +45,8 @@ TEST(LabelStage, RunsOnceIntoKeyedSidecarsAndReadsThemBack) {
   EXPECT_EQ(cluster.scalar_type(), torch::kInt16);
   EXPECT_EQ(dufo.size(0), train.scenes[0]->Read(3).size());
   EXPECT_GT(dufo.sum().item<int64_t>(), 0) << "the cpu preset has moving agents near the ego";
-  EXPECT_TRUE(((cluster > 0) <= (dufo > 0)).all().item<bool>()) << "only dynamic points are clustered";
+  EXPECT_TRUE(((cluster > 0) <= (dufo > 0)).all().item<bool>())
+      << "only dynamic points are clustered";
   // Again: everything from the cache, same folder, same labels.
   const LabelStageReport second = RunLabelStage(train, chain, cache.string(), 2);
   EXPECT_EQ(second.cached, 1);
@@ -48,21 +54,31 @@ TEST(LabelStage, RunsOnceIntoKeyedSidecarsAndReadsThemBack) {
   EXPECT_EQ(second.folder, first.folder);
   EXPECT_TRUE(torch::equal(LoadSceneLabels(second.folder, *train.scenes[0]).At(3, "dufo"), dufo));
   // Another option value is another cache entry.
-  EXPECT_NE(LabelFolder(train, {Ref("dufomap", "{d_p: 2}"), Ref("hdbscan", "{}")}, cache.string()), first.folder);
+  EXPECT_NE(LabelFolder(train, {Ref("dufomap", "{d_p: 2}"), Ref("hdbscan", "{}")}, cache.string()),
+            first.folder);
   fs::remove_all(cache);
 }
 
 TEST(LabelStage, ChainErrorsNameTheLinkAndTheMissingLabel) {
   LoadSessionPlugins({});
-  const fs::path cache = fs::temp_directory_path() / ("teflow_labels_err_" + std::to_string(getpid()));
-  const DataSplit train = OpenDataSplit(DataSection().source("synth:smoke").cache_dir(cache.string()).train_scenes(1).frames_per_scene(3), "train");
+  const fs::path cache =
+      fs::temp_directory_path() / ("teflow_labels_err_" + std::to_string(getpid()));
+  const DataSplit train = OpenDataSplit(DataSection()
+                                            .source("synth:smoke")
+                                            .cache_dir(cache.string())
+                                            .train_scenes(1)
+                                            .frames_per_scene(3),
+                                        "train");
   try {
     RunLabelStage(train, {Ref("hdbscan", "{}")}, cache.string(), 1);
     FAIL() << "no exception";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("labels.chain[0] (hdbscan) needs label 'dufo'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("labels.chain[0] (hdbscan) needs label 'dufo'"),
+              std::string::npos)
+        << e.what();
   }
-  EXPECT_THROW(RunLabelStage(train, {Ref("dufomapp", "{}")}, cache.string(), 1), PluginNotFoundError);
+  EXPECT_THROW(RunLabelStage(train, {Ref("dufomapp", "{}")}, cache.string(), 1),
+               PluginNotFoundError);
   EXPECT_THROW(LoadSceneLabels((cache / "nowhere").string(), *train.scenes[0]), DataError);
   fs::remove_all(cache);
 }
@@ -73,7 +89,8 @@ TEST(LabelledScene, AttachesEachFramesLabelsAndRefusesAStaleSidecar) {
   for (int64_t i = 0; i < 3; ++i) {
     const int64_t n = scene.Read(i).size();
     labels.frames[static_cast<std::size_t>(i)]["dufo"] = torch::arange(n) % 2 == i % 2;
-    labels.frames[static_cast<std::size_t>(i)]["dufocluster"] = torch::full({n}, i + 1, torch::kInt64);
+    labels.frames[static_cast<std::size_t>(i)]["dufocluster"] =
+        torch::full({n}, i + 1, torch::kInt64);
   }
   const LabelledScene labelled(scene, labels);
   EXPECT_EQ(labelled.size(), 3);

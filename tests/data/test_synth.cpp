@@ -66,7 +66,8 @@ TEST_F(SynthTest, BackgroundFlowEqualsPoseFlow) {
   const auto& frames = *frames_;
   for (std::size_t k = 0; k + 1 < frames.size(); ++k) {
     const Frame& f = frames[k];
-    const torch::Tensor pose_flow = TransformPoints(f.points, RelativePose(f.pose, frames[k + 1].pose)) - f.points;
+    const torch::Tensor pose_flow =
+        TransformPoints(f.points, RelativePose(f.pose, frames[k + 1].pose)) - f.points;
     const torch::Tensor background = f.instance_id == 0;
     ASSERT_GT(background.sum().item<int64_t>(), 0);
     const double err = (f.flow - pose_flow).index({background}).abs().max().item<double>();
@@ -84,7 +85,8 @@ TEST_F(SynthTest, EveryAgentMovesRigidlyAndLandsOnItselfInTheNextFrame) {
     const torch::Tensor then = ToWorld(f.points + f.flow, next.pose).to(torch::kFloat64);
     const torch::Tensor next_world = ToWorld(next.points, next.pose).to(torch::kFloat64);
     // The last frame has no labels; its agents are identified through the previous frame only.
-    const torch::Tensor next_instance = next.instance_id.defined() ? next.instance_id : torch::Tensor();
+    const torch::Tensor next_instance =
+        next.instance_id.defined() ? next.instance_id : torch::Tensor();
     std::set<int> ids;
     for (int64_t i = 0; i < f.size(); ++i) ids.insert(f.instance_id[i].item<int>());
     for (int id : ids) {
@@ -103,7 +105,8 @@ TEST_F(SynthTest, EveryAgentMovesRigidlyAndLandsOnItselfInTheNextFrame) {
         if (own.size(0) >= 4) {
           const double gap = std::get<0>(torch::cdist(b, own).min(1)).median().item<double>();
           const double range = f.points.index({mask}).norm(2, 1).mean().item<double>();
-          EXPECT_LT(gap, 0.2 + 0.05 * range) << "frame " << k << " instance " << id << " at " << range << " m";
+          EXPECT_LT(gap, 0.2 + 0.05 * range)
+              << "frame " << k << " instance " << id << " at " << range << " m";
         }
       }
       moving += (b - a).norm(2, 1).mean().item<double>() > 0.05;
@@ -121,7 +124,10 @@ TEST_F(SynthTest, CategoriesGroundAndEvalMaskAreConsistent) {
   std::set<int> classes;
   for (int64_t i = 0; i < f.size(); ++i) classes.insert(f.flow_category[i].item<int>());
   EXPECT_GE(classes.size(), 3u);
-  for (int c : classes) EXPECT_TRUE(c == 0 || c == 4 || c == 6 || c == 7 || c == 17 || c == 19 || c == 25 || c == 26 || c == 27) << c;
+  for (int c : classes)
+    EXPECT_TRUE(c == 0 || c == 4 || c == 6 || c == 7 || c == 17 || c == 19 || c == 25 || c == 26 ||
+                c == 27)
+        << c;
   EXPECT_FALSE((f.eval_mask & f.ground_mask).any().item<bool>());
   const double ground = f.ground_mask.to(torch::kFloat64).mean().item<double>();
   EXPECT_GT(ground, 0.2);
@@ -130,23 +136,29 @@ TEST_F(SynthTest, CategoriesGroundAndEvalMaskAreConsistent) {
 
 TEST(Synth, DeterministicPerSeedAndPresetsAreChecked) {
   const SynthPreset p = SynthPresetNamed("smoke");
-  const auto a = GenerateSynthScene(p, 3, 1, 3), b = GenerateSynthScene(p, 3, 1, 3), c = GenerateSynthScene(p, 4, 1, 3);
+  const auto a = GenerateSynthScene(p, 3, 1, 3), b = GenerateSynthScene(p, 3, 1, 3),
+             c = GenerateSynthScene(p, 4, 1, 3);
   ASSERT_EQ(a.size(), 3u);
   EXPECT_TRUE(torch::equal(a[1].points, b[1].points));
   EXPECT_TRUE(torch::equal(a[1].flow, b[1].flow));
-  EXPECT_FALSE(a[1].points.size(0) == c[1].points.size(0) && torch::equal(a[1].points, c[1].points));
+  EXPECT_FALSE(a[1].points.size(0) == c[1].points.size(0) &&
+               torch::equal(a[1].points, c[1].points));
   try {
     SynthPresetNamed("av3");
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("(did you mean 'av2'?); presets: av2, nuscenes, cpu, smoke"), std::string::npos);
+    EXPECT_NE(
+        std::string(e.what()).find("(did you mean 'av2'?); presets: av2, nuscenes, cpu, smoke"),
+        std::string::npos);
   }
   EXPECT_EQ(SynthPresetNamed("av2").lidars.size(), 2u);
 }
 
 TEST(Synth, ScenesRoundTripThroughTheH5Layout) {
   const auto frames = GenerateSynthScene(SynthPresetNamed("smoke"), 5, 0, 3);
-  const auto path = (std::filesystem::temp_directory_path() / ("teflow_synth_" + std::to_string(getpid()) + ".h5")).string();
+  const auto path = (std::filesystem::temp_directory_path() /
+                     ("teflow_synth_" + std::to_string(getpid()) + ".h5"))
+                        .string();
   WriteH5Scene(path, frames);
   const H5Scene scene(path);
   ASSERT_EQ(scene.size(), 3);

@@ -9,7 +9,8 @@
 // one value per line (%.9g), to <out>.<rank>.
 //
 //   dist_train_worker --out PREFIX [--batch 2] [--epochs 3] [--timeout-ms 20000]
-//                     [--bucket-bytes N] [--no-overlap] [--bn [--sync-bn]] [--die-at STEP --die-rank R]
+//                     [--bucket-bytes N] [--no-overlap] [--bn [--sync-bn]] [--die-at STEP
+//                     --die-rank R]
 #include <torch/torch.h>
 
 #include <csignal>

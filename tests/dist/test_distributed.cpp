@@ -156,7 +156,8 @@ TEST(Shard, RanksTakeDisjointSlicesOfEachGlobalBatch) {
 TEST(Shard, ShareByCostGivesTheCostliestJobToTheLeastLoadedRank) {
   // By hand: 5->r0 (5,0), 3->r1 (5,3), 3->r1 (5,6), 2->r0 (7,6), 2->r1 (7,8), 1->r0 (8,8).
   EXPECT_EQ(ShareByCost({5, 3, 3, 2, 2, 1}, 2), (std::vector<int>{0, 1, 1, 0, 1, 0}));
-  EXPECT_EQ(ShareByCost({1, 8, 1}, 2), (std::vector<int>{1, 0, 1}));  // the long scene alone on rank 0
+  EXPECT_EQ(ShareByCost({1, 8, 1}, 2),
+            (std::vector<int>{1, 0, 1}));  // the long scene alone on rank 0
   EXPECT_EQ(ShareByCost({4, 4}, 1), (std::vector<int>{0, 0}));
   EXPECT_EQ(ShareByCost({1, 1}, 3), (std::vector<int>{0, 1}));  // rank 2 idle
   EXPECT_TRUE(ShareByCost({}, 2).empty());
@@ -220,8 +221,8 @@ Job RunTwoRanks(const fs::path& dir, const std::string& vars, const std::string&
 
 std::vector<double> OneProcess(const fs::path& dir, int64_t batch, const std::string& args = "") {
   const std::string command = std::string(TEFLOW_DIST_WORKER) + " --out " +
-                              (dir / "single").string() + " --batch " + std::to_string(batch) + " " +
-                              args + " > " + (dir / "single.log").string() + " 2>&1";
+                              (dir / "single").string() + " --batch " + std::to_string(batch) +
+                              " " + args + " > " + (dir / "single.log").string() + " 2>&1";
   EXPECT_EQ(std::system(command.c_str()), 0) << ReadFileText((dir / "single.log").string());
   return ReadParameters(dir / "single.0");
 }
@@ -268,15 +269,18 @@ TEST(SyncBatchNorm, OnOneRankItIsLibTorchsBatchNorm) {
   }
   const torch::Tensor x = torch::randn({37, 5}) * 3 + 2, r = torch::randn({37, 5});
   const torch::Tensor xa = x.clone().requires_grad_(true), xb = x.clone().requires_grad_(true);
-  const torch::Tensor ya = reference->forward(xa), yb = sparse::SyncBatchNormTrain(xb, *synced, *group);
+  const torch::Tensor ya = reference->forward(xa),
+                      yb = sparse::SyncBatchNormTrain(xb, *synced, *group);
   EXPECT_TRUE(torch::allclose(ya, yb, 1e-5, 1e-5));
   (ya * r).sum().backward();
   (yb * r).sum().backward();
-  EXPECT_TRUE(torch::allclose(xa.grad(), xb.grad(), 1e-5, 1e-5)) << (xa.grad() - xb.grad()).abs().max();
+  EXPECT_TRUE(torch::allclose(xa.grad(), xb.grad(), 1e-5, 1e-5))
+      << (xa.grad() - xb.grad()).abs().max();
   EXPECT_TRUE(torch::allclose(reference->weight.grad(), synced->weight.grad(), 1e-5, 1e-5));
   EXPECT_TRUE(torch::allclose(reference->bias.grad(), synced->bias.grad(), 1e-5, 1e-5));
   EXPECT_TRUE(torch::allclose(reference->running_mean, synced->running_mean, 1e-6, 1e-6));
-  EXPECT_TRUE(torch::allclose(reference->running_var, synced->running_var, 1e-6, 1e-6));  // unbiased, as LibTorch's
+  EXPECT_TRUE(torch::allclose(
+      reference->running_var, synced->running_var, 1e-6, 1e-6));  // unbiased, as LibTorch's
   EXPECT_EQ(synced->num_batches_tracked.item<int64_t>(), 1);
   // The gradient with respect to the input sums to zero per channel (the mean is subtracted).
   EXPECT_LT(xb.grad().sum(0).abs().max().item<double>(), 1e-4);
@@ -284,7 +288,11 @@ TEST(SyncBatchNorm, OnOneRankItIsLibTorchsBatchNorm) {
   const torch::Tensor one = sparse::SyncBatchNormTrain(torch::ones({1, 5}), *synced, *group);
   EXPECT_TRUE(torch::equal(synced->running_mean, mean));
   EXPECT_TRUE(torch::allclose(
-      one, (torch::ones({1, 5}) - mean) / (synced->running_var + 1e-5).sqrt() * synced->weight + synced->bias, 1e-5, 1e-5));
+      one,
+      (torch::ones({1, 5}) - mean) / (synced->running_var + 1e-5).sqrt() * synced->weight +
+          synced->bias,
+      1e-5,
+      1e-5));
   EXPECT_EQ(sparse::SyncBatchNormTrain(torch::zeros({0, 5}), *synced, *group).size(0), 0);
   // Inside a scope a batch-wide SparseBatchNorm synchronises (its running statistics move like the
   // reference's); a per-window one trains on its own statistics, and outside a scope neither does.
@@ -317,17 +325,21 @@ TEST(DataParallel, SyncBatchNormMakesTwoRanksOneProcessOnTheGlobalBatch) {
   ASSERT_EQ(single.size(), 3u * 16 + 2 * 16 + 16 * 16 + 16 + 16 * 3 + 3 + 2 * 16 + 1)
       << ReadFileText((dir / "single.log").string());
   EXPECT_EQ(single.back(), 18.0);  // batches tracked: one per step
-  const Job synced = RunTwoRanks(dir, "MASTER_PORT=" + std::to_string(FreeLoopbackPort()), "--batch 2 --bn --sync-bn");
+  const Job synced = RunTwoRanks(
+      dir, "MASTER_PORT=" + std::to_string(FreeLoopbackPort()), "--batch 2 --bn --sync-bn");
   ASSERT_EQ(synced.rc0, 0) << synced.log0;
   ASSERT_EQ(synced.rc1, 0) << synced.log1;
   const std::vector<double> s0 = ReadParameters(dir / "p.0"), s1 = ReadParameters(dir / "p.1");
-  EXPECT_EQ(MaxAbsDifference(s0, s1), 0.0) << "the ranks must hold identical parameters and statistics";
+  EXPECT_EQ(MaxAbsDifference(s0, s1), 0.0)
+      << "the ranks must hold identical parameters and statistics";
   EXPECT_LE(MaxAbsDifference(s0, single), 1e-5);
-  const Job local = RunTwoRanks(dir, "MASTER_PORT=" + std::to_string(FreeLoopbackPort()), "--batch 2 --bn");
+  const Job local =
+      RunTwoRanks(dir, "MASTER_PORT=" + std::to_string(FreeLoopbackPort()), "--batch 2 --bn");
   ASSERT_EQ(local.rc0, 0) << local.log0;
   ASSERT_EQ(local.rc1, 0) << local.log1;
   const std::vector<double> l0 = ReadParameters(dir / "p.0"), l1 = ReadParameters(dir / "p.1");
-  EXPECT_GT(MaxAbsDifference(l0, single), 1e-4) << "per-rank statistics must differ from the global batch's";
+  EXPECT_GT(MaxAbsDifference(l0, single), 1e-4)
+      << "per-rank statistics must differ from the global batch's";
   EXPECT_GT(MaxAbsDifference(l0, l1), 0.0) << "each rank's running statistics are its own";
   if (!HasFailure()) fs::remove_all(dir);
 }
@@ -395,22 +407,28 @@ fs::path OnlyLabelFolder(const fs::path& cache) {
 TEST(DataParallel, TwoRanksLabelTheScenesOneProcessLabels) {
   const fs::path dir = TempDir("labels");
   const std::string label = std::string(TEFLOW_TOOL_BINARY) + " label " + TEFLOW_SOURCE_DIR +
-                            "/experiments/ablate_pool.yaml --profile smoke --set data.source=synth:cpu --set data.train_scenes=3 "
+                            "/experiments/ablate_pool.yaml --profile smoke --set "
+                            "data.source=synth:cpu --set data.train_scenes=3 "
                             "--set data.cache_dir=";
-  const Command one = Shell(label + (dir / "one").string() + " --set runtime.threads=2", dir / "one.log");
+  const Command one =
+      Shell(label + (dir / "one").string() + " --set runtime.threads=2", dir / "one.log");
   ASSERT_EQ(one.code, 0) << one.output;
   EXPECT_NE(one.output.find("3 scene(s) labelled, 0 from cache"), std::string::npos) << one.output;
   const Command two = Shell(label + (dir / "two").string() + " --nproc 2", dir / "two.log");
   ASSERT_EQ(two.code, 0) << two.output;
   EXPECT_NE(two.output.find("3 scene(s) labelled by 2 ranks ("), std::string::npos) << two.output;
-  EXPECT_EQ(two.output.find("data-parallel: rank 1 of 2"), std::string::npos) << "rank 1 logs warnings only\n" << two.output;
+  EXPECT_EQ(two.output.find("data-parallel: rank 1 of 2"), std::string::npos)
+      << "rank 1 logs warnings only\n"
+      << two.output;
   // Every scene's line in rank 0's report, once.
   for (const char* scene : {"\n  scene-0: ", "\n  scene-1: ", "\n  scene-2: "}) {
     const std::size_t at = two.output.find(scene);
     EXPECT_NE(at, std::string::npos) << scene << " in\n" << two.output;
-    EXPECT_EQ(two.output.find(scene, at + 1), std::string::npos) << scene << " twice in\n" << two.output;
+    EXPECT_EQ(two.output.find(scene, at + 1), std::string::npos) << scene << " twice in\n"
+                                                                 << two.output;
   }
-  const fs::path labels_one = OnlyLabelFolder(dir / "one"), labels_two = OnlyLabelFolder(dir / "two");
+  const fs::path labels_one = OnlyLabelFolder(dir / "one"),
+                 labels_two = OnlyLabelFolder(dir / "two");
   int scenes = 0;
   int64_t dynamic = 0, clustered = 0;
   for (const auto& e : fs::directory_iterator(labels_one)) {
@@ -419,9 +437,11 @@ TEST(DataParallel, TwoRanksLabelTheScenesOneProcessLabels) {
     ASSERT_TRUE(fs::exists(labels_two / name)) << name << " not labelled by the 2 ranks";
     std::vector<std::string> keys;  // the sidecar's frame groups are the scene's
     for (const auto& s : fs::recursive_directory_iterator(dir / "one"))
-      if (s.path().filename() == name && s.path().parent_path().filename() == "train") keys = H5Scene(s.path().string()).frame_keys();
+      if (s.path().filename() == name && s.path().parent_path().filename() == "train")
+        keys = H5Scene(s.path().string()).frame_keys();
     ASSERT_FALSE(keys.empty()) << "scene file of " << name;
-    const auto a = ReadH5Labels(e.path().string(), keys), b = ReadH5Labels((labels_two / name).string(), keys);
+    const auto a = ReadH5Labels(e.path().string(), keys),
+               b = ReadH5Labels((labels_two / name).string(), keys);
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t f = 0; f < a.size(); ++f) {
       ASSERT_EQ(a[f].size(), b[f].size()) << name << " frame " << f;
@@ -440,7 +460,8 @@ TEST(DataParallel, TwoRanksLabelTheScenesOneProcessLabels) {
   // Again on 2 ranks: everything from the cache.
   const Command again = Shell(label + (dir / "two").string() + " --nproc 2", dir / "again.log");
   ASSERT_EQ(again.code, 0) << again.output;
-  EXPECT_NE(again.output.find("0 scene(s) labelled by 2 ranks (0 by rank 0), 3 from cache"), std::string::npos)
+  EXPECT_NE(again.output.find("0 scene(s) labelled by 2 ranks (0 by rank 0), 3 from cache"),
+            std::string::npos)
       << again.output;
   if (!HasFailure()) fs::remove_all(dir);
 }

@@ -46,7 +46,8 @@ class EvaluateBackboneTest : public ::testing::Test {
     LoadSessionPlugins({});
     for (int i = 0; i < 2; ++i)
       scenes_.push_back(std::make_unique<InMemoryScene>(
-          "scene-" + std::to_string(i), GenerateSynthScene(SynthPresetNamed("smoke"), 42069, i, 6)));
+          "scene-" + std::to_string(i),
+          GenerateSynthScene(SynthPresetNamed("smoke"), 42069, i, 6)));
   }
   static void TearDownTestSuite() { scenes_.clear(); }
   static std::vector<const Scene*> Scenes() {
@@ -80,17 +81,21 @@ TEST_F(EvaluateBackboneTest, NamedFramesResolveOrSayWhatExists) {
   ASSERT_EQ(f.size(), 1u);
   EXPECT_EQ(f[0].scene, Scenes()[1]);
   EXPECT_EQ(f[0].t, 3);
-  EXPECT_NE(ErrorOf<ConfigError>([] { ParseEvalFrames({"scene-7:3"}, Scenes(), 1, "eval.bev_frames"); })
-                .find("eval.bev_frames: 'scene-7:3' names no evaluated scene; entries are SCENE:T with SCENE one of: "
-                      "scene-0, scene-1"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf<ConfigError>([] { ParseEvalFrames({"scene-0:5"}, Scenes(), 1, "eval.bev_frames"); })
-                .find("frame 5 is not evaluated in scene-0; evaluated frames are 1..4"),
+  EXPECT_NE(
+      ErrorOf<ConfigError>([] { ParseEvalFrames({"scene-7:3"}, Scenes(), 1, "eval.bev_frames"); })
+          .find("eval.bev_frames: 'scene-7:3' names no evaluated scene; entries are SCENE:T with "
+                "SCENE one of: "
+                "scene-0, scene-1"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf<ConfigError>([] {
+              ParseEvalFrames({"scene-0:5"}, Scenes(), 1, "eval.bev_frames");
+            }).find("frame 5 is not evaluated in scene-0; evaluated frames are 1..4"),
             std::string::npos);
 }
 
 TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsAreDrawn) {
-  const fs::path dir = fs::temp_directory_path() / ("teflow_test_eval_backbone_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("teflow_test_eval_backbone_" + std::to_string(getpid()));
   fs::remove_all(dir);
   HalfRightBackbone backbone;
   WindowOptions window;
@@ -99,8 +104,8 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
   outputs.predictions_dir = (dir / "predictions").string();
   outputs.bev_dir = (dir / "bev").string();
   outputs.bev_frames = ParseEvalFrames({"scene-0:2"}, Scenes(), 1, "test");
-  const EvalReport inside =
-      EvaluateBackbone(backbone, EvalFrames(Scenes(), 1), window, DefaultMetricRequests(), "half_right", outputs);
+  const EvalReport inside = EvaluateBackbone(
+      backbone, EvalFrames(Scenes(), 1), window, DefaultMetricRequests(), "half_right", outputs);
   ASSERT_EQ(inside.frames, 8);
   // Every frame of each scene is in the file; only the evaluated ones (t = 1..4) have a prediction.
   H5Scene stored((dir / "predictions/scene-0.h5").string());
@@ -124,9 +129,11 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
     if (std::isnan(inside.values[i].value)) {
       EXPECT_TRUE(std::isnan(outside.values[i].value)) << inside.values[i].key;
     } else {
-      // The file stores poses as float32 (OpenSceneFlow's dtype), so the pose flow read back differs
-      // from the in-memory float64 one in the 7th digit.
-      EXPECT_NEAR(outside.values[i].value, inside.values[i].value, 1e-5 * std::max(1.0, std::fabs(inside.values[i].value)))
+      // The file stores poses as float32 (OpenSceneFlow's dtype), so the pose flow read back
+      // differs from the in-memory float64 one in the 7th digit.
+      EXPECT_NEAR(outside.values[i].value,
+                  inside.values[i].value,
+                  1e-5 * std::max(1.0, std::fabs(inside.values[i].value)))
           << inside.values[i].key;
       ++finite;
     }
@@ -140,7 +147,8 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
 }
 
 TEST_F(EvaluateBackboneTest, FramesWithoutGroundTruthArePredictedAndWrittenOnRequestNotScored) {
-  const fs::path dir = fs::temp_directory_path() / ("teflow_test_eval_unscored_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("teflow_test_eval_unscored_" + std::to_string(getpid()));
   fs::remove_all(dir);
   std::vector<Frame> frames = GenerateSynthScene(SynthPresetNamed("smoke"), 42069, 1, 6);
   for (Frame& f : frames) f.flow = torch::Tensor();  // a test split: no ground truth
@@ -154,8 +162,8 @@ TEST_F(EvaluateBackboneTest, FramesWithoutGroundTruthArePredictedAndWrittenOnReq
     EvalOutputs outputs;
     outputs.predictions_dir = out.string();
     outputs.predict_unscored = on_request;
-    const EvalReport report =
-        EvaluateBackbone(backbone, EvalFrames(scenes, 1), window, DefaultMetricRequests(), "half_right", outputs);
+    const EvalReport report = EvaluateBackbone(
+        backbone, EvalFrames(scenes, 1), window, DefaultMetricRequests(), "half_right", outputs);
     EXPECT_EQ(report.frames, 4) << on_request;  // scene-0's t = 1..4 only
     EXPECT_EQ(ReadIndexPkl((out / "index_eval.pkl").string()).size(), 4u) << on_request;
     H5Scene stored((out / "scene-1.h5").string());
@@ -166,12 +174,17 @@ TEST_F(EvaluateBackboneTest, FramesWithoutGroundTruthArePredictedAndWrittenOnReq
       // The written prediction is the pose flow plus the model's 0.5 m along x right of the sensor.
       const Frame f = stored.Read(2);
       ASSERT_EQ(f.extra.at("prediction").sizes(), f.points.sizes());
-      const torch::Tensor residual = f.extra.at("prediction") - PoseFlow(f.points, f.pose, stored.Read(3).pose).to(torch::kFloat32);
+      const torch::Tensor residual =
+          f.extra.at("prediction") -
+          PoseFlow(f.points, f.pose, stored.Read(3).pose).to(torch::kFloat32);
       EXPECT_NEAR(residual.select(1, 0).max().item<double>(), 0.5, 1e-4);
       EXPECT_NEAR(residual.select(1, 0).min().item<double>(), 0.0, 1e-4);
-      EXPECT_NE(std::find_if(report.notes.begin(), report.notes.end(),
-                             [](const std::string& n) { return n.find("(their predictions are written, not indexed)") !=
-                                                               std::string::npos; }),
+      EXPECT_NE(std::find_if(report.notes.begin(),
+                             report.notes.end(),
+                             [](const std::string& n) {
+                               return n.find("(their predictions are written, not indexed)") !=
+                                      std::string::npos;
+                             }),
                 report.notes.end());
     }
   }

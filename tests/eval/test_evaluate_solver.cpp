@@ -49,14 +49,17 @@ class ConstantBackbone final : public Backbone {
 class WrongShapeSolver final : public Solver {
  public:
   SolverNeeds Needs() const override { return {}; }
-  SolverResult Solve(const Window& w, const SolverContext&) override { return {torch::zeros({w.points.size(0) + 1, 3}), 0, {}}; }
+  SolverResult Solve(const Window& w, const SolverContext&) override {
+    return {torch::zeros({w.points.size(0) + 1, 3}), 0, {}};
+  }
 };
 
 class EvaluateSolverTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     LoadSessionPlugins({});
-    scene_ = std::make_unique<InMemoryScene>("scene-0", GenerateSynthScene(SynthPresetNamed("smoke"), 42069, 0, 6));
+    scene_ = std::make_unique<InMemoryScene>(
+        "scene-0", GenerateSynthScene(SynthPresetNamed("smoke"), 42069, 0, 6));
   }
   static void TearDownTestSuite() { scene_.reset(); }
   static std::unique_ptr<InMemoryScene> scene_;
@@ -67,9 +70,11 @@ TEST_F(EvaluateSolverTest, ScoresLikeABackboneGivingTheSameFlowAndReportsRuntime
   const WindowOptions window = WindowsForSolver({}, {});
   const std::vector<EvalFrame> frames = EvalFrames({scene_.get()}, 0);
   ConstantSolver solver;
-  const EvalReport solved = EvaluateSolver(solver, {}, 5, frames, window, DefaultMetricRequests(), "constant");
+  const EvalReport solved =
+      EvaluateSolver(solver, {}, 5, frames, window, DefaultMetricRequests(), "constant");
   ConstantBackbone backbone;
-  const EvalReport learned = EvaluateBackbone(backbone, frames, window, DefaultMetricRequests(), "constant");
+  const EvalReport learned =
+      EvaluateBackbone(backbone, frames, window, DefaultMetricRequests(), "constant");
   ASSERT_EQ(solved.frames, static_cast<int64_t>(frames.size()));
   int compared = 0;
   for (const MetricValue& v : learned.values) {
@@ -80,9 +85,11 @@ TEST_F(EvaluateSolverTest, ScoresLikeABackboneGivingTheSameFlowAndReportsRuntime
   EXPECT_GT(compared, 10);
   EXPECT_GT(solved.Value("threeway_epe.epe_bs"), 0.25);  // 0.3 m on the static background
   EXPECT_GT(solved.Value("runtime.seconds_per_frame"), 0.0);
-  EXPECT_DOUBLE_EQ(solved.Value("runtime.seconds_per_157_frames"), 157.0 * solved.Value("runtime.seconds_per_frame"));
+  EXPECT_DOUBLE_EQ(solved.Value("runtime.seconds_per_157_frames"),
+                   157.0 * solved.Value("runtime.seconds_per_frame"));
   EXPECT_DOUBLE_EQ(solved.Value("runtime.iterations_per_frame"), 7.0);
-  EXPECT_TRUE(std::isnan(learned.Value("runtime.iterations_per_frame")));  // a backbone reports none
+  EXPECT_TRUE(
+      std::isnan(learned.Value("runtime.iterations_per_frame")));  // a backbone reports none
 }
 
 TEST_F(EvaluateSolverTest, TheKthWindowStartsFromSeedPlusK) {
@@ -100,14 +107,21 @@ TEST_F(EvaluateSolverTest, TheKthWindowStartsFromSeedPlusK) {
 TEST_F(EvaluateSolverTest, WrongShapesAndMissingNextFrameAreNamed) {
   WrongShapeSolver wrong;
   const std::string e = ErrorOf<ShapeError>([&] {
-    EvaluateSolver(wrong, {}, 0, EvalFrames({scene_.get()}, 0), WindowsForSolver({}, {}), {MetricRequest{"threeway_epe"}},
+    EvaluateSolver(wrong,
+                   {},
+                   0,
+                   EvalFrames({scene_.get()}, 0),
+                   WindowsForSolver({}, {}),
+                   {MetricRequest{"threeway_epe"}},
                    "wrong");
   });
   EXPECT_NE(e.find("scene-0 frame 0"), std::string::npos) << e;
   EXPECT_NE(e.find("expected [N, 3]"), std::string::npos) << e;
   SolverNeeds history_only;
   history_only.frames = {-1};
-  EXPECT_NE(ErrorOf<ConfigError>([&] { WindowsForSolver(history_only, {}); }).find("must contain +1"), std::string::npos);
+  EXPECT_NE(
+      ErrorOf<ConfigError>([&] { WindowsForSolver(history_only, {}); }).find("must contain +1"),
+      std::string::npos);
   SolverNeeds deep;
   deep.frames = {1, -1, -2};
   const WindowOptions w = WindowsForSolver(deep, {-10, -10, -3, 10, 10, 3});

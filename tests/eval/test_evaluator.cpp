@@ -60,12 +60,15 @@ TEST(Evaluator, MetricFrameKeepsEvalMaskAndNotGroundWithPoseFlow) {
   bare.ground_mask = torch::Tensor();
   EXPECT_EQ(MakeMetricFrame(bare, Translation(11, 0), bare.flow).points.size(0), 4);
   // Bad input names the frame and tensor.
-  EXPECT_NE(ErrorOf<DataError>([&] { MakeMetricFrame(f, Translation(11, 0), torch::zeros({3, 3})); })
-                .find("scene s, frame 100: the prediction has shape [3, 3], expected [4, 3]"),
+  EXPECT_NE(ErrorOf<DataError>([&] {
+              MakeMetricFrame(f, Translation(11, 0), torch::zeros({3, 3}));
+            }).find("scene s, frame 100: the prediction has shape [3, 3], expected [4, 3]"),
             std::string::npos);
   Frame no_gt = FourPoints();
   no_gt.flow = torch::Tensor();
-  EXPECT_NE(ErrorOf<DataError>([&] { MakeMetricFrame(no_gt, Translation(11, 0), f.flow); }).find("no ground-truth flow"),
+  EXPECT_NE(ErrorOf<DataError>([&] {
+              MakeMetricFrame(no_gt, Translation(11, 0), f.flow);
+            }).find("no ground-truth flow"),
             std::string::npos);
 }
 
@@ -83,7 +86,8 @@ TEST(Evaluator, ReportFormats) {
   EXPECT_NE(json.find("\"frames\": 3"), std::string::npos) << json;
   EXPECT_NE(json.find("\"data\": \"folder\""), std::string::npos) << json;
   EXPECT_NE(json.find("\"say \\\"hi\\\"\""), std::string::npos) << json;
-  EXPECT_NE(r.ToText().find("table a\n3 frame(s) evaluated\nnote: say"), std::string::npos) << r.ToText();
+  EXPECT_NE(r.ToText().find("table a\n3 frame(s) evaluated\nnote: say"), std::string::npos)
+      << r.ToText();
   EXPECT_DOUBLE_EQ(r.Value("b.z"), 2.0);
   EXPECT_TRUE(std::isnan(r.Value("missing")));
   EXPECT_EQ(ParseMetricList("threeway_epe, bucketed_epe").size(), 2u);
@@ -101,7 +105,8 @@ class StoredPredictions : public ::testing::Test {
     WriteH5Scene(file, frames);
     for (std::size_t i = 0; i + 1 < frames.size(); ++i) {
       const Frame& f = frames[i];
-      const torch::Tensor pose_flow = TransformPoints(f.points, RelativePose(f.pose, frames[i + 1].pose)) - f.points;
+      const torch::Tensor pose_flow =
+          TransformPoints(f.points, RelativePose(f.pose, frames[i + 1].pose)) - f.points;
       WriteH5Prediction(file, f.key, "ego_motion_only", pose_flow);
     }
     scene_ = frames.front().scene;
@@ -157,7 +162,9 @@ TEST_F(StoredPredictions, EgoMotionOnlyGivesDynamicNormalisedErrorOne) {
   }
   EXPECT_GE(moving_classes, 2);
   EXPECT_NEAR(r.Value("bucketed_epe.dynamic.mean"), 1.0, 1e-5);
-  EXPECT_NEAR(r.Value("bucketed_epe.static.background"), 0.0, 1e-5);  // background is static: pose flow is right
+  EXPECT_NEAR(r.Value("bucketed_epe.static.background"),
+              0.0,
+              1e-5);  // background is static: pose flow is right
   EXPECT_GT(r.Value("threeway_epe.epe_fd"), 0.1);
   EXPECT_EQ(r.Value("threeway_epe.iou"), 0.0);  // nothing is predicted dynamic
 }
@@ -169,11 +176,15 @@ TEST_F(StoredPredictions, IndexFilesAndErrorsNameTheProblem) {
   EXPECT_EQ(r.frames, 1);
   ASSERT_EQ(r.notes.size(), 1u);
   EXPECT_NE(r.notes[0].find("1 index entry is the last frame of a scene"), std::string::npos);
-  EXPECT_NE(ErrorOf<DataError>([] { Score("ego_motoin_only"); }).find("did you mean 'ego_motion_only'"), std::string::npos);
+  EXPECT_NE(
+      ErrorOf<DataError>([] { Score("ego_motoin_only"); }).find("did you mean 'ego_motion_only'"),
+      std::string::npos);
   WriteIndexPkl(index, {{"no_such_scene", keys_[1]}});
-  EXPECT_NE(ErrorOf<DataError>([&] { Score("flow", index); }).find("names scene 'no_such_scene'"), std::string::npos);
+  EXPECT_NE(ErrorOf<DataError>([&] { Score("flow", index); }).find("names scene 'no_such_scene'"),
+            std::string::npos);
   WriteIndexPkl(index, {{scene_, "123"}});
-  EXPECT_NE(ErrorOf<DataError>([&] { Score("flow", index); }).find("has no frame group '123'"), std::string::npos);
+  EXPECT_NE(ErrorOf<DataError>([&] { Score("flow", index); }).find("has no frame group '123'"),
+            std::string::npos);
   EXPECT_NE(ErrorOf<PluginNotFoundError>([] {
               StoredEvalRequest request;
               request.folder = dir_.string();

@@ -18,9 +18,10 @@ ClusterSupervision Record(int64_t cluster, std::array<double, 3> target, bool ha
   return r;
 }
 
-// Points 0–3: object 5, truth (1, 0, 0), labelled dynamic, cluster 1. Points 4–5: truth zero (objects
-// 6 and 0), labelled dynamic, cluster 2 (not moving: a label false positive). Points 6–7: object 7 moving (0.5, 0, 0)
-// but labelled static. Points 8–9: static and labelled static; point 9's ground truth is invalid.
+// Points 0–3: object 5, truth (1, 0, 0), labelled dynamic, cluster 1. Points 4–5: truth zero
+// (objects 6 and 0), labelled dynamic, cluster 2 (not moving: a label false positive). Points 6–7:
+// object 7 moving (0.5, 0, 0) but labelled static. Points 8–9: static and labelled static; point
+// 9's ground truth is invalid.
 Window First() {
   Window w;
   w.scene = "s";
@@ -83,7 +84,8 @@ TEST(TargetQuality, EqualsTheHandComputedCase) {
   EXPECT_NEAR(q.static_accuracy, 1.0 / 3.0, 1e-9);
   EXPECT_NEAR(q.dynamic_accuracy, 0.8, 1e-9);
   EXPECT_EQ(q.label_points, 13);
-  // Purity: cluster 1 all object 5 (4 of 4), cluster 2 objects 6 and 0 (1 of 2), second window 4 of 4.
+  // Purity: cluster 1 all object 5 (4 of 4), cluster 2 objects 6 and 0 (1 of 2), second window 4
+  // of 4.
   EXPECT_NEAR(q.cluster_purity, 9.0 / 10.0, 1e-9);
   ASSERT_EQ(q.samples.size(), 3u);
   EXPECT_EQ(q.samples[0].object, 5);

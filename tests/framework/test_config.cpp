@@ -24,12 +24,15 @@ TEST(Config, ScalarsAreTypedStrictly) {
   EXPECT_TRUE(std::isinf(n.At("f").AsDouble()));
   EXPECT_DOUBLE_EQ(n.At("g").AsDouble(), 1.0);
   // A quoted number is a string; a float is not an integer; "yes" is not a boolean.
-  EXPECT_NE(ErrorOf([&] { n.At("d").AsInt(); }).find("t.yaml:4:4: d = quoted string '7': expected an integer"),
+  EXPECT_NE(ErrorOf([&] {
+              n.At("d").AsInt();
+            }).find("t.yaml:4:4: d = quoted string '7': expected an integer"),
             std::string::npos);
   EXPECT_NE(ErrorOf([&] { n.At("b").AsInt(); }).find("t.yaml:2:4: b"), std::string::npos);
   EXPECT_NE(ErrorOf([&] { n.At("e").AsBool(); }).find("expected a boolean"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { n.At("e").AsDouble(); }).find("t.yaml:5:4: e = 'hello': expected a number"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { n.At("e").AsDouble(); }).find("t.yaml:5:4: e = 'hello': expected a number"),
+      std::string::npos);
   EXPECT_NE(ErrorOf([&] { n.At("zz"); }).find("missing key 'zz'"), std::string::npos);
 }
 
@@ -45,7 +48,9 @@ TEST(Config, SyntaxErrorsGiveFileLineColumn) {
   const std::string e = ErrorOf([] { ParseYaml("a: [1, 2\nb: 3\n", "bad.yaml"); });
   EXPECT_NE(e.find("bad.yaml:"), std::string::npos) << e;
   EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
-  EXPECT_NE(ErrorOf([] { ParseYaml("a: 1\na: 2\n", "dup.yaml"); }).find("dup.yaml:2:1: key 'a' appears twice"),
+  EXPECT_NE(ErrorOf([] {
+              ParseYaml("a: 1\na: 2\n", "dup.yaml");
+            }).find("dup.yaml:2:1: key 'a' appears twice"),
             std::string::npos);
 }
 
@@ -62,9 +67,9 @@ TEST(Config, DeepMergeMergesMapsAndReplacesEverythingElse) {
 TEST(Config, ExtendsChainsDeepMergeInOrder) {
   ConfigNode n = LoadConfigFile(Fixture("extends_child.yaml"));
   // child overrides base_b which overrides base_a
-  EXPECT_EQ(n.At("train").At("lr").AsDouble(), 0.5);      // child
-  EXPECT_EQ(n.At("train").At("epochs").AsInt(), 7);       // base_b
-  EXPECT_EQ(n.At("train").At("batch_size").AsInt(), 4);   // base_a
+  EXPECT_EQ(n.At("train").At("lr").AsDouble(), 0.5);     // child
+  EXPECT_EQ(n.At("train").At("epochs").AsInt(), 7);      // base_b
+  EXPECT_EQ(n.At("train").At("batch_size").AsInt(), 4);  // base_a
   EXPECT_FALSE(n.Has("extends"));
   EXPECT_NE(n.At("train").At("epochs").where().file.find("extends_base_b.yaml"), std::string::npos);
 }
@@ -77,7 +82,8 @@ TEST(Config, ExtendsErrorsNameTheChain) {
             std::string::npos)
       << missing;
   EXPECT_NE(missing.find("no such file"), std::string::npos) << missing;
-  EXPECT_NE(ErrorOf([] { LoadConfigFile("/nonexistent/x.yaml"); }).find("no such file"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { LoadConfigFile("/nonexistent/x.yaml"); }).find("no such file"),
+            std::string::npos);
 }
 
 TEST(Config, OverridesAreTypedYamlValues) {
@@ -96,12 +102,14 @@ TEST(Config, OverridesAreTypedYamlValues) {
 TEST(Config, BadOverridesAreRejectedWithTheArgument) {
   EXPECT_NE(ErrorOf([] { ParseOverride("train.lr"); }).find("--set train.lr: expected KEY=VALUE"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] { ParseOverride("train..lr=1"); }).find("not a valid key path"), std::string::npos);
+  EXPECT_NE(ErrorOf([] { ParseOverride("train..lr=1"); }).find("not a valid key path"),
+            std::string::npos);
   EXPECT_NE(ErrorOf([] { ParseOverride("train.lr="); }).find("empty value"), std::string::npos);
   EXPECT_NE(ErrorOf([] { ParseOverride("a=[1, 2"); }).find("YAML syntax error"), std::string::npos);
   ConfigNode root = ParseYaml("train: 3\n", "x.yaml");
-  EXPECT_NE(ErrorOf([&] { ApplyOverride(root, ParseOverride("train.lr=1")); })
-                .find("'train' is a scalar, not a map"),
+  EXPECT_NE(ErrorOf([&] {
+              ApplyOverride(root, ParseOverride("train.lr=1"));
+            }).find("'train' is a scalar, not a map"),
             std::string::npos);
 }
 
@@ -109,14 +117,16 @@ TEST(Config, SequenceIndexPaths) {
   ConfigNode root = ParseYaml("eval: {metrics: [{name: a}, {name: b}]}\n", "x.yaml");
   ApplyOverride(root, ParseOverride("eval.metrics[1].name=c"));
   EXPECT_EQ(FindAtPath(root, "eval.metrics[1].name")->AsString(), "c");
-  EXPECT_NE(ErrorOf([&] { ApplyOverride(root, ParseOverride("eval.metrics[5].name=c")); })
-                .find("has no item [5] (it has 2)"),
+  EXPECT_NE(ErrorOf([&] {
+              ApplyOverride(root, ParseOverride("eval.metrics[5].name=c"));
+            }).find("has no item [5] (it has 2)"),
             std::string::npos);
 }
 
 TEST(Config, ToYamlRoundTrips) {
   ConfigNode n = ParseYaml(
-      "a: 1\nb: {c: [1, 2], d: 'x: y'}\nlist:\n  - name: m\n    options: {k: 2}\n  - plain\nempty: {}\n",
+      "a: 1\nb: {c: [1, 2], d: 'x: y'}\nlist:\n  - name: m\n    options: {k: 2}\n  - plain\nempty: "
+      "{}\n",
       "r.yaml");
   ConfigNode again = ParseYaml(n.ToYaml(), "again.yaml");
   EXPECT_EQ(n.ToFlow(), again.ToFlow());

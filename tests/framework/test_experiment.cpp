@@ -4,8 +4,8 @@
 #include <tuple>
 
 #include "teflow/core/error.hpp"
-#include "test_helpers.hpp"
 #include "teflow/run/experiment.hpp"
+#include "test_helpers.hpp"
 
 namespace teflow {
 namespace {
@@ -55,29 +55,35 @@ TEST(Experiment, UnknownProfileAndVariantListTheAcceptedNames) {
   ExperimentRequest only;
   only.profile = "quick";
   only.only = {"smal"};
-  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_basic.yaml"), only); })
-                .find("no variant 'smal' (did you mean 'small'?); variants: small, big"),
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Fixture("exp_basic.yaml"), only);
+            }).find("no variant 'smal' (did you mean 'small'?); variants: small, big"),
             std::string::npos);
 }
 
 TEST(Experiment, ErrorsPointAtTheLineThatWroteTheValue) {
   const std::string set = ErrorOf([] { LoadExperiment(Fixture("exp_bad_set.yaml")); });
-  EXPECT_NE(set.find("exp_bad_set.yaml:4:25: train.epochz: unknown key 'epochz' (did you mean 'epochs'?)"),
-            std::string::npos)
+  EXPECT_NE(
+      set.find(
+          "exp_bad_set.yaml:4:25: train.epochz: unknown key 'epochz' (did you mean 'epochs'?)"),
+      std::string::npos)
       << set;
   const std::string value = ErrorOf([] { LoadExperiment(Fixture("exp_bad_value.yaml")); });
   EXPECT_NE(value.find("train: invalid configuration."), std::string::npos) << value;
   EXPECT_NE(value.find("lr = -0.5. Violated constraint: lr > 0"), std::string::npos) << value;
   const std::string section = ErrorOf([] { LoadExperiment(Fixture("exp_unknown_section.yaml")); });
-  EXPECT_NE(section.find("exp_unknown_section.yaml:2:3: trian: unknown key 'trian' (did you mean 'train'?)"),
+  EXPECT_NE(section.find(
+                "exp_unknown_section.yaml:2:3: trian: unknown key 'trian' (did you mean 'train'?)"),
             std::string::npos)
       << section;
   const std::string paper = ErrorOf([] { LoadExperiment(Fixture("exp_bad_paper.yaml")); });
-  EXPECT_NE(paper.find("unknown key 'm.valeu' (did you mean 'm.value'?)"), std::string::npos) << paper;
+  EXPECT_NE(paper.find("unknown key 'm.valeu' (did you mean 'm.value'?)"), std::string::npos)
+      << paper;
   ExperimentRequest bad_set;
   bad_set.overrides = {ParseOverride("train.epochs=many")};
-  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_bad_value.yaml"), bad_set); })
-                .find("--set train.epochs=many: train.epochs = 'many': expected an integer"),
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Fixture("exp_bad_value.yaml"), bad_set);
+            }).find("--set train.epochs=many: train.epochs = 'many': expected an integer"),
             std::string::npos);
 }
 
@@ -87,7 +93,8 @@ TEST(Experiment, VariantReplaceSwapsWholeNodesAndProfilesApplyPerVariant) {
   request.only = {"base", "other"};
   const ExperimentPlan plan = LoadExperiment(Fixture("exp_replace.yaml"), request);
   ASSERT_EQ(plan.variants.size(), 2u);
-  EXPECT_EQ(plan.variants[0].config.supervisor().options().Keys(), (std::vector<std::string>{"candidate_pool", "top_k"}));
+  EXPECT_EQ(plan.variants[0].config.supervisor().options().Keys(),
+            (std::vector<std::string>{"candidate_pool", "top_k"}));
   EXPECT_EQ(plan.variants[0].config.train().epochs(), 1);
   const ConfigNode& other = plan.variants[1].config.supervisor().options();
   EXPECT_EQ(plan.variants[1].config.supervisor().name(), "seflow");
@@ -104,7 +111,8 @@ TEST(Experiment, VariantReplaceSwapsWholeNodesAndProfilesApplyPerVariant) {
   ExperimentRequest typo;
   typo.profile = "quick";
   EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_replace.yaml"), typo); })
-                .find("variants.typo.profiles.quik: not a profile of this experiment (did you mean 'quick'?)"),
+                .find("variants.typo.profiles.quik: not a profile of this experiment (did you mean "
+                      "'quick'?)"),
             std::string::npos);
 }
 
@@ -113,9 +121,12 @@ TEST(Experiment, CommandLineReplaceSwapsASectionAndAddSupervisorAppendsToTheObje
   request.profile = "quick";
   request.only = {"base"};
   // --set of a new name keeps the inherited options; --replace drops them; --set after it adjusts.
-  request.overrides = {ParseOverride("supervisor={name: smoothness, options: {k: 4}}", "--replace", Override::Mode::kReplace),
-                       ParseAddSupervisor("{name: seflow, weight: 0.5}"), ParseAddSupervisor("{name: deflow}"),
-                       ParseOverride("supervisor.options.radius=2")};
+  request.overrides = {
+      ParseOverride(
+          "supervisor={name: smoothness, options: {k: 4}}", "--replace", Override::Mode::kReplace),
+      ParseAddSupervisor("{name: seflow, weight: 0.5}"),
+      ParseAddSupervisor("{name: deflow}"),
+      ParseOverride("supervisor.options.radius=2")};
   const ExperimentPlan plan = LoadExperiment(Fixture("exp_replace.yaml"), request);
   const SupervisorSection& s = plan.variants[0].config.supervisor();
   EXPECT_EQ(s.name(), "smoothness");
@@ -125,15 +136,19 @@ TEST(Experiment, CommandLineReplaceSwapsASectionAndAddSupervisorAppendsToTheObje
   EXPECT_DOUBLE_EQ(s.add()[0].weight(), 0.5);
   EXPECT_EQ(s.add()[1].name(), "deflow");
   EXPECT_DOUBLE_EQ(s.add()[1].weight(), 1.0);
-  EXPECT_EQ(plan.variants[0].tree.At("supervisor").At("add").items()[0].At("name").where().ToString(),
-            "--add-supervisor {name: seflow, weight: 0.5}");
-  EXPECT_NE(ErrorOf([] { ParseAddSupervisor("[a, b]"); }).find("--add-supervisor [a, b]: expected a map with at least a name"),
+  EXPECT_EQ(
+      plan.variants[0].tree.At("supervisor").At("add").items()[0].At("name").where().ToString(),
+      "--add-supervisor {name: seflow, weight: 0.5}");
+  EXPECT_NE(ErrorOf([] {
+              ParseAddSupervisor("[a, b]");
+            }).find("--add-supervisor [a, b]: expected a map with at least a name"),
             std::string::npos);
   ExperimentRequest negative;
   negative.profile = "quick";
   negative.overrides = {ParseAddSupervisor("{name: seflow, weight: -2}")};
   const std::string e = ErrorOf([&] { LoadExperiment(Fixture("exp_replace.yaml"), negative); });
-  EXPECT_NE(e.find("--add-supervisor {name: seflow, weight: -2}: supervisor.add[0].weight = -2. Violated constraint: "
+  EXPECT_NE(e.find("--add-supervisor {name: seflow, weight: -2}: supervisor.add[0].weight = -2. "
+                   "Violated constraint: "
                    "weight >= 0 and finite"),
             std::string::npos)
       << e;
@@ -148,10 +163,13 @@ TEST(Experiment, PaperNumbersAreWithheldWhenTheCommandLineChangesTheMethod) {
   EXPECT_EQ(LoadExperiment(Fixture("exp_basic.yaml"), request).variants[0].paper_withheld, "");
   request.overrides = {ParseAddSupervisor("{name: smoothness, weight: 0.1}")};
   EXPECT_EQ(LoadExperiment(Fixture("exp_basic.yaml"), request).variants[0].paper_withheld,
-            "the command line changed its supervisor, so the paper's numbers belong to another configuration");
-  request.overrides = {ParseOverride("model.name=flow4d"), ParseOverride("data.source=h5:somewhere")};
+            "the command line changed its supervisor, so the paper's numbers belong to another "
+            "configuration");
+  request.overrides = {ParseOverride("model.name=flow4d"),
+                       ParseOverride("data.source=h5:somewhere")};
   EXPECT_EQ(LoadExperiment(Fixture("exp_basic.yaml"), request).variants[0].paper_withheld,
-            "the command line changed its model and data kind, so the paper's numbers belong to another configuration");
+            "the command line changed its model and data kind, so the paper's numbers belong to "
+            "another configuration");
 }
 
 TEST(Experiment, AFileThatExtendsAnotherDropsAnInheritedVariantByNullingIt) {
@@ -161,7 +179,9 @@ TEST(Experiment, AFileThatExtendsAnotherDropsAnInheritedVariantByNullingIt) {
   ASSERT_EQ(plan.variants.size(), 1u);
   EXPECT_EQ(plan.variants[0].name, "small");
   request.only = {"big"};
-  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_drop_variant.yaml"), request); }).find("has no variant 'big'"),
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Fixture("exp_drop_variant.yaml"), request);
+            }).find("has no variant 'big'"),
             std::string::npos);
 }
 
@@ -175,14 +195,16 @@ TEST(Experiment, AVariantsExtendsMergesFragmentsIntoThatVariantOnly) {
   EXPECT_EQ(plan.variants[0].config.targets().max_windows(), 7);  // the targets section is accepted
   const ExperimentConfig& released = plan.variants[1].config;
   EXPECT_EQ(released.supervisor().options().At("weight_formula").AsString(), "reference");
-  EXPECT_EQ(released.supervisor().options().At("candidate_pool").AsString(), "both");  // merged, not replaced
-  EXPECT_EQ(released.supervisor().options().At("top_k").AsInt(), 3);                   // set wins over extends
+  EXPECT_EQ(released.supervisor().options().At("candidate_pool").AsString(),
+            "both");                                                  // merged, not replaced
+  EXPECT_EQ(released.supervisor().options().At("top_k").AsInt(), 3);  // set wins over extends
   EXPECT_EQ(released.train().epochs(), 4);  // the fragment wins over the profile (applied after it)
   ExperimentRequest missing;
   missing.profile = "quick";
   missing.only = {"missing"};
-  EXPECT_NE(ErrorOf([&] { LoadExperiment(Fixture("exp_variant_extends.yaml"), missing); })
-                .find("variants.missing.extends: "),
+  EXPECT_NE(ErrorOf([&] {
+              LoadExperiment(Fixture("exp_variant_extends.yaml"), missing);
+            }).find("variants.missing.extends: "),
             std::string::npos);
 }
 
@@ -194,8 +216,10 @@ TEST(Experiment, ShippedAblatePoolResolvesForEveryProfile) {
     const ExperimentPlan plan = LoadExperiment(file, request);
     ASSERT_EQ(plan.variants.size(), 3u) << profile;
     EXPECT_EQ(plan.variants[0].name, "internal_only");
-    EXPECT_EQ(plan.variants[0].config.supervisor().options().At("candidate_pool").AsString(), "internal");
-    EXPECT_EQ(plan.variants[2].config.supervisor().options().At("candidate_pool").AsString(), "both");
+    EXPECT_EQ(plan.variants[0].config.supervisor().options().At("candidate_pool").AsString(),
+              "internal");
+    EXPECT_EQ(plan.variants[2].config.supervisor().options().At("candidate_pool").AsString(),
+              "both");
     EXPECT_EQ(plan.variants[2].paper.At("bucketed_epe.dynamic.mean").AsDouble(), 0.265);
     EXPECT_EQ(plan.meta().paper_table(), "tab:candidate_pool");
   }
@@ -208,15 +232,20 @@ TEST(Experiment, ShippedAblatePoolResolvesForEveryProfile) {
 TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
   // file -> (variants, reference variant, its paper Mean)
   const std::vector<std::tuple<std::string, std::size_t, std::string, double>> shipped = {
-      {"ablate_pool", 3, "both", 0.265},       {"ablate_voting", 4, "teflow", 0.265},
-      {"ablate_params", 7, "default", 0.265},  {"ablate_frames", 6, "teflow_5", 0.265},
-      {"ablate_loss", 5, "all", 0.265},        {"ablate_dcls", 3, "both", 0.265},
-      {"ablate_backbone", 2, "deltaflow", 0.265}, {"compare_baselines", 8, "teflow", 0.205}};
+      {"ablate_pool", 3, "both", 0.265},
+      {"ablate_voting", 4, "teflow", 0.265},
+      {"ablate_params", 7, "default", 0.265},
+      {"ablate_frames", 6, "teflow_5", 0.265},
+      {"ablate_loss", 5, "all", 0.265},
+      {"ablate_dcls", 3, "both", 0.265},
+      {"ablate_backbone", 2, "deltaflow", 0.265},
+      {"compare_baselines", 8, "teflow", 0.205}};
   for (const auto& [name, count, reference, mean] : shipped) {
     for (const char* profile : {"smoke", "cpu", "paper"}) {
       ExperimentRequest request;
       request.profile = profile;
-      const ExperimentPlan plan = LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + name + ".yaml", request);
+      const ExperimentPlan plan = LoadExperiment(
+          std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + name + ".yaml", request);
       ASSERT_EQ(plan.variants.size(), count) << name;
       EXPECT_EQ(plan.meta().reference_variant(), reference) << name;
       for (const VariantPlan& v : plan.variants) {
@@ -231,7 +260,9 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
   ExperimentRequest smoke;
   smoke.profile = "smoke";
   const auto variant = [&](const std::string& file, const std::string& name) {
-    for (VariantPlan& v : LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + file + ".yaml", smoke).variants)
+    for (VariantPlan& v :
+         LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + file + ".yaml", smoke)
+             .variants)
       if (v.name == name) return v;
     ADD_FAILURE() << file << " has no variant " << name;
     return VariantPlan();
@@ -243,11 +274,25 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
   const VariantPlan flow4d = variant("ablate_backbone", "flow4d");
   EXPECT_EQ(flow4d.config.model().name(), "flow4d");
   EXPECT_EQ(flow4d.config.model().options().At("model_size").AsInt(), 4);  // its smoke entry
-  EXPECT_EQ(flow4d.config.model().options().Find("planes"), nullptr);      // DeltaFlow's profile key is gone
-  EXPECT_EQ(variant("ablate_voting", "no_consensus").config.supervisor().options().At("consensus").AsBool(), false);
+  EXPECT_EQ(flow4d.config.model().options().Find("planes"),
+            nullptr);  // DeltaFlow's profile key is gone
+  EXPECT_EQ(variant("ablate_voting", "no_consensus")
+                .config.supervisor()
+                .options()
+                .At("consensus")
+                .AsBool(),
+            false);
   EXPECT_EQ(variant("ablate_params", "k_20").config.supervisor().options().At("top_k").AsInt(), 20);
-  EXPECT_EQ(variant("ablate_loss", "dcls").config.supervisor().options().At("weights").At("chamfer").AsDouble(), 0.0);
-  EXPECT_EQ(variant("ablate_dcls", "point").config.supervisor().options().At("dcls_terms").AsString(), "point");
+  EXPECT_EQ(variant("ablate_loss", "dcls")
+                .config.supervisor()
+                .options()
+                .At("weights")
+                .At("chamfer")
+                .AsDouble(),
+            0.0);
+  EXPECT_EQ(
+      variant("ablate_dcls", "point").config.supervisor().options().At("dcls_terms").AsString(),
+      "point");
   EXPECT_EQ(variant("compare_baselines", "seflowpp").config.supervisor().name(), "seflowpp");
   // A solver row replaces the whole model section: no DeltaFlow profile key reaches the solver.
   const VariantPlan nsfp = variant("compare_baselines", "nsfp");
@@ -256,8 +301,8 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
   EXPECT_EQ(nsfp.config.model().options().Find("planes"), nullptr);
   ExperimentRequest baselines;
   baselines.profile = "baselines";
-  const ExperimentPlan compare =
-      LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml", baselines);
+  const ExperimentPlan compare = LoadExperiment(
+      std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml", baselines);
   for (const VariantPlan& v : compare.variants) {
     EXPECT_EQ(v.config.eval().max_frames(), 8) << v.name;
     EXPECT_EQ(v.config.eval().first_frame(), 3) << v.name;

@@ -9,7 +9,9 @@
 namespace teflow::test {
 
 /// Path of a file in tests/framework/fixtures/.
-inline std::string Fixture(const std::string& name) { return std::string(TEFLOW_FIXTURES) + "/" + name; }
+inline std::string Fixture(const std::string& name) {
+  return std::string(TEFLOW_FIXTURES) + "/" + name;
+}
 
 /// The message of the E that `f` throws; a marker string when it throws something else or nothing.
 template <class E = ConfigError, class F>

@@ -63,9 +63,9 @@ TEST(Options, DefaultsComeFromTheStructAndSettersChain) {
 }
 
 TEST(Options, ValuesAreReadWithTheirTypes) {
-  const DemoOptions d = OptionsFromConfig<DemoOptions>(
-      Yaml("{weight: 0.25, iterations: 8, enabled: false, mode: external, voxel_size: [0.2, 0.2, 6],"
-           " inner: {k: 3}, list: [{k: 1}, {}]}"));
+  const DemoOptions d = OptionsFromConfig<DemoOptions>(Yaml(
+      "{weight: 0.25, iterations: 8, enabled: false, mode: external, voxel_size: [0.2, 0.2, 6],"
+      " inner: {k: 3}, list: [{k: 1}, {}]}"));
   EXPECT_DOUBLE_EQ(d.weight(), 0.25);
   EXPECT_EQ(d.iterations(), 8);
   EXPECT_FALSE(d.enabled());
@@ -78,30 +78,37 @@ TEST(Options, ValuesAreReadWithTheirTypes) {
 
 TEST(Options, UnknownKeysAreRejectedWithTheAcceptedOnes) {
   const std::string e = ErrorOf("{weigth: 1}");
-  EXPECT_NE(e.find("opts.yaml:1:10: model.options.weigth: unknown key 'weigth' (did you mean 'weight'?)"),
-            std::string::npos)
+  EXPECT_NE(
+      e.find("opts.yaml:1:10: model.options.weigth: unknown key 'weigth' (did you mean 'weight'?)"),
+      std::string::npos)
       << e;
-  EXPECT_NE(e.find("weight, iterations, enabled, mode, voxel_size, inner, list"), std::string::npos) << e;
-  EXPECT_NE(ErrorOf("{inner: {kk: 1}}").find("model.options.inner.kk: unknown key"), std::string::npos);
+  EXPECT_NE(e.find("weight, iterations, enabled, mode, voxel_size, inner, list"), std::string::npos)
+      << e;
+  EXPECT_NE(ErrorOf("{inner: {kk: 1}}").find("model.options.inner.kk: unknown key"),
+            std::string::npos);
 }
 
 TEST(Options, WrongTypesNameTheValueAndWhatIsExpected) {
-  EXPECT_NE(ErrorOf("{iterations: 2.5}").find("opts.yaml:1:14: model.options.iterations = '2.5': expected an integer"),
+  EXPECT_NE(ErrorOf("{iterations: 2.5}")
+                .find("opts.yaml:1:14: model.options.iterations = '2.5': expected an integer"),
             std::string::npos);
   EXPECT_NE(ErrorOf("{enabled: yes}").find("expected a boolean"), std::string::npos);
   EXPECT_NE(ErrorOf("{voxel_size: 0.2}").find("model.options.voxel_size = 0.2: expected a list"),
             std::string::npos);
-  EXPECT_NE(ErrorOf("{voxel_size: [0.2, a]}").find("model.options.voxel_size[1] = 'a': expected a number"),
+  EXPECT_NE(ErrorOf("{voxel_size: [0.2, a]}")
+                .find("model.options.voxel_size[1] = 'a': expected a number"),
             std::string::npos);
   EXPECT_NE(ErrorOf("[1, 2]").find("expected a map of options"), std::string::npos);
-  EXPECT_NE(ErrorOf("{iterations: 99999999999}").find("expected a 32-bit integer"), std::string::npos);
+  EXPECT_NE(ErrorOf("{iterations: 99999999999}").find("expected a 32-bit integer"),
+            std::string::npos);
 }
 
 TEST(Options, ChoicesListTheAcceptedValues) {
   const std::string e = ErrorOf("{mode: externl}");
-  EXPECT_NE(e.find("model.options.mode = 'externl': not an accepted value (did you mean 'external'?); "
-                   "accepted: internal, external, both"),
-            std::string::npos)
+  EXPECT_NE(
+      e.find("model.options.mode = 'externl': not an accepted value (did you mean 'external'?); "
+             "accepted: internal, external, both"),
+      std::string::npos)
       << e;
 }
 
@@ -110,10 +117,15 @@ TEST(Options, ConstraintsAreReportedCeresStyleAllAtOnce) {
   EXPECT_NE(e.find("model.options: invalid configuration."), std::string::npos) << e;
   EXPECT_NE(e.find("weight = -1. Violated constraint: weight >= 0"), std::string::npos) << e;
   EXPECT_NE(e.find("iterations = 0. Violated constraint: iterations >= 1"), std::string::npos) << e;
-  EXPECT_NE(ErrorOf("{inner: {k: 0}}").find("k = 0. Violated constraint: k > 0"), std::string::npos);
+  EXPECT_NE(ErrorOf("{inner: {k: 0}}").find("k = 0. Violated constraint: k > 0"),
+            std::string::npos);
   // Each violation points at its key (file:line:column and path), not only at the map it is in.
-  EXPECT_NE(e.find("opts.yaml:1:10: model.options.weight = -1. Violated constraint"), std::string::npos) << e;
-  EXPECT_NE(e.find("opts.yaml:1:26: model.options.iterations = 0. Violated constraint"), std::string::npos) << e;
+  EXPECT_NE(e.find("opts.yaml:1:10: model.options.weight = -1. Violated constraint"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("opts.yaml:1:26: model.options.iterations = 0. Violated constraint"),
+            std::string::npos)
+      << e;
 }
 
 TEST(Options, ToConfigWritesEveryFieldAndRoundTrips) {

@@ -41,8 +41,9 @@ TEST_F(Loader, WorkingPluginRegistersAndCreates) {
   EXPECT_TRUE(loader.LoadLibrary(Lib("good", "good")).empty());
   EXPECT_EQ(loader.LoadedLibraries().size(), 1u);
   // Options are validated by the plugin's Options struct.
-  EXPECT_NE(ErrorOf<ConfigError>([&] { registry.Create<Supervisor>("test_good", ParseYaml("{scal: 3}", "t.yaml")); })
-                .find("unknown key 'scal' (did you mean 'scale'?)"),
+  EXPECT_NE(ErrorOf<ConfigError>([&] {
+              registry.Create<Supervisor>("test_good", ParseYaml("{scal: 3}", "t.yaml"));
+            }).find("unknown key 'scal' (did you mean 'scale'?)"),
             std::string::npos);
 }
 
@@ -50,31 +51,38 @@ TEST_F(Loader, UnknownNameListsEveryPluginOfThatKind) {
   loader.LoadLibrary(Lib("good", "good"));
   const std::string e = ErrorOf<PluginNotFoundError>(
       [&] { registry.Find("supervisor", "nothing_like_it", "x.yaml:3:9: supervisor.name"); });
-  EXPECT_NE(e.find("x.yaml:3:9: supervisor.name: no supervisor plugin named 'nothing_like_it'"), std::string::npos) << e;
+  EXPECT_NE(e.find("x.yaml:3:9: supervisor.name: no supervisor plugin named 'nothing_like_it'"),
+            std::string::npos)
+      << e;
   EXPECT_NE(e.find("available supervisor plugins: test_good"), std::string::npos) << e;
   EXPECT_EQ(e.find("did you mean"), std::string::npos) << e;
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("backbone", "x"); })
-                .find("available backbone plugins: (none)"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] {
+              registry.Find("backbone", "x");
+            }).find("available backbone plugins: (none)"),
             std::string::npos);
 }
 
 TEST_F(Loader, MisspelledNameGetsADidYouMean) {
   loader.LoadLibrary(Lib("good", "good"));
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisor", "test_god"); })
-                .find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] {
+              registry.Find("supervisor", "test_god");
+            }).find("no supervisor plugin named 'test_god' (did you mean 'test_good'?)"),
             std::string::npos);
   // Misspelled kind.
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("supervisr", "test_good"); })
-                .find("unknown plugin kind 'supervisr' (did you mean 'supervisor'?)"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] {
+              registry.Find("supervisr", "test_good");
+            }).find("unknown plugin kind 'supervisr' (did you mean 'supervisor'?)"),
             std::string::npos);
   // Right name, wrong kind.
-  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] { registry.Find("backbone", "test_good"); })
-                .find("note: supervisor/test_good exists, with kind supervisor"),
+  EXPECT_NE(ErrorOf<PluginNotFoundError>([&] {
+              registry.Find("backbone", "test_good");
+            }).find("note: supervisor/test_good exists, with kind supervisor"),
             std::string::npos);
 }
 
 TEST_F(Loader, LibraryWithoutDescriptorIsNotAPlugin) {
-  const std::string e = ErrorOf<PluginLoadError>([&] { loader.LoadLibrary(Lib("nodesc", "no_descriptor")); });
+  const std::string e =
+      ErrorOf<PluginLoadError>([&] { loader.LoadLibrary(Lib("nodesc", "no_descriptor")); });
   EXPECT_NE(e.find("not a teflow plugin"), std::string::npos) << e;
   EXPECT_NE(e.find("libteflow_no_descriptor.so"), std::string::npos) << e;
   EXPECT_NE(e.find("does not export 'teflow_plugin_descriptor'"), std::string::npos) << e;
@@ -85,31 +93,39 @@ TEST_F(Loader, UndefinedSymbolNamesLibrarySymbolAndHint) {
   const std::string e =
       ErrorOf<PluginLoadError>([&] { loader.LoadLibrary(Lib("undefined", "undefined_symbol")); });
   EXPECT_NE(e.find("library: " + Lib("undefined", "undefined_symbol")), std::string::npos) << e;
-  EXPECT_NE(e.find("undefined symbol: _ZN6teflow24FunctionThatDoesNotExistEi"), std::string::npos) << e;
+  EXPECT_NE(e.find("undefined symbol: _ZN6teflow24FunctionThatDoesNotExistEi"), std::string::npos)
+      << e;
   EXPECT_NE(e.find("(teflow::FunctionThatDoesNotExist(int))"), std::string::npos) << e;
   EXPECT_NE(e.find("--no-undefined"), std::string::npos) << e;
   EXPECT_EQ(e.find("Bad file descriptor"), std::string::npos) << e;
 }
 
 TEST_F(Loader, MissingFileIsAClearError) {
-  const std::string e = ErrorOf<PluginLoadError>([&] { loader.LoadLibrary("/nonexistent/libteflow_x.so"); });
+  const std::string e =
+      ErrorOf<PluginLoadError>([&] { loader.LoadLibrary("/nonexistent/libteflow_x.so"); });
   EXPECT_NE(e.find("No such file"), std::string::npos) << e;
   EXPECT_NE(e.find("TEFLOW_PLUGIN_PATH"), std::string::npos) << e;
 }
 
 TEST_F(Loader, AbiMismatchPrintsBothSidesAndSaysRebuild) {
-  const std::string abi = ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("abi", "abi_version")); });
+  const std::string abi =
+      ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("abi", "abi_version")); });
   const std::string ours = std::to_string(TEFLOW_PLUGIN_ABI_VERSION);
   const std::string theirs = std::to_string(TEFLOW_PLUGIN_ABI_VERSION + 41u);
-  EXPECT_NE(abi.find("plugin ABI version      " + theirs + std::string(12 - theirs.size(), ' ') + ours + "   <- differs"),
+  EXPECT_NE(abi.find("plugin ABI version      " + theirs + std::string(12 - theirs.size(), ' ') +
+                     ours + "   <- differs"),
             std::string::npos)
       << abi;
   EXPECT_NE(abi.find("teflow version          9.9.9"), std::string::npos) << abi;
   EXPECT_NE(abi.find("rebuild the plugin"), std::string::npos) << abi;
-  const std::string torch = ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("torch", "torch_version")); });
-  EXPECT_NE(torch.find("LibTorch                2.2         1.13   <- differs"), std::string::npos) << torch;
-  const std::string cxx = ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("cxx", "cxx_abi")); });
-  EXPECT_NE(cxx.find("_GLIBCXX_USE_CXX11_ABI  0           1   <- differs"), std::string::npos) << cxx;
+  const std::string torch =
+      ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("torch", "torch_version")); });
+  EXPECT_NE(torch.find("LibTorch                2.2         1.13   <- differs"), std::string::npos)
+      << torch;
+  const std::string cxx =
+      ErrorOf<PluginAbiError>([&] { loader.LoadLibrary(Lib("cxx", "cxx_abi")); });
+  EXPECT_NE(cxx.find("_GLIBCXX_USE_CXX11_ABI  0           1   <- differs"), std::string::npos)
+      << cxx;
   EXPECT_TRUE(registry.List().empty());  // nothing registered, the entry point never ran
 }
 
@@ -118,25 +134,31 @@ TEST_F(Loader, DuplicateKeyNamesBothLibraries) {
   const std::string e =
       ErrorOf<DuplicatePluginError>([&] { loader.LoadLibrary(Lib("duplicate", "good_again")); });
   EXPECT_NE(e.find("plugin supervisor/test_good is registered twice"), std::string::npos) << e;
-  EXPECT_NE(e.find("first : " + std::string(TEFLOW_TEST_PLUGIN_DIR) + "/good/libteflow_good.so"), std::string::npos) << e;
-  EXPECT_NE(e.find("second: " + std::string(TEFLOW_TEST_PLUGIN_DIR) + "/duplicate/libteflow_good_again.so"),
+  EXPECT_NE(e.find("first : " + std::string(TEFLOW_TEST_PLUGIN_DIR) + "/good/libteflow_good.so"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("second: " + std::string(TEFLOW_TEST_PLUGIN_DIR) +
+                   "/duplicate/libteflow_good_again.so"),
             std::string::npos)
       << e;
   EXPECT_EQ(registry.List().size(), 1u);
 }
 
 TEST_F(Loader, RegistrationMustMatchTheDescriptor) {
-  const std::string e = ErrorOf<PluginLoadError>([&] { loader.LoadLibrary(Lib("wrongreg", "wrong_registration")); });
-  EXPECT_NE(e.find("describes itself as supervisor/declared_name but registered: supervisor/other_name"),
-            std::string::npos)
+  const std::string e =
+      ErrorOf<PluginLoadError>([&] { loader.LoadLibrary(Lib("wrongreg", "wrong_registration")); });
+  EXPECT_NE(
+      e.find("describes itself as supervisor/declared_name but registered: supervisor/other_name"),
+      std::string::npos)
       << e;
   EXPECT_TRUE(registry.List().empty());
 }
 
 TEST_F(Loader, DirectoriesCollectFailuresWithoutHidingGoodPlugins) {
-  const PluginLoadReport report = loader.LoadDirectories(
-      {std::string(TEFLOW_TEST_PLUGIN_DIR) + "/good", std::string(TEFLOW_TEST_PLUGIN_DIR) + "/abi",
-       "/nonexistent/folder"});
+  const PluginLoadReport report =
+      loader.LoadDirectories({std::string(TEFLOW_TEST_PLUGIN_DIR) + "/good",
+                              std::string(TEFLOW_TEST_PLUGIN_DIR) + "/abi",
+                              "/nonexistent/folder"});
   EXPECT_EQ(report.searched.size(), 3u);
   EXPECT_EQ(report.loaded.size(), 1u);
   ASSERT_EQ(report.failures.size(), 1u);

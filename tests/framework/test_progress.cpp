@@ -26,8 +26,8 @@ TEST(Progress, PlainModePrintsRateEtaAtIntervalsAndAtTheEnd) {
   options.interactive = 0;
   options.plain_interval_s = 10.0;
   options.now = [&] {
-    return ProgressBar::Clock::time_point(
-        std::chrono::duration_cast<ProgressBar::Clock::duration>(std::chrono::duration<double>(now_s)));
+    return ProgressBar::Clock::time_point(std::chrono::duration_cast<ProgressBar::Clock::duration>(
+        std::chrono::duration<double>(now_s)));
   };
   {
     ProgressBar bar("train v1", 100, options);
@@ -36,13 +36,15 @@ TEST(Progress, PlainModePrintsRateEtaAtIntervalsAndAtTheEnd) {
     bar.Advance(10);  // 5 s < interval: no line
     now_s = 20.0;
     bar.Advance(30, "loss=0.5");  // 40 done in 20 s: 2 it/s, 60 left: ETA 30 s
-    EXPECT_EQ(bar.PlainLine(), "train v1: 40/100 (40%) 2.00 it/s, elapsed 00:20, ETA 00:30, loss=0.5");
+    EXPECT_EQ(bar.PlainLine(),
+              "train v1: 40/100 (40%) 2.00 it/s, elapsed 00:20, ETA 00:30, loss=0.5");
     now_s = 50.0;
     bar.Advance(60);
     bar.Finish();
   }
   {
-    ProgressBar left("labels scene-1", 10, options);  // an exception leaves the work: the bar says so
+    ProgressBar left(
+        "labels scene-1", 10, options);  // an exception leaves the work: the bar says so
     left.Advance(3);
   }
   std::fclose(stream);

@@ -1,8 +1,8 @@
 // The experiment report: our numbers beside the paper's, the change against the reference row, a
 // failed variant without numbers, CSV/JSON, and reading the metrics back from an eval.json.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/eval/evaluator.hpp"
@@ -17,8 +17,13 @@ ExperimentPlan Plan() {
   plan.profile = "cpu";
   VariantPlan v;
   v.name = "both";
-  v.config.experiment(ExperimentMeta().name("demo").title("Demo table").paper_table("tab:demo").reference_variant("both").columns(
-      {ReportColumn().key("m.mean").label("Mean"), ReportColumn().key("m.car").label("CAR")}));
+  v.config.experiment(ExperimentMeta()
+                          .name("demo")
+                          .title("Demo table")
+                          .paper_table("tab:demo")
+                          .reference_variant("both")
+                          .columns({ReportColumn().key("m.mean").label("Mean"),
+                                    ReportColumn().key("m.car").label("CAR")}));
   plan.variants.push_back(v);
   return plan;
 }
@@ -36,23 +41,31 @@ TEST(Report, OursBesideThePaperWithTheChangeToTheReferenceRow) {
   VariantResult failed;
   failed.name = "broken";
   failed.status = "failed";
-  const ExperimentReport rep = BuildReport(Plan(), {Result("internal", 2.0, 0.5), Result("both", 1.0, 0.25), failed});
+  const ExperimentReport rep =
+      BuildReport(Plan(), {Result("internal", 2.0, 0.5), Result("both", 1.0, 0.25), failed});
   EXPECT_NE(rep.markdown.find("# Demo table"), std::string::npos) << rep.markdown;
-  EXPECT_NE(rep.markdown.find("| Mean (ours) | Mean (paper) | CAR (ours) | CAR (paper) | Mean vs both (ours / paper) |"),
+  EXPECT_NE(rep.markdown.find("| Mean (ours) | Mean (paper) | CAR (ours) | CAR (paper) | Mean vs "
+                              "both (ours / paper) |"),
             std::string::npos)
       << rep.markdown;
-  EXPECT_NE(rep.markdown.find("| internal | 2.000 | 0.500 | 0.500 | 0.200 | +100.0 % / +100.0 % | – | – | 12 |"),
+  EXPECT_NE(rep.markdown.find(
+                "| internal | 2.000 | 0.500 | 0.500 | 0.200 | +100.0 % / +100.0 % | – | – | 12 |"),
             std::string::npos)
       << rep.markdown;
-  EXPECT_NE(rep.markdown.find("| both | 1.000 | 0.250 | 0.500 | 0.200 | +0.0 % / +0.0 % |"), std::string::npos);
-  EXPECT_NE(rep.markdown.find("| broken (failed) | – | – | – | – | – / – |"), std::string::npos) << rep.markdown;
-  EXPECT_NE(rep.csv.find("variant,status,steps,train_seconds,eval_seconds,m.mean,m.mean.paper,m.car,m.car.paper,"),
-            std::string::npos)
+  EXPECT_NE(rep.markdown.find("| both | 1.000 | 0.250 | 0.500 | 0.200 | +0.0 % / +0.0 % |"),
+            std::string::npos);
+  EXPECT_NE(rep.markdown.find("| broken (failed) | – | – | – | – | – / – |"), std::string::npos)
+      << rep.markdown;
+  EXPECT_NE(
+      rep.csv.find(
+          "variant,status,steps,train_seconds,eval_seconds,m.mean,m.mean.paper,m.car,m.car.paper,"),
+      std::string::npos)
       << rep.csv;
   EXPECT_NE(rep.csv.find("internal,ok,12,0,0,2,0.5,0.5,0.2,"), std::string::npos) << rep.csv;
   EXPECT_EQ(rep.markdown.find("†"), std::string::npos);  // no oracle row
   EXPECT_NE(rep.json.find("{\"name\": \"broken\", \"ok\": false"), std::string::npos) << rep.json;
-  EXPECT_NE(rep.json.find("\"ours\": {\"m.mean\": 2, \"m.car\": 0.5}"), std::string::npos) << rep.json;
+  EXPECT_NE(rep.json.find("\"ours\": {\"m.mean\": 2, \"m.car\": 0.5}"), std::string::npos)
+      << rep.json;
 }
 
 // Target quality: two columns of the first table, the whole second table, notes, and oracle rows
@@ -62,17 +75,27 @@ TEST(Report, TargetQualityColumnsAndOracleRowsAreMarked) {
   supervised.oracle = {"supervisor/deflow"};
   supervised.targets_note = "supervisor/deflow is an oracle";
   VariantResult measured = Result("both", 1.0, 0.25);
-  measured.targets = {{"targets.epe_median", 0.157}, {"targets.moving", 733}, {"labels.dynamic_accuracy", 0.783},
-                      {"targets.angle_median_deg", 9.5}, {"targets.f2f_change", 1.589}, {"targets.truth_f2f_change", 0.021}};
+  measured.targets = {{"targets.epe_median", 0.157},
+                      {"targets.moving", 733},
+                      {"labels.dynamic_accuracy", 0.783},
+                      {"targets.angle_median_deg", 9.5},
+                      {"targets.f2f_change", 1.589},
+                      {"targets.truth_f2f_change", 0.021}};
   const ExperimentReport rep = BuildReport(Plan(), {supervised, measured});
   EXPECT_NE(rep.markdown.find("| supervised † | 0.300 |"), std::string::npos) << rep.markdown;
-  EXPECT_NE(rep.markdown.find("† reads the ground truth (an oracle rung: a ceiling, not a self-supervised result): "
-                              "supervised (supervisor/deflow)"),
+  EXPECT_NE(
+      rep.markdown.find(
+          "† reads the ground truth (an oracle rung: a ceiling, not a self-supervised result): "
+          "supervised (supervisor/deflow)"),
+      std::string::npos)
+      << rep.markdown;
+  EXPECT_NE(rep.markdown.find("+0.0 % / +0.0 % | 0.157 | 78.3 % | 12 |"), std::string::npos)
+      << rep.markdown;
+  EXPECT_NE(rep.markdown.find("| both | 733 | 0.157 | – | 9.5° | – | – | 1.589 (0.021) |"),
             std::string::npos)
       << rep.markdown;
-  EXPECT_NE(rep.markdown.find("+0.0 % / +0.0 % | 0.157 | 78.3 % | 12 |"), std::string::npos) << rep.markdown;
-  EXPECT_NE(rep.markdown.find("| both | 733 | 0.157 | – | 9.5° | – | – | 1.589 (0.021) |"), std::string::npos) << rep.markdown;
-  EXPECT_NE(rep.markdown.find("* supervised: supervisor/deflow is an oracle"), std::string::npos) << rep.markdown;
+  EXPECT_NE(rep.markdown.find("* supervised: supervisor/deflow is an oracle"), std::string::npos)
+      << rep.markdown;
   EXPECT_NE(rep.csv.find(",supervisor/deflow\n"), std::string::npos) << rep.csv;
   EXPECT_NE(rep.json.find("\"oracle\": [\"supervisor/deflow\"]"), std::string::npos) << rep.json;
   EXPECT_NE(rep.json.find("\"targets.epe_median\": 0.157"), std::string::npos) << rep.json;

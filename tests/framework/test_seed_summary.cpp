@@ -7,22 +7,29 @@
 #include <filesystem>
 #include <string>
 
-#include "test_helpers.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
 #include "teflow/run/seed_summary.hpp"
+#include "test_helpers.hpp"
 
 namespace teflow {
 namespace {
 
 namespace fs = std::filesystem;
 
-// A report.json as teflow-run writes it (the fields the summary reads), for ablate_pool's three rows.
-std::string Report(const std::string& experiment, double internal, double external, const std::string& both) {
+// A report.json as teflow-run writes it (the fields the summary reads), for ablate_pool's three
+// rows.
+std::string Report(const std::string& experiment,
+                   double internal,
+                   double external,
+                   const std::string& both) {
   return "{\"experiment\": \"" + experiment + "\", \"variants\": [" +
-         "{\"name\": \"internal_only\", \"ok\": true, \"ours\": {\"m\": " + std::to_string(internal) + "}, \"paper\": {\"m\": 0.455}}," +
-         "{\"name\": \"external_only\", \"ok\": true, \"ours\": {\"m\": " + std::to_string(external) + "}, \"paper\": {\"m\": 0.321}}," +
-         "{\"name\": \"both\", \"ok\": true, \"ours\": {\"m\": " + both + "}, \"paper\": {\"m\": 0.265}}," +
+         "{\"name\": \"internal_only\", \"ok\": true, \"ours\": {\"m\": " +
+         std::to_string(internal) + "}, \"paper\": {\"m\": 0.455}}," +
+         "{\"name\": \"external_only\", \"ok\": true, \"ours\": {\"m\": " +
+         std::to_string(external) + "}, \"paper\": {\"m\": 0.321}}," +
+         "{\"name\": \"both\", \"ok\": true, \"ours\": {\"m\": " + both +
+         "}, \"paper\": {\"m\": 0.265}}," +
          "{\"name\": \"extra\", \"ok\": true, \"ours\": {\"m\": 0.5}, \"paper\": {\"m\": null}}]}";
 }
 
@@ -61,8 +68,11 @@ TEST_F(SeedSummaryTest, MeansSdsAndOrderingsByHand) {
   }
   EXPECT_EQ(s.held, 3);
   const std::string md = SeedSummaryMarkdown(s);
-  EXPECT_NE(md.find("| internal_only | 1.000 | 1.200 | 1.100 | 1.100 ± 0.100 | 0.455 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("- both < external_only: held (gap 0.200, larger sd 0.100)"), std::string::npos) << md;
+  EXPECT_NE(md.find("| internal_only | 1.000 | 1.200 | 1.100 | 1.100 ± 0.100 | 0.455 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("- both < external_only: held (gap 0.200, larger sd 0.100)"), std::string::npos)
+      << md;
   EXPECT_NE(md.find("Held: 3 of 3"), std::string::npos) << md;
 }
 
@@ -70,7 +80,8 @@ TEST_F(SeedSummaryTest, AGapWithinTheSpreadOrTheWrongOrderIsNotHeld) {
   const std::vector<std::string> files = {Write("a", Report("ablate_pool", 1.0, 0.9, "1.10")),
                                           Write("b", Report("ablate_pool", 1.0, 0.7, "0.80"))};
   const SeedSummary s = SummarizeReports(files, "m");
-  // external 0.9, 0.7: mean 0.8, sd 0.1414; internal 1.0, 1.0: sd 0; both 1.1, 0.8: mean 0.95, sd 0.2121.
+  // external 0.9, 0.7: mean 0.8, sd 0.1414; internal 1.0, 1.0: sd 0; both 1.1, 0.8: mean 0.95, sd
+  // 0.2121.
   int checked = 0;
   for (const SeedOrdering& o : s.orderings) {
     if (o.better == "external_only" && o.worse == "internal_only") {
@@ -95,13 +106,16 @@ TEST_F(SeedSummaryTest, AGapWithinTheSpreadOrTheWrongOrderIsNotHeld) {
 
 TEST_F(SeedSummaryTest, AFailedRunIsNoValueAndOneRunHasZeroSd) {
   std::string failed = Report("ablate_pool", 1.0, 0.9, "0.5");
-  failed.replace(failed.find("\"name\": \"both\", \"ok\": true"), std::string("\"name\": \"both\", \"ok\": true").size(),
+  failed.replace(failed.find("\"name\": \"both\", \"ok\": true"),
+                 std::string("\"name\": \"both\", \"ok\": true").size(),
                  "\"name\": \"both\", \"ok\": false");
-  const SeedSummary s = SummarizeReports({Write("x", Report("ablate_pool", 1.0, 0.9, "0.5")), Write("y", failed)}, "m");
+  const SeedSummary s = SummarizeReports(
+      {Write("x", Report("ablate_pool", 1.0, 0.9, "0.5")), Write("y", failed)}, "m");
   EXPECT_EQ(s.variants[2].runs, 1);
   EXPECT_EQ(s.judged, 1);  // only external < internal; the two with `both` lack a value
   EXPECT_NE(SeedSummaryMarkdown(s).find("no value"), std::string::npos);
-  const SeedSummary one = SummarizeReports({Write("z", Report("ablate_pool", 1.0, 0.9, "0.5"))}, "m");
+  const SeedSummary one =
+      SummarizeReports({Write("z", Report("ablate_pool", 1.0, 0.9, "0.5"))}, "m");
   EXPECT_EQ(one.runs, (std::vector<std::string>{"ablate_pool"}));
   EXPECT_EQ(one.variants[0].sd, 0.0);
   EXPECT_EQ(one.held, 3);
@@ -121,30 +135,43 @@ TEST_F(SeedSummaryTest, OneRunIsJudgedAgainstTheGivenNoiseSd) {
   }
   EXPECT_EQ(s.held, 2);
   const std::string md = SeedSummaryMarkdown(s);
-  EXPECT_NE(md.find("- external_only < internal_only: not held (gap 0.100, larger sd 0.300)"), std::string::npos) << md;
+  EXPECT_NE(md.find("- external_only < internal_only: not held (gap 0.100, larger sd 0.300)"),
+            std::string::npos)
+      << md;
   EXPECT_NE(md.find("judged against the given noise sd, 0.300"), std::string::npos) << md;
   // Three runs: the variants' own sds (0.1 each, as in MeansSdsAndOrderingsByHand), not the noise.
   const SeedSummary three = SummarizeReports({Write("s1", Report("ablate_pool", 1.0, 0.9, "0.5")),
                                               Write("s2", Report("ablate_pool", 1.2, 0.7, "0.6")),
                                               Write("s3", Report("ablate_pool", 1.1, 0.8, "0.7"))},
-                                             "m", 0.3);
+                                             "m",
+                                             0.3);
   for (const SeedOrdering& o : three.orderings) EXPECT_NEAR(o.larger_sd, 0.1, 1e-12);
   EXPECT_EQ(SeedSummaryMarkdown(three).find("noise sd"), std::string::npos);
-  EXPECT_NE(test::ErrorOf<ConfigError>([&] { SummarizeReports({z}, "m", -0.1); }).find("--noise-sd -0.100000: expected a standard deviation >= 0"),
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] {
+              SummarizeReports({z}, "m", -0.1);
+            }).find("--noise-sd -0.100000: expected a standard deviation >= 0"),
             std::string::npos);
 }
 
 TEST_F(SeedSummaryTest, ClearErrors) {
   const std::string a = Write("a", Report("ablate_pool", 1.0, 0.9, "0.5"));
   const std::string b = Write("b", Report("ablate_frames", 1.0, 0.9, "0.5"));
-  EXPECT_NE(test::ErrorOf<ConfigError>([&] { SummarizeReports({a, b}, "m"); }).find("experiment 'ablate_frames', not 'ablate_pool'"),
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] {
+              SummarizeReports({a, b}, "m");
+            }).find("experiment 'ablate_frames', not 'ablate_pool'"),
             std::string::npos);
-  EXPECT_NE(test::ErrorOf<ConfigError>([&] { SummarizeReports({(dir / "nope.json").string()}, "m"); }).find("no such report"),
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] {
+              SummarizeReports({(dir / "nope.json").string()}, "m");
+            }).find("no such report"),
             std::string::npos);
   const std::string junk = Write("c", "{\"values\": {}}");
-  EXPECT_NE(test::ErrorOf<ConfigError>([&] { SummarizeReports({junk}, "m"); }).find("not a teflow-run report.json"),
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] {
+              SummarizeReports({junk}, "m");
+            }).find("not a teflow-run report.json"),
             std::string::npos);
-  EXPECT_NE(test::ErrorOf<ConfigError>([&] { SummarizeReports({}, "m"); }).find("no report.json given"), std::string::npos);
+  EXPECT_NE(
+      test::ErrorOf<ConfigError>([&] { SummarizeReports({}, "m"); }).find("no report.json given"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -4,13 +4,12 @@
 // the HDF5 library; the reader must then return frames or throw DataError naming what is wrong.
 // (Fuzzing the raw bytes instead would fuzz libhdf5's own parser, which is not teflow's code.)
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <cstdint>
 #include <cstring>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/data/h5_scene.hpp"
@@ -28,11 +27,29 @@ class Bytes {
   size_t size_, at_ = 0;
 };
 
-const char* const kKeys[] = {"lidar", "pose", "ground_mask", "flow", "flow_is_valid", "flow_category_indices",
-                             "flow_instance_id", "ego_motion", "eval_mask", "lidar_id", "lidar_dt", "dufo",
-                             "dufocluster", "prediction", "extra_key"};
-const hid_t* const kTypes[] = {&H5T_NATIVE_FLOAT, &H5T_NATIVE_DOUBLE, &H5T_NATIVE_UINT8, &H5T_NATIVE_INT8,
-                               &H5T_NATIVE_INT16, &H5T_NATIVE_INT32, &H5T_NATIVE_INT64, &H5T_NATIVE_HBOOL};
+const char* const kKeys[] = {"lidar",
+                             "pose",
+                             "ground_mask",
+                             "flow",
+                             "flow_is_valid",
+                             "flow_category_indices",
+                             "flow_instance_id",
+                             "ego_motion",
+                             "eval_mask",
+                             "lidar_id",
+                             "lidar_dt",
+                             "dufo",
+                             "dufocluster",
+                             "prediction",
+                             "extra_key"};
+const hid_t* const kTypes[] = {&H5T_NATIVE_FLOAT,
+                               &H5T_NATIVE_DOUBLE,
+                               &H5T_NATIVE_UINT8,
+                               &H5T_NATIVE_INT8,
+                               &H5T_NATIVE_INT16,
+                               &H5T_NATIVE_INT32,
+                               &H5T_NATIVE_INT64,
+                               &H5T_NATIVE_HBOOL};
 
 void WriteDataset(hid_t group, const char* key, Bytes& in) {
   const hid_t type = *kTypes[in.Next() % 8];
@@ -82,7 +99,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (file < 0) return 0;
   const int frames = in.Next() % 4;
   for (int f = 0; f < frames; ++f) {
-    const std::string name = std::to_string(1000 + f * (in.Next() % 3 == 0 ? -1 : 1));  // sometimes out of order
+    const std::string name =
+        std::to_string(1000 + f * (in.Next() % 3 == 0 ? -1 : 1));  // sometimes out of order
     const hid_t group = H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     if (group < 0) continue;
     const int keys = in.Next() % 16;

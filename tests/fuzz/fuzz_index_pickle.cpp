@@ -1,11 +1,11 @@
 // libFuzzer target: the restricted unpickler of OpenSceneFlow's index files (ReadIndexPkl) on any
 // bytes. It must return entries or throw DataError; never crash, hang or execute anything.
+#include <unistd.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <string>
-
-#include <unistd.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/data/index_files.hpp"

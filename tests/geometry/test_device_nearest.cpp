@@ -27,10 +27,12 @@ std::pair<torch::Tensor, torch::Tensor> RandomPair() {
 }
 
 // Same squared distances everywhere; the same index wherever the tree's neighbour is not tied.
-void ExpectSameNeighbours(const KnnResult& torch_path, const KnnResult& tree, const std::string& what) {
+void ExpectSameNeighbours(const KnnResult& torch_path,
+                          const KnnResult& tree,
+                          const std::string& what) {
   ASSERT_EQ(torch_path.index.sizes(), tree.index.sizes()) << what;
-  EXPECT_TRUE(torch::allclose(torch_path.dist2, tree.dist2, 1e-5, 1e-5)) << what << ": max difference "
-      << (torch_path.dist2 - tree.dist2).abs().max().item<double>();
+  EXPECT_TRUE(torch::allclose(torch_path.dist2, tree.dist2, 1e-5, 1e-5))
+      << what << ": max difference " << (torch_path.dist2 - tree.dist2).abs().max().item<double>();
   const torch::Tensor differ = torch_path.index != tree.index;
   const double share = differ.to(torch::kFloat64).mean().item<double>();
   EXPECT_LT(share, 1e-3) << what << ": " << differ.sum().item<int64_t>() << " indices differ";
@@ -48,7 +50,9 @@ TEST(DeviceNearest, EqualsTheKdTreeOnRandomAndLidarClouds) {
     const KnnResult tree = KdTree(b).NearestWithin(a, 1.0);
     EXPECT_TRUE(torch::equal(within.index < 0, tree.index < 0)) << name;
     const torch::Tensor found = tree.index >= 0;
-    EXPECT_TRUE(torch::allclose(within.dist2.masked_select(found), tree.dist2.masked_select(found), 1e-5, 1e-5)) << name;
+    EXPECT_TRUE(torch::allclose(
+        within.dist2.masked_select(found), tree.dist2.masked_select(found), 1e-5, 1e-5))
+        << name;
     EXPECT_GT(found.sum().item<int64_t>(), 0) << name;
     EXPECT_GT((~found).sum().item<int64_t>(), 0) << name;
   }
@@ -84,7 +88,8 @@ TEST(DeviceNearest, ChamferThroughTheTorchPathEqualsTheTreeWithItsGradient) {
     EXPECT_NEAR(losses[1], losses[0], 1e-5 * losses[0]) << "truncate " << truncate;
     EXPECT_TRUE(torch::allclose(grads[1], grads[0], 1e-4, 1e-7)) << "truncate " << truncate;
   }
-  EXPECT_FALSE(UsesTorchSearch(SearchPath::kAuto, a0));  // the scope ended: CPU tensors use the tree
+  EXPECT_FALSE(
+      UsesTorchSearch(SearchPath::kAuto, a0));  // the scope ended: CPU tensors use the tree
   EXPECT_TRUE(UsesTorchSearch(SearchPath::kTorch, a0));
 }
 

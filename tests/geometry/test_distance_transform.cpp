@@ -16,7 +16,8 @@ TEST(DistanceTransform, ExactTransformEqualsBruteForceOnRandomGrids) {
       occupied.view({-1})[0] = true;  // at least one occupied cell
       const torch::Tensor exact = teflow::ExactDistanceTransform(occupied, 0.1);
       const torch::Tensor brute = teflow::BruteForceDistanceTransform(occupied, 0.1);
-      EXPECT_LT((exact - brute).abs().max().item<float>(), 1e-5f) << c10::str(dims) << " density " << density;
+      EXPECT_LT((exact - brute).abs().max().item<float>(), 1e-5f)
+          << c10::str(dims) << " density " << density;
     }
   }
 }
@@ -26,20 +27,25 @@ TEST(DistanceTransform, SingleCellGivesTheDistanceToItAndEmptyGivesInfinity) {
   occupied[1][2][3] = true;
   const torch::Tensor d = teflow::ExactDistanceTransform(occupied, 0.5);
   EXPECT_FLOAT_EQ(d[1][2][3].item<float>(), 0.0f);
-  EXPECT_FLOAT_EQ(d[4][2][3].item<float>(), 1.5f);                     // 3 cells along x
+  EXPECT_FLOAT_EQ(d[4][2][3].item<float>(), 1.5f);                       // 3 cells along x
   EXPECT_NEAR(d[4][4][4].item<float>(), 0.5f * std::sqrt(14.0f), 1e-6);  // (3, 2, 1) cells
-  const torch::Tensor none = teflow::ExactDistanceTransform(torch::zeros({3, 2, 2}, torch::kBool), 0.1);
+  const torch::Tensor none =
+      teflow::ExactDistanceTransform(torch::zeros({3, 2, 2}, torch::kBool), 0.1);
   EXPECT_TRUE(torch::isinf(none).all().item<bool>());
-  EXPECT_THROW(teflow::ExactDistanceTransform(torch::zeros({3, 3}, torch::kBool), 0.1), teflow::ShapeError);
+  EXPECT_THROW(teflow::ExactDistanceTransform(torch::zeros({3, 3}, torch::kBool), 0.1),
+               teflow::ShapeError);
 }
 
 TEST(DistanceTransform, GridLookupInterpolatesTrilinearlyAndPassesGradients) {
-  // One point at the origin, cells every 0.1 m from (-1, -1, -1): the point occupies cell (10, 10, 10).
+  // One point at the origin, cells every 0.1 m from (-1, -1, -1): the point occupies cell (10, 10,
+  // 10).
   const teflow::DistanceGrid grid =
       teflow::DistanceGrid::Build(torch::zeros({1, 3}), {-1.0, -1.0, -1.0}, {1.0, 1.0, 1.0}, 10.0);
   ASSERT_EQ(grid.distance.sizes(), (std::vector<int64_t>{22, 22, 22}));
-  torch::Tensor q = torch::tensor({{0.0f, 0.0f, 0.0f}, {0.3f, 0.0f, 0.0f}, {0.05f, 0.0f, 0.0f}, {5.0f, 0.0f, 0.0f}})
-                        .requires_grad_(true);
+  torch::Tensor q =
+      torch::tensor(
+          {{0.0f, 0.0f, 0.0f}, {0.3f, 0.0f, 0.0f}, {0.05f, 0.0f, 0.0f}, {5.0f, 0.0f, 0.0f}})
+          .requires_grad_(true);
   const torch::Tensor d = grid.Lookup(q);
   EXPECT_NEAR(d[0].item<float>(), 0.0f, 1e-6);
   EXPECT_NEAR(d[1].item<float>(), 0.3f, 1e-5);

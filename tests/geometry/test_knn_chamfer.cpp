@@ -1,5 +1,5 @@
-// k-NN (both back ends) against brute force; truncated chamfer by hand, against brute force, and its
-// gradient against finite differences.
+// k-NN (both back ends) against brute force; truncated chamfer by hand, against brute force, and
+// its gradient against finite differences.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -29,7 +29,8 @@ TEST(Knn, BothBackEndsEqualBruteForce) {
         const KnnResult tree = NearestNeighbors(queries, points, k, 2, backend);
         const KnnResult brute{brute17.dist2.slice(1, 0, k), brute17.index.slice(1, 0, k)};
         const std::string what = "k = " + std::to_string(k) + ", backend " +
-                                 (backend == KnnBackend::kCompact ? "compact" : "flann") + ", n = " + std::to_string(nq);
+                                 (backend == KnnBackend::kCompact ? "compact" : "flann") +
+                                 ", n = " + std::to_string(nq);
         EXPECT_TRUE(torch::allclose(tree.dist2, brute.dist2, 1e-5, 1e-5)) << what;
         EXPECT_TRUE(torch::equal(tree.index, brute.index)) << what;
       }
@@ -46,25 +47,34 @@ TEST(Knn, BoundedSearchEqualsBruteForceWithinTheBound) {
   ASSERT_GT((~within).sum().item<int64_t>(), 1000);
   for (KnnBackend backend : {KnnBackend::kCompact, KnnBackend::kFlann}) {
     const KnnResult r = KdTree(points, backend).NearestWithin(queries, bound, 2);
-    EXPECT_TRUE(torch::equal(r.index.squeeze(1), torch::where(within, brute.index.squeeze(1), torch::full({}, -1, torch::kInt64))));
+    EXPECT_TRUE(torch::equal(
+        r.index.squeeze(1),
+        torch::where(within, brute.index.squeeze(1), torch::full({}, -1, torch::kInt64))));
     EXPECT_TRUE(torch::isinf(r.dist2.squeeze(1).index({~within})).all().item<bool>());
-    EXPECT_TRUE(torch::allclose(r.dist2.squeeze(1).index({within}), brute.dist2.squeeze(1).index({within}), 1e-5, 1e-5));
+    EXPECT_TRUE(torch::allclose(
+        r.dist2.squeeze(1).index({within}), brute.dist2.squeeze(1).index({within}), 1e-5, 1e-5));
   }
   // A neighbour at exactly the bound is found; an empty tree finds nothing.
   const torch::Tensor one = torch::tensor({{1.f, 0.f, 0.f}});
   EXPECT_EQ(KdTree(one).NearestWithin(torch::zeros({1, 3}), 1.0).index.item<int64_t>(), 0);
   EXPECT_EQ(KdTree(one).NearestWithin(torch::zeros({1, 3}), 0.99).index.item<int64_t>(), -1);
-  EXPECT_EQ(KdTree(torch::zeros({0, 3})).NearestWithin(torch::zeros({2, 3}), 1.0).index.sum().item<int64_t>(), -2);
+  EXPECT_EQ(KdTree(torch::zeros({0, 3}))
+                .NearestWithin(torch::zeros({2, 3}), 1.0)
+                .index.sum()
+                .item<int64_t>(),
+            -2);
 }
 
 TEST(Knn, LidarLikeCloudWithDuplicatesAndThreads) {
   // Rings of a spinning sensor (dense near, sparse far) plus exact duplicate points: the compact
   // tree must return the lower index among duplicates, like the brute force.
   torch::manual_seed(3);
-  const torch::Tensor az = torch::rand({2500}) * 6.2832f, r = torch::rand({2500}).pow(2) * 60.0f + 2.0f;
+  const torch::Tensor az = torch::rand({2500}) * 6.2832f,
+                      r = torch::rand({2500}).pow(2) * 60.0f + 2.0f;
   torch::Tensor points = torch::stack({r * az.cos(), r * az.sin(), torch::randn({2500}) * 0.3f}, 1);
   points = torch::cat({points, points.slice(0, 0, 500)});
-  const torch::Tensor queries = torch::cat({points, points}).slice(0, 0, 4500) + torch::randn({4500, 3}) * 0.05f;
+  const torch::Tensor queries =
+      torch::cat({points, points}).slice(0, 0, 4500) + torch::randn({4500, 3}) * 0.05f;
   const KnnResult brute = BruteForceNearest(queries, points, 2);
   const KdTree tree(points, KnnBackend::kCompact, 0, 2);
   const KnnResult one = tree.Query(queries, 2, 1), two = tree.Query(queries, 2, 2);
@@ -82,7 +92,8 @@ TEST(Knn, LidarLikeCloudWithDuplicatesAndThreads) {
 
 TEST(Knn, HandExampleTiesAndErrors) {
   const torch::Tensor points = torch::tensor({{0.f, 0.f, 0.f}, {1.f, 0.f, 0.f}, {0.f, 2.f, 0.f}});
-  const KnnResult r = BruteForceNearest(torch::tensor({{0.5f, 0.f, 0.f}, {0.f, 1.9f, 0.f}}), points, 2);
+  const KnnResult r =
+      BruteForceNearest(torch::tensor({{0.5f, 0.f, 0.f}, {0.f, 1.9f, 0.f}}), points, 2);
   EXPECT_EQ(r.index[0][0].item<int64_t>(), 0);  // tie between rows 0 and 1: the lower index
   EXPECT_FLOAT_EQ(r.dist2[0][0].item<float>(), 0.25f);
   EXPECT_EQ(r.index[1][0].item<int64_t>(), 2);
@@ -114,16 +125,20 @@ TEST(Chamfer, HandComputedTruncation) {
 TEST(Chamfer, EqualsBruteForceOnRandomClouds) {
   const torch::Tensor a = Cloud(1500, 3), b = Cloud(1200, 4);
   const double tau = 0.5;
-  const torch::Tensor d0 = std::get<0>(torch::cdist(a.to(torch::kFloat64), b.to(torch::kFloat64)).pow(2).min(1));
-  const torch::Tensor d1 = std::get<0>(torch::cdist(b.to(torch::kFloat64), a.to(torch::kFloat64)).pow(2).min(1));
-  const double expected = d0.index({d0 <= tau}).mean().item<double>() + d1.index({d1 <= tau}).mean().item<double>();
+  const torch::Tensor d0 =
+      std::get<0>(torch::cdist(a.to(torch::kFloat64), b.to(torch::kFloat64)).pow(2).min(1));
+  const torch::Tensor d1 =
+      std::get<0>(torch::cdist(b.to(torch::kFloat64), a.to(torch::kFloat64)).pow(2).min(1));
+  const double expected =
+      d0.index({d0 <= tau}).mean().item<double>() + d1.index({d1 <= tau}).mean().item<double>();
   EXPECT_NEAR(TruncatedChamfer(a, b, tau).loss.item<double>(), expected, 1e-5);
   const double plain = d0.mean().item<double>() + d1.mean().item<double>();
   EXPECT_NEAR(TruncatedChamfer(a, b).loss.item<double>(), plain, 1e-4);
 }
 
 TEST(Chamfer, GradientMatchesFiniteDifferences) {
-  const torch::Tensor a = Cloud(40, 5).to(torch::kFloat64) * 0.1, b = Cloud(30, 6).to(torch::kFloat64) * 0.1;
+  const torch::Tensor a = Cloud(40, 5).to(torch::kFloat64) * 0.1,
+                      b = Cloud(30, 6).to(torch::kFloat64) * 0.1;
   auto wrt_a = [&](const torch::Tensor& x) { return TruncatedChamfer(x, b, 0.5).loss; };
   auto wrt_b = [&](const torch::Tensor& x) { return TruncatedChamfer(a, x, 0.5).loss; };
   EXPECT_LT(teflow::testing::MaxGradientError(wrt_a, a), 1e-6);

@@ -1,8 +1,8 @@
 // The apps as a user runs them: teflow-run on the shipped experiment, misspelled plugins, bad
 // values, `teflow plugins`, and resuming a killed run.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
 #include <sys/wait.h>
+#include <torch/torch.h>
 
 #include <algorithm>
 #include <cmath>
@@ -40,14 +40,16 @@ Result RunCommand(const std::string& command) {
 std::string Shipped() { return std::string(TEFLOW_SOURCE_DIR) + "/experiments/ablate_pool.yaml"; }
 
 fs::path TempDir(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("teflow_test_cli_" + name + "_" + std::to_string(getpid()));
+  fs::path dir =
+      fs::temp_directory_path() / ("teflow_test_cli_" + name + "_" + std::to_string(getpid()));
   fs::create_directories(dir);
   return dir;
 }
 
-// Every metric of `a` in `b` within `tolerance`, and no other; the runtime values (wall time) aside.
-// How two metric maps are compared: |a − b| ≤ absolute + relative·|a| for every key of `a` but the
-// wall times (runtime.*); NaN only equals NaN; `b` must hold the same keys unless `b_may_hold_more`.
+// Every metric of `a` in `b` within `tolerance`, and no other; the runtime values (wall time)
+// aside. How two metric maps are compared: |a − b| ≤ absolute + relative·|a| for every key of `a`
+// but the wall times (runtime.*); NaN only equals NaN; `b` must hold the same keys unless
+// `b_may_hold_more`.
 struct MetricMatch {
   double absolute = 0;
   double relative = 0;
@@ -55,7 +57,9 @@ struct MetricMatch {
   std::string where;  // appended to each failure
 };
 
-void ExpectSameMetrics(const std::map<std::string, double>& a, const std::map<std::string, double>& b, const MetricMatch& match) {
+void ExpectSameMetrics(const std::map<std::string, double>& a,
+                       const std::map<std::string, double>& b,
+                       const MetricMatch& match) {
   std::size_t compared = 0;
   for (const auto& [key, value] : a) {
     if (key.rfind("runtime.", 0) == 0) continue;  // wall times of the evaluation: never equal
@@ -67,7 +71,8 @@ void ExpectSameMetrics(const std::map<std::string, double>& a, const std::map<st
     if (std::isnan(value)) {
       EXPECT_TRUE(std::isnan(it->second)) << key << match.where;
     } else {
-      EXPECT_NEAR(it->second, value, match.absolute + match.relative * std::abs(value)) << key << match.where;
+      EXPECT_NEAR(it->second, value, match.absolute + match.relative * std::abs(value))
+          << key << match.where;
     }
     ++compared;
   }
@@ -85,24 +90,33 @@ std::string Write(const fs::path& dir, const std::string& name, const std::strin
 
 TEST(Cli, DryRunOfTheShippedExperimentWorksForEveryProfile) {
   for (const char* profile : {"smoke", "cpu", "paper"}) {
-    const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile " + profile);
+    const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+                                " --dry-run --profile " + profile);
     ASSERT_EQ(r.code, 0) << r.output;
-    EXPECT_NE(r.output.find("Experiment ablate_pool: Ablation of the candidate pool"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("Experiment ablate_pool: Ablation of the candidate pool"),
+              std::string::npos)
+        << r.output;
     EXPECT_NE(r.output.find(std::string("profile  ") + profile), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("paper    table tab:candidate_pool"), std::string::npos);
     EXPECT_NE(r.output.find("== variant 1/3: internal_only =="), std::string::npos);
     EXPECT_NE(r.output.find("== variant 3/3: both =="), std::string::npos);
     EXPECT_NE(r.output.find("candidate_pool: internal"), std::string::npos);
     EXPECT_NE(r.output.find("candidate_pool: external"), std::string::npos);
-    EXPECT_NE(r.output.find("Mean 0.455 CAR 0.232 OTHER 0.481 PED. 0.505 VRU 0.601"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("Mean 0.455 CAR 0.232 OTHER 0.481 PED. 0.505 VRU 0.601"),
+              std::string::npos)
+        << r.output;
     EXPECT_NE(r.output.find("segmenter/dufomap"), std::string::npos);
     EXPECT_NE(r.output.find("backbone/deltaflow"), std::string::npos);
   }
-  const Result smoke = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile smoke");
-  EXPECT_NE(smoke.output.find("data        synth:smoke (2 train + 1 val scenes x 8 frames"), std::string::npos)
+  const Result smoke =
+      RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile smoke");
+  EXPECT_NE(smoke.output.find("data        synth:smoke (2 train + 1 val scenes x 8 frames"),
+            std::string::npos)
       << smoke.output;
-  const Result paper = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile paper");
-  EXPECT_NE(paper.output.find("15 epochs, batch 20, adam lr 0.002, step lr x0.5 every 9 epochs"), std::string::npos)
+  const Result paper =
+      RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --profile paper");
+  EXPECT_NE(paper.output.find("15 epochs, batch 20, adam lr 0.002, step lr x0.5 every 9 epochs"),
+            std::string::npos)
       << paper.output;
 }
 
@@ -110,23 +124,37 @@ TEST(Cli, DryRunOfTheShippedExperimentWorksForEveryProfile) {
 // writes and reports (the data-parallel arithmetic itself: tests/dist/test_distributed.cpp).
 TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
   const fs::path dir = TempDir("nproc");
-  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
-                              " --profile smoke --only both --nproc 2 --set runtime.output_dir=" + (dir / "runs").string() +
-                              " --set data.cache_dir=" + (dir / "cache").string();
+  const std::string command =
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+      " --profile smoke --only both --nproc 2 --set runtime.output_dir=" + (dir / "runs").string() +
+      " --set data.cache_dir=" + (dir / "cache").string();
   const Result r = RunCommand(command);
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("--nproc 2: ranks 0..1 started on 127.0.0.1:"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("data-parallel: rank 0 of 2 (torchrun variables)"), std::string::npos) << r.output;
-  EXPECT_EQ(r.output.find("data-parallel: rank 1 of 2"), std::string::npos) << "rank 1 logs warnings only\n" << r.output;
-  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled by 2 ranks (1 by rank 0), 0 from cache"),
-            std::string::npos)
+  EXPECT_NE(r.output.find("--nproc 2: ranks 0..1 started on 127.0.0.1:"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("data-parallel: rank 0 of 2 (torchrun variables)"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("data-parallel: rank 1 of 2"), std::string::npos)
+      << "rank 1 logs warnings only\n"
+      << r.output;
+  EXPECT_NE(
+      r.output.find(
+          "stage labels: 2 train scene(s), 2 labelled by 2 ranks (1 by rank 0), 0 from cache"),
+      std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("stage train: both: 4 steps"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("| both | "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find(" epoch(s), batch 1 on 2 ranks (global batch 2)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" epoch(s), batch 1 on 2 ranks (global batch 2)"), std::string::npos)
+      << r.output;
   const fs::path variant = dir / "runs/ablate_pool/both";
   EXPECT_NE(teflow::ReadFileText((variant / "DONE").string()).find("ranks 2\n"), std::string::npos);
-  for (const char* f : {"model.pt", "checkpoint.pt", "metrics.csv", "eval.json", "DONE", "step_profile.json", "best.pt"})
+  for (const char* f : {"model.pt",
+                        "checkpoint.pt",
+                        "metrics.csv",
+                        "eval.json",
+                        "DONE",
+                        "step_profile.json",
+                        "best.pt"})
     EXPECT_TRUE(fs::exists(variant / f)) << f;
   std::ifstream csv(variant / "metrics.csv");
   int lines = 0;
@@ -134,38 +162,46 @@ TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
   EXPECT_EQ(lines, 1 + 4);  // one writer: the header and four steps, not eight
   // --resume on another number of ranks: accepted when train.batch_size keeps the global batch (2),
   // refused with both numbers otherwise.
-  const std::map<std::string, double> two_ranks_eval =
-      teflow::ReadMetricsJson(teflow::ReadFileText((variant / "eval.json").string()), "2-rank eval.json");
+  const std::map<std::string, double> two_ranks_eval = teflow::ReadMetricsJson(
+      teflow::ReadFileText((variant / "eval.json").string()), "2-rank eval.json");
   // The validation during training was shared by the ranks too; on the smoke profile it scores the
   // eval frames, so best.pt's validation value is its evaluation's (and one process's, below).
-  EXPECT_NE(r.output.find("validation after epoch 1 (step 4, 4 frames shared by 2 ranks)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("validation after epoch 1 (step 4, 4 frames shared by 2 ranks)"),
+            std::string::npos)
+      << r.output;
   const std::string best = teflow::ReadFileText((variant / "best.json").string());
   const std::size_t at = best.find("\"value\": ");
   ASSERT_NE(at, std::string::npos) << best;
-  EXPECT_NEAR(std::stod(best.substr(at + 9)), two_ranks_eval.at("bucketed_epe.dynamic.mean"), 1e-9) << best;
+  EXPECT_NEAR(std::stod(best.substr(at + 9)), two_ranks_eval.at("bucketed_epe.dynamic.mean"), 1e-9)
+      << best;
   fs::remove(variant / "DONE");
-  const std::string one_process = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
-                                  " --profile smoke --only both --resume --set runtime.output_dir=" + (dir / "runs").string() +
-                                  " --set data.cache_dir=" + (dir / "cache").string();
+  const std::string one_process =
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+      " --profile smoke --only both --resume --set runtime.output_dir=" + (dir / "runs").string() +
+      " --set data.cache_dir=" + (dir / "cache").string();
   const Result other_batch = RunCommand(one_process);
   EXPECT_EQ(other_batch.code, 1) << other_batch.output;
-  EXPECT_NE(other_batch.output.find("was trained with 2 windows per step over all ranks; this run has 1 (1 rank(s) x "
-                                    "train.batch_size 1): --resume needs the same global batch"),
+  EXPECT_NE(other_batch.output.find(
+                "was trained with 2 windows per step over all ranks; this run has 1 (1 rank(s) x "
+                "train.batch_size 1): --resume needs the same global batch"),
             std::string::npos)
       << other_batch.output;
   const Result same_global = RunCommand(one_process + " --set train.batch_size=2");
   EXPECT_EQ(same_global.code, 0) << same_global.output;
-  EXPECT_NE(same_global.output.find("train both: resumed from "), std::string::npos) << same_global.output;
+  EXPECT_NE(same_global.output.find("train both: resumed from "), std::string::npos)
+      << same_global.output;
   EXPECT_NE(same_global.output.find(" at step 4 "), std::string::npos) << same_global.output;
   EXPECT_TRUE(fs::exists(variant / "DONE"));
   // The 2 ranks evaluated rank 0's weights frame by frame between them; one process evaluating the
   // same weights (best.pt) gets the same numbers.
-  const std::map<std::string, double> one_process_eval =
-      teflow::ReadMetricsJson(teflow::ReadFileText((variant / "eval.json").string()), "1-process eval.json");
+  const std::map<std::string, double> one_process_eval = teflow::ReadMetricsJson(
+      teflow::ReadFileText((variant / "eval.json").string()), "1-process eval.json");
   ExpectSameMetrics(two_ranks_eval, one_process_eval, {1e-6, 0, false, ""});
   const Result bad = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --nproc 0");
   EXPECT_EQ(bad.code, 2) << bad.output;
-  EXPECT_NE(bad.output.find("--nproc 0: expected a number of ranks from 1 to 4096"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("--nproc 0: expected a number of ranks from 1 to 4096"),
+            std::string::npos)
+      << bad.output;
 }
 
 // train.sync_batch_norm: the plan and the log say so, and the 2 ranks train to the end (their
@@ -173,15 +209,18 @@ TEST(Cli, NprocTwoTrainsOnTwoRanksAndRankZeroReports) {
 // tests/dist/test_distributed.cpp).
 TEST(Cli, NprocTwoWithSyncBatchNormTrainsAndSaysSo) {
   const fs::path dir = TempDir("nproc_syncbn");
-  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
-                              " --profile smoke --only both --set train.sync_batch_norm=true --set runtime.output_dir=" +
-                              (dir / "runs").string() + " --set data.cache_dir=" + (dir / "cache").string();
+  const std::string command =
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+      " --profile smoke --only both --set train.sync_batch_norm=true --set runtime.output_dir=" +
+      (dir / "runs").string() + " --set data.cache_dir=" + (dir / "cache").string();
   const Result plan = RunCommand(command + " --dry-run");
   ASSERT_EQ(plan.code, 0) << plan.output;
-  EXPECT_NE(plan.output.find(", batch norm synchronised over the ranks"), std::string::npos) << plan.output;
+  EXPECT_NE(plan.output.find(", batch norm synchronised over the ranks"), std::string::npos)
+      << plan.output;
   const Result r = RunCommand(command + " --nproc 2");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("train both: batch norm synchronised over 2 ranks"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("train both: batch norm synchronised over 2 ranks"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("stage train: both: 4 steps"), std::string::npos) << r.output;
   // One process: the option has no effect and the log does not claim it.
   const Result one = RunCommand(command + " --set runtime.output_dir=" + (dir / "one").string());
@@ -193,15 +232,19 @@ TEST(Cli, NprocTwoWithSyncBatchNormTrainsAndSaysSo) {
 // partial), rank 0 scores them all: the numbers of one process.
 TEST(Cli, NprocTwoSharesTheSolverFramesAndScoresThemAsOneProcess) {
   const fs::path dir = TempDir("nproc_solvers");
-  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + (std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml") +
-                              " --profile smoke --only ego_motion,icpflow --set data.cache_dir=" + (dir / "cache").string() +
-                              " --set runtime.output_dir=";
+  const std::string command =
+      std::string(TEFLOW_RUN_BINARY) + " " +
+      (std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml") +
+      " --profile smoke --only ego_motion,icpflow --set data.cache_dir=" +
+      (dir / "cache").string() + " --set runtime.output_dir=";
   const Result one = RunCommand(command + (dir / "one").string());
   ASSERT_EQ(one.code, 0) << one.output;
   const Result two = RunCommand(command + (dir / "two").string() + " --nproc 2");
   ASSERT_EQ(two.code, 0) << two.output;
-  EXPECT_NE(two.output.find("stage eval: icpflow: solver/icpflow on 7 frame(s) of the val split, shared by 2 ranks"),
-            std::string::npos)
+  EXPECT_NE(
+      two.output.find(
+          "stage eval: icpflow: solver/icpflow on 7 frame(s) of the val split, shared by 2 ranks"),
+      std::string::npos)
       << two.output;
   for (const char* v : {"ego_motion", "icpflow"}) {
     const auto metrics = [&](const char* run) {
@@ -211,21 +254,27 @@ TEST(Cli, NprocTwoSharesTheSolverFramesAndScoresThemAsOneProcess) {
     SCOPED_TRACE(v);
     ExpectSameMetrics(metrics("one"), metrics("two"), {});
   }
-  EXPECT_NE(teflow::ReadFileText((dir / "two/compare_baselines/icpflow/eval.json").string()).find("\"ranks\": \"2\""),
+  EXPECT_NE(teflow::ReadFileText((dir / "two/compare_baselines/icpflow/eval.json").string())
+                .find("\"ranks\": \"2\""),
             std::string::npos);
 }
 
 TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   const fs::path dir = TempDir("main");
-  const std::string command = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
-                              " --profile smoke --set runtime.output_dir=" + (dir / "runs").string() +
-                              " --set data.cache_dir=" + (dir / "cache").string();
+  const std::string command =
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+      " --profile smoke --set runtime.output_dir=" + (dir / "runs").string() +
+      " --set data.cache_dir=" + (dir / "cache").string();
   const Result r = RunCommand(command);
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("stage data: synth:smoke train: 2 scenes x 8 frames (2 generated)"), std::string::npos)
+  EXPECT_NE(r.output.find("stage data: synth:smoke train: 2 scenes x 8 frames (2 generated)"),
+            std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"), std::string::npos);
-  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled, 0 from cache"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stage data: synth:smoke val: 1 scenes x 8 frames (1 generated)"),
+            std::string::npos);
+  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled, 0 from cache"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("stage train: internal_only: 4 steps"), std::string::npos) << r.output;
   // Where the training time went, per part of the step (step_profile.json has the same parts).
   EXPECT_NE(r.output.find("internal_only: 4 steps, "), std::string::npos) << r.output;
@@ -234,21 +283,42 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(r.output.find("| internal_only | "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("Mean vs both (ours / paper)"), std::string::npos) << r.output;
   for (const char* v : {"internal_only", "external_only", "both"}) {
-    for (const char* f : {"model.pt", "checkpoint.pt", "metrics.jsonl", "metrics.csv", "eval.json", "eval.txt", "DONE",
-                          "validation.csv", "best.pt", "best.json", "loss.png", "step_profile.json"})
+    for (const char* f : {"model.pt",
+                          "checkpoint.pt",
+                          "metrics.jsonl",
+                          "metrics.csv",
+                          "eval.json",
+                          "eval.txt",
+                          "DONE",
+                          "validation.csv",
+                          "best.pt",
+                          "best.json",
+                          "loss.png",
+                          "step_profile.json"})
       EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / f)) << v << "/" << f;
-    const std::string profile = teflow::ReadFileText((dir / "runs/ablate_pool" / v / "step_profile.json").string());
+    const std::string profile =
+        teflow::ReadFileText((dir / "runs/ablate_pool" / v / "step_profile.json").string());
     EXPECT_EQ(profile.rfind("{\"steps\": 4, ", 0), 0u) << profile;
-    for (const char* part : {"window", "forward", "supervision", "backward", "optimizer", "logging", "validation", "checkpoint"})
-      EXPECT_NE(profile.find("\"name\": \"" + std::string(part) + "\""), std::string::npos) << part << " in " << profile;
+    for (const char* part : {"window",
+                             "forward",
+                             "supervision",
+                             "backward",
+                             "optimizer",
+                             "logging",
+                             "validation",
+                             "checkpoint"})
+      EXPECT_NE(profile.find("\"name\": \"" + std::string(part) + "\""), std::string::npos)
+          << part << " in " << profile;
     // bev_auto 2 over the val scene (scene-2) target frames 3..6: its first and last.
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_3.png")) << v;
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_6.png")) << v;
   }
-  EXPECT_NE(r.output.find("stage eval: both: weights best.pt (step 4, epoch 1, validation bucketed_epe.dynamic.mean "),
+  EXPECT_NE(r.output.find("stage eval: both: weights best.pt (step 4, epoch 1, validation "
+                          "bucketed_epe.dynamic.mean "),
             std::string::npos)
       << r.output;
-  for (const char* f : {"report.md", "report.csv", "report.json"}) EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / f)) << f;
+  for (const char* f : {"report.md", "report.csv", "report.json"})
+    EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / f)) << f;
   // --resume skips the finished variants and prints the same table from their eval.json.
   const Result again = RunCommand(command + " --resume");
   EXPECT_EQ(again.code, 0) << again.output;
@@ -262,25 +332,31 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/internal_only/config.yaml"));
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/both/config.yaml"));
   // `teflow label` on the same experiment reads the cached labels and draws them.
-  const Result label = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " label " + Shipped() +
-                                  " --profile smoke --set data.cache_dir=" + (dir / "cache").string() + " --viz " +
-                                  (dir / "viz").string());
+  const Result label =
+      RunCommand(std::string(TEFLOW_TOOL_BINARY) + " label " + Shipped() +
+                 " --profile smoke --set data.cache_dir=" + (dir / "cache").string() + " --viz " +
+                 (dir / "viz").string());
   EXPECT_EQ(label.code, 0) << label.output;
-  EXPECT_NE(label.output.find("labels (dufo, dufocluster): 0 scene(s) labelled, 2 from cache"), std::string::npos)
+  EXPECT_NE(label.output.find("labels (dufo, dufocluster): 0 scene(s) labelled, 2 from cache"),
+            std::string::npos)
       << label.output;
   EXPECT_TRUE(fs::exists(dir / "viz/scene-0-frame4.png")) << label.output;
   // The targets stage ran before training: targets.json per variant and the report's second table.
   for (const char* v : {"internal_only", "external_only", "both"})
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "targets.json")) << v;
-  EXPECT_NE(r.output.find("## Supervision targets and labels against the ground truth"), std::string::npos) << r.output;
-  // `teflow supervise` with the trained model of a variant: its supervisor, backbone and labels come
-  // from the experiment; the prediction is the checkpoint's (non-zero on static points).
+  EXPECT_NE(r.output.find("## Supervision targets and labels against the ground truth"),
+            std::string::npos)
+      << r.output;
+  // `teflow supervise` with the trained model of a variant: its supervisor, backbone and labels
+  // come from the experiment; the prediction is the checkpoint's (non-zero on static points).
   fs::path train_data;
   for (const auto& e : fs::recursive_directory_iterator(dir / "cache"))
-    if (e.path().filename() == "scene-0.h5" && e.path().parent_path().filename() == "train") train_data = e.path().parent_path();
+    if (e.path().filename() == "scene-0.h5" && e.path().parent_path().filename() == "train")
+      train_data = e.path().parent_path();
   ASSERT_FALSE(train_data.empty());
-  const std::string supervise = std::string(TEFLOW_TOOL_BINARY) + " supervise --data " + train_data.string() +
-                                " --scene scene-0 --frame 3 --experiment " + Shipped() + " --profile smoke --variant both";
+  const std::string supervise = std::string(TEFLOW_TOOL_BINARY) + " supervise --data " +
+                                train_data.string() + " --scene scene-0 --frame 3 --experiment " +
+                                Shipped() + " --profile smoke --variant both";
   const auto static_term = [](const std::string& text) {
     const std::size_t at = text.find("\nstatic_flow ");
     return at == std::string::npos ? -1.0 : std::stod(text.substr(at + 13));
@@ -290,102 +366,146 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   EXPECT_NE(zero.output.find("variant both, profile smoke"), std::string::npos) << zero.output;
   EXPECT_NE(zero.output.find("prediction: zero"), std::string::npos) << zero.output;
   EXPECT_EQ(static_term(zero.output), 0.0) << zero.output;
-  // The label stage's sidecars instead of labelling the scene again: the same window, the same terms.
+  // The label stage's sidecars instead of labelling the scene again: the same window, the same
+  // terms.
   fs::path sidecars;
   for (const auto& e : fs::directory_iterator(dir / "cache"))
     if (e.path().filename().string().rfind("labels-", 0) == 0) sidecars = e.path();
   ASSERT_FALSE(sidecars.empty());
   const Result cached = RunCommand(supervise + " --labels " + sidecars.string());
   ASSERT_EQ(cached.code, 0) << cached.output;
-  EXPECT_NE(cached.output.find("labels: label sidecar " + (sidecars / "scene-0.h5").generic_string()), std::string::npos)
+  EXPECT_NE(
+      cached.output.find("labels: label sidecar " + (sidecars / "scene-0.h5").generic_string()),
+      std::string::npos)
       << cached.output;
   EXPECT_NE(zero.output.find("labels: label chain"), std::string::npos) << zero.output;
-  const auto after_labels = [](const std::string& text) { return text.substr(text.find("\nprediction: ")); };
+  const auto after_labels = [](const std::string& text) {
+    return text.substr(text.find("\nprediction: "));
+  };
   EXPECT_EQ(after_labels(cached.output), after_labels(zero.output));
   const Result missing = RunCommand(supervise + " --labels " + (dir / "nowhere").string());
   EXPECT_EQ(missing.code, 1) << missing.output;
-  EXPECT_NE(missing.output.find("nowhere/scene-0.h5: no labels for scene scene-0"), std::string::npos) << missing.output;
-  const Result trained = RunCommand(supervise + " --checkpoint " + (dir / "runs/ablate_pool/both/model.pt").string());
+  EXPECT_NE(missing.output.find("nowhere/scene-0.h5: no labels for scene scene-0"),
+            std::string::npos)
+      << missing.output;
+  const Result trained =
+      RunCommand(supervise + " --checkpoint " + (dir / "runs/ablate_pool/both/model.pt").string());
   ASSERT_EQ(trained.code, 0) << trained.output;
-  EXPECT_NE(trained.output.find("prediction: backbone/deltaflow from"), std::string::npos) << trained.output;
+  EXPECT_NE(trained.output.find("prediction: backbone/deltaflow from"), std::string::npos)
+      << trained.output;
   EXPECT_GT(static_term(trained.output), 0.0) << trained.output;
   // `teflow predict` on a variant's best.pt over the val split: the backbone comes from the file's
   // record, and `teflow eval` scores the written predictions to the run's own eval.json.
   fs::path val_data;
   for (const auto& e : fs::recursive_directory_iterator(dir / "cache"))
-    if (e.path().filename() == "scene-2.h5" && e.path().parent_path().filename() == "val") val_data = e.path().parent_path();
+    if (e.path().filename() == "scene-2.h5" && e.path().parent_path().filename() == "val")
+      val_data = e.path().parent_path();
   ASSERT_FALSE(val_data.empty());
   const std::string tool = TEFLOW_TOOL_BINARY;
-  const Result predicted = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/both/best.pt").string() +
-                                      " --data " + val_data.string() + " --out " + (dir / "pred").string() + " --json " +
-                                      (dir / "predict.json").string());
+  const Result predicted = RunCommand(
+      tool + " predict --checkpoint " + (dir / "runs/ablate_pool/both/best.pt").string() +
+      " --data " + val_data.string() + " --out " + (dir / "pred").string() + " --json " +
+      (dir / "predict.json").string());
   ASSERT_EQ(predicted.code, 0) << predicted.output;
-  EXPECT_NE(predicted.output.find("model   backbone/deltaflow (recorded in "), std::string::npos) << predicted.output;
-  EXPECT_NE(predicted.output.find("frames  4 predicted (3 past frames each), 4 scored"), std::string::npos)
+  EXPECT_NE(predicted.output.find("model   backbone/deltaflow (recorded in "), std::string::npos)
+      << predicted.output;
+  EXPECT_NE(predicted.output.find("frames  4 predicted (3 past frames each), 4 scored"),
+            std::string::npos)
       << predicted.output;
   EXPECT_NE(predicted.output.find(" s per frame"), std::string::npos) << predicted.output;
   EXPECT_TRUE(fs::exists(dir / "pred/scene-2.h5"));
   EXPECT_TRUE(fs::exists(dir / "pred/index_eval.pkl"));
-  const Result rescored = RunCommand(tool + " eval --data " + (dir / "pred").string() + " --pred prediction --json " +
-                                     (dir / "rescored.json").string());
+  const Result rescored =
+      RunCommand(tool + " eval --data " + (dir / "pred").string() + " --pred prediction --json " +
+                 (dir / "rescored.json").string());
   ASSERT_EQ(rescored.code, 0) << rescored.output;
-  const auto run_values =
-      teflow::ReadMetricsJson(teflow::ReadFileText((dir / "runs/ablate_pool/both/eval.json").string()), "eval.json");
-  for (const fs::path& other : {dir / "predict.json", dir / "rescored.json", dir / "evaluated/ablate_pool/both/eval.json"}) {
+  const auto run_values = teflow::ReadMetricsJson(
+      teflow::ReadFileText((dir / "runs/ablate_pool/both/eval.json").string()), "eval.json");
+  for (const fs::path& other : {dir / "predict.json",
+                                dir / "rescored.json",
+                                dir / "evaluated/ablate_pool/both/eval.json"}) {
     if (other.filename() == "eval.json") {
-      // `teflow-run --evaluate-only --checkpoint`: the same file as variant `both` of a fresh folder,
-      // no labels, no training; the folder of the trained run is refused, as is more than one variant.
-      const std::string evaluate = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --set data.cache_dir=" +
-                                   (dir / "cache").string() + " --evaluate-only --checkpoint " +
-                                   (dir / "runs/ablate_pool/both/best.pt").string();
-      const Result evaluated = RunCommand(evaluate + " --only both --set runtime.output_dir=" + (dir / "evaluated").string());
+      // `teflow-run --evaluate-only --checkpoint`: the same file as variant `both` of a fresh
+      // folder, no labels, no training; the folder of the trained run is refused, as is more than
+      // one variant.
+      const std::string evaluate =
+          std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+          " --profile smoke --set data.cache_dir=" + (dir / "cache").string() +
+          " --evaluate-only --checkpoint " + (dir / "runs/ablate_pool/both/best.pt").string();
+      const Result evaluated = RunCommand(
+          evaluate + " --only both --set runtime.output_dir=" + (dir / "evaluated").string());
       ASSERT_EQ(evaluated.code, 0) << evaluated.output;
-      EXPECT_NE(evaluated.output.find("(--evaluate-only: no labels, no training)"), std::string::npos) << evaluated.output;
+      EXPECT_NE(evaluated.output.find("(--evaluate-only: no labels, no training)"),
+                std::string::npos)
+          << evaluated.output;
       EXPECT_EQ(evaluated.output.find("stage train:"), std::string::npos) << evaluated.output;
       EXPECT_NE(evaluated.output.find("| both | "), std::string::npos) << evaluated.output;
       EXPECT_TRUE(fs::exists(dir / "evaluated/ablate_pool/report.md"));
-      const Result refused = RunCommand(evaluate + " --only both --set runtime.output_dir=" + (dir / "runs").string());
+      const Result refused =
+          RunCommand(evaluate + " --only both --set runtime.output_dir=" + (dir / "runs").string());
       EXPECT_EQ(refused.code, 1) << refused.output;
-      EXPECT_NE(refused.output.find("holds a trained run of variant both; it is kept"), std::string::npos) << refused.output;
-      const Result two = RunCommand(evaluate + " --only both,internal_only --set runtime.output_dir=" + (dir / "two").string());
+      EXPECT_NE(refused.output.find("holds a trained run of variant both; it is kept"),
+                std::string::npos)
+          << refused.output;
+      const Result two =
+          RunCommand(evaluate + " --only both,internal_only --set runtime.output_dir=" +
+                     (dir / "two").string());
       EXPECT_EQ(two.code, 1) << two.output;
-      EXPECT_NE(two.output.find("scores one model file as one variant; choose it with --only (variants: "), std::string::npos) << two.output;
+      EXPECT_NE(two.output.find(
+                    "scores one model file as one variant; choose it with --only (variants: "),
+                std::string::npos)
+          << two.output;
     }
-    const auto values = teflow::ReadMetricsJson(teflow::ReadFileText(other.string()), other.string());
+    const auto values =
+        teflow::ReadMetricsJson(teflow::ReadFileText(other.string()), other.string());
     ExpectSameMetrics(run_values, values, {1e-12, 1e-5, true, " in " + other.string()});
   }
   // A model file that is not one, and data without a window: errors that name them.
-  const Result not_model = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/report.md").string() +
-                                      " --data " + val_data.string());
+  const Result not_model =
+      RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/report.md").string() +
+                 " --data " + val_data.string());
   EXPECT_EQ(not_model.code, 1) << not_model.output;
-  EXPECT_NE(not_model.output.find("report.md: not a LibTorch model file"), std::string::npos) << not_model.output;
-  const Result no_data = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/both/best.pt").string() +
-                                    " --data " + (dir / "nowhere").string());
+  EXPECT_NE(not_model.output.find("report.md: not a LibTorch model file"), std::string::npos)
+      << not_model.output;
+  const Result no_data = RunCommand(tool + " predict --checkpoint " +
+                                    (dir / "runs/ablate_pool/both/best.pt").string() + " --data " +
+                                    (dir / "nowhere").string());
   EXPECT_EQ(no_data.code, 1) << no_data.output;
-  EXPECT_NE(no_data.output.find("--data " + (dir / "nowhere").string() + ": not a folder"), std::string::npos)
+  EXPECT_NE(no_data.output.find("--data " + (dir / "nowhere").string() + ": not a folder"),
+            std::string::npos)
       << no_data.output;
   // `teflow supervise --checkpoint` without --backbone reads the record too.
-  const Result recorded = RunCommand(tool + " supervise --data " + train_data.string() + " --scene scene-0 --frame 3 --checkpoint " +
+  const Result recorded = RunCommand(tool + " supervise --data " + train_data.string() +
+                                     " --scene scene-0 --frame 3 --checkpoint " +
                                      (dir / "runs/ablate_pool/both/model.pt").string());
   ASSERT_EQ(recorded.code, 0) << recorded.output;
-  EXPECT_NE(recorded.output.find("prediction: backbone/deltaflow from"), std::string::npos) << recorded.output;
+  EXPECT_NE(recorded.output.find("prediction: backbone/deltaflow from"), std::string::npos)
+      << recorded.output;
   // `teflow targets`: the same measurement without training; with ground-truth labels every label
   // accuracy and the purity are 100 %. (Last: the ground-truth chain adds a second label folder to
   // the cache, which the sidecar search above would see.)
-  const std::string targets = std::string(TEFLOW_TOOL_BINARY) + " targets " + Shipped() + " --profile smoke --set data.cache_dir=" +
-                              (dir / "cache").string() + " --set runtime.output_dir=" + (dir / "targets").string();
+  const std::string targets = std::string(TEFLOW_TOOL_BINARY) + " targets " + Shipped() +
+                              " --profile smoke --set data.cache_dir=" + (dir / "cache").string() +
+                              " --set runtime.output_dir=" + (dir / "targets").string();
   const Result measured = RunCommand(targets);
   ASSERT_EQ(measured.code, 0) << measured.output;
-  EXPECT_NE(measured.output.find("Supervision targets and labels against the ground truth"), std::string::npos) << measured.output;
-  for (const char* v : {"internal_only  ", "external_only  ", "both  "}) EXPECT_NE(measured.output.find(v), std::string::npos) << v;
+  EXPECT_NE(measured.output.find("Supervision targets and labels against the ground truth"),
+            std::string::npos)
+      << measured.output;
+  for (const char* v : {"internal_only  ", "external_only  ", "both  "})
+    EXPECT_NE(measured.output.find(v), std::string::npos) << v;
   EXPECT_TRUE(fs::exists(dir / "targets/ablate_pool/both/targets.json"));
-  const Result oracle = RunCommand(targets + " --variant both --set 'labels.chain=[{name: ground_truth}]'");
+  const Result oracle =
+      RunCommand(targets + " --variant both --set 'labels.chain=[{name: ground_truth}]'");
   ASSERT_EQ(oracle.code, 0) << oracle.output;
   const std::size_t both_at = oracle.output.find("\nboth  ");
   ASSERT_NE(both_at, std::string::npos) << oracle.output;
-  const std::string line = oracle.output.substr(both_at, oracle.output.find('\n', both_at + 1) - both_at);
+  const std::string line =
+      oracle.output.substr(both_at, oracle.output.find('\n', both_at + 1) - both_at);
   int perfect = 0;
-  for (std::size_t at = line.find("100.0 %"); at != std::string::npos; at = line.find("100.0 %", at + 1)) ++perfect;
+  for (std::size_t at = line.find("100.0 %"); at != std::string::npos;
+       at = line.find("100.0 %", at + 1))
+    ++perfect;
   EXPECT_EQ(perfect, 3) << oracle.output;  // static accuracy, dynamic accuracy, purity
   EXPECT_EQ(oracle.output.find("internal_only  "), std::string::npos) << oracle.output;
   fs::remove_all(dir);
@@ -396,36 +516,52 @@ TEST(Cli, TrainsAndEvaluatesOnAnOpenSceneFlowDatasetRoot) {
   // naming the frames to evaluate; the shipped experiment runs on it through data.source alone.
   const fs::path dir = TempDir("osf_root"), root = dir / "av2";
   const std::string tool = TEFLOW_TOOL_BINARY;
-  ASSERT_EQ(RunCommand(tool + " synth --preset smoke --scenes 2 --frames 8 --index --out " + (root / "train").string()).code, 0);
-  ASSERT_EQ(RunCommand(tool + " synth --preset smoke --seed 5 --scenes 1 --frames 8 --out " + (root / "val").string()).code, 0);
+  ASSERT_EQ(RunCommand(tool + " synth --preset smoke --scenes 2 --frames 8 --index --out " +
+                       (root / "train").string())
+                .code,
+            0);
+  ASSERT_EQ(RunCommand(tool + " synth --preset smoke --seed 5 --scenes 1 --frames 8 --out " +
+                       (root / "val").string())
+                .code,
+            0);
   const std::string val_scene = "synth-smoke-5-0";
   const teflow::H5Scene scene((root / "val" / (val_scene + ".h5")).string());
-  teflow::WriteIndexPkl((root / "val/index_eval.pkl").string(), {{val_scene, scene.FrameKey(3)}, {val_scene, scene.FrameKey(5)}});
-  const std::string run = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both --set data.source=h5:" +
-                          root.string() + " --set data.cache_dir=" + (dir / "cache").string();
+  teflow::WriteIndexPkl((root / "val/index_eval.pkl").string(),
+                        {{val_scene, scene.FrameKey(3)}, {val_scene, scene.FrameKey(5)}});
+  const std::string run = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+                          " --profile smoke --only both --set data.source=h5:" + root.string() +
+                          " --set data.cache_dir=" + (dir / "cache").string();
   const Result r = RunCommand(run + " --set runtime.output_dir=" + (dir / "runs").string());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("stage data: h5:" + (root / "train").string() + " train: 2 scenes, 16 frames"), std::string::npos)
+  EXPECT_NE(
+      r.output.find("stage data: h5:" + (root / "train").string() + " train: 2 scenes, 16 frames"),
+      std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("h5:" + (root / "val").string() + " val: 1 scenes, 8 frames, 2 eval frames (index_eval.pkl)"),
+  EXPECT_NE(r.output.find("h5:" + (root / "val").string() +
+                          " val: 1 scenes, 8 frames, 2 eval frames (index_eval.pkl)"),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("stage eval: both: the frames of " + (root / "val/index_eval.pkl").string() + " (2)"),
+  EXPECT_NE(r.output.find("stage labels: 2 train scene(s), 2 labelled"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("stage eval: both: the frames of " +
+                          (root / "val/index_eval.pkl").string() + " (2)"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("stage eval: both: 2 frames"), std::string::npos) << r.output;
   // `teflow predict` over the same root scores the same two frames.
-  const Result predicted = RunCommand(tool + " predict --checkpoint " + (dir / "runs/ablate_pool/both/model.pt").string() +
-                                      " --data h5:" + root.string());
+  const Result predicted =
+      RunCommand(tool + " predict --checkpoint " +
+                 (dir / "runs/ablate_pool/both/model.pt").string() + " --data h5:" + root.string());
   ASSERT_EQ(predicted.code, 0) << predicted.output;
-  EXPECT_NE(predicted.output.find("frames  2 predicted (3 past frames each), 2 scored"), std::string::npos)
+  EXPECT_NE(predicted.output.find("frames  2 predicted (3 past frames each), 2 scored"),
+            std::string::npos)
       << predicted.output;
   // A root without its val folder: the message names the root and what is missing.
   fs::rename(root / "val", dir / "val-elsewhere");
   const Result missing = RunCommand(run + " --set runtime.output_dir=" + (dir / "runs2").string());
   EXPECT_EQ(missing.code, 1) << missing.output;
-  EXPECT_NE(missing.output.find("data.source h5:" + root.string() + ": an OpenSceneFlow dataset root (it has train/) without val/"),
+  EXPECT_NE(missing.output.find("data.source h5:" + root.string() +
+                                ": an OpenSceneFlow dataset root (it has train/) without val/"),
             std::string::npos)
       << missing.output;
   fs::remove_all(dir);
@@ -434,14 +570,15 @@ TEST(Cli, TrainsAndEvaluatesOnAnOpenSceneFlowDatasetRoot) {
 TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   const fs::path dir = TempDir("resume");
   const auto command = [&](const std::string& out) {
-    return std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both --set train.epochs=3" +
-           " --set train.max_steps=0 --set train.checkpoint_every=5 --set data.cache_dir=" + (dir / "cache").string() +
-           " --set runtime.output_dir=" + (dir / out).string();
+    return std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+           " --profile smoke --only both --set train.epochs=3" +
+           " --set train.max_steps=0 --set train.checkpoint_every=5 --set data.cache_dir=" +
+           (dir / "cache").string() + " --set runtime.output_dir=" + (dir / out).string();
   };
   const Result straight = RunCommand(command("a"));
   ASSERT_EQ(straight.code, 0) << straight.output;
-  // 8 steps per epoch (2 scenes x 4 target frames, batch 1), checkpoints at steps 5, 8, 10, 15, 16, ...:
-  // killed at step 12, in the middle of epoch 2, two steps after the last checkpoint.
+  // 8 steps per epoch (2 scenes x 4 target frames, batch 1), checkpoints at steps 5, 8, 10, 15, 16,
+  // ...: killed at step 12, in the middle of epoch 2, two steps after the last checkpoint.
   const Result killed = RunCommand("TEFLOW_FAULT_KILL_AT_STEP=12 " + command("b"));
   EXPECT_NE(killed.code, 0) << killed.output;
   const fs::path variant = dir / "b/ablate_pool/both";
@@ -450,12 +587,16 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   // Resuming under a changed option is refused and leaves the checkpoint as it was.
   const Result changed = RunCommand(command("b") + " --resume --set train.lr=0.001");
   EXPECT_EQ(changed.code, 1) << changed.output;
-  EXPECT_NE(changed.output.find("checkpoint.pt was written under another configuration (line "), std::string::npos)
+  EXPECT_NE(changed.output.find("checkpoint.pt was written under another configuration (line "),
+            std::string::npos)
       << changed.output;
-  EXPECT_NE(changed.output.find("lr: 0.001' now, '  lr: 2.0e-3' in the checkpoint"), std::string::npos) << changed.output;
+  EXPECT_NE(changed.output.find("lr: 0.001' now, '  lr: 2.0e-3' in the checkpoint"),
+            std::string::npos)
+      << changed.output;
   const Result resumed = RunCommand(command("b") + " --resume");
   ASSERT_EQ(resumed.code, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("at step 10 (epoch 2, 2 of 8 steps done)"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("at step 10 (epoch 2, 2 of 8 steps done)"), std::string::npos)
+      << resumed.output;
   const auto read = [](const fs::path& p) {
     std::ifstream in(p);
     std::stringstream text;
@@ -481,11 +622,14 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
 TEST(Cli, AVariantThatFailsIsReportedWithoutNumbersAndTheRunExitsOne) {
   if (torch::cuda::is_available()) GTEST_SKIP() << "needs a build without CUDA";
   const fs::path dir = TempDir("device");
-  const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both" +
-                              " --set runtime.device=cuda --set runtime.output_dir=" + (dir / "runs").string() +
-                              " --set data.cache_dir=" + (dir / "cache").string());
+  const Result r =
+      RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both" +
+                 " --set runtime.device=cuda --set runtime.output_dir=" + (dir / "runs").string() +
+                 " --set data.cache_dir=" + (dir / "cache").string());
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("runtime.device 'cuda' needs a CUDA build of LibTorch and a GPU"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("runtime.device 'cuda' needs a CUDA build of LibTorch and a GPU"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("| both (failed) | – |"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("1 variant(s) failed"), std::string::npos) << r.output;
   fs::remove_all(dir);
@@ -496,11 +640,14 @@ TEST(Cli, MisspelledPluginFailsWithTheAvailableOnesAndASuggestion) {
   const std::string file = Write(dir, "x.yaml", "supervisor:\n  name: flow_magnitud\n");
   const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + file + " --dry-run");
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find(file + ":2:9: supervisor.name: no supervisor plugin named 'flow_magnitud' "
-                                 "(did you mean 'flow_magnitude'?)"),
+  EXPECT_NE(
+      r.output.find(file + ":2:9: supervisor.name: no supervisor plugin named 'flow_magnitud' "
+                           "(did you mean 'flow_magnitude'?)"),
+      std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("available supervisor plugins: deflow, flow_magnitude"),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("available supervisor plugins: deflow, flow_magnitude"), std::string::npos) << r.output;
   fs::remove_all(dir);
 }
 
@@ -509,12 +656,16 @@ TEST(Cli, BadValuesFailWithFileLineColumnPathAndRule) {
   const std::string type = Write(dir, "type.yaml", "train:\n  epochs: three\n");
   Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + type + " --dry-run");
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.output.find(type + ":2:11: train.epochs = 'three': expected an integer"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(type + ":2:11: train.epochs = 'three': expected an integer"),
+            std::string::npos)
+      << r.output;
 
-  const std::string rule = Write(dir, "rule.yaml", "supervisor:\n  name: flow_magnitude\n  options:\n    norm: l3\n");
+  const std::string rule =
+      Write(dir, "rule.yaml", "supervisor:\n  name: flow_magnitude\n  options:\n    norm: l3\n");
   r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + rule + " --dry-run");
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.output.find(rule + ":4:11: supervisor.options.norm = 'l3': not an accepted value"), std::string::npos)
+  EXPECT_NE(r.output.find(rule + ":4:11: supervisor.options.norm = 'l3': not an accepted value"),
+            std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("accepted: l1, l2"), std::string::npos) << r.output;
 
@@ -526,12 +677,15 @@ TEST(Cli, BadValuesFailWithFileLineColumnPathAndRule) {
 
 TEST(Cli, DryRunResolvesOptionsOfBuiltPlugins) {
   const fs::path dir = TempDir("built");
-  const std::string file = Write(dir, "e.yaml", "supervisor:\n  name: flow_magnitude\n  options: {norm: l2}\n");
+  const std::string file =
+      Write(dir, "e.yaml", "supervisor:\n  name: flow_magnitude\n  options: {norm: l2}\n");
   const Result r = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + file + " --dry-run");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("supervisor/flow_magnitude"), std::string::npos);
-  EXPECT_NE(r.output.find("options (resolved):\n        weight: 1.0\n        norm: l2\n        static_only: false"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find(
+          "options (resolved):\n        weight: 1.0\n        norm: l2\n        static_only: false"),
+      std::string::npos)
       << r.output;
   fs::remove_all(dir);
 }
@@ -553,10 +707,13 @@ TEST(Cli, PluginsListsTheExamplePluginAndItsOptions) {
 
 TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(RunCommand(TEFLOW_RUN_BINARY).code, 2);
-  EXPECT_EQ(RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --no-such-flag").code, 2);
-  const Result only = RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --only bothh");
+  EXPECT_EQ(RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --no-such-flag").code,
+            2);
+  const Result only =
+      RunCommand(std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --dry-run --only bothh");
   EXPECT_EQ(only.code, 1);
-  EXPECT_NE(only.output.find("no variant 'bothh' (did you mean 'both'?)"), std::string::npos) << only.output;
+  EXPECT_NE(only.output.find("no variant 'bothh' (did you mean 'both'?)"), std::string::npos)
+      << only.output;
 }
 
 }  // namespace
@@ -564,16 +721,19 @@ TEST(Cli, UsageErrorsExitWithTwo) {
 TEST(Cli, EvalScoresStoredPredictionsAndWritesJsonAndCsv) {
   const fs::path dir = TempDir("eval");
   const std::string tool = TEFLOW_TOOL_BINARY;
-  const Result synth = RunCommand(tool + " synth --preset smoke --frames 4 --out " + (dir / "data").string());
+  const Result synth =
+      RunCommand(tool + " synth --preset smoke --frames 4 --out " + (dir / "data").string());
   ASSERT_EQ(synth.code, 0) << synth.output;
   // The ground truth scored as a prediction: zero error, every value by its dotted name.
-  const Result r = RunCommand(tool + " eval --data " + (dir / "data").string() + " --pred flow --json " +
-                              (dir / "out.json").string() + " --csv " + (dir / "out.csv").string());
+  const Result r =
+      RunCommand(tool + " eval --data " + (dir / "data").string() + " --pred flow --json " +
+                 (dir / "out.json").string() + " --csv " + (dir / "out.csv").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("Three-way EPE (per_frame"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("3 frame(s) evaluated"), std::string::npos) << r.output;
   std::ifstream json_file(dir / "out.json");
-  const std::string json((std::istreambuf_iterator<char>(json_file)), std::istreambuf_iterator<char>());
+  const std::string json((std::istreambuf_iterator<char>(json_file)),
+                         std::istreambuf_iterator<char>());
   EXPECT_NE(json.find("\"threeway_epe.three_way\": 0,"), std::string::npos) << json;
   EXPECT_NE(json.find("\"bucketed_epe.dynamic.mean\": 0,"), std::string::npos) << json;
   EXPECT_NE(json.find("\"prediction\": \"flow\""), std::string::npos) << json;
@@ -582,10 +742,11 @@ TEST(Cli, EvalScoresStoredPredictionsAndWritesJsonAndCsv) {
   std::getline(csv_file, header);
   EXPECT_EQ(header, "key,value");
   // A key that is not there: exit 1, the frame named, no JSON written.
-  const Result missing = RunCommand(tool + " eval --data " + (dir / "data").string() + " --pred nsfp --json " +
-                                    (dir / "missing.json").string());
+  const Result missing = RunCommand(tool + " eval --data " + (dir / "data").string() +
+                                    " --pred nsfp --json " + (dir / "missing.json").string());
   EXPECT_EQ(missing.code, 1) << missing.output;
-  EXPECT_NE(missing.output.find("no dataset 'nsfp' (the prediction key)"), std::string::npos) << missing.output;
+  EXPECT_NE(missing.output.find("no dataset 'nsfp' (the prediction key)"), std::string::npos)
+      << missing.output;
   EXPECT_FALSE(fs::exists(dir / "missing.json"));
   fs::remove_all(dir);
 }
@@ -603,31 +764,38 @@ std::size_t Count(const std::string& text, const std::string& what) {
 TEST(Cli, SuperviseShowsEveryClusterPoolAndEachSwitchChangesIt) {
   const fs::path dir = TempDir("supervise");
   const std::string tool = TEFLOW_TOOL_BINARY;
-  const Result synth = RunCommand(tool + " synth --preset cpu --frames 8 --out " + (dir / "data").string());
+  const Result synth =
+      RunCommand(tool + " synth --preset cpu --frames 8 --out " + (dir / "data").string());
   ASSERT_EQ(synth.code, 0) << synth.output;
-  const std::string base = tool + " supervise --data " + (dir / "data").string() + " --scene synth-cpu-42069-0 --frame 4";
+  const std::string base = tool + " supervise --data " + (dir / "data").string() +
+                           " --scene synth-cpu-42069-0 --frame 4";
   // Paper defaults: the pool draws on t+1 and t−1 … t−3; the JSON has every cluster's candidates.
   const Result full = RunCommand(base + " --json " + (dir / "full.json").string());
   ASSERT_EQ(full.code, 0) << full.output;
-  EXPECT_NE(full.output.find("labels: label chain dufomap + hdbscan"), std::string::npos) << full.output;
+  EXPECT_NE(full.output.find("labels: label chain dufomap + hdbscan"), std::string::npos)
+      << full.output;
   EXPECT_NE(full.output.find("winner(source)"), std::string::npos) << full.output;
   const std::string json = ReadText(dir / "full.json");
   EXPECT_NE(json.find("\"supervisor\": \"teflow\""), std::string::npos);
   EXPECT_NE(json.find("\"window\": {\"points\": "), std::string::npos);
   const std::size_t clusters = Count(json, "\"cluster\": ");
   ASSERT_GT(clusters, 0u) << json;
-  for (const char* source : {"\"source\": 1,", "\"source\": -1,", "\"source\": -3,", "\"source\": 0,"}) {
+  for (const char* source :
+       {"\"source\": 1,", "\"source\": -1,", "\"source\": -3,", "\"source\": 0,"}) {
     EXPECT_GT(Count(json, source), 0u) << source;
   }
   // The shipped code's frames: no candidate from t−2 or t−3.
-  const Result adjacent = RunCommand(base + " --set pool_frames=adjacent --json " + (dir / "adjacent.json").string());
+  const Result adjacent =
+      RunCommand(base + " --set pool_frames=adjacent --json " + (dir / "adjacent.json").string());
   ASSERT_EQ(adjacent.code, 0) << adjacent.output;
   const std::string adj = ReadText(dir / "adjacent.json");
   EXPECT_EQ(Count(adj, "\"source\": -3,"), 0u);
   EXPECT_EQ(Count(adj, "\"source\": -2,"), 0u);
   EXPECT_GT(Count(adj, "\"source\": -1,"), 0u);
-  // Internal only: one candidate per cluster, the (zero) prediction itself, and a zero cluster loss.
-  const Result internal = RunCommand(base + " --set candidate_pool=internal --json " + (dir / "internal.json").string());
+  // Internal only: one candidate per cluster, the (zero) prediction itself, and a zero cluster
+  // loss.
+  const Result internal = RunCommand(base + " --set candidate_pool=internal --json " +
+                                     (dir / "internal.json").string());
   ASSERT_EQ(internal.code, 0) << internal.output;
   const std::string in = ReadText(dir / "internal.json");
   EXPECT_EQ(Count(in, "\"source\": "), Count(in, "\"cluster\": "));
@@ -638,14 +806,16 @@ TEST(Cli, SuperviseShowsEveryClusterPoolAndEachSwitchChangesIt) {
   ASSERT_EQ(seflow.code, 0) << seflow.output;
   EXPECT_NE(seflow.output.find("(t+1)"), std::string::npos) << seflow.output;
   // Bad input: a frame without t+1, an option out of range, a scene that is not there.
-  const Result last = RunCommand(tool + " supervise --data " + (dir / "data").string() + " --scene synth-cpu-42069-0 --frame 7");
+  const Result last = RunCommand(tool + " supervise --data " + (dir / "data").string() +
+                                 " --scene synth-cpu-42069-0 --frame 7");
   EXPECT_EQ(last.code, 1);
   EXPECT_NE(last.output.find("--frame 7: "), std::string::npos) << last.output;
   EXPECT_NE(last.output.find("so t in 0..6"), std::string::npos) << last.output;
   const Result bad = RunCommand(base + " --set top_k=0");
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.output.find("top_k"), std::string::npos) << bad.output;
-  const Result nothing = RunCommand(tool + " supervise --data " + (dir / "data").string() + " --scene nope --frame 1");
+  const Result nothing =
+      RunCommand(tool + " supervise --data " + (dir / "data").string() + " --scene nope --frame 1");
   EXPECT_EQ(nothing.code, 1);
   EXPECT_NE(nothing.output.find("nope.h5 does not exist"), std::string::npos) << nothing.output;
   fs::remove_all(dir);
@@ -660,41 +830,58 @@ TEST(Cli, LabelIntoScenesWritesOpenSceneFlowsLabelsAndSynthNamesScenesTooShortTo
   const fs::path dir = TempDir("label_into");
   const std::string tool = TEFLOW_TOOL_BINARY;
   const std::string data = (dir / "train").string();
-  const Result synth = RunCommand(tool + " synth --preset smoke --scenes 1 --frames 6 --index --out " + data);
+  const Result synth =
+      RunCommand(tool + " synth --preset smoke --scenes 1 --frames 6 --index --out " + data);
   ASSERT_EQ(synth.code, 0) << synth.output;
-  EXPECT_NE(synth.output.find("warning: synth-smoke-42069-0: 6 frames, too short for index_eval (at least 21 frames"),
-            std::string::npos)
+  EXPECT_NE(
+      synth.output.find(
+          "warning: synth-smoke-42069-0: 6 frames, too short for index_eval (at least 21 frames"),
+      std::string::npos)
       << synth.output;
-  const std::string label = tool + " label " + Shipped() + " --profile smoke --set data.cache_dir=" + (dir / "cache").string();
+  const std::string label = tool + " label " + Shipped() +
+                            " --profile smoke --set data.cache_dir=" + (dir / "cache").string();
   const Result in_place = RunCommand(label + " --set data.source=h5:" + data + " --into-scenes");
   ASSERT_EQ(in_place.code, 0) << in_place.output;
-  EXPECT_NE(in_place.output.find("labels written into 1 scene file(s), 6 frames, in " + data + ": dufo, dufocluster"),
+  EXPECT_NE(in_place.output.find("labels written into 1 scene file(s), 6 frames, in " + data +
+                                 ": dufo, dufocluster"),
             std::string::npos)
       << in_place.output;
-  EXPECT_NE(in_place.output.find("OpenSceneFlow reads them with ssl_label: seflow_auto"), std::string::npos);
-  EXPECT_NE(in_place.output.find("index files of " + data + " left as they are"), std::string::npos) << in_place.output;
+  EXPECT_NE(in_place.output.find("OpenSceneFlow reads them with ssl_label: seflow_auto"),
+            std::string::npos);
+  EXPECT_NE(in_place.output.find("index files of " + data + " left as they are"), std::string::npos)
+      << in_place.output;
   // The synthetic cache is never written into; copies of it are.
   const Result cache = RunCommand(label + " --into-scenes");
   EXPECT_EQ(cache.code, 1) << cache.output;
-  EXPECT_NE(cache.output.find("reads its scenes from teflow's cache, which must not change; use --into-copies DIR"),
-            std::string::npos)
+  EXPECT_NE(
+      cache.output.find(
+          "reads its scenes from teflow's cache, which must not change; use --into-copies DIR"),
+      std::string::npos)
       << cache.output;
-  const Result both = RunCommand(label + " --into-scenes --into-copies " + (dir / "copies").string());
+  const Result both =
+      RunCommand(label + " --into-scenes --into-copies " + (dir / "copies").string());
   EXPECT_EQ(both.code, 2) << "the two are exclusive: " << both.output;
   // SeFlow++'s chain (compare_baselines' seflowpp row): dufo, cluster, nnd into the scene files,
   // which OpenSceneFlow reads with ssl_label=seflowpp_auto; the label itself stays in the sidecar.
-  const std::string baselines = std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml";
-  const Result seflowpp = RunCommand(tool + " label " + baselines + " --profile smoke --variant seflowpp --set data.cache_dir=" +
-                                     (dir / "cache").string() + " --set data.source=h5:" + data + " --into-copies " +
-                                     (dir / "pp").string());
+  const std::string baselines =
+      std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml";
+  const Result seflowpp = RunCommand(
+      tool + " label " + baselines +
+      " --profile smoke --variant seflowpp --set data.cache_dir=" + (dir / "cache").string() +
+      " --set data.source=h5:" + data + " --into-copies " + (dir / "pp").string());
   ASSERT_EQ(seflowpp.code, 0) << seflowpp.output;
-  EXPECT_NE(seflowpp.output.find("labels (dufo, cluster, nnd, seflowpp_auto): 1 scene(s) labelled"), std::string::npos)
+  EXPECT_NE(seflowpp.output.find("labels (dufo, cluster, nnd, seflowpp_auto): 1 scene(s) labelled"),
+            std::string::npos)
       << seflowpp.output;
-  EXPECT_NE(seflowpp.output.find("6 frames, in " + (dir / "pp").string() + ": dufo, cluster, nnd"), std::string::npos)
+  EXPECT_NE(seflowpp.output.find("6 frames, in " + (dir / "pp").string() + ": dufo, cluster, nnd"),
+            std::string::npos)
       << seflowpp.output;
-  EXPECT_NE(seflowpp.output.find("OpenSceneFlow reads them with ssl_label: seflowpp_auto"), std::string::npos)
+  EXPECT_NE(seflowpp.output.find("OpenSceneFlow reads them with ssl_label: seflowpp_auto"),
+            std::string::npos)
       << seflowpp.output;
-  EXPECT_NE(seflowpp.output.find("kept in the sidecar only (not OpenSceneFlow labels): seflowpp_auto"), std::string::npos)
+  EXPECT_NE(
+      seflowpp.output.find("kept in the sidecar only (not OpenSceneFlow labels): seflowpp_auto"),
+      std::string::npos)
       << seflowpp.output;
   fs::remove_all(dir);
 }
@@ -705,37 +892,51 @@ namespace {
 
 // Composing and swapping supervisors from the command line, as a loss author does.
 TEST(Cli, SupervisorsAreSwappedAndAddedFromTheCommandLineWithHelpfulErrors) {
-  const std::string run = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --dry-run --only both";
+  const std::string run =
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --dry-run --only both";
   // --set of another name keeps TeFlow's options: the message says how to swap the section.
   Result r = RunCommand(run + " --set supervisor.name=smoothness");
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("unknown key 'candidate_pool'"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("(--set supervisor.name=smoothness renamed the plugin but kept the options of "), std::string::npos)
+  EXPECT_NE(r.output.find(
+                "(--set supervisor.name=smoothness renamed the plugin but kept the options of "),
+            std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("use --replace 'supervisor={name: smoothness}')"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("use --replace 'supervisor={name: smoothness}')"), std::string::npos)
+      << r.output;
   // --replace swaps it; --add-supervisor adds one; the row no longer carries the paper's numbers.
-  r = RunCommand(run + " --replace 'supervisor={name: smoothness, options: {k: 4}}' --add-supervisor "
-                       "'{name: flow_magnitude, weight: 0.5}'");
+  r = RunCommand(run +
+                 " --replace 'supervisor={name: smoothness, options: {k: 4}}' --add-supervisor "
+                 "'{name: flow_magnitude, weight: 0.5}'");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("supervisor/smoothness"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("supervisor/flow_magnitude"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("paper numbers not shown: the command line changed its supervisor"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("paper numbers not shown: the command line changed its supervisor"),
+            std::string::npos)
+      << r.output;
   // A constraint violated on the command line names the argument, not the file's line.
   r = RunCommand(run + " --set supervisor.options.top_k=0");
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("--set supervisor.options.top_k=0: supervisor.options.top_k = 0. Violated constraint: top_k >= 1"),
+  EXPECT_NE(r.output.find("--set supervisor.options.top_k=0: supervisor.options.top_k = 0. "
+                          "Violated constraint: top_k >= 1"),
             std::string::npos)
       << r.output;
   // An unknown plugin says where plugins are searched and how to add a folder.
   r = RunCommand(run + " --add-supervisor '{name: my_smooth}'");
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("no supervisor plugin named 'my_smooth'"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("a plugin built elsewhere is found with --plugin-dir DIR or TEFLOW_PLUGIN_PATH=DIR"), std::string::npos)
+  EXPECT_NE(
+      r.output.find(
+          "a plugin built elsewhere is found with --plugin-dir DIR or TEFLOW_PLUGIN_PATH=DIR"),
+      std::string::npos)
       << r.output;
   r = RunCommand(run + " --plugin-dir /nonexistent/teflow-plugins");
-  EXPECT_NE(r.output.find("plugin folder /nonexistent/teflow-plugins does not exist"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("plugin folder /nonexistent/teflow-plugins does not exist"),
+            std::string::npos)
+      << r.output;
   // `teflow plugins --plugin-dir` lists a folder's plugins.
-  r = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " plugins --plugin-dir " + TEFLOW_TEST_PLUGIN_DIR + "/good");
+  r = RunCommand(std::string(TEFLOW_TOOL_BINARY) + " plugins --plugin-dir " +
+                 TEFLOW_TEST_PLUGIN_DIR + "/good");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("supervisor/test_good"), std::string::npos) << r.output;
 }
@@ -744,18 +945,24 @@ TEST(Cli, SupervisorsAreSwappedAndAddedFromTheCommandLineWithHelpfulErrors) {
 // reads labels.
 TEST(Cli, AnAddedRegulariserTrainsBesideTeFlowAndIsLoggedAsItsOwnTerm) {
   const fs::path dir = TempDir("compose");
-  const std::string common = std::string(TEFLOW_RUN_BINARY) + " " + Shipped() + " --profile smoke --only both --set runtime.output_dir=" +
-                             (dir / "runs").string() + " --set data.cache_dir=" + (dir / "cache").string();
+  const std::string common =
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+      " --profile smoke --only both --set runtime.output_dir=" + (dir / "runs").string() +
+      " --set data.cache_dir=" + (dir / "cache").string();
   Result r = RunCommand(common + " --add-supervisor '{name: smoothness, weight: 0.1}'");
   ASSERT_EQ(r.code, 0) << r.output;
   const std::string csv = ReadText(dir / "runs/ablate_pool/both/metrics.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "epoch,step,lr,loss,teflow.chamfer,teflow.dynamic_chamfer,teflow.static_flow,teflow.dynamic_cluster,"
+            "epoch,step,lr,loss,teflow.chamfer,teflow.dynamic_chamfer,teflow.static_flow,teflow."
+            "dynamic_cluster,"
             "smoothness.smoothness,seconds");
-  EXPECT_NE(ReadText(dir / "runs/ablate_pool/report.md").find("Paper numbers not shown for both"), std::string::npos);
-  r = RunCommand(common + " --replace 'supervisor={name: smoothness}' --set runtime.output_dir=" + (dir / "alone").string());
+  EXPECT_NE(ReadText(dir / "runs/ablate_pool/report.md").find("Paper numbers not shown for both"),
+            std::string::npos);
+  r = RunCommand(common + " --replace 'supervisor={name: smoothness}' --set runtime.output_dir=" +
+                 (dir / "alone").string());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("stage labels: both: skipped, its objective (smoothness) uses no labels"), std::string::npos)
+  EXPECT_NE(r.output.find("stage labels: both: skipped, its objective (smoothness) uses no labels"),
+            std::string::npos)
       << r.output;
   fs::remove_all(dir);
 }

@@ -22,16 +22,22 @@ int64_t CountParameters(const torch::nn::Module& m) {
 }
 
 TEST(VoxelGrid, PaperGridAndBadOptions) {
-  const VoxelGrid g = VoxelGrid::FromOptions({0.15, 0.15, 0.15}, {-38.4, -38.4, -3, 38.4, 38.4, 3}, "backbone/x");
+  const VoxelGrid g =
+      VoxelGrid::FromOptions({0.15, 0.15, 0.15}, {-38.4, -38.4, -3, 38.4, 38.4, 3}, "backbone/x");
   EXPECT_EQ(g.Shape(), (std::vector<int64_t>{512, 512, 40}));
-  EXPECT_THROW(VoxelGrid::FromOptions({0.15, 0.15}, {-1, -1, -1, 1, 1, 1}, "b"), teflow::ConfigError);
-  EXPECT_THROW(VoxelGrid::FromOptions({0.15, 0.15, 0.0}, {-1, -1, -1, 1, 1, 1}, "b"), teflow::ConfigError);
-  EXPECT_THROW(VoxelGrid::FromOptions({0.3, 0.3, 0.3}, {-1, -1, -1, 1, 1, 1}, "b"), teflow::ConfigError);  // 2/0.3
+  EXPECT_THROW(VoxelGrid::FromOptions({0.15, 0.15}, {-1, -1, -1, 1, 1, 1}, "b"),
+               teflow::ConfigError);
+  EXPECT_THROW(VoxelGrid::FromOptions({0.15, 0.15, 0.0}, {-1, -1, -1, 1, 1, 1}, "b"),
+               teflow::ConfigError);
+  EXPECT_THROW(VoxelGrid::FromOptions({0.3, 0.3, 0.3}, {-1, -1, -1, 1, 1, 1}, "b"),
+               teflow::ConfigError);  // 2/0.3
   try {
     VoxelGrid::FromOptions({0.5, 0.5, 0.5}, {1, -1, -1, -1, 1, 1}, "backbone/deltaflow");
     FAIL();
   } catch (const teflow::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("backbone/deltaflow: point_cloud_range x max"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("backbone/deltaflow: point_cloud_range x max"),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -47,10 +53,18 @@ TEST(PillarFeatureNet, NineDimensionalInputAndVoxelMeans) {
   pfn->linear->weight[2][6] = 1;
   pfn->linear->weight[3][0] = 1;
   pfn->eval();  // running stats 0/1: BN is (x − 0)/sqrt(1 + 1e−3)
-  const torch::Tensor points = torch::tensor({0.2f, 0.5f, 0.5f,    // voxel (0,0,0)
-                                              0.6f, 0.5f, 0.5f,    // voxel (0,0,0)
-                                              2.5f, 3.5f, 1.5f,    // voxel (2,3,1)
-                                              9.0f, 0.5f, 0.5f})   // outside the grid
+  const torch::Tensor points = torch::tensor({0.2f,
+                                              0.5f,
+                                              0.5f,  // voxel (0,0,0)
+                                              0.6f,
+                                              0.5f,
+                                              0.5f,  // voxel (0,0,0)
+                                              2.5f,
+                                              3.5f,
+                                              1.5f,  // voxel (2,3,1)
+                                              9.0f,
+                                              0.5f,
+                                              0.5f})  // outside the grid
                                    .view({4, 3});
   const auto enc = pfn->forward(points);
   EXPECT_EQ(enc.kept.sizes(), (std::vector<int64_t>{3}));
@@ -106,7 +120,8 @@ TEST(DeltaScheme, HandComputedUnionAndDecay) {
   const auto t1 = Voxels({0, 0, 0}, {3.0f});
   const auto d = teflow::sparse::ComputeDelta(next, {t0, t1}, 0.5);
   ASSERT_EQ(d.coords.size(0), 3);
-  EXPECT_TRUE(d.coords.equal(torch::tensor({0, 0, 0, 1, 0, 0, 0, 2, 0}, torch::kInt32).view({3, 3})));
+  EXPECT_TRUE(
+      d.coords.equal(torch::tensor({0, 0, 0, 1, 0, 0, 0, 2, 0}, torch::kInt32).view({3, 3})));
   // Δ = (1/2) [ (F1 − F_t) + 0.5 (F1 − F_{t−1}) ]
   EXPECT_NEAR(d.features[0][0].item<double>(), 0.5 * ((1 - 0) + 0.5 * (1 - 3)), 1e-6);  // A
   EXPECT_NEAR(d.features[1][0].item<double>(), 0.5 * ((2 - 5) + 0.5 * (2 - 0)), 1e-6);  // B

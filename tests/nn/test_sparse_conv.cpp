@@ -15,14 +15,19 @@ using teflow::sparse::ConvBackend;
 using teflow::sparse::SparseTensor;
 
 // Random distinct sites of a batch of grids (each site active with probability `density`).
-SparseTensor RandomSites(const std::vector<int64_t>& shape, int64_t batch, double density, int64_t channels,
-                         torch::ScalarType dtype, uint64_t seed) {
+SparseTensor RandomSites(const std::vector<int64_t>& shape,
+                         int64_t batch,
+                         double density,
+                         int64_t channels,
+                         torch::ScalarType dtype,
+                         uint64_t seed) {
   torch::manual_seed(seed);
   std::vector<int64_t> full = {batch};
   full.insert(full.end(), shape.begin(), shape.end());
   const torch::Tensor mask = torch::rand(full) < density;
   const torch::Tensor coords = torch::nonzero(mask).to(torch::kInt32);
-  const torch::Tensor features = torch::randn({coords.size(0), channels}, torch::TensorOptions().dtype(dtype));
+  const torch::Tensor features =
+      torch::randn({coords.size(0), channels}, torch::TensorOptions().dtype(dtype));
   return SparseTensor::Create(features, coords, shape, batch);
 }
 
@@ -30,7 +35,8 @@ SparseTensor RandomSites(const std::vector<int64_t>& shape, int64_t batch, doubl
 torch::Tensor Densify(const torch::Tensor& features, const SparseTensor& sites) {
   int64_t volume = sites.batch_size;
   for (int64_t e : sites.spatial_shape) volume *= e;
-  const torch::Tensor flat = torch::zeros({volume, features.size(1)}, features.options()).index_copy(0, sites.Keys(), features);
+  const torch::Tensor flat = torch::zeros({volume, features.size(1)}, features.options())
+                                 .index_copy(0, sites.Keys(), features);
   std::vector<int64_t> view = {sites.batch_size};
   view.insert(view.end(), sites.spatial_shape.begin(), sites.spatial_shape.end());
   view.push_back(features.size(1));
@@ -59,15 +65,20 @@ struct Grads {
 
 // Runs `f(x, w)`, back-propagates Σ out ⊙ probe, returns out and the gradients.
 template <class F>
-Grads RunAndBackprop(const torch::Tensor& x0, const torch::Tensor& w0, const torch::Tensor& probe, F f) {
-  torch::Tensor x = x0.detach().clone().requires_grad_(true), w = w0.detach().clone().requires_grad_(true);
+Grads RunAndBackprop(const torch::Tensor& x0,
+                     const torch::Tensor& w0,
+                     const torch::Tensor& probe,
+                     F f) {
+  torch::Tensor x = x0.detach().clone().requires_grad_(true),
+                w = w0.detach().clone().requires_grad_(true);
   torch::Tensor out = f(x, w);
   (out * probe).sum().backward();
   return {out.detach(), x.grad(), w.grad()};
 }
 
 void ExpectClose(const Grads& a, const Grads& b, double tol) {
-  EXPECT_TRUE(torch::allclose(a.out, b.out, tol, tol)) << (a.out - b.out).abs().max().item<double>();
+  EXPECT_TRUE(torch::allclose(a.out, b.out, tol, tol))
+      << (a.out - b.out).abs().max().item<double>();
   EXPECT_TRUE(torch::allclose(a.dx, b.dx, tol, tol)) << (a.dx - b.dx).abs().max().item<double>();
   EXPECT_TRUE(torch::allclose(a.dw, b.dw, tol, tol)) << (a.dw - b.dw).abs().max().item<double>();
 }
@@ -75,23 +86,29 @@ void ExpectClose(const Grads& a, const Grads& b, double tol) {
 class BothBackends : public ::testing::TestWithParam<ConvBackend> {};
 
 TEST_P(BothBackends, SubmanifoldEqualsDenseConv3dAtActiveSites) {
-  for (const std::vector<int64_t>& kernel : {std::vector<int64_t>{3, 3, 3}, std::vector<int64_t>{1, 1, 1}}) {
+  for (const std::vector<int64_t>& kernel :
+       {std::vector<int64_t>{3, 3, 3}, std::vector<int64_t>{1, 1, 1}}) {
     SparseTensor x = RandomSites({7, 6, 5}, 2, 0.3, 4, torch::kFloat64, 1);
     teflow::sparse::SubMConv conv(4, 5, kernel, /*bias=*/true);
     conv->to(torch::kFloat64);
     conv->backend = GetParam();
     const torch::Tensor probe = torch::randn({x.rows(), 5}, torch::kFloat64);
-    const Grads sparse = RunAndBackprop(x.features, conv->weight, probe, [&](const torch::Tensor& f, const torch::Tensor& w) {
-      return teflow::sparse::ApplyRulebook(f, w, x.cache->Submanifold(x, kernel), GetParam()) + conv->bias.detach();
-    });
-    const Grads dense = RunAndBackprop(x.features, conv->weight, probe, [&](const torch::Tensor& f, const torch::Tensor& w) {
-      const torch::Tensor out = torch::conv3d(Densify(f, x), DenseWeight(w, kernel), conv->bias.detach(), 1, kernel[0] / 2);
-      return AtSites(out, x);
-    });
+    const Grads sparse = RunAndBackprop(
+        x.features, conv->weight, probe, [&](const torch::Tensor& f, const torch::Tensor& w) {
+          return teflow::sparse::ApplyRulebook(f, w, x.cache->Submanifold(x, kernel), GetParam()) +
+                 conv->bias.detach();
+        });
+    const Grads dense = RunAndBackprop(
+        x.features, conv->weight, probe, [&](const torch::Tensor& f, const torch::Tensor& w) {
+          const torch::Tensor out = torch::conv3d(
+              Densify(f, x), DenseWeight(w, kernel), conv->bias.detach(), 1, kernel[0] / 2);
+          return AtSites(out, x);
+        });
     ExpectClose(sparse, dense, 1e-10);
     // The module gives the same values.
     if (kernel[0] == 3) {
-      EXPECT_TRUE(torch::allclose(conv->forward(x.Replace(x.features.detach())).features, sparse.out, 1e-10, 1e-10));
+      EXPECT_TRUE(torch::allclose(
+          conv->forward(x.Replace(x.features.detach())).features, sparse.out, 1e-10, 1e-10));
     }
   }
 }
@@ -101,18 +118,21 @@ TEST_P(BothBackends, StridedEqualsDenseConv3dWithTheOddSliceDropped) {
   const std::vector<int64_t> k = {2, 2, 2};
   const auto& down = x.cache->Strided(x, k);
   EXPECT_EQ(down.spatial_shape, (std::vector<int64_t>{3, 3, 2}));
-  const SparseTensor coarse = SparseTensor{torch::Tensor(), down.coords, down.spatial_shape, 2, x.cache};
+  const SparseTensor coarse =
+      SparseTensor{torch::Tensor(), down.coords, down.spatial_shape, 2, x.cache};
   torch::manual_seed(3);
   const torch::Tensor w = torch::randn({8, 3, 4}, torch::kFloat64);
   const torch::Tensor probe = torch::randn({coarse.rows(), 4}, torch::kFloat64);
-  const Grads sparse = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-    return teflow::sparse::ApplyRulebook(f, ww, down.rulebook, GetParam());
-  });
+  const Grads sparse =
+      RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+        return teflow::sparse::ApplyRulebook(f, ww, down.rulebook, GetParam());
+      });
   torch::Tensor dense_out;
-  const Grads dense = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-    dense_out = torch::conv3d(Densify(f, x), DenseWeight(ww, k), {}, 2);
-    return AtSites(dense_out, coarse);
-  });
+  const Grads dense =
+      RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+        dense_out = torch::conv3d(Densify(f, x), DenseWeight(ww, k), {}, 2);
+        return AtSites(dense_out, coarse);
+      });
   ExpectClose(sparse, dense, 1e-10);
   // Every coarse site with any input is in the output set: the dense output is zero elsewhere.
   const torch::Tensor rest = Densify(torch::ones({coarse.rows(), 4}, torch::kFloat64), coarse) == 0;
@@ -135,15 +155,19 @@ TEST_P(BothBackends, InverseEqualsDenseTransposedConvOnThePairedInputSet) {
   const torch::Tensor w = torch::randn({8, 3, 2}, torch::kFloat64);
   const torch::Tensor probe = torch::randn({fine.rows(), 2}, torch::kFloat64);
   const auto& rb = fine.cache->Inverse(coarse, fine, k);
-  const Grads sparse = RunAndBackprop(x, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-    return teflow::sparse::ApplyRulebook(f, ww, rb, GetParam());
-  });
-  const Grads dense = RunAndBackprop(x, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-    const torch::Tensor wt = ww.view({2, 2, 2, 3, 2}).permute({3, 4, 0, 1, 2});  // [C_in, C_out, 2, 2, 2]
-    torch::Tensor out = torch::conv_transpose3d(Densify(f, coarse), wt, {}, 2);  // [1, 2, 6, 6, 4]
-    out = torch::constant_pad_nd(out, {0, 1, 0, 0, 0, 1});                        // back to 7 × 6 × 5
-    return AtSites(out, fine);
-  });
+  const Grads sparse =
+      RunAndBackprop(x, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+        return teflow::sparse::ApplyRulebook(f, ww, rb, GetParam());
+      });
+  const Grads dense =
+      RunAndBackprop(x, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+        const torch::Tensor wt =
+            ww.view({2, 2, 2, 3, 2}).permute({3, 4, 0, 1, 2});  // [C_in, C_out, 2, 2, 2]
+        torch::Tensor out =
+            torch::conv_transpose3d(Densify(f, coarse), wt, {}, 2);  // [1, 2, 6, 6, 4]
+        out = torch::constant_pad_nd(out, {0, 1, 0, 0, 0, 1});       // back to 7 × 6 × 5
+        return AtSites(out, fine);
+      });
   ExpectClose(sparse, dense, 1e-10);
   // Sites whose parent was dropped get exactly zero.
   const torch::Tensor dropped = (fine.coords.select(1, 1) == 6) | (fine.coords.select(1, 3) == 4);
@@ -158,36 +182,46 @@ TEST_P(BothBackends, FourDimensionalKernelsEqualDenseConvolutionsPerAxis) {
   {
     const std::vector<int64_t> k = {3, 3, 3, 1};
     const torch::Tensor w = torch::randn({27, 2, 3}, torch::kFloat64);
-    const Grads sparse = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-      return teflow::sparse::ApplyRulebook(f, ww, x.cache->Submanifold(x, k), GetParam());
-    });
-    const Grads dense = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-      const torch::Tensor d = Densify(f, x);  // [1, C, X, Y, Z, T]
-      const torch::Tensor slices = d.permute({0, 5, 1, 2, 3, 4}).reshape({4, 2, 5, 4, 3});
-      const torch::Tensor out = torch::conv3d(slices, DenseWeight(ww, {3, 3, 3}), {}, 1, 1);  // [T, C', X, Y, Z]
-      return AtSites(out.unsqueeze(0).permute({0, 2, 3, 4, 5, 1}), x);
-    });
+    const Grads sparse =
+        RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+          return teflow::sparse::ApplyRulebook(f, ww, x.cache->Submanifold(x, k), GetParam());
+        });
+    const Grads dense =
+        RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+          const torch::Tensor d = Densify(f, x);  // [1, C, X, Y, Z, T]
+          const torch::Tensor slices = d.permute({0, 5, 1, 2, 3, 4}).reshape({4, 2, 5, 4, 3});
+          const torch::Tensor out =
+              torch::conv3d(slices, DenseWeight(ww, {3, 3, 3}), {}, 1, 1);  // [T, C', X, Y, Z]
+          return AtSites(out.unsqueeze(0).permute({0, 2, 3, 4, 5, 1}), x);
+        });
     ExpectClose(sparse, dense, 1e-10);
   }
   // (1,1,1,3): a 1-D convolution along τ, i.e. conv3d over (X·Y, Z, T) with a (1, 1, 3) kernel.
   {
     const std::vector<int64_t> k = {1, 1, 1, 3};
     const torch::Tensor w = torch::randn({3, 2, 3}, torch::kFloat64);
-    const Grads sparse = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-      return teflow::sparse::ApplyRulebook(f, ww, x.cache->Submanifold(x, k), GetParam());
-    });
-    const Grads dense = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-      const torch::Tensor d = Densify(f, x).reshape({1, 2, 20, 3, 4});
-      const torch::Tensor dw = ww.permute({2, 1, 0}).reshape({3, 2, 1, 1, 3});
-      const torch::Tensor out = torch::conv3d(d, dw, {}, 1, torch::IntArrayRef({0, 0, 1}));
-      return AtSites(out.reshape({1, 3, 5, 4, 3, 4}), x);
-    });
+    const Grads sparse =
+        RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+          return teflow::sparse::ApplyRulebook(f, ww, x.cache->Submanifold(x, k), GetParam());
+        });
+    const Grads dense =
+        RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+          const torch::Tensor d = Densify(f, x).reshape({1, 2, 20, 3, 4});
+          const torch::Tensor dw = ww.permute({2, 1, 0}).reshape({3, 2, 1, 1, 3});
+          const torch::Tensor out = torch::conv3d(d, dw, {}, 1, torch::IntArrayRef({0, 0, 1}));
+          return AtSites(out.reshape({1, 3, 5, 4, 3, 4}), x);
+        });
     ExpectClose(sparse, dense, 1e-10);
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(SparseConv, BothBackends, ::testing::Values(ConvBackend::kCpuKernel, ConvBackend::kTorchOps),
-                         [](const auto& test_info) { return test_info.param == ConvBackend::kCpuKernel ? "cpu_kernel" : "torch_ops"; });
+INSTANTIATE_TEST_SUITE_P(SparseConv,
+                         BothBackends,
+                         ::testing::Values(ConvBackend::kCpuKernel, ConvBackend::kTorchOps),
+                         [](const auto& test_info) {
+                           return test_info.param == ConvBackend::kCpuKernel ? "cpu_kernel"
+                                                                             : "torch_ops";
+                         });
 
 TEST(SparseConv, BackendsAgreeInFloat32AtNetworkWidths) {
   SparseTensor x = RandomSites({40, 40, 12}, 2, 0.08, 32, torch::kFloat32, 8);
@@ -195,19 +229,22 @@ TEST(SparseConv, BackendsAgreeInFloat32AtNetworkWidths) {
   const torch::Tensor w = torch::randn({27, 32, 48}) * 0.05;
   const torch::Tensor probe = torch::randn({x.rows(), 48});
   const auto& rb = x.cache->Submanifold(x, {3, 3, 3});
-  const Grads a = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-    return teflow::sparse::ApplyRulebook(f, ww, rb, ConvBackend::kCpuKernel);
-  });
-  const Grads b = RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-    return teflow::sparse::ApplyRulebook(f, ww, rb, ConvBackend::kTorchOps);
-  });
+  const Grads a =
+      RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+        return teflow::sparse::ApplyRulebook(f, ww, rb, ConvBackend::kCpuKernel);
+      });
+  const Grads b =
+      RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
+        return teflow::sparse::ApplyRulebook(f, ww, rb, ConvBackend::kTorchOps);
+      });
   ExpectClose(a, b, 1e-3);
   EXPECT_EQ(teflow::sparse::RulebookMacs(rb, 32, 48), rb.pairs() * 32 * 48);
 }
 
 TEST(SparseConv, RulebooksAreBuiltOncePerLevelAndKernel) {
   SparseTensor x = RandomSites({8, 8, 8}, 1, 0.3, 4, torch::kFloat32, 10);
-  teflow::sparse::SubMConv a(4, 4, teflow::sparse::Kernel{3, 3, 3}), b(4, 4, teflow::sparse::Kernel{3, 3, 3});
+  teflow::sparse::SubMConv a(4, 4, teflow::sparse::Kernel{3, 3, 3}),
+      b(4, 4, teflow::sparse::Kernel{3, 3, 3});
   teflow::sparse::SparseDownConv down(4, 4, teflow::sparse::Kernel{2, 2, 2});
   teflow::sparse::SparseInverseConv up(4, 4, teflow::sparse::Kernel{2, 2, 2});
   SparseTensor y = b->forward(a->forward(x));
@@ -228,10 +265,13 @@ TEST(SparseConv, BadSitesAreRefusedWithTheRow) {
     SparseTensor::Create(torch::zeros({2, 1}), coords, {4, 4, 4}, 1);
     FAIL() << "expected a ShapeError";
   } catch (const teflow::ShapeError& e) {
-    EXPECT_NE(std::string(e.what()).find("row 1 axis 0 coordinate 9"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("row 1 axis 0 coordinate 9"), std::string::npos)
+        << e.what();
   }
-  EXPECT_THROW(SparseTensor::Create(torch::zeros({2, 1}), coords.narrow(1, 0, 3), {4, 4, 4}, 1), teflow::ShapeError);
-  EXPECT_THROW(teflow::sparse::SubmanifoldRulebook(coords, {4, 4, 4}, {2, 2, 2}), teflow::ShapeError);
+  EXPECT_THROW(SparseTensor::Create(torch::zeros({2, 1}), coords.narrow(1, 0, 3), {4, 4, 4}, 1),
+               teflow::ShapeError);
+  EXPECT_THROW(teflow::sparse::SubmanifoldRulebook(coords, {4, 4, 4}, {2, 2, 2}),
+               teflow::ShapeError);
 }
 
 }  // namespace

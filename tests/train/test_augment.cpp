@@ -2,10 +2,9 @@
 // and the flips by hand, the jitter's bounds and spread, that flows stay consistent with the
 // points, that the input window's tensors are never modified, determinism, and the option checks.
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include <random>
-
-#include <torch/torch.h>
 
 #include "../framework/test_helpers.hpp"
 #include "teflow/core/config_loader.hpp"
@@ -40,11 +39,16 @@ TEST(Augment, HeightAndBothFlipsByHand) {
   const AugmentDraw d = AugmentWindow(w, a, rng);
   EXPECT_DOUBLE_EQ(d.height, 1.5);
   EXPECT_TRUE(d.flip_x && d.flip_y);
-  EXPECT_TRUE(torch::allclose(w.points, torch::tensor({{-1.0F, -2.0F, 2.0F}, {3.0F, -4.0F, 2.5F}})));
+  EXPECT_TRUE(
+      torch::allclose(w.points, torch::tensor({{-1.0F, -2.0F, 2.0F}, {3.0F, -4.0F, 2.5F}})));
   EXPECT_TRUE(torch::allclose(w.gt_flow, torch::tensor({{-1.0F, 0.5F, 0.1F}, {0.0F, 0.0F, 0.0F}})));
-  EXPECT_TRUE(torch::allclose(w.stored_flow, torch::tensor({{-0.2F, -0.3F, -0.1F}, {0.0F, -1.0F, 0.0F}})));  // mirrored with the points
-  EXPECT_TRUE(torch::allclose(w.pose_flow, torch::tensor({{-0.5F, 0.0F, 0.0F}, {-0.5F, -0.1F, 0.0F}})));
-  EXPECT_TRUE(torch::allclose(w.points - w.original, w.pose_flow));  // the ego-motion still maps original to points
+  EXPECT_TRUE(torch::allclose(
+      w.stored_flow,
+      torch::tensor({{-0.2F, -0.3F, -0.1F}, {0.0F, -1.0F, 0.0F}})));  // mirrored with the points
+  EXPECT_TRUE(
+      torch::allclose(w.pose_flow, torch::tensor({{-0.5F, 0.0F, 0.0F}, {-0.5F, -0.1F, 0.0F}})));
+  EXPECT_TRUE(torch::allclose(w.points - w.original,
+                              w.pose_flow));  // the ego-motion still maps original to points
   EXPECT_TRUE(torch::allclose(w.frames[0].points, torch::tensor({{-2.0F, -1.5F, 2.1F}})));
   EXPECT_TRUE(torch::allclose(w.frames[0].gt_flow, torch::tensor({{-0.9F, 0.4F, 0.0F}})));
   // The input's tensors are untouched (a cached window can be augmented again).
@@ -77,8 +81,8 @@ TEST(Augment, JitterIsClippedHasTheSpreadAndMovesOriginalWithPoints) {
   AugmentWindow(w, a, rng);
   EXPECT_LE(w.points.abs().max().item<float>(), 0.015F + 1e-7F);
   EXPECT_GT(w.points.abs().max().item<float>(), 0.0145F);  // the clip is reached (1.5 sd)
-  // Clipped (winsorized) at c = 1.5 sd: Var = sd²[(2Φ(c) − 1) − 2cφ(c) + 2c²(1 − Φ(c))] = 0.7785 sd²
-  // (computed by hand), so the sd is 0.882 · 0.01 = 0.0088.
+  // Clipped (winsorized) at c = 1.5 sd: Var = sd²[(2Φ(c) − 1) − 2cφ(c) + 2c²(1 − Φ(c))] = 0.7785
+  // sd² (computed by hand), so the sd is 0.882 · 0.01 = 0.0088.
   const double sd = w.points.std().item<double>();
   EXPECT_GT(sd, 0.0084);
   EXPECT_LT(sd, 0.0092);

@@ -1,17 +1,16 @@
 // Model files (best.pt, model.pt): the record of what the backbone is survives the round trip, a
 // file without one reads as "none", and every broken file is a DataError naming it.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
-#include <gtest/gtest.h>
-#include <torch/torch.h>
-
+#include "../framework/test_helpers.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/train/model_file.hpp"
-#include "../framework/test_helpers.hpp"
 
 namespace teflow {
 namespace {
@@ -19,7 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("teflow_" + name + "_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("teflow_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -31,7 +31,8 @@ TEST(ModelFile, RecordAndWeightsRoundTrip) {
   torch::nn::Linear written(4, 2);
   ModelRecord record;
   record.name = "deltaflow";
-  record.options = ParseYaml("num_frames: 5\npoint_cloud_range: [-38.4, -38.4, -3, 38.4, 38.4, 3]\n", "test");
+  record.options =
+      ParseYaml("num_frames: 5\npoint_cloud_range: [-38.4, -38.4, -3, 38.4, 38.4, 3]\n", "test");
   record.window_history = 3;
   SaveModelFile(*written, record, (dir / "best.pt").string());
   EXPECT_FALSE(fs::exists(dir / "best.pt.tmp"));
@@ -69,20 +70,23 @@ TEST(ModelFile, AFileWithoutARecordReadsAsNone) {
 TEST(ModelFile, BrokenFilesAreDataErrorsNamingThem) {
   const fs::path dir = TempDir("model_file_broken");
   const std::string missing = (dir / "missing.pt").string();
-  EXPECT_NE(test::ErrorOf<DataError>([&] { ModelFile{missing}; }).find(missing + ": no such model file"),
-            std::string::npos);
+  EXPECT_NE(
+      test::ErrorOf<DataError>([&] { ModelFile{missing}; }).find(missing + ": no such model file"),
+      std::string::npos);
   const std::string text = (dir / "text.pt").string();
   std::ofstream(text) << "not an archive";
-  EXPECT_NE(test::ErrorOf<DataError>([&] { ModelFile{text}; }).find(text + ": not a LibTorch model file"),
-            std::string::npos);
+  EXPECT_NE(
+      test::ErrorOf<DataError>([&] { ModelFile{text}; }).find(text + ": not a LibTorch model file"),
+      std::string::npos);
   // Weights of another shape: the module and the file named, no c10::Error escaping.
   torch::nn::Linear small(2, 2), large(5, 5);
   ModelRecord record;
   record.name = "tiny";
   SaveModelFile(*small, record, (dir / "small.pt").string());
-  const std::string message =
-      test::ErrorOf<DataError>([&] { ModelFile((dir / "small.pt").string()).LoadWeightsInto(*large, "backbone/tiny"); });
-  EXPECT_NE(message.find("small.pt: its tensors do not fit backbone/tiny"), std::string::npos) << message;
+  const std::string message = test::ErrorOf<DataError>(
+      [&] { ModelFile((dir / "small.pt").string()).LoadWeightsInto(*large, "backbone/tiny"); });
+  EXPECT_NE(message.find("small.pt: its tensors do not fit backbone/tiny"), std::string::npos)
+      << message;
 }
 
 }  // namespace

@@ -4,11 +4,11 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include "../framework/test_helpers.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/train/objective.hpp"
-#include "../framework/test_helpers.hpp"
 
 namespace teflow {
 namespace {
@@ -22,7 +22,8 @@ struct ScaleOptions {
   void Validate(OptionsCheck&) const {}
 };
 
-// Two terms: scale · mean |f|² (weight 1) and sum f_x (weight 0.5); needs frame +1 and dynamic labels.
+// Two terms: scale · mean |f|² (weight 1) and sum f_x (weight 0.5); needs frame +1 and dynamic
+// labels.
 class SquareLoss final : public Supervisor {
  public:
   using Options = ScaleOptions;
@@ -34,7 +35,8 @@ class SquareLoss final : public Supervisor {
     return n;
   }
   std::vector<LossTerm> Compute(const Batch&, const std::vector<torch::Tensor>& flow) override {
-    return {{"square", scale_ * flow[0].pow(2).sum(1).mean(), 1.0}, {"sum_x", flow[0].select(1, 0).sum(), 0.5}};
+    return {{"square", scale_ * flow[0].pow(2).sum(1).mean(), 1.0},
+            {"sum_x", flow[0].select(1, 0).sum(), 0.5}};
   }
 
  private:
@@ -75,7 +77,9 @@ TEST(Objective, TermsArePrefixedAndWeightedAndTheTotalIsTheWeightedSumOfTheParts
   auto objective = CreateObjective(TestRegistry(), parts);
   Batch batch;
   batch.windows.resize(1);
-  const torch::Tensor flow = torch::tensor({{1.0f, 2.0f, 0.0f}, {0.0f, 0.0f, 2.0f}, {3.0f, 0.0f, 0.0f}}).requires_grad_(true);
+  const torch::Tensor flow =
+      torch::tensor({{1.0f, 2.0f, 0.0f}, {0.0f, 0.0f, 2.0f}, {3.0f, 0.0f, 0.0f}})
+          .requires_grad_(true);
   const std::vector<LossTerm> terms = objective->Compute(batch, {flow});
   ASSERT_EQ(terms.size(), 3u);
   EXPECT_EQ(terms[0].name, "square_loss.square");
@@ -102,17 +106,20 @@ TEST(Objective, TermsArePrefixedAndWeightedAndTheTotalIsTheWeightedSumOfTheParts
 }
 
 TEST(Objective, NeedsAreMergedAndASinglePartIsThePluginItself) {
-  auto objective = CreateObjective(TestRegistry(), {{"square_loss", Options("{}"), 1.0, "a"},
-                                                    {"neighbour_loss", Options("{}"), 1.0, "b"}});
+  auto objective = CreateObjective(
+      TestRegistry(),
+      {{"square_loss", Options("{}"), 1.0, "a"}, {"neighbour_loss", Options("{}"), 1.0, "b"}});
   const SupervisorNeeds needs = objective->Needs();
   EXPECT_EQ(needs.frames, (std::vector<int>{-1, 1}));
   EXPECT_TRUE(needs.dynamic_labels);
   EXPECT_FALSE(needs.cluster_labels);
   EXPECT_TRUE(NeedsLabels(needs));
-  EXPECT_FALSE(NeedsLabels(CreateObjective(TestRegistry(), {{"neighbour_loss", Options("{}"), 1.0, "b"}})->Needs()));
+  EXPECT_FALSE(NeedsLabels(
+      CreateObjective(TestRegistry(), {{"neighbour_loss", Options("{}"), 1.0, "b"}})->Needs()));
 
   auto single = CreateObjective(TestRegistry(), {{"square_loss", Options("{}"), 1.0, "a"}});
-  EXPECT_NE(dynamic_cast<SquareLoss*>(single.get()), nullptr) << "one part of weight 1 is not wrapped";
+  EXPECT_NE(dynamic_cast<SquareLoss*>(single.get()), nullptr)
+      << "one part of weight 1 is not wrapped";
   Batch batch;
   batch.windows.resize(1);
   EXPECT_EQ(single->Compute(batch, {torch::ones({2, 3})})[0].name, "square") << "names unchanged";
@@ -120,21 +127,32 @@ TEST(Objective, NeedsAreMergedAndASinglePartIsThePluginItself) {
   const auto terms = weighted->Compute(batch, {torch::ones({2, 3})});
   EXPECT_EQ(terms[0].name, "square_loss.square");
   EXPECT_DOUBLE_EQ(terms[0].weight, 3.0);
-  EXPECT_EQ(DescribeObjective({{"teflow", {}, 1.0, ""}, {"smoothness", {}, 0.1, ""}}), "teflow + 0.1 × smoothness");
+  EXPECT_EQ(DescribeObjective({{"teflow", {}, 1.0, ""}, {"smoothness", {}, 0.1, ""}}),
+            "teflow + 0.1 × smoothness");
 }
 
 TEST(Objective, BadWeightsAndARepeatedSupervisorAreConfigErrorsNamingThePlace) {
   const std::string weight = test::ErrorOf<ConfigError>([] {
-    CreateObjective(TestRegistry(), {{"square_loss", Options("{}"), 1.0, "a"}, {"neighbour_loss", Options("{}"), -1.0, "x.yaml:7:9"}});
+    CreateObjective(TestRegistry(),
+                    {{"square_loss", Options("{}"), 1.0, "a"},
+                     {"neighbour_loss", Options("{}"), -1.0, "x.yaml:7:9"}});
   });
-  EXPECT_NE(weight.find("x.yaml:7:9: supervisor/neighbour_loss: weight -1; a weight is finite and >= 0"), std::string::npos)
+  EXPECT_NE(
+      weight.find("x.yaml:7:9: supervisor/neighbour_loss: weight -1; a weight is finite and >= 0"),
+      std::string::npos)
       << weight;
   const std::string twice = test::ErrorOf<ConfigError>([] {
-    CreateObjective(TestRegistry(), {{"square_loss", Options("{}"), 1.0, "x.yaml:2:9"}, {"square_loss", Options("{}"), 1.0, "--add"}});
+    CreateObjective(TestRegistry(),
+                    {{"square_loss", Options("{}"), 1.0, "x.yaml:2:9"},
+                     {"square_loss", Options("{}"), 1.0, "--add"}});
   });
-  EXPECT_NE(twice.find("--add: supervisor/square_loss is already part of the objective (x.yaml:2:9)"), std::string::npos) << twice;
+  EXPECT_NE(
+      twice.find("--add: supervisor/square_loss is already part of the objective (x.yaml:2:9)"),
+      std::string::npos)
+      << twice;
   EXPECT_THROW(CreateObjective(TestRegistry(), {}), ConfigError);
-  EXPECT_THROW(CreateObjective(TestRegistry(), {{"no_such_loss", Options("{}"), 1.0, "a"}}), PluginNotFoundError);
+  EXPECT_THROW(CreateObjective(TestRegistry(), {{"no_such_loss", Options("{}"), 1.0, "a"}}),
+               PluginNotFoundError);
 }
 
 }  // namespace

@@ -46,9 +46,12 @@ TEST(Schedule, OptionsAreChecked) {
     n.SetPaths("train");
     return test::ErrorOf<ConfigError>([&] { OptionsFromConfig<TrainSection>(n); });
   };
-  EXPECT_NE(check("{epochs: 2, scheduler: {name: cosine, warmup_epochs: 2}}").find("warmup_epochs < epochs (2)"),
+  EXPECT_NE(check("{epochs: 2, scheduler: {name: cosine, warmup_epochs: 2}}")
+                .find("warmup_epochs < epochs (2)"),
             std::string::npos);
-  EXPECT_NE(check("{scheduler: {name: cosine, min_lr_factor: 1.5}}").find("0 <= min_lr_factor <= 1"), std::string::npos);
+  EXPECT_NE(
+      check("{scheduler: {name: cosine, min_lr_factor: 1.5}}").find("0 <= min_lr_factor <= 1"),
+      std::string::npos);
   EXPECT_NE(check("{scheduler: {name: cosin}}").find("cosine"), std::string::npos);
   EXPECT_NE(check("{checkpoint_every: -1}").find("checkpoint_every >= 0"), std::string::npos);
   EXPECT_NE(check("{validation: {every: -2}}").find("every >= 0"), std::string::npos);

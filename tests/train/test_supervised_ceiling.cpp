@@ -1,10 +1,10 @@
-// The supervised rung end to end in-process: supervisor/deflow, given windows with their ground truth
-// (WindowsFor asks for it because the supervisor is an oracle), drives the DeltaFlow backbone at the
-// smoke widths below the zero-flow error of the moving points in a few Adam steps.
+// The supervised rung end to end in-process: supervisor/deflow, given windows with their ground
+// truth (WindowsFor asks for it because the supervisor is an oracle), drives the DeltaFlow backbone
+// at the smoke widths below the zero-flow error of the moving points in a few Adam steps.
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include <algorithm>
-#include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/api/supervisor.hpp"
@@ -27,12 +27,14 @@ TEST(SupervisedCeiling, DeflowDrivesABackboneBelowZeroFlowInAFewSteps) {
   LoadSessionPlugins({});
   torch::manual_seed(0);
   const ConfigNode options = ParseYaml(
-      "{num_frames: 2, voxel_size: [0.6, 0.6, 0.375], point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0], "
+      "{num_frames: 2, voxel_size: [0.6, 0.6, 0.375], point_cloud_range: [-19.2, -19.2, -3.0, "
+      "19.2, 19.2, 3.0], "
       "planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]}",
       "test");
   auto backbone = Registry::Global().Create<Backbone>("deltaflow", options);
   auto supervisor = CreateSupervisor(Registry::Global(), "deflow", ConfigNode::Map());
-  const WindowOptions windows = WindowsFor(backbone->Needs(), supervisor->Needs(), PointCloudRange(options));
+  const WindowOptions windows =
+      WindowsFor(backbone->Needs(), supervisor->Needs(), PointCloudRange(options));
   ASSERT_TRUE(windows.with_ground_truth());
   // The two windows of a smoke scene with the most moving points.
   const InMemoryScene scene("synth", GenerateSynthScene(SynthPresetNamed("smoke"), 42069, 0, 12));
@@ -42,11 +44,14 @@ TEST(SupervisedCeiling, DeflowDrivesABackboneBelowZeroFlowInAFewSteps) {
     ASSERT_TRUE(HasGroundTruth(w));
     candidates.emplace_back((w.gt_flow.norm(2, 1) >= 0.05).sum().item<int64_t>(), std::move(w));
   }
-  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first;
+  });
   Batch batch;
   double zero = 0;
   for (int k = 0; k < 2; ++k) {
-    ASSERT_GT(candidates[static_cast<std::size_t>(k)].first, 20) << "the smoke scene must have moving points";
+    ASSERT_GT(candidates[static_cast<std::size_t>(k)].first, 20)
+        << "the smoke scene must have moving points";
     batch.windows.push_back(candidates[static_cast<std::size_t>(k)].second);
     zero += MovingEpe(batch.windows.back(), torch::zeros_like(batch.windows.back().points)) / 2;
   }
@@ -61,7 +66,8 @@ TEST(SupervisedCeiling, DeflowDrivesABackboneBelowZeroFlowInAFewSteps) {
   torch::NoGradGuard no_grad;
   const std::vector<torch::Tensor> flow = backbone->Forward(batch);
   double trained = 0;
-  for (std::size_t i = 0; i < batch.size(); ++i) trained += MovingEpe(batch.windows[i], flow[i]) / 2;
+  for (std::size_t i = 0; i < batch.size(); ++i)
+    trained += MovingEpe(batch.windows[i], flow[i]) / 2;
   EXPECT_LT(trained, 0.8 * zero) << "zero flow " << zero << ", after 25 steps " << trained;
 }
 

@@ -33,14 +33,17 @@ TEST(Bev, RendersPointsLegendAndWritesAPng) {
   const torch::Tensor points = torch::tensor({{10.f, 0.f, 0.f}, {-5.f, 5.f, -1.7f}});
   const torch::Tensor flow = torch::tensor({{-1.f, 0.f, 0.f}, {0.f, 0.f, 0.f}});
   const torch::Tensor ground = torch::tensor({false, true});
-  const Image image = RenderBev(points, flow, ground, torch::Tensor(), BevOptions().range(20).metres_per_pixel(0.1));
+  const Image image = RenderBev(
+      points, flow, ground, torch::Tensor(), BevOptions().range(20).metres_per_pixel(0.1));
   EXPECT_EQ(image.width(), 400);
-  EXPECT_EQ(image.height(), 510);  // view + legend strip
+  EXPECT_EQ(image.height(), 510);         // view + legend strip
   const Rgb moving = image.At(300, 200);  // x = 10 m -> column 300, y = 0 -> row 200
   EXPECT_EQ(moving.g, 208);
   const Rgb ground_px = image.At(150, 150);
   EXPECT_EQ(ground_px.r, 200);
-  const std::string path = (std::filesystem::temp_directory_path() / ("teflow_bev_" + std::to_string(getpid()) + ".png")).string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("teflow_bev_" + std::to_string(getpid()) + ".png"))
+          .string();
   image.WritePng(path);
   std::ifstream in(path, std::ios::binary);
   char signature[8];

@@ -41,7 +41,8 @@ TEST(LinePlot, NiceTicksAreOneTwoOrFiveTimesAPowerOfTen) {
   EXPECT_EQ(NiceTicks(0, 10), (std::vector<double>{0, 2, 4, 6, 8, 10}));
   const std::vector<double> small = NiceTicks(0.13, 0.61, 4);  // raw step 0.12 -> 0.2
   ASSERT_EQ(small.size(), 3u);
-  for (std::size_t i = 0; i < small.size(); ++i) EXPECT_NEAR(small[i], 0.2 * static_cast<double>(i + 1), 1e-12);
+  for (std::size_t i = 0; i < small.size(); ++i)
+    EXPECT_NEAR(small[i], 0.2 * static_cast<double>(i + 1), 1e-12);
   const std::vector<double> t = NiceTicks(-3, 47, 5);
   EXPECT_EQ(t.front(), 0);
   EXPECT_EQ(t.back(), 40);
@@ -81,37 +82,55 @@ TEST(LinePlot, ASeriesIsDrawnWhereItsValuesAreAndNonPositiveValuesBreakALogLine)
 }
 
 TEST(LossCurve, CsvErrorsNameTheFileLineAndColumns) {
-  const fs::path dir = fs::temp_directory_path() / ("teflow_test_plots_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("teflow_test_plots_" + std::to_string(getpid()));
   fs::create_directories(dir);
   std::ofstream(dir / "bad.csv") << "epoch,step,loss\n0,1,0.5\n0,2\n";
-  EXPECT_NE(ErrorOf<DataError>([&] { ReadCsvColumns((dir / "bad.csv").string()); })
-                .find("bad.csv: line 3 has 2 cells; the header has 3"),
+  EXPECT_NE(ErrorOf<DataError>([&] {
+              ReadCsvColumns((dir / "bad.csv").string());
+            }).find("bad.csv: line 3 has 2 cells; the header has 3"),
             std::string::npos);
   std::ofstream(dir / "ok.csv") << "epoch,step,loss\n0,1,0.5\n0,2,nan\n";
   const CsvColumns csv = ReadCsvColumns((dir / "ok.csv").string());
   EXPECT_EQ(csv.Column("loss")[0], 0.5);
   EXPECT_TRUE(std::isnan(csv.Column("loss")[1]));
-  EXPECT_NE(ErrorOf<DataError>([&] { csv.Column("lr"); }).find("no column 'lr'; columns: epoch, step, loss"),
+  EXPECT_NE(ErrorOf<DataError>([&] {
+              csv.Column("lr");
+            }).find("no column 'lr'; columns: epoch, step, loss"),
             std::string::npos);
   fs::remove_all(dir);
 }
 
 TEST(LossCurve, DrawsTheTermsAndTheValidationBelowThem) {
-  const fs::path dir = fs::temp_directory_path() / ("teflow_test_curve_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("teflow_test_curve_" + std::to_string(getpid()));
   fs::create_directories(dir);
   {
     std::ofstream log(dir / "metrics.csv");
     log << "epoch,step,lr,loss,chamfer,dynamic_cluster,seconds\n";
-    for (int s = 1; s <= 120; ++s) log << s / 60 << "," << s << ",0.002," << 2.0 / s << "," << 1.0 / s << ",0,0.1\n";
+    for (int s = 1; s <= 120; ++s)
+      log << s / 60 << "," << s << ",0.002," << 2.0 / s << "," << 1.0 / s << ",0,0.1\n";
   }
-  WriteLossCurve((dir / "metrics.csv").string(), (dir / "validation.csv").string(), "m", (dir / "a.png").string(), "x");
+  WriteLossCurve((dir / "metrics.csv").string(),
+                 (dir / "validation.csv").string(),
+                 "m",
+                 (dir / "a.png").string(),
+                 "x");
   std::ofstream(dir / "validation.csv") << "epoch,step,m\n0,60,0.9\n1,120,0.7\n";
-  WriteLossCurve((dir / "metrics.csv").string(), (dir / "validation.csv").string(), "m", (dir / "b.png").string(), "x");
+  WriteLossCurve((dir / "metrics.csv").string(),
+                 (dir / "validation.csv").string(),
+                 "m",
+                 (dir / "b.png").string(),
+                 "x");
   ASSERT_TRUE(fs::exists(dir / "a.png"));
   ASSERT_TRUE(fs::exists(dir / "b.png"));
-  EXPECT_GT(fs::file_size(dir / "b.png"), fs::file_size(dir / "a.png"));  // the validation panel added
-  EXPECT_THROW(WriteLossCurve((dir / "metrics.csv").string(), (dir / "validation.csv").string(), "other",
-                              (dir / "c.png").string(), "x"),
+  EXPECT_GT(fs::file_size(dir / "b.png"),
+            fs::file_size(dir / "a.png"));  // the validation panel added
+  EXPECT_THROW(WriteLossCurve((dir / "metrics.csv").string(),
+                              (dir / "validation.csv").string(),
+                              "other",
+                              (dir / "c.png").string(),
+                              "x"),
                DataError);
   fs::remove_all(dir);
 }

@@ -8,11 +8,14 @@ namespace teflow_apps {
 
 teflow::PluginLoadReport LoadPluginsWarningOnFailures(const std::vector<std::string>& plugin_dirs) {
   teflow::PluginLoadReport loaded = teflow::LoadSessionPlugins(plugin_dirs);
-  if (!loaded.failures.empty()) std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
+  if (!loaded.failures.empty())
+    std::cerr << "teflow: warning:" << teflow::DescribeLoadFailures(loaded);
   return loaded;
 }
 
-teflow::ExperimentPlan LoadOneVariant(const std::string& file, const std::string& profile, const std::string& variant,
+teflow::ExperimentPlan LoadOneVariant(const std::string& file,
+                                      const std::string& profile,
+                                      const std::string& variant,
                                       const std::vector<teflow::Override>& overrides) {
   teflow::ExperimentRequest request;
   request.profile = profile;

@@ -3,11 +3,10 @@
 // <name>_command.cpp, and is made by the factory declared here; teflow_main.cpp lists them.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "teflow/core/plugin_loader.hpp"
 #include "teflow/dist/launch_environment.hpp"
@@ -19,8 +18,9 @@ namespace teflow_apps {
 struct CommandContext {
   std::vector<std::string> plugin_dirs;  ///< --plugin-dir (repeatable)
   std::string log_level = "info";        ///< --log-level
-  teflow::DistributedEnvironment env;    ///< this rank's place in a launched job (teflow label --nproc)
-  int nproc = 0;                         ///< --nproc of teflow label (read before the parse)
+  teflow::DistributedEnvironment
+      env;        ///< this rank's place in a launched job (teflow label --nproc)
+  int nproc = 0;  ///< --nproc of teflow label (read before the parse)
 };
 
 class Command {
@@ -38,7 +38,9 @@ teflow::PluginLoadReport LoadPluginsWarningOnFailures(const std::vector<std::str
 
 /// The experiment `file` resolved for one variant (`variant`, or the first when empty) under
 /// `profile` (empty = the file's default) with the command line's `overrides`.
-teflow::ExperimentPlan LoadOneVariant(const std::string& file, const std::string& profile, const std::string& variant,
+teflow::ExperimentPlan LoadOneVariant(const std::string& file,
+                                      const std::string& profile,
+                                      const std::string& variant,
                                       const std::vector<teflow::Override>& overrides = {});
 
 std::unique_ptr<Command> MakeVersionCommand();

@@ -1,4 +1,5 @@
-// teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML] [--add-supervisor YAML]
+// teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML] [--add-supervisor
+// YAML]
 //               [--variant V] — the resolved configuration of one variant, as YAML.
 #include <iostream>
 
@@ -12,7 +13,8 @@ namespace {
 class ConfigCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    CLI::App* command = app.add_subcommand("config", "print the resolved configuration of an experiment variant");
+    CLI::App* command =
+        app.add_subcommand("config", "print the resolved configuration of an experiment variant");
     command->add_option("experiment", file_, "experiment YAML")->required();
     command->add_option("--profile", profile_, "smoke | cpu | paper");
     overrides_.AddTo(command);
@@ -21,8 +23,10 @@ class ConfigCommand : public Command {
   }
 
   int Run(const CommandContext&) override {
-    const teflow::ExperimentPlan plan = LoadOneVariant(file_, profile_, variant_, overrides_.Parse());
-    std::cout << "# " << plan.file << ", variant " << plan.variants.front().name << ", profile " << plan.profile << "\n"
+    const teflow::ExperimentPlan plan =
+        LoadOneVariant(file_, profile_, variant_, overrides_.Parse());
+    std::cout << "# " << plan.file << ", variant " << plan.variants.front().name << ", profile "
+              << plan.profile << "\n"
               << plan.variants.front().tree.ToYaml();
     return 0;
   }

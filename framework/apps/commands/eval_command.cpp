@@ -13,14 +13,24 @@ namespace {
 class EvalCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    CLI::App* command = app.add_subcommand("eval", "score predictions stored under a key of the scenes' .h5 files");
-    for (const teflow::MetricRequest& m : teflow::DefaultMetricRequests()) metrics_ += (metrics_.empty() ? "" : ",") + m.name;
-    command->add_option("--data", data_, "folder of OpenSceneFlow .h5 scenes with ground truth")->required();
-    command->add_option("--pred", pred_, "dataset name of the predictions (absolute flow [N, 3]); 'flow' = the ground truth")
+    CLI::App* command =
+        app.add_subcommand("eval", "score predictions stored under a key of the scenes' .h5 files");
+    for (const teflow::MetricRequest& m : teflow::DefaultMetricRequests())
+      metrics_ += (metrics_.empty() ? "" : ",") + m.name;
+    command->add_option("--data", data_, "folder of OpenSceneFlow .h5 scenes with ground truth")
         ->required();
-    command->add_option("--metrics", metrics_, "comma-separated metric plugins")->capture_default_str();
-    command->add_option("--index", index_,
-                        "index_eval.pkl-style file (default: DIR/index_eval.pkl if present, else every frame with ground "
+    command
+        ->add_option(
+            "--pred",
+            pred_,
+            "dataset name of the predictions (absolute flow [N, 3]); 'flow' = the ground truth")
+        ->required();
+    command->add_option("--metrics", metrics_, "comma-separated metric plugins")
+        ->capture_default_str();
+    command->add_option("--index",
+                        index_,
+                        "index_eval.pkl-style file (default: DIR/index_eval.pkl if present, else "
+                        "every frame with ground "
                         "truth and a next frame)");
     command->add_option("--json", json_, "write every value by its dotted name to this JSON file");
     command->add_option("--csv", csv_, "write key,value rows to this CSV file");

@@ -30,22 +30,46 @@ namespace {
 class PredictCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    CLI::App* command = app.add_subcommand("predict", "a trained backbone (best.pt / model.pt) over any data: predictions in "
-                                            "OpenSceneFlow's layout, scored where there is ground truth");
-    command->add_option("--checkpoint", checkpoint_, "model file of a run: best.pt or model.pt")->required();
-    command->add_option("--data", data_,
-                        "synth:<preset> | h5:<folder> | kitti:<folder> | a folder of .h5 scenes (default with "
-                        "--experiment: its data.source)");
-    command->add_option("--split", split_, "train | val (synthetic sources; h5 and kitti folders serve one set of scenes)")
+    CLI::App* command =
+        app.add_subcommand("predict",
+                           "a trained backbone (best.pt / model.pt) over any data: predictions in "
+                           "OpenSceneFlow's layout, scored where there is ground truth");
+    command->add_option("--checkpoint", checkpoint_, "model file of a run: best.pt or model.pt")
+        ->required();
+    command->add_option(
+        "--data",
+        data_,
+        "synth:<preset> | h5:<folder> | kitti:<folder> | a folder of .h5 scenes (default with "
+        "--experiment: its data.source)");
+    command
+        ->add_option(
+            "--split",
+            split_,
+            "train | val (synthetic sources; h5 and kitti folders serve one set of scenes)")
         ->capture_default_str();
-    command->add_option("--out", out_, "folder for <scene>.h5 with `prediction` and index_eval.pkl (default: score only)");
-    command->add_option("--first-frame", first_frame_, "first target frame (default: the window's history, or eval.first_frame)");
-    command->add_option("--max-frames", max_frames_, "at most this many frames, spread evenly (default: all, or eval.max_frames)");
-    command->add_option("--metrics", metrics_, "comma-separated metric plugins (default: threeway_epe,bucketed_epe, or eval.metrics)");
-    command->add_option("--json", json_, "write the scores by their dotted names to this JSON file");
-    command->add_option("--experiment", experiment_,
-                        "the experiment that trained it: data, eval settings and (for model files without a record) the backbone");
-    command->add_option("--variant", variant_, "with --experiment: the variant (default: the first)");
+    command->add_option(
+        "--out",
+        out_,
+        "folder for <scene>.h5 with `prediction` and index_eval.pkl (default: score only)");
+    command->add_option("--first-frame",
+                        first_frame_,
+                        "first target frame (default: the window's history, or eval.first_frame)");
+    command->add_option(
+        "--max-frames",
+        max_frames_,
+        "at most this many frames, spread evenly (default: all, or eval.max_frames)");
+    command->add_option(
+        "--metrics",
+        metrics_,
+        "comma-separated metric plugins (default: threeway_epe,bucketed_epe, or eval.metrics)");
+    command->add_option(
+        "--json", json_, "write the scores by their dotted names to this JSON file");
+    command->add_option("--experiment",
+                        experiment_,
+                        "the experiment that trained it: data, eval settings and (for model files "
+                        "without a record) the backbone");
+    command->add_option(
+        "--variant", variant_, "with --experiment: the variant (default: the first)");
     command->add_option("--profile", profile_, "with --experiment: smoke | cpu | paper");
     overrides_.AddTo(command);
     return command;
@@ -56,7 +80,8 @@ class PredictCommand : public Command {
     for (const char* kind : {"h5:", "kitti:", "synth:"})
       if (given.rfind(kind, 0) == 0) return given;
     if (std::filesystem::is_directory(given)) return "h5:" + given;
-    throw teflow::ConfigError("--data " + given + ": not a folder; use synth:<preset>, h5:<folder> or kitti:<folder>");
+    throw teflow::ConfigError("--data " + given +
+                              ": not a folder; use synth:<preset>, h5:<folder> or kitti:<folder>");
   }
 
   int Run(const CommandContext& context) override {
@@ -67,40 +92,51 @@ class PredictCommand : public Command {
     request.split = split_;
     request.out = out_;
     if (!experiment_.empty()) {
-      const teflow::ExperimentPlan plan = LoadOneVariant(experiment_, profile_, variant_, overrides_.Parse());
+      const teflow::ExperimentPlan plan =
+          LoadOneVariant(experiment_, profile_, variant_, overrides_.Parse());
       const teflow::ExperimentConfig& c = plan.variants.front().config;
       request.data = c.data();
       request.first_frame = c.eval().first_frame();
       request.max_frames = c.eval().max_frames();
       request.metrics.clear();
-      for (const teflow::PluginRef& m : c.eval().metrics()) request.metrics.push_back({m.name(), m.options()});
+      for (const teflow::PluginRef& m : c.eval().metrics())
+        request.metrics.push_back({m.name(), m.options()});
       if (request.metrics.empty()) request.metrics = teflow::DefaultMetricRequests();
       if (teflow::Registry::Global().Has("backbone", c.model().name())) {
         request.fallback.name = c.model().name();
         request.fallback.options = c.model().options();
       }
-      std::cout << "experiment " << plan.file << ", variant " << plan.variants.front().name << ", profile " << plan.profile
-                << "\n";
-    } else if (!variant_.empty() || !profile_.empty() || !overrides_.sets.empty() || !overrides_.replaces.empty() ||
-               !overrides_.adds.empty()) {
-      throw teflow::ConfigError("--variant, --profile, --set, --replace and --add-supervisor need --experiment");
+      std::cout << "experiment " << plan.file << ", variant " << plan.variants.front().name
+                << ", profile " << plan.profile << "\n";
+    } else if (!variant_.empty() || !profile_.empty() || !overrides_.sets.empty() ||
+               !overrides_.replaces.empty() || !overrides_.adds.empty()) {
+      throw teflow::ConfigError(
+          "--variant, --profile, --set, --replace and --add-supervisor need --experiment");
     } else if (data_.empty()) {
-      throw teflow::ConfigError("--data is required without --experiment (synth:<preset>, h5:<folder> or kitti:<folder>)");
+      throw teflow::ConfigError(
+          "--data is required without --experiment (synth:<preset>, h5:<folder> or "
+          "kitti:<folder>)");
     }
-    if (!data_.empty()) request.data.source(Source(data_)).train("").val("");  // --data serves every split
+    if (!data_.empty())
+      request.data.source(Source(data_)).train("").val("");  // --data serves every split
     if (first_frame_ >= 0) request.first_frame = first_frame_;
     if (max_frames_ >= 0) request.max_frames = max_frames_;
     if (!metrics_.empty()) request.metrics = teflow::ParseMetricList(metrics_);
 
     const teflow::PredictResult r = teflow::RunPredict(request);
-    std::cout << "model   " << r.model << "\ndata    " << r.data << "\nframes  " << r.predicted << " predicted ("
-              << r.history << " past frames each), " << r.report.frames << " scored\n";
+    std::cout << "model   " << r.model << "\ndata    " << r.data << "\nframes  " << r.predicted
+              << " predicted (" << r.history << " past frames each), " << r.report.frames
+              << " scored\n";
     const double per_frame = r.report.Value("runtime.seconds_per_frame");
-    if (per_frame == per_frame) std::cout << "runtime " << teflow::FixedDecimal(per_frame, 4) << " s per frame (the backbone's forward)\n";
+    if (per_frame == per_frame)
+      std::cout << "runtime " << teflow::FixedDecimal(per_frame, 4)
+                << " s per frame (the backbone's forward)\n";
     if (r.report.frames > 0) std::cout << "\n" << r.report.ToText();
     if (!out_.empty()) {
-      std::cout << "wrote " << out_ << "/ (<scene>.h5 with `prediction`, index_eval.pkl); score it with: teflow eval --data "
-                << out_ << " --pred prediction\n";
+      std::cout
+          << "wrote " << out_
+          << "/ (<scene>.h5 with `prediction`, index_eval.pkl); score it with: teflow eval --data "
+          << out_ << " --pred prediction\n";
     }
     if (!json_.empty()) {
       teflow::WriteFileAtomically(json_, r.report.ToJson());

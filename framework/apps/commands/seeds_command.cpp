@@ -12,19 +12,28 @@ namespace {
 class SeedsCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    CLI::App* command = app.add_subcommand(
-        "seeds", "several runs of one experiment summarised: each variant's mean ± sd and the paper's orderings, held or not");
-    command->add_option("reports", reports_, "report.json of each run, e.g. runs/seed-*/ablate_pool/report.json")->required();
+    CLI::App* command =
+        app.add_subcommand("seeds",
+                           "several runs of one experiment summarised: each variant's mean ± sd "
+                           "and the paper's orderings, held or not");
+    command
+        ->add_option("reports",
+                     reports_,
+                     "report.json of each run, e.g. runs/seed-*/ablate_pool/report.json")
+        ->required();
     command->add_option("--key", key_, "metric key (default: bucketed_epe.dynamic.mean)");
     command->add_option("--out", out_, "also write the markdown to this file");
-    command->add_option("--noise-sd", noise_sd_,
-                        "the sd to judge a variant with one run against (e.g. the seed spread measured for the profile; "
+    command->add_option("--noise-sd",
+                        noise_sd_,
+                        "the sd to judge a variant with one run against (e.g. the seed spread "
+                        "measured for the profile; "
                         "default 0: one run holds an ordering when its values are ordered)");
     return command;
   }
 
   int Run(const CommandContext&) override {
-    const std::string text = teflow::SeedSummaryMarkdown(teflow::SummarizeReports(reports_, key_, noise_sd_));
+    const std::string text =
+        teflow::SeedSummaryMarkdown(teflow::SummarizeReports(reports_, key_, noise_sd_));
     std::cout << text;
     if (!out_.empty()) {
       teflow::WriteFileAtomically(out_, text);

@@ -21,34 +21,53 @@ namespace {
 class SuperviseCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    command_ = app.add_subcommand("supervise",
-                                  "one window through a supervisor: candidates, votes, winner and target of every cluster");
+    command_ = app.add_subcommand(
+        "supervise",
+        "one window through a supervisor: candidates, votes, winner and target of every cluster");
     command_->add_option("--data", request_.data, "folder of OpenSceneFlow .h5 scenes")->required();
-    command_->add_option("--scene", request_.scene, "scene name (file name, with or without .h5)")->required();
+    command_->add_option("--scene", request_.scene, "scene name (file name, with or without .h5)")
+        ->required();
     command_->add_option("--frame", request_.frame, "target frame t (0-based)")->required();
-    command_->add_option("--supervisor", request_.supervisor, "supervisor plugin")->capture_default_str();
-    command_->add_option("--set", sets_,
-                         "supervisor option, e.g. --set candidate_pool=external --set weights.chamfer=0 (repeatable)");
-    command_->add_option("--add-supervisor", adds_,
-                         "add a supervisor's weighted terms, e.g. --add-supervisor '{name: smoothness, weight: 0.1}' "
+    command_->add_option("--supervisor", request_.supervisor, "supervisor plugin")
+        ->capture_default_str();
+    command_->add_option("--set",
+                         sets_,
+                         "supervisor option, e.g. --set candidate_pool=external --set "
+                         "weights.chamfer=0 (repeatable)");
+    command_->add_option("--add-supervisor",
+                         adds_,
+                         "add a supervisor's weighted terms, e.g. --add-supervisor '{name: "
+                         "smoothness, weight: 0.1}' "
                          "(repeatable)");
-    command_->add_option("--history", request_.history, "past frames in the window")->capture_default_str();
-    command_->add_option("--range", request_.range,
-                         "xmin ymin zmin xmax ymax zmax (default: the backbone's point_cloud_range, else all)")
+    command_->add_option("--history", request_.history, "past frames in the window")
+        ->capture_default_str();
+    command_
+        ->add_option(
+            "--range",
+            request_.range,
+            "xmin ymin zmin xmax ymax zmax (default: the backbone's point_cloud_range, else all)")
         ->expected(6);
-    command_->add_option("--labels", request_.labels,
-                         "folder of label sidecars, e.g. the cache/labels-<hash>/ the runner logs (default: the scene's "
+    command_->add_option("--labels",
+                         request_.labels,
+                         "folder of label sidecars, e.g. the cache/labels-<hash>/ the runner logs "
+                         "(default: the scene's "
                          "own labels, else the label chain in memory)");
-    command_->add_option("--checkpoint", request_.checkpoint, "model.pt of a trained backbone (default: zero prediction)");
+    command_->add_option("--checkpoint",
+                         request_.checkpoint,
+                         "model.pt of a trained backbone (default: zero prediction)");
     command_->add_option("--backbone", request_.backbone, "the checkpoint's backbone plugin");
-    command_->add_option("--backbone-set", backbone_sets_,
+    command_->add_option("--backbone-set",
+                         backbone_sets_,
                          "backbone option as trained, e.g. --backbone-set planes=16 (repeatable)");
     command_->add_option("--json", json_, "write the whole record to this JSON file");
-    command_->add_option("--experiment", experiment_,
-                         "take the supervisor, backbone and label chain from this experiment's variant (--set still "
-                         "applies)");
+    command_->add_option(
+        "--experiment",
+        experiment_,
+        "take the supervisor, backbone and label chain from this experiment's variant (--set still "
+        "applies)");
     command_->add_option("--profile", profile_, "with --experiment: smoke | cpu | paper");
-    command_->add_option("--variant", variant_, "with --experiment: the variant (default: the first)");
+    command_->add_option(
+        "--variant", variant_, "with --experiment: the variant (default: the first)");
     return command_;
   }
 
@@ -61,11 +80,13 @@ class SuperviseCommand : public Command {
     } else if (!profile_.empty() || !variant_.empty()) {
       throw teflow::ConfigError("--profile and --variant need --experiment");
     }
-    for (const std::string& s : sets_) teflow::ApplyOverride(sup.supervisor_options, teflow::ParseOverride(s));
+    for (const std::string& s : sets_)
+      teflow::ApplyOverride(sup.supervisor_options, teflow::ParseOverride(s));
     for (const std::string& s : adds_) {
       const teflow::Override add = teflow::ParseAddSupervisor(s);
-      sup.added.push_back(teflow::ObjectivePartOf(teflow::OptionsFromConfig<teflow::SupervisorTerm>(add.value),
-                                                  add.value.where().ToString()));
+      sup.added.push_back(
+          teflow::ObjectivePartOf(teflow::OptionsFromConfig<teflow::SupervisorTerm>(add.value),
+                                  add.value.where().ToString()));
     }
     for (const std::string& s : backbone_sets_) {
       teflow::ApplyOverride(sup.backbone_options, teflow::ParseOverride(s, "--backbone-set"));
@@ -86,18 +107,20 @@ class SuperviseCommand : public Command {
     const teflow::ExperimentPlan plan = LoadOneVariant(experiment_, profile_, variant_);
     const teflow::ExperimentConfig& c = plan.variants.front().config;
     if (command_->count("--supervisor") == 0) {
-      const std::vector<teflow::ObjectivePart> parts = teflow::ObjectiveParts(c.supervisor(), plan.variants.front().tree);
+      const std::vector<teflow::ObjectivePart> parts =
+          teflow::ObjectiveParts(c.supervisor(), plan.variants.front().tree);
       request_.supervisor = c.supervisor().name();
       request_.supervisor_options = c.supervisor().options();
       request_.added.assign(parts.begin() + 1, parts.end());
     }
-    if (command_->count("--backbone") == 0 && !teflow::Registry::Global().Has("solver", c.model().name())) {
+    if (command_->count("--backbone") == 0 &&
+        !teflow::Registry::Global().Has("solver", c.model().name())) {
       request_.backbone = c.model().name();
       request_.backbone_options = c.model().options();
     }
     request_.label_chain = c.labels().chain();
-    std::cout << "experiment " << plan.file << ", variant " << plan.variants.front().name << ", profile " << plan.profile
-              << "\n";
+    std::cout << "experiment " << plan.file << ", variant " << plan.variants.front().name
+              << ", profile " << plan.profile << "\n";
   }
 
   CLI::App* command_ = nullptr;

@@ -16,32 +16,38 @@ namespace {
 class SynthCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    CLI::App* command =
-        app.add_subcommand("synth", "generate synthetic scenes (OpenSceneFlow .h5) and print their statistics");
+    CLI::App* command = app.add_subcommand(
+        "synth", "generate synthetic scenes (OpenSceneFlow .h5) and print their statistics");
     command->add_option("--preset", preset_, "av2 | nuscenes | cpu | smoke");
     command->add_option("--scenes", scenes_, "number of scenes");
     command->add_option("--frames", frames_, "frames per scene (10 Hz)");
     command->add_option("--seed", seed_, "world seed");
-    command->add_option("--out", out_dir_, "folder for the .h5 files (omit to only print statistics)");
-    command->add_flag("--index", index_, "also write index_total.pkl and index_eval.pkl into --out");
+    command->add_option(
+        "--out", out_dir_, "folder for the .h5 files (omit to only print statistics)");
+    command->add_flag(
+        "--index", index_, "also write index_total.pkl and index_eval.pkl into --out");
     return command;
   }
 
   int Run(const CommandContext&) override {
     const teflow::SynthPreset p = teflow::SynthPresetNamed(preset_);
-    if (scenes_ < 1 || frames_ < 2) throw teflow::ConfigError("--scenes must be >= 1 and --frames >= 2");
+    if (scenes_ < 1 || frames_ < 2)
+      throw teflow::ConfigError("--scenes must be >= 1 and --frames >= 2");
     if (!out_dir_.empty()) std::filesystem::create_directories(out_dir_);
     std::vector<std::vector<teflow::Frame>> all;
     teflow::ProgressBar bar("synth " + preset_, scenes_);
     for (int i = 0; i < scenes_; ++i) {
       all.push_back(teflow::GenerateSynthScene(p, seed_, i, frames_));
       if (!out_dir_.empty()) {
-        teflow::WriteH5Scene((std::filesystem::path(out_dir_) / (all.back().front().scene + ".h5")).string(), all.back());
+        teflow::WriteH5Scene(
+            (std::filesystem::path(out_dir_) / (all.back().front().scene + ".h5")).string(),
+            all.back());
       }
       bar.Advance(1);
     }
     bar.Finish();
-    std::cout << "preset " << preset_ << ", seed " << seed_ << ": " << teflow::ComputeSynthStats(all).ToText();
+    std::cout << "preset " << preset_ << ", seed " << seed_ << ": "
+              << teflow::ComputeSynthStats(all).ToText();
     if (!out_dir_.empty()) std::cout << "wrote " << scenes_ << " scene(s) to " << out_dir_ << "\n";
     if (index_ && !out_dir_.empty()) WriteIndexFiles();
     return 0;
@@ -53,8 +59,8 @@ class SynthCommand : public Command {
     const auto eval = teflow::BuildIndexEval(out_dir_);
     teflow::WriteIndexPkl((std::filesystem::path(out_dir_) / "index_total.pkl").string(), total);
     teflow::WriteIndexPkl((std::filesystem::path(out_dir_) / "index_eval.pkl").string(), eval);
-    std::cout << "wrote index_total.pkl (" << total.size() << " frames) and index_eval.pkl (" << eval.size()
-              << " frames)\n";
+    std::cout << "wrote index_total.pkl (" << total.size() << " frames) and index_eval.pkl ("
+              << eval.size() << " frames)\n";
     for (const std::string& line : teflow::IndexEvalShortfalls(out_dir_, eval)) {
       std::cerr << "teflow: warning: " << line << "\n";
     }

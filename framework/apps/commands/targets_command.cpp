@@ -24,14 +24,19 @@ namespace {
 class TargetsCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    CLI::App* command = app.add_subcommand(
-        "targets", "every variant's supervision targets and labels against the ground truth, without training");
+    CLI::App* command = app.add_subcommand("targets",
+                                           "every variant's supervision targets and labels against "
+                                           "the ground truth, without training");
     command->add_option("experiment", file_, "experiment YAML")->required();
     command->add_option("--profile", profile_, "smoke | cpu | paper");
-    command->add_option("--variant", variants_, "only these variants (comma-separated; default: all)")->delimiter(',');
+    command
+        ->add_option("--variant", variants_, "only these variants (comma-separated; default: all)")
+        ->delimiter(',');
     overrides_.AddTo(command);
-    command->add_option("--max-windows", max_windows_,
-                        "at most this many windows per variant, whole scenes in order (default: targets.max_windows, 0 = all)");
+    command->add_option("--max-windows",
+                        max_windows_,
+                        "at most this many windows per variant, whole scenes in order (default: "
+                        "targets.max_windows, 0 = all)");
     return command;
   }
 
@@ -54,13 +59,20 @@ class TargetsCommand : public Command {
       }
       const auto start = std::chrono::steady_clock::now();
       if (!c.labels().chain().empty()) {
-        const teflow::LabelStageReport r = teflow::RunLabelStage(teflow::OpenDataSplit(c.data(), "train"), c.labels().chain(),
-                                                                 c.data().cache_dir(), static_cast<int>(c.runtime().threads()));
-        TEFLOW_LOG(kInfo) << "labels: " << r.labelled << " scene(s) labelled, " << r.cached << " from cache -> " << r.folder;
+        const teflow::LabelStageReport r =
+            teflow::RunLabelStage(teflow::OpenDataSplit(c.data(), "train"),
+                                  c.labels().chain(),
+                                  c.data().cache_dir(),
+                                  static_cast<int>(c.runtime().threads()));
+        TEFLOW_LOG(kInfo) << "labels: " << r.labelled << " scene(s) labelled, " << r.cached
+                          << " from cache -> " << r.folder;
       }
-      const std::string dir = (std::filesystem::path(c.runtime().output_dir()) / plan.meta().name() / v.name).string();
-      rows.emplace_back(v.name, teflow::RunTargetsStage(v, teflow::Registry::Global(), dir, max_windows_));
-      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      const std::string dir =
+          (std::filesystem::path(c.runtime().output_dir()) / plan.meta().name() / v.name).string();
+      rows.emplace_back(v.name,
+                        teflow::RunTargetsStage(v, teflow::Registry::Global(), dir, max_windows_));
+      seconds.push_back(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
     PrintTable(plan, rows, seconds);
     return 0;
@@ -72,20 +84,29 @@ class TargetsCommand : public Command {
                          const std::vector<double>& seconds) {
     std::size_t width = 8;
     for (const auto& row : rows) width = std::max(width, row.first.size() + 2);
-    std::cout << "\nSupervision targets and labels against the ground truth: " << plan.file << ", profile " << plan.profile
-              << ", train split, zero prediction (m/frame; statistics over clusters moving in the ground truth)\n"
-              << std::left << std::setw(static_cast<int>(width)) << "variant" << teflow::TargetQualityHeader()
-              << "  windows  seconds\n";
+    std::cout << "\nSupervision targets and labels against the ground truth: " << plan.file
+              << ", profile " << plan.profile
+              << ", train split, zero prediction (m/frame; statistics over clusters moving in the "
+                 "ground truth)\n"
+              << std::left << std::setw(static_cast<int>(width)) << "variant"
+              << teflow::TargetQualityHeader() << "  windows  seconds\n";
     for (std::size_t i = 0; i < rows.size(); ++i) {
       char tail[64];
-      std::snprintf(tail, sizeof tail, "  %-7lld  %.1f", static_cast<long long>(rows[i].second.windows), seconds[i]);
-      std::cout << std::setw(static_cast<int>(width)) << rows[i].first << teflow::TargetQualityLine(rows[i].second) << tail
-                << "\n";
+      std::snprintf(tail,
+                    sizeof tail,
+                    "  %-7lld  %.1f",
+                    static_cast<long long>(rows[i].second.windows),
+                    seconds[i]);
+      std::cout << std::setw(static_cast<int>(width)) << rows[i].first
+                << teflow::TargetQualityLine(rows[i].second) << tail << "\n";
     }
     for (const auto& row : rows)
-      if (!row.second.note.empty()) std::cout << "  " << row.first << ": " << row.second.note << "\n";
+      if (!row.second.note.empty())
+        std::cout << "  " << row.first << ": " << row.second.note << "\n";
     std::cout << "targets.json of each variant under "
-              << (std::filesystem::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name()).generic_string()
+              << (std::filesystem::path(plan.variants.front().config.runtime().output_dir()) /
+                  plan.meta().name())
+                     .generic_string()
               << "/\n";
   }
 

@@ -9,11 +9,13 @@ namespace {
 
 class VersionCommand : public Command {
  public:
-  CLI::App* AddTo(CLI::App& app, CommandContext&) override { return app.add_subcommand("version", "print versions"); }
+  CLI::App* AddTo(CLI::App& app, CommandContext&) override {
+    return app.add_subcommand("version", "print versions");
+  }
 
   int Run(const CommandContext&) override {
-    std::cout << "teflow " << TEFLOW_VERSION_STRING << ", LibTorch " << TEFLOW_TORCH_VERSION_MAJOR << "."
-              << TEFLOW_TORCH_VERSION_MINOR << "\n";
+    std::cout << "teflow " << TEFLOW_VERSION_STRING << ", LibTorch " << TEFLOW_TORCH_VERSION_MAJOR
+              << "." << TEFLOW_TORCH_VERSION_MINOR << "\n";
     return 0;
   }
 };

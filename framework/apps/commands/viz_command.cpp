@@ -1,8 +1,8 @@
 // teflow viz SCENE.h5 [--frame K] [--out PNG] [--key flow|METHOD] [--range M] [--max-flow M]
 //               [--next] — a bird's-eye PNG of one frame, points coloured by their residual flow.
-#include <iostream>
-
 #include <torch/torch.h>
+
+#include <iostream>
 
 #include "command.hpp"
 #include "teflow/core/error.hpp"
@@ -16,13 +16,15 @@ namespace {
 class VizCommand : public Command {
  public:
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
-    CLI::App* command = app.add_subcommand("viz", "bird's-eye PNG of a frame of an .h5 scene, points coloured by flow");
+    CLI::App* command = app.add_subcommand(
+        "viz", "bird's-eye PNG of a frame of an .h5 scene, points coloured by flow");
     command->add_option("scene", scene_, "OpenSceneFlow .h5 scene file")->required();
     command->add_option("--frame", frame_, "frame index (0-based)");
     command->add_option("--out", out_, "PNG file to write");
     command->add_option("--key", key_, "flow (ground truth) or a prediction's method name");
     command->add_option("--range", range_, "half width of the view (m)");
-    command->add_option("--max-flow", max_flow_, "colour-wheel radius (m/frame; 0 = per-frame maximum)");
+    command->add_option(
+        "--max-flow", max_flow_, "colour-wheel radius (m/frame; 0 = per-frame maximum)");
     command->add_flag("--next", next_, "draw frame t+1 underneath (moved into frame t)");
     return command;
   }
@@ -30,8 +32,8 @@ class VizCommand : public Command {
   int Run(const CommandContext&) override {
     const teflow::H5Scene scene(scene_);
     if (frame_ < 0 || frame_ >= scene.size()) {
-      throw teflow::ConfigError("--frame " + std::to_string(frame_) + ": " + scene_ + " has frames 0.." +
-                                std::to_string(scene.size() - 1));
+      throw teflow::ConfigError("--frame " + std::to_string(frame_) + ": " + scene_ +
+                                " has frames 0.." + std::to_string(scene.size() - 1));
     }
     const teflow::Frame f = scene.Read(frame_);
     torch::Tensor residual, overlay;
@@ -46,14 +48,18 @@ class VizCommand : public Command {
     } else {
       std::string keys;
       for (const auto& e : f.extra) keys += " " + e.first;
-      throw teflow::ConfigError("--key " + key_ + ": frame " + f.key + " of " + scene_ +
-                                " has no such prediction; datasets besides the layout keys:" + keys);
+      throw teflow::ConfigError(
+          "--key " + key_ + ": frame " + f.key + " of " + scene_ +
+          " has no such prediction; datasets besides the layout keys:" + keys);
     }
-    if (absolute.defined() && has_next) residual = absolute - teflow::PoseFlow(f.points, f.pose, next.pose);
-    if (next_ && has_next) overlay = teflow::TransformPoints(next.points, teflow::RelativePose(next.pose, f.pose));
+    if (absolute.defined() && has_next)
+      residual = absolute - teflow::PoseFlow(f.points, f.pose, next.pose);
+    if (next_ && has_next)
+      overlay = teflow::TransformPoints(next.points, teflow::RelativePose(next.pose, f.pose));
     teflow::BevOptions options;
-    options.range(range_).max_flow(max_flow_).title(scene.name() + "  frame " + std::to_string(frame_) + " (" + f.key +
-                                                     ")  " + key_ + (residual.defined() ? "" : ": none"));
+    options.range(range_).max_flow(max_flow_).title(scene.name() + "  frame " +
+                                                    std::to_string(frame_) + " (" + f.key + ")  " +
+                                                    key_ + (residual.defined() ? "" : ": none"));
     teflow::RenderBev(f.points, residual, f.ground_mask, overlay, options).WritePng(out_);
     std::cout << "wrote " << out_ << "\n";
     return 0;

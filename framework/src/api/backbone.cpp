@@ -1,8 +1,8 @@
 #include "teflow/api/backbone.hpp"
 
-#include <string>
-
 #include <torch/torch.h>
+
+#include <string>
 
 #include "teflow/core/error.hpp"
 

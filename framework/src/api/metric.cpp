@@ -1,9 +1,9 @@
 #include "teflow/api/metric.hpp"
 
+#include <torch/torch.h>
+
 #include <cmath>
 #include <limits>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
@@ -17,15 +17,17 @@ void CheckMetricFrame(const MetricFrame& f, const std::string& metric) {
     throw ShapeError(where + "points must be [N, 3]");
   }
   const int64_t n = f.points.size(0);
-  for (const auto& [name, t] : {std::pair<const char*, const torch::Tensor*>{"prediction", &f.prediction},
-                                {"gt_flow", &f.gt_flow},
-                                {"pose_flow", &f.pose_flow}}) {
+  for (const auto& [name, t] :
+       {std::pair<const char*, const torch::Tensor*>{"prediction", &f.prediction},
+        {"gt_flow", &f.gt_flow},
+        {"pose_flow", &f.pose_flow}}) {
     if (!t->defined() || t->dim() != 2 || t->size(0) != n || t->size(1) != 3) {
       throw ShapeError(where + name + " must be [" + std::to_string(n) + ", 3], got " +
                        (t->defined() ? c10::str(t->sizes()) : std::string("undefined")));
     }
   }
-  for (const auto& [name, t] : {std::pair<const char*, const torch::Tensor*>{"valid", &f.valid}, {"category", &f.category}}) {
+  for (const auto& [name, t] : {std::pair<const char*, const torch::Tensor*>{"valid", &f.valid},
+                                {"category", &f.category}}) {
     if (!t->defined() || t->dim() != 1 || t->size(0) != n) {
       throw ShapeError(where + name + " must be [" + std::to_string(n) + "], got " +
                        (t->defined() ? c10::str(t->sizes()) : std::string("undefined")));
@@ -35,7 +37,8 @@ void CheckMetricFrame(const MetricFrame& f, const std::string& metric) {
 
 torch::Tensor FiniteAndValid(const MetricFrame& f) {
   return torch::isfinite(f.prediction).all(1) & torch::isfinite(f.gt_flow).all(1) &
-         torch::isfinite(f.pose_flow).all(1) & torch::isfinite(f.points).all(1) & f.valid.to(torch::kBool);
+         torch::isfinite(f.pose_flow).all(1) & torch::isfinite(f.points).all(1) &
+         f.valid.to(torch::kBool);
 }
 
 double NanMean(const std::vector<double>& values) {

@@ -6,7 +6,10 @@ namespace teflow {
 
 Solver::~Solver() = default;
 
-bool SolverPairInputs(const Window& window, const char* owner, torch::Tensor& p0, torch::Tensor& p1,
+bool SolverPairInputs(const Window& window,
+                      const char* owner,
+                      torch::Tensor& p0,
+                      torch::Tensor& p1,
                       SolverResult& result) {
   const WindowFrame& next = RequireFrame(window, 1, owner);
   p0 = window.points.detach().to(torch::kFloat32).contiguous();

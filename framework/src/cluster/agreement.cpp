@@ -1,9 +1,9 @@
 #include "teflow/cluster/agreement.hpp"
 
+#include <torch/torch.h>
+
 #include <map>
 #include <utility>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
@@ -31,7 +31,8 @@ double AdjustedRandIndex(const torch::Tensor& a, const torch::Tensor& b) {
   for (const auto& [key, c] : cols) sum_cols += pairs(c);
   const double total = pairs(static_cast<double>(n));
   // sklearn: identical trivial partitions (one group each, or all singletons) score 1.
-  if (total == 0 || (rows.size() == cols.size() && (rows.size() == 1 || rows.size() == static_cast<std::size_t>(n)))) {
+  if (total == 0 || (rows.size() == cols.size() &&
+                     (rows.size() == 1 || rows.size() == static_cast<std::size_t>(n)))) {
     if (rows.size() == cols.size() && cells.size() == rows.size()) return 1.0;
   }
   const double expected = sum_rows * sum_cols / total;

@@ -4,13 +4,13 @@
 // mutual_reachability_mst.cpp.
 #include "teflow/cluster/hdbscan.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <limits>
 #include <numeric>
-
-#include <torch/torch.h>
 
 #include "mutual_reachability_mst.hpp"
 #include "teflow/core/error.hpp"
@@ -34,7 +34,8 @@ struct CondensedRow {
 };
 
 std::vector<Link> SingleLinkage(const std::vector<detail::MstEdge>& sorted_edges, int64_t n) {
-  std::vector<int64_t> parent(static_cast<std::size_t>(2 * n - 1)), size(static_cast<std::size_t>(2 * n - 1), 1);
+  std::vector<int64_t> parent(static_cast<std::size_t>(2 * n - 1)),
+      size(static_cast<std::size_t>(2 * n - 1), 1);
   std::iota(parent.begin(), parent.end(), int64_t{0});
   auto find = [&](int64_t x) {
     int64_t root = x;
@@ -123,7 +124,8 @@ HdbscanResult Hdbscan(const torch::Tensor& points, const HdbscanOptions& options
   const int64_t n = p.size(0);
   const double* xyz = p.data_ptr<double>();
   for (int64_t i = 0; i < n * 3; ++i) {
-    if (!std::isfinite(xyz[i])) throw ShapeError("HDBSCAN: point " + std::to_string(i / 3) + " is not finite");
+    if (!std::isfinite(xyz[i]))
+      throw ShapeError("HDBSCAN: point " + std::to_string(i / 3) + " is not finite");
   }
   const int threads = WorkerCount(options.threads());
   const int64_t m = options.min_cluster_size();
@@ -136,10 +138,14 @@ HdbscanResult Hdbscan(const torch::Tensor& points, const HdbscanOptions& options
   if (n < 2) return result;
 
   const std::vector<double> core = detail::CoreDistances(xyz, n, k, threads);
-  std::vector<detail::MstEdge> edges = detail::MutualReachabilityMst(xyz, n, core, options.alpha(), threads);
-  std::stable_sort(edges.begin(), edges.end(),
-                   [](const detail::MstEdge& a, const detail::MstEdge& b) { return a.weight < b.weight; });
-  result.core_distance = torch::from_blob(const_cast<double*>(core.data()), {n}, torch::kFloat64).clone();
+  std::vector<detail::MstEdge> edges =
+      detail::MutualReachabilityMst(xyz, n, core, options.alpha(), threads);
+  std::stable_sort(
+      edges.begin(), edges.end(), [](const detail::MstEdge& a, const detail::MstEdge& b) {
+        return a.weight < b.weight;
+      });
+  result.core_distance =
+      torch::from_blob(const_cast<double*>(core.data()), {n}, torch::kFloat64).clone();
   result.mst = torch::empty({static_cast<int64_t>(edges.size()), 3}, torch::kFloat64);
   {
     auto acc = result.mst.accessor<double, 2>();
@@ -152,7 +158,8 @@ HdbscanResult Hdbscan(const torch::Tensor& points, const HdbscanOptions& options
 
   const std::vector<CondensedRow> rows = CondenseTree(SingleLinkage(edges, n), n, m);
   int64_t max_cluster = n;
-  for (const CondensedRow& r : rows) max_cluster = std::max(max_cluster, r.child >= n ? r.child : r.parent);
+  for (const CondensedRow& r : rows)
+    max_cluster = std::max(max_cluster, r.child >= n ? r.child : r.parent);
   const auto clusters = static_cast<std::size_t>(max_cluster - n + 1);  // index c - n
   // Births, stability (contrib compute_stability), the cluster tree and each cluster's parent.
   std::vector<double> birth(clusters, 0.0), stability(clusters, 0.0);
@@ -183,7 +190,8 @@ HdbscanResult Hdbscan(const torch::Tensor& points, const HdbscanOptions& options
   };
   for (std::size_t c = clusters - 1; c >= 1; --c) {
     double subtree = 0.0;
-    for (const int64_t child : children[c]) subtree += stability[static_cast<std::size_t>(child - n)];
+    for (const int64_t child : children[c])
+      subtree += stability[static_cast<std::size_t>(child - n)];
     if (subtree > stability[c]) {
       selected[c] = 0;
       stability[c] = subtree;
@@ -226,8 +234,9 @@ HdbscanResult Hdbscan(const torch::Tensor& points, const HdbscanOptions& options
   for (std::size_t c = 0; c < clusters; ++c)
     if (selected[c]) label_of[c] = next++;
   for (std::size_t c = 0; c < clusters; ++c) {  // parents have smaller ids than their children
-    nearest_selected[c] = selected[c] ? static_cast<int64_t>(c)
-                                      : (c == 0 ? -1 : nearest_selected[static_cast<std::size_t>(parent_of[c] - n)]);
+    nearest_selected[c] =
+        selected[c] ? static_cast<int64_t>(c)
+                    : (c == 0 ? -1 : nearest_selected[static_cast<std::size_t>(parent_of[c] - n)]);
   }
   int64_t* labels = result.labels.data_ptr<int64_t>();
   for (const CondensedRow& r : rows) {

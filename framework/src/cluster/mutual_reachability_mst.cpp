@@ -1,11 +1,11 @@
 #include "mutual_reachability_mst.hpp"
 
-#include "teflow/core/parallel.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
+
+#include "teflow/core/parallel.hpp"
 
 namespace teflow::detail {
 namespace {
@@ -20,7 +20,7 @@ class BoxTree {
     int32_t left = -1, right = -1;  ///< children; -1 for a leaf
     int32_t begin = 0, end = 0;     ///< rows [begin, end) of `order`
     double min_core = 0.0;
-    int64_t component = -1;         ///< the component of all its points, or -1 when mixed
+    int64_t component = -1;  ///< the component of all its points, or -1 when mixed
   };
 
   BoxTree(const double* xyz, int64_t n) : xyz_(xyz), order_(static_cast<std::size_t>(n)) {
@@ -36,7 +36,8 @@ class BoxTree {
   static double BoxDist2(const Node& node, const double* q) {
     double s = 0.0;
     for (int d = 0; d < 3; ++d) {
-      const double v = q[d] < node.lo[d] ? node.lo[d] - q[d] : (q[d] > node.hi[d] ? q[d] - node.hi[d] : 0.0);
+      const double v =
+          q[d] < node.lo[d] ? node.lo[d] - q[d] : (q[d] > node.hi[d] ? q[d] - node.hi[d] : 0.0);
       s += v * v;
     }
     return s;
@@ -51,7 +52,8 @@ class BoxTree {
     for (auto it = nodes_.rbegin(); it != nodes_.rend(); ++it) {
       if (it->left < 0) {
         it->min_core = kInf;
-        for (int32_t r = it->begin; r < it->end; ++r) it->min_core = std::min(it->min_core, core[order_[r]]);
+        for (int32_t r = it->begin; r < it->end; ++r)
+          it->min_core = std::min(it->min_core, core[order_[r]]);
       } else {
         it->min_core = std::min(nodes_[it->left].min_core, nodes_[it->right].min_core);
       }
@@ -81,14 +83,17 @@ class BoxTree {
     for (int d = 0; d < 3; ++d) node.lo[d] = kInf, node.hi[d] = -kInf;
     for (int32_t r = begin; r < end; ++r) {
       const double* p = point(order_[r]);
-      for (int d = 0; d < 3; ++d) node.lo[d] = std::min(node.lo[d], p[d]), node.hi[d] = std::max(node.hi[d], p[d]);
+      for (int d = 0; d < 3; ++d)
+        node.lo[d] = std::min(node.lo[d], p[d]), node.hi[d] = std::max(node.hi[d], p[d]);
     }
     if (end - begin > kLeafSize) {
       int dim = 0;
       for (int d = 1; d < 3; ++d)
         if (node.hi[d] - node.lo[d] > node.hi[dim] - node.lo[dim]) dim = d;
       const int32_t mid = begin + (end - begin) / 2;
-      std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
+      std::nth_element(order_.begin() + begin,
+                       order_.begin() + mid,
+                       order_.begin() + end,
                        [&](int64_t a, int64_t b) { return point(a)[dim] < point(b)[dim]; });
       node.left = Build(begin, mid);
       node.right = Build(mid, end);
@@ -129,18 +134,26 @@ struct Candidate {
 };
 
 // Nearest point of another component under the mutual-reachability distance.
-void OtherComponentSearch(const BoxTree& tree, int32_t id, const double* q, double core_q, int64_t component,
-                          const std::vector<double>& core, const std::vector<int64_t>& components, double alpha,
+void OtherComponentSearch(const BoxTree& tree,
+                          int32_t id,
+                          const double* q,
+                          double core_q,
+                          int64_t component,
+                          const std::vector<double>& core,
+                          const std::vector<int64_t>& components,
+                          double alpha,
                           Candidate& best) {
   const BoxTree::Node& node = tree.nodes()[static_cast<std::size_t>(id)];
   if (node.component == component) return;
-  const double bound = std::max({core_q, node.min_core, std::sqrt(BoxTree::BoxDist2(node, q)) / alpha});
+  const double bound =
+      std::max({core_q, node.min_core, std::sqrt(BoxTree::BoxDist2(node, q)) / alpha});
   if (bound >= best.weight) return;
   if (node.left < 0) {
     for (int32_t r = node.begin; r < node.end; ++r) {
       const int64_t j = tree.order()[r];
       if (components[j] == component || std::max(core_q, core[j]) >= best.weight) continue;
-      const double w = std::max({core_q, core[j], std::sqrt(BoxTree::Dist2(q, tree.point(j))) / alpha});
+      const double w =
+          std::max({core_q, core[j], std::sqrt(BoxTree::Dist2(q, tree.point(j))) / alpha});
       if (w < best.weight) best = {w, j};
     }
     return;
@@ -148,8 +161,24 @@ void OtherComponentSearch(const BoxTree& tree, int32_t id, const double* q, doub
   const auto& l = tree.nodes()[static_cast<std::size_t>(node.left)];
   const auto& r = tree.nodes()[static_cast<std::size_t>(node.right)];
   const bool left_first = BoxTree::BoxDist2(l, q) <= BoxTree::BoxDist2(r, q);
-  OtherComponentSearch(tree, left_first ? node.left : node.right, q, core_q, component, core, components, alpha, best);
-  OtherComponentSearch(tree, left_first ? node.right : node.left, q, core_q, component, core, components, alpha, best);
+  OtherComponentSearch(tree,
+                       left_first ? node.left : node.right,
+                       q,
+                       core_q,
+                       component,
+                       core,
+                       components,
+                       alpha,
+                       best);
+  OtherComponentSearch(tree,
+                       left_first ? node.right : node.left,
+                       q,
+                       core_q,
+                       component,
+                       core,
+                       components,
+                       alpha,
+                       best);
 }
 
 int64_t Find(std::vector<int64_t>& parent, int64_t x) {
@@ -176,8 +205,8 @@ std::vector<double> CoreDistances(const double* xyz, int64_t n, int64_t k, int t
   return core;
 }
 
-std::vector<MstEdge> MutualReachabilityMst(const double* xyz, int64_t n, const std::vector<double>& core,
-                                           double alpha, int threads) {
+std::vector<MstEdge> MutualReachabilityMst(
+    const double* xyz, int64_t n, const std::vector<double>& core, double alpha, int threads) {
   std::vector<MstEdge> edges;
   if (n <= 1) return edges;
   edges.reserve(static_cast<std::size_t>(n - 1));
@@ -194,9 +223,11 @@ std::vector<MstEdge> MutualReachabilityMst(const double* xyz, int64_t n, const s
     ParallelBlocks(n, threads, 256, [&](int, int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i) {
         Candidate& c = cached[static_cast<std::size_t>(i)];
-        if (c.to >= 0 && component[c.to] != component[i]) continue;  // still the nearest eligible point
+        if (c.to >= 0 && component[c.to] != component[i])
+          continue;  // still the nearest eligible point
         c = Candidate{};
-        OtherComponentSearch(tree, 0, xyz + i * 3, core[i], component[i], core, component, alpha, c);
+        OtherComponentSearch(
+            tree, 0, xyz + i * 3, core[i], component[i], core, component, alpha, c);
       }
     });
     std::fill(component_best.begin(), component_best.end(), Candidate{});

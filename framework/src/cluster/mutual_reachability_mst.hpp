@@ -23,12 +23,12 @@ struct MstEdge {
   double weight = 0.0;
 };
 
-/// core[i] = distance from point i to its k-th nearest other point (k clamped to n − 1; 0 if n <= 1).
-/// xyz: n rows of 3 doubles.
+/// core[i] = distance from point i to its k-th nearest other point (k clamped to n − 1; 0 if n <=
+/// 1). xyz: n rows of 3 doubles.
 std::vector<double> CoreDistances(const double* xyz, int64_t n, int64_t k, int threads);
 
 /// The n − 1 edges of an exact MST of the mutual-reachability graph, in the order found.
-std::vector<MstEdge> MutualReachabilityMst(const double* xyz, int64_t n, const std::vector<double>& core,
-                                           double alpha, int threads);
+std::vector<MstEdge> MutualReachabilityMst(
+    const double* xyz, int64_t n, const std::vector<double>& core, double alpha, int threads);
 
 }  // namespace teflow::detail

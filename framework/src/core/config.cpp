@@ -49,10 +49,14 @@ ConfigNode ConfigNode::Map(SourceLocation where) {
 
 std::string ConfigNode::TypeName() const {
   switch (type_) {
-    case Type::kNull: return "null";
-    case Type::kScalar: return "scalar";
-    case Type::kSequence: return "sequence";
-    case Type::kMap: return "map";
+    case Type::kNull:
+      return "null";
+    case Type::kScalar:
+      return "scalar";
+    case Type::kSequence:
+      return "sequence";
+    case Type::kMap:
+      return "map";
   }
   return "?";
 }
@@ -94,7 +98,8 @@ std::int64_t ConfigNode::AsInt() const {
 double ConfigNode::AsDouble() const {
   static const std::regex kFloat("[-+]?(\\.[0-9]+|[0-9]+(\\.[0-9]*)?)([eE][-+]?[0-9]+)?");
   if (IsScalar() && !quoted_) {
-    if (text_ == ".inf" || text_ == "+.inf" || text_ == ".Inf") return std::numeric_limits<double>::infinity();
+    if (text_ == ".inf" || text_ == "+.inf" || text_ == ".Inf")
+      return std::numeric_limits<double>::infinity();
     if (text_ == "-.inf" || text_ == "-.Inf") return -std::numeric_limits<double>::infinity();
     if (text_ == ".nan" || text_ == ".NaN") return std::numeric_limits<double>::quiet_NaN();
     if (std::regex_match(text_, kFloat)) return std::strtod(text_.c_str(), nullptr);
@@ -170,8 +175,9 @@ namespace {
 bool NeedsQuotes(const std::string& s, bool quoted) {
   if (quoted || s.empty()) return true;
   static const std::string kSpecialStart = "!&*-?{}[],#|>@`\"'%: ";
-  if (kSpecialStart.find(s.front()) != std::string::npos && !(s.size() > 1 && s[0] == '-' &&
-                                                             (std::isdigit(static_cast<unsigned char>(s[1])) || s[1] == '.')))
+  if (kSpecialStart.find(s.front()) != std::string::npos &&
+      !(s.size() > 1 && s[0] == '-' &&
+        (std::isdigit(static_cast<unsigned char>(s[1])) || s[1] == '.')))
     return true;
   if (s.back() == ' ' || s.back() == ':') return true;
   return s.find(": ") != std::string::npos || s.find(" #") != std::string::npos ||
@@ -208,7 +214,8 @@ bool IsFlat(const ConfigNode& n) {
 std::string ConfigNode::ToFlow() const {
   switch (type_) {
     case Type::kNull:
-    case Type::kScalar: return ScalarText(*this);
+    case Type::kScalar:
+      return ScalarText(*this);
     case Type::kSequence: {
       std::string out = "[";
       for (std::size_t i = 0; i < items_.size(); ++i) out += (i ? ", " : "") + items_[i].ToFlow();
@@ -284,7 +291,8 @@ std::vector<PathSegment> SplitPath(const std::string& dotted, const SourceLocati
   std::size_t start = 0;
   while (true) {
     const std::size_t dot = dotted.find('.', start);
-    const std::string part = dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    const std::string part =
+        dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     std::smatch m;
     if (!std::regex_match(part, m, kSegment)) {
       throw ConfigError(origin.ToString() + ": '" + dotted +
@@ -304,7 +312,9 @@ void ValidateKeyPath(const std::string& dotted_path, const SourceLocation& origi
   SplitPath(dotted_path, origin);
 }
 
-void SetAtPath(ConfigNode& root, const std::string& dotted_path, ConfigNode value,
+void SetAtPath(ConfigNode& root,
+               const std::string& dotted_path,
+               ConfigNode value,
                const SourceLocation& origin) {
   const std::vector<PathSegment> segments = SplitPath(dotted_path, origin);
   ConfigNode* node = &root;
@@ -332,9 +342,10 @@ void SetAtPath(ConfigNode& root, const std::string& dotted_path, ConfigNode valu
       continue;
     }
     if (!child || !child->IsSequence() || static_cast<std::size_t>(seg.index) >= child->size()) {
-      throw ConfigError(origin.ToString() + ": cannot set '" + dotted_path + "': '" + walked +
-                        "' has no item [" + std::to_string(seg.index) + "]" +
-                        (child && child->IsSequence() ? " (it has " + std::to_string(child->size()) + ")" : ""));
+      throw ConfigError(
+          origin.ToString() + ": cannot set '" + dotted_path + "': '" + walked + "' has no item [" +
+          std::to_string(seg.index) + "]" +
+          (child && child->IsSequence() ? " (it has " + std::to_string(child->size()) + ")" : ""));
     }
     walked += "[" + std::to_string(seg.index) + "]";
     ConfigNode& item = child->items()[static_cast<std::size_t>(seg.index)];
@@ -353,7 +364,8 @@ const ConfigNode* FindAtPath(const ConfigNode& root, const std::string& dotted_p
     node = node->Find(seg.key);
     if (!node) return nullptr;
     if (seg.index >= 0) {
-      if (!node->IsSequence() || static_cast<std::size_t>(seg.index) >= node->size()) return nullptr;
+      if (!node->IsSequence() || static_cast<std::size_t>(seg.index) >= node->size())
+        return nullptr;
       node = &node->items()[static_cast<std::size_t>(seg.index)];
     }
   }

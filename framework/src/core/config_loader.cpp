@@ -1,11 +1,11 @@
 #include "teflow/core/config_loader.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
-
-#include <yaml-cpp/yaml.h>
 
 #include "teflow/core/error.hpp"
 
@@ -19,13 +19,17 @@ SourceLocation LocationOf(const YAML::Mark& mark, const std::string& origin) {
   return SourceLocation{origin, mark.line + 1, mark.column + 1};
 }
 
-ConfigNode Convert(const YAML::Node& node, const std::string& origin, const SourceLocation& fallback) {
+ConfigNode Convert(const YAML::Node& node,
+                   const std::string& origin,
+                   const SourceLocation& fallback) {
   SourceLocation where = LocationOf(node.Mark(), origin);
   if (where.line == 0) where = fallback;
   switch (node.Type()) {
     case YAML::NodeType::Undefined:
-    case YAML::NodeType::Null: return ConfigNode::Null(where);
-    case YAML::NodeType::Scalar: return ConfigNode::Scalar(node.Scalar(), where, node.Tag() == "!");
+    case YAML::NodeType::Null:
+      return ConfigNode::Null(where);
+    case YAML::NodeType::Scalar:
+      return ConfigNode::Scalar(node.Scalar(), where, node.Tag() == "!");
     case YAML::NodeType::Sequence: {
       ConfigNode seq = ConfigNode::Sequence(where);
       for (const YAML::Node& item : node) seq.Append(Convert(item, origin, where));
@@ -40,7 +44,8 @@ ConfigNode Convert(const YAML::Node& node, const std::string& origin, const Sour
         }
         const std::string key = kv.first.Scalar();
         if (map.Has(key)) {
-          throw ConfigError(key_where.ToString() + ": key '" + key + "' appears twice in the same map");
+          throw ConfigError(key_where.ToString() + ": key '" + key +
+                            "' appears twice in the same map");
         }
         map.Set(key, Convert(kv.second, origin, key_where));
       }
@@ -53,8 +58,9 @@ ConfigNode Convert(const YAML::Node& node, const std::string& origin, const Sour
 std::string ReadFile(const std::string& path, const std::string& context) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    throw ConfigError(context + "cannot read configuration file '" + path + "': " +
-                      (fs::exists(path) ? "permission denied or not a regular file" : "no such file"));
+    throw ConfigError(
+        context + "cannot read configuration file '" + path +
+        "': " + (fs::exists(path) ? "permission denied or not a regular file" : "no such file"));
   }
   std::ostringstream s;
   s << in.rdbuf();
@@ -63,20 +69,23 @@ std::string ReadFile(const std::string& path, const std::string& context) {
 
 std::string DisplayPath(const fs::path& p) { return p.lexically_normal().generic_string(); }
 
-ConfigNode LoadWithExtends(const std::string& path, std::vector<std::string>& chain,
+ConfigNode LoadWithExtends(const std::string& path,
+                           std::vector<std::string>& chain,
                            const std::string& context) {
   const std::string display = DisplayPath(path);
   std::error_code ec;
   const std::string canonical = fs::weakly_canonical(path, ec).string();
   for (const std::string& seen : chain) {
     if (seen == canonical) {
-      throw ConfigError(context + "'extends' cycle: " + display + " extends itself through the chain");
+      throw ConfigError(context + "'extends' cycle: " + display +
+                        " extends itself through the chain");
     }
   }
   ConfigNode tree = ParseYaml(ReadFile(path, context), display);
   if (tree.IsNull()) tree = ConfigNode::Map(SourceLocation{display, 0, 0});
   if (!tree.IsMap()) {
-    throw ConfigError(tree.where().ToString() + ": the top level of a configuration file must be a map");
+    throw ConfigError(tree.where().ToString() +
+                      ": the top level of a configuration file must be a map");
   }
   const ConfigNode* extends = tree.Find("extends");
   if (!extends) return tree;
@@ -98,8 +107,9 @@ ConfigNode LoadWithExtends(const std::string& path, std::vector<std::string>& ch
       throw ConfigError(base.where().ToString() + ": each extends entry must be a file path");
     }
     const fs::path base_path = fs::path(path).parent_path() / base.text();
-    merged = DeepMerge(merged, LoadWithExtends(base_path.string(), chain,
-                                               base.where().ToString() + ": in extends: "));
+    merged = DeepMerge(
+        merged,
+        LoadWithExtends(base_path.string(), chain, base.where().ToString() + ": in extends: "));
   }
   chain.pop_back();
   tree.Erase("extends");
@@ -145,23 +155,27 @@ ConfigNode ParseArgumentValue(const std::string& text, const std::string& where)
 
 }  // namespace
 
-Override ParseOverride(const std::string& argument, const std::string& origin, Override::Mode mode) {
+Override ParseOverride(const std::string& argument,
+                       const std::string& origin,
+                       Override::Mode mode) {
   const std::string where = origin + " " + argument;
   const std::size_t eq = argument.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw ConfigError(where + ": expected KEY=VALUE with a dotted key, e.g. " + origin +
-                      (mode == Override::Mode::kReplace ? " 'supervisor={name: seflow}'" : " train.lr=1e-3"));
+    throw ConfigError(
+        where + ": expected KEY=VALUE with a dotted key, e.g. " + origin +
+        (mode == Override::Mode::kReplace ? " 'supervisor={name: seflow}'" : " train.lr=1e-3"));
   }
   Override result;
   result.mode = mode;
   result.path = argument.substr(0, eq);
   const std::string text = argument.substr(eq + 1);
   if (text.empty()) {
-    throw ConfigError(where + ": empty value; write " + result.path + "='' for an empty string or " +
-                      result.path + "=null");
+    throw ConfigError(where + ": empty value; write " + result.path +
+                      "='' for an empty string or " + result.path + "=null");
   }
   result.value = ParseArgumentValue(text, where);
-  ValidateKeyPath(result.path, SourceLocation{where, 0, 0});  // now, so the error names the argument
+  ValidateKeyPath(result.path,
+                  SourceLocation{where, 0, 0});  // now, so the error names the argument
   return result;
 }
 
@@ -172,8 +186,9 @@ Override ParseAddSupervisor(const std::string& yaml) {
   result.path = "supervisor.add";
   result.value = ParseArgumentValue(yaml, where);
   if (!result.value.IsMap() || !result.value.Find("name")) {
-    throw ConfigError(where + ": expected a map with at least a name, e.g. --add-supervisor "
-                              "'{name: smoothness, weight: 0.1, options: {k: 8}}'");
+    throw ConfigError(where +
+                      ": expected a map with at least a name, e.g. --add-supervisor "
+                      "'{name: smoothness, weight: 0.1, options: {k: 8}}'");
   }
   return result;
 }
@@ -188,8 +203,9 @@ void ApplyOverride(ConfigNode& root, const Override& override_value) {
     case Override::Mode::kAppend: {
       ConfigNode list = existing && !existing->IsNull() ? *existing : ConfigNode::Sequence(origin);
       if (!list.IsSequence()) {
-        throw ConfigError(origin.ToString() + ": " + override_value.path + " is a " + list.TypeName() +
-                          " (at " + existing->where().ToString() + "), not a list to add to");
+        throw ConfigError(origin.ToString() + ": " + override_value.path + " is a " +
+                          list.TypeName() + " (at " + existing->where().ToString() +
+                          "), not a list to add to");
       }
       list.Append(override_value.value);
       SetAtPath(root, override_value.path, list, origin);

@@ -3,7 +3,7 @@
 
 namespace teflow {
 
-#define TEFLOW_DEFINE_ERROR(Class, Base)                       \
+#define TEFLOW_DEFINE_ERROR(Class, Base)                      \
   Class::Class(const std::string& message) : Base(message) {} \
   Class::~Class() = default;
 

@@ -34,7 +34,8 @@ bool IsWritable(const std::string& path) {
   std::error_code ec;
   const fs::perms perms = fs::status(path, ec).permissions();
   if (ec || perms == fs::perms::unknown) return false;
-  const fs::perms any_write = fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write;
+  const fs::perms any_write =
+      fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write;
   return (perms & any_write) != fs::perms::none && ::access(path.c_str(), W_OK) == 0;
 }
 

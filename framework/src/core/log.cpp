@@ -17,7 +17,8 @@ LogLevel InitialLevel() {
     try {
       return ParseLogLevel(env);
     } catch (const ConfigError&) {
-      std::fprintf(stderr, "teflow: ignoring TEFLOW_LOG_LEVEL=%s (use debug|info|warn|error|off)\n", env);
+      std::fprintf(
+          stderr, "teflow: ignoring TEFLOW_LOG_LEVEL=%s (use debug|info|warn|error|off)\n", env);
     }
   }
   return LogLevel::kInfo;
@@ -30,11 +31,16 @@ std::atomic<LogLevel>& Level() {
 
 const char* LevelName(LogLevel level) {
   switch (level) {
-    case LogLevel::kDebug: return "debug";
-    case LogLevel::kInfo: return "info ";
-    case LogLevel::kWarn: return "warn ";
-    case LogLevel::kError: return "error";
-    case LogLevel::kOff: return "off  ";
+    case LogLevel::kDebug:
+      return "debug";
+    case LogLevel::kInfo:
+      return "info ";
+    case LogLevel::kWarn:
+      return "warn ";
+    case LogLevel::kError:
+      return "error";
+    case LogLevel::kOff:
+      return "off  ";
   }
   return "?";
 }

@@ -102,7 +102,8 @@ void RequireSequence(const ConfigNode& n, const std::string& what) {
   }
 }
 
-void RejectUnknownKeys(const ConfigNode& n, const std::vector<std::string>& accepted,
+void RejectUnknownKeys(const ConfigNode& n,
+                       const std::vector<std::string>& accepted,
                        const std::string& what) {
   if (!n.IsMap()) return;
   for (const auto& [key, value] : n.entries()) {
@@ -116,7 +117,8 @@ void RejectUnknownKeys(const ConfigNode& n, const std::vector<std::string>& acce
   }
 }
 
-void CheckChoice(const ConfigNode& n, const std::string& value,
+void CheckChoice(const ConfigNode& n,
+                 const std::string& value,
                  const std::vector<std::string>& choices) {
   for (const std::string& c : choices)
     if (c == value) return;

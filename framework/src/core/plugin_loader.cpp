@@ -3,13 +3,12 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <boost/core/demangle.hpp>
+#include <boost/dll/shared_library.hpp>
 #include <cstdlib>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
-
-#include <boost/core/demangle.hpp>
-#include <boost/dll/shared_library.hpp>
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
@@ -46,12 +45,16 @@ std::string LoadFailureMessage(const std::string& path, const std::string& reaso
         "teflow_add_plugin(), which links with --no-undefined so this shows at link time";
   } else if (reason.find("No such file") != std::string::npos) {
     hint = "the file does not exist; check the plugin folder, TEFLOW_PLUGIN_PATH and plugin_dirs";
-  } else if (reason.find("ELF") != std::string::npos || reason.find("file too short") != std::string::npos) {
-    hint = "the file is not a shared library for this machine (truncated, or built for another platform)";
+  } else if (reason.find("ELF") != std::string::npos ||
+             reason.find("file too short") != std::string::npos) {
+    hint =
+        "the file is not a shared library for this machine (truncated, or built for another "
+        "platform)";
   } else {
     hint = "check that the file is a teflow plugin built for this installation";
   }
-  return "cannot load plugin library\n  library: " + path + "\n  reason : " + shown + "\n  hint   : " + hint;
+  return "cannot load plugin library\n  library: " + path + "\n  reason : " + shown +
+         "\n  hint   : " + hint;
 }
 
 std::string OrNull(const char* s) { return s ? s : "(null)"; }
@@ -66,22 +69,31 @@ void CheckDescriptor(const TeflowPluginDescriptor* d, const std::string& path) {
                           " returned no descriptor (teflow_plugin_descriptor() gave null)");
   }
   const bool abi_ok = d->abi_version == TEFLOW_PLUGIN_ABI_VERSION;
-  const bool torch_ok = d->torch_major == TEFLOW_TORCH_VERSION_MAJOR &&
-                        d->torch_minor == TEFLOW_TORCH_VERSION_MINOR;
+  const bool torch_ok =
+      d->torch_major == TEFLOW_TORCH_VERSION_MAJOR && d->torch_minor == TEFLOW_TORCH_VERSION_MINOR;
   const bool cxx_ok = d->cxx11_abi == TEFLOW_CXX11_ABI;
   if (!abi_ok || !torch_ok || !cxx_ok) {
     std::ostringstream s;
     s << "plugin library " << path << " was built for a different teflow_core\n"
-      << "  " << std::left << std::setw(24) << "" << std::setw(12) << "plugin" << "this teflow_core\n";
+      << "  " << std::left << std::setw(24) << "" << std::setw(12) << "plugin"
+      << "this teflow_core\n";
     auto row = [&s](const char* what, const std::string& plugin, const std::string& core, bool ok) {
       s << "  " << std::left << std::setw(24) << what << std::setw(12) << plugin << core
         << (ok ? "" : "   <- differs") << "\n";
     };
     // Only the plain-C fields are read: nothing else of the plugin is trusted yet.
-    row("plugin ABI version", std::to_string(d->abi_version), std::to_string(TEFLOW_PLUGIN_ABI_VERSION), abi_ok);
-    row("LibTorch", TorchText(d->torch_major, d->torch_minor),
-        TorchText(TEFLOW_TORCH_VERSION_MAJOR, TEFLOW_TORCH_VERSION_MINOR), torch_ok);
-    row("_GLIBCXX_USE_CXX11_ABI", std::to_string(d->cxx11_abi), std::to_string(TEFLOW_CXX11_ABI), cxx_ok);
+    row("plugin ABI version",
+        std::to_string(d->abi_version),
+        std::to_string(TEFLOW_PLUGIN_ABI_VERSION),
+        abi_ok);
+    row("LibTorch",
+        TorchText(d->torch_major, d->torch_minor),
+        TorchText(TEFLOW_TORCH_VERSION_MAJOR, TEFLOW_TORCH_VERSION_MINOR),
+        torch_ok);
+    row("_GLIBCXX_USE_CXX11_ABI",
+        std::to_string(d->cxx11_abi),
+        std::to_string(TEFLOW_CXX11_ABI),
+        cxx_ok);
     row("teflow version", OrNull(d->teflow_version), TEFLOW_VERSION_STRING, true);
     s << "  plugin: " << OrNull(d->kind) << "/" << OrNull(d->name) << "\n"
       << "  rebuild the plugin against this teflow_core (same LibTorch and compiler settings)";
@@ -137,9 +149,10 @@ std::vector<PluginInfo> PluginLoader::LoadLibrary(const std::string& path) {
   const std::string kind = descriptor->kind;
   const std::string name = descriptor->name;
   if (!library.has(kPluginRegisterSymbol)) {
-    throw PluginLoadError("plugin library " + path + " (" + kind + "/" + name +
-                          ") has a descriptor but no '" + kPluginRegisterSymbol +
-                          "' entry point\n  hint   : use the TEFLOW_PLUGIN macro, which exports both");
+    throw PluginLoadError(
+        "plugin library " + path + " (" + kind + "/" + name + ") has a descriptor but no '" +
+        kPluginRegisterSymbol +
+        "' entry point\n  hint   : use the TEFLOW_PLUGIN macro, which exports both");
   }
 
   Registry staging;
@@ -148,16 +161,18 @@ std::vector<PluginInfo> PluginLoader::LoadLibrary(const std::string& path) {
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    throw PluginLoadError("plugin " + kind + "/" + name + " failed to register\n  library: " + path +
-                          "\n  reason : " + e.what());
+    throw PluginLoadError("plugin " + kind + "/" + name +
+                          " failed to register\n  library: " + path + "\n  reason : " + e.what());
   }
   const auto staged = staging.Entries();
-  if (staged.size() != 1 || staged.front()->info.kind != kind || staged.front()->info.name != name) {
+  if (staged.size() != 1 || staged.front()->info.kind != kind ||
+      staged.front()->info.name != name) {
     std::string got;
     for (const PluginEntry* e : staged) got += (got.empty() ? "" : ", ") + e->info.Key();
-    throw PluginLoadError("plugin library " + path + " describes itself as " + kind + "/" + name +
-                          " but registered: " + (got.empty() ? std::string("nothing") : got) +
-                          "\n  hint   : one library registers exactly the plugin of its descriptor");
+    throw PluginLoadError(
+        "plugin library " + path + " describes itself as " + kind + "/" + name +
+        " but registered: " + (got.empty() ? std::string("nothing") : got) +
+        "\n  hint   : one library registers exactly the plugin of its descriptor");
   }
   impl_->registry.MergeFrom(staging, canonical);
 

@@ -20,7 +20,8 @@ std::vector<std::pair<std::string, std::string>> ComputeEnvironmentChanges(
 }
 
 void PrepareComputeEnvironment(char** argv) {
-  const auto changes = ComputeEnvironmentChanges([](const char* name) { return std::getenv(name); });
+  const auto changes =
+      ComputeEnvironmentChanges([](const char* name) { return std::getenv(name); });
   if (changes.empty()) return;
   for (const auto& [name, value] : changes)
     if (setenv(name.c_str(), value.c_str(), 1) != 0) return;

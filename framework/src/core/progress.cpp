@@ -20,12 +20,14 @@ std::string FormatDuration(double seconds) {
   return buffer;
 }
 
-ProgressBar::ProgressBar(std::string label, long total) : ProgressBar(std::move(label), total, Options{}) {}
+ProgressBar::ProgressBar(std::string label, long total)
+    : ProgressBar(std::move(label), total, Options{}) {}
 
 ProgressBar::ProgressBar(std::string label, long total, Options options)
     : label_(std::move(label)), total_(total), options_(std::move(options)) {
-  interactive_ = options_.stream != nullptr && (options_.interactive < 0 ? isatty(fileno(options_.stream)) != 0
-                                                                        : options_.interactive > 0);
+  interactive_ =
+      options_.stream != nullptr &&
+      (options_.interactive < 0 ? isatty(fileno(options_.stream)) != 0 : options_.interactive > 0);
   start_ = options_.now();
   last_plain_ = start_;
   if (interactive_) Draw(Line::kProgress);
@@ -40,15 +42,28 @@ ProgressBar::~ProgressBar() {
 std::string ProgressBar::PlainLine() const {
   const double elapsed = std::chrono::duration<double>(options_.now() - start_).count();
   const double rate = elapsed > 0 ? static_cast<double>(done_) / elapsed : 0.0;
-  const double remaining = rate > 0 && total_ > 0 ? static_cast<double>(total_ - done_) / rate : -1.0;
+  const double remaining =
+      rate > 0 && total_ > 0 ? static_cast<double>(total_ - done_) / rate : -1.0;
   char buffer[256];
   if (total_ > 0) {
     const double percent = 100.0 * static_cast<double>(done_) / static_cast<double>(total_);
-    std::snprintf(buffer, sizeof buffer, "%s: %ld/%ld (%.0f%%) %.2f it/s, elapsed %s, ETA %s",
-                  label_.c_str(), done_, total_, percent, rate, FormatDuration(elapsed).c_str(),
+    std::snprintf(buffer,
+                  sizeof buffer,
+                  "%s: %ld/%ld (%.0f%%) %.2f it/s, elapsed %s, ETA %s",
+                  label_.c_str(),
+                  done_,
+                  total_,
+                  percent,
+                  rate,
+                  FormatDuration(elapsed).c_str(),
                   done_ >= total_ ? "00:00" : FormatDuration(remaining).c_str());
   } else {
-    std::snprintf(buffer, sizeof buffer, "%s: %ld %.2f it/s, elapsed %s", label_.c_str(), done_, rate,
+    std::snprintf(buffer,
+                  sizeof buffer,
+                  "%s: %ld %.2f it/s, elapsed %s",
+                  label_.c_str(),
+                  done_,
+                  rate,
                   FormatDuration(elapsed).c_str());
   }
   std::string line = buffer;
@@ -81,8 +96,12 @@ void ProgressBar::Draw(Line line) {
   if (options_.stream == nullptr) return;
   const bool final_line = line != Line::kProgress;
   if (!interactive_) {
-    std::fprintf(options_.stream, "%s%s\n", PlainLine().c_str(),
-                 line == Line::kDone ? " (done)" : line == Line::kStopped ? " (stopped)" : "");
+    std::fprintf(options_.stream,
+                 "%s%s\n",
+                 PlainLine().c_str(),
+                 line == Line::kDone      ? " (done)"
+                 : line == Line::kStopped ? " (stopped)"
+                                          : "");
     std::fflush(options_.stream);
     return;
   }
@@ -94,10 +113,19 @@ void ProgressBar::Draw(Line line) {
   const double elapsed = std::chrono::duration<double>(options_.now() - start_).count();
   const double rate = elapsed > 0 ? static_cast<double>(done_) / elapsed : 0.0;
   const double remaining = rate > 0 ? static_cast<double>(total_ - done_) / rate : -1.0;
-  std::fprintf(options_.stream, "\r%s [%s] %ld/%ld %3.0f%% %.2f it/s %s %s %s\033[K%s", label_.c_str(),
-               bar.c_str(), done_, total_, 100.0 * fraction, rate,
-               line == Line::kDone ? "elapsed" : line == Line::kStopped ? "stopped after" : "ETA",
-               FormatDuration(final_line ? elapsed : remaining).c_str(), postfix_.c_str(),
+  std::fprintf(options_.stream,
+               "\r%s [%s] %ld/%ld %3.0f%% %.2f it/s %s %s %s\033[K%s",
+               label_.c_str(),
+               bar.c_str(),
+               done_,
+               total_,
+               100.0 * fraction,
+               rate,
+               line == Line::kDone      ? "elapsed"
+               : line == Line::kStopped ? "stopped after"
+                                        : "ETA",
+               FormatDuration(final_line ? elapsed : remaining).c_str(),
+               postfix_.c_str(),
                final_line ? "\n" : "");
   std::fflush(options_.stream);
 }

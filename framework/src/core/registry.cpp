@@ -10,8 +10,8 @@
 namespace teflow {
 
 const std::vector<std::string>& PluginKinds() {
-  static const std::vector<std::string> kinds = {"backbone", "supervisor", "segmenter", "metric",
-                                                 "solver"};
+  static const std::vector<std::string> kinds = {
+      "backbone", "supervisor", "segmenter", "metric", "solver"};
   return kinds;
 }
 
@@ -48,9 +48,9 @@ void Registry::Add(PluginEntry entry) {
   }
   for (const PluginEntry& e : impl_->entries) {
     if (e.info.kind == info.kind && e.info.name == info.name) {
-      throw DuplicatePluginError("plugin " + info.Key() + " is registered twice:\n  first : " +
-                                 LibraryName(e.info.library) + "\n  second: " +
-                                 LibraryName(info.library) +
+      throw DuplicatePluginError("plugin " + info.Key() +
+                                 " is registered twice:\n  first : " + LibraryName(e.info.library) +
+                                 "\n  second: " + LibraryName(info.library) +
                                  "\n  hint  : remove one of the libraries from the plugin path, or "
                                  "rename one plugin");
     }
@@ -64,26 +64,30 @@ bool Registry::Has(const std::string& kind, const std::string& name) const {
   return false;
 }
 
-const PluginEntry& Registry::Find(const std::string& kind, const std::string& name,
+const PluginEntry& Registry::Find(const std::string& kind,
+                                  const std::string& name,
                                   const std::string& context) const {
   for (const PluginEntry& e : impl_->entries)
     if (e.info.kind == kind && e.info.name == name) return e;
   const std::string lead = context.empty() ? "" : context + ": ";
   const auto& kinds = PluginKinds();
   if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) {
-    throw PluginNotFoundError(lead + "unknown plugin kind '" + kind + "'" + DidYouMean(kind, kinds) +
-                              "; kinds: " + JoinNames(kinds));
+    throw PluginNotFoundError(lead + "unknown plugin kind '" + kind + "'" +
+                              DidYouMean(kind, kinds) + "; kinds: " + JoinNames(kinds));
   }
   const std::vector<std::string> names = Names(kind);
-  std::string message = lead + "no " + kind + " plugin named '" + name + "'" + DidYouMean(name, names) +
-                        "\n  available " + kind + " plugins: " + JoinNames(names);
+  std::string message = lead + "no " + kind + " plugin named '" + name + "'" +
+                        DidYouMean(name, names) + "\n  available " + kind +
+                        " plugins: " + JoinNames(names);
   // Another kind may have it (e.g. `model: {name: nsfp}` is a solver, not a backbone).
   for (const PluginEntry& e : impl_->entries) {
-    if (e.info.name == name) message += "\n  note: " + e.info.Key() + " exists, with kind " + e.info.kind;
+    if (e.info.name == name)
+      message += "\n  note: " + e.info.Key() + " exists, with kind " + e.info.kind;
   }
   message += "\n  list them all with: teflow plugins";
   message += "\n  plugin folders searched: " + JoinNames(PluginSearchPath(), ", ") +
-             " and an experiment's plugin_dirs; a plugin built elsewhere is found with --plugin-dir DIR or "
+             " and an experiment's plugin_dirs; a plugin built elsewhere is found with "
+             "--plugin-dir DIR or "
              "TEFLOW_PLUGIN_PATH=DIR (its build's plugins/ folder)";
   throw PluginNotFoundError(message);
 }
@@ -92,8 +96,9 @@ std::vector<PluginInfo> Registry::List(const std::string& kind) const {
   std::vector<PluginInfo> out;
   for (const PluginEntry& e : impl_->entries)
     if (kind.empty() || e.info.kind == kind) out.push_back(e.info);
-  std::sort(out.begin(), out.end(),
-            [](const PluginInfo& a, const PluginInfo& b) { return a.Key() < b.Key(); });
+  std::sort(out.begin(), out.end(), [](const PluginInfo& a, const PluginInfo& b) {
+    return a.Key() < b.Key();
+  });
   return out;
 }
 

@@ -27,7 +27,8 @@ std::string ClosestMatch(const std::string& word, const std::vector<std::string>
   const std::size_t limit = std::max<std::size_t>(1, word.size() / 3);
   for (const std::string& candidate : candidates) {
     const std::size_t d = EditDistance(word, candidate);
-    const bool prefix = !word.empty() && (candidate.rfind(word, 0) == 0 || word.rfind(candidate, 0) == 0);
+    const bool prefix =
+        !word.empty() && (candidate.rfind(word, 0) == 0 || word.rfind(candidate, 0) == 0);
     if ((d <= limit || prefix) && d < best_distance) {
       best = candidate;
       best_distance = d;

@@ -1,14 +1,13 @@
 #include "teflow/data/h5_scene.hpp"
 
 #include <hdf5.h>
+#include <torch/torch.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <set>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/data/label_keys.hpp"
@@ -79,15 +78,24 @@ const KeySpec* SpecOf(const std::string& key) {
 
 std::string Describe(torch::ScalarType t) {
   switch (t) {
-    case torch::kBool: return "bool";
-    case torch::kUInt8: return "uint8";
-    case torch::kInt8: return "int8";
-    case torch::kInt16: return "int16";
-    case torch::kInt32: return "int32";
-    case torch::kInt64: return "int64";
-    case torch::kFloat32: return "float32";
-    case torch::kFloat64: return "float64";
-    default: return c10::toString(t);
+    case torch::kBool:
+      return "bool";
+    case torch::kUInt8:
+      return "uint8";
+    case torch::kInt8:
+      return "int8";
+    case torch::kInt16:
+      return "int16";
+    case torch::kInt32:
+      return "int32";
+    case torch::kInt64:
+      return "int64";
+    case torch::kFloat32:
+      return "float32";
+    case torch::kFloat64:
+      return "float64";
+    default:
+      return c10::toString(t);
   }
 }
 
@@ -119,13 +127,20 @@ c10::optional<torch::ScalarType> DtypeOf(hid_t type) {
 // A file datatype for a torch dtype, the way h5py writes it (little-endian; bool as an enum).
 hid_t FileTypeOf(torch::ScalarType t) {
   switch (t) {
-    case torch::kFloat32: return H5Tcopy(H5T_IEEE_F32LE);
-    case torch::kFloat64: return H5Tcopy(H5T_IEEE_F64LE);
-    case torch::kUInt8: return H5Tcopy(H5T_STD_U8LE);
-    case torch::kInt8: return H5Tcopy(H5T_STD_I8LE);
-    case torch::kInt16: return H5Tcopy(H5T_STD_I16LE);
-    case torch::kInt32: return H5Tcopy(H5T_STD_I32LE);
-    case torch::kInt64: return H5Tcopy(H5T_STD_I64LE);
+    case torch::kFloat32:
+      return H5Tcopy(H5T_IEEE_F32LE);
+    case torch::kFloat64:
+      return H5Tcopy(H5T_IEEE_F64LE);
+    case torch::kUInt8:
+      return H5Tcopy(H5T_STD_U8LE);
+    case torch::kInt8:
+      return H5Tcopy(H5T_STD_I8LE);
+    case torch::kInt16:
+      return H5Tcopy(H5T_STD_I16LE);
+    case torch::kInt32:
+      return H5Tcopy(H5T_STD_I32LE);
+    case torch::kInt64:
+      return H5Tcopy(H5T_STD_I64LE);
     case torch::kBool: {
       hid_t e = H5Tenum_create(H5T_NATIVE_INT8);
       const int8_t no = 0, yes = 1;
@@ -133,7 +148,8 @@ hid_t FileTypeOf(torch::ScalarType t) {
       H5Tenum_insert(e, "TRUE", &yes);
       return e;
     }
-    default: return -1;
+    default:
+      return -1;
   }
 }
 
@@ -155,14 +171,17 @@ torch::Tensor ReadDataset(hid_t group, const std::string& key, const Context& ct
   if (!dataset.ok()) throw DataError(ctx.Where(key) + ": cannot open the dataset");
   H5Id space(H5Dget_space(dataset.get()), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank < 0 || rank > 4) throw DataError(ctx.Where(key) + ": unsupported dataspace (rank " + std::to_string(rank) + ")");
+  if (rank < 0 || rank > 4)
+    throw DataError(ctx.Where(key) + ": unsupported dataspace (rank " + std::to_string(rank) + ")");
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
   H5Id type(H5Dget_type(dataset.get()), H5Tclose);
   const auto dtype = DtypeOf(type.get());
   if (!dtype) {
-    throw DataError(ctx.Where(key) + ": unsupported datatype (class " + std::to_string(H5Tget_class(type.get())) +
-                    ", " + std::to_string(H5Tget_size(type.get())) + " bytes); teflow reads bool, uint8, int8, "
+    throw DataError(ctx.Where(key) + ": unsupported datatype (class " +
+                    std::to_string(H5Tget_class(type.get())) + ", " +
+                    std::to_string(H5Tget_size(type.get())) +
+                    " bytes); teflow reads bool, uint8, int8, "
                     "int16, int32, int64, float32 and float64");
   }
   std::vector<int64_t> sizes(dims.begin(), dims.end());
@@ -194,7 +213,8 @@ void CheckSpec(const KeySpec& spec, const torch::Tensor& t, int64_t n, const Con
       expected = "(N,)";
       break;
     case KeySpec::kPerPointOrColumn:
-      shape_ok = (dims.size() == 1 && dims[0] == n) || (dims.size() == 2 && dims[0] == n && dims[1] == 1);
+      shape_ok =
+          (dims.size() == 1 && dims[0] == n) || (dims.size() == 2 && dims[0] == n && dims[1] == 1);
       expected = "(N, 1) or (N,)";
       break;
     case KeySpec::kMatrix4:
@@ -202,12 +222,15 @@ void CheckSpec(const KeySpec& spec, const torch::Tensor& t, int64_t n, const Con
       expected = "(4, 4)";
       break;
   }
-  const bool dtype_ok = std::find(spec.dtypes.begin(), spec.dtypes.end(), t.scalar_type()) != spec.dtypes.end();
+  const bool dtype_ok =
+      std::find(spec.dtypes.begin(), spec.dtypes.end(), t.scalar_type()) != spec.dtypes.end();
   if (!shape_ok || !dtype_ok) {
     std::string accepted;
-    for (std::size_t i = 0; i < spec.dtypes.size(); ++i) accepted += (i ? " or " : "") + Describe(spec.dtypes[i]);
-    throw DataError(ctx.Where(spec.key) + ": expected " + expected + " " + accepted + " (N = " + std::to_string(n) +
-                    " points), got " + DescribeShape(dims) + " " + Describe(t.scalar_type()));
+    for (std::size_t i = 0; i < spec.dtypes.size(); ++i)
+      accepted += (i ? " or " : "") + Describe(spec.dtypes[i]);
+    throw DataError(ctx.Where(spec.key) + ": expected " + expected + " " + accepted +
+                    " (N = " + std::to_string(n) + " points), got " + DescribeShape(dims) + " " +
+                    Describe(t.scalar_type()));
   }
 }
 
@@ -216,10 +239,12 @@ std::vector<std::string> ListLinks(hid_t location) {
   H5G_info_t info{};
   if (H5Gget_info(location, &info) < 0) return names;
   for (hsize_t i = 0; i < info.nlinks; ++i) {
-    const ssize_t length = H5Lget_name_by_idx(location, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    const ssize_t length =
+        H5Lget_name_by_idx(location, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
     if (length < 0) continue;
     std::string name(static_cast<std::size_t>(length), '\0');
-    H5Lget_name_by_idx(location, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT);
+    H5Lget_name_by_idx(
+        location, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT);
     names.push_back(name);
   }
   return names;
@@ -262,7 +287,8 @@ H5Scene::H5Scene(std::string path) : path_(std::move(path)) {
   H5Id file = OpenFile(path_, H5F_ACC_RDONLY);
   for (const std::string& name : ListLinks(file.get()))
     if (IsGroup(file.get(), name)) keys_.push_back(name);
-  if (keys_.empty()) throw DataError(path_ + ": no frame groups (expected one group per timestamp)");
+  if (keys_.empty())
+    throw DataError(path_ + ": no frame groups (expected one group per timestamp)");
   std::sort(keys_.begin(), keys_.end(), FrameOrder);
 }
 
@@ -272,7 +298,8 @@ std::string H5Scene::name() const { return fs::path(path_).stem().string(); }
 
 Frame H5Scene::Read(int64_t index) const {
   if (index < 0 || index >= size()) {
-    throw DataError(path_ + ": frame " + std::to_string(index) + " out of range [0, " + std::to_string(size()) + ")");
+    throw DataError(path_ + ": frame " + std::to_string(index) + " out of range [0, " +
+                    std::to_string(size()) + ")");
   }
   const std::string& key = keys_[static_cast<std::size_t>(index)];
   const Context ctx{path_, key};
@@ -284,7 +311,8 @@ Frame H5Scene::Read(int64_t index) const {
     if (std::find(names.begin(), names.end(), required) == names.end()) {
       std::string present;
       for (const std::string& n : names) present += (present.empty() ? "" : ", ") + n;
-      throw DataError(ctx.Where(required) + ": missing (every frame needs lidar and pose); keys present: " +
+      throw DataError(ctx.Where(required) +
+                      ": missing (every frame needs lidar and pose); keys present: " +
                       (present.empty() ? std::string("none") : present));
     }
   }
@@ -293,7 +321,8 @@ Frame H5Scene::Read(int64_t index) const {
   frame.scene = name();
   frame.key = key;
   const bool numeric = !key.empty() && key.find_first_not_of("0123456789") == std::string::npos;
-  frame.timestamp_s = numeric ? std::stod(key) * 1e-9 : static_cast<double>(index) * 0.1;  // AV2: ns
+  frame.timestamp_s =
+      numeric ? std::stod(key) * 1e-9 : static_cast<double>(index) * 0.1;  // AV2: ns
   const torch::Tensor lidar = ReadDataset(group.get(), "lidar", ctx);
   CheckSpec(*SpecOf("lidar"), lidar, lidar.dim() > 0 ? lidar.size(0) : 0, ctx);
   frame.points = lidar.slice(1, 0, 3).contiguous();
@@ -309,18 +338,30 @@ Frame H5Scene::Read(int64_t index) const {
     }
     CheckSpec(*spec, value, n, ctx);
     if (k == "lidar") continue;
-    if (k == "pose") frame.pose = value.to(torch::kFloat64);
-    else if (k == "ego_motion") frame.ego_motion = value.to(torch::kFloat64);
-    else if (k == "ground_mask") frame.ground_mask = value.to(torch::kBool);
-    else if (k == "flow") frame.flow = value;
-    else if (k == "flow_is_valid") frame.flow_is_valid = value;
-    else if (k == "flow_category_indices") frame.flow_category = value;
-    else if (k == "flow_instance_id") frame.instance_id = value;
-    else if (k == "eval_mask") frame.eval_mask = value.reshape({n});
-    else if (k == "lidar_id") frame.lidar_id = value;
-    else if (k == "lidar_dt") frame.lidar_dt = value;
-    else if (k == "dufo") frame.dynamic = value.to(torch::kBool);
-    else if (k == "dufocluster") frame.cluster = value;
+    if (k == "pose")
+      frame.pose = value.to(torch::kFloat64);
+    else if (k == "ego_motion")
+      frame.ego_motion = value.to(torch::kFloat64);
+    else if (k == "ground_mask")
+      frame.ground_mask = value.to(torch::kBool);
+    else if (k == "flow")
+      frame.flow = value;
+    else if (k == "flow_is_valid")
+      frame.flow_is_valid = value;
+    else if (k == "flow_category_indices")
+      frame.flow_category = value;
+    else if (k == "flow_instance_id")
+      frame.instance_id = value;
+    else if (k == "eval_mask")
+      frame.eval_mask = value.reshape({n});
+    else if (k == "lidar_id")
+      frame.lidar_id = value;
+    else if (k == "lidar_dt")
+      frame.lidar_dt = value;
+    else if (k == "dufo")
+      frame.dynamic = value.to(torch::kBool);
+    else if (k == "dufocluster")
+      frame.cluster = value;
   }
   if (lidar.size(1) > 3) frame.extra["lidar"] = lidar;  // keep the extra columns (e.g. intensity)
   return frame;
@@ -328,14 +369,20 @@ Frame H5Scene::Read(int64_t index) const {
 
 namespace {
 
-void WriteDataset(hid_t group, const std::string& key, const torch::Tensor& value, const std::string& where) {
+void WriteDataset(hid_t group,
+                  const std::string& key,
+                  const torch::Tensor& value,
+                  const std::string& where) {
   const torch::Tensor t = value.contiguous().cpu();
   std::vector<hsize_t> dims(t.sizes().begin(), t.sizes().end());
   H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   H5Id file_type(FileTypeOf(t.scalar_type()), H5Tclose);
-  if (!file_type.ok()) throw DataError(where + ": key '" + key + "': cannot store dtype " + Describe(t.scalar_type()));
-  H5Id dataset(H5Dcreate2(group, key.c_str(), file_type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-               H5Dclose);
+  if (!file_type.ok())
+    throw DataError(where + ": key '" + key + "': cannot store dtype " + Describe(t.scalar_type()));
+  H5Id dataset(
+      H5Dcreate2(
+          group, key.c_str(), file_type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dclose);
   if (!dataset.ok()) throw DataError(where + ": key '" + key + "': cannot create the dataset");
   if (t.numel() > 0) {
     H5Id mem(MemTypeOf(t.scalar_type(), file_type.get()), H5Tclose);
@@ -347,11 +394,13 @@ void WriteDataset(hid_t group, const std::string& key, const torch::Tensor& valu
 
 // The number of points of a frame group: the rows of its "lidar" dataset.
 int64_t PointCount(hid_t group, const Context& ctx) {
-  if (H5Lexists(group, "lidar", H5P_DEFAULT) <= 0) throw DataError(ctx.Where("lidar") + ": missing");
+  if (H5Lexists(group, "lidar", H5P_DEFAULT) <= 0)
+    throw DataError(ctx.Where("lidar") + ": missing");
   H5Id dataset(H5Dopen2(group, "lidar", H5P_DEFAULT), H5Dclose);
   H5Id space(H5Dget_space(dataset.get()), H5Sclose);
   hsize_t dims[2] = {0, 0};
-  if (!dataset.ok() || H5Sget_simple_extent_ndims(space.get()) != 2) throw DataError(ctx.Where("lidar") + ": not an (N, >=3) array");
+  if (!dataset.ok() || H5Sget_simple_extent_ndims(space.get()) != 2)
+    throw DataError(ctx.Where("lidar") + ": not an (N, >=3) array");
   H5Sget_simple_extent_dims(space.get(), dims, nullptr);
   return static_cast<int64_t>(dims[0]);
 }
@@ -359,7 +408,10 @@ int64_t PointCount(hid_t group, const Context& ctx) {
 // Overwrite the existing dataset `key` of `group` with `t` when its type and shape are those `t`
 // would be written with (no new file space, so relabelling a file does not grow it); replace it
 // otherwise, or create it.
-void ReplaceDataset(hid_t group, const std::string& key, const torch::Tensor& t, const std::string& where) {
+void ReplaceDataset(hid_t group,
+                    const std::string& key,
+                    const torch::Tensor& t,
+                    const std::string& where) {
   if (H5Lexists(group, key.c_str(), H5P_DEFAULT) > 0) {
     bool same = false;
     {
@@ -367,7 +419,8 @@ void ReplaceDataset(hid_t group, const std::string& key, const torch::Tensor& t,
       H5Id type(H5Dget_type(dataset.get()), H5Tclose);
       H5Id space(H5Dget_space(dataset.get()), H5Sclose);
       H5Id wanted(FileTypeOf(t.scalar_type()), H5Tclose);
-      std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(0, H5Sget_simple_extent_ndims(space.get()))));
+      std::vector<hsize_t> dims(
+          static_cast<std::size_t>(std::max(0, H5Sget_simple_extent_ndims(space.get()))));
       H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
       same = wanted.ok() && H5Tequal(type.get(), wanted.get()) > 0 &&
              dims == std::vector<hsize_t>(t.sizes().begin(), t.sizes().end());
@@ -379,7 +432,8 @@ void ReplaceDataset(hid_t group, const std::string& key, const torch::Tensor& t,
       }
     }
     if (same) return;
-    if (H5Ldelete(group, key.c_str(), H5P_DEFAULT) < 0) throw DataError(where + ": key '" + key + "': cannot replace it");
+    if (H5Ldelete(group, key.c_str(), H5P_DEFAULT) < 0)
+      throw DataError(where + ": key '" + key + "': cannot replace it");
   }
   WriteDataset(group, key, t, where);
 }
@@ -403,15 +457,18 @@ void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames) {
   const std::string tmp = path + ".tmp";
   {
     H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!file.ok()) throw DataError(path + ": cannot create the file (folder missing or not writable?)");
+    if (!file.ok())
+      throw DataError(path + ": cannot create the file (folder missing or not writable?)");
     std::set<std::string> seen;
     for (const Frame& f : frames) {
       const std::string where = path + ": frame '" + f.key + "'";
       if (f.key.empty() || !seen.insert(f.key).second) {
         throw DataError(where + ": every frame needs a unique, non-empty key (its group name)");
       }
-      if (!f.points.defined() || !f.pose.defined()) throw DataError(where + ": points and pose are required");
-      H5Id group(H5Gcreate2(file.get(), f.key.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      if (!f.points.defined() || !f.pose.defined())
+        throw DataError(where + ": points and pose are required");
+      H5Id group(H5Gcreate2(file.get(), f.key.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                 H5Gclose);
       if (!group.ok()) throw DataError(where + ": cannot create the group");
       const int64_t n = f.points.size(0);
       const Context ctx{path, f.key};
@@ -438,14 +495,17 @@ void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames) {
       for (const auto& [key, value] : f.extra)
         if (key != "lidar") put(key, value);
     }
-    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw DataError(path + ": flushing failed (disk full?)");
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
+      throw DataError(path + ": flushing failed (disk full?)");
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) throw DataError(path + ": cannot move the written file into place: " + ec.message());
 }
 
-void WriteH5Prediction(const std::string& path, const std::string& frame_key, const std::string& method,
+void WriteH5Prediction(const std::string& path,
+                       const std::string& frame_key,
+                       const std::string& method,
                        const torch::Tensor& flow) {
   H5Id file = OpenFile(path, H5F_ACC_RDWR);
   const Context ctx{path, frame_key};
@@ -456,8 +516,9 @@ void WriteH5Prediction(const std::string& path, const std::string& frame_key, co
   }
   const int64_t n = PointCount(group.get(), ctx);
   if (flow.dim() != 2 || flow.size(0) != n || flow.size(1) != 3) {
-    throw DataError(ctx.Where(method) + ": a prediction is absolute flow for all " + std::to_string(n) +
-                    " points, (N, 3) float32; got " + DescribeShape(flow.sizes().vec()));
+    throw DataError(ctx.Where(method) + ": a prediction is absolute flow for all " +
+                    std::to_string(n) + " points, (N, 3) float32; got " +
+                    DescribeShape(flow.sizes().vec()));
   }
   ReplaceDataset(group.get(), method, flow.to(torch::kFloat32).contiguous(), ctx.Where(""));
 }
@@ -466,7 +527,8 @@ void WriteH5Prediction(const std::string& path, const std::string& frame_key, co
 
 namespace teflow {
 
-void WriteH5Labels(const std::string& path, const std::vector<std::string>& frame_keys,
+void WriteH5Labels(const std::string& path,
+                   const std::vector<std::string>& frame_keys,
                    const std::vector<std::map<std::string, torch::Tensor>>& labels) {
   if (frame_keys.size() != labels.size()) {
     throw DataError(path + ": " + std::to_string(frame_keys.size()) + " frame keys for " +
@@ -476,29 +538,35 @@ void WriteH5Labels(const std::string& path, const std::vector<std::string>& fram
   const std::string tmp = path + ".tmp";
   {
     H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!file.ok()) throw DataError(path + ": cannot create the label file (folder missing or not writable?)");
+    if (!file.ok())
+      throw DataError(path + ": cannot create the label file (folder missing or not writable?)");
     for (std::size_t i = 0; i < frame_keys.size(); ++i) {
       const std::string where = path + ": frame '" + frame_keys[i] + "'";
-      H5Id group(H5Gcreate2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      H5Id group(
+          H5Gcreate2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+          H5Gclose);
       if (!group.ok()) throw DataError(where + ": cannot create the group (duplicate frame key?)");
       for (const auto& [key, value] : labels[i]) WriteDataset(group.get(), key, value, where);
     }
-    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw DataError(path + ": flushing failed (disk full?)");
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
+      throw DataError(path + ": flushing failed (disk full?)");
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
-  if (ec) throw DataError(path + ": cannot move the written label file into place: " + ec.message());
+  if (ec)
+    throw DataError(path + ": cannot move the written label file into place: " + ec.message());
 }
 
-std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(const std::string& path,
-                                                               const std::vector<std::string>& frame_keys) {
+std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(
+    const std::string& path, const std::vector<std::string>& frame_keys) {
   H5Id file = OpenFile(path, H5F_ACC_RDONLY);
   std::vector<std::map<std::string, torch::Tensor>> out(frame_keys.size());
   for (std::size_t i = 0; i < frame_keys.size(); ++i) {
     const Context ctx{path, frame_keys[i]};
     H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
     if (!group.ok()) throw DataError(ctx.Where("") + ": no such frame group in the label file");
-    for (const std::string& key : ListLinks(group.get())) out[i][key] = ReadDataset(group.get(), key, ctx);
+    for (const std::string& key : ListLinks(group.get()))
+      out[i][key] = ReadDataset(group.get(), key, ctx);
   }
   return out;
 }
@@ -507,7 +575,8 @@ std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(const std::string
 
 namespace teflow {
 
-void WriteH5LabelsIntoScene(const std::string& source, const std::string& destination,
+void WriteH5LabelsIntoScene(const std::string& source,
+                            const std::string& destination,
                             const std::vector<std::string>& frame_keys,
                             const std::vector<std::map<std::string, torch::Tensor>>& labels) {
   if (frame_keys.size() != labels.size()) {
@@ -518,14 +587,17 @@ void WriteH5LabelsIntoScene(const std::string& source, const std::string& destin
   const std::string tmp = destination + ".tmp";
   std::error_code ec;
   fs::copy_file(source, tmp, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw DataError(destination + ": cannot write a copy of " + source + " there: " + ec.message());
+  if (ec)
+    throw DataError(destination + ": cannot write a copy of " + source + " there: " + ec.message());
   try {
     {
       H5Id file = OpenFile(tmp, H5F_ACC_RDWR);
       for (std::size_t i = 0; i < frame_keys.size(); ++i) {
         const Context ctx{source, frame_keys[i]};
         H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
-        if (!group.ok()) throw DataError(ctx.Where("") + ": no such frame group (the scene changed since it was labelled?)");
+        if (!group.ok())
+          throw DataError(ctx.Where("") +
+                          ": no such frame group (the scene changed since it was labelled?)");
         const int64_t n = PointCount(group.get(), ctx);
         for (const auto& [key, value] : labels[i]) {
           if (SpecOf(key) && !FindOpenSceneFlowLabelKey(key)) {
@@ -533,16 +605,18 @@ void WriteH5LabelsIntoScene(const std::string& source, const std::string& destin
           }
           const torch::Tensor t = value.contiguous().cpu();
           if (t.dim() != 1 || t.size(0) != n) {
-            throw DataError(ctx.Where(key) + ": a label has one value per point, (" + std::to_string(n) + ",); got " +
-                            DescribeShape(t.sizes().vec()));
+            throw DataError(ctx.Where(key) + ": a label has one value per point, (" +
+                            std::to_string(n) + ",); got " + DescribeShape(t.sizes().vec()));
           }
           ReplaceDataset(group.get(), key, t, ctx.Where(""));
         }
       }
-      if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw DataError(destination + ": flushing failed (disk full?)");
+      if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
+        throw DataError(destination + ": flushing failed (disk full?)");
     }
     fs::rename(tmp, destination, ec);
-    if (ec) throw DataError(destination + ": cannot move the labelled file into place: " + ec.message());
+    if (ec)
+      throw DataError(destination + ": cannot move the labelled file into place: " + ec.message());
   } catch (...) {
     fs::remove(tmp, ec);
     throw;

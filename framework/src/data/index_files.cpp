@@ -1,5 +1,7 @@
 #include "teflow/data/index_files.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -16,16 +18,14 @@
 #include "teflow/core/files.hpp"
 #include "teflow/data/h5_scene.hpp"
 
-#include <torch/torch.h>
-
 namespace teflow {
 namespace {
 
 namespace fs = std::filesystem;
 
 // The unpickler's values: strings, marks and lists. A list is a position in the reader's arena of
-// lists (so memoised lists see later appends), never an owning pointer: a pickle that appends a list
-// into itself or nests lists without end (found by fuzzing: shared_ptr cycles leaked) costs no
+// lists (so memoised lists see later appends), never an owning pointer: a pickle that appends a
+// list into itself or nests lists without end (found by fuzzing: shared_ptr cycles leaked) costs no
 // memory beyond the arena and no recursion when it is freed.
 struct Mark {};
 struct ListRef {
@@ -45,27 +45,49 @@ class Reader {
       const std::size_t at = pos_;
       const unsigned char op = static_cast<unsigned char>(b_[pos_++]);
       switch (op) {
-        case 0x80: Take(1); break;                                 // PROTO
-        case 0x95: Take(8); break;                                 // FRAME
-        case ']':                                                  // EMPTY_LIST
+        case 0x80:
+          Take(1);
+          break;  // PROTO
+        case 0x95:
+          Take(8);
+          break;   // FRAME
+        case ']':  // EMPTY_LIST
           lists_.emplace_back();
           stack_.push_back({ListRef{lists_.size() - 1}});
           break;
-        case '(': stack_.push_back({Mark{}}); break;               // MARK
-        case 0x8c: Push(Take(Uint(1))); break;                     // SHORT_BINUNICODE
-        case 'X': Push(Take(Uint(4))); break;                      // BINUNICODE
-        case 0x8d: Push(Take(Uint(8))); break;                     // BINUNICODE8
-        case 0x94: memo_[memo_.size()] = Top(at); break;           // MEMOIZE
-        case 'q': memo_[Uint(1)] = Top(at); break;                 // BINPUT
-        case 'r': memo_[Uint(4)] = Top(at); break;                 // LONG_BINPUT
-        case 'h': stack_.push_back(Memo(Uint(1), at)); break;      // BINGET
-        case 'j': stack_.push_back(Memo(Uint(4), at)); break;      // LONG_BINGET
-        case 'a': {                                                // APPEND
+        case '(':
+          stack_.push_back({Mark{}});
+          break;  // MARK
+        case 0x8c:
+          Push(Take(Uint(1)));
+          break;  // SHORT_BINUNICODE
+        case 'X':
+          Push(Take(Uint(4)));
+          break;  // BINUNICODE
+        case 0x8d:
+          Push(Take(Uint(8)));
+          break;  // BINUNICODE8
+        case 0x94:
+          memo_[memo_.size()] = Top(at);
+          break;  // MEMOIZE
+        case 'q':
+          memo_[Uint(1)] = Top(at);
+          break;  // BINPUT
+        case 'r':
+          memo_[Uint(4)] = Top(at);
+          break;  // LONG_BINPUT
+        case 'h':
+          stack_.push_back(Memo(Uint(1), at));
+          break;  // BINGET
+        case 'j':
+          stack_.push_back(Memo(Uint(4), at));
+          break;     // LONG_BINGET
+        case 'a': {  // APPEND
           Value item = Pop(at);
           lists_[ListAt(stack_.size() - 1, at)].push_back(item);
           break;
         }
-        case 'e': {                                                // APPENDS
+        case 'e': {  // APPENDS
           std::size_t mark = stack_.size();
           while (mark > 0 && !std::holds_alternative<Mark>(stack_[mark - 1].v)) --mark;
           if (mark == 0) Fail("APPENDS without MARK", at);
@@ -74,8 +96,9 @@ class Reader {
           stack_.resize(mark - 1);
           break;
         }
-        case '.': {                                                // STOP
-          if (stack_.size() != 1) Fail("STOP with " + std::to_string(stack_.size()) + " values on the stack", at);
+        case '.': {  // STOP
+          if (stack_.size() != 1)
+            Fail("STOP with " + std::to_string(stack_.size()) + " values on the stack", at);
           return stack_.back();
         }
         default: {
@@ -90,8 +113,11 @@ class Reader {
   }
 
  private:
-  [[noreturn]] void Fail(const std::string& what, std::size_t at = static_cast<std::size_t>(-1)) const {
-    throw DataError(path_ + (at == static_cast<std::size_t>(-1) ? "" : ": byte " + std::to_string(at)) + ": " + what);
+  [[noreturn]] void Fail(const std::string& what,
+                         std::size_t at = static_cast<std::size_t>(-1)) const {
+    throw DataError(path_ +
+                    (at == static_cast<std::size_t>(-1) ? "" : ": byte " + std::to_string(at)) +
+                    ": " + what);
   }
   std::string Take(std::uint64_t n) {
     if (pos_ + n > b_.size()) Fail("truncated");
@@ -102,7 +128,8 @@ class Reader {
   std::uint64_t Uint(int n) {
     const std::string s = Take(static_cast<std::uint64_t>(n));
     std::uint64_t v = 0;
-    for (int i = n - 1; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(s[static_cast<std::size_t>(i)]);
+    for (int i = n - 1; i >= 0; --i)
+      v = (v << 8) | static_cast<unsigned char>(s[static_cast<std::size_t>(i)]);
     return v;
   }
   void Push(std::string s) { stack_.push_back({std::move(s)}); }
@@ -122,7 +149,8 @@ class Reader {
     return it->second;
   }
   std::size_t ListAt(std::size_t index, std::size_t at) const {
-    if (index >= stack_.size() || !std::holds_alternative<ListRef>(stack_[index].v)) Fail("append to a non-list", at);
+    if (index >= stack_.size() || !std::holds_alternative<ListRef>(stack_[index].v))
+      Fail("append to a non-list", at);
     return std::get<ListRef>(stack_[index].v).at;
   }
 
@@ -131,7 +159,6 @@ class Reader {
   const std::vector<Value>& Items(const ListRef& list) const { return lists_.at(list.at); }
 
  private:
-
   const std::string& b_;
   const std::string& path_;
   std::size_t pos_ = 0;
@@ -165,7 +192,8 @@ std::vector<IndexEntry> ReadIndexPkl(const std::string& path) {
     const std::vector<Value>* pair = ref ? &reader.Items(*ref) : nullptr;
     if (!pair || pair->size() != 2 || !std::holds_alternative<std::string>((*pair)[0].v) ||
         !std::holds_alternative<std::string>((*pair)[1].v)) {
-      throw DataError(path + ": entry " + std::to_string(i) + " is not a [scene_id, timestamp] pair of strings");
+      throw DataError(path + ": entry " + std::to_string(i) +
+                      " is not a [scene_id, timestamp] pair of strings");
     }
     entries.push_back({std::get<std::string>((*pair)[0].v), std::get<std::string>((*pair)[1].v)});
   }
@@ -219,11 +247,14 @@ namespace {
 
 // OpenSceneFlow's candidate frames of a scene for index_eval — margin, margin + interval, ...
 // before size − margin — with each one's non-ground point count.
-std::vector<std::pair<std::string, int64_t>> EvalCandidates(const H5Scene& scene, int interval, int margin) {
+std::vector<std::pair<std::string, int64_t>> EvalCandidates(const H5Scene& scene,
+                                                            int interval,
+                                                            int margin) {
   std::vector<std::pair<std::string, int64_t>> out;
   for (int64_t i = margin; i < scene.size() - margin; i += interval) {
     const Frame frame = scene.Read(i);
-    const int64_t ground = frame.ground_mask.defined() ? frame.ground_mask.sum().item<int64_t>() : 0;
+    const int64_t ground =
+        frame.ground_mask.defined() ? frame.ground_mask.sum().item<int64_t>() : 0;
     out.emplace_back(frame.key, frame.size() - ground);
   }
   return out;
@@ -231,7 +262,10 @@ std::vector<std::pair<std::string, int64_t>> EvalCandidates(const H5Scene& scene
 
 }  // namespace
 
-std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval, int margin, int64_t min_points) {
+std::vector<IndexEntry> BuildIndexEval(const std::string& folder,
+                                       int interval,
+                                       int margin,
+                                       int64_t min_points) {
   std::vector<IndexEntry> entries;
   for (const std::string& f : SceneFiles(folder)) {
     const H5Scene scene(f);
@@ -241,8 +275,11 @@ std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval, 
   return entries;
 }
 
-std::vector<std::string> IndexEvalShortfalls(const std::string& folder, const std::vector<IndexEntry>& eval,
-                                             int interval, int margin, int64_t min_points) {
+std::vector<std::string> IndexEvalShortfalls(const std::string& folder,
+                                             const std::vector<IndexEntry>& eval,
+                                             int interval,
+                                             int margin,
+                                             int64_t min_points) {
   std::set<std::string> evaluated;
   for (const IndexEntry& e : eval) evaluated.insert(e.scene);
   std::vector<std::string> lines;
@@ -251,16 +288,19 @@ std::vector<std::string> IndexEvalShortfalls(const std::string& folder, const st
     const H5Scene scene(f);
     if (evaluated.count(scene.name())) continue;
     if (scene.size() < shortest) {
-      lines.push_back(scene.name() + ": " + std::to_string(scene.size()) + " frames, too short for index_eval (at least " +
-                      std::to_string(shortest) + " frames: evaluated frames start " + std::to_string(margin) +
-                      " frames after a scene's start and stop " + std::to_string(margin) + " before its end)");
+      lines.push_back(scene.name() + ": " + std::to_string(scene.size()) +
+                      " frames, too short for index_eval (at least " + std::to_string(shortest) +
+                      " frames: evaluated frames start " + std::to_string(margin) +
+                      " frames after a scene's start and stop " + std::to_string(margin) +
+                      " before its end)");
       continue;
     }
     int64_t most = 0;
-    for (const auto& candidate : EvalCandidates(scene, interval, margin)) most = std::max(most, candidate.second);
+    for (const auto& candidate : EvalCandidates(scene, interval, margin))
+      most = std::max(most, candidate.second);
     lines.push_back(scene.name() + ": no evaluated frame: index_eval keeps frames with at least " +
-                    std::to_string(min_points) + " non-ground points, and its candidates have at most " +
-                    std::to_string(most));
+                    std::to_string(min_points) +
+                    " non-ground points, and its candidates have at most " + std::to_string(most));
   }
   return lines;
 }

@@ -1,12 +1,12 @@
 #include "teflow/data/kitti.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/geometry/rigid.hpp"
@@ -70,10 +70,12 @@ KittiSequence::KittiSequence(std::string folder) : folder_(std::move(folder)) {
       if (line.rfind("Tr:", 0) != 0) continue;
       const std::string where = calib.string() + ":" + std::to_string(number);
       const auto v = ParseNumbers(line.substr(3), where);
-      if (v.size() != 12) throw DataError(where + ": Tr needs 12 numbers, got " + std::to_string(v.size()));
+      if (v.size() != 12)
+        throw DataError(where + ": Tr needs 12 numbers, got " + std::to_string(v.size()));
       velo_to_cam_ = Matrix3x4(v);
     }
-    if (!velo_to_cam_.defined()) throw DataError(calib.string() + ": no 'Tr:' line (Velodyne -> camera 0)");
+    if (!velo_to_cam_.defined())
+      throw DataError(calib.string() + ": no 'Tr:' line (Velodyne -> camera 0)");
   }
   const torch::Tensor cam_to_velo = RigidInverse(velo_to_cam_);
 
@@ -88,13 +90,15 @@ KittiSequence::KittiSequence(std::string folder) : folder_(std::move(folder)) {
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
       const std::string where = poses.string() + ":" + std::to_string(number);
       const auto v = ParseNumbers(line, where);
-      if (v.size() != 12) throw DataError(where + ": a pose needs 12 numbers, got " + std::to_string(v.size()));
+      if (v.size() != 12)
+        throw DataError(where + ": a pose needs 12 numbers, got " + std::to_string(v.size()));
       poses_.push_back(cam_to_velo.matmul(Matrix3x4(v)).matmul(velo_to_cam_));
     }
   }
   if (poses_.size() < scans_.size()) {
-    throw DataError("KITTI sequence " + folder_ + ": poses.txt has " + std::to_string(poses_.size()) +
-                    " poses for " + std::to_string(scans_.size()) + " scans");
+    throw DataError("KITTI sequence " + folder_ + ": poses.txt has " +
+                    std::to_string(poses_.size()) + " poses for " + std::to_string(scans_.size()) +
+                    " scans");
   }
   // Times are optional (10 Hz assumed without them).
   const fs::path times = root / "times.txt";
@@ -141,8 +145,9 @@ Frame KittiSequence::Read(int64_t index) const {
   Frame frame;
   frame.scene = name();
   frame.key = FrameKey(index);
-  frame.timestamp_s = static_cast<std::size_t>(index) < times_.size() ? times_[static_cast<std::size_t>(index)]
-                                                                       : 0.1 * static_cast<double>(index);
+  frame.timestamp_s = static_cast<std::size_t>(index) < times_.size()
+                          ? times_[static_cast<std::size_t>(index)]
+                          : 0.1 * static_cast<double>(index);
   frame.points = raw.index({torch::indexing::Slice(), torch::indexing::Slice(0, 3)}).contiguous();
   frame.pose = poses_[static_cast<std::size_t>(index)].clone();
   return frame;

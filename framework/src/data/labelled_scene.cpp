@@ -8,7 +8,8 @@ namespace teflow {
 
 void AttachFrameLabels(Frame& frame, const std::map<std::string, torch::Tensor>& labels) {
   if (const auto seflowpp = labels.find("seflowpp_auto"); seflowpp != labels.end()) {
-    // SeFlow++'s labels (segmenter/seflowpp_auto): dynamic = in a dynamic cluster, the cluster its id.
+    // SeFlow++'s labels (segmenter/seflowpp_auto): dynamic = in a dynamic cluster, the cluster its
+    // id.
     frame.dynamic = seflowpp->second > 0;
     frame.cluster = seflowpp->second;
   } else {
@@ -23,10 +24,12 @@ void AttachFrameLabels(Frame& frame, const std::map<std::string, torch::Tensor>&
   }
 }
 
-LabelledScene::LabelledScene(const Scene& scene, SceneLabels labels) : scene_(scene), labels_(std::move(labels)) {
+LabelledScene::LabelledScene(const Scene& scene, SceneLabels labels)
+    : scene_(scene), labels_(std::move(labels)) {
   if (static_cast<int64_t>(labels_.frames.size()) != scene_.size()) {
-    throw DataError("scene " + scene_.name() + ": " + std::to_string(labels_.frames.size()) + " labelled frames for " +
-                    std::to_string(scene_.size()) + " frames; the label sidecar is stale, delete it to relabel");
+    throw DataError("scene " + scene_.name() + ": " + std::to_string(labels_.frames.size()) +
+                    " labelled frames for " + std::to_string(scene_.size()) +
+                    " frames; the label sidecar is stale, delete it to relabel");
   }
 }
 

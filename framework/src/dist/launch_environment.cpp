@@ -96,9 +96,9 @@ DistributedEnvironment ReadDistributedEnvironment(
   } else if (env.store_file.empty()) {
     // One machine: every rank is local (the local world spans the job) and loopback is the host.
     const bool slurm = env.launcher == "slurm";
-    const bool one_machine = slurm ? local_world == 1
-                                   : (local_world < 0 ? env.launcher == "torchrun"
-                                                      : local_world == env.world_size);
+    const bool one_machine =
+        slurm ? local_world == 1
+              : (local_world < 0 ? env.launcher == "torchrun" : local_world == env.world_size);
     if (env.world_size > 1 && !one_machine) {
       throw DistributedError("MASTER_ADDR is not set: a job of " + std::to_string(env.world_size) +
                              " " + env.launcher +

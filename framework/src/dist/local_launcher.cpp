@@ -120,8 +120,7 @@ int LaunchLocalRanks(const std::string& executable,
     for (std::string& a : all) argv.push_back(a.data());
     argv.push_back(nullptr);
     pid_t pid = 0;
-    const int rc =
-        posix_spawn(&pid, program.c_str(), nullptr, nullptr, argv.data(), envp.data());
+    const int rc = posix_spawn(&pid, program.c_str(), nullptr, nullptr, argv.data(), envp.data());
     if (rc != 0) {
       for (pid_t p : pids) ::kill(p, SIGTERM);
       for (pid_t p : pids) ::waitpid(p, nullptr, 0);

@@ -42,17 +42,24 @@ std::vector<std::size_t> RankBatch(const std::vector<std::size_t>& order,
 }
 
 std::vector<int> ShareByCost(const std::vector<int64_t>& costs, int world_size) {
-  if (world_size < 1) throw DistributedError("ShareByCost: world size " + std::to_string(world_size) + " (must be >= 1)");
+  if (world_size < 1)
+    throw DistributedError("ShareByCost: world size " + std::to_string(world_size) +
+                           " (must be >= 1)");
   std::vector<std::size_t> order(costs.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   for (std::size_t i : order) {
-    if (costs[i] < 0) throw DistributedError("ShareByCost: job " + std::to_string(i) + " has cost " + std::to_string(costs[i]));
+    if (costs[i] < 0)
+      throw DistributedError("ShareByCost: job " + std::to_string(i) + " has cost " +
+                             std::to_string(costs[i]));
   }
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return costs[a] > costs[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return costs[a] > costs[b];
+  });
   std::vector<int64_t> load(static_cast<std::size_t>(world_size), 0);
   std::vector<int> owner(costs.size(), 0);
   for (std::size_t i : order) {
-    const auto least = std::min_element(load.begin(), load.end());  // the first of equal loads: the lower rank
+    const auto least =
+        std::min_element(load.begin(), load.end());  // the first of equal loads: the lower rank
     owner[i] = static_cast<int>(least - load.begin());
     *least += costs[i];
   }

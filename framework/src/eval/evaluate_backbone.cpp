@@ -1,10 +1,10 @@
 #include "teflow/eval/evaluate_backbone.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/progress.hpp"
@@ -20,15 +20,27 @@ namespace {
 namespace fs = std::filesystem;
 
 // Ground truth beside the prediction, both as residual flow on one colour wheel.
-void WriteBevPair(const Frame& frame, int64_t t, const torch::Tensor& pose_flow, const torch::Tensor& prediction,
-                  const std::string& method, const fs::path& png) {
+void WriteBevPair(const Frame& frame,
+                  int64_t t,
+                  const torch::Tensor& pose_flow,
+                  const torch::Tensor& prediction,
+                  const std::string& method,
+                  const fs::path& png) {
   BevOptions options;
   const std::string where = frame.scene + "  t " + std::to_string(t) + " (" + frame.key + ")";
-  const Image truth = RenderBev(frame.points, frame.flow - pose_flow, frame.ground_mask, torch::Tensor(),
+  const Image truth = RenderBev(frame.points,
+                                frame.flow - pose_flow,
+                                frame.ground_mask,
+                                torch::Tensor(),
                                 BevOptions(options).title(where + "  ground truth"));
-  const Image predicted = RenderBev(frame.points, prediction - pose_flow, frame.ground_mask, torch::Tensor(),
+  const Image predicted = RenderBev(frame.points,
+                                    prediction - pose_flow,
+                                    frame.ground_mask,
+                                    torch::Tensor(),
                                     BevOptions(options).title(where + "  prediction: " + method));
-  Image both(truth.width() + predicted.width() + 8, std::max(truth.height(), predicted.height()), {255, 255, 255});
+  Image both(truth.width() + predicted.width() + 8,
+             std::max(truth.height(), predicted.height()),
+             {255, 255, 255});
   both.Paste(truth, 0, 0);
   both.Paste(predicted, truth.width() + 8, 0);
   fs::create_directories(png.parent_path());
@@ -36,7 +48,9 @@ void WriteBevPair(const Frame& frame, int64_t t, const torch::Tensor& pose_flow,
 }
 
 bool Contains(const std::vector<EvalFrame>& frames, const EvalFrame& f) {
-  return std::any_of(frames.begin(), frames.end(), [&](const EvalFrame& g) { return g.scene == f.scene && g.t == f.t; });
+  return std::any_of(frames.begin(), frames.end(), [&](const EvalFrame& g) {
+    return g.scene == f.scene && g.t == f.t;
+  });
 }
 
 }  // namespace
@@ -46,21 +60,26 @@ std::vector<EvalFrame> SpreadEvenly(const std::vector<EvalFrame>& frames, int64_
   std::vector<EvalFrame> spread;
   const double n = static_cast<double>(frames.size() - 1);
   for (int64_t i = 0; i < count; ++i) {
-    const double at = count == 1 ? 0.0 : n * static_cast<double>(i) / static_cast<double>(count - 1);
+    const double at =
+        count == 1 ? 0.0 : n * static_cast<double>(i) / static_cast<double>(count - 1);
     spread.push_back(frames[static_cast<std::size_t>(at + 0.5)]);
   }
   return spread;
 }
 
-std::vector<EvalFrame> EvalFrames(const std::vector<const Scene*>& scenes, int64_t history, int64_t max_frames) {
+std::vector<EvalFrame> EvalFrames(const std::vector<const Scene*>& scenes,
+                                  int64_t history,
+                                  int64_t max_frames) {
   std::vector<EvalFrame> all;
   for (const Scene* s : scenes)
     for (int64_t t : TargetFrames(s->size(), history)) all.push_back({s, t});
   return SpreadEvenly(all, max_frames);
 }
 
-std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries, const std::vector<const Scene*>& scenes,
-                                       int64_t history, const std::string& what) {
+std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries,
+                                       const std::vector<const Scene*>& scenes,
+                                       int64_t history,
+                                       const std::string& what) {
   std::vector<EvalFrame> out;
   for (const std::string& entry : entries) {
     const std::size_t colon = entry.rfind(':');
@@ -72,24 +91,30 @@ std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries, 
       names += (names.empty() ? "" : ", ") + s->name();
     }
     if (colon == std::string::npos || !scene) {
-      throw ConfigError(what + ": '" + entry + "' names no evaluated scene; entries are SCENE:T with SCENE one of: " +
-                        names);
+      throw ConfigError(
+          what + ": '" + entry +
+          "' names no evaluated scene; entries are SCENE:T with SCENE one of: " + names);
     }
     const int64_t t = std::atoll(entry.c_str() + colon + 1);
     const std::vector<int64_t> valid = TargetFrames(scene->size(), history);
     if (valid.empty() || std::find(valid.begin(), valid.end(), t) == valid.end()) {
-      throw ConfigError(what + ": '" + entry + "': frame " + std::to_string(t) + " is not evaluated in " + name +
+      throw ConfigError(what + ": '" + entry + "': frame " + std::to_string(t) +
+                        " is not evaluated in " + name +
                         (valid.empty() ? " (it has no target frame)"
-                                       : "; evaluated frames are " + std::to_string(valid.front()) + ".." +
-                                             std::to_string(valid.back())));
+                                       : "; evaluated frames are " + std::to_string(valid.front()) +
+                                             ".." + std::to_string(valid.back())));
     }
     out.push_back({scene, t});
   }
   return out;
 }
 
-EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame>& frames, const WindowOptions& window,
-                        const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs,
+EvalReport EvaluateFlow(const ResidualFlowFn& model,
+                        const std::vector<EvalFrame>& frames,
+                        const WindowOptions& window,
+                        const std::vector<MetricRequest>& metrics,
+                        const std::string& label,
+                        const EvalOutputs& outputs,
                         ProcessGroup* group) {
   const int world = group ? group->world_size() : 1, rank = group ? group->rank() : 0;
   const bool lead = rank == 0;  // scores, draws and writes
@@ -107,12 +132,15 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
   std::vector<Frame> scene_frames;
   const auto flush = [&]() {
     if (!write || !open_scene) return;
-    WriteH5Scene((fs::path(outputs.predictions_dir) / (open_scene->name() + ".h5")).string(), scene_frames);
+    WriteH5Scene((fs::path(outputs.predictions_dir) / (open_scene->name() + ".h5")).string(),
+                 scene_frames);
     scene_frames.clear();
   };
   if (write) fs::create_directories(outputs.predictions_dir);
   // Whether the model runs on a frame: those with ground truth, and the others on request.
-  const auto wanted = [&](const Frame& frame) { return frame.flow.defined() || outputs.predict_unscored; };
+  const auto wanted = [&](const Frame& frame) {
+    return frame.flow.defined() || outputs.predict_unscored;
+  };
   // Frame t and the pose of t+1; when writing, from the scene already in memory (frames in order).
   const auto read = [&](const EvalFrame& at, Frame& frame, torch::Tensor& next_pose) {
     const Scene& scene = *at.scene;
@@ -127,16 +155,19 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
   };
   // The model's absolute flow for every point of `frame` [N, 3] float32 (the pose flow where it
   // predicts nothing); `seconds` and `steps` of the call.
-  const auto predict = [&](const EvalFrame& at, const Frame& frame, const torch::Tensor& next_pose, double& seconds,
+  const auto predict = [&](const EvalFrame& at,
+                           const Frame& frame,
+                           const torch::Tensor& next_pose,
+                           double& seconds,
                            int64_t& steps) {
     const Window built = BuildWindow(*at.scene, at.t, window);
     const auto started = std::chrono::steady_clock::now();
     const torch::Tensor residual = model(built, steps).to(torch::kCPU, torch::kFloat32);
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (residual.dim() != 2 || residual.size(1) != 3 || residual.size(0) != built.points.size(0)) {
-      throw ShapeError("eval " + label + ": " + at.scene->name() + " frame " + std::to_string(at.t) +
-                       ": the model returned " + c10::str(residual.sizes()) + " for " +
-                       std::to_string(built.points.size(0)) + " points; expected [N, 3]");
+      throw ShapeError("eval " + label + ": " + at.scene->name() + " frame " +
+                       std::to_string(at.t) + ": the model returned " + c10::str(residual.sizes()) +
+                       " for " + std::to_string(built.points.size(0)) + " points; expected [N, 3]");
     }
     torch::Tensor prediction = PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
     prediction.index_add_(0, built.point_index, residual);
@@ -150,25 +181,35 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
       counted_iterations = true;
     }
   };
-  const auto score = [&](const EvalFrame& at, const Frame& frame, const torch::Tensor& next_pose,
+  const auto score = [&](const EvalFrame& at,
+                         const Frame& frame,
+                         const torch::Tensor& next_pose,
                          const torch::Tensor& prediction) {
     bar.Advance(1);
     const bool scored = prediction.defined() && frame.flow.defined();
     if (!scored) {
       evaluator.Note(at.scene->name() + ": frames without ground-truth flow are not evaluated" +
-                     (prediction.defined() && write ? std::string(" (their predictions are written, not indexed)")
-                                                    : std::string()));
+                     (prediction.defined() && write
+                          ? std::string(" (their predictions are written, not indexed)")
+                          : std::string()));
     } else {
       evaluator.Add(frame, next_pose, prediction);
     }
     if (write && prediction.defined()) {
       scene_frames[static_cast<std::size_t>(at.t)].extra["prediction"] = prediction;
-      if (scored) index.push_back({at.scene->name(), frame.key});  // index_eval.pkl: the scored frames
+      if (scored)
+        index.push_back({at.scene->name(), frame.key});  // index_eval.pkl: the scored frames
     }
     if (scored && !outputs.bev_dir.empty() && Contains(outputs.bev_frames, at)) {
-      const torch::Tensor pose_flow = PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
-      WriteBevPair(frame, at.t, pose_flow, prediction, outputs.method_label.empty() ? label : outputs.method_label,
-                   fs::path(outputs.bev_dir) / (at.scene->name() + "_" + std::to_string(at.t) + ".png"));
+      const torch::Tensor pose_flow =
+          PoseFlow(frame.points, frame.pose, next_pose).to(torch::kFloat32);
+      WriteBevPair(
+          frame,
+          at.t,
+          pose_flow,
+          prediction,
+          outputs.method_label.empty() ? label : outputs.method_label,
+          fs::path(outputs.bev_dir) / (at.scene->name() + "_" + std::to_string(at.t) + ".png"));
     }
   };
   // Rounds of `world` frames: rank r predicts frame begin + r; the predictions are summed into one
@@ -199,7 +240,8 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
     }
     std::vector<torch::Tensor> exchange{stats};
     group->AllReduceSum(exchange);
-    std::vector<double> rows(static_cast<std::size_t>(world)), round_seconds(rows), round_steps(rows);
+    std::vector<double> rows(static_cast<std::size_t>(world)), round_seconds(rows),
+        round_steps(rows);
     const auto got = exchange[0].accessor<double, 2>();
     for (int r = 0; r < world; ++r) {
       rows[r] = got[0][r];
@@ -207,7 +249,8 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
       round_steps[r] = got[2][r];
     }
     std::vector<int64_t> offset(static_cast<std::size_t>(world) + 1, 0);
-    for (int r = 0; r < world; ++r) offset[r + 1] = offset[r] + std::max<int64_t>(0, static_cast<int64_t>(rows[r]));
+    for (int r = 0; r < world; ++r)
+      offset[r + 1] = offset[r] + std::max<int64_t>(0, static_cast<int64_t>(rows[r]));
     torch::Tensor all = torch::zeros({offset.back(), 3}, torch::kFloat32);
     if (prediction.defined()) all.narrow(0, offset[rank], prediction.size(0)).copy_(prediction);
     if (offset.back() > 0) {
@@ -227,7 +270,11 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
       } else {
         read(frames[k], f, f_next);
       }
-      score(frames[k], f, f_next, rows[r] >= 0 ? all.narrow(0, offset[r], static_cast<int64_t>(rows[r])) : torch::Tensor());
+      score(
+          frames[k],
+          f,
+          f_next,
+          rows[r] >= 0 ? all.narrow(0, offset[r], static_cast<int64_t>(rows[r])) : torch::Tensor());
     }
   }
   flush();
@@ -239,8 +286,8 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
     report.values.push_back({"runtime.seconds_per_frame", per_frame});
     report.values.push_back({"runtime.seconds_per_157_frames", 157.0 * per_frame});
     if (counted_iterations) {
-      report.values.push_back(
-          {"runtime.iterations_per_frame", static_cast<double>(iterations) / static_cast<double>(model_calls)});
+      report.values.push_back({"runtime.iterations_per_frame",
+                               static_cast<double>(iterations) / static_cast<double>(model_calls)});
     }
   }
   report.context.push_back({"evaluated", label});
@@ -248,8 +295,12 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame
   return report;
 }
 
-EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames, const WindowOptions& window,
-                            const std::vector<MetricRequest>& metrics, const std::string& label, const EvalOutputs& outputs,
+EvalReport EvaluateBackbone(Backbone& backbone,
+                            const std::vector<EvalFrame>& frames,
+                            const WindowOptions& window,
+                            const std::vector<MetricRequest>& metrics,
+                            const std::string& label,
+                            const EvalOutputs& outputs,
                             ProcessGroup* group) {
   backbone.eval();
   torch::NoGradGuard no_grad;
@@ -261,8 +312,11 @@ EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& fr
   return EvaluateFlow(forward, frames, window, metrics, label, outputs, group);
 }
 
-EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<const Scene*>& scenes, const WindowOptions& window,
-                            const std::vector<MetricRequest>& metrics, const std::string& label) {
+EvalReport EvaluateBackbone(Backbone& backbone,
+                            const std::vector<const Scene*>& scenes,
+                            const WindowOptions& window,
+                            const std::vector<MetricRequest>& metrics,
+                            const std::string& label) {
   return EvaluateBackbone(backbone, EvalFrames(scenes, window.history()), window, metrics, label);
 }
 

@@ -1,11 +1,11 @@
 #include "teflow/eval/evaluate_solver.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <map>
 #include <string>
 #include <utility>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
@@ -18,23 +18,32 @@ WindowOptions WindowsForSolver(const SolverNeeds& needs, const std::vector<doubl
     history = std::max<int64_t>(history, -o);
     next = next || o == 1;
   }
-  if (!next) throw ConfigError("solver: Needs().frames must contain +1 (the frame the flow points to)");
+  if (!next)
+    throw ConfigError("solver: Needs().frames must contain +1 (the frame the flow points to)");
   WindowOptions w;
   w.history(history).range(range);
   return EvaluationWindows(w);
 }
 
-EvalReport EvaluateSolver(Solver& solver, const SolverContext& context, uint64_t seed, const std::vector<EvalFrame>& frames,
-                          const WindowOptions& window, const std::vector<MetricRequest>& metrics, const std::string& label,
-                          const EvalOutputs& outputs, ProcessGroup* group) {
-  std::map<std::pair<std::string, int64_t>, uint64_t> position;  // (scene, t) -> k, its place in `frames`
-  for (std::size_t k = 0; k < frames.size(); ++k) position.emplace(std::make_pair(frames[k].scene->name(), frames[k].t), k);
+EvalReport EvaluateSolver(Solver& solver,
+                          const SolverContext& context,
+                          uint64_t seed,
+                          const std::vector<EvalFrame>& frames,
+                          const WindowOptions& window,
+                          const std::vector<MetricRequest>& metrics,
+                          const std::string& label,
+                          const EvalOutputs& outputs,
+                          ProcessGroup* group) {
+  std::map<std::pair<std::string, int64_t>, uint64_t>
+      position;  // (scene, t) -> k, its place in `frames`
+  for (std::size_t k = 0; k < frames.size(); ++k)
+    position.emplace(std::make_pair(frames[k].scene->name(), frames[k].t), k);
   const ResidualFlowFn solve = [&](const Window& w, int64_t& iterations) {
     torch::manual_seed(seed + position.at({w.scene, w.frame_index}));
     SolverResult result = solver.Solve(w, context);
     if (!result.flow.defined()) {
-      throw ShapeError("solver " + label + ": " + w.scene + " frame " + std::to_string(w.frame_index) +
-                       ": Solve() returned no flow");
+      throw ShapeError("solver " + label + ": " + w.scene + " frame " +
+                       std::to_string(w.frame_index) + ": Solve() returned no flow");
     }
     iterations = result.iterations;
     return result.flow.detach();

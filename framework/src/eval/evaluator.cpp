@@ -1,10 +1,10 @@
 #include "teflow/eval/evaluator.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/registry.hpp"
@@ -20,8 +20,9 @@ void CheckPerPoint(const Frame& f, const torch::Tensor& t, const char* what, int
   const bool ok = columns == 0 ? (t.dim() == 1 && t.size(0) == n)
                                : (t.dim() == 2 && t.size(0) == n && t.size(1) == columns);
   if (!ok) {
-    throw DataError(FrameName(f) + ": " + what + " has shape " + c10::str(t.sizes()) + ", expected [" +
-                    std::to_string(n) + (columns ? ", " + std::to_string(columns) : std::string()) + "] (" +
+    throw DataError(FrameName(f) + ": " + what + " has shape " + c10::str(t.sizes()) +
+                    ", expected [" + std::to_string(n) +
+                    (columns ? ", " + std::to_string(columns) : std::string()) + "] (" +
                     std::to_string(n) + " points)");
   }
 }
@@ -32,12 +33,17 @@ void AddNote(std::vector<std::string>& notes, const std::string& note) {
 
 }  // namespace
 
-std::vector<MetricRequest> DefaultMetricRequests() { return {{"threeway_epe"}, {"bucketed_epe"}, {"range_epe"}}; }
+std::vector<MetricRequest> DefaultMetricRequests() {
+  return {{"threeway_epe"}, {"bucketed_epe"}, {"range_epe"}};
+}
 
-MetricFrame MakeMetricFrame(const Frame& frame, const torch::Tensor& next_pose, const torch::Tensor& prediction,
+MetricFrame MakeMetricFrame(const Frame& frame,
+                            const torch::Tensor& next_pose,
+                            const torch::Tensor& prediction,
                             std::vector<std::string>* notes) {
   if (!frame.flow.defined()) {
-    throw DataError(FrameName(frame) + " has no ground-truth flow (h5 key 'flow'); only frames with ground truth "
+    throw DataError(FrameName(frame) +
+                    " has no ground-truth flow (h5 key 'flow'); only frames with ground truth "
                     "can be evaluated");
   }
   if (!prediction.defined()) throw DataError(FrameName(frame) + ": no prediction given");
@@ -76,7 +82,8 @@ MetricFrame MakeMetricFrame(const Frame& frame, const torch::Tensor& next_pose, 
     out.category = frame.flow_category.index({keep}).to(torch::kUInt8);
   } else {
     out.category = torch::zeros({out.points.size(0)}, torch::kUInt8);
-    if (notes) AddNote(*notes, "no flow_category_indices in the data: every point counted as background");
+    if (notes)
+      AddNote(*notes, "no flow_category_indices in the data: every point counted as background");
   }
   return out;
 }
@@ -84,7 +91,8 @@ MetricFrame MakeMetricFrame(const Frame& frame, const torch::Tensor& next_pose, 
 Evaluator::Evaluator(const std::vector<MetricRequest>& metrics) {
   if (metrics.empty()) throw ConfigError("evaluation needs at least one metric");
   for (const MetricRequest& r : metrics) {
-    metrics_.push_back(Registry::Global().Create<Metric>(r.name, r.options, "metric '" + r.name + "'"));
+    metrics_.push_back(
+        Registry::Global().Create<Metric>(r.name, r.options, "metric '" + r.name + "'"));
     names_.push_back(r.name);
   }
   for (auto& m : metrics_) m->Reset();
@@ -103,7 +111,9 @@ void Evaluator::Add(const MetricFrame& frame) {
   ++frames_;
 }
 
-void Evaluator::Add(const Frame& frame, const torch::Tensor& next_pose, const torch::Tensor& prediction) {
+void Evaluator::Add(const Frame& frame,
+                    const torch::Tensor& next_pose,
+                    const torch::Tensor& prediction) {
   Add(MakeMetricFrame(frame, next_pose, prediction, &notes_));
 }
 

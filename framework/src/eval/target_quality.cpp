@@ -1,12 +1,12 @@
 #include "teflow/eval/target_quality.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "teflow/core/number_text.hpp"
 #include "teflow/losses/window_labels.hpp"
@@ -16,7 +16,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double Norm(const std::array<double, 3>& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+double Norm(const std::array<double, 3>& v) {
+  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 std::array<double, 3> Difference(const std::array<double, 3>& a, const std::array<double, 3>& b) {
   return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
@@ -51,16 +53,19 @@ std::string Vector(const std::array<double, 3>& v) {
 
 }  // namespace
 
-TargetQualityAccumulator::TargetQualityAccumulator(TargetQualityOptions options) : options_(options) {}
+TargetQualityAccumulator::TargetQualityAccumulator(TargetQualityOptions options)
+    : options_(options) {}
 
-void TargetQualityAccumulator::Add(const Window& w, const std::vector<ClusterSupervision>& records) {
+void TargetQualityAccumulator::Add(const Window& w,
+                                   const std::vector<ClusterSupervision>& records) {
   ++q_.windows;
   if (!HasGroundTruth(w)) return;
   ++q_.windows_with_truth;
   const torch::Tensor gt = w.gt_flow.to(torch::kCPU, torch::kFloat64);
   const torch::Tensor valid = w.gt_valid.to(torch::kCPU, torch::kBool);
-  const torch::Tensor instance = w.gt_instance.defined() ? w.gt_instance.to(torch::kCPU, torch::kInt64)
-                                                         : torch::zeros({gt.size(0)}, torch::kInt64);
+  const torch::Tensor instance = w.gt_instance.defined()
+                                     ? w.gt_instance.to(torch::kCPU, torch::kInt64)
+                                     : torch::zeros({gt.size(0)}, torch::kInt64);
   const torch::Tensor clustered = DynamicClusterMask(w).to(torch::kCPU);
   // Labels.
   if (w.dynamic.defined()) {
@@ -83,7 +88,8 @@ void TargetQualityAccumulator::Add(const Window& w, const std::vector<ClusterSup
     }
   }
   // Targets.
-  const torch::Tensor cluster_ids = w.cluster.defined() ? w.cluster.to(torch::kCPU, torch::kInt64) : torch::Tensor();
+  const torch::Tensor cluster_ids =
+      w.cluster.defined() ? w.cluster.to(torch::kCPU, torch::kInt64) : torch::Tensor();
   for (const ClusterSupervision& r : records) {
     ++q_.clusters;
     if (r.winner < 0) {
@@ -134,7 +140,8 @@ TargetQuality TargetQualityAccumulator::Result() const {
   q.epe_mean = Mean(error);
   q.angle_median_deg = Median(angle);
   q.magnitude_error_median = Median(magnitude);
-  q.share_over_1m = error.empty() ? kNaN : static_cast<double>(over) / static_cast<double>(error.size());
+  q.share_over_1m =
+      error.empty() ? kNaN : static_cast<double>(over) / static_cast<double>(error.size());
   q.not_moving_target_median = Median(not_moving);
   // Frame-to-frame change of the same object (moving clusters; one sample per object and frame:
   // the object's largest cluster).
@@ -160,7 +167,9 @@ TargetQuality TargetQualityAccumulator::Result() const {
   q.dynamic_accuracy = Ratio(label_dynamic_ok_, label_dynamic_);
   q.cluster_purity = Ratio(purity_hits_, purity_points_);
   if (q.windows > 0 && q.windows_with_truth == 0) {
-    q.note = "no ground truth in these scenes (no flow datasets): target and label quality cannot be measured";
+    q.note =
+        "no ground truth in these scenes (no flow datasets): target and label quality cannot be "
+        "measured";
   }
   return q;
 }
@@ -186,8 +195,8 @@ std::map<std::string, double> TargetQuality::Values() const {
 std::string TargetQuality::ToJson() const {
   std::ostringstream js;
   js << "{\n  \"windows\": " << windows << ", \"windows_with_truth\": " << windows_with_truth
-     << ", \"f2f_pairs\": " << f2f_pairs << ", \"label_points\": " << label_points << ",\n  \"note\": " << JsonString(note)
-     << ",\n  \"values\": {";
+     << ", \"f2f_pairs\": " << f2f_pairs << ", \"label_points\": " << label_points
+     << ",\n  \"note\": " << JsonString(note) << ",\n  \"values\": {";
   bool first = true;
   for (const auto& [key, value] : Values()) {
     js << (first ? "" : ", ") << JsonString(key) << ": " << JsonNumber(value);
@@ -196,9 +205,11 @@ std::string TargetQuality::ToJson() const {
   js << "},\n  \"clusters\": [";
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const ClusterTargetSample& s = samples[i];
-    js << (i ? "," : "") << "\n    {\"scene\": " << JsonString(s.scene) << ", \"frame\": " << s.frame << ", \"cluster\": " << s.cluster
-       << ", \"object\": " << s.object << ", \"points\": " << s.points << ", \"moving\": " << (s.moving ? "true" : "false")
-       << ", \"target\": " << Vector(s.target) << ", \"truth\": " << Vector(s.truth) << ", \"error\": " << JsonNumber(s.error)
+    js << (i ? "," : "") << "\n    {\"scene\": " << JsonString(s.scene)
+       << ", \"frame\": " << s.frame << ", \"cluster\": " << s.cluster
+       << ", \"object\": " << s.object << ", \"points\": " << s.points
+       << ", \"moving\": " << (s.moving ? "true" : "false") << ", \"target\": " << Vector(s.target)
+       << ", \"truth\": " << Vector(s.truth) << ", \"error\": " << JsonNumber(s.error)
        << ", \"angle_deg\": " << JsonNumber(s.angle_deg) << "}";
   }
   js << "\n  ]\n}\n";
@@ -206,12 +217,27 @@ std::string TargetQuality::ToJson() const {
 }
 
 // One format for the header and the lines, so the columns line up.
-constexpr const char* kColumns = "%-9s %-7s %-10s %-11s %-11s %-9s %-13s %-17s %-12s %-20s %-10s %-7s %s";
+constexpr const char* kColumns =
+    "%-9s %-7s %-10s %-11s %-11s %-9s %-13s %-17s %-12s %-20s %-10s %-7s %s";
 
 std::string TargetQualityHeader() {
   char line[512];
-  std::snprintf(line, sizeof line, kColumns, "clusters", "moving", "no target", "not moving", "median EPE", "mean EPE",
-                "median angle", "median |mag| err", "> 1 m/frame", "f2f change (truth)", "labels SA", "DA", "purity");
+  std::snprintf(line,
+                sizeof line,
+                kColumns,
+                "clusters",
+                "moving",
+                "no target",
+                "not moving",
+                "median EPE",
+                "mean EPE",
+                "median angle",
+                "median |mag| err",
+                "> 1 m/frame",
+                "f2f change (truth)",
+                "labels SA",
+                "DA",
+                "purity");
   return line;
 }
 
@@ -223,12 +249,21 @@ std::string TargetQualityLine(const TargetQuality& q) {
     return std::string(text);
   };
   char line[512];
-  std::snprintf(line, sizeof line, kColumns, std::to_string(q.clusters).c_str(), std::to_string(q.moving).c_str(),
-                std::to_string(q.without_target).c_str(), std::to_string(q.not_moving).c_str(),
-                f(q.epe_median, "%.3f").c_str(), f(q.epe_mean, "%.3f").c_str(), f(q.angle_median_deg, "%.1f deg").c_str(),
-                f(100 * q.magnitude_error_median, "%.0f %%").c_str(), f(100 * q.share_over_1m, "%.0f %%").c_str(),
+  std::snprintf(line,
+                sizeof line,
+                kColumns,
+                std::to_string(q.clusters).c_str(),
+                std::to_string(q.moving).c_str(),
+                std::to_string(q.without_target).c_str(),
+                std::to_string(q.not_moving).c_str(),
+                f(q.epe_median, "%.3f").c_str(),
+                f(q.epe_mean, "%.3f").c_str(),
+                f(q.angle_median_deg, "%.1f deg").c_str(),
+                f(100 * q.magnitude_error_median, "%.0f %%").c_str(),
+                f(100 * q.share_over_1m, "%.0f %%").c_str(),
                 (f(q.f2f_change, "%.3f") + " (" + f(q.truth_f2f_change, "%.3f") + ")").c_str(),
-                f(100 * q.static_accuracy, "%.1f %%").c_str(), f(100 * q.dynamic_accuracy, "%.1f %%").c_str(),
+                f(100 * q.static_accuracy, "%.1f %%").c_str(),
+                f(100 * q.dynamic_accuracy, "%.1f %%").c_str(),
                 f(100 * q.cluster_purity, "%.1f %%").c_str());
   return line;
 }

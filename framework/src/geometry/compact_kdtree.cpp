@@ -1,11 +1,11 @@
 #include "compact_kdtree.hpp"
 
-#include "teflow/core/parallel.hpp"
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
+
+#include "teflow/core/parallel.hpp"
 
 namespace teflow::detail {
 namespace {
@@ -68,12 +68,13 @@ CompactKdTree::CompactKdTree(const float* xyz, int64_t m, int leaf_size, int thr
   std::vector<Subtree> deferred;
   const int64_t defer_below = threads > 1 && m > 16384 ? m / (4 * threads) : 0;
   Build(rows, 0, 0, m, defer_below, &deferred);
-  ParallelBlocks(static_cast<int64_t>(deferred.size()), threads, 1, [&](int, int64_t begin, int64_t end) {
-    for (int64_t i = begin; i < end; ++i) {
-      const Subtree& t = deferred[static_cast<std::size_t>(i)];
-      Build(rows, t.node, t.begin, t.end, 0, nullptr);
-    }
-  });
+  ParallelBlocks(
+      static_cast<int64_t>(deferred.size()), threads, 1, [&](int, int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; ++i) {
+          const Subtree& t = deferred[static_cast<std::size_t>(i)];
+          Build(rows, t.node, t.begin, t.end, 0, nullptr);
+        }
+      });
   nodes_.resize(static_cast<std::size_t>(used_nodes_.load()));
   xyz_.resize(static_cast<std::size_t>(m) * 3);
   original_.resize(static_cast<std::size_t>(m));
@@ -83,7 +84,11 @@ CompactKdTree::CompactKdTree(const float* xyz, int64_t m, int leaf_size, int thr
   }
 }
 
-void CompactKdTree::Build(std::vector<Row>& rows, int32_t node, int64_t begin, int64_t end, int64_t defer_below,
+void CompactKdTree::Build(std::vector<Row>& rows,
+                          int32_t node,
+                          int64_t begin,
+                          int64_t end,
+                          int64_t defer_below,
                           std::vector<Subtree>* deferred) {
   if (deferred != nullptr && end - begin <= defer_below) {
     deferred->push_back({node, begin, end});
@@ -110,7 +115,8 @@ void CompactKdTree::Build(std::vector<Row>& rows, int32_t node, int64_t begin, i
   }
   // Rows < mid go left; both sides are non-empty (the minimum is < mid <= the maximum).
   const int64_t split =
-      std::partition(rows.begin() + begin, rows.begin() + end, [&](const Row& r) { return r.p[dim] < mid; }) -
+      std::partition(
+          rows.begin() + begin, rows.begin() + end, [&](const Row& r) { return r.p[dim] < mid; }) -
       rows.begin();
   float left_max = lo[dim], right_min = hi[dim];
   for (int64_t i = begin; i < split; ++i) left_max = std::max(left_max, rows[i].p[dim]);
@@ -125,7 +131,8 @@ void CompactKdTree::Build(std::vector<Row>& rows, int32_t node, int64_t begin, i
 }
 
 template <class Best>
-void CompactKdTree::Search(int32_t node, const float* q, float mindist, float* offset, Best& best) const {
+void CompactKdTree::Search(
+    int32_t node, const float* q, float mindist, float* offset, Best& best) const {
   const Node& n = nodes_[node];
   if (n.dim < 0) {
     const float* p = xyz_.data() + static_cast<std::size_t>(n.child) * 3;

@@ -33,7 +33,9 @@ class CompactKdTree {
   /// k = 1, the hot path. (Seeding it with the previous query's answer was measured: no gain.)
   /// Only points within squared distance `bound2` are considered (the search prunes everything
   /// farther from the start); none there: index = -1, dist2 = +inf.
-  void Nearest(const float* query, float* dist2, int64_t* index,
+  void Nearest(const float* query,
+               float* dist2,
+               int64_t* index,
                float bound2 = std::numeric_limits<float>::infinity()) const;
 
   int64_t size() const { return static_cast<int64_t>(original_.size()); }
@@ -59,14 +61,18 @@ class CompactKdTree {
   };
   /// Builds node `node` over rows [begin, end); with `deferred`, subtrees of at most `defer_below`
   /// rows are listed there instead of built.
-  void Build(std::vector<Row>& rows, int32_t node, int64_t begin, int64_t end, int64_t defer_below,
+  void Build(std::vector<Row>& rows,
+             int32_t node,
+             int64_t begin,
+             int64_t end,
+             int64_t defer_below,
              std::vector<Subtree>* deferred);
 
   template <class Best>
   void Search(int32_t node, const float* q, float mindist, float* offset, Best& best) const;
 
-  std::vector<float> xyz_;          ///< [m, 3] in tree order
-  std::vector<int64_t> original_;   ///< tree row -> input row
+  std::vector<float> xyz_;         ///< [m, 3] in tree order
+  std::vector<int64_t> original_;  ///< tree row -> input row
   std::vector<Node> nodes_;
   std::atomic<int32_t> used_nodes_{0};
   int leaf_size_;

@@ -1,10 +1,10 @@
 #include "teflow/geometry/device_nearest.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <atomic>
 #include <limits>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
@@ -29,7 +29,9 @@ KnnResult TorchNearest(const torch::Tensor& queries, const torch::Tensor& points
   CheckCloud(queries, "queries");
   CheckCloud(points, "points");
   const int64_t n = queries.size(0), m = points.size(0);
-  if (k < 1 || k > m) throw ShapeError("k-NN: k = " + std::to_string(k) + " must be in [1, " + std::to_string(m) + "]");
+  if (k < 1 || k > m)
+    throw ShapeError("k-NN: k = " + std::to_string(k) + " must be in [1, " + std::to_string(m) +
+                     "]");
   torch::NoGradGuard no_grad;
   const torch::Device device = queries.device();
   const torch::Tensor p32 = points.detach().to(device, torch::kFloat32);
@@ -44,12 +46,15 @@ KnnResult TorchNearest(const torch::Tensor& queries, const torch::Tensor& points
     const int64_t rows = std::min(block, n - begin);
     const torch::Tensor q = q_all.narrow(0, begin, rows);
     // ‖q‖² + ‖p‖² − 2 q·pᵀ, [rows, M]
-    const torch::Tensor approx = torch::addmm(p_norm.unsqueeze(0), q, p.t(), /*beta=*/1, /*alpha=*/-2) +
-                                 q.pow(2).sum(1, /*keepdim=*/true);
-    const torch::Tensor pick = std::get<1>(approx.topk(candidates, 1, /*largest=*/false, /*sorted=*/false));
-    const torch::Tensor exact = (q.unsqueeze(1) - p.index_select(0, pick.reshape({-1})).view({rows, candidates, 3}))
-                                    .pow(2)
-                                    .sum(2);  // [rows, candidates]
+    const torch::Tensor approx =
+        torch::addmm(p_norm.unsqueeze(0), q, p.t(), /*beta=*/1, /*alpha=*/-2) +
+        q.pow(2).sum(1, /*keepdim=*/true);
+    const torch::Tensor pick =
+        std::get<1>(approx.topk(candidates, 1, /*largest=*/false, /*sorted=*/false));
+    const torch::Tensor exact =
+        (q.unsqueeze(1) - p.index_select(0, pick.reshape({-1})).view({rows, candidates, 3}))
+            .pow(2)
+            .sum(2);  // [rows, candidates]
     const auto [best, order] = exact.topk(k, 1, /*largest=*/false, /*sorted=*/true);
     out.dist2.narrow(0, begin, rows).copy_(best);
     out.index.narrow(0, begin, rows).copy_(pick.gather(1, order));
@@ -57,12 +62,16 @@ KnnResult TorchNearest(const torch::Tensor& queries, const torch::Tensor& points
   return out;
 }
 
-KnnResult TorchNearestWithin(const torch::Tensor& queries, const torch::Tensor& points, double max_dist2) {
+KnnResult TorchNearestWithin(const torch::Tensor& queries,
+                             const torch::Tensor& points,
+                             double max_dist2) {
   CheckCloud(queries, "queries");
   CheckCloud(points, "points");
   const auto options = torch::TensorOptions().device(queries.device());
   if (points.size(0) == 0) {
-    return {torch::full({queries.size(0), 1}, std::numeric_limits<float>::infinity(), options.dtype(torch::kFloat32)),
+    return {torch::full({queries.size(0), 1},
+                        std::numeric_limits<float>::infinity(),
+                        options.dtype(torch::kFloat32)),
             torch::full({queries.size(0), 1}, -1, options.dtype(torch::kInt64))};
   }
   KnnResult r = TorchNearest(queries, points, 1);
@@ -78,16 +87,24 @@ bool UsesTorchSearch(SearchPath path, const torch::Tensor& queries) {
   return path == SearchPath::kTorch;
 }
 
-KnnResult NearestOnDevice(const torch::Tensor& queries, const torch::Tensor& points, int k, SearchPath path, int threads) {
+KnnResult NearestOnDevice(const torch::Tensor& queries,
+                          const torch::Tensor& points,
+                          int k,
+                          SearchPath path,
+                          int threads) {
   if (UsesTorchSearch(path, queries)) return TorchNearest(queries, points, k);
   KnnResult r = NearestNeighbors(queries, points, k, threads);
   return {r.dist2.to(queries.device()), r.index.to(queries.device())};
 }
 
-KnnResult NearestWithinOnDevice(const torch::Tensor& queries, const torch::Tensor& points, double max_dist2,
-                                SearchPath path, int threads) {
+KnnResult NearestWithinOnDevice(const torch::Tensor& queries,
+                                const torch::Tensor& points,
+                                double max_dist2,
+                                SearchPath path,
+                                int threads) {
   if (UsesTorchSearch(path, queries)) return TorchNearestWithin(queries, points, max_dist2);
-  KnnResult r = KdTree(points, KnnBackend::kCompact, 0, threads).NearestWithin(queries, max_dist2, threads);
+  KnnResult r =
+      KdTree(points, KnnBackend::kCompact, 0, threads).NearestWithin(queries, max_dist2, threads);
   return {r.dist2.to(queries.device()), r.index.to(queries.device())};
 }
 

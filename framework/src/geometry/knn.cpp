@@ -1,12 +1,11 @@
 #include "teflow/geometry/knn.hpp"
 
-#include <flann/flann.hpp>
+#include <torch/torch.h>
 
 #include <algorithm>
+#include <flann/flann.hpp>
 #include <limits>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "compact_kdtree.hpp"
 #include "morton_order.hpp"
@@ -66,8 +65,8 @@ KdTree::KdTree(const torch::Tensor& points, KnnBackend backend, int leaf_size, i
   impl_->points = points.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   const int64_t m = impl_->points.size(0);
   if (backend == KnnBackend::kCompact) {
-    impl_->compact = std::make_unique<detail::CompactKdTree>(impl_->points.data_ptr<float>(), m,
-                                                             leaf_size > 0 ? leaf_size : 24, WorkerCount(threads));
+    impl_->compact = std::make_unique<detail::CompactKdTree>(
+        impl_->points.data_ptr<float>(), m, leaf_size > 0 ? leaf_size : 24, WorkerCount(threads));
   } else if (m > 0) {
     flann::Matrix<float> data(impl_->points.data_ptr<float>(), static_cast<std::size_t>(m), 3);
     impl_->flann = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(
@@ -84,29 +83,33 @@ KnnBackend KdTree::backend() const { return impl_->backend; }
 KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const {
   CheckPoints(queries, "queries");
   if (k < 1 || k > size()) {
-    throw ShapeError("k-NN: k = " + std::to_string(k) + " must be in [1, " + std::to_string(size()) +
-                     "] (indexed points)");
+    throw ShapeError("k-NN: k = " + std::to_string(k) + " must be in [1, " +
+                     std::to_string(size()) + "] (indexed points)");
   }
   if (impl_->backend == KnnBackend::kCompact && k > detail::CompactKdTree::kMaxK) {
-    throw ShapeError("k-NN: k = " + std::to_string(k) + " exceeds the compact k-d tree's maximum of " +
+    throw ShapeError("k-NN: k = " + std::to_string(k) +
+                     " exceeds the compact k-d tree's maximum of " +
                      std::to_string(detail::CompactKdTree::kMaxK) + "; use KnnBackend::kFlann");
   }
   if (impl_->backend == KnnBackend::kCompact) {
-    return OrderedSearch(queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
-      for (int64_t r = 0; r < rows; ++r) impl_->compact->Query(q + r * 3, k, d + r * k, i + r * k);
-    });
+    return OrderedSearch(
+        queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+          for (int64_t r = 0; r < rows; ++r)
+            impl_->compact->Query(q + r * 3, k, d + r * k, i + r * k);
+        });
   }
-  return OrderedSearch(queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
-    const auto n = static_cast<std::size_t>(rows), kk = static_cast<std::size_t>(k);
-    std::vector<std::size_t> found(n * kk);
-    flann::Matrix<float> query(const_cast<float*>(q), n, 3);
-    flann::Matrix<std::size_t> idx(found.data(), n, kk);
-    flann::Matrix<float> dist(d, n, kk);
-    flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
-    params.cores = 1;
-    impl_->flann->knnSearch(query, idx, dist, kk, params);
-    for (std::size_t j = 0; j < found.size(); ++j) i[j] = static_cast<int64_t>(found[j]);
-  });
+  return OrderedSearch(
+      queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+        const auto n = static_cast<std::size_t>(rows), kk = static_cast<std::size_t>(k);
+        std::vector<std::size_t> found(n * kk);
+        flann::Matrix<float> query(const_cast<float*>(q), n, 3);
+        flann::Matrix<std::size_t> idx(found.data(), n, kk);
+        flann::Matrix<float> dist(d, n, kk);
+        flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
+        params.cores = 1;
+        impl_->flann->knnSearch(query, idx, dist, kk, params);
+        for (std::size_t j = 0; j < found.size(); ++j) i[j] = static_cast<int64_t>(found[j]);
+      });
 }
 
 KnnResult KdTree::NearestWithin(const torch::Tensor& queries, double max_dist2, int threads) const {
@@ -114,7 +117,8 @@ KnnResult KdTree::NearestWithin(const torch::Tensor& queries, double max_dist2, 
   if (size() == 0 || impl_->backend == KnnBackend::kFlann) {
     if (size() == 0) {
       const int64_t n = queries.size(0);
-      return {torch::full({n, 1}, std::numeric_limits<float>::infinity()), torch::full({n, 1}, -1, torch::kInt64)};
+      return {torch::full({n, 1}, std::numeric_limits<float>::infinity()),
+              torch::full({n, 1}, -1, torch::kInt64)};
     }
     KnnResult r = Query(queries, 1, threads);
     const torch::Tensor far = r.dist2 > max_dist2;
@@ -122,13 +126,18 @@ KnnResult KdTree::NearestWithin(const torch::Tensor& queries, double max_dist2, 
     r.index.masked_fill_(far, -1);
     return r;
   }
-  const float bound = static_cast<float>(std::min<double>(max_dist2, std::numeric_limits<float>::max()));
-  return OrderedSearch(queries, 1, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
-    for (int64_t r = 0; r < rows; ++r) impl_->compact->Nearest(q + r * 3, d + r, i + r, bound);
-  });
+  const float bound =
+      static_cast<float>(std::min<double>(max_dist2, std::numeric_limits<float>::max()));
+  return OrderedSearch(
+      queries, 1, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+        for (int64_t r = 0; r < rows; ++r) impl_->compact->Nearest(q + r * 3, d + r, i + r, bound);
+      });
 }
 
-KnnResult NearestNeighbors(const torch::Tensor& queries, const torch::Tensor& points, int k, int threads,
+KnnResult NearestNeighbors(const torch::Tensor& queries,
+                           const torch::Tensor& points,
+                           int k,
+                           int threads,
                            KnnBackend backend) {
   return KdTree(points, backend, 0, threads).Query(queries, k, threads);
 }
@@ -136,8 +145,10 @@ KnnResult NearestNeighbors(const torch::Tensor& queries, const torch::Tensor& po
 KnnResult BruteForceNearest(const torch::Tensor& queries, const torch::Tensor& points, int k) {
   CheckPoints(queries, "queries");
   CheckPoints(points, "points");
-  if (k < 1 || k > points.size(0)) throw ShapeError("k-NN: k = " + std::to_string(k) + " exceeds the points");
-  const torch::Tensor q = queries.detach().to(torch::kFloat64), p = points.detach().to(torch::kFloat64);
+  if (k < 1 || k > points.size(0))
+    throw ShapeError("k-NN: k = " + std::to_string(k) + " exceeds the points");
+  const torch::Tensor q = queries.detach().to(torch::kFloat64),
+                      p = points.detach().to(torch::kFloat64);
   std::vector<torch::Tensor> dists, indices;
   for (int64_t start = 0; start < q.size(0); start += 1024) {
     const torch::Tensor chunk = q.slice(0, start, std::min(start + 1024, q.size(0)));
@@ -147,7 +158,8 @@ KnnResult BruteForceNearest(const torch::Tensor& queries, const torch::Tensor& p
     dists.push_back(std::get<0>(sorted).slice(1, 0, k).to(torch::kFloat32));
     indices.push_back(std::get<1>(sorted).slice(1, 0, k));
   }
-  if (dists.empty()) return {torch::empty({0, k}, torch::kFloat32), torch::empty({0, k}, torch::kInt64)};
+  if (dists.empty())
+    return {torch::empty({0, k}, torch::kFloat32), torch::empty({0, k}, torch::kInt64)};
   return {torch::cat(dists), torch::cat(indices)};
 }
 

@@ -1,16 +1,16 @@
 #include "morton_order.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
 
-#include <torch/torch.h>
-
 namespace teflow::detail {
 namespace {
 
-constexpr int kAxisBits = 14;                 // 2^14 cells per axis (4 km at 0.25 m)
+constexpr int kAxisBits = 14;                   // 2^14 cells per axis (4 km at 0.25 m)
 constexpr int kIndexBits = 64 - 3 * kAxisBits;  // 22: up to 4,194,304 points share one key word
 
 // Spreads the low 21 bits of v so that bit i lands on bit 3i.
@@ -63,7 +63,8 @@ torch::Tensor MortonOrder(const torch::Tensor& points, float cell) {
     // One 64-bit word per point: the cell code above, the row below; sorting the words sorts by
     // code with ties in row order (stable).
     std::vector<uint64_t> keys(static_cast<std::size_t>(n));
-    for (int64_t i = 0; i < n; ++i) keys[i] = code(i, kAxisBits) << kIndexBits | static_cast<uint64_t>(i);
+    for (int64_t i = 0; i < n; ++i)
+      keys[i] = code(i, kAxisBits) << kIndexBits | static_cast<uint64_t>(i);
     RadixSort(keys);
     const uint64_t mask = (uint64_t{1} << kIndexBits) - 1;
     for (int64_t i = 0; i < n; ++i) out[i] = static_cast<int64_t>(keys[i] & mask);

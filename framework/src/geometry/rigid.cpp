@@ -10,13 +10,15 @@ void CheckRigid(const torch::Tensor& pose, const std::string& what, double toler
   if (!pose.defined() || pose.dim() != 2 || pose.size(0) != 4 || pose.size(1) != 4 ||
       pose.scalar_type() != torch::kFloat64) {
     throw ShapeError(what + ": a pose must be a [4, 4] float64 tensor, got " +
-                     (pose.defined() ? c10::str(pose.sizes(), " ", pose.scalar_type()) : std::string("undefined")));
+                     (pose.defined() ? c10::str(pose.sizes(), " ", pose.scalar_type())
+                                     : std::string("undefined")));
   }
   const torch::Tensor p = pose.cpu();
   const torch::Tensor last = p[3];
   const torch::Tensor expected = torch::tensor({0.0, 0.0, 0.0, 1.0}, torch::kFloat64);
   const torch::Tensor r = p.index({torch::indexing::Slice(0, 3), torch::indexing::Slice(0, 3)});
-  const double orthonormality = (r.matmul(r.t()) - torch::eye(3, torch::kFloat64)).abs().max().item<double>();
+  const double orthonormality =
+      (r.matmul(r.t()) - torch::eye(3, torch::kFloat64)).abs().max().item<double>();
   if (!torch::allclose(last, expected, 0.0, tolerance) || !(orthonormality <= tolerance)) {
     throw ShapeError(what + ": not a rigid transform (last row " + c10::str(last) +
                      ", |R·Rᵀ − I| = " + std::to_string(orthonormality) + ")");
@@ -44,7 +46,9 @@ torch::Tensor TransformPoints(const torch::Tensor& points, const torch::Tensor& 
   return torch::addmm(t.index({Slice(0, 3), 3}), points, r.t());
 }
 
-torch::Tensor PoseFlow(const torch::Tensor& points, const torch::Tensor& pose, const torch::Tensor& next_pose) {
+torch::Tensor PoseFlow(const torch::Tensor& points,
+                       const torch::Tensor& pose,
+                       const torch::Tensor& next_pose) {
   return TransformPoints(points, RelativePose(pose, next_pose)) - points;
 }
 

@@ -1,9 +1,9 @@
 #include "teflow/geometry/voxel.hpp"
 
+#include <torch/torch.h>
+
 #include <cmath>
 #include <string>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
@@ -23,19 +23,22 @@ constexpr int64_t kHalf3 = int64_t{1} << (kBits3 - 1), kHalf4 = int64_t{1} << (k
 // Packed keys of in-range coordinates (callers check the range).
 int64_t Key3(int64_t x, int64_t y, int64_t z) {
   return static_cast<int64_t>(static_cast<uint64_t>(x + kHalf3) << (2 * kBits3) |
-                              static_cast<uint64_t>(y + kHalf3) << kBits3 | static_cast<uint64_t>(z + kHalf3));
+                              static_cast<uint64_t>(y + kHalf3) << kBits3 |
+                              static_cast<uint64_t>(z + kHalf3));
 }
 int64_t Key4(int64_t b, int64_t x, int64_t y, int64_t z) {
-  return static_cast<int64_t>(static_cast<uint64_t>(b) << (3 * kBits4) | static_cast<uint64_t>(x + kHalf4) << (2 * kBits4) |
-                              static_cast<uint64_t>(y + kHalf4) << kBits4 | static_cast<uint64_t>(z + kHalf4));
+  return static_cast<int64_t>(
+      static_cast<uint64_t>(b) << (3 * kBits4) | static_cast<uint64_t>(x + kHalf4) << (2 * kBits4) |
+      static_cast<uint64_t>(y + kHalf4) << kBits4 | static_cast<uint64_t>(z + kHalf4));
 }
 
 int DimsOf(const torch::Tensor& coords, const char* what) {
   if (!coords.defined() || coords.dim() != 2 || (coords.size(1) != 3 && coords.size(1) != 4) ||
       !(coords.scalar_type() == torch::kInt32 || coords.scalar_type() == torch::kInt64)) {
-    throw ShapeError(std::string("voxel index: ") + what + " must be [N, 3] or [N, 4] int32/int64, got " +
-                     (coords.defined() ? c10::str(coords.sizes()) + " " + c10::toString(coords.scalar_type())
-                                       : std::string("undefined")));
+    throw ShapeError(
+        std::string("voxel index: ") + what + " must be [N, 3] or [N, 4] int32/int64, got " +
+        (coords.defined() ? c10::str(coords.sizes()) + " " + c10::toString(coords.scalar_type())
+                          : std::string("undefined")));
   }
   return static_cast<int>(coords.size(1));
 }
@@ -53,14 +56,15 @@ torch::Tensor VoxelIndex::Pack(const torch::Tensor& coords) {
   for (int64_t i = 0; i < n; ++i) {
     const int64_t* row = p + i * d;
     if (d == 4 && (row[0] < 0 || row[0] >= 1024)) {
-      throw ShapeError("voxel index: row " + std::to_string(i) + " has batch index " + std::to_string(row[0]) +
-                       "; 4-D keys hold batch indices 0..1023");
+      throw ShapeError("voxel index: row " + std::to_string(i) + " has batch index " +
+                       std::to_string(row[0]) + "; 4-D keys hold batch indices 0..1023");
     }
     for (int a = d - 3; a < d; ++a) {
       if (row[a] < -half || row[a] >= half) {
-        throw ShapeError("voxel index: row " + std::to_string(i) + " has coordinate " + std::to_string(row[a]) +
-                         " on axis " + std::to_string(a) + "; " + std::to_string(d) + "-D keys hold [" +
-                         std::to_string(-half) + ", " + std::to_string(half) + ")");
+        throw ShapeError("voxel index: row " + std::to_string(i) + " has coordinate " +
+                         std::to_string(row[a]) + " on axis " + std::to_string(a) + "; " +
+                         std::to_string(d) + "-D keys hold [" + std::to_string(-half) + ", " +
+                         std::to_string(half) + ")");
       }
     }
     o[i] = d == 3 ? Key3(row[0], row[1], row[2]) : Key4(row[0], row[1], row[2], row[3]);
@@ -92,7 +96,8 @@ void VoxelIndex::Grow() {
 int64_t VoxelIndex::Insert(int64_t key, int64_t row) {
   if (static_cast<std::size_t>(2 * (size_ + 1)) > keys_.size()) Grow();  // load factor <= 1/2
   const std::size_t mask = keys_.size() - 1;
-  for (std::size_t slot = SplitMix64(static_cast<uint64_t>(key)) & mask;; slot = (slot + 1) & mask) {
+  for (std::size_t slot = SplitMix64(static_cast<uint64_t>(key)) & mask;;
+       slot = (slot + 1) & mask) {
     if (keys_[slot] == key) return rows_[slot];
     if (keys_[slot] < 0) {
       keys_[slot] = key;
@@ -106,7 +111,8 @@ int64_t VoxelIndex::Insert(int64_t key, int64_t row) {
 int64_t VoxelIndex::Find(int64_t key) const {
   if (keys_.empty()) return -1;
   const std::size_t mask = keys_.size() - 1;
-  for (std::size_t slot = SplitMix64(static_cast<uint64_t>(key)) & mask;; slot = (slot + 1) & mask) {
+  for (std::size_t slot = SplitMix64(static_cast<uint64_t>(key)) & mask;;
+       slot = (slot + 1) & mask) {
     if (keys_[slot] == key) return rows_[slot];
     if (keys_[slot] < 0) return -1;
   }
@@ -115,7 +121,8 @@ int64_t VoxelIndex::Find(int64_t key) const {
 torch::Tensor VoxelIndex::Lookup(const torch::Tensor& queries) const {
   const int d = DimsOf(queries, "queries");
   if (dims_ != 0 && d != dims_) {
-    throw ShapeError("voxel index: queries have " + std::to_string(d) + " columns, the index " + std::to_string(dims_));
+    throw ShapeError("voxel index: queries have " + std::to_string(d) + " columns, the index " +
+                     std::to_string(dims_));
   }
   const torch::Tensor keys = Pack(queries);
   torch::Tensor out = torch::empty({keys.size(0)}, torch::kInt64);
@@ -125,17 +132,21 @@ torch::Tensor VoxelIndex::Lookup(const torch::Tensor& queries) const {
   return out;
 }
 
-Voxelization Voxelize(const torch::Tensor& points, const std::array<double, 3>& voxel_size,
-                      const std::array<double, 3>& origin, const std::optional<std::array<int64_t, 3>>& grid) {
+Voxelization Voxelize(const torch::Tensor& points,
+                      const std::array<double, 3>& voxel_size,
+                      const std::array<double, 3>& origin,
+                      const std::optional<std::array<int64_t, 3>>& grid) {
   if (!points.defined() || points.dim() != 2 || points.size(1) != 3) {
-    throw ShapeError("Voxelize: points must be [N, 3], got " + (points.defined() ? c10::str(points.sizes()) : std::string("undefined")));
+    throw ShapeError("Voxelize: points must be [N, 3], got " +
+                     (points.defined() ? c10::str(points.sizes()) : std::string("undefined")));
   }
   for (int a = 0; a < 3; ++a) {
     if (!(voxel_size[a] > 0) || !std::isfinite(voxel_size[a])) {
-      throw ShapeError("Voxelize: voxel_size[" + std::to_string(a) + "] = " + std::to_string(voxel_size[a]) +
-                       " must be a positive number of metres");
+      throw ShapeError("Voxelize: voxel_size[" + std::to_string(a) + "] = " +
+                       std::to_string(voxel_size[a]) + " must be a positive number of metres");
     }
-    if (grid && (*grid)[a] <= 0) throw ShapeError("Voxelize: grid[" + std::to_string(a) + "] must be positive");
+    if (grid && (*grid)[a] <= 0)
+      throw ShapeError("Voxelize: grid[" + std::to_string(a) + "] must be positive");
   }
   const torch::Tensor p = points.detach().to(torch::kCPU, torch::kFloat64).contiguous();
   const int64_t n = p.size(0);
@@ -152,7 +163,8 @@ Voxelization Voxelize(const torch::Tensor& points, const std::array<double, 3>& 
     bool keep = true;
     for (int a = 0; a < 3 && keep; ++a) {
       const double v = std::floor((xyz[i * 3 + a] - origin[a]) / voxel_size[a]);
-      keep = std::isfinite(v) && v >= -kLimit && v < kLimit && (!grid || (v >= 0 && v < static_cast<double>((*grid)[a])));
+      keep = std::isfinite(v) && v >= -kLimit && v < kLimit &&
+             (!grid || (v >= 0 && v < static_cast<double>((*grid)[a])));
       c[a] = keep ? static_cast<int64_t>(v) : 0;
     }
     if (!keep) {
@@ -161,7 +173,9 @@ Voxelization Voxelize(const torch::Tensor& points, const std::array<double, 3>& 
     }
     const int64_t row = index.Insert(Key3(c[0], c[1], c[2]), static_cast<int64_t>(counts.size()));
     if (row == static_cast<int64_t>(counts.size())) {
-      coords.insert(coords.end(), {static_cast<int32_t>(c[0]), static_cast<int32_t>(c[1]), static_cast<int32_t>(c[2])});
+      coords.insert(
+          coords.end(),
+          {static_cast<int32_t>(c[0]), static_cast<int32_t>(c[1]), static_cast<int32_t>(c[2])});
       counts.push_back(0);
     }
     ++counts[row];

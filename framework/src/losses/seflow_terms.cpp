@@ -14,12 +14,18 @@ torch::Tensor StaticFlowTerm(const torch::Tensor& f, const torch::Tensor& dyn) {
   return f.index({still}).norm(2, 1).mean();
 }
 
-bool QualifiesForDynamicTerms(const torch::Tensor& dyn, const torch::Tensor& dyn_target, int64_t min_points) {
+bool QualifiesForDynamicTerms(const torch::Tensor& dyn,
+                              const torch::Tensor& dyn_target,
+                              int64_t min_points) {
   return dyn.sum().item<int64_t>() > min_points && dyn_target.sum().item<int64_t>() > min_points;
 }
 
-void MovedClusterTerm::Add(std::size_t window_index, const Window& window, const WindowFrame& next, const torch::Tensor& p,
-                           const torch::Tensor& f, const torch::Tensor& dyn) {
+void MovedClusterTerm::Add(std::size_t window_index,
+                           const Window& window,
+                           const WindowFrame& next,
+                           const torch::Tensor& p,
+                           const torch::Tensor& f,
+                           const torch::Tensor& dyn) {
   ++qualifying_;
   const torch::Tensor q = next.points.to(f.scalar_type());
   const torch::Tensor dyn_q = FrameDynamicMask(next);
@@ -31,8 +37,10 @@ void MovedClusterTerm::Add(std::size_t window_index, const Window& window, const
   for (int64_t k = 0; k < ids.size(0); ++k) {
     const torch::Tensor members = ((cluster == ids[k]) & dyn).nonzero().squeeze(1);
     const torch::Tensor nn_of = idx.index_select(0, members);
-    const torch::Tensor target = MovedClusterTarget(d.index_select(0, members), dyn_q.index_select(0, nn_of),
-                                                    q.index_select(0, nn_of) - p.detach().index_select(0, members));
+    const torch::Tensor target =
+        MovedClusterTarget(d.index_select(0, members),
+                           dyn_q.index_select(0, nn_of),
+                           q.index_select(0, nn_of) - p.detach().index_select(0, members));
     torch::Tensor error;
     if (target.defined()) {
       error = (f.index_select(0, members) - target).norm(2, 1);
@@ -44,20 +52,24 @@ void MovedClusterTerm::Add(std::size_t window_index, const Window& window, const
     c.cluster = ids[k].item<int64_t>();
     c.points = members.size(0);
     const torch::Tensor mean = f.detach().index_select(0, members).mean(0).to(torch::kFloat64);
-    for (int a = 0; a < 3; ++a) c.mean_prediction[static_cast<std::size_t>(a)] = mean[a].item<double>();
+    for (int a = 0; a < 3; ++a)
+      c.mean_prediction[static_cast<std::size_t>(a)] = mean[a].item<double>();
     if (!target.defined()) {
       c.note = "no target: no point of the cluster has a dynamic nearest neighbour in t+1";
     } else {
       SupervisionCandidate only;
       const torch::Tensor v = target.to(torch::kFloat64);
-      for (int a = 0; a < 3; ++a) c.target[static_cast<std::size_t>(a)] = only.flow[static_cast<std::size_t>(a)] = v[a].item<double>();
+      for (int a = 0; a < 3; ++a)
+        c.target[static_cast<std::size_t>(a)] = only.flow[static_cast<std::size_t>(a)] =
+            v[a].item<double>();
       only.source = next.offset;
       only.score = 1.0;
       only.agrees_with_winner = true;
       c.candidates = {only};
       c.winner = 0;
       c.mean_error = error.detach().mean().item<double>();
-      c.note = "SeFlow: the displacement to t+1 of the farthest-moving point whose neighbour is dynamic";
+      c.note =
+          "SeFlow: the displacement to t+1 of the farthest-moving point whose neighbour is dynamic";
     }
     inspect_->push_back(c);
   }

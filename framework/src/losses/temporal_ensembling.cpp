@@ -1,12 +1,12 @@
 #include "teflow/losses/temporal_ensembling.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
@@ -17,8 +17,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 struct Candidate {
   std::array<double, 3> f{};
-  int offset = 0;         // 0 = internal
-  double distance = 0.0;  // the reference formula's D: squared NN distance, ‖f̂_C‖ for the internal one
+  int offset = 0;  // 0 = internal
+  double distance =
+      0.0;  // the reference formula's D: squared NN distance, ‖f̂_C‖ for the internal one
 };
 
 enum class Mode { kNone, kAverage, kInternal, kConstant };
@@ -44,11 +45,16 @@ double Norm2(const std::array<double, 3>& v) { return v[0] * v[0] + v[1] * v[1] 
 
 // T: the element type of the displacement rows (float32 in training, float64 in gradient checks).
 template <class T>
-Vote CastVote(int64_t begin, int64_t end, const std::vector<const T*>& displacement, const std::vector<int>& offsets,
-              const double* mean, const EnsembleOptions& o) {
+Vote CastVote(int64_t begin,
+              int64_t end,
+              const std::vector<const T*>& displacement,
+              const std::vector<int>& offsets,
+              const double* mean,
+              const EnsembleOptions& o) {
   Vote v;
   const int64_t n = end - begin;
-  const bool use_external = o.candidate_pool() != "internal", use_internal = o.candidate_pool() != "external";
+  const bool use_external = o.candidate_pool() != "internal",
+             use_internal = o.candidate_pool() != "external";
   const double gamma = o.time_decay();
   if (use_external && !(o.small_clusters() == "skip" && n <= o.top_k())) {
     const int64_t k = std::min<int64_t>(o.top_k(), n);
@@ -78,7 +84,9 @@ Vote CastVote(int64_t begin, int64_t end, const std::vector<const T*>& displacem
         const int64_t i = rows[static_cast<std::size_t>(j)];
         const T* r = d + (begin + i) * 3;
         Candidate c;
-        for (int a = 0; a < 3; ++a) c.f[static_cast<std::size_t>(a)] = static_cast<double>(r[a]) / offsets[f];  // per-frame forward flow
+        for (int a = 0; a < 3; ++a)
+          c.f[static_cast<std::size_t>(a)] =
+              static_cast<double>(r[a]) / offsets[f];  // per-frame forward flow
         c.offset = offsets[f];
         c.distance = mag2[static_cast<std::size_t>(i)];
         v.ext_min = std::min(v.ext_min, c.distance);
@@ -107,7 +115,9 @@ Vote CastVote(int64_t begin, int64_t end, const std::vector<const T*>& displacem
     for (std::size_t i = 0; i < p; ++i) {
       const Candidate& c = v.pool[i];
       const double decay = std::pow(gamma, std::abs(static_cast<double>(c.offset)));
-      v.weight[i] = o.weight_formula() == "paper" ? decay * (1.0 + Norm2(c.f)) : decay * (1.0 + (c.distance - lo) / (hi - lo + 1e-6));
+      v.weight[i] = o.weight_formula() == "paper"
+                        ? decay * (1.0 + Norm2(c.f))
+                        : decay * (1.0 + (c.distance - lo) / (hi - lo + 1e-6));
     }
   }
   // Directional consensus and votes.
@@ -146,10 +156,12 @@ Vote CastVote(int64_t begin, int64_t end, const std::vector<const T*>& displacem
         continue;
       }
       const Candidate& c = v.pool[y];
-      const double g = reference ? std::pow(gamma, std::abs(static_cast<double>(c.offset))) : v.weight[y];
+      const double g =
+          reference ? std::pow(gamma, std::abs(static_cast<double>(c.offset))) : v.weight[y];
       for (int a = 0; a < 3; ++a) {
         v.A[static_cast<std::size_t>(a)] += g * c.f[static_cast<std::size_t>(a)];
-        if (reference) v.B[static_cast<std::size_t>(a)] += g * c.distance * c.f[static_cast<std::size_t>(a)];
+        if (reference)
+          v.B[static_cast<std::size_t>(a)] += g * c.distance * c.f[static_cast<std::size_t>(a)];
       }
       v.a += g;
       if (reference) v.b += g * c.distance;
@@ -163,16 +175,22 @@ Vote CastVote(int64_t begin, int64_t end, const std::vector<const T*>& displacem
   return v;
 }
 
-torch::Tensor FromValues(const std::vector<double>& values, std::vector<int64_t> shape, torch::ScalarType dtype) {
-  return torch::from_blob(const_cast<double*>(values.data()), shape, torch::kFloat64).to(dtype, /*non_blocking=*/false, /*copy=*/true);
+torch::Tensor FromValues(const std::vector<double>& values,
+                         std::vector<int64_t> shape,
+                         torch::ScalarType dtype) {
+  return torch::from_blob(const_cast<double*>(values.data()), shape, torch::kFloat64)
+      .to(dtype, /*non_blocking=*/false, /*copy=*/true);
 }
 
 }  // namespace
 
-EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const ClusterEvidence& evidence, const EnsembleOptions& o,
+EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means,
+                                       const ClusterEvidence& evidence,
+                                       const EnsembleOptions& o,
                                        bool details) {
   const int64_t clusters = static_cast<int64_t>(evidence.start.size()) - 1;
-  if (!means.defined() || means.dim() != 2 || means.size(1) != 3 || clusters < 0 || means.size(0) != clusters) {
+  if (!means.defined() || means.dim() != 2 || means.size(1) != 3 || clusters < 0 ||
+      means.size(0) != clusters) {
     throw ShapeError("EnsembleClusterTargets: means must be [C, 3] with C + 1 cluster offsets");
   }
   if (evidence.offsets.size() != evidence.displacement.size()) {
@@ -185,8 +203,8 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const Cluster
   for (const torch::Tensor& d : evidence.displacement) {
     if (!d.defined() || d.size(0) == 0) continue;
     if (d.dim() != 2 || d.size(0) != rows || d.size(1) != 3) {
-      throw ShapeError("EnsembleClusterTargets: displacement " + c10::str(d.sizes()) + " for " + std::to_string(rows) +
-                       " cluster rows");
+      throw ShapeError("EnsembleClusterTargets: displacement " + c10::str(d.sizes()) + " for " +
+                       std::to_string(rows) + " cluster rows");
     }
     float32 = float32 && d.scalar_type() == torch::kFloat32 && d.device().is_cpu();
   }
@@ -199,7 +217,8 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const Cluster
       rows64.push_back(nullptr);
       continue;
     }
-    held.push_back(d.detach().to(torch::kCPU, float32 ? torch::kFloat32 : torch::kFloat64).contiguous());
+    held.push_back(
+        d.detach().to(torch::kCPU, float32 ? torch::kFloat32 : torch::kFloat64).contiguous());
     rows32.push_back(float32 ? held.back().data_ptr<float>() : nullptr);
     rows64.push_back(float32 ? nullptr : held.back().data_ptr<double>());
   }
@@ -208,17 +227,19 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const Cluster
   std::vector<Vote> votes;
   votes.reserve(static_cast<std::size_t>(clusters));
   for (int64_t c = 0; c < clusters; ++c) {
-    const int64_t begin = evidence.start[static_cast<std::size_t>(c)], end = evidence.start[static_cast<std::size_t>(c) + 1];
+    const int64_t begin = evidence.start[static_cast<std::size_t>(c)],
+                  end = evidence.start[static_cast<std::size_t>(c) + 1];
     votes.push_back(float32 ? CastVote(begin, end, rows32, evidence.offsets, mv + c * 3, o)
                             : CastVote(begin, end, rows64, evidence.offsets, mv + c * 3, o));
   }
   // The batched, differentiable target (see the header): for kAverage clusters
   //   f̄ = (A + (B − lo·A)·s + q·w_int·m) / (a + (b − lo·a)·s + q·w_int),
   // q = 1 when the internal candidate agrees with the winner; the reference formula has
-  // lo = min(ext_min, ‖m‖), hi = max(ext_max, ‖m‖), s = 1 / (hi − lo + 1e-6), w_int = 1 + (‖m‖ − lo)·s;
-  // the paper's s = 0, w_int = 1 + ‖m‖²; without reliability w_int = 1.
-  std::vector<double> A(static_cast<std::size_t>(clusters) * 3), B(A.size()), constant(A.size()), a(static_cast<std::size_t>(clusters)),
-      b(a.size()), q(a.size()), ext_min(a.size()), ext_max(a.size()), average(a.size()), internal(a.size()), has(a.size()),
+  // lo = min(ext_min, ‖m‖), hi = max(ext_max, ‖m‖), s = 1 / (hi − lo + 1e-6), w_int = 1 + (‖m‖ −
+  // lo)·s; the paper's s = 0, w_int = 1 + ‖m‖²; without reliability w_int = 1.
+  std::vector<double> A(static_cast<std::size_t>(clusters) * 3), B(A.size()), constant(A.size()),
+      a(static_cast<std::size_t>(clusters)), b(a.size()), q(a.size()), ext_min(a.size()),
+      ext_max(a.size()), average(a.size()), internal(a.size()), has(a.size()),
       has_internal(a.size());
   for (std::size_t c = 0; c < votes.size(); ++c) {
     const Vote& v = votes[c];
@@ -239,8 +260,12 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const Cluster
   }
   const auto dtype = means.scalar_type();
   const auto dev = means.device();
-  const auto col = [&](const std::vector<double>& x) { return FromValues(x, {clusters}, dtype).to(dev); };
-  const auto mat = [&](const std::vector<double>& x) { return FromValues(x, {clusters, 3}, dtype).to(dev); };
+  const auto col = [&](const std::vector<double>& x) {
+    return FromValues(x, {clusters}, dtype).to(dev);
+  };
+  const auto mat = [&](const std::vector<double>& x) {
+    return FromValues(x, {clusters, 3}, dtype).to(dev);
+  };
   const torch::Tensor m = means;
   torch::Tensor num = mat(A), den = col(a), w_int;
   if (!o.reliability()) {
@@ -253,7 +278,8 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const Cluster
     const torch::Tensor emin = col(ext_min), emax = col(ext_max);
     const torch::Tensor lo = torch::where(with_internal, torch::minimum(emin, norm), emin);
     const torch::Tensor hi = torch::where(with_internal, torch::maximum(emax, norm), emax);
-    const torch::Tensor used = col(average) > 0;  // elsewhere lo/hi may be ±inf: keep them out of the graph
+    const torch::Tensor used =
+        col(average) > 0;  // elsewhere lo/hi may be ±inf: keep them out of the graph
     const torch::Tensor lo_safe = torch::where(used, lo, torch::zeros_like(lo));
     const torch::Tensor s = torch::where(used, 1.0 / (hi - lo + 1e-6), torch::zeros_like(lo));
     num = num + (mat(B) - lo_safe.unsqueeze(1) * num) * s.unsqueeze(1);
@@ -264,9 +290,12 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const Cluster
   num = num + qw.unsqueeze(1) * m;
   den = den + qw;
   const torch::Tensor is_average = col(average) > 0;
-  const torch::Tensor averaged = num / torch::where(is_average, den, torch::ones_like(den)).unsqueeze(1);
+  const torch::Tensor averaged =
+      num / torch::where(is_average, den, torch::ones_like(den)).unsqueeze(1);
   EnsembleTargets out;
-  out.targets = torch::where(is_average.unsqueeze(1), averaged, torch::where((col(internal) > 0).unsqueeze(1), m, mat(constant)));
+  out.targets = torch::where(is_average.unsqueeze(1),
+                             averaged,
+                             torch::where((col(internal) > 0).unsqueeze(1), m, mat(constant)));
   out.has_target = col(has) > 0;
   if (!details) return out;
   for (std::size_t c = 0; c < votes.size(); ++c) {
@@ -292,15 +321,18 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const Cluster
   return out;
 }
 
-ClusterTarget EnsembleClusterTarget(const torch::Tensor& predicted, const std::vector<FrameEvidence>& evidence,
+ClusterTarget EnsembleClusterTarget(const torch::Tensor& predicted,
+                                    const std::vector<FrameEvidence>& evidence,
                                     const EnsembleOptions& o) {
-  if (!predicted.defined() || predicted.dim() != 2 || predicted.size(1) != 3 || predicted.size(0) == 0) {
+  if (!predicted.defined() || predicted.dim() != 2 || predicted.size(1) != 3 ||
+      predicted.size(0) == 0) {
     throw ShapeError("EnsembleClusterTarget: predicted must be [|C| > 0, 3]");
   }
   ClusterEvidence e;
   e.start = {0, predicted.size(0)};
   for (const FrameEvidence& f : evidence) {
-    if (f.displacement.defined() && f.displacement.size(0) > 0 && f.displacement.size(0) != predicted.size(0)) {
+    if (f.displacement.defined() && f.displacement.size(0) > 0 &&
+        f.displacement.size(0) != predicted.size(0)) {
       throw ShapeError("EnsembleClusterTarget: evidence has one row per cluster point");
     }
     e.offsets.push_back(f.offset);

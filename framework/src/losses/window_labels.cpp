@@ -6,7 +6,8 @@ namespace teflow {
 
 torch::Tensor DynamicClusterMask(const Window& window) {
   const int64_t n = window.points.defined() ? window.points.size(0) : 0;
-  torch::Tensor mask = window.dynamic.defined() ? window.dynamic.to(torch::kBool) : torch::zeros({n}, torch::kBool);
+  torch::Tensor mask =
+      window.dynamic.defined() ? window.dynamic.to(torch::kBool) : torch::zeros({n}, torch::kBool);
   if (window.cluster.defined()) mask = mask & (window.cluster > 0);
   return mask;
 }
@@ -22,6 +23,8 @@ torch::Tensor FrameDynamicClusterMask(const WindowFrame& frame) {
   return mask;
 }
 
-torch::Tensor ZeroIfNan(const torch::Tensor& value) { return torch::nan_to_num(value, 0.0, 0.0, 0.0); }
+torch::Tensor ZeroIfNan(const torch::Tensor& value) {
+  return torch::nan_to_num(value, 0.0, 0.0, 0.0);
+}
 
 }  // namespace teflow

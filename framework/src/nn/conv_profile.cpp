@@ -34,8 +34,14 @@ ConvProfile ConvProfileTotals() {
 
 std::string ConvProfile::ToText() const {
   char line[256];
-  std::snprintf(line, sizeof line, "rulebooks %.3f s, gather %.3f s, gemm %.3f s (%.1f GFLOP/s), scatter %.3f s", rulebook_s,
-                gather_s, gemm_s, gemm_s > 0 ? 2.0 * static_cast<double>(macs) / gemm_s * 1e-9 : 0.0, scatter_s);
+  std::snprintf(line,
+                sizeof line,
+                "rulebooks %.3f s, gather %.3f s, gemm %.3f s (%.1f GFLOP/s), scatter %.3f s",
+                rulebook_s,
+                gather_s,
+                gemm_s,
+                gemm_s > 0 ? 2.0 * static_cast<double>(macs) / gemm_s * 1e-9 : 0.0,
+                scatter_s);
   return line;
 }
 
@@ -47,7 +53,9 @@ ProfileScope::ProfileScope(ProfilePart part) : part_(part), on_(ConvProfileEnabl
 
 ProfileScope::~ProfileScope() {
   if (!on_) return;
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start_).count();
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::steady_clock::now() - start_)
+                      .count();
   g_ns[static_cast<int>(part_)].fetch_add(ns, std::memory_order_relaxed);
 }
 

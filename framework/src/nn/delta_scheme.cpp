@@ -1,15 +1,17 @@
 #include "teflow/nn/delta_scheme.hpp"
 
-#include <cmath>
-
 #include <torch/torch.h>
+
+#include <cmath>
 
 #include "teflow/core/error.hpp"
 #include "teflow/geometry/voxel.hpp"
 
 namespace teflow::sparse {
 
-DeltaVoxels ComputeDelta(const EncodedFrame& next, const std::vector<EncodedFrame>& frames, double decay) {
+DeltaVoxels ComputeDelta(const EncodedFrame& next,
+                         const std::vector<EncodedFrame>& frames,
+                         double decay) {
   if (frames.empty()) throw ShapeError("Δ scheme: needs at least frame t besides t+1");
   const torch::Device device = next.voxel_features.device();
   VoxelIndex index;
@@ -29,7 +31,8 @@ DeltaVoxels ComputeDelta(const EncodedFrame& next, const std::vector<EncodedFram
         ++size;
       }
     }
-    if (!fresh.empty()) union_coords.push_back(c.index_select(0, torch::tensor(fresh, torch::kInt64)));
+    if (!fresh.empty())
+      union_coords.push_back(c.index_select(0, torch::tensor(fresh, torch::kInt64)));
     return rows.to(device);
   };
   const torch::Tensor next_rows = rows_of(next.voxel_coords);
@@ -44,9 +47,11 @@ DeltaVoxels ComputeDelta(const EncodedFrame& next, const std::vector<EncodedFram
     weight_sum += w;
     past = past.index_add(0, out.frame_rows[tau], frames[tau].voxel_features * w);
   }
-  const torch::Tensor f1 = torch::zeros({size, c}, opts).index_copy(0, next_rows, next.voxel_features);
+  const torch::Tensor f1 =
+      torch::zeros({size, c}, opts).index_copy(0, next_rows, next.voxel_features);
   out.features = (f1 * weight_sum - past) / static_cast<double>(frames.size());
-  out.coords = union_coords.empty() ? torch::zeros({0, 3}, torch::kInt32) : torch::cat(union_coords);
+  out.coords =
+      union_coords.empty() ? torch::zeros({0, 3}, torch::kInt32) : torch::cat(union_coords);
   return out;
 }
 

@@ -12,13 +12,17 @@
 namespace teflow::sparse {
 namespace {
 
-void CheckKernel(const std::vector<int64_t>& shape, const std::vector<int64_t>& kernel, const char* what) {
+void CheckKernel(const std::vector<int64_t>& shape,
+                 const std::vector<int64_t>& kernel,
+                 const char* what) {
   if (kernel.size() != shape.size()) {
-    throw ShapeError(std::string(what) + ": kernel has " + std::to_string(kernel.size()) + " axes, the grid " +
-                     std::to_string(shape.size()));
+    throw ShapeError(std::string(what) + ": kernel has " + std::to_string(kernel.size()) +
+                     " axes, the grid " + std::to_string(shape.size()));
   }
   for (std::size_t a = 0; a < kernel.size(); ++a) {
-    if (kernel[a] < 1) throw ShapeError(std::string(what) + ": kernel extent " + std::to_string(kernel[a]) + " must be >= 1");
+    if (kernel[a] < 1)
+      throw ShapeError(std::string(what) + ": kernel extent " + std::to_string(kernel[a]) +
+                       " must be >= 1");
   }
 }
 
@@ -74,18 +78,22 @@ Rulebook Rulebook::Transposed() const {
   return t;
 }
 
-std::vector<int64_t> StridedShape(const std::vector<int64_t>& shape, const std::vector<int64_t>& kernel) {
+std::vector<int64_t> StridedShape(const std::vector<int64_t>& shape,
+                                  const std::vector<int64_t>& kernel) {
   CheckKernel(shape, kernel, "strided convolution");
   std::vector<int64_t> out(shape.size());
   for (std::size_t a = 0; a < shape.size(); ++a) out[a] = shape[a] / kernel[a];
   return out;
 }
 
-Rulebook SubmanifoldRulebook(const torch::Tensor& coords, const std::vector<int64_t>& shape,
+Rulebook SubmanifoldRulebook(const torch::Tensor& coords,
+                             const std::vector<int64_t>& shape,
                              const std::vector<int64_t>& kernel) {
   CheckKernel(shape, kernel, "submanifold convolution");
   for (int64_t e : kernel) {
-    if (e % 2 == 0) throw ShapeError("submanifold convolution: kernel extent " + std::to_string(e) + " must be odd");
+    if (e % 2 == 0)
+      throw ShapeError("submanifold convolution: kernel extent " + std::to_string(e) +
+                       " must be odd");
   }
   const torch::Tensor c = coords.contiguous();
   const int64_t n = c.size(0), cols = c.size(1), d = cols - 1;
@@ -95,7 +103,8 @@ Rulebook SubmanifoldRulebook(const torch::Tensor& coords, const std::vector<int6
   int64_t k = 1;
   for (int64_t e : kernel) k *= e;
   // Offsets relative to the centre, row-major over the axes.
-  std::vector<std::vector<int32_t>> delta(static_cast<std::size_t>(k), std::vector<int32_t>(static_cast<std::size_t>(d)));
+  std::vector<std::vector<int32_t>> delta(static_cast<std::size_t>(k),
+                                          std::vector<int32_t>(static_cast<std::size_t>(d)));
   for (int64_t r = 0; r < k; ++r) {
     int64_t rest = r;
     for (int64_t a = d - 1; a >= 0; --a) {
@@ -126,8 +135,10 @@ Rulebook SubmanifoldRulebook(const torch::Tensor& coords, const std::vector<int6
   return rb;
 }
 
-Rulebook StridedRulebook(const torch::Tensor& coords, const std::vector<int64_t>& shape,
-                         const std::vector<int64_t>& kernel, torch::Tensor& coarse_coords) {
+Rulebook StridedRulebook(const torch::Tensor& coords,
+                         const std::vector<int64_t>& shape,
+                         const std::vector<int64_t>& kernel,
+                         torch::Tensor& coarse_coords) {
   const std::vector<int64_t> coarse_shape = StridedShape(shape, kernel);
   const torch::Tensor c = coords.contiguous();
   const int64_t n = c.size(0), cols = c.size(1), d = cols - 1;
@@ -137,7 +148,8 @@ Rulebook StridedRulebook(const torch::Tensor& coords, const std::vector<int64_t>
   for (int64_t e : kernel) k *= e;
   VoxelIndex index;
   std::vector<int32_t> coarse;
-  std::vector<int64_t> parent(static_cast<std::size_t>(n), -1), offset(static_cast<std::size_t>(n), -1);
+  std::vector<int64_t> parent(static_cast<std::size_t>(n), -1),
+      offset(static_cast<std::size_t>(n), -1);
   std::vector<int32_t> q(static_cast<std::size_t>(cols));
   int64_t m = 0;
   for (int64_t i = 0; i < n; ++i) {

@@ -1,11 +1,11 @@
 // Gather–GEMM–scatter sparse convolution (teflow/nn/sparse_conv.hpp).
 #include "teflow/nn/sparse_conv.hpp"
 
-#include <cmath>
-#include <cstring>
-
 #include <ATen/Parallel.h>
 #include <torch/torch.h>
+
+#include <cmath>
+#include <cstring>
 
 #include "conv_profile_internal.hpp"
 #include "teflow/core/error.hpp"
@@ -18,7 +18,9 @@ using torch::autograd::variable_list;
 
 // Rows per parallel chunk: at least 64k values, so waking the (sleeping) workers pays off;
 // smaller copies run on the calling thread.
-int64_t RowGrain(int64_t channels) { return std::max<int64_t>(1, 65536 / std::max<int64_t>(1, channels)); }
+int64_t RowGrain(int64_t channels) {
+  return std::max<int64_t>(1, 65536 / std::max<int64_t>(1, channels));
+}
 
 // dst[p, :] = src[index[p], :] for p in [0, P).
 template <class T>
@@ -27,13 +29,17 @@ void GatherRows(const torch::Tensor& src, const int64_t* index, int64_t pairs, t
   const T* s = src.data_ptr<T>();
   T* d = dst.data_ptr<T>();
   at::parallel_for(0, pairs, RowGrain(c), [&](int64_t begin, int64_t end) {
-    for (int64_t p = begin; p < end; ++p) std::memcpy(d + p * c, s + index[p] * c, sizeof(T) * static_cast<std::size_t>(c));
+    for (int64_t p = begin; p < end; ++p)
+      std::memcpy(d + p * c, s + index[p] * c, sizeof(T) * static_cast<std::size_t>(c));
   });
 }
 
 // dst[index[p], :] += src[p, :]; the rows of `index` are distinct, so blocks never collide.
 template <class T>
-void ScatterAddRows(const torch::Tensor& src, const int64_t* index, int64_t pairs, torch::Tensor& dst) {
+void ScatterAddRows(const torch::Tensor& src,
+                    const int64_t* index,
+                    int64_t pairs,
+                    torch::Tensor& dst) {
   const int64_t c = src.size(1);
   const T* s = src.data_ptr<T>();
   T* d = dst.data_ptr<T>();
@@ -56,8 +62,13 @@ int64_t MaxPairs(const std::vector<int64_t>& start, int64_t identity) {
 
 // out[out_r] += x[in_r] · w[r] for every offset.
 template <class T>
-void Accumulate(const torch::Tensor& x, const torch::Tensor& w, const int64_t* in, const int64_t* out,
-                const std::vector<int64_t>& start, int64_t identity, torch::Tensor& result) {
+void Accumulate(const torch::Tensor& x,
+                const torch::Tensor& w,
+                const int64_t* in,
+                const int64_t* out,
+                const std::vector<int64_t>& start,
+                int64_t identity,
+                torch::Tensor& result) {
   const int64_t k = static_cast<int64_t>(start.size()) - 1;
   const int64_t max_pairs = MaxPairs(start, identity);
   const int64_t cin = x.size(1), cout = result.size(1);
@@ -91,8 +102,14 @@ void Accumulate(const torch::Tensor& x, const torch::Tensor& w, const int64_t* i
 //   grad_w[r] = x[in_r]ᵀ · dout[out_r]        (when grad_w is defined)
 //   grad_x[in_r] += dout[out_r] · W_rᵀ        (when grad_x is defined)
 template <class T>
-void Backward(const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& grad_out, const int64_t* in,
-              const int64_t* out, const std::vector<int64_t>& start, int64_t identity, torch::Tensor& grad_x,
+void Backward(const torch::Tensor& x,
+              const torch::Tensor& w,
+              const torch::Tensor& grad_out,
+              const int64_t* in,
+              const int64_t* out,
+              const std::vector<int64_t>& start,
+              int64_t identity,
+              torch::Tensor& grad_x,
               torch::Tensor& grad_w) {
   const int64_t k = static_cast<int64_t>(start.size()) - 1;
   const int64_t cin = x.size(1), cout = grad_out.size(1);
@@ -138,7 +155,9 @@ void Backward(const torch::Tensor& x, const torch::Tensor& w, const torch::Tenso
 
 class RulebookFunction : public torch::autograd::Function<RulebookFunction> {
  public:
-  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& x, const torch::Tensor& weight,
+  static torch::Tensor forward(AutogradContext* ctx,
+                               const torch::Tensor& x,
+                               const torch::Tensor& weight,
                                const Rulebook* rb) {
     ctx->saved_data["in"] = rb->in_index;
     ctx->saved_data["out"] = rb->out_index;
@@ -148,8 +167,13 @@ class RulebookFunction : public torch::autograd::Function<RulebookFunction> {
     const torch::Tensor xc = x.contiguous(), wc = weight.contiguous();
     torch::Tensor result = torch::zeros({rb->num_out, weight.size(2)}, x.options());
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "sparse_conv_forward", [&] {
-      Accumulate<scalar_t>(xc, wc, rb->in_index.data_ptr<int64_t>(), rb->out_index.data_ptr<int64_t>(), rb->offset_start,
-                           rb->identity_offset, result);
+      Accumulate<scalar_t>(xc,
+                           wc,
+                           rb->in_index.data_ptr<int64_t>(),
+                           rb->out_index.data_ptr<int64_t>(),
+                           rb->offset_start,
+                           rb->identity_offset,
+                           result);
     });
     return result;
   }
@@ -158,22 +182,33 @@ class RulebookFunction : public torch::autograd::Function<RulebookFunction> {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor x = saved[0].contiguous(), weight = saved[1].contiguous();
     const torch::Tensor grad_out = grad_outputs[0].contiguous();
-    const torch::Tensor in = ctx->saved_data["in"].toTensor(), out = ctx->saved_data["out"].toTensor();
+    const torch::Tensor in = ctx->saved_data["in"].toTensor(),
+                        out = ctx->saved_data["out"].toTensor();
     const torch::Tensor start_t = ctx->saved_data["start"].toTensor();
-    const std::vector<int64_t> start(start_t.data_ptr<int64_t>(), start_t.data_ptr<int64_t>() + start_t.numel());
+    const std::vector<int64_t> start(start_t.data_ptr<int64_t>(),
+                                     start_t.data_ptr<int64_t>() + start_t.numel());
     const int64_t identity = ctx->saved_data["identity"].toInt();
     torch::Tensor grad_x, grad_w;
     if (ctx->needs_input_grad(0)) grad_x = torch::zeros_like(x);
     if (ctx->needs_input_grad(1)) grad_w = torch::empty_like(weight);
     AT_DISPATCH_FLOATING_TYPES(x.scalar_type(), "sparse_conv_backward", [&] {
-      Backward<scalar_t>(x, weight, grad_out, in.data_ptr<int64_t>(), out.data_ptr<int64_t>(), start, identity, grad_x,
+      Backward<scalar_t>(x,
+                         weight,
+                         grad_out,
+                         in.data_ptr<int64_t>(),
+                         out.data_ptr<int64_t>(),
+                         start,
+                         identity,
+                         grad_x,
                          grad_w);
     });
     return {grad_x, grad_w, torch::Tensor()};
   }
 };
 
-torch::Tensor ApplyWithTorchOps(const torch::Tensor& x, const torch::Tensor& weight, const Rulebook& rb) {
+torch::Tensor ApplyWithTorchOps(const torch::Tensor& x,
+                                const torch::Tensor& weight,
+                                const Rulebook& rb) {
   torch::Tensor result = torch::zeros({rb.num_out, weight.size(2)}, x.options());
   const torch::Tensor in = rb.in_index.to(x.device()), out = rb.out_index.to(x.device());
   for (int64_t r = 0; r < rb.offsets(); ++r) {
@@ -183,18 +218,23 @@ torch::Tensor ApplyWithTorchOps(const torch::Tensor& x, const torch::Tensor& wei
       result = result + x.mm(weight[r]);
       continue;
     }
-    result = result.index_add(0, out.narrow(0, begin, n), x.index_select(0, in.narrow(0, begin, n)).mm(weight[r]));
+    result = result.index_add(
+        0, out.narrow(0, begin, n), x.index_select(0, in.narrow(0, begin, n)).mm(weight[r]));
   }
   return result;
 }
 
-torch::Tensor InitWeight(torch::nn::Module& m, int64_t in_channels, int64_t out_channels, int64_t k) {
+torch::Tensor InitWeight(torch::nn::Module& m,
+                         int64_t in_channels,
+                         int64_t out_channels,
+                         int64_t k) {
   if (in_channels < 1 || out_channels < 1) {
-    throw ShapeError("sparse convolution: channels must be >= 1, got " + std::to_string(in_channels) + " -> " +
-                     std::to_string(out_channels));
+    throw ShapeError("sparse convolution: channels must be >= 1, got " +
+                     std::to_string(in_channels) + " -> " + std::to_string(out_channels));
   }
   const double bound = 1.0 / std::sqrt(static_cast<double>(in_channels * k));
-  return m.register_parameter("weight", torch::empty({k, in_channels, out_channels}).uniform_(-bound, bound));
+  return m.register_parameter("weight",
+                              torch::empty({k, in_channels, out_channels}).uniform_(-bound, bound));
 }
 
 }  // namespace
@@ -205,14 +245,27 @@ int64_t KernelVolume(const std::vector<int64_t>& kernel) {
   return k;
 }
 
-torch::Tensor ApplyRulebook(const torch::Tensor& x, const torch::Tensor& weight, const Rulebook& rulebook,
+torch::Tensor ApplyRulebook(const torch::Tensor& x,
+                            const torch::Tensor& weight,
+                            const Rulebook& rulebook,
                             ConvBackend backend) {
-  TORCH_CHECK(x.dim() == 2 && x.size(0) == rulebook.num_in, "sparse convolution: features ", x.sizes(), " for ",
-              rulebook.num_in, " input sites");
-  TORCH_CHECK(weight.dim() == 3 && weight.size(0) == rulebook.offsets() && weight.size(1) == x.size(1),
-              "sparse convolution: weight ", weight.sizes(), " for ", rulebook.offsets(), " offsets and ", x.size(1),
-              " input channels");
-  if (backend == ConvBackend::kAuto) backend = x.device().is_cpu() ? ConvBackend::kCpuKernel : ConvBackend::kTorchOps;
+  TORCH_CHECK(x.dim() == 2 && x.size(0) == rulebook.num_in,
+              "sparse convolution: features ",
+              x.sizes(),
+              " for ",
+              rulebook.num_in,
+              " input sites");
+  TORCH_CHECK(
+      weight.dim() == 3 && weight.size(0) == rulebook.offsets() && weight.size(1) == x.size(1),
+      "sparse convolution: weight ",
+      weight.sizes(),
+      " for ",
+      rulebook.offsets(),
+      " offsets and ",
+      x.size(1),
+      " input channels");
+  if (backend == ConvBackend::kAuto)
+    backend = x.device().is_cpu() ? ConvBackend::kCpuKernel : ConvBackend::kTorchOps;
   if (backend == ConvBackend::kCpuKernel) {
     TORCH_CHECK(x.device().is_cpu(), "sparse convolution: the CPU kernel needs CPU tensors");
     return RulebookFunction::apply(x, weight.to(x.scalar_type()), &rulebook);
@@ -224,7 +277,10 @@ int64_t RulebookMacs(const Rulebook& rulebook, int64_t in_channels, int64_t out_
   return rulebook.pairs() * in_channels * out_channels;
 }
 
-SubMConvImpl::SubMConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel, bool with_bias)
+SubMConvImpl::SubMConvImpl(int64_t in_channels,
+                           int64_t out_channels,
+                           std::vector<int64_t> kernel,
+                           bool with_bias)
     : kernel_(std::move(kernel)) {
   const int64_t k = KernelVolume(kernel_);
   weight = InitWeight(*this, in_channels, out_channels, k);
@@ -245,7 +301,9 @@ SparseTensor SubMConvImpl::forward(const SparseTensor& x) {
   return x.Replace(y);
 }
 
-SparseDownConvImpl::SparseDownConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel)
+SparseDownConvImpl::SparseDownConvImpl(int64_t in_channels,
+                                       int64_t out_channels,
+                                       std::vector<int64_t> kernel)
     : kernel_(std::move(kernel)) {
   weight = InitWeight(*this, in_channels, out_channels, KernelVolume(kernel_));
 }
@@ -261,16 +319,21 @@ SparseTensor SparseDownConvImpl::forward(const SparseTensor& x) {
   return y;
 }
 
-SparseInverseConvImpl::SparseInverseConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel)
+SparseInverseConvImpl::SparseInverseConvImpl(int64_t in_channels,
+                                             int64_t out_channels,
+                                             std::vector<int64_t> kernel)
     : kernel_(std::move(kernel)) {
   weight = InitWeight(*this, in_channels, out_channels, KernelVolume(kernel_));
 }
 
 SparseTensor SparseInverseConvImpl::forward(const SparseTensor& x, const SparseTensor& fine) {
   if (x.cache != fine.cache) {
-    throw ShapeError("sparse inverse convolution: its input and the fine level come from different network inputs");
+    throw ShapeError(
+        "sparse inverse convolution: its input and the fine level come from different network "
+        "inputs");
   }
-  return fine.Replace(ApplyRulebook(x.features, weight, x.cache->Inverse(x, fine, kernel_), backend));
+  return fine.Replace(
+      ApplyRulebook(x.features, weight, x.cache->Inverse(x, fine, kernel_), backend));
 }
 
 }  // namespace teflow::sparse

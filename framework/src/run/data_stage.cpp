@@ -39,9 +39,12 @@ std::string CacheKey(const SynthPreset& p, const DataSection& d) {
   return std::string(hex).substr(0, 10);
 }
 
-DataSplit OpenSynth(const DataSection& d, const std::string& preset_name, const std::string& split) {
+DataSplit OpenSynth(const DataSection& d,
+                    const std::string& preset_name,
+                    const std::string& split) {
   const SynthPreset preset = SynthPresetNamed(preset_name);
-  const fs::path folder = fs::path(d.cache_dir()) / ("synth-" + preset_name + "-" + CacheKey(preset, d)) / split;
+  const fs::path folder =
+      fs::path(d.cache_dir()) / ("synth-" + preset_name + "-" + CacheKey(preset, d)) / split;
   fs::create_directories(folder);
   const int64_t val_first = d.val_first_scene() < 0 ? d.train_scenes() : d.val_first_scene();
   const int64_t first = split == "train" ? 0 : val_first;
@@ -54,11 +57,13 @@ DataSplit OpenSynth(const DataSection& d, const std::string& preset_name, const 
     if (!fs::exists(file)) missing.push_back(i);
   }
   if (!missing.empty()) {
-    TEFLOW_LOG(kInfo) << "data: generating " << missing.size() << " synthetic " << split << " scene(s) of preset "
-                      << preset_name << " into " << folder.string();
+    TEFLOW_LOG(kInfo) << "data: generating " << missing.size() << " synthetic " << split
+                      << " scene(s) of preset " << preset_name << " into " << folder.string();
     ProgressBar bar("synth " + preset_name + " " + split, static_cast<long>(missing.size()));
     for (int64_t i : missing) {
-      std::vector<Frame> frames = GenerateSynthScene(preset, static_cast<std::uint64_t>(d.seed()), static_cast<int>(i),
+      std::vector<Frame> frames = GenerateSynthScene(preset,
+                                                     static_cast<std::uint64_t>(d.seed()),
+                                                     static_cast<int>(i),
                                                      static_cast<int>(d.frames_per_scene()));
       WriteH5Scene((folder / ("scene-" + std::to_string(i) + ".h5")).string(), frames);  // atomic
       bar.Advance(1);
@@ -67,10 +72,12 @@ DataSplit OpenSynth(const DataSection& d, const std::string& preset_name, const 
     out.generated = static_cast<int64_t>(missing.size());
   }
   for (int64_t i = first; i < first + count; ++i)
-    out.scenes.push_back(std::make_unique<H5Scene>((folder / ("scene-" + std::to_string(i) + ".h5")).string()));
-  out.description = "synth:" + preset_name + " " + split + ": " + std::to_string(count) + " scenes x " +
-                    std::to_string(d.frames_per_scene()) + " frames" +
-                    (out.generated ? " (" + std::to_string(out.generated) + " generated)" : " (cached)");
+    out.scenes.push_back(
+        std::make_unique<H5Scene>((folder / ("scene-" + std::to_string(i) + ".h5")).string()));
+  out.description =
+      "synth:" + preset_name + " " + split + ": " + std::to_string(count) + " scenes x " +
+      std::to_string(d.frames_per_scene()) + " frames" +
+      (out.generated ? " (" + std::to_string(out.generated) + " generated)" : " (cached)");
   return out;
 }
 
@@ -86,8 +93,9 @@ void ReadEvalIndex(const std::string& index, DataSplit& out) {
     if (scene == scene_of.end()) {
       std::vector<std::string> names;
       for (const auto& [name, i] : scene_of) names.push_back(name);
-      throw DataError(index + ": entry " + std::to_string(k) + " [" + e.scene + ", " + e.timestamp + "]: no scene " +
-                      e.scene + ".h5 in " + out.location + DidYouMean(e.scene, names) + " (the folder has " +
+      throw DataError(index + ": entry " + std::to_string(k) + " [" + e.scene + ", " + e.timestamp +
+                      "]: no scene " + e.scene + ".h5 in " + out.location +
+                      DidYouMean(e.scene, names) + " (the folder has " +
                       std::to_string(names.size()) + " scenes)");
     }
     auto& frames = frame_of[scene->second];
@@ -99,15 +107,18 @@ void ReadEvalIndex(const std::string& index, DataSplit& out) {
     if (frame == frames.end()) {
       const Scene& s = *out.scenes[scene->second];
       throw DataError(index + ": entry " + std::to_string(k) + " [" + e.scene + ", " + e.timestamp +
-                      "]: scene " + e.scene + " has no frame group " + e.timestamp + " (its " + std::to_string(s.size()) +
-                      " frames are " + s.FrameKey(0) + " ... " + s.FrameKey(s.size() - 1) + ")");
+                      "]: scene " + e.scene + " has no frame group " + e.timestamp + " (its " +
+                      std::to_string(s.size()) + " frames are " + s.FrameKey(0) + " ... " +
+                      s.FrameKey(s.size() - 1) + ")");
     }
     out.eval_frames.emplace_back(scene->second, frame->second);
   }
   out.eval_index = index;
 }
 
-DataSplit OpenH5Folder(const std::string& folder, const std::string& split, const std::string& key) {
+DataSplit OpenH5Folder(const std::string& folder,
+                       const std::string& split,
+                       const std::string& key) {
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) throw DataError(key + " h5:" + folder + ": no such folder");
   std::vector<std::string> files;
@@ -122,34 +133,40 @@ DataSplit OpenH5Folder(const std::string& folder, const std::string& split, cons
     out.scenes.push_back(std::make_unique<H5Scene>(f));
     frames += out.scenes.back()->size();
   }
-  out.description = "h5:" + folder + " " + split + ": " + std::to_string(files.size()) + " scenes, " +
-                    std::to_string(frames) + " frames";
+  out.description = "h5:" + folder + " " + split + ": " + std::to_string(files.size()) +
+                    " scenes, " + std::to_string(frames) + " frames";
   return out;
 }
 
-// h5:<root>: OpenSceneFlow's <root>/train and <root>/val when either is there, else the folder itself.
+// h5:<root>: OpenSceneFlow's <root>/train and <root>/val when either is there, else the folder
+// itself.
 DataSplit OpenH5Source(const std::string& root, const std::string& split, const std::string& key) {
   std::error_code ec;
-  const bool layout = fs::is_directory(fs::path(root) / "train", ec) || fs::is_directory(fs::path(root) / "val", ec);
+  const bool layout = fs::is_directory(fs::path(root) / "train", ec) ||
+                      fs::is_directory(fs::path(root) / "val", ec);
   if (!layout) return OpenH5Folder(root, split, key);
   const fs::path folder = fs::path(root) / split;
   if (!fs::is_directory(folder, ec)) {
     throw DataError(key + " h5:" + root + ": an OpenSceneFlow dataset root (it has " +
-                    (split == "val" ? "train/" : "val/") + ") without " + split + "/, the " + split +
-                    " split's folder; expected " + (fs::path(root) / "train").generic_string() + " and " +
-                    (fs::path(root) / "val").generic_string() + ", each with .h5 scenes and index_total.pkl" +
-                    " (val: and index_eval.pkl)");
+                    (split == "val" ? "train/" : "val/") + ") without " + split + "/, the " +
+                    split + " split's folder; expected " +
+                    (fs::path(root) / "train").generic_string() + " and " +
+                    (fs::path(root) / "val").generic_string() +
+                    ", each with .h5 scenes and index_total.pkl" + " (val: and index_eval.pkl)");
   }
   DataSplit out = OpenH5Folder(folder.string(), split, key);
   const fs::path index = folder / "index_eval.pkl";
   if (split == "val") {
     if (fs::exists(index)) {
       ReadEvalIndex(index.string(), out);
-      out.description += ", " + std::to_string(out.eval_frames.size()) + " eval frames (index_eval.pkl)";
+      out.description +=
+          ", " + std::to_string(out.eval_frames.size()) + " eval frames (index_eval.pkl)";
     } else {
-      TEFLOW_LOG(kWarn) << key << " h5:" << root << ": " << folder.generic_string()
-                        << " has no index_eval.pkl; every frame with a window is evaluated (OpenSceneFlow evaluates "
-                           "the index's frames only; `teflow synth --index` shows how one is built)";
+      TEFLOW_LOG(kWarn)
+          << key << " h5:" << root << ": " << folder.generic_string()
+          << " has no index_eval.pkl; every frame with a window is evaluated (OpenSceneFlow "
+             "evaluates "
+             "the index's frames only; `teflow synth --index` shows how one is built)";
     }
   }
   return out;
@@ -158,7 +175,8 @@ DataSplit OpenH5Source(const std::string& root, const std::string& split, const 
 }  // namespace
 
 DataSplit OpenDataSplit(const DataSection& data, const std::string& split) {
-  if (split != "train" && split != "val") throw ConfigError("data split '" + split + "': use train or val");
+  if (split != "train" && split != "val")
+    throw ConfigError("data split '" + split + "': use train or val");
   const std::string& own = split == "train" ? data.train() : data.val();
   const std::string& source = own.empty() ? data.source() : own;
   const std::string key = own.empty() ? "data.source" : "data." + split;  // named in every message
@@ -172,7 +190,8 @@ DataSplit OpenDataSplit(const DataSection& data, const std::string& split) {
   } else if (kind == "kitti") {
     out.location = rest;
     out.scenes.push_back(std::make_unique<KittiSequence>(rest));
-    out.description = "kitti:" + rest + " " + split + ": 1 sequence, " + std::to_string(out.scenes[0]->size()) + " frames";
+    out.description = "kitti:" + rest + " " + split + ": 1 sequence, " +
+                      std::to_string(out.scenes[0]->size()) + " frames";
   } else {
     throw ConfigError(key + " '" + source + "': use synth:<preset>, h5:<folder> or kitti:<folder>");
   }
@@ -180,7 +199,10 @@ DataSplit OpenDataSplit(const DataSection& data, const std::string& split) {
   return out;
 }
 
-std::vector<EvalFrame> SplitEvalFrames(const DataSplit& split, int64_t history, int64_t first_frame, int64_t max_frames,
+std::vector<EvalFrame> SplitEvalFrames(const DataSplit& split,
+                                       int64_t history,
+                                       int64_t first_frame,
+                                       int64_t max_frames,
                                        std::string* note) {
   std::vector<const Scene*> scenes;
   for (const auto& scene : split.scenes) scenes.push_back(scene.get());
@@ -192,8 +214,9 @@ std::vector<EvalFrame> SplitEvalFrames(const DataSplit& split, int64_t history, 
     for (const EvalFrame& f : frames)
       if (listed.count({f.scene, f.t})) kept.push_back(f);
     if (note && kept.size() < listed.size()) {
-      *note = std::to_string(listed.size() - kept.size()) + " of the " + std::to_string(listed.size()) + " frames of " +
-              split.eval_index + " have fewer than " + std::to_string(std::max(history, first_frame)) +
+      *note = std::to_string(listed.size() - kept.size()) + " of the " +
+              std::to_string(listed.size()) + " frames of " + split.eval_index +
+              " have fewer than " + std::to_string(std::max(history, first_frame)) +
               " frames before them or none after: not evaluated";
     }
     frames = std::move(kept);

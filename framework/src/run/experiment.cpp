@@ -13,7 +13,9 @@ namespace teflow {
 
 void ExperimentMeta::Validate(OptionsCheck& c) const {
   static const std::regex kName("[A-Za-z0-9_\\-]+");
-  c.Require(std::regex_match(name_, kName), "name", "'" + name_ + "'",
+  c.Require(std::regex_match(name_, kName),
+            "name",
+            "'" + name_ + "'",
             "name is letters, digits, '_' or '-' (it becomes a folder name)");
 }
 
@@ -24,25 +26,38 @@ void SupervisorTerm::Validate(OptionsCheck& c) const {
 
 void DataSection::Validate(OptionsCheck& c) const {
   static const std::regex kSource("(synth|h5|kitti):.+");
-  c.Require(std::regex_match(source_, kSource), "source", "'" + source_ + "'",
+  c.Require(std::regex_match(source_, kSource),
+            "source",
+            "'" + source_ + "'",
             "source is synth:<preset>, h5:<folder> or kitti:<folder>");
-  c.Require(train_.empty() || std::regex_match(train_, kSource), "train", "'" + train_ + "'",
+  c.Require(train_.empty() || std::regex_match(train_, kSource),
+            "train",
+            "'" + train_ + "'",
             "train is empty (= source), synth:<preset>, h5:<folder> or kitti:<folder>");
-  c.Require(val_.empty() || std::regex_match(val_, kSource), "val", "'" + val_ + "'",
+  c.Require(val_.empty() || std::regex_match(val_, kSource),
+            "val",
+            "'" + val_ + "'",
             "val is empty (= source), synth:<preset>, h5:<folder> or kitti:<folder>");
   c.Require(train_scenes_ >= 0, "train_scenes", train_scenes_, "train_scenes >= 0");
   c.Require(val_scenes_ >= 0, "val_scenes", val_scenes_, "val_scenes >= 0");
-  c.Require(val_first_scene_ == -1 || val_first_scene_ >= train_scenes_, "val_first_scene", val_first_scene_,
-            "val_first_scene is -1 (after the train scenes) or >= train_scenes (val must not reuse a train scene)");
+  c.Require(val_first_scene_ == -1 || val_first_scene_ >= train_scenes_,
+            "val_first_scene",
+            val_first_scene_,
+            "val_first_scene is -1 (after the train scenes) or >= train_scenes (val must not reuse "
+            "a train scene)");
   c.Require(frames_per_scene_ >= 2, "frames_per_scene", frames_per_scene_, "frames_per_scene >= 2");
 }
 
 void EvalSection::Validate(OptionsCheck& c) const {
   static const std::regex kFrame("[^:]+:[0-9]+");
   for (const std::string& f : bev_frames_)
-    c.Require(std::regex_match(f, kFrame), "bev_frames", "'" + f + "'", "each entry is SCENE:T, e.g. scene-0:12");
+    c.Require(std::regex_match(f, kFrame),
+              "bev_frames",
+              "'" + f + "'",
+              "each entry is SCENE:T, e.g. scene-0:12");
   c.Require(bev_auto_ >= 0, "bev_auto", bev_auto_, "bev_auto >= 0 (0 = none)");
-  c.Require(max_frames_ >= 0, "max_frames", max_frames_, "max_frames >= 0 (0 = every target frame)");
+  c.Require(
+      max_frames_ >= 0, "max_frames", max_frames_, "max_frames >= 0 (0 = every target frame)");
   c.Require(first_frame_ >= 0, "first_frame", first_frame_, "first_frame >= 0");
 }
 
@@ -54,7 +69,9 @@ void TargetsSection::Validate(OptionsCheck& c) const {
 void RuntimeSection::Validate(OptionsCheck& c) const {
   static const std::regex kDevice("cpu|cuda(:[0-9]+)?");
   c.Require(threads_ >= 0, "threads", threads_, "threads >= 0 (0 = all cores)");
-  c.Require(std::regex_match(device_, kDevice), "device", "'" + device_ + "'",
+  c.Require(std::regex_match(device_, kDevice),
+            "device",
+            "'" + device_ + "'",
             "device is cpu, cuda or cuda:N");
   c.Require(!output_dir_.empty(), "output_dir", "''", "output_dir is not empty");
 }
@@ -63,9 +80,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kTopLevelKeys = {
-    "experiment", "data", "labels", "model", "supervisor", "train", "eval", "targets", "runtime",
-    "plugin_dirs", "profiles", "variants"};
+const std::vector<std::string> kTopLevelKeys = {"experiment",
+                                                "data",
+                                                "labels",
+                                                "model",
+                                                "supervisor",
+                                                "train",
+                                                "eval",
+                                                "targets",
+                                                "runtime",
+                                                "plugin_dirs",
+                                                "profiles",
+                                                "variants"};
 
 ConfigNode Take(ConfigNode& root, const std::string& key) {
   ConfigNode out;
@@ -127,7 +153,9 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
 
   // The experiment's name defaults to the file's stem.
   if (!FindAtPath(root, "experiment.name")) {
-    SetAtPath(root, "experiment.name", ConfigNode::Scalar(fs::path(path).stem().string()),
+    SetAtPath(root,
+              "experiment.name",
+              ConfigNode::Scalar(fs::path(path).stem().string()),
               SourceLocation{path, 0, 0});
   }
   root.SetPaths();
@@ -171,11 +199,13 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
       continue;
     }
     if (!std::regex_match(name, kVariantName)) {
-      throw ConfigError(spec.where().ToString() + ": variants." + name +
-                        ": a variant name is letters, digits, '_' or '-' (it becomes a folder name)");
+      throw ConfigError(
+          spec.where().ToString() + ": variants." + name +
+          ": a variant name is letters, digits, '_' or '-' (it becomes a folder name)");
     }
     internal::RequireMap(spec, "variant keys");
-    internal::RejectUnknownKeys(spec, {"description", "extends", "replace", "set", "profiles", "paper"}, "variant keys");
+    internal::RejectUnknownKeys(
+        spec, {"description", "extends", "replace", "set", "profiles", "paper"}, "variant keys");
     VariantPlan variant;
     variant.name = name;
     if (const ConfigNode* d = spec.Find("description")) variant.description = d->AsString();
@@ -185,14 +215,17 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
     if (const ConfigNode* extends = spec.Find("extends")) {
       // Fragments deep-merged into this variant alone (e.g. base/teflow_released.yaml), relative to
       // the experiment file like its own extends.
-      const std::vector<ConfigNode> files = extends->IsSequence() ? extends->items() : std::vector<ConfigNode>{*extends};
+      const std::vector<ConfigNode> files =
+          extends->IsSequence() ? extends->items() : std::vector<ConfigNode>{*extends};
       for (const ConfigNode& file : files) {
         if (!file.IsScalar()) {
-          throw ConfigError(file.where().ToString() + ": variants." + name + ".extends: each entry is a file path");
+          throw ConfigError(file.where().ToString() + ": variants." + name +
+                            ".extends: each entry is a file path");
         }
         const fs::path fragment = fs::path(path).parent_path() / file.AsString();
         if (!fs::exists(fragment)) {
-          throw ConfigError(file.where().ToString() + ": variants." + name + ".extends: " + fragment.generic_string() +
+          throw ConfigError(file.where().ToString() + ": variants." + name +
+                            ".extends: " + fragment.generic_string() +
                             " does not exist (paths are relative to " + path + ")");
         }
         cfg = DeepMerge(cfg, LoadConfigFile(fragment.string()));
@@ -201,7 +234,8 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
     }
     if (const ConfigNode* replace = spec.Find("replace")) {
       internal::RequireMap(*replace, "dotted paths and their new values");
-      for (const auto& [dotted, value] : replace->entries()) SetAtPath(cfg, dotted, value, value.where());
+      for (const auto& [dotted, value] : replace->entries())
+        SetAtPath(cfg, dotted, value, value.where());
       cfg.SetPaths();
     }
     if (const ConfigNode* set = spec.Find("set")) {
@@ -212,8 +246,9 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
       internal::RequireMap(*per_profile, "profiles (name: {dotted.key: value})");
       for (const std::string& p : per_profile->Keys()) {
         if (profiles.Find(p) == nullptr) {
-          throw ConfigError(per_profile->Find(p)->where().ToString() + ": variants." + name + ".profiles." + p +
-                            ": not a profile of this experiment" + DidYouMean(p, plan.profiles) +
+          throw ConfigError(per_profile->Find(p)->where().ToString() + ": variants." + name +
+                            ".profiles." + p + ": not a profile of this experiment" +
+                            DidYouMean(p, plan.profiles) +
                             "; profiles: " + JoinNames(plan.profiles));
         }
       }
@@ -231,7 +266,8 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
     if (const ConfigNode* paper = spec.Find("paper")) {
       internal::RequireMap(*paper, "paper numbers (column key: value)");
       std::vector<std::string> columns;
-      for (const ReportColumn& c : variant.config.experiment().columns()) columns.push_back(c.key());
+      for (const ReportColumn& c : variant.config.experiment().columns())
+        columns.push_back(c.key());
       internal::RejectUnknownKeys(*paper, columns, "columns (experiment.columns keys)");
       for (const auto& entry : paper->entries()) entry.second.AsDouble();  // numbers only
       variant.paper = *paper;
@@ -243,9 +279,8 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
   const std::string& reference = plan.variants.front().config.experiment().reference_variant();
   if (!reference.empty() && std::find(names.begin(), names.end(), reference) == names.end()) {
     const ConfigNode* where = FindAtPath(root, "experiment.reference_variant");
-    throw ConfigError((where ? where->Context() : path) + " = '" + reference +
-                      "': not a variant" + DidYouMean(reference, names) + "; variants: " +
-                      JoinNames(names));
+    throw ConfigError((where ? where->Context() : path) + " = '" + reference + "': not a variant" +
+                      DidYouMean(reference, names) + "; variants: " + JoinNames(names));
   }
   return plan;
 }

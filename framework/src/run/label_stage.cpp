@@ -1,13 +1,12 @@
-#include "teflow/data/labelled_scene.hpp"
 #include "teflow/run/label_stage.hpp"
+
+#include <torch/torch.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
@@ -16,6 +15,7 @@
 #include "teflow/core/registry.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/h5_scene.hpp"
+#include "teflow/data/labelled_scene.hpp"
 #include "teflow/dist/process_group.hpp"
 #include "teflow/dist/shard.hpp"
 
@@ -29,9 +29,11 @@ constexpr int kLabelStageVersion = 1;
 
 std::string ChainYaml(const DataSplit& split, const std::vector<PluginRef>& chain) {
   std::ostringstream s;
-  s << "# label chain (teflow label stage v" << kLabelStageVersion << ")\ndata: " << split.location << "\nchain:\n";
+  s << "# label chain (teflow label stage v" << kLabelStageVersion << ")\ndata: " << split.location
+    << "\nchain:\n";
   for (const PluginRef& ref : chain) {
-    const ConfigNode resolved = Registry::Global().Find(Segmenter::kKind, ref.name()).resolve_options(ref.options());
+    const ConfigNode resolved =
+        Registry::Global().Find(Segmenter::kKind, ref.name()).resolve_options(ref.options());
     s << "  - name: " << ref.name() << "\n    options: " << resolved.ToFlow() << "\n";
   }
   return s.str();
@@ -54,18 +56,30 @@ std::string SceneLine(const Scene& scene, const SceneLabels& labels) {
       dynamic += dufo->second.to(torch::kDouble).sum().item<double>();
     }
     const auto cluster = frame.find("dufocluster");
-    if (cluster != frame.end() && cluster->second.numel() > 0) clusters += cluster->second.max().item<double>();
+    if (cluster != frame.end() && cluster->second.numel() > 0)
+      clusters += cluster->second.max().item<double>();
   }
   char line[256];
-  if (points == 0 && !labels.frames.empty() && !labels.frames.front().empty()) {  // no dynamic labels: name the keys
+  if (points == 0 && !labels.frames.empty() &&
+      !labels.frames.front().empty()) {  // no dynamic labels: name the keys
     std::string keys;
     for (const auto& [key, value] : labels.frames.front()) keys += (keys.empty() ? "" : ", ") + key;
-    std::snprintf(line, sizeof line, "%s: %zu frames, labels %s", scene.name().c_str(), labels.frames.size(), keys.c_str());
+    std::snprintf(line,
+                  sizeof line,
+                  "%s: %zu frames, labels %s",
+                  scene.name().c_str(),
+                  labels.frames.size(),
+                  keys.c_str());
     return line;
   }
   const double frames = static_cast<double>(std::max<std::size_t>(1, labels.frames.size()));
-  std::snprintf(line, sizeof line, "%s: %zu frames, %.0f points per frame, %.2f %% dynamic, %.1f clusters per frame",
-                scene.name().c_str(), labels.frames.size(), points / frames, points > 0 ? 100 * dynamic / points : 0.0,
+  std::snprintf(line,
+                sizeof line,
+                "%s: %zu frames, %.0f points per frame, %.2f %% dynamic, %.1f clusters per frame",
+                scene.name().c_str(),
+                labels.frames.size(),
+                points / frames,
+                points > 0 ? 100 * dynamic / points : 0.0,
                 clusters / frames);
   return line;
 }
@@ -81,15 +95,17 @@ void WritePosesText(const fs::path& path, const SceneLabels& labels) {
     char line[400];
     int used = 0;
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) used += std::snprintf(line + used, sizeof line - used, "%s%.9e", (r || c) ? " " : "", a[r][c]);
+      for (int c = 0; c < 4; ++c)
+        used +=
+            std::snprintf(line + used, sizeof line - used, "%s%.9e", (r || c) ? " " : "", a[r][c]);
     text += std::string(line) + "\n";
   }
   if (!text.empty()) WriteFileAtomically(path.string(), text);
 }
 
 // What a segmenter that is not an oracle is given: the scene with every ground-truth field of its
-// frames cleared (flow, validity, classes, instances, eval mask and the synthetic world's hit kinds),
-// so a self-supervised label can never read the answer.
+// frames cleared (flow, validity, classes, instances, eval mask and the synthetic world's hit
+// kinds), so a self-supervised label can never read the answer.
 class GroundTruthFreeScene final : public Scene {
  public:
   explicit GroundTruthFreeScene(const Scene& scene) : scene_(scene) {}
@@ -114,15 +130,18 @@ struct ChainLink {
 
 // The chain's segmenters, checking that every consumed key is produced by an earlier link;
 // `keys` receives the produced keys in order.
-std::vector<ChainLink> BuildChain(const std::vector<PluginRef>& chain, std::vector<std::string>& keys) {
+std::vector<ChainLink> BuildChain(const std::vector<PluginRef>& chain,
+                                  std::vector<std::string>& keys) {
   std::vector<ChainLink> links;
   for (std::size_t i = 0; i < chain.size(); ++i) {
     const std::string context = "labels.chain[" + std::to_string(i) + "]";
-    const bool oracle = Registry::Global().Find(Segmenter::kKind, chain[i].name(), context).info.oracle;
+    const bool oracle =
+        Registry::Global().Find(Segmenter::kKind, chain[i].name(), context).info.oracle;
     auto link = Registry::Global().Create<Segmenter>(chain[i].name(), chain[i].options(), context);
     for (const std::string& key : link->Consumes()) {
       if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
-        throw ConfigError("labels.chain[" + std::to_string(i) + "] (" + chain[i].name() + ") needs label '" + key +
+        throw ConfigError("labels.chain[" + std::to_string(i) + "] (" + chain[i].name() +
+                          ") needs label '" + key +
                           "', which no earlier link produces (earlier links produce: " +
                           (keys.empty() ? std::string("nothing") : JoinNames(keys)) + ")");
       }
@@ -134,8 +153,11 @@ std::vector<ChainLink> BuildChain(const std::vector<PluginRef>& chain, std::vect
 }
 
 // Every link over one scene; progress per link into `bar` when given.
-SceneLabels RunChain(const Scene& scene, const std::vector<ChainLink>& links, const std::vector<PluginRef>& chain,
-                     int threads, ProgressBar* bar) {
+SceneLabels RunChain(const Scene& scene,
+                     const std::vector<ChainLink>& links,
+                     const std::vector<PluginRef>& chain,
+                     int threads,
+                     ProgressBar* bar) {
   SceneLabels labels(scene.size());
   const GroundTruthFreeScene without_ground_truth(scene);
   for (std::size_t l = 0; l < links.size(); ++l) {
@@ -143,7 +165,8 @@ SceneLabels RunChain(const Scene& scene, const std::vector<ChainLink>& links, co
     context.threads = threads;
     if (bar != nullptr) {
       context.progress = [&, l](int64_t done, int64_t total) {
-        const long target = static_cast<long>(l) * 100 + static_cast<long>(total > 0 ? 100 * done / total : 100);
+        const long target =
+            static_cast<long>(l) * 100 + static_cast<long>(total > 0 ? 100 * done / total : 100);
         if (target > bar->done()) bar->Advance(target - bar->done(), chain[l].name());
       };
     }
@@ -160,24 +183,32 @@ SceneLabels LabelScene(const Scene& scene, const std::vector<PluginRef>& chain, 
 }
 
 void AttachLabels(std::vector<Frame>& frames, const SceneLabels& labels) {
-  for (std::size_t i = 0; i < frames.size() && i < labels.frames.size(); ++i) AttachFrameLabels(frames[i], labels.frames[i]);
+  for (std::size_t i = 0; i < frames.size() && i < labels.frames.size(); ++i)
+    AttachFrameLabels(frames[i], labels.frames[i]);
 }
 
-std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir) {
+std::string LabelFolder(const DataSplit& split,
+                        const std::vector<PluginRef>& chain,
+                        const std::string& cache_dir) {
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016zx", std::hash<std::string>{}(ChainYaml(split, chain)));
   return (fs::path(cache_dir) / ("labels-" + std::string(hex).substr(0, 10))).string();
 }
 
-LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir,
-                               int threads, ProcessGroup* group) {
+LabelStageReport RunLabelStage(const DataSplit& split,
+                               const std::vector<PluginRef>& chain,
+                               const std::string& cache_dir,
+                               int threads,
+                               ProcessGroup* group) {
   LabelStageReport report;
   report.folder = LabelFolder(split, chain, cache_dir);
   report.scenes = static_cast<int64_t>(split.scenes.size());
   report.ranks = group ? group->world_size() : 1;
   const int rank = group ? group->rank() : 0;
   const std::vector<ChainLink> links = BuildChain(chain, report.keys);
-  const auto sidecar = [&](const Scene& scene) { return fs::path(report.folder) / (scene.name() + ".h5"); };
+  const auto sidecar = [&](const Scene& scene) {
+    return fs::path(report.folder) / (scene.name() + ".h5");
+  };
   // Which scenes need labels, seen by every rank before any rank writes one; then shared out.
   std::vector<std::size_t> pending;
   std::vector<int64_t> frames;
@@ -199,7 +230,8 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
     labelled_by[pending[p]] = owner[p];
     if (owner[p] != rank) continue;
     ProgressBar::Options bar_options;
-    if (rank != 0) bar_options.stream = nullptr;  // rank 0 draws its share; the others' scenes are in its report
+    if (rank != 0)
+      bar_options.stream = nullptr;  // rank 0 draws its share; the others' scenes are in its report
     ProgressBar bar("labels " + scene.name(), static_cast<long>(links.size()) * 100, bar_options);
     const SceneLabels labels = RunChain(scene, links, chain, threads, &bar);
     bar.Finish();
@@ -219,9 +251,11 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
     }
     if (rank != 0) continue;  // rank 0 reports the cached scenes and the other ranks' shares
     if (!fs::exists(sidecar(scene))) {
-      throw DataError(sidecar(scene).string() + ": rank " + std::to_string(labelled_by[i]) + " labelled scene " +
-                      scene.name() + " but its sidecar is not in the folder rank 0 sees: data.cache_dir must be a folder "
-                      "every rank shares (one machine, or a shared filesystem)");
+      throw DataError(
+          sidecar(scene).string() + ": rank " + std::to_string(labelled_by[i]) +
+          " labelled scene " + scene.name() +
+          " but its sidecar is not in the folder rank 0 sees: data.cache_dir must be a folder "
+          "every rank shares (one machine, or a shared filesystem)");
     }
     report.scene_lines.push_back(SceneLine(scene, LoadSceneLabels(report.folder, scene)));
   }
@@ -230,7 +264,9 @@ LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginR
 
 SceneLabels LoadSceneLabels(const std::string& folder, const Scene& scene) {
   const fs::path file = fs::path(folder) / (scene.name() + ".h5");
-  if (!fs::exists(file)) throw DataError(file.string() + ": no labels for scene " + scene.name() + " (run the label stage)");
+  if (!fs::exists(file))
+    throw DataError(file.string() + ": no labels for scene " + scene.name() +
+                    " (run the label stage)");
   SceneLabels labels;
   labels.frames = ReadH5Labels(file.string(), FrameKeys(scene));
   return labels;

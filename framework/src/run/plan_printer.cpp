@@ -39,26 +39,32 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
     out << "  data        "
         << (d.train().empty() && d.val().empty()
                 ? d.source()
-                : "train " + (d.train().empty() ? d.source() : d.train()) + ", val " + (d.val().empty() ? d.source() : d.val()))
-        << " (" << d.train_scenes() << " train + " << d.val_scenes()
-        << " val scenes x " << d.frames_per_scene() << " frames, seed " << d.seed() << ", cache "
-        << d.cache_dir() << "/)\n";
+                : "train " + (d.train().empty() ? d.source() : d.train()) + ", val " +
+                      (d.val().empty() ? d.source() : d.val()))
+        << " (" << d.train_scenes() << " train + " << d.val_scenes() << " val scenes x "
+        << d.frames_per_scene() << " frames, seed " << d.seed() << ", cache " << d.cache_dir()
+        << "/)\n";
     const TrainSection& t = c.train();
     if (IsSolverVariant(c, registry)) {
-      out << "  train       none: solver/" << c.model().name() << " is fitted per evaluated pair (seed " << t.seed()
-          << " + k for the k-th)";
+      out << "  train       none: solver/" << c.model().name()
+          << " is fitted per evaluated pair (seed " << t.seed() << " + k for the k-th)";
     } else {
-      out << "  train       " << t.epochs() << " epochs, batch " << t.batch_size() << ", " << t.optimizer() << " lr "
-          << Number(t.lr());
+      out << "  train       " << t.epochs() << " epochs, batch " << t.batch_size() << ", "
+          << t.optimizer() << " lr " << Number(t.lr());
       if (t.scheduler().name() == "step")
-        out << ", step lr x" << Number(t.scheduler().gamma()) << " every " << t.scheduler().step_size() << " epochs";
+        out << ", step lr x" << Number(t.scheduler().gamma()) << " every "
+            << t.scheduler().step_size() << " epochs";
       out << ", grad clip " << Number(t.grad_clip()) << ", seed " << t.seed();
       if (t.max_steps() > 0) out << ", at most " << t.max_steps() << " steps";
       if (t.sync_batch_norm()) out << ", batch norm synchronised over the ranks";
     }
     out << "\n  eval        split " << c.eval().split()
-        << (c.eval().max_frames() > 0 ? ", " + std::to_string(c.eval().max_frames()) + " frames spread evenly" : "")
-        << (c.eval().first_frame() > 0 ? ", from t = " + std::to_string(c.eval().first_frame()) : "") << "\n";
+        << (c.eval().max_frames() > 0
+                ? ", " + std::to_string(c.eval().max_frames()) + " frames spread evenly"
+                : "")
+        << (c.eval().first_frame() > 0 ? ", from t = " + std::to_string(c.eval().first_frame())
+                                       : "")
+        << "\n";
     out << "  runtime     threads " << c.runtime().threads()
         << (c.runtime().threads() == 0 ? " (all cores)" : "") << ", device " << c.runtime().device()
         << "\n";
@@ -72,9 +78,12 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
     }
     out << "  plugins\n";
     for (const ResolvedPlugin& p : ResolvePlugins(v, registry)) {
-      out << "    " << std::left << std::setw(28) << (p.kind + "/" + p.name) << std::setw(20) << p.yaml_path;
-      out << "built" << (registry.Find(p.kind, p.name).info.oracle ? " (oracle: reads the ground truth)" : "")
-          << "\n      options (resolved):\n" << Indent(p.options.ToYaml(), 8);
+      out << "    " << std::left << std::setw(28) << (p.kind + "/" + p.name) << std::setw(20)
+          << p.yaml_path;
+      out << "built"
+          << (registry.Find(p.kind, p.name).info.oracle ? " (oracle: reads the ground truth)" : "")
+          << "\n      options (resolved):\n"
+          << Indent(p.options.ToYaml(), 8);
     }
   }
 }

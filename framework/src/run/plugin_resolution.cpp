@@ -21,12 +21,17 @@ struct PluginSlot {
 std::vector<PluginSlot> Slots(const ExperimentConfig& c) {
   std::vector<PluginSlot> slots;
   for (std::size_t i = 0; i < c.labels().chain().size(); ++i)
-    slots.push_back({{"segmenter"}, "labels.chain[" + std::to_string(i) + "]", c.labels().chain()[i]});
+    slots.push_back(
+        {{"segmenter"}, "labels.chain[" + std::to_string(i) + "]", c.labels().chain()[i]});
   slots.push_back({{"backbone", "solver"}, "model", c.model()});
-  slots.push_back({{"supervisor"}, "supervisor", PluginRef().name(c.supervisor().name()).options(c.supervisor().options())});
+  slots.push_back({{"supervisor"},
+                   "supervisor",
+                   PluginRef().name(c.supervisor().name()).options(c.supervisor().options())});
   for (std::size_t i = 0; i < c.supervisor().add().size(); ++i) {
     const SupervisorTerm& t = c.supervisor().add()[i];
-    slots.push_back({{"supervisor"}, "supervisor.add[" + std::to_string(i) + "]", PluginRef().name(t.name()).options(t.options())});
+    slots.push_back({{"supervisor"},
+                     "supervisor.add[" + std::to_string(i) + "]",
+                     PluginRef().name(t.name()).options(t.options())});
   }
   for (std::size_t i = 0; i < c.eval().metrics().size(); ++i)
     slots.push_back({{"metric"}, "eval.metrics[" + std::to_string(i) + "]", c.eval().metrics()[i]});
@@ -40,8 +45,9 @@ std::string ReplaceHint(const ConfigNode& tree, const std::string& yaml_path) {
   if (!name || name->where().line != 0 || name->where().file.rfind("--set ", 0) != 0) return "";
   const ConfigNode* options = FindAtPath(tree, yaml_path + ".options");
   if (!options || options->where().file == name->where().file) return "";
-  return "\n  (" + name->where().file + " renamed the plugin but kept the options of " + options->where().ToString() +
-         "; to swap the whole section use --replace '" + yaml_path + "={name: " + name->text() + "}')";
+  return "\n  (" + name->where().file + " renamed the plugin but kept the options of " +
+         options->where().ToString() + "; to swap the whole section use --replace '" + yaml_path +
+         "={name: " + name->text() + "}')";
 }
 
 }  // namespace

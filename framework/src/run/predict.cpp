@@ -1,10 +1,10 @@
 #include "teflow/run/predict.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <optional>
-
-#include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/error.hpp"
@@ -22,18 +22,21 @@ PredictResult RunPredict(const PredictRequest& request) {
   const ModelFile model_file(request.checkpoint);
   const std::optional<ModelRecord>& recorded = model_file.record();
   if (!recorded && request.fallback.name.empty()) {
-    throw ConfigError(request.checkpoint +
-                      " records no backbone (written by an earlier teflow); name the experiment that trained it: "
-                      "--experiment EXP.yaml [--variant V] [--profile P]");
+    throw ConfigError(
+        request.checkpoint +
+        " records no backbone (written by an earlier teflow); name the experiment that trained it: "
+        "--experiment EXP.yaml [--variant V] [--profile P]");
   }
   const ModelRecord& record = recorded ? *recorded : request.fallback;
-  result.model = "backbone/" + record.name + (recorded ? " (recorded in " : " (from the experiment; not recorded in ") +
+  result.model = "backbone/" + record.name +
+                 (recorded ? " (recorded in " : " (from the experiment; not recorded in ") +
                  request.checkpoint + ")";
-  const std::shared_ptr<Backbone> backbone =
-      Registry::Global().Create<Backbone>(record.name, record.options, request.checkpoint + ": model record");
+  const std::shared_ptr<Backbone> backbone = Registry::Global().Create<Backbone>(
+      record.name, record.options, request.checkpoint + ": model record");
   model_file.LoadWeightsInto(*backbone, "backbone/" + record.name + " with the recorded options");
 
-  WindowOptions window = EvaluationWindows(WindowsFor(backbone->Needs(), SupervisorNeeds{}, PointCloudRange(record.options)));
+  WindowOptions window = EvaluationWindows(
+      WindowsFor(backbone->Needs(), SupervisorNeeds{}, PointCloudRange(record.options)));
   // The run's windows may have been deeper (a supervisor that looks further back): the record says.
   window.history(std::max(window.history(), record.window_history));
   result.history = window.history();
@@ -51,7 +54,8 @@ PredictResult RunPredict(const PredictRequest& request) {
                     " past frames and a next frame (the window of backbone/" + record.name + ")");
   }
   result.predicted = static_cast<int64_t>(frames.size());
-  TEFLOW_LOG(kInfo) << "predict: " << result.model << " over " << frames.size() << " frame(s) of " << split.description
+  TEFLOW_LOG(kInfo) << "predict: " << result.model << " over " << frames.size() << " frame(s) of "
+                    << split.description
                     << (request.out.empty() ? std::string() : " -> " + request.out + "/");
   EvalOutputs outputs;
   outputs.predictions_dir = request.out;

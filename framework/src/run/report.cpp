@@ -39,7 +39,8 @@ std::string Change(double v, double ref) {
   return s.str();
 }
 
-// " on 2 ranks (global batch 8)" when a row was trained data-parallel ("2–4 ranks" when rows differ),
+// " on 2 ranks (global batch 8)" when a row was trained data-parallel ("2–4 ranks" when rows
+// differ),
 // "" when every row was trained by one process.
 std::string TrainedOnRanks(const std::vector<VariantResult>& results, int64_t batch) {
   int low = 0, high = 0;
@@ -49,13 +50,17 @@ std::string TrainedOnRanks(const std::vector<VariantResult>& results, int64_t ba
     high = std::max(high, r.ranks);
   }
   if (high <= 1) return "";
-  if (low == high) return " on " + std::to_string(high) + " ranks (global batch " + std::to_string(high * batch) + ")";
-  return " on " + std::to_string(low) + "–" + std::to_string(high) + " ranks (rows differ: see report.json)";
+  if (low == high)
+    return " on " + std::to_string(high) + " ranks (global batch " + std::to_string(high * batch) +
+           ")";
+  return " on " + std::to_string(low) + "–" + std::to_string(high) +
+         " ranks (rows differ: see report.json)";
 }
 
 }  // namespace
 
-std::map<std::string, double> ReadMetricsJson(const std::string& json_text, const std::string& origin) {
+std::map<std::string, double> ReadMetricsJson(const std::string& json_text,
+                                              const std::string& origin) {
   std::map<std::string, double> out;
   const ConfigNode root = ParseYaml(json_text, origin);
   if (const ConfigNode* metrics = root.Find("metrics")) {
@@ -67,7 +72,8 @@ std::map<std::string, double> ReadMetricsJson(const std::string& json_text, cons
   return out;
 }
 
-ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<VariantResult>& results) {
+ExperimentReport BuildReport(const ExperimentPlan& plan,
+                             const std::vector<VariantResult>& results) {
   const ExperimentMeta& meta = plan.meta();
   const ExperimentConfig& c = plan.variants.front().config;
   const std::vector<ReportColumn>& columns = meta.columns();
@@ -75,20 +81,29 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   for (const VariantResult& r : results)
     if (r.name == meta.reference_variant()) reference = &r;
   const std::string first = columns.empty() ? "" : columns.front().key();
-  const auto label = [](const ReportColumn& col) { return col.label().empty() ? col.key() : col.label(); };
+  const auto label = [](const ReportColumn& col) {
+    return col.label().empty() ? col.key() : col.label();
+  };
 
   std::ostringstream md;
   md << "# " << (meta.title().empty() ? meta.name() : meta.title()) << "\n\n";
-  md << "Experiment `" << meta.name() << "`" << (meta.paper_table().empty() ? "" : ", paper table `" + meta.paper_table() + "`")
-     << ". Profile `" << plan.profile << "`; data `" << c.data().source() << "` (" << c.data().train_scenes() << " train + "
-     << c.data().val_scenes() << " val scenes × " << c.data().frames_per_scene() << " frames); " << c.train().epochs()
-     << " epoch(s), batch " << c.train().batch_size() << TrainedOnRanks(results, c.train().batch_size())
-     << (c.train().max_steps() > 0 ? ", at most " + std::to_string(c.train().max_steps()) + " steps" : std::string())
-     << ". Ours is measured by this run; the paper's numbers are Argoverse 2 at paper scale, so compare the ordering of "
+  md << "Experiment `" << meta.name() << "`"
+     << (meta.paper_table().empty() ? "" : ", paper table `" + meta.paper_table() + "`")
+     << ". Profile `" << plan.profile << "`; data `" << c.data().source() << "` ("
+     << c.data().train_scenes() << " train + " << c.data().val_scenes() << " val scenes × "
+     << c.data().frames_per_scene() << " frames); " << c.train().epochs() << " epoch(s), batch "
+     << c.train().batch_size() << TrainedOnRanks(results, c.train().batch_size())
+     << (c.train().max_steps() > 0 ? ", at most " + std::to_string(c.train().max_steps()) + " steps"
+                                   : std::string())
+     << ". Ours is measured by this run; the paper's numbers are Argoverse 2 at paper scale, so "
+        "compare the ordering of "
         "the rows, not the values, unless the profile is `paper` on real data.\n\n";
   md << "| variant |";
-  for (const ReportColumn& col : columns) md << " " << label(col) << " (ours) | " << label(col) << " (paper) |";
-  if (reference) md << " " << (columns.empty() ? "" : label(columns.front())) << " vs " << reference->name << " (ours / paper) |";
+  for (const ReportColumn& col : columns)
+    md << " " << label(col) << " (ours) | " << label(col) << " (paper) |";
+  if (reference)
+    md << " " << (columns.empty() ? "" : label(columns.front())) << " vs " << reference->name
+       << " (ours / paper) |";
   md << " target EPE (median) | labels DA | steps | train s |\n|---|";
   for (std::size_t i = 0; i < columns.size(); ++i) md << "---|---|";
   if (reference) md << "---|";
@@ -96,17 +111,21 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   bool any_oracle = false;
   for (const VariantResult& r : results) {
     any_oracle = any_oracle || !r.oracle.empty();
-    md << "| " << r.name << (r.oracle.empty() ? "" : " †") << (r.status == "ok" ? "" : " (" + r.status + ")") << " |";
-    for (const ReportColumn& col : columns) md << " " << Fixed(Ours(r, col.key())) << " | " << Fixed(Paper(r, col.key())) << " |";
+    md << "| " << r.name << (r.oracle.empty() ? "" : " †")
+       << (r.status == "ok" ? "" : " (" + r.status + ")") << " |";
+    for (const ReportColumn& col : columns)
+      md << " " << Fixed(Ours(r, col.key())) << " | " << Fixed(Paper(r, col.key())) << " |";
     if (reference) {
-      md << " " << Change(Ours(r, first), Ours(*reference, first)) << " / " << Change(Paper(r, first), Paper(*reference, first))
-         << " |";
+      md << " " << Change(Ours(r, first), Ours(*reference, first)) << " / "
+         << Change(Paper(r, first), Paper(*reference, first)) << " |";
     }
-    md << " " << Fixed(Target(r, "targets.epe_median")) << " | " << Percent(Target(r, "labels.dynamic_accuracy")) << " | "
-       << r.steps << " | " << Fixed(r.train_seconds, 1) << " |\n";
+    md << " " << Fixed(Target(r, "targets.epe_median")) << " | "
+       << Percent(Target(r, "labels.dynamic_accuracy")) << " | " << r.steps << " | "
+       << Fixed(r.train_seconds, 1) << " |\n";
   }
   for (const VariantResult& r : results) {
-    if (!r.paper_withheld.empty()) md << "\nPaper numbers not shown for " << r.name << ": " << r.paper_withheld << ".\n";
+    if (!r.paper_withheld.empty())
+      md << "\nPaper numbers not shown for " << r.name << ": " << r.paper_withheld << ".\n";
   }
   if (any_oracle) {
     md << "\n† reads the ground truth (an oracle rung: a ceiling, not a self-supervised result):";
@@ -118,11 +137,16 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
     }
     md << ".\n";
   }
-  md << "\n## Supervision targets and labels against the ground truth\n\nTrain split, before training (the internal "
-        "candidate is the zero prediction); per dynamic cluster the target against the mean ground-truth residual flow of "
-        "its points, m/frame (`teflow targets`, targets.json in each variant's folder). Statistics over clusters moving "
-        "in the ground truth (≥ targets.moving_threshold); not moving = clusters with a target whose truth is slower (label false positives, or slow objects).\n\n"
-        "| variant | moving clusters | median EPE | mean EPE | median angle | median rel. magnitude error | > 1 m/frame | "
+  md << "\n## Supervision targets and labels against the ground truth\n\nTrain split, before "
+        "training (the internal "
+        "candidate is the zero prediction); per dynamic cluster the target against the mean "
+        "ground-truth residual flow of "
+        "its points, m/frame (`teflow targets`, targets.json in each variant's folder). Statistics "
+        "over clusters moving "
+        "in the ground truth (≥ targets.moving_threshold); not moving = clusters with a target "
+        "whose truth is slower (label false positives, or slow objects).\n\n"
+        "| variant | moving clusters | median EPE | mean EPE | median angle | median rel. "
+        "magnitude error | > 1 m/frame | "
         "f2f change (truth) | no target | not moving | labels SA | labels DA | cluster purity |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const VariantResult& r : results) {
@@ -130,13 +154,19 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
       const double v = Target(r, key);
       return std::isfinite(v) ? std::to_string(static_cast<long long>(v)) : std::string("–");
     };
-    md << "| " << r.name << (r.oracle.empty() ? "" : " †") << " | " << count("targets.moving") << " | "
-       << Fixed(Target(r, "targets.epe_median")) << " | " << Fixed(Target(r, "targets.epe_mean")) << " | "
-       << (std::isfinite(Target(r, "targets.angle_median_deg")) ? Fixed(Target(r, "targets.angle_median_deg"), 1) + "°" : "–")
-       << " | " << Percent(Target(r, "targets.magnitude_error_median")) << " | " << Percent(Target(r, "targets.share_over_1m"))
-       << " | " << Fixed(Target(r, "targets.f2f_change")) << " (" << Fixed(Target(r, "targets.truth_f2f_change")) << ") | "
-       << count("targets.without_target") << " | " << count("targets.not_moving") << " | "
-       << Percent(Target(r, "labels.static_accuracy")) << " | " << Percent(Target(r, "labels.dynamic_accuracy")) << " | "
+    md << "| " << r.name << (r.oracle.empty() ? "" : " †") << " | " << count("targets.moving")
+       << " | " << Fixed(Target(r, "targets.epe_median")) << " | "
+       << Fixed(Target(r, "targets.epe_mean")) << " | "
+       << (std::isfinite(Target(r, "targets.angle_median_deg"))
+               ? Fixed(Target(r, "targets.angle_median_deg"), 1) + "°"
+               : "–")
+       << " | " << Percent(Target(r, "targets.magnitude_error_median")) << " | "
+       << Percent(Target(r, "targets.share_over_1m")) << " | "
+       << Fixed(Target(r, "targets.f2f_change")) << " ("
+       << Fixed(Target(r, "targets.truth_f2f_change")) << ") | " << count("targets.without_target")
+       << " | " << count("targets.not_moving") << " | "
+       << Percent(Target(r, "labels.static_accuracy")) << " | "
+       << Percent(Target(r, "labels.dynamic_accuracy")) << " | "
        << Percent(Target(r, "labels.cluster_purity")) << " |\n";
   }
   for (const VariantResult& r : results) {
@@ -155,9 +185,10 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   for (const std::string& key : target_keys) csv << "," << key;
   csv << ",oracle\n";
   for (const VariantResult& r : results) {
-    csv << r.name << "," << (r.status == "ok" ? "ok" : "failed") << "," << r.steps << "," << r.train_seconds << ","
-        << r.eval_seconds;
-    for (const ReportColumn& col : columns) csv << "," << JsonNumber(Ours(r, col.key())) << "," << JsonNumber(Paper(r, col.key()));
+    csv << r.name << "," << (r.status == "ok" ? "ok" : "failed") << "," << r.steps << ","
+        << r.train_seconds << "," << r.eval_seconds;
+    for (const ReportColumn& col : columns)
+      csv << "," << JsonNumber(Ours(r, col.key())) << "," << JsonNumber(Paper(r, col.key()));
     for (const std::string& key : target_keys) csv << "," << JsonNumber(Target(r, key));
     std::string oracle;
     for (const std::string& o : r.oracle) oracle += (oracle.empty() ? "" : " ") + o;
@@ -165,23 +196,30 @@ ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<Varia
   }
 
   std::ostringstream js;
-  js << "{\"experiment\": \"" << meta.name() << "\", \"paper_table\": \"" << meta.paper_table() << "\", \"profile\": \""
-     << plan.profile << "\", \"reference_variant\": \"" << meta.reference_variant() << "\", \"variants\": [";
+  js << "{\"experiment\": \"" << meta.name() << "\", \"paper_table\": \"" << meta.paper_table()
+     << "\", \"profile\": \"" << plan.profile << "\", \"reference_variant\": \""
+     << meta.reference_variant() << "\", \"variants\": [";
   for (std::size_t i = 0; i < results.size(); ++i) {
     const VariantResult& r = results[i];
-    js << (i ? ", " : "") << "{\"name\": \"" << r.name << "\", \"ok\": " << (r.status == "ok" ? "true" : "false")
-       << ", \"steps\": " << r.steps << ", \"ranks\": " << r.ranks << ", \"train_seconds\": " << JsonNumber(r.train_seconds) << ", \"ours\": {";
+    js << (i ? ", " : "") << "{\"name\": \"" << r.name
+       << "\", \"ok\": " << (r.status == "ok" ? "true" : "false") << ", \"steps\": " << r.steps
+       << ", \"ranks\": " << r.ranks << ", \"train_seconds\": " << JsonNumber(r.train_seconds)
+       << ", \"ours\": {";
     for (std::size_t k = 0; k < columns.size(); ++k)
-      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << JsonNumber(Ours(r, columns[k].key()));
+      js << (k ? ", " : "") << "\"" << columns[k].key()
+         << "\": " << JsonNumber(Ours(r, columns[k].key()));
     js << "}, \"paper\": {";
     for (std::size_t k = 0; k < columns.size(); ++k)
-      js << (k ? ", " : "") << "\"" << columns[k].key() << "\": " << JsonNumber(Paper(r, columns[k].key()));
+      js << (k ? ", " : "") << "\"" << columns[k].key()
+         << "\": " << JsonNumber(Paper(r, columns[k].key()));
     js << "}, \"targets\": {";
     for (std::size_t k = 0; k < target_keys.size(); ++k)
-      js << (k ? ", " : "") << "\"" << target_keys[k] << "\": " << JsonNumber(Target(r, target_keys[k]));
-    js << "}, \"targets_note\": " << JsonString(r.targets_note) << ", \"paper_withheld\": " << JsonString(r.paper_withheld)
-       << ", \"oracle\": [";
-    for (std::size_t k = 0; k < r.oracle.size(); ++k) js << (k ? ", " : "") << JsonString(r.oracle[k]);
+      js << (k ? ", " : "") << "\"" << target_keys[k]
+         << "\": " << JsonNumber(Target(r, target_keys[k]));
+    js << "}, \"targets_note\": " << JsonString(r.targets_note)
+       << ", \"paper_withheld\": " << JsonString(r.paper_withheld) << ", \"oracle\": [";
+    for (std::size_t k = 0; k < r.oracle.size(); ++k)
+      js << (k ? ", " : "") << JsonString(r.oracle[k]);
     js << "]}";
   }
   js << "]}\n";

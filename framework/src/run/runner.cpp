@@ -1,5 +1,7 @@
 #include "teflow/run/runner.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -7,8 +9,6 @@
 #include <optional>
 #include <ostream>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/api/segmenter.hpp"
@@ -60,18 +60,21 @@ torch::Device RuntimeDevice(const std::string& name, const std::string& where) {
   try {
     const torch::Device device(name);
     if (device.is_cuda() && !torch::cuda::is_available()) {
-      throw ConfigError(where + ": runtime.device '" + name + "' needs a CUDA build of LibTorch and a GPU; this build " +
+      throw ConfigError(where + ": runtime.device '" + name +
+                        "' needs a CUDA build of LibTorch and a GPU; this build " +
                         "has none, use 'cpu'");
     }
     return device;
   } catch (const c10::Error&) {
-    throw ConfigError(where + ": runtime.device '" + name + "' is not a device; accepted: cpu, cuda, cuda:N");
+    throw ConfigError(where + ": runtime.device '" + name +
+                      "' is not a device; accepted: cpu, cuda, cuda:N");
   }
 }
 
 // The metrics validation computes: the one of `metrics` (or, absent there, a default-option
 // request) whose name is the monitor key's first component — validation stays as cheap as it can.
-std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const std::vector<MetricRequest>& metrics) {
+std::vector<MetricRequest> ValidationMetrics(const std::string& monitor,
+                                             const std::vector<MetricRequest>& metrics) {
   const std::string name = monitor.substr(0, monitor.find('.'));
   for (const MetricRequest& m : metrics)
     if (m.name == name) return {m};
@@ -81,7 +84,8 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor, const s
 // Whether the variant's objective reads labels.
 bool VariantNeedsLabels(const VariantPlan& v, const Registry& registry) {
   if (IsSolverVariant(v.config, registry)) return false;  // a solver reads no labels
-  return NeedsLabels(CreateObjective(registry, ObjectiveParts(v.config.supervisor(), v.tree))->Needs());
+  return NeedsLabels(
+      CreateObjective(registry, ObjectiveParts(v.config.supervisor(), v.tree))->Needs());
 }
 
 // The plugins of a variant that read the ground truth: an oracle supervisor, and oracle segmenters
@@ -95,7 +99,8 @@ std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& reg
   std::vector<std::string> out = OracleParts(registry, parts);
   if (!VariantNeedsLabels(v, registry)) return out;
   for (const PluginRef& link : c.labels().chain()) {
-    if (registry.Has(Segmenter::kKind, link.name()) && registry.Find(Segmenter::kKind, link.name()).info.oracle)
+    if (registry.Has(Segmenter::kKind, link.name()) &&
+        registry.Find(Segmenter::kKind, link.name()).info.oracle)
       out.push_back("segmenter/" + link.name());
   }
   return out;
@@ -120,15 +125,19 @@ EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions
   for (const auto& scene : plan.split.scenes) plan.scenes.push_back(scene.get());
   // TargetFrames(size, h) starts at t = h: a later first frame is a deeper "history" for the range.
   std::string note;
-  plan.frames = SplitEvalFrames(plan.split, eval_windows.history(), c.eval().first_frame(), c.eval().max_frames(), &note);
+  plan.frames = SplitEvalFrames(
+      plan.split, eval_windows.history(), c.eval().first_frame(), c.eval().max_frames(), &note);
   if (!plan.split.eval_index.empty()) {
-    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": the frames of " << plan.split.eval_index << " ("
-                      << plan.frames.size() << ")" << (note.empty() ? std::string() : "; " + note);
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": the frames of " << plan.split.eval_index
+                      << " (" << plan.frames.size() << ")"
+                      << (note.empty() ? std::string() : "; " + note);
   }
   EvalOutputs& outputs = plan.outputs;
   outputs.method_label = v.name;
   outputs.bev_dir = (dir / "bev").string();
-  outputs.bev_frames = ParseEvalFrames(c.eval().bev_frames(), plan.scenes, eval_windows.history(),
+  outputs.bev_frames = ParseEvalFrames(c.eval().bev_frames(),
+                                       plan.scenes,
+                                       eval_windows.history(),
                                        Where(v.tree, "eval.bev_frames") + ": eval.bev_frames");
   if (c.eval().bev_frames().empty() && !plan.scenes.empty() && c.eval().bev_auto() > 0) {
     // bev_auto of the evaluated frames of the first scene, spread evenly (both ends included).
@@ -142,63 +151,88 @@ EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions
 }
 
 // Logs where images and predictions went and writes eval.json, eval.txt and DONE.
-void FinishEval(const VariantPlan& v, const fs::path& dir, const EvalPlan& plan, EvalReport& report,
-                std::chrono::steady_clock::time_point started, VariantResult& r) {
+void FinishEval(const VariantPlan& v,
+                const fs::path& dir,
+                const EvalPlan& plan,
+                EvalReport& report,
+                std::chrono::steady_clock::time_point started,
+                VariantResult& r) {
   if (!plan.outputs.bev_frames.empty()) {
     TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << plan.outputs.bev_frames.size()
-                      << " bird's-eye image(s), ground truth beside prediction -> " << (dir / "bev").generic_string() << "/";
+                      << " bird's-eye image(s), ground truth beside prediction -> "
+                      << (dir / "bev").generic_string() << "/";
   }
   if (!plan.outputs.predictions_dir.empty()) {
     TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": predictions (dataset 'prediction') -> "
-                      << plan.outputs.predictions_dir << "/ (score with: teflow eval --data " << plan.outputs.predictions_dir
-                      << " --pred prediction)";
+                      << plan.outputs.predictions_dir << "/ (score with: teflow eval --data "
+                      << plan.outputs.predictions_dir << " --pred prediction)";
   }
   report.context.push_back({"data", plan.split.description});
-  r.eval_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  r.eval_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   for (const MetricValue& m : report.values) r.values[m.key] = m.value;
   WriteFileAtomically((dir / "eval.json").string(), report.ToJson());
   WriteFileAtomically((dir / "eval.txt").string(), report.ToText());
-  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << report.frames << " frames in " << Number(r.eval_seconds)
-                    << " s -> " << (dir / "eval.json").generic_string();
-  WriteFileAtomically((dir / "DONE").string(), "steps " + std::to_string(r.steps) + "\nranks " + std::to_string(r.ranks) +
-                                                   "\ntrain_seconds " +
-                                                   Number(r.train_seconds) + "\neval_seconds " + Number(r.eval_seconds) + "\n");
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << report.frames << " frames in "
+                    << Number(r.eval_seconds) << " s -> " << (dir / "eval.json").generic_string();
+  WriteFileAtomically((dir / "DONE").string(),
+                      "steps " + std::to_string(r.steps) + "\nranks " + std::to_string(r.ranks) +
+                          "\ntrain_seconds " + Number(r.train_seconds) + "\neval_seconds " +
+                          Number(r.eval_seconds) + "\n");
 }
 
 // The worker threads of a stage (segmenters, solvers): runtime.threads, or when that is 0 (all
 // cores) the threads this process was given (cores / ranks under --nproc).
 int StageThreads(const ExperimentConfig& c) {
-  return c.runtime().threads() > 0 ? static_cast<int>(c.runtime().threads()) : at::get_num_threads();
+  return c.runtime().threads() > 0 ? static_cast<int>(c.runtime().threads())
+                                   : at::get_num_threads();
 }
 
 // An optimisation baseline: no labels, no targets, no training; the solver fits each evaluated
 // window at test time (seeded by train.seed) and is scored like a backbone. In a data-parallel
 // job every rank solves its share of the frames and rank 0 scores and writes.
-void RunSolverVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, ProcessGroup* group,
+void RunSolverVariant(const VariantPlan& v,
+                      const Registry& registry,
+                      const fs::path& dir,
+                      ProcessGroup* group,
                       VariantResult& r) {
   const ExperimentConfig& c = v.config;
-  auto solver = registry.Create<Solver>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  auto solver =
+      registry.Create<Solver>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
-  const WindowOptions windows =
-      WindowsForSolver(solver->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
+  const WindowOptions windows = WindowsForSolver(
+      solver->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
   EvalPlan plan = PlanEval(v, dir, windows);
-  r.targets_note = "a solver (" + c.model().name() + ") has no supervision targets and no training stage";
+  r.targets_note =
+      "a solver (" + c.model().name() + ") has no supervision targets and no training stage";
   SolverContext context;
   context.threads = StageThreads(c);
-  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": solver/" << c.model().name() << " on " << plan.frames.size()
-                    << " frame(s) of the " << c.eval().split() << " split"
-                    << (group ? ", shared by " + std::to_string(group->world_size()) + " ranks" : std::string())
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": solver/" << c.model().name() << " on "
+                    << plan.frames.size() << " frame(s) of the " << c.eval().split() << " split"
+                    << (group ? ", shared by " + std::to_string(group->world_size()) + " ranks"
+                              : std::string())
                     << " (no training stage)";
   const auto t0 = std::chrono::steady_clock::now();
-  EvalReport report = EvaluateSolver(*solver, context, static_cast<uint64_t>(c.train().seed()), plan.frames, windows,
-                                     plan.metrics, v.name, plan.outputs, group);
+  EvalReport report = EvaluateSolver(*solver,
+                                     context,
+                                     static_cast<uint64_t>(c.train().seed()),
+                                     plan.frames,
+                                     windows,
+                                     plan.metrics,
+                                     v.name,
+                                     plan.outputs,
+                                     group);
   report.context.push_back({"solver", c.model().name()});
   if (group == nullptr || group->rank() == 0) FinishEval(v, dir, plan, report, t0, r);
 }
 
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
 // eval split, and write model.pt, metrics logs, eval.json/eval.txt and DONE into `dir`.
-void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, bool resume, ProcessGroup* group,
+void RunVariant(const VariantPlan& v,
+                const Registry& registry,
+                const fs::path& dir,
+                bool resume,
+                ProcessGroup* group,
                 VariantResult& r) {
   const ExperimentConfig& c = v.config;
   const bool lead = group == nullptr || group->rank() == 0;  // measures targets, evaluates, reports
@@ -207,26 +241,37 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
     return;
   }
   torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
-  auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  auto backbone =
+      registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
   const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
   auto supervisor = CreateObjective(registry, parts);
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
   const WindowOptions windows =
-      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
+      WindowsFor(backbone->Needs(),
+                 supervisor->Needs(),
+                 model_options ? PointCloudRange(*model_options) : std::vector<double>{});
 
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
-  const std::vector<const Scene*> train_scenes = LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs()));
+  const std::vector<const Scene*> train_scenes =
+      LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs()));
   const WindowOptions eval_windows = EvaluationWindows(windows);
 
-  // Stage targets: the supervisor's targets and the labels against the ground truth, before training.
+  // Stage targets: the supervisor's targets and the labels against the ground truth, before
+  // training.
   if (!lead) {
     r.targets_note = "targets measured by rank 0";
   } else if (c.targets().enabled()) {
-    const TargetQuality quality =
-        MeasureTargets(*supervisor, DescribeObjective(parts), !OracleParts(registry, parts).empty(), train_scenes, windows,
-                       c.targets().max_windows(), c.targets().moving_threshold(), v.name, dir.string());
+    const TargetQuality quality = MeasureTargets(*supervisor,
+                                                 DescribeObjective(parts),
+                                                 !OracleParts(registry, parts).empty(),
+                                                 train_scenes,
+                                                 windows,
+                                                 c.targets().max_windows(),
+                                                 c.targets().moving_threshold(),
+                                                 v.name,
+                                                 dir.string());
     r.targets = quality.Values();
     r.targets_note = quality.note;
   } else {
@@ -244,7 +289,8 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   job.output_dir = dir.string();
   job.resume = resume;
   for (const char* section : {"data", "labels", "model", "supervisor", "train"}) {
-    if (const ConfigNode* n = FindAtPath(v.tree, section)) job.config_yaml += std::string(section) + ":\n" + n->ToYaml(2);
+    if (const ConfigNode* n = FindAtPath(v.tree, section))
+      job.config_yaml += std::string(section) + ":\n" + n->ToYaml(2);
   }
   DataSplit validation_split;  // the val split: the eval split's scenes when that is val
   if (c.train().validation().every() > 0) {
@@ -258,31 +304,40 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
     job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), plan.metrics);
   }
   job.model.name = c.model().name();
-  job.model.options = registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
+  job.model.options =
+      registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
   job.group = group;
   const TrainResult trained = Train(*backbone, *supervisor, job);
   r.steps = trained.steps;
   r.ranks = group ? group->world_size() : 1;
   r.train_seconds = trained.seconds;
-  TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in " << Number(trained.seconds)
-                    << " s, last epoch mean loss " << Number(trained.last_loss)
-                    << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) + " non-finite steps skipped" : "")
-                    << (trained.constant_steps ? ", " + std::to_string(trained.constant_steps) +
-                                                     " steps without gradient (no term depended on the prediction)"
-                                               : "")
+  TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in "
+                    << Number(trained.seconds) << " s, last epoch mean loss "
+                    << Number(trained.last_loss)
+                    << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) +
+                                                    " non-finite steps skipped"
+                                              : "")
+                    << (trained.constant_steps
+                            ? ", " + std::to_string(trained.constant_steps) +
+                                  " steps without gradient (no term depended on the prediction)"
+                            : "")
                     << "; curves in " << (dir / "loss.png").generic_string();
 
   // The weights evaluated: best.pt (the lowest validation value) unless eval.checkpoint is last.
   std::string weights = "model.pt (after the last step)";
-  if (c.eval().checkpoint() == "best" && lead) {  // rank 0 chooses and loads; the others get its weights below
+  if (c.eval().checkpoint() == "best" &&
+      lead) {  // rank 0 chooses and loads; the others get its weights below
     if (fs::exists(dir / "best.pt")) {
-      ModelFile((dir / "best.pt").string()).LoadWeightsInto(*backbone, "backbone/" + c.model().name());
-      weights = "best.pt (step " + std::to_string(trained.best_step) + ", epoch " + std::to_string(trained.best_epoch + 1) +
-                ", validation " + c.train().validation().monitor() + " " + Number(trained.best_value) + ")";
+      ModelFile((dir / "best.pt").string())
+          .LoadWeightsInto(*backbone, "backbone/" + c.model().name());
+      weights = "best.pt (step " + std::to_string(trained.best_step) + ", epoch " +
+                std::to_string(trained.best_epoch + 1) + ", validation " +
+                c.train().validation().monitor() + " " + Number(trained.best_value) + ")";
     } else {
       TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": no best.pt (validation "
-                        << (c.train().validation().every() > 0 ? "found no finite " + c.train().validation().monitor()
-                                                               : std::string("is off"))
+                        << (c.train().validation().every() > 0
+                                ? "found no finite " + c.train().validation().monitor()
+                                : std::string("is off"))
                         << "); evaluating the last weights";
     }
   }
@@ -290,7 +345,8 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
   // every rank evaluates rank 0's weights and batch-norm statistics on its share of the frames
   if (group) BroadcastFromRankZero(*backbone, *group);
   const auto t0 = std::chrono::steady_clock::now();
-  EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs, group);
+  EvalReport report = EvaluateBackbone(
+      *backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs, group);
   report.context.push_back({"weights", weights});
   if (lead) FinishEval(v, dir, plan, report, t0, r);
 }
@@ -298,34 +354,45 @@ void RunVariant(const VariantPlan& v, const Registry& registry, const fs::path& 
 // --evaluate-only --checkpoint FILE: the variant's backbone with FILE's weights, evaluated as the
 // variant would be after training (the same windows, eval frames, metrics and outputs); no labels,
 // targets or training (RunExperiment has refused a folder that holds a trained run).
-void EvaluateCheckpointVariant(const VariantPlan& v, const Registry& registry, const fs::path& dir, const std::string& file,
+void EvaluateCheckpointVariant(const VariantPlan& v,
+                               const Registry& registry,
+                               const fs::path& dir,
+                               const std::string& file,
                                VariantResult& r) {
   const ExperimentConfig& c = v.config;
   if (IsSolverVariant(c, registry)) {
     throw ConfigError("--evaluate-only: variant " + v.name + " is solver/" + c.model().name() +
                       ", fitted per pair at test time; it has no model file to evaluate");
   }
-  auto backbone = registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  auto backbone =
+      registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
   const ModelFile model_file(file);
   if (const std::optional<ModelRecord>& record = model_file.record()) {
-    const ConfigNode options = registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
+    const ConfigNode options =
+        registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
     if (record->name != c.model().name() || record->options.ToFlow() != options.ToFlow()) {
-      throw ConfigError("--checkpoint " + file + " is backbone/" + record->name + " " + record->options.ToFlow() +
-                        "; variant " + v.name + " builds backbone/" + c.model().name() + " " + options.ToFlow() +
+      throw ConfigError("--checkpoint " + file + " is backbone/" + record->name + " " +
+                        record->options.ToFlow() + "; variant " + v.name + " builds backbone/" +
+                        c.model().name() + " " + options.ToFlow() +
                         ": choose the variant it was trained as (--only) or set its model options");
     }
   }
   model_file.LoadWeightsInto(*backbone, "backbone/" + c.model().name() + " of variant " + v.name);
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
-  auto supervisor = CreateObjective(registry, ObjectiveParts(c.supervisor(), v.tree));  // shapes the windows as in training
+  auto supervisor = CreateObjective(
+      registry, ObjectiveParts(c.supervisor(), v.tree));  // shapes the windows as in training
   const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
   const WindowOptions eval_windows = EvaluationWindows(
-      WindowsFor(backbone->Needs(), supervisor->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{}));
+      WindowsFor(backbone->Needs(),
+                 supervisor->Needs(),
+                 model_options ? PointCloudRange(*model_options) : std::vector<double>{}));
   EvalPlan plan = PlanEval(v, dir, eval_windows);
   r.targets_note = "targets not measured (--evaluate-only)";
-  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << file << " (--evaluate-only: no labels, no training)";
+  TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << file
+                    << " (--evaluate-only: no labels, no training)";
   const auto t0 = std::chrono::steady_clock::now();
-  EvalReport report = EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs);
+  EvalReport report =
+      EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs);
   report.context.push_back({"weights", file + " (--evaluate-only)"});
   WriteFileAtomically((dir / "evaluated_from.txt").string(), file + "\n");
   FinishEval(v, dir, plan, report, t0, r);
@@ -333,7 +400,9 @@ void EvaluateCheckpointVariant(const VariantPlan& v, const Registry& registry, c
 
 }  // namespace
 
-int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const RunOptions& options,
+int RunExperiment(const ExperimentPlan& plan,
+                  const Registry& registry,
+                  const RunOptions& options,
                   std::ostream& out) {
   if (options.dry_run) {
     PrintPlan(plan, registry, out);
@@ -345,15 +414,19 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
   if (evaluate_only && plan.variants.size() != 1) {
     std::vector<std::string> names;
     for (const VariantPlan& v : plan.variants) names.push_back(v.name);
-    throw ConfigError("--evaluate-only scores one model file as one variant; choose it with --only (variants: " +
-                      JoinNames(names) + ")");
+    throw ConfigError(
+        "--evaluate-only scores one model file as one variant; choose it with --only (variants: " +
+        JoinNames(names) + ")");
   }
   if (evaluate_only && group) throw ConfigError("--evaluate-only runs in one process (no --nproc)");
   if (evaluate_only) {  // before the config stage writes into the folder
     const fs::path dir = VariantDir(plan, plan.variants.front());
-    if (fs::exists(dir / "checkpoint.pt") || (fs::exists(dir / "DONE") && !fs::exists(dir / "evaluated_from.txt"))) {
-      throw ConfigError("--evaluate-only: " + dir.generic_string() + " holds a trained run of variant " +
-                        plan.variants.front().name + "; it is kept. Write the evaluation elsewhere: --set runtime.output_dir=DIR");
+    if (fs::exists(dir / "checkpoint.pt") ||
+        (fs::exists(dir / "DONE") && !fs::exists(dir / "evaluated_from.txt"))) {
+      throw ConfigError(
+          "--evaluate-only: " + dir.generic_string() + " holds a trained run of variant " +
+          plan.variants.front().name +
+          "; it is kept. Write the evaluation elsewhere: --set runtime.output_dir=DIR");
     }
   }
   // Stage: config — resolve plugins of every variant first (fails fast on a misspelled name or a
@@ -371,11 +444,14 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       continue;
     }
     if (options.resume && fs::exists(dir / "checkpoint.pt") && fs::exists(dir / "config.yaml")) {
-      continue;  // the run continues under the configuration it started with (the trainer checks it)
+      continue;  // the run continues under the configuration it started with (the trainer checks
+                 // it)
     }
-    WriteFileAtomically((dir / "config.yaml").string(), "# resolved configuration of variant " + v.name +
-                                                 " (profile " + plan.profile + ")\n" + v.tree.ToYaml());
-    TEFLOW_LOG(kInfo) << "stage config: " << v.name << " -> " << (dir / "config.yaml").generic_string();
+    WriteFileAtomically((dir / "config.yaml").string(),
+                        "# resolved configuration of variant " + v.name + " (profile " +
+                            plan.profile + ")\n" + v.tree.ToYaml());
+    TEFLOW_LOG(kInfo) << "stage config: " << v.name << " -> "
+                      << (dir / "config.yaml").generic_string();
   }
 
   // Stage: data — open (and for synthetic sources generate) the scenes of every distinct data
@@ -406,20 +482,24 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
         TEFLOW_LOG(kInfo) << "stage labels: " << v.name << ": skipped, "
                           << (IsSolverVariant(c, registry)
                                   ? "solver/" + c.model().name() + " reads no labels"
-                                  : "its objective (" + DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) +
+                                  : "its objective (" +
+                                        DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) +
                                         ") uses no labels");
         continue;
       }
       const ConfigNode* data_node = FindAtPath(v.tree, "data");
       const ConfigNode* chain_node = FindAtPath(v.tree, "labels");
-      const std::string key = (data_node ? data_node->ToFlow() : "") + "|" + (chain_node ? chain_node->ToFlow() : "");
+      const std::string key =
+          (data_node ? data_node->ToFlow() : "") + "|" + (chain_node ? chain_node->ToFlow() : "");
       if (std::find(labelled.begin(), labelled.end(), key) != labelled.end()) continue;
       labelled.push_back(key);
       const DataSplit train = OpenDataSplit(c.data(), "train");
-      const LabelStageReport r = RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), StageThreads(c), group);
-      TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled << " labelled"
-                        << (r.ranks > 1 ? " by " + std::to_string(r.ranks) + " ranks (" + std::to_string(r.labelled_here) +
-                                              " by rank 0)"
+      const LabelStageReport r =
+          RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), StageThreads(c), group);
+      TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled
+                        << " labelled"
+                        << (r.ranks > 1 ? " by " + std::to_string(r.ranks) + " ranks (" +
+                                              std::to_string(r.labelled_here) + " by rank 0)"
                                         : std::string())
                         << ", " << r.cached << " from cache -> " << r.folder;
       for (const std::string& line : r.scene_lines) TEFLOW_LOG(kInfo) << "  " << line;
@@ -437,14 +517,17 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
     r.paper = v.paper_withheld.empty() ? v.paper : ConfigNode::Map();
     r.paper_withheld = v.paper_withheld;
     if (options.resume && fs::exists(dir / "DONE") && fs::exists(dir / "eval.json")) {
-      r.values = ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
-      if (fs::exists(dir / "targets.json")) r.targets = ReadTargetsJson((dir / "targets.json").string(), &r.targets_note);
+      r.values =
+          ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
+      if (fs::exists(dir / "targets.json"))
+        r.targets = ReadTargetsJson((dir / "targets.json").string(), &r.targets_note);
       r.oracle = OraclePlugins(v, registry);
       ReadDone(dir / "DONE", r);
       results.push_back(r);
       continue;
     }
-    if (group) {  // every rank starts the variant together; rank 0 may still be evaluating the last one
+    if (group) {  // every rank starts the variant together; rank 0 may still be evaluating the last
+                  // one
       group->Barrier(kStageWait);
       r.oracle = OraclePlugins(v, registry);
       RunVariant(v, registry, dir, options.resume, group, r);
@@ -458,10 +541,12 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
       } else {
         RunVariant(v, registry, dir, options.resume, nullptr, r);
       }
-    } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails, the others run
+    } catch (const c10::Error&
+                 e) {  // a LibTorch error inside a plugin: that variant fails, the others run
       r.status = "failed";
       ++failures;
-      TEFLOW_LOG(kError) << "variant " << v.name << " failed in LibTorch: " << e.what_without_backtrace();
+      TEFLOW_LOG(kError) << "variant " << v.name
+                         << " failed in LibTorch: " << e.what_without_backtrace();
     } catch (const std::exception& e) {  // teflow::Error and the rest
       r.status = "failed";
       ++failures;
@@ -471,13 +556,18 @@ int RunExperiment(const ExperimentPlan& plan, const Registry& registry, const Ru
   }
   if (!lead) return kRunOk;
   const ExperimentReport report = BuildReport(plan, results);
-  const fs::path root = fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name();
+  const fs::path root =
+      fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name();
   WriteFileAtomically((root / "report.md").string(), report.markdown);
   WriteFileAtomically((root / "report.csv").string(), report.csv);
   WriteFileAtomically((root / "report.json").string(), report.json);
-  out << "\n" << report.markdown << "\nReport: " << (root / "report.md").generic_string() << " (and report.csv, report.json)\n";
+  out << "\n"
+      << report.markdown << "\nReport: " << (root / "report.md").generic_string()
+      << " (and report.csv, report.json)\n";
   if (failures > 0) {
-    out << failures << " variant(s) failed; their rows have no numbers (see the log above). Re-run with --resume to "
+    out << failures
+        << " variant(s) failed; their rows have no numbers (see the log above). Re-run with "
+           "--resume to "
            "retry only those.\n";
     return kRunError;
   }

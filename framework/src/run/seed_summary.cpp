@@ -28,13 +28,18 @@ double NumberOrNaN(const ConfigNode* map, const std::string& key) {
   return v != nullptr && v->IsScalar() ? v->AsDouble() : kNaN;
 }
 
-std::vector<ReportVariant> ReadReport(const std::string& file, const std::string& key, std::string& experiment) {
-  if (!std::filesystem::exists(file)) throw ConfigError(file + ": no such report (a run's report.json, e.g. runs/ablate_pool/report.json)");
+std::vector<ReportVariant> ReadReport(const std::string& file,
+                                      const std::string& key,
+                                      std::string& experiment) {
+  if (!std::filesystem::exists(file))
+    throw ConfigError(file +
+                      ": no such report (a run's report.json, e.g. runs/ablate_pool/report.json)");
   const ConfigNode root = ParseYaml(ReadFileText(file), file);
   const ConfigNode* name = root.Find("experiment");
   const ConfigNode* variants = root.Find("variants");
   if (name == nullptr || !name->IsScalar() || variants == nullptr || !variants->IsSequence())
-    throw ConfigError(file + ": not a teflow-run report.json (needs 'experiment' and a 'variants' list)");
+    throw ConfigError(file +
+                      ": not a teflow-run report.json (needs 'experiment' and a 'variants' list)");
   experiment = name->text();
   std::vector<ReportVariant> out;
   for (const ConfigNode& v : variants->items()) {
@@ -61,7 +66,8 @@ std::vector<std::string> RunHeadings(const std::vector<std::string>& files) {
   std::vector<std::string> out;
   for (std::size_t i = 0; i < files.size(); ++i) out.push_back("run " + std::to_string(i + 1));
   if (files.size() < 2) {
-    const std::filesystem::path parent = std::filesystem::path(files.front()).lexically_normal().parent_path();
+    const std::filesystem::path parent =
+        std::filesystem::path(files.front()).lexically_normal().parent_path();
     if (!parent.empty()) out.front() = parent.filename().string();
     return out;
   }
@@ -81,11 +87,16 @@ std::string Fixed(double v) { return FixedDecimal(v, 3, "—"); }
 
 }  // namespace
 
-SeedSummary SummarizeReports(const std::vector<std::string>& files, const std::string& key, double noise_sd) {
+SeedSummary SummarizeReports(const std::vector<std::string>& files,
+                             const std::string& key,
+                             double noise_sd) {
   if (files.empty()) throw ConfigError("no report.json given: name one or more runs' report files");
-  if (key.empty()) throw ConfigError("--key is empty: give a metric key such as bucketed_epe.dynamic.mean");
+  if (key.empty())
+    throw ConfigError("--key is empty: give a metric key such as bucketed_epe.dynamic.mean");
   if (!(noise_sd >= 0) || !std::isfinite(noise_sd))
-    throw ConfigError("--noise-sd " + std::to_string(noise_sd) + ": expected a standard deviation >= 0 (e.g. the seed spread measured for the profile)");
+    throw ConfigError(
+        "--noise-sd " + std::to_string(noise_sd) +
+        ": expected a standard deviation >= 0 (e.g. the seed spread measured for the profile)");
   SeedSummary s;
   s.key = key;
   s.noise_sd = noise_sd;
@@ -96,7 +107,8 @@ SeedSummary SummarizeReports(const std::vector<std::string>& files, const std::s
     reports.push_back(ReadReport(f, key, experiment));
     if (s.experiment.empty()) s.experiment = experiment;
     if (experiment != s.experiment)
-      throw ConfigError(f + ": a report of experiment '" + experiment + "', not '" + s.experiment + "' like " + files.front());
+      throw ConfigError(f + ": a report of experiment '" + experiment + "', not '" + s.experiment +
+                        "' like " + files.front());
   }
   for (const ReportVariant& first : reports.front()) {
     SeedVariant v;
@@ -123,7 +135,8 @@ SeedSummary SummarizeReports(const std::vector<std::string>& files, const std::s
   const int runs = static_cast<int>(files.size());
   for (const SeedVariant& a : s.variants)
     for (const SeedVariant& b : s.variants) {
-      if (&a == &b || !std::isfinite(a.paper) || !std::isfinite(b.paper) || !(a.paper < b.paper)) continue;
+      if (&a == &b || !std::isfinite(a.paper) || !std::isfinite(b.paper) || !(a.paper < b.paper))
+        continue;
       SeedOrdering o;
       o.better = a.name;
       o.worse = b.name;
@@ -143,7 +156,8 @@ SeedSummary SummarizeReports(const std::vector<std::string>& files, const std::s
 
 std::string SeedSummaryMarkdown(const SeedSummary& s) {
   std::ostringstream out;
-  out << "Experiment " << s.experiment << ", " << s.key << ", " << s.runs.size() << " run(s)\n\n| variant |";
+  out << "Experiment " << s.experiment << ", " << s.key << ", " << s.runs.size()
+      << " run(s)\n\n| variant |";
   for (const std::string& r : s.runs) out << " " << r << " |";
   out << " mean ± sd | paper |\n| --- |";
   for (std::size_t i = 0; i < s.runs.size(); ++i) out << " --- |";
@@ -151,22 +165,29 @@ std::string SeedSummaryMarkdown(const SeedSummary& s) {
   for (const SeedVariant& v : s.variants) {
     out << "| " << v.name << " |";
     for (double value : v.values) out << " " << Fixed(value) << " |";
-    out << " " << Fixed(v.mean) << " ± " << Fixed(v.sd) << (v.runs < static_cast<int>(s.runs.size()) ? " (" + std::to_string(v.runs) + " runs)" : "")
+    out << " " << Fixed(v.mean) << " ± " << Fixed(v.sd)
+        << (v.runs < static_cast<int>(s.runs.size()) ? " (" + std::to_string(v.runs) + " runs)"
+                                                     : "")
         << " | " << Fixed(v.paper) << " |\n";
   }
-  out << "\nPaper orderings (lower is better; held = the means are ordered as the paper's and the gap exceeds the larger sd):\n\n";
-  if (s.orderings.empty()) out << "- none: fewer than two variants have a paper value on " << s.key << "\n";
+  out << "\nPaper orderings (lower is better; held = the means are ordered as the paper's and the "
+         "gap exceeds the larger sd):\n\n";
+  if (s.orderings.empty())
+    out << "- none: fewer than two variants have a paper value on " << s.key << "\n";
   for (const SeedOrdering& o : s.orderings) {
     out << "- " << o.better << " < " << o.worse << ": ";
     if (!o.judged) {
       out << "no value (a run lacks one of them)\n";
       continue;
     }
-    out << (o.held ? "held" : "not held") << " (gap " << Fixed(o.gap) << ", larger sd " << Fixed(o.larger_sd) << ")\n";
+    out << (o.held ? "held" : "not held") << " (gap " << Fixed(o.gap) << ", larger sd "
+        << Fixed(o.larger_sd) << ")\n";
   }
-  const bool single = std::any_of(s.variants.begin(), s.variants.end(), [](const SeedVariant& v) { return v.runs == 1; });
+  const bool single = std::any_of(
+      s.variants.begin(), s.variants.end(), [](const SeedVariant& v) { return v.runs == 1; });
   if (s.noise_sd > 0 && single)
-    out << "\nA variant with one run is judged against the given noise sd, " << Fixed(s.noise_sd) << ".\n";
+    out << "\nA variant with one run is judged against the given noise sd, " << Fixed(s.noise_sd)
+        << ".\n";
   out << "\nHeld: " << s.held << " of " << s.judged << " judged orderings\n";
   return out.str();
 }

@@ -1,8 +1,8 @@
 #include "teflow/run/session.hpp"
 
-#include <filesystem>
-
 #include <ATen/Parallel.h>
+
+#include <filesystem>
 
 #include "teflow/core/log.hpp"
 #include "teflow/core/parallel.hpp"
@@ -14,13 +14,15 @@ PluginLoadReport LoadSessionPlugins(const std::vector<std::string>& extra_dirs) 
   for (const std::string& folder : report.searched) {
     std::error_code ec;
     if (!std::filesystem::is_directory(folder, ec)) {
-      TEFLOW_LOG(kWarn) << "plugin folder " << folder << " does not exist (from --plugin-dir, plugin_dirs: or "
-                        << "TEFLOW_PLUGIN_PATH); an out-of-tree plugin's libraries are in its build's plugins/ folder";
+      TEFLOW_LOG(kWarn) << "plugin folder " << folder
+                        << " does not exist (from --plugin-dir, plugin_dirs: or "
+                        << "TEFLOW_PLUGIN_PATH); an out-of-tree plugin's libraries are in its "
+                           "build's plugins/ folder";
     }
   }
   TEFLOW_LOG(kDebug) << "plugin search path: " << report.searched.size() << " folder(s), "
-                     << report.loaded.size() << " librar" << (report.loaded.size() == 1 ? "y" : "ies")
-                     << " loaded";
+                     << report.loaded.size() << " librar"
+                     << (report.loaded.size() == 1 ? "y" : "ies") << " loaded";
   return report;
 }
 

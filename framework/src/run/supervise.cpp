@@ -1,12 +1,12 @@
 #include "teflow/run/supervise.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <memory>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/error.hpp"
@@ -27,7 +27,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // The experiments' label chain: both segmenters' defaults are the reference's label settings.
-std::vector<PluginRef> DefaultLabelChain() { return {PluginRef().name("dufomap"), PluginRef().name("hdbscan")}; }
+std::vector<PluginRef> DefaultLabelChain() {
+  return {PluginRef().name("dufomap"), PluginRef().name("hdbscan")};
+}
 
 std::string ChainText(const std::vector<PluginRef>& chain) {
   std::string out;
@@ -41,7 +43,9 @@ std::string Vector(const std::array<double, 3>& v) {
 
 std::string Fixed(double v, int digits = 3) { return FixedDecimal(v, digits); }
 
-double Norm(const std::array<double, 3>& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+double Norm(const std::array<double, 3>& v) {
+  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 }  // namespace
 
@@ -49,19 +53,23 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   fs::path file = fs::path(request.data) / request.scene;
   if (file.extension() != ".h5") file += ".h5";
   if (!fs::exists(file)) {
-    throw DataError("--scene " + request.scene + ": " + file.generic_string() + " does not exist (--data " + request.data +
+    throw DataError("--scene " + request.scene + ": " + file.generic_string() +
+                    " does not exist (--data " + request.data +
                     " is a folder of OpenSceneFlow .h5 scenes)");
   }
   const H5Scene scene(file.string());
   if (request.frame < 0 || request.frame + 1 >= scene.size()) {
-    throw DataError("--frame " + std::to_string(request.frame) + ": " + file.generic_string() + " has frames 0.." +
-                    std::to_string(scene.size() - 1) + "; a window needs t and t+1, so t in 0.." + std::to_string(scene.size() - 2));
+    throw DataError("--frame " + std::to_string(request.frame) + ": " + file.generic_string() +
+                    " has frames 0.." + std::to_string(scene.size() - 1) +
+                    "; a window needs t and t+1, so t in 0.." + std::to_string(scene.size() - 2));
   }
   const Registry& registry = Registry::Global();
-  std::vector<ObjectivePart> parts = {{request.supervisor, request.supervisor_options, 1.0, "--supervisor"}};
+  std::vector<ObjectivePart> parts = {
+      {request.supervisor, request.supervisor_options, 1.0, "--supervisor"}};
   parts.insert(parts.end(), request.added.begin(), request.added.end());
   auto supervisor = CreateObjective(registry, parts);
-  std::shared_ptr<Backbone> backbone;  // shapes the window (frames, range); predicts with a checkpoint
+  std::shared_ptr<Backbone>
+      backbone;  // shapes the window (frames, range); predicts with a checkpoint
   std::string backbone_name = request.backbone;
   ConfigNode backbone_options = request.backbone_options;
   std::optional<ModelFile> model_file;
@@ -71,13 +79,15 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
     const std::optional<ModelRecord>& record = model_file->record();
     if (!record) {
       throw ConfigError("--checkpoint " + request.checkpoint +
-                        " records no backbone (written by an earlier teflow); give --backbone NAME (the plugin it was "
+                        " records no backbone (written by an earlier teflow); give --backbone NAME "
+                        "(the plugin it was "
                         "trained as) or --experiment");
     }
     backbone_name = record->name;
     backbone_options = record->options;
   }
-  if (!backbone_name.empty()) backbone = registry.Create<Backbone>(backbone_name, backbone_options, "--backbone");
+  if (!backbone_name.empty())
+    backbone = registry.Create<Backbone>(backbone_name, backbone_options, "--backbone");
   if (model_file) {
     model_file->LoadWeightsInto(*backbone, "backbone/" + backbone_name + " with these options");
     backbone->eval();
@@ -95,18 +105,23 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   } else if (!request.labels.empty()) {
     labelled = std::make_unique<LabelledScene>(scene, LoadSceneLabels(request.labels, scene));
     source = labelled.get();
-    result.labels_from = "label sidecar " + (fs::path(request.labels) / (scene.name() + ".h5")).generic_string();
+    result.labels_from =
+        "label sidecar " + (fs::path(request.labels) / (scene.name() + ".h5")).generic_string();
   } else {
-    const std::vector<PluginRef> chain = request.label_chain.empty() ? DefaultLabelChain() : request.label_chain;
-    TEFLOW_LOG(kInfo) << "supervise: " << scene.name() << " has no dufo labels; labelling it with " << ChainText(chain);
+    const std::vector<PluginRef> chain =
+        request.label_chain.empty() ? DefaultLabelChain() : request.label_chain;
+    TEFLOW_LOG(kInfo) << "supervise: " << scene.name() << " has no dufo labels; labelling it with "
+                      << ChainText(chain);
     labelled = std::make_unique<LabelledScene>(scene, LabelScene(scene, chain, request.threads));
     source = labelled.get();
     result.labels_from = "label chain " + ChainText(chain);
   }
   std::vector<double> range = request.range;
   if (range.empty() && backbone) range = PointCloudRange(backbone_options);
-  WindowOptions windows = WindowsFor(backbone ? backbone->Needs() : BackboneNeeds::ForFrames(request.history + 2),
-                                     supervisor->Needs(), range);
+  WindowOptions windows =
+      WindowsFor(backbone ? backbone->Needs() : BackboneNeeds::ForFrames(request.history + 2),
+                 supervisor->Needs(),
+                 range);
   windows.history(std::max(windows.history(), request.history));
   Batch batch;
   batch.windows = {BuildWindow(*source, request.frame, windows)};
@@ -130,31 +145,40 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
 
 std::string SuperviseJson(const SuperviseRequest& request, const SuperviseResult& r) {
   std::ostringstream js;
-  js << "{\n  \"scene\": " << JsonString(r.scene) << ",\n  \"frame\": " << request.frame << ",\n  \"frame_key\": "
-     << JsonString(r.frame_key) << ",\n  \"supervisor\": " << JsonString(request.supervisor)
+  js << "{\n  \"scene\": " << JsonString(r.scene) << ",\n  \"frame\": " << request.frame
+     << ",\n  \"frame_key\": " << JsonString(r.frame_key)
+     << ",\n  \"supervisor\": " << JsonString(request.supervisor)
      << ",\n  \"supervisor_options\": " << JsonString(request.supervisor_options.ToYaml())
-     << ",\n  \"prediction\": " << JsonString(r.prediction) << ",\n  \"labels\": " << JsonString(r.labels_from)
-     << ",\n  \"window\": {\"points\": " << r.points << ", \"dynamic_clustered_points\": " << r.dynamic_points
-     << ", \"frames\": [";
-  for (std::size_t i = 0; i < r.frame_offsets.size(); ++i) js << (i ? ", " : "") << r.frame_offsets[i];
+     << ",\n  \"prediction\": " << JsonString(r.prediction)
+     << ",\n  \"labels\": " << JsonString(r.labels_from)
+     << ",\n  \"window\": {\"points\": " << r.points
+     << ", \"dynamic_clustered_points\": " << r.dynamic_points << ", \"frames\": [";
+  for (std::size_t i = 0; i < r.frame_offsets.size(); ++i)
+    js << (i ? ", " : "") << r.frame_offsets[i];
   js << "]},\n  \"terms\": [";
   const auto& terms = r.supervision.terms;
   for (std::size_t i = 0; i < terms.size(); ++i) {
-    js << (i ? ", " : "") << "{\"name\": " << JsonString(terms[i].name) << ", \"value\": "
-       << JsonNumber(terms[i].value.item<double>()) << ", \"weight\": " << JsonNumber(terms[i].weight) << "}";
+    js << (i ? ", " : "") << "{\"name\": " << JsonString(terms[i].name)
+       << ", \"value\": " << JsonNumber(terms[i].value.item<double>())
+       << ", \"weight\": " << JsonNumber(terms[i].weight) << "}";
   }
-  js << "],\n  \"total\": " << JsonNumber(TotalLoss(terms).item<double>()) << ",\n  \"clusters\": [";
+  js << "],\n  \"total\": " << JsonNumber(TotalLoss(terms).item<double>())
+     << ",\n  \"clusters\": [";
   const auto& clusters = r.supervision.clusters;
   for (std::size_t i = 0; i < clusters.size(); ++i) {
     const ClusterSupervision& c = clusters[i];
-    js << (i ? "," : "") << "\n    {\"window\": " << c.window << ", \"cluster\": " << c.cluster << ", \"points\": " << c.points
-       << ", \"mean_prediction\": " << Vector(c.mean_prediction) << ", \"winner\": " << c.winner;
-    if (c.winner >= 0) js << ", \"target\": " << Vector(c.target) << ", \"mean_error\": " << JsonNumber(c.mean_error);
+    js << (i ? "," : "") << "\n    {\"window\": " << c.window << ", \"cluster\": " << c.cluster
+       << ", \"points\": " << c.points << ", \"mean_prediction\": " << Vector(c.mean_prediction)
+       << ", \"winner\": " << c.winner;
+    if (c.winner >= 0)
+      js << ", \"target\": " << Vector(c.target)
+         << ", \"mean_error\": " << JsonNumber(c.mean_error);
     js << ", \"note\": " << JsonString(c.note) << ",\n     \"candidates\": [";
     for (std::size_t k = 0; k < c.candidates.size(); ++k) {
       const SupervisionCandidate& s = c.candidates[k];
-      js << (k ? ",\n                    " : "") << "{\"flow\": " << Vector(s.flow) << ", \"source\": " << s.source
-         << ", \"weight\": " << JsonNumber(s.weight) << ", \"score\": " << JsonNumber(s.score)
+      js << (k ? ",\n                    " : "") << "{\"flow\": " << Vector(s.flow)
+         << ", \"source\": " << s.source << ", \"weight\": " << JsonNumber(s.weight)
+         << ", \"score\": " << JsonNumber(s.score)
          << ", \"agrees_with_winner\": " << (s.agrees_with_winner ? "true" : "false") << "}";
     }
     js << "]}";
@@ -165,36 +189,44 @@ std::string SuperviseJson(const SuperviseRequest& request, const SuperviseResult
 
 std::string SuperviseText(const SuperviseResult& r) {
   std::ostringstream out;
-  out << r.scene << " frame " << r.frame << " (" << r.frame_key << "): " << r.points << " points, " << r.dynamic_points
-      << " dynamic and clustered; frames";
+  out << r.scene << " frame " << r.frame << " (" << r.frame_key << "): " << r.points << " points, "
+      << r.dynamic_points << " dynamic and clustered; frames";
   for (int o : r.frame_offsets) out << " " << (o > 0 ? "+" : "") << o;
   std::size_t width = 18;
   for (const LossTerm& t : r.supervision.terms) width = std::max(width, t.name.size() + 2);
-  out << "\nlabels: " << r.labels_from << "\nprediction: " << r.prediction << "\n\n" << std::left
-      << std::setw(static_cast<int>(width)) << "term" << std::setw(24) << "value" << "weight\n";
+  out << "\nlabels: " << r.labels_from << "\nprediction: " << r.prediction << "\n\n"
+      << std::left << std::setw(static_cast<int>(width)) << "term" << std::setw(24) << "value"
+      << "weight\n";
   for (const LossTerm& t : r.supervision.terms) {
     out << std::left << std::setw(static_cast<int>(width)) << t.name << std::setw(24)
         << ShortestDouble(t.value.item<double>()) << ShortestDouble(t.weight) << "\n";
   }
   if (r.supervision.clusters.empty()) {
-    out << "\n(no cluster records: no dynamic cluster qualified, or this supervisor does not report them)\n";
+    out << "\n(no cluster records: no dynamic cluster qualified, or this supervisor does not "
+           "report them)\n";
     return out.str();
   }
-  out << "\ncluster  points  pool  winner(source)  agreeing  target (m/frame)            |target|  mean |pred|  error\n";
+  out << "\ncluster  points  pool  winner(source)  agreeing  target (m/frame)            |target|  "
+         "mean |pred|  error\n";
   for (const ClusterSupervision& c : r.supervision.clusters) {
-    out << std::left << std::setw(9) << c.cluster << std::setw(8) << c.points << std::setw(6) << c.candidates.size();
+    out << std::left << std::setw(9) << c.cluster << std::setw(8) << c.points << std::setw(6)
+        << c.candidates.size();
     if (c.winner < 0) {
-      out << "-               -         -                           -         " << Fixed(Norm(c.mean_prediction)) << "        -   "
-          << c.note << "\n";
+      out << "-               -         -                           -         "
+          << Fixed(Norm(c.mean_prediction)) << "        -   " << c.note << "\n";
       continue;
     }
     int agreeing = 0;
     for (const SupervisionCandidate& s : c.candidates) agreeing += s.agrees_with_winner ? 1 : 0;
     const int source = c.candidates[static_cast<std::size_t>(c.winner)].source;
-    const std::string winner = std::to_string(c.winner) + " (" + (source == 0 ? "internal" : (source > 0 ? "t+" : "t") + std::to_string(source)) + ")";
-    const std::string target = "(" + Fixed(c.target[0]) + ", " + Fixed(c.target[1]) + ", " + Fixed(c.target[2]) + ")";
-    out << std::setw(16) << winner << std::setw(10) << agreeing << std::setw(28) << target << std::setw(10) << Fixed(Norm(c.target))
-        << std::setw(13) << Fixed(Norm(c.mean_prediction)) << Fixed(c.mean_error, 4) << "\n";
+    const std::string winner =
+        std::to_string(c.winner) + " (" +
+        (source == 0 ? "internal" : (source > 0 ? "t+" : "t") + std::to_string(source)) + ")";
+    const std::string target =
+        "(" + Fixed(c.target[0]) + ", " + Fixed(c.target[1]) + ", " + Fixed(c.target[2]) + ")";
+    out << std::setw(16) << winner << std::setw(10) << agreeing << std::setw(28) << target
+        << std::setw(10) << Fixed(Norm(c.target)) << std::setw(13) << Fixed(Norm(c.mean_prediction))
+        << Fixed(c.mean_error, 4) << "\n";
   }
   return out.str();
 }

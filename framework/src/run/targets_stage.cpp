@@ -1,11 +1,11 @@
 #include "teflow/run/targets_stage.hpp"
 
+#include <torch/torch.h>
+
 #include <filesystem>
 #include <limits>
 #include <map>
 #include <memory>
-
-#include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/api/supervisor.hpp"
@@ -24,8 +24,10 @@ namespace teflow {
 
 namespace fs = std::filesystem;
 
-std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c, const DataSplit& train,
-                                              std::vector<std::unique_ptr<LabelledScene>>& labelled, bool needs_labels) {
+std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c,
+                                              const DataSplit& train,
+                                              std::vector<std::unique_ptr<LabelledScene>>& labelled,
+                                              bool needs_labels) {
   std::vector<const Scene*> scenes;
   const std::string folder = LabelFolder(train, c.labels().chain(), c.data().cache_dir());
   for (const auto& scene : train.scenes) {
@@ -39,9 +41,15 @@ std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c, const D
   return scenes;
 }
 
-TargetQuality MeasureTargets(Supervisor& supervisor, const std::string& supervisor_name, bool oracle,
-                             const std::vector<const Scene*>& scenes, WindowOptions windows, int64_t max_windows,
-                             double moving_threshold, const std::string& label, const std::string& dir) {
+TargetQuality MeasureTargets(Supervisor& supervisor,
+                             const std::string& supervisor_name,
+                             bool oracle,
+                             const std::vector<const Scene*>& scenes,
+                             WindowOptions windows,
+                             int64_t max_windows,
+                             double moving_threshold,
+                             const std::string& label,
+                             const std::string& dir) {
   windows.with_ground_truth(true);
   std::vector<std::pair<const Scene*, int64_t>> samples;
   for (const Scene* scene : scenes) {
@@ -70,34 +78,45 @@ TargetQuality MeasureTargets(Supervisor& supervisor, const std::string& supervis
   bar.Finish();
   TargetQuality q = accumulator.Result();
   if (q.note.empty() && q.clusters == 0) {
-    q.note = oracle ? "supervisor/" + supervisor_name + " is an oracle: it is trained on the ground truth itself, so it has no "
-                      "per-cluster targets to measure"
-                    : "supervisor/" + supervisor_name + " reported no cluster targets (it has none, or no dynamic cluster was "
-                      "labelled in these windows)";
+    q.note = oracle ? "supervisor/" + supervisor_name +
+                          " is an oracle: it is trained on the ground truth itself, so it has no "
+                          "per-cluster targets to measure"
+                    : "supervisor/" + supervisor_name +
+                          " reported no cluster targets (it has none, or no dynamic cluster was "
+                          "labelled in these windows)";
   }
   fs::create_directories(dir);
   WriteFileAtomically((fs::path(dir) / "targets.json").string(), q.ToJson());
-  TEFLOW_LOG(kInfo) << "stage targets: " << label << ": " << q.windows << " windows, " << q.moving << " moving clusters"
-                    << (q.note.empty() ? "" : " (" + q.note + ")") << " -> " << (fs::path(dir) / "targets.json").generic_string();
+  TEFLOW_LOG(kInfo) << "stage targets: " << label << ": " << q.windows << " windows, " << q.moving
+                    << " moving clusters" << (q.note.empty() ? "" : " (" + q.note + ")") << " -> "
+                    << (fs::path(dir) / "targets.json").generic_string();
   return q;
 }
 
-TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, const std::string& dir, int64_t max_windows) {
+TargetQuality RunTargetsStage(const VariantPlan& v,
+                              const Registry& registry,
+                              const std::string& dir,
+                              int64_t max_windows) {
   const ExperimentConfig& c = v.config;
   const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
   auto supervisor = CreateObjective(registry, parts);
   BackboneNeeds backbone_needs = BackboneNeeds::ForFrames(2);
   std::vector<double> range;
   if (registry.Has(Backbone::kKind, c.model().name())) {
-    backbone_needs = registry.Create<Backbone>(c.model().name(), c.model().options(), "model.name")->Needs();
+    backbone_needs =
+        registry.Create<Backbone>(c.model().name(), c.model().options(), "model.name")->Needs();
     range = PointCloudRange(c.model().options());
   }
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
-  return MeasureTargets(*supervisor, DescribeObjective(parts), !OracleParts(registry, parts).empty(),
+  return MeasureTargets(*supervisor,
+                        DescribeObjective(parts),
+                        !OracleParts(registry, parts).empty(),
                         LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs())),
                         WindowsFor(backbone_needs, supervisor->Needs(), range),
-                        max_windows < 0 ? c.targets().max_windows() : max_windows, c.targets().moving_threshold(), v.name,
+                        max_windows < 0 ? c.targets().max_windows() : max_windows,
+                        c.targets().moving_threshold(),
+                        v.name,
                         dir);
 }
 

@@ -13,7 +13,8 @@
 
 namespace teflow::run_detail {
 
-/// file:line:column of the node at `path` of a variant's tree, "<default>" when the file does not set it.
+/// file:line:column of the node at `path` of a variant's tree, "<default>" when the file does not
+/// set it.
 inline std::string Where(const ConfigNode& tree, const std::string& path) {
   const ConfigNode* n = FindAtPath(tree, path);
   return n ? n->where().ToString() : "<default>";
@@ -26,7 +27,8 @@ inline std::filesystem::path VariantDir(const ExperimentPlan& plan, const Varian
 inline std::string Indent(const std::string& text, int spaces) {
   std::istringstream in(text);
   std::string line, out;
-  while (std::getline(in, line)) out += std::string(static_cast<std::size_t>(spaces), ' ') + line + "\n";
+  while (std::getline(in, line))
+    out += std::string(static_cast<std::size_t>(spaces), ' ') + line + "\n";
   return out;
 }
 

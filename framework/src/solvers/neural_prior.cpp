@@ -1,15 +1,17 @@
 #include "teflow/solvers/neural_prior.hpp"
 
+#include <torch/torch.h>
+
 #include <cmath>
 #include <limits>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
 namespace teflow {
 
-NeuralPriorImpl::NeuralPriorImpl(int64_t filter_size, int64_t layer_size, const std::string& activation) {
+NeuralPriorImpl::NeuralPriorImpl(int64_t filter_size,
+                                 int64_t layer_size,
+                                 const std::string& activation) {
   if (activation != "relu" && activation != "sigmoid") {
     throw ConfigError("neural prior: activation '" + activation + "' is not one of: relu, sigmoid");
   }
@@ -41,7 +43,10 @@ void NeuralPriorImpl::XavierInit() {
   }
 }
 
-NeuralPrior CloneNeuralPrior(const NeuralPrior& net, int64_t filter_size, int64_t layer_size, const std::string& activation) {
+NeuralPrior CloneNeuralPrior(const NeuralPrior& net,
+                             int64_t filter_size,
+                             int64_t layer_size,
+                             const std::string& activation) {
   NeuralPrior copy(filter_size, layer_size, activation);
   torch::NoGradGuard no_grad;
   const auto from = net->parameters();
@@ -73,12 +78,20 @@ void NeuralPriorOptions::Validate(OptionsCheck& c) const {
   c.Require(iterations_ >= 1, "iterations", iterations_, "iterations >= 1");
   c.Require(lr_ > 0, "lr", lr_, "lr > 0");
   c.Require(min_delta_ >= 0, "min_delta", min_delta_, "min_delta >= 0");
-  c.Require(early_patience_ >= 0, "early_patience", early_patience_, "early_patience >= 0 (0 = never stop early)");
-  c.Require(point_cloud_range_.size() == 6, "point_cloud_range", point_cloud_range_.size(), "six numbers");
+  c.Require(early_patience_ >= 0,
+            "early_patience",
+            early_patience_,
+            "early_patience >= 0 (0 = never stop early)");
+  c.Require(point_cloud_range_.size() == 6,
+            "point_cloud_range",
+            point_cloud_range_.size(),
+            "six numbers");
 }
 
-void FitNeuralPrior(const std::vector<torch::Tensor>& parameters, const NeuralPriorOptions& options,
-                    const NeuralPriorStep& step, SolverResult& result) {
+void FitNeuralPrior(const std::vector<torch::Tensor>& parameters,
+                    const NeuralPriorOptions& options,
+                    const NeuralPriorStep& step,
+                    SolverResult& result) {
   torch::AutoGradMode grad(true);
   torch::optim::Adam adam(parameters, torch::optim::AdamOptions(options.lr()).weight_decay(0.0));
   EarlyStopping early(options.early_patience(), options.min_delta());
@@ -102,4 +115,3 @@ void FitNeuralPrior(const std::vector<torch::Tensor>& parameters, const NeuralPr
 }
 
 }  // namespace teflow
-

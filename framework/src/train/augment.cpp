@@ -1,8 +1,8 @@
 #include "teflow/train/augment.hpp"
 
-#include <algorithm>
-
 #include <torch/torch.h>
+
+#include <algorithm>
 
 namespace teflow {
 namespace {
@@ -18,14 +18,19 @@ torch::Tensor Jitter(int64_t n, const AugmentSection& a, std::mt19937_64& rng) {
   float* v = noise.data_ptr<float>();
   std::normal_distribution<double> normal(0.0, a.jitter_sigma());
   const double clip = a.jitter_clip();
-  for (int64_t i = 0; i < n * 3; ++i) v[i] = static_cast<float>(std::clamp(normal(rng), -clip, clip));
+  for (int64_t i = 0; i < n * 3; ++i)
+    v[i] = static_cast<float>(std::clamp(normal(rng), -clip, clip));
   return noise;
 }
 
-torch::Tensor Points(const torch::Tensor& p, const torch::Tensor& signs, double height, const torch::Tensor& noise) {
+torch::Tensor Points(const torch::Tensor& p,
+                     const torch::Tensor& signs,
+                     double height,
+                     const torch::Tensor& noise) {
   if (!p.defined() || p.size(0) == 0) return p;
   torch::Tensor out = p.to(torch::kFloat32) * signs.to(p.device());
-  if (height != 0) out = out + torch::tensor({0.0F, 0.0F, static_cast<float>(height)}, out.options());
+  if (height != 0)
+    out = out + torch::tensor({0.0F, 0.0F, static_cast<float>(height)}, out.options());
   if (noise.defined()) out = out + noise.to(p.device());
   return out.to(p.scalar_type());
 }
@@ -40,19 +45,23 @@ torch::Tensor Vectors(const torch::Tensor& v, const torch::Tensor& signs) {
 AugmentDraw AugmentWindow(Window& window, const AugmentSection& a, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   AugmentDraw d;
-  if (unit(rng) < a.height_p()) d.height = std::uniform_real_distribution<double>(a.height_range()[0], a.height_range()[1])(rng);
+  if (unit(rng) < a.height_p())
+    d.height =
+        std::uniform_real_distribution<double>(a.height_range()[0], a.height_range()[1])(rng);
   d.flip_x = unit(rng) < a.flip_p();
   d.flip_y = unit(rng) < a.flip_p();
   const torch::Tensor signs = Signs(d);
   const bool jitter = a.jitter_sigma() > 0;
-  const torch::Tensor noise = jitter && window.points.defined() ? Jitter(window.points.size(0), a, rng) : torch::Tensor();
+  const torch::Tensor noise =
+      jitter && window.points.defined() ? Jitter(window.points.size(0), a, rng) : torch::Tensor();
   window.points = Points(window.points, signs, d.height, noise);
   window.original = Points(window.original, signs, d.height, noise);
   window.pose_flow = Vectors(window.pose_flow, signs);
   window.gt_flow = Vectors(window.gt_flow, signs);
   window.stored_flow = Vectors(window.stored_flow, signs);
   for (WindowFrame& f : window.frames) {
-    const torch::Tensor n = jitter && f.points.defined() ? Jitter(f.points.size(0), a, rng) : torch::Tensor();
+    const torch::Tensor n =
+        jitter && f.points.defined() ? Jitter(f.points.size(0), a, rng) : torch::Tensor();
     f.points = Points(f.points, signs, d.height, n);
     f.gt_flow = Vectors(f.gt_flow, signs);
   }

@@ -1,10 +1,10 @@
 #include "teflow/train/model_file.hpp"
 
+#include <torch/torch.h>
+
 #include <filesystem>
 #include <utility>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
@@ -22,7 +22,8 @@ torch::serialize::InputArchive OpenArchive(const std::string& path) {
   try {
     archive.load_from(path);
   } catch (const c10::Error& e) {
-    throw DataError(path + ": not a LibTorch model file (best.pt or model.pt of a teflow run): " + e.what_without_backtrace());
+    throw DataError(path + ": not a LibTorch model file (best.pt or model.pt of a teflow run): " +
+                    e.what_without_backtrace());
   }
   return archive;
 }
@@ -43,7 +44,9 @@ void SaveArchiveAtomically(torch::serialize::OutputArchive& archive, const std::
   fs::rename(tmp, path);
 }
 
-void SaveModelFile(const torch::nn::Module& model, const ModelRecord& record, const std::string& path) {
+void SaveModelFile(const torch::nn::Module& model,
+                   const ModelRecord& record,
+                   const std::string& path) {
   torch::serialize::OutputArchive archive;
   model.save(archive);
   if (!record.name.empty()) archive.write(kRecordKey, c10::IValue(record.ToYaml()));
@@ -59,7 +62,8 @@ ModelFile::ModelFile(const std::string& path)
     const ConfigNode root = ParseYaml(stored.toStringRef(), path + " (" + kRecordKey + ")");
     record.name = root.At("name").AsString();
     if (const ConfigNode* options = root.Find("options")) record.options = *options;
-    if (const ConfigNode* history = root.Find("window_history")) record.window_history = history->AsInt();
+    if (const ConfigNode* history = root.Find("window_history"))
+      record.window_history = history->AsInt();
   } catch (const ConfigError& e) {
     throw DataError(path + ": its model record does not parse: " + e.what());
   }
@@ -69,10 +73,12 @@ ModelFile::ModelFile(const std::string& path)
 ModelFile::~ModelFile() = default;
 
 void ModelFile::LoadWeightsInto(torch::nn::Module& model, const std::string& what) const {
-  const std::string mismatch = path_ + ": its tensors do not fit " + what + " (another backbone or other options?): ";
+  const std::string mismatch =
+      path_ + ": its tensors do not fit " + what + " (another backbone or other options?): ";
   // LibTorch's load replaces each tensor whatever its shape, so the shapes are compared here.
   std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
-  for (const auto& p : model.named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
+  for (const auto& p : model.named_parameters())
+    shapes.emplace_back(p.key(), p.value().sizes().vec());
   for (const auto& b : model.named_buffers()) shapes.emplace_back(b.key(), b.value().sizes().vec());
   try {
     model.load(*archive_);
@@ -83,8 +89,8 @@ void ModelFile::LoadWeightsInto(torch::nn::Module& model, const std::string& wha
   const auto check = [&](const std::string& key, const torch::Tensor& t) {
     const auto& [name, before] = shapes.at(i++);
     if (name != key || t.sizes().vec() != before) {
-      throw DataError(mismatch + name + " is " + c10::str(t.sizes()) + " in the file, " + c10::str(c10::IntArrayRef(before)) +
-                      " in the module");
+      throw DataError(mismatch + name + " is " + c10::str(t.sizes()) + " in the file, " +
+                      c10::str(c10::IntArrayRef(before)) + " in the module");
     }
   };
   for (const auto& p : model.named_parameters()) check(p.key(), p.value());

@@ -1,10 +1,10 @@
 #include "teflow/train/objective.hpp"
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
 
@@ -13,7 +13,8 @@ namespace {
 
 class ComposedSupervisor final : public Supervisor {
  public:
-  ComposedSupervisor(std::vector<std::shared_ptr<Supervisor>> parts, std::vector<std::string> names,
+  ComposedSupervisor(std::vector<std::shared_ptr<Supervisor>> parts,
+                     std::vector<std::string> names,
                      std::vector<double> weights)
       : parts_(std::move(parts)), names_(std::move(names)), weights_(std::move(weights)) {}
 
@@ -25,20 +26,25 @@ class ComposedSupervisor final : public Supervisor {
       merged.dynamic_labels = merged.dynamic_labels || n.dynamic_labels;
       merged.cluster_labels = merged.cluster_labels || n.cluster_labels;
       merged.ground_truth = merged.ground_truth || n.ground_truth;
-      if (!n.stored_flow.empty() && !merged.stored_flow.empty() && n.stored_flow != merged.stored_flow) {
-        throw ConfigError("supervisor: the composed parts read different stored flows ('" + merged.stored_flow +
-                          "' and '" + n.stored_flow + "'); a window carries one (Window::stored_flow)");
+      if (!n.stored_flow.empty() && !merged.stored_flow.empty() &&
+          n.stored_flow != merged.stored_flow) {
+        throw ConfigError("supervisor: the composed parts read different stored flows ('" +
+                          merged.stored_flow + "' and '" + n.stored_flow +
+                          "'); a window carries one (Window::stored_flow)");
       }
       if (!n.stored_flow.empty()) merged.stored_flow = n.stored_flow;
     }
     std::sort(merged.frames.begin(), merged.frames.end());
-    merged.frames.erase(std::unique(merged.frames.begin(), merged.frames.end()), merged.frames.end());
+    merged.frames.erase(std::unique(merged.frames.begin(), merged.frames.end()),
+                        merged.frames.end());
     return merged;
   }
 
-  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+  std::vector<LossTerm> Compute(const Batch& batch,
+                                const std::vector<torch::Tensor>& flow) override {
     std::vector<LossTerm> terms;
-    for (std::size_t p = 0; p < parts_.size(); ++p) Append(p, parts_[p]->Compute(batch, flow), terms);
+    for (std::size_t p = 0; p < parts_.size(); ++p)
+      Append(p, parts_[p]->Compute(batch, flow), terms);
     return terms;
   }
 
@@ -52,7 +58,8 @@ class ComposedSupervisor final : public Supervisor {
     return out;
   }
 
-  std::vector<ClusterSupervision> Targets(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+  std::vector<ClusterSupervision> Targets(const Batch& batch,
+                                          const std::vector<torch::Tensor>& flow) override {
     std::vector<ClusterSupervision> out;
     for (const auto& part : parts_) {
       for (ClusterSupervision& c : part->Targets(batch, flow)) out.push_back(std::move(c));
@@ -83,15 +90,19 @@ std::string Number(double v) {
 }  // namespace
 
 std::shared_ptr<Supervisor> ComposeSupervisors(std::vector<std::shared_ptr<Supervisor>> parts,
-                                               std::vector<std::string> names, std::vector<double> weights) {
+                                               std::vector<std::string> names,
+                                               std::vector<double> weights) {
   if (parts.empty() || parts.size() != names.size() || parts.size() != weights.size()) {
     throw ConfigError("composing supervisors: " + std::to_string(parts.size()) + " supervisors, " +
-                      std::to_string(names.size()) + " names and " + std::to_string(weights.size()) + " weights");
+                      std::to_string(names.size()) + " names and " +
+                      std::to_string(weights.size()) + " weights");
   }
-  return std::make_shared<ComposedSupervisor>(std::move(parts), std::move(names), std::move(weights));
+  return std::make_shared<ComposedSupervisor>(
+      std::move(parts), std::move(names), std::move(weights));
 }
 
-std::shared_ptr<Supervisor> CreateObjective(const Registry& registry, const std::vector<ObjectivePart>& parts) {
+std::shared_ptr<Supervisor> CreateObjective(const Registry& registry,
+                                            const std::vector<ObjectivePart>& parts) {
   if (parts.empty()) throw ConfigError("supervisor: no supervisor named (set supervisor.name)");
   std::vector<std::shared_ptr<Supervisor>> made;
   std::vector<std::string> names;
@@ -99,13 +110,14 @@ std::shared_ptr<Supervisor> CreateObjective(const Registry& registry, const std:
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const ObjectivePart& part = parts[i];
     if (!std::isfinite(part.weight) || part.weight < 0) {
-      throw ConfigError(part.where + ": supervisor/" + part.name + ": weight " + Number(part.weight) +
-                        "; a weight is finite and >= 0");
+      throw ConfigError(part.where + ": supervisor/" + part.name + ": weight " +
+                        Number(part.weight) + "; a weight is finite and >= 0");
     }
     for (std::size_t j = 0; j < i; ++j) {
       if (parts[j].name == part.name) {
-        throw ConfigError(part.where + ": supervisor/" + part.name + " is already part of the objective (" +
-                          parts[j].where + "); one entry per supervisor, its weight scales all of its terms");
+        throw ConfigError(part.where + ": supervisor/" + part.name +
+                          " is already part of the objective (" + parts[j].where +
+                          "); one entry per supervisor, its weight scales all of its terms");
       }
     }
     made.push_back(CreateSupervisor(registry, part.name, part.options, part.where));
@@ -116,10 +128,12 @@ std::shared_ptr<Supervisor> CreateObjective(const Registry& registry, const std:
   return ComposeSupervisors(std::move(made), std::move(names), std::move(weights));
 }
 
-std::vector<std::string> OracleParts(const Registry& registry, const std::vector<ObjectivePart>& parts) {
+std::vector<std::string> OracleParts(const Registry& registry,
+                                     const std::vector<ObjectivePart>& parts) {
   std::vector<std::string> out;
   for (const ObjectivePart& part : parts) {
-    if (registry.Has(Supervisor::kKind, part.name) && registry.Find(Supervisor::kKind, part.name).info.oracle) {
+    if (registry.Has(Supervisor::kKind, part.name) &&
+        registry.Find(Supervisor::kKind, part.name).info.oracle) {
       out.push_back("supervisor/" + part.name);
     }
   }

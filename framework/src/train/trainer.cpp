@@ -1,10 +1,13 @@
 #include "teflow/train/trainer.hpp"
 
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -12,13 +15,10 @@
 #include <random>
 #include <sstream>
 
-#include <ATen/CPUGeneratorImpl.h>
-#include <torch/torch.h>
-
 #include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/number_text.hpp"
-#include "teflow/core/files.hpp"
 #include "teflow/core/progress.hpp"
 #include "teflow/dist/gradient_averager.hpp"
 #include "teflow/dist/process_group.hpp"
@@ -81,10 +81,14 @@ struct Progress {
   int64_t epoch_steps = 0;
   double best_value = std::nan("");
   int64_t best_step = -1, best_epoch = -1;
-  int64_t global_batch = 0;  // windows per step over all ranks (0: a checkpoint from before it was recorded)
+  int64_t global_batch =
+      0;  // windows per step over all ranks (0: a checkpoint from before it was recorded)
 };
 
-void SaveCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const Progress& p, const std::string& config,
+void SaveCheckpoint(Backbone& backbone,
+                    torch::optim::Optimizer& optimizer,
+                    const Progress& p,
+                    const std::string& config,
                     const fs::path& path) {
   torch::serialize::OutputArchive model, opt, root;
   root.write("config", c10::IValue(config));
@@ -118,11 +122,13 @@ std::string FirstDifference(const std::string& now, const std::string& then) {
   std::istringstream a(now), b(then);
   std::string la, lb;
   for (int line = 1;; ++line) {
-    const bool more_a = static_cast<bool>(std::getline(a, la)), more_b = static_cast<bool>(std::getline(b, lb));
+    const bool more_a = static_cast<bool>(std::getline(a, la)),
+               more_b = static_cast<bool>(std::getline(b, lb));
     if (!more_a && !more_b) return "";
     if (!more_a) la = "<end>";
     if (!more_b) lb = "<end>";
-    if (la != lb) return "line " + std::to_string(line) + ": '" + la + "' now, '" + lb + "' in the checkpoint";
+    if (la != lb)
+      return "line " + std::to_string(line) + ": '" + la + "' now, '" + lb + "' in the checkpoint";
   }
 }
 
@@ -141,25 +147,30 @@ std::string WithoutTrainBatchSize(const std::string& config) {
   return out;
 }
 
-Progress LoadCheckpoint(Backbone& backbone, torch::optim::Optimizer& optimizer, const std::string& config,
+Progress LoadCheckpoint(Backbone& backbone,
+                        torch::optim::Optimizer& optimizer,
+                        const std::string& config,
                         const fs::path& path) {
   torch::serialize::InputArchive root, model, opt;
   try {
     root.load_from(path.string());
   } catch (const c10::Error& e) {
-    throw DataError(path.generic_string() + ": not a readable teflow checkpoint (" + e.what_without_backtrace() +
+    throw DataError(path.generic_string() + ": not a readable teflow checkpoint (" +
+                    e.what_without_backtrace() +
                     "); delete it to train this variant from the start");
   }
   torch::Tensor recorded_batch;  // checked by the caller against ranks x batch size
   const bool global_batch_recorded = root.try_read("global_batch", recorded_batch);
   if (c10::IValue stored; !config.empty() && root.try_read("config", stored) && stored.isString()) {
     const std::string difference =
-        global_batch_recorded ? FirstDifference(WithoutTrainBatchSize(config), WithoutTrainBatchSize(stored.toStringRef()))
+        global_batch_recorded ? FirstDifference(WithoutTrainBatchSize(config),
+                                                WithoutTrainBatchSize(stored.toStringRef()))
                               : FirstDifference(config, stored.toStringRef());
     if (!difference.empty()) {
-      throw ConfigError(path.generic_string() + " was written under another configuration (" + difference +
-                        "); --resume continues only the same run: restore the settings, or delete the variant's "
-                        "folder to train it again");
+      throw ConfigError(
+          path.generic_string() + " was written under another configuration (" + difference +
+          "); --resume continues only the same run: restore the settings, or delete the variant's "
+          "folder to train it again");
     }
   }
   root.read("model", model);
@@ -211,13 +222,17 @@ void AppendValidation(const fs::path& path, const EvalReport& report, int64_t ep
   out << "\n";
 }
 
-void WriteBest(Backbone& backbone, const ModelRecord& record, const fs::path& dir, const std::string& monitor,
+void WriteBest(Backbone& backbone,
+               const ModelRecord& record,
+               const fs::path& dir,
+               const std::string& monitor,
                const Progress& p) {
   SaveModelFile(backbone, record, (dir / "best.pt").string());
-  WriteFileAtomically((dir / "best.json").string(), "{\"monitor\": " + JsonString(monitor) + ", \"value\": " +
-                                                        JsonNumber(p.best_value) + ", \"epoch\": " +
-                                                        std::to_string(p.best_epoch) + ", \"step\": " +
-                                                        std::to_string(p.best_step) + "}\n");
+  WriteFileAtomically((dir / "best.json").string(),
+                      "{\"monitor\": " + JsonString(monitor) +
+                          ", \"value\": " + JsonNumber(p.best_value) +
+                          ", \"epoch\": " + std::to_string(p.best_epoch) +
+                          ", \"step\": " + std::to_string(p.best_step) + "}\n");
 }
 
 }  // namespace
@@ -232,17 +247,23 @@ double LearningRate(const TrainSection& t, int64_t epoch) {
     if (epoch < w) return t.lr() * static_cast<double>(epoch + 1) / static_cast<double>(w);
     const double min_lr = s.min_lr_factor() * t.lr();
     const double span = static_cast<double>(std::max<int64_t>(1, t.epochs() - w));
-    return min_lr + 0.5 * (t.lr() - min_lr) * (1.0 + std::cos(M_PI * static_cast<double>(epoch - w) / span));
+    return min_lr +
+           0.5 * (t.lr() - min_lr) * (1.0 + std::cos(M_PI * static_cast<double>(epoch - w) / span));
   }
   return t.lr();
 }
 
-WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor, const std::vector<double>& range) {
+WindowOptions WindowsFor(const BackboneNeeds& backbone,
+                         const SupervisorNeeds& supervisor,
+                         const std::vector<double>& range) {
   int64_t history = 0;
   for (int o : backbone.frames) history = std::max<int64_t>(history, -o);
   for (int o : supervisor.frames) history = std::max<int64_t>(history, -o);
   WindowOptions w;
-  w.history(history).range(range).with_ground_truth(supervisor.ground_truth).stored_flow(supervisor.stored_flow);
+  w.history(history)
+      .range(range)
+      .with_ground_truth(supervisor.ground_truth)
+      .stored_flow(supervisor.stored_flow);
   return w;
 }
 
@@ -258,14 +279,16 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   const TrainSection& t = job.train;
   std::vector<Sample> samples;
   for (const Scene* scene : job.scenes)
-    for (int64_t frame : TargetFrames(scene->size(), job.window.history())) samples.push_back({scene, frame});
+    for (int64_t frame : TargetFrames(scene->size(), job.window.history()))
+      samples.push_back({scene, frame});
   if (samples.empty()) {
-    throw DataError("train " + job.label + ": no scene has a target frame with " + std::to_string(job.window.history()) +
-                    " past frames and a next frame");
+    throw DataError("train " + job.label + ": no scene has a target frame with " +
+                    std::to_string(job.window.history()) + " past frames and a next frame");
   }
   ProcessGroup* const group = job.group;
   const int world = group ? group->world_size() : 1, rank = group ? group->rank() : 0;
-  const bool writer = rank == 0;  // the one rank that writes files, scores the validation and draws progress
+  const bool writer =
+      rank == 0;  // the one rank that writes files, scores the validation and draws progress
   const int64_t batch = std::max<int64_t>(1, t.batch_size());
   const int64_t per_epoch = ShardedStepsPerEpoch(samples.size(), batch, world);
   int64_t total = per_epoch * t.epochs();
@@ -276,13 +299,16 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   if (validating) {
     // The monitored key must exist before an epoch is spent finding out that it does not.
     const EvalReport probe = Evaluator(job.validation_metrics).Report();
-    if (std::none_of(probe.values.begin(), probe.values.end(), [&](const MetricValue& m) { return m.key == val.monitor(); })) {
+    if (std::none_of(probe.values.begin(), probe.values.end(), [&](const MetricValue& m) {
+          return m.key == val.monitor();
+        })) {
       std::string keys;
       for (const MetricValue& m : probe.values) keys += (keys.empty() ? "" : ", ") + m.key;
-      throw ConfigError("train.validation.monitor: '" + val.monitor() + "' is not a value of the validation metrics; " +
-                        "available: " + keys);
+      throw ConfigError("train.validation.monitor: '" + val.monitor() +
+                        "' is not a value of the validation metrics; " + "available: " + keys);
     }
-    validation_frames = EvalFrames(job.validation_scenes, job.validation_window.history(), val.max_frames());
+    validation_frames =
+        EvalFrames(job.validation_scenes, job.validation_window.history(), val.max_frames());
   }
 
   std::vector<torch::Tensor> params = backbone.parameters();
@@ -307,11 +333,12 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   if (job.resume && fs::exists(checkpoint)) {
     p = LoadCheckpoint(backbone, *optimizer, job.config_yaml, checkpoint);
     if (p.global_batch > 0 && p.global_batch != batch * world) {
-      throw ConfigError(checkpoint.generic_string() + " was trained with " + std::to_string(p.global_batch) +
-                        " windows per step over all ranks; this run has " + std::to_string(batch * world) + " (" +
-                        std::to_string(world) + " rank(s) x train.batch_size " + std::to_string(batch) +
-                        "): --resume needs the same global batch (on another number of ranks, set "
-                        "train.batch_size to keep it)");
+      throw ConfigError(
+          checkpoint.generic_string() + " was trained with " + std::to_string(p.global_batch) +
+          " windows per step over all ranks; this run has " + std::to_string(batch * world) + " (" +
+          std::to_string(world) + " rank(s) x train.batch_size " + std::to_string(batch) +
+          "): --resume needs the same global batch (on another number of ranks, set "
+          "train.batch_size to keep it)");
     }
     result.resumed_from_step = p.steps;
     if (writer) {
@@ -325,9 +352,9 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       p.epoch_loss = 0;
       p.epoch_steps = 0;
     }
-    TEFLOW_LOG(kInfo) << "train " << job.label << ": resumed from " << checkpoint.generic_string() << " at step "
-                      << p.steps << " (epoch " << p.epoch + 1 << ", " << p.batches_done << " of " << per_epoch
-                      << " steps done)";
+    TEFLOW_LOG(kInfo) << "train " << job.label << ": resumed from " << checkpoint.generic_string()
+                      << " at step " << p.steps << " (epoch " << p.epoch + 1 << ", "
+                      << p.batches_done << " of " << per_epoch << " steps done)";
   } else if (writer) {
     fs::remove(validation_csv);
     fs::remove(dir / "best.pt");
@@ -336,14 +363,17 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   p.global_batch = batch * world;
   const bool sync_batch_norm = group != nullptr && t.sync_batch_norm();
   if (sync_batch_norm && writer) {
-    TEFLOW_LOG(kInfo) << "train " << job.label << ": batch norm synchronised over " << world << " ranks";
+    TEFLOW_LOG(kInfo) << "train " << job.label << ": batch norm synchronised over " << world
+                      << " ranks";
   }
   std::unique_ptr<GradientAverager> averager;
   if (group) {  // every rank starts from rank 0's weights and batch-norm statistics
     BroadcastFromRankZero(backbone, *group);
     // Synchronised batch norms all-reduce inside the backward; bucket all-reduces started by hooks
     // during the backward could then be ordered differently on two ranks, so they wait for its end.
-    averager = std::make_unique<GradientAverager>(params, *group, GradientAverager::kDefaultBucketBytes,
+    averager = std::make_unique<GradientAverager>(params,
+                                                  *group,
+                                                  GradientAverager::kDefaultBucketBytes,
                                                   /*overlap=*/!sync_batch_norm);
   }
   const auto mode = result.resumed_from_step >= 0 ? std::ios::app : std::ios::trunc;
@@ -360,7 +390,10 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     jsonl.flush();
     csv.flush();
     try {
-      WriteLossCurve((dir / "metrics.csv").string(), validation_csv.string(), val.monitor(), (dir / "loss.png").string(),
+      WriteLossCurve((dir / "metrics.csv").string(),
+                     validation_csv.string(),
+                     val.monitor(),
+                     (dir / "loss.png").string(),
                      curve_title);
     } catch (const Error& e) {  // a picture must never stop training
       TEFLOW_LOG(kWarn) << "train " << job.label << ": loss.png not drawn: " << e.what();
@@ -374,7 +407,8 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   ProgressBar bar("train " + job.label, static_cast<long>(total), bar_options);
   StepProfile profile;  // this call's steps (a resumed run profiles the steps after the resume)
   if (p.steps > 0) bar.Advance(static_cast<long>(p.steps), "resumed");
-  for (; p.epoch < t.epochs() && p.steps < total; ++p.epoch, p.batches_done = 0, p.epoch_loss = 0, p.epoch_steps = 0) {
+  for (; p.epoch < t.epochs() && p.steps < total;
+       ++p.epoch, p.batches_done = 0, p.epoch_loss = 0, p.epoch_steps = 0) {
     const int64_t epoch = p.epoch;
     const double lr = LearningRate(t, epoch);
     for (auto& param_group : optimizer->param_groups()) param_group.options().set_lr(lr);
@@ -386,8 +420,10 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       StepTimer timer(profile);
       if (group) group->MarkStep(p.steps + 1);
       Batch windows;
-      // The augmentation of a step depends only on (seed, epoch, step in the epoch[, rank]): a resumed run draws the same.
-      std::vector<uint64_t> seed_words{static_cast<uint64_t>(t.seed()), static_cast<uint64_t>(epoch), static_cast<uint64_t>(b)};
+      // The augmentation of a step depends only on (seed, epoch, step in the epoch[, rank]): a
+      // resumed run draws the same.
+      std::vector<uint64_t> seed_words{
+          static_cast<uint64_t>(t.seed()), static_cast<uint64_t>(epoch), static_cast<uint64_t>(b)};
       if (world > 1) seed_words.push_back(static_cast<uint64_t>(rank));
       std::seed_seq augment_seed(seed_words.begin(), seed_words.end());
       std::mt19937_64 augment_rng(augment_seed);
@@ -415,7 +451,8 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       double value = local_value;
       if (group) {
         std::vector<torch::Tensor> agree{torch::tensor(
-            {non_finite ? 1.0 : 0.0, any_gradient ? 1.0 : 0.0, non_finite ? 0.0 : local_value}, torch::kFloat64)};
+            {non_finite ? 1.0 : 0.0, any_gradient ? 1.0 : 0.0, non_finite ? 0.0 : local_value},
+            torch::kFloat64)};
         group->AllReduceSum(agree);
         const torch::Tensor sums = agree.front();
         non_finite = sums[0].item<double>() > 0;
@@ -426,7 +463,8 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       ++b;
       if (non_finite) {
         ++p.skipped;
-        TEFLOW_LOG(kWarn) << "train " << job.label << ": step " << p.steps << " has a non-finite loss; skipped";
+        TEFLOW_LOG(kWarn) << "train " << job.label << ": step " << p.steps
+                          << " has a non-finite loss; skipped";
       } else if (!any_gradient) {
         // No term depends on the prediction in this batch (e.g. only the dynamic cluster loss is
         // on and the windows have no dynamic cluster): nothing to learn from; the step counts.
@@ -452,12 +490,14 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         p.epoch_loss += value;
         ++p.epoch_steps;
       }
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      jsonl << "{\"epoch\": " << epoch << ", \"step\": " << p.steps << ", \"lr\": " << JsonNumber(lr)
-            << ", \"loss\": " << JsonNumber(value);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      jsonl << "{\"epoch\": " << epoch << ", \"step\": " << p.steps
+            << ", \"lr\": " << JsonNumber(lr) << ", \"loss\": " << JsonNumber(value);
       std::vector<double> term_values;
       for (const LossTerm& term : terms) term_values.push_back(term.value.item<double>());
-      for (std::size_t k = 0; k < terms.size(); ++k) jsonl << ", \"" << terms[k].name << "\": " << JsonNumber(term_values[k]);
+      for (std::size_t k = 0; k < terms.size(); ++k)
+        jsonl << ", \"" << terms[k].name << "\": " << JsonNumber(term_values[k]);
       jsonl << ", \"seconds\": " << JsonNumber(seconds) << "}\n";
       if (!csv_header) {
         csv << "epoch,step,lr,loss";
@@ -473,7 +513,8 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       postfix << "epoch " << epoch + 1 << "/" << t.epochs() << " loss=" << value;
       bar.Advance(1, postfix.str());
       const bool epoch_ends = b == per_epoch || p.steps == total;
-      if (writer && t.checkpoint_every() > 0 && p.steps % t.checkpoint_every() == 0 && !epoch_ends) {
+      if (writer && t.checkpoint_every() > 0 && p.steps % t.checkpoint_every() == 0 &&
+          !epoch_ends) {
         jsonl.flush();
         csv.flush();
         SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
@@ -491,23 +532,34 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     const bool last = epoch + 1 == t.epochs() || p.steps >= total;
     const bool validate_now = validating && ((epoch + 1) % val.every() == 0 || last);
     if (validate_now) {
-      if (group) BroadcastFromRankZero(backbone, *group);  // every rank validates with rank 0's model
-      EvalReport report = EvaluateBackbone(backbone, validation_frames, job.validation_window, job.validation_metrics,
-                                           job.label + " validation", {}, group);
+      if (group)
+        BroadcastFromRankZero(backbone, *group);  // every rank validates with rank 0's model
+      EvalReport report = EvaluateBackbone(backbone,
+                                           validation_frames,
+                                           job.validation_window,
+                                           job.validation_metrics,
+                                           job.label + " validation",
+                                           {},
+                                           group);
       backbone.train();
       if (writer) {
-        // validation.csv logs quality only: wall times (runtime.*) differ between identical runs, and
-        // a resumed run must log exactly the values of an uninterrupted one.
-        report.values.erase(std::remove_if(report.values.begin(), report.values.end(),
-                                           [](const MetricValue& m) { return m.key.rfind("runtime.", 0) == 0; }),
-                            report.values.end());
+        // validation.csv logs quality only: wall times (runtime.*) differ between identical runs,
+        // and a resumed run must log exactly the values of an uninterrupted one.
+        report.values.erase(
+            std::remove_if(report.values.begin(),
+                           report.values.end(),
+                           [](const MetricValue& m) { return m.key.rfind("runtime.", 0) == 0; }),
+            report.values.end());
         ++result.validations;
         const double value = report.Value(val.monitor());
         AppendValidation(validation_csv, report, epoch, p.steps);
-        const bool better = std::isfinite(value) && (!std::isfinite(p.best_value) || value < p.best_value);
-        TEFLOW_LOG(kInfo) << "train " << job.label << ": validation after epoch " << epoch + 1 << " (step " << p.steps
-                          << ", " << report.frames << " frames" << (group ? " shared by " + std::to_string(world) + " ranks" : "")
-                          << "): " << val.monitor() << " = " << ShortestDouble(value) << (better ? " (best so far -> best.pt)" : "");
+        const bool better =
+            std::isfinite(value) && (!std::isfinite(p.best_value) || value < p.best_value);
+        TEFLOW_LOG(kInfo) << "train " << job.label << ": validation after epoch " << epoch + 1
+                          << " (step " << p.steps << ", " << report.frames << " frames"
+                          << (group ? " shared by " + std::to_string(world) + " ranks" : "")
+                          << "): " << val.monitor() << " = " << ShortestDouble(value)
+                          << (better ? " (best so far -> best.pt)" : "");
         if (better) {
           p.best_value = value;
           p.best_step = p.steps;
@@ -522,12 +574,14 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     if (writer) SaveCheckpoint(backbone, *optimizer, p, job.config_yaml, checkpoint);
     draw_curve();
     epoch_end.Lap("checkpoint");
-    result.last_loss = p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
+    result.last_loss =
+        p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
   }
   bar.Finish();
   if (writer && profile.steps() > 0) {
     WriteFileAtomically((dir / "step_profile.json").string(), profile.Json());
-    TEFLOW_LOG(kInfo) << "train " << job.label << ": " << profile.Summary() << " (-> step_profile.json)";
+    TEFLOW_LOG(kInfo) << "train " << job.label << ": " << profile.Summary()
+                      << " (-> step_profile.json)";
   }
   if (writer) {
     SaveModelFile(backbone, record, (dir / "model.pt").string());

@@ -38,18 +38,22 @@ Rgb FlowColor(double u, double v, double max_radius) {
   std::array<double, 3> rgb{};
   for (int c = 0; c < 3; ++c) {
     double col = ((1 - f) * wheel[static_cast<std::size_t>(k0)][static_cast<std::size_t>(c)] +
-                  f * wheel[static_cast<std::size_t>(k1)][static_cast<std::size_t>(c)]) / 255.0;
+                  f * wheel[static_cast<std::size_t>(k1)][static_cast<std::size_t>(c)]) /
+                 255.0;
     col = radius <= 1.0 ? 1.0 - radius * (1.0 - col) : col * 0.75;  // small flow fades to white
     rgb[static_cast<std::size_t>(c)] = std::clamp(col, 0.0, 1.0) * 255.0;
   }
-  return {static_cast<std::uint8_t>(rgb[0]), static_cast<std::uint8_t>(rgb[1]), static_cast<std::uint8_t>(rgb[2])};
+  return {static_cast<std::uint8_t>(rgb[0]),
+          static_cast<std::uint8_t>(rgb[1]),
+          static_cast<std::uint8_t>(rgb[2])};
 }
 
 void DrawFlowWheel(Image& image, int cx, int cy, int radius, double max_radius) {
   for (int dy = -radius; dy <= radius; ++dy) {
     for (int dx = -radius; dx <= radius; ++dx) {
       if (dx * dx + dy * dy > radius * radius) continue;
-      const double u = max_radius * dx / radius, v = -max_radius * dy / radius;  // image y points down
+      const double u = max_radius * dx / radius,
+                   v = -max_radius * dy / radius;  // image y points down
       image.Set(cx + dx, cy + dy, FlowColor(u, v, max_radius));
     }
   }

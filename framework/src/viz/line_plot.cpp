@@ -23,8 +23,16 @@ std::string TickText(double v) {
 }  // namespace
 
 Rgb SeriesColour(std::size_t index) {
-  static const Rgb kColours[] = {{0, 0, 0},      {31, 119, 180}, {214, 39, 40},  {44, 160, 44},  {255, 127, 14},
-                                 {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {23, 190, 207}, {127, 127, 127}};
+  static const Rgb kColours[] = {{0, 0, 0},
+                                 {31, 119, 180},
+                                 {214, 39, 40},
+                                 {44, 160, 44},
+                                 {255, 127, 14},
+                                 {148, 103, 189},
+                                 {140, 86, 75},
+                                 {227, 119, 194},
+                                 {23, 190, 207},
+                                 {127, 127, 127}};
   return kColours[index % (sizeof kColours / sizeof kColours[0])];
 }
 
@@ -57,7 +65,9 @@ Image RenderLinePlot(const std::vector<PlotSeries>& series, const PlotOptions& o
     lx += width;
   }
   const int top = series.empty() ? 34 : ly + 28;
-  const auto usable = [&](double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!o.log_y() || y > 0); };
+  const auto usable = [&](double x, double y) {
+    return std::isfinite(x) && std::isfinite(y) && (!o.log_y() || y > 0);
+  };
   const auto yv = [&](double y) { return o.log_y() ? std::log10(y) : y; };
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   for (const PlotSeries& s : series)
@@ -75,8 +85,12 @@ Image RenderLinePlot(const std::vector<PlotSeries>& series, const PlotOptions& o
   const double pad = 0.04 * (y1 - y0);
   y0 -= pad, y1 += pad;
   if (o.log_y()) y0 = std::floor(y0 * 2) / 2, y1 = std::ceil(y1 * 2) / 2;  // half decades
-  const auto px = [&](double x) { return left + static_cast<int>(std::lround((x - x0) / (x1 - x0) * (right - left))); };
-  const auto py = [&](double y) { return bottom - static_cast<int>(std::lround((yv(y) - y0) / (y1 - y0) * (bottom - top))); };
+  const auto px = [&](double x) {
+    return left + static_cast<int>(std::lround((x - x0) / (x1 - x0) * (right - left)));
+  };
+  const auto py = [&](double y) {
+    return bottom - static_cast<int>(std::lround((yv(y) - y0) / (y1 - y0) * (bottom - top)));
+  };
 
   // Grid, ticks and labels.
   const Rgb grid{225, 225, 225}, ink{0, 0, 0};
@@ -84,7 +98,8 @@ Image RenderLinePlot(const std::vector<PlotSeries>& series, const PlotOptions& o
   if (o.log_y()) {
     for (double e = std::ceil(y0); e <= y1 + 1e-9; e += 1) yticks.push_back(std::pow(10.0, e));
     if (yticks.size() < 2)
-      for (double e = std::ceil(y0 * 2) / 2; e <= y1 + 1e-9; e += 0.5) yticks.push_back(std::pow(10.0, e));
+      for (double e = std::ceil(y0 * 2) / 2; e <= y1 + 1e-9; e += 0.5)
+        yticks.push_back(std::pow(10.0, e));
   } else {
     yticks = NiceTicks(y0, y1);
   }
@@ -105,7 +120,11 @@ Image RenderLinePlot(const std::vector<PlotSeries>& series, const PlotOptions& o
   img.DrawLine(left, top, left, bottom, ink, 2);
   img.DrawLine(left, bottom, right, bottom, ink, 2);
   if (!o.x_label().empty())
-    img.DrawText((left + right) / 2 - 6 * static_cast<int>(o.x_label().size()), bottom + 28, o.x_label(), ink, 2);
+    img.DrawText((left + right) / 2 - 6 * static_cast<int>(o.x_label().size()),
+                 bottom + 28,
+                 o.x_label(),
+                 ink,
+                 2);
 
   // Series, then the legend (top right, one line each).
   for (const PlotSeries& s : series) {

@@ -51,8 +51,9 @@ CsvColumns ReadCsvColumns(const std::string& path) {
     if (line.empty()) continue;
     const std::vector<std::string> cells = SplitCells(line);
     if (cells.size() != csv.names.size()) {
-      throw DataError(path + ": line " + std::to_string(row) + " has " + std::to_string(cells.size()) +
-                      " cells; the header has " + std::to_string(csv.names.size()));
+      throw DataError(path + ": line " + std::to_string(row) + " has " +
+                      std::to_string(cells.size()) + " cells; the header has " +
+                      std::to_string(csv.names.size()));
     }
     for (std::size_t c = 0; c < cells.size(); ++c) {
       char* end = nullptr;
@@ -71,14 +72,18 @@ std::vector<double> MovingAverage(const std::vector<double>& v, int window) {
     double sum = 0;
     int count = 0;
     for (int j = std::max(0, i - half); j <= std::min(n - 1, i + half); ++j)
-      if (std::isfinite(v[static_cast<std::size_t>(j)])) sum += v[static_cast<std::size_t>(j)], ++count;
+      if (std::isfinite(v[static_cast<std::size_t>(j)]))
+        sum += v[static_cast<std::size_t>(j)], ++count;
     if (count > 0) out[static_cast<std::size_t>(i)] = sum / count;
   }
   return out;
 }
 
-void WriteLossCurve(const std::string& metrics_csv, const std::string& validation_csv, const std::string& monitor,
-                    const std::string& png, const std::string& title) {
+void WriteLossCurve(const std::string& metrics_csv,
+                    const std::string& validation_csv,
+                    const std::string& monitor,
+                    const std::string& png,
+                    const std::string& title) {
   const CsvColumns log = ReadCsvColumns(metrics_csv);
   const std::vector<double>& steps = log.Column("step");
   const int window = std::max(1, static_cast<int>(steps.size() / 50));
@@ -87,18 +92,32 @@ void WriteLossCurve(const std::string& metrics_csv, const std::string& validatio
     if (name == "epoch" || name == "step" || name == "lr" || name == "seconds") continue;
     const std::vector<double>& v = log.Column(name);
     // A term that never exceeds 0 has no place on a log axis: the legend says so instead.
-    const bool positive = std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x) && x > 0; });
-    series.push_back({positive ? name : name + " (always 0)", steps, MovingAverage(v, window), SeriesColour(series.size()), false});
+    const bool positive =
+        std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x) && x > 0; });
+    series.push_back({positive ? name : name + " (always 0)",
+                      steps,
+                      MovingAverage(v, window),
+                      SeriesColour(series.size()),
+                      false});
   }
-  const std::string smoothing = window > 1 ? " (moving average of " + std::to_string(window) + " steps)" : "";
-  Image losses = RenderLinePlot(
-      series, PlotOptions().title(title + ": loss terms per step" + smoothing).x_label("step").log_y(true).height(460));
+  const std::string smoothing =
+      window > 1 ? " (moving average of " + std::to_string(window) + " steps)" : "";
+  Image losses = RenderLinePlot(series,
+                                PlotOptions()
+                                    .title(title + ": loss terms per step" + smoothing)
+                                    .x_label("step")
+                                    .log_y(true)
+                                    .height(460));
   const bool validated = std::filesystem::exists(validation_csv);
   Image validation(losses.width(), 0);
   if (validated) {
     const CsvColumns val = ReadCsvColumns(validation_csv);
-    validation = RenderLinePlot({{monitor, val.Column("step"), val.Column(monitor), SeriesColour(1), true}},
-                                PlotOptions().title("validation: " + monitor + " (lower is better)").x_label("step").height(300));
+    validation =
+        RenderLinePlot({{monitor, val.Column("step"), val.Column(monitor), SeriesColour(1), true}},
+                       PlotOptions()
+                           .title("validation: " + monitor + " (lower is better)")
+                           .x_label("step")
+                           .height(300));
   }
   Image page(losses.width(), losses.height() + validation.height(), {255, 255, 255});
   page.Paste(losses, 0, 0);

@@ -2,14 +2,15 @@
 //   1. every frame (t+1, t, t−1 … t−h, all in frame t+1's coordinates) is voxelized and encoded by
 //      the pillar feature net into voxel features F_τ [V_τ, C] (C = planes[0]);
 //   2. the Δ scheme on the union U of all frames' voxels (zero features where a frame is absent):
-//        Δ(v) = (1/T) Σ_{τ=0}^{T−1} decay^τ · (F_{t+1}(v) − F_τ(v)),  τ = 0 is t, T = num_frames − 1;
+//        Δ(v) = (1/T) Σ_{τ=0}^{T−1} decay^τ · (F_{t+1}(v) − F_τ(v)),  τ = 0 is t, T = num_frames −
+//        1;
 //   3. MinkUNet(planes, num_layer) on Δ → [ΣU, planes[9]] on the same sites;
 //   4. Point_head per sample: [backbone feature at the point's voxel; its PFN feature] → residual
 //      flow [N_kept, 3] of frame t's kept points (0 for points outside the grid).
+#include <torch/torch.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "minkunet.hpp"
 #include "teflow/api/backbone.hpp"
@@ -31,11 +32,20 @@ struct DeltaFlowOptions {
   TEFLOW_ARG(double, decay_factor) = 0.4;
   template <class V>
   void Visit(V& v) {
-    v.Field("num_frames", num_frames_, "frames per window: t+1, t and num_frames − 2 past frames (paper: 5)");
+    v.Field("num_frames",
+            num_frames_,
+            "frames per window: t+1, t and num_frames − 2 past frames (paper: 5)");
     v.Field("voxel_size", voxel_size_, "voxel edge per axis, metres (paper: 0.15)");
-    v.Field("point_cloud_range", point_cloud_range_, "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
-    v.Field("planes", planes_, "10 widths: PFN/input, conv_input, stages 1–4, up 1–4 (the last is the head's voxel width)");
-    v.Field("num_layer", num_layer_, "9 Res-block counts: stages 1–4, up 1–4 (the 9th is unused, as in the reference)");
+    v.Field("point_cloud_range",
+            point_cloud_range_,
+            "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
+    v.Field("planes",
+            planes_,
+            "10 widths: PFN/input, conv_input, stages 1–4, up 1–4 (the last is the head's voxel "
+            "width)");
+    v.Field("num_layer",
+            num_layer_,
+            "9 Res-block counts: stages 1–4, up 1–4 (the 9th is unused, as in the reference)");
     v.Field("decay_factor", decay_factor_, "weight decay^τ of frame t−τ in Δ (paper: 0.4)");
   }
   void Validate(OptionsCheck& c) const {
@@ -54,7 +64,9 @@ class DeltaFlow final : public Backbone {
   static constexpr const char* kOwner = "backbone/deltaflow";
 
   explicit DeltaFlow(const Options& options)
-      : options_(options), grid_(sparse::VoxelGrid::FromOptions(options.voxel_size(), options.point_cloud_range(), kOwner)) {
+      : options_(options),
+        grid_(sparse::VoxelGrid::FromOptions(
+            options.voxel_size(), options.point_cloud_range(), kOwner)) {
     grid_.RequireAtLeast({16, 16, 16}, kOwner, "four stride-2 levels");
     const auto& planes = options_.planes();
     encoder_ = register_module("encoder", sparse::PillarFeatureNet(planes[0], grid_));
@@ -75,18 +87,20 @@ class DeltaFlow final : public Backbone {
       sparse::EncodedFrame next = encoder_->forward(RequireFrame(win, +1, kOwner).points);
       std::vector<sparse::EncodedFrame> encoded;
       encoded.push_back(encoder_->forward(win.points));
-      for (int k = 1; k < frames; ++k) encoded.push_back(encoder_->forward(RequireFrame(win, -k, kOwner).points));
+      for (int k = 1; k < frames; ++k)
+        encoded.push_back(encoder_->forward(RequireFrame(win, -k, kOwner).points));
       sparse::DeltaVoxels d = sparse::ComputeDelta(next, encoded, options_.decay_factor());
       const int64_t size = d.coords.size(0);
       delta.push_back(d.features);
-      coords.push_back(torch::cat({torch::full({size, 1}, static_cast<int32_t>(s), torch::kInt32), d.coords}, 1));
+      coords.push_back(torch::cat(
+          {torch::full({size, 1}, static_cast<int32_t>(s), torch::kInt32), d.coords}, 1));
       target_rows.push_back(d.frame_rows[0].index_select(0, encoded[0].kept_voxel) + offset);
       targets.push_back(std::move(encoded[0]));
       offset += size;
     }
     if (offset == 0) return head_->Residuals({}, targets, target_rows, batch);
-    const sparse::SparseTensor input = sparse::SparseTensor::Create(torch::cat(delta), torch::cat(coords), grid_.Shape(),
-                                                                    static_cast<int64_t>(batch.size()));
+    const sparse::SparseTensor input = sparse::SparseTensor::Create(
+        torch::cat(delta), torch::cat(coords), grid_.Shape(), static_cast<int64_t>(batch.size()));
     return head_->Residuals(unet_->forward(input).features, targets, target_rows, batch);
   }
 
@@ -100,5 +114,8 @@ class DeltaFlow final : public Backbone {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::DeltaFlow, teflow::Backbone, "deltaflow",
-              "DeltaFlow: the Δ scheme over past frames and a sparse MinkUNet (the TeFlow backbone)");
+TEFLOW_PLUGIN(
+    teflow::plugins::DeltaFlow,
+    teflow::Backbone,
+    "deltaflow",
+    "DeltaFlow: the Δ scheme over past frames and a sparse MinkUNet (the TeFlow backbone)");

@@ -1,8 +1,8 @@
 #include "minkunet.hpp"
 
-#include <string>
-
 #include <torch/torch.h>
+
+#include <string>
 
 namespace teflow::plugins::deltaflow {
 namespace {
@@ -20,18 +20,21 @@ ResBlockImpl::ResBlockImpl(int64_t in, int64_t out) {
   conv2_ = register_module("conv2", sparse::SubMConv(out, out, Kernel{3, 3, 3}));
   bn2_ = register_module("bn2", sparse::SparseBatchNorm(out));
   if (in != out) {
-    shortcut_ = register_module("shortcut", sparse::SubMConv(in, out, Kernel{1, 1, 1}, /*bias=*/true));
+    shortcut_ =
+        register_module("shortcut", sparse::SubMConv(in, out, Kernel{1, 1, 1}, /*bias=*/true));
     shortcut_bn_ = register_module("shortcut_bn", sparse::SparseBatchNorm(out));
   }
 }
 
 SparseTensor ResBlockImpl::forward(const SparseTensor& x) {
   const SparseTensor main = bn2_->forward(conv2_->forward(Relu(bn1_->forward(conv1_->forward(x)))));
-  const torch::Tensor skip = shortcut_ ? shortcut_bn_->forward(shortcut_->forward(x).features) : x.features;
+  const torch::Tensor skip =
+      shortcut_ ? shortcut_bn_->forward(shortcut_->forward(x).features) : x.features;
   return x.Replace(torch::relu(main.features + skip));
 }
 
-MinkUNetImpl::MinkUNetImpl(const std::vector<int64_t>& planes, const std::vector<int64_t>& num_layer) {
+MinkUNetImpl::MinkUNetImpl(const std::vector<int64_t>& planes,
+                           const std::vector<int64_t>& num_layer) {
   const std::vector<int64_t> cs(planes.begin() + 1, planes.end());
   input1_ = register_module("input1", sparse::SubMConv(planes[0], cs[0], Kernel{3, 3, 3}));
   input_bn1_ = register_module("input_bn1", sparse::SparseBatchNorm(cs[0]));
@@ -40,11 +43,13 @@ MinkUNetImpl::MinkUNetImpl(const std::vector<int64_t>& planes, const std::vector
   for (int s = 1; s <= 4; ++s) {
     const std::string name = "stage" + std::to_string(s);
     Level level;
-    level.down = register_module(name + "_down", sparse::SparseDownConv(cs[s - 1], cs[s - 1], Kernel{2, 2, 2}));
+    level.down = register_module(name + "_down",
+                                 sparse::SparseDownConv(cs[s - 1], cs[s - 1], Kernel{2, 2, 2}));
     level.down_bn = register_module(name + "_down_bn", sparse::SparseBatchNorm(cs[s - 1]));
     down_.push_back(level);
     torch::nn::ModuleList blocks;
-    for (int64_t b = 0; b < num_layer[s - 1]; ++b) blocks->push_back(ResBlock(b == 0 ? cs[s - 1] : cs[s], cs[s]));
+    for (int64_t b = 0; b < num_layer[s - 1]; ++b)
+      blocks->push_back(ResBlock(b == 0 ? cs[s - 1] : cs[s], cs[s]));
     encoder_blocks_.push_back(register_module(name + "_blocks", blocks));
   }
   for (int s = 1; s <= 4; ++s) {
@@ -55,7 +60,8 @@ MinkUNetImpl::MinkUNetImpl(const std::vector<int64_t>& planes, const std::vector
     level.up_bn = register_module(name + "_up_bn", sparse::SparseBatchNorm(out));
     up_.push_back(level);
     torch::nn::ModuleList blocks;
-    for (int64_t b = 0; b < num_layer[s + 3]; ++b) blocks->push_back(ResBlock(b == 0 ? out + skip : out, out));
+    for (int64_t b = 0; b < num_layer[s + 3]; ++b)
+      blocks->push_back(ResBlock(b == 0 ? out + skip : out, out));
     decoder_blocks_.push_back(register_module(name + "_blocks", blocks));
   }
 }
@@ -67,7 +73,8 @@ SparseTensor MinkUNetImpl::Blocks(torch::nn::ModuleList& blocks, SparseTensor x)
 
 SparseTensor MinkUNetImpl::forward(const SparseTensor& x) {
   std::vector<SparseTensor> skips;  // L0 … L3: the fine side of every Down
-  SparseTensor y = Relu(input_bn2_->forward(input2_->forward(Relu(input_bn1_->forward(input1_->forward(x))))));
+  SparseTensor y =
+      Relu(input_bn2_->forward(input2_->forward(Relu(input_bn1_->forward(input1_->forward(x))))));
   for (std::size_t s = 0; s < 4; ++s) {
     skips.push_back(y);
     y = Blocks(encoder_blocks_[s], Relu(down_[s].down_bn->forward(down_[s].down->forward(y))));

@@ -10,12 +10,12 @@
 // Input: a sparse tensor [N, planes[0]] on the Δ sites; output [N, planes[9]] on the same sites.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <torch/nn/module.h>
 #include <torch/nn/modules/container/modulelist.h>
 #include <torch/nn/pimpl.h>
+
+#include <cstdint>
+#include <vector>
 
 #include "teflow/nn/sparse_batch_norm.hpp"
 #include "teflow/nn/sparse_conv.hpp"

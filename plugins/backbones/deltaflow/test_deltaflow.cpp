@@ -12,12 +12,14 @@
 namespace {
 
 const char* kSmoke =
-    "{num_frames: 5, voxel_size: [0.6, 0.6, 0.375], point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0], "
+    "{num_frames: 5, voxel_size: [0.6, 0.6, 0.375], point_cloud_range: [-19.2, -19.2, -3.0, 19.2, "
+    "19.2, 3.0], "
     "planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]}";
 
 std::shared_ptr<teflow::Backbone> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Backbone>("deltaflow", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Backbone>("deltaflow",
+                                                             teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 int64_t Parameters(const teflow::Backbone& b) {
@@ -31,7 +33,8 @@ teflow::Batch SynthBatch() { return teflow::testing::SynthWindows(3); }
 TEST(DeltaFlow, ReferenceParameterCounts) {
   EXPECT_EQ(Parameters(*Make("{}")), 19938339);  // reference §7: TeFlow/DeltaFlow default
   EXPECT_EQ(Parameters(*Make("{num_layer: [1, 1, 1, 1, 1, 1, 1, 1, 1]}")), 10575715);
-  EXPECT_EQ(Parameters(*Make("{num_layer: [2, 3, 4, 6, 2, 2, 2, 2, 2]}")), 42063395);  // "MinkUNet34"
+  EXPECT_EQ(Parameters(*Make("{num_layer: [2, 3, 4, 6, 2, 2, 2, 2, 2]}")),
+            42063395);  // "MinkUNet34"
   EXPECT_EQ(Make("{}")->Needs().frames, (std::vector<int>{1, -1, -2, -3}));
 }
 
@@ -44,7 +47,8 @@ TEST(DeltaFlow, EveryParameterReceivesAGradientFromRealWindows) {
 
 TEST(DeltaFlow, PointsOutsideTheGridGetZeroResidual) {
   auto model = Make(kSmoke);
-  teflow::testing::ExpectZeroResidualOutside(*model, SynthBatch(), {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0});
+  teflow::testing::ExpectZeroResidualOutside(
+      *model, SynthBatch(), {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0});
 }
 
 TEST(DeltaFlow, SaveLoadRoundTripAndDeterminism) {
@@ -57,8 +61,9 @@ TEST(DeltaFlow, SaveLoadRoundTripAndDeterminism) {
 
 TEST(DeltaFlow, ClearErrors) {
   EXPECT_THROW(Make("{planes: [16, 32]}"), teflow::ConfigError);
-  EXPECT_THROW(Make("{voxel_size: [0.7, 0.15, 0.15]}"), teflow::ConfigError);  // 76.8 / 0.7 is not whole
-  EXPECT_THROW(Make("{voxel_size: [0.6, 0.6, 0.6]}"), teflow::ConfigError);    // z: 10 voxels < 16
+  EXPECT_THROW(Make("{voxel_size: [0.7, 0.15, 0.15]}"),
+               teflow::ConfigError);  // 76.8 / 0.7 is not whole
+  EXPECT_THROW(Make("{voxel_size: [0.6, 0.6, 0.6]}"), teflow::ConfigError);  // z: 10 voxels < 16
   auto model = Make(kSmoke);
   teflow::testing::ExpectMissingFrameNamed(*model, SynthBatch());  // t−3
 }

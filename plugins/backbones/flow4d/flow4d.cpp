@@ -6,10 +6,10 @@
 //   3. Network_4D (STDB blocks, teflow/plugins/backbones/flow4d/network_4d.hpp);
 //   4. the rows with τ = T − 2 (frame t) feed Point_head with the points' PFN features →
 //      residual flow of frame t's kept points (0 outside the grid).
+#include <torch/torch.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "network_4d.hpp"
 #include "teflow/api/backbone.hpp"
@@ -28,10 +28,16 @@ struct Flow4DOptions {
   TEFLOW_ARG(int64_t, model_size) = 16;
   template <class V>
   void Visit(V& v) {
-    v.Field("num_frames", num_frames_, "frames per window: t+1, t and num_frames − 2 past frames (reference: 5)");
+    v.Field("num_frames",
+            num_frames_,
+            "frames per window: t+1, t and num_frames − 2 past frames (reference: 5)");
     v.Field("voxel_size", voxel_size_, "voxel edge per axis, metres (reference: 0.2)");
-    v.Field("point_cloud_range", point_cloud_range_, "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
-    v.Field("model_size", model_size_, "base width m: PFN and head width; the network uses m, 2m, 4m, 8m (reference: 16)");
+    v.Field("point_cloud_range",
+            point_cloud_range_,
+            "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
+    v.Field("model_size",
+            model_size_,
+            "base width m: PFN and head width; the network uses m, 2m, 4m, 8m (reference: 16)");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(num_frames_ >= 2, "num_frames", num_frames_, ">= 2 (t and t+1)");
@@ -45,7 +51,9 @@ class Flow4D final : public Backbone {
   static constexpr const char* kOwner = "backbone/flow4d";
 
   explicit Flow4D(const Options& options)
-      : options_(options), grid_(sparse::VoxelGrid::FromOptions(options.voxel_size(), options.point_cloud_range(), kOwner)) {
+      : options_(options),
+        grid_(sparse::VoxelGrid::FromOptions(
+            options.voxel_size(), options.point_cloud_range(), kOwner)) {
     grid_.RequireAtLeast({16, 16, 8}, kOwner, "four poolings of x and y and three of z");
     const int64_t m = options_.model_size();
     encoder_ = register_module("encoder", sparse::PillarFeatureNet(m, grid_));
@@ -69,7 +77,8 @@ class Flow4D final : public Backbone {
         const torch::Tensor& points = k == 0 ? win.points : RequireFrame(win, -k, kOwner).points;
         sparse::EncodedFrame e = encoder_->forward(points);
         const int64_t v = e.voxel_coords.size(0);
-        coords.push_back(torch::cat({torch::full({v, 1}, static_cast<int32_t>(s), torch::kInt32), e.voxel_coords,
+        coords.push_back(torch::cat({torch::full({v, 1}, static_cast<int32_t>(s), torch::kInt32),
+                                     e.voxel_coords,
                                      torch::full({v, 1}, static_cast<int32_t>(tau), torch::kInt32)},
                                     1));
         features.push_back(e.voxel_features);
@@ -83,8 +92,8 @@ class Flow4D final : public Backbone {
     if (offset == 0) return head_->Residuals({}, targets, target_rows, batch);
     std::vector<int64_t> shape = grid_.Shape();
     shape.push_back(frames);
-    const sparse::SparseTensor input =
-        sparse::SparseTensor::Create(torch::cat(features), torch::cat(coords), shape, static_cast<int64_t>(batch.size()));
+    const sparse::SparseTensor input = sparse::SparseTensor::Create(
+        torch::cat(features), torch::cat(coords), shape, static_cast<int64_t>(batch.size()));
     return head_->Residuals(network_->forward(input).features, targets, target_rows, batch);
   }
 
@@ -98,5 +107,8 @@ class Flow4D final : public Backbone {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::Flow4D, teflow::Backbone, "flow4d",
-              "Flow4D: time as a fourth sparse dimension with spatio-temporal decomposition blocks");
+TEFLOW_PLUGIN(
+    teflow::plugins::Flow4D,
+    teflow::Backbone,
+    "flow4d",
+    "Flow4D: time as a fourth sparse dimension with spatio-temporal decomposition blocks");

@@ -1,8 +1,8 @@
 #include "network_4d.hpp"
 
-#include <string>
-
 #include <torch/torch.h>
+
+#include <string>
 
 namespace teflow::plugins::flow4d {
 
@@ -19,7 +19,8 @@ SparseTensor ConvNormActImpl::forward(const SparseTensor& x) {
   return y.Replace(torch::leaky_relu(bn_->forward(y.features), 0.01));
 }
 
-StdbImpl::StdbImpl(int64_t in, int64_t mid, int64_t out, Kernel pool) : pool_kernel_(std::move(pool)) {
+StdbImpl::StdbImpl(int64_t in, int64_t mid, int64_t out, Kernel pool)
+    : pool_kernel_(std::move(pool)) {
   const Kernel spatial{3, 3, 3, 1}, temporal{1, 1, 1, 3}, point{1, 1, 1, 1};
   s1_ = register_module("s1", ConvNormAct(in, mid, spatial));
   t1_ = register_module("t1", ConvNormAct(in, mid, temporal));
@@ -27,13 +28,15 @@ StdbImpl::StdbImpl(int64_t in, int64_t mid, int64_t out, Kernel pool) : pool_ker
   s2_ = register_module("s2", ConvNormAct(mid, mid, spatial));
   t2_ = register_module("t2", ConvNormAct(mid, mid, temporal));
   f2_ = register_module("f2", ConvNormAct(3 * mid, out, point));
-  if (!pool_kernel_.empty()) pool_ = register_module("pool", sparse::SparseDownConv(out, out, pool_kernel_));
+  if (!pool_kernel_.empty())
+    pool_ = register_module("pool", sparse::SparseDownConv(out, out, pool_kernel_));
 }
 
 SparseTensor StdbImpl::forward(const SparseTensor& x) {
-  const SparseTensor f1 =
-      f1_->forward(x.Replace(torch::cat({s1_->forward(x).features, t1_->forward(x).features, x.features}, 1)));
-  return f2_->forward(f1.Replace(torch::cat({s2_->forward(f1).features, t2_->forward(f1).features, f1.features}, 1)));
+  const SparseTensor f1 = f1_->forward(
+      x.Replace(torch::cat({s1_->forward(x).features, t1_->forward(x).features, x.features}, 1)));
+  return f2_->forward(f1.Replace(
+      torch::cat({s2_->forward(f1).features, t2_->forward(f1).features, f1.features}, 1)));
 }
 
 SparseTensor StdbImpl::Pool(const SparseTensor& f2) { return pool_->forward(f2); }
@@ -44,15 +47,20 @@ Network4DImpl::Network4DImpl(int64_t m) {
   for (int i = 0; i < 4; ++i) {
     const std::string n = std::to_string(i + 1);
     encoder_plain_.push_back(register_module("enc" + n + "_a", Stdb(in[i], in[i], in[i])));
-    encoder_pool_.push_back(register_module("enc" + n + "_b", Stdb(in[i], in[i], out[i], i == 3 ? xy : xyz)));
+    encoder_pool_.push_back(
+        register_module("enc" + n + "_b", Stdb(in[i], in[i], out[i], i == 3 ? xy : xyz)));
   }
-  for (int i = 0; i < 2; ++i) bottleneck_.push_back(register_module("bottleneck" + std::to_string(i + 1), Stdb(4 * m, 4 * m, 4 * m)));
+  for (int i = 0; i < 2; ++i)
+    bottleneck_.push_back(
+        register_module("bottleneck" + std::to_string(i + 1), Stdb(4 * m, 4 * m, 4 * m)));
   // Decoder level i undoes encoder level 4 − i.
   const int64_t up_out[4] = {4 * m, 4 * m, 4 * m, 2 * m};
-  const int64_t dec_in[4] = {8 * m, 8 * m, 8 * m, 4 * m}, dec_mid[4] = {8 * m, 8 * m, 4 * m, 2 * m}, dec_out[4] = {4 * m, 4 * m, 4 * m, m};
+  const int64_t dec_in[4] = {8 * m, 8 * m, 8 * m, 4 * m}, dec_mid[4] = {8 * m, 8 * m, 4 * m, 2 * m},
+                dec_out[4] = {4 * m, 4 * m, 4 * m, m};
   for (int i = 0; i < 4; ++i) {
     const std::string n = std::to_string(i + 1);
-    up_.push_back(register_module("up" + n, sparse::SparseInverseConv(4 * m, up_out[i], i == 0 ? xy : xyz)));
+    up_.push_back(
+        register_module("up" + n, sparse::SparseInverseConv(4 * m, up_out[i], i == 0 ? xy : xyz)));
     decoder_.push_back(register_module("dec" + n, Stdb(dec_in[i], dec_mid[i], dec_out[i])));
   }
 }

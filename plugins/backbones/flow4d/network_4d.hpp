@@ -12,11 +12,11 @@
 // pooled.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <torch/nn/module.h>
 #include <torch/nn/pimpl.h>
+
+#include <cstdint>
+#include <vector>
 
 #include "teflow/nn/sparse_batch_norm.hpp"
 #include "teflow/nn/sparse_conv.hpp"

@@ -12,12 +12,14 @@
 namespace {
 
 const char* kSmoke =
-    "{num_frames: 5, voxel_size: [0.6, 0.6, 0.6], point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0], "
+    "{num_frames: 5, voxel_size: [0.6, 0.6, 0.6], point_cloud_range: [-19.2, -19.2, -3.0, 19.2, "
+    "19.2, 3.0], "
     "model_size: 4}";
 
 std::shared_ptr<teflow::Backbone> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Backbone>("flow4d", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Backbone>("flow4d",
+                                                             teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 int64_t Parameters(const teflow::Backbone& b) {
@@ -43,7 +45,8 @@ TEST(Flow4D, EveryParameterReceivesAGradientFromRealWindows) {
 
 TEST(Flow4D, PointsOutsideTheGridGetZeroResidual) {
   auto model = Make(kSmoke);
-  teflow::testing::ExpectZeroResidualOutside(*model, SynthBatch(), {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0});
+  teflow::testing::ExpectZeroResidualOutside(
+      *model, SynthBatch(), {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0});
 }
 
 TEST(Flow4D, SaveLoadRoundTripAndDeterminism) {
@@ -56,7 +59,8 @@ TEST(Flow4D, SaveLoadRoundTripAndDeterminism) {
 
 TEST(Flow4D, ClearErrors) {
   EXPECT_THROW(Make("{model_size: 0}"), teflow::ConfigError);
-  EXPECT_THROW(Make("{voxel_size: [0.7, 0.2, 0.2]}"), teflow::ConfigError);  // 102.4 / 0.7 is not whole
+  EXPECT_THROW(Make("{voxel_size: [0.7, 0.2, 0.2]}"),
+               teflow::ConfigError);  // 102.4 / 0.7 is not whole
   EXPECT_THROW(Make("{voxel_size: [0.2, 0.2, 1.6]}"), teflow::ConfigError);  // z: 4 voxels < 8
   auto model = Make(kSmoke);
   teflow::testing::ExpectMissingFrameNamed(*model, SynthBatch());  // t−3

@@ -17,10 +17,10 @@
 // the group's objects of each object's mean EPE (Window::gt_instance; the points of no object,
 // id 0, count as one more unit): a pedestrian then weighs as much as a bus, as it does in the
 // bucket-normalised metric, whose classes are averaged unweighted.
+#include <torch/torch.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
@@ -40,7 +40,10 @@ struct DeflowWeights {
     v.Field("epe_fast", epe_fast_, "weight of the mean EPE of points faster than speed_edges[1]");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(epe_slow_ >= 0 && epe_medium_ >= 0 && epe_fast_ >= 0, "epe_slow", epe_slow_, "every weight >= 0");
+    c.Require(epe_slow_ >= 0 && epe_medium_ >= 0 && epe_fast_ >= 0,
+              "epe_slow",
+              epe_slow_,
+              "every weight >= 0");
   }
 };
 
@@ -52,18 +55,30 @@ struct DeflowOptions {
   TEFLOW_ARG(DeflowWeights, weights) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("speed_edges", speed_edges_, "[slow/medium, medium/fast] speed edges in m/s (reference: 0.4, 1.0)");
-    v.Field("frame_seconds", frame_seconds_, "seconds per frame: speed = ‖ground-truth residual‖ / frame_seconds");
-    v.Choice("batch_reduction", batch_reduction_, {"sum", "mean"},
+    v.Field("speed_edges",
+            speed_edges_,
+            "[slow/medium, medium/fast] speed edges in m/s (reference: 0.4, 1.0)");
+    v.Field("frame_seconds",
+            frame_seconds_,
+            "seconds per frame: speed = ‖ground-truth residual‖ / frame_seconds");
+    v.Choice("batch_reduction",
+             batch_reduction_,
+             {"sum", "mean"},
              "sum over the windows of a batch (the reference) or their mean");
-    v.Choice("balance", balance_, {"points", "instances"},
-             "points: each group's mean over its points (the reference); instances: the mean over the group's "
+    v.Choice("balance",
+             balance_,
+             {"points", "instances"},
+             "points: each group's mean over its points (the reference); instances: the mean over "
+             "the group's "
              "objects of each object's mean (points of no object, instance 0, are one more unit)");
     v.Field("weights", weights_, "per speed-group weights {epe_slow, epe_medium, epe_fast}");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(speed_edges_.size() == 2 && speed_edges_[0] >= 0 && speed_edges_[0] <= speed_edges_[1], "speed_edges",
-              "[" + std::to_string(speed_edges_.size()) + " values]", "two edges, 0 <= slow/medium <= medium/fast");
+    c.Require(
+        speed_edges_.size() == 2 && speed_edges_[0] >= 0 && speed_edges_[0] <= speed_edges_[1],
+        "speed_edges",
+        "[" + std::to_string(speed_edges_.size()) + " values]",
+        "two edges, 0 <= slow/medium <= medium/fast");
     c.Require(frame_seconds_ > 0, "frame_seconds", frame_seconds_, "frame_seconds > 0");
   }
 };
@@ -79,16 +94,19 @@ class DeflowLoss final : public Supervisor {
     return needs;
   }
 
-  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+  std::vector<LossTerm> Compute(const Batch& batch,
+                                const std::vector<torch::Tensor>& flow) override {
     RequireFlowPerWindow("supervisor/deflow", batch, flow);
     const auto options = flow.empty() ? torch::TensorOptions() : flow.front().options();
-    torch::Tensor groups[3] = {torch::zeros({}, options), torch::zeros({}, options), torch::zeros({}, options)};
+    torch::Tensor groups[3] = {
+        torch::zeros({}, options), torch::zeros({}, options), torch::zeros({}, options)};
     for (std::size_t s = 0; s < batch.size(); ++s) {
       const Window& w = batch.windows[s];
       const torch::Tensor& f = flow[s];
       if (!w.gt_flow.defined() || !w.gt_valid.defined() || w.gt_flow.size(0) != f.size(0)) {
-        throw ShapeError("supervisor/deflow: window " + std::to_string(s) + " (" + w.scene + ", frame " +
-                         std::to_string(w.frame_index) + ") has no ground truth for its " + std::to_string(f.size(0)) +
+        throw ShapeError("supervisor/deflow: window " + std::to_string(s) + " (" + w.scene +
+                         ", frame " + std::to_string(w.frame_index) +
+                         ") has no ground truth for its " + std::to_string(f.size(0)) +
                          " points: the data needs OpenSceneFlow's flow / flow_is_valid datasets");
       }
       const torch::Tensor keep = w.gt_valid.to(f.device()) & torch::isfinite(f).all(1);
@@ -96,25 +114,30 @@ class DeflowLoss final : public Supervisor {
       const torch::Tensor e = (f.index({keep}) - g).norm(2, 1);
       const torch::Tensor speed = g.norm(2, 1) / options_.frame_seconds();
       const double lo = options_.speed_edges()[0], hi = options_.speed_edges()[1];
-      const torch::Tensor masks[3] = {speed < lo, (speed >= lo) & (speed <= hi), speed > hi};
+      const torch::Tensor masks[3] = {speed<lo, (speed >= lo) & (speed <= hi), speed> hi};
       const bool by_instance = options_.balance() == "instances";
       if (by_instance && (!w.gt_instance.defined() || w.gt_instance.size(0) != f.size(0))) {
-        throw ShapeError("supervisor/deflow: balance: instances needs the instance ids of window " + std::to_string(s) +
-                         " (" + w.scene + ", frame " + std::to_string(w.frame_index) +
+        throw ShapeError("supervisor/deflow: balance: instances needs the instance ids of window " +
+                         std::to_string(s) + " (" + w.scene + ", frame " +
+                         std::to_string(w.frame_index) +
                          "): the data needs OpenSceneFlow's instance dataset");
       }
-      const torch::Tensor instance = by_instance ? w.gt_instance.to(f.device()).index({keep}) : torch::Tensor();
+      const torch::Tensor instance =
+          by_instance ? w.gt_instance.to(f.device()).index({keep}) : torch::Tensor();
       for (int k = 0; k < 3; ++k) {
         const torch::Tensor in = e.index({masks[k]});
         if (in.size(0) == 0) continue;
-        groups[k] = groups[k] + (by_instance ? MeanOfInstanceMeans(in, instance.index({masks[k]})) : in.mean());
+        groups[k] = groups[k] +
+                    (by_instance ? MeanOfInstanceMeans(in, instance.index({masks[k]})) : in.mean());
       }
     }
     if (options_.batch_reduction() == "mean" && batch.size() > 0) {
       for (torch::Tensor& g : groups) g = g / static_cast<double>(batch.size());
     }
     const DeflowWeights& w = options_.weights();
-    return {{"epe_slow", groups[0], w.epe_slow()}, {"epe_medium", groups[1], w.epe_medium()}, {"epe_fast", groups[2], w.epe_fast()}};
+    return {{"epe_slow", groups[0], w.epe_slow()},
+            {"epe_medium", groups[1], w.epe_medium()},
+            {"epe_fast", groups[2], w.epe_fast()}};
   }
 
  private:
@@ -124,7 +147,8 @@ class DeflowLoss final : public Supervisor {
     const auto [unique, inverse] = torch::_unique(ids, /*sorted=*/false, /*return_inverse=*/true);
     const int64_t n = unique.size(0);
     const torch::Tensor sums = torch::zeros({n}, values.options()).index_add(0, inverse, values);
-    const torch::Tensor counts = torch::zeros({n}, values.options()).index_add(0, inverse, torch::ones_like(values));
+    const torch::Tensor counts =
+        torch::zeros({n}, values.options()).index_add(0, inverse, torch::ones_like(values));
     return (sums / counts).mean();
   }
 
@@ -133,5 +157,8 @@ class DeflowLoss final : public Supervisor {
 
 }  // namespace teflow::plugins
 
-TEFLOW_ORACLE_PLUGIN(teflow::plugins::DeflowLoss, teflow::Supervisor, "deflow",
-                     "Supervised DeFlow loss (oracle: reads the ground truth): mean EPE in three speed groups, summed");
+TEFLOW_ORACLE_PLUGIN(teflow::plugins::DeflowLoss,
+                     teflow::Supervisor,
+                     "deflow",
+                     "Supervised DeFlow loss (oracle: reads the ground truth): mean EPE in three "
+                     "speed groups, summed");

@@ -13,7 +13,8 @@ namespace {
 
 std::shared_ptr<teflow::Supervisor> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::CreateSupervisor(teflow::Registry::Global(), "deflow", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::CreateSupervisor(
+      teflow::Registry::Global(), "deflow", teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 // Ground-truth residuals: 0.01 m/frame (0.1 m/s: slow), 0.07 (0.7 m/s: medium), 0.5 (5 m/s: fast),
@@ -22,7 +23,8 @@ teflow::Window Window() {
   teflow::Window w;
   w.scene = "hand";
   w.points = torch::zeros({4, 3});
-  w.gt_flow = torch::tensor({{0.01f, 0.f, 0.f}, {0.f, 0.07f, 0.f}, {0.3f, 0.4f, 0.f}, {9.f, 9.f, 9.f}});
+  w.gt_flow =
+      torch::tensor({{0.01f, 0.f, 0.f}, {0.f, 0.07f, 0.f}, {0.3f, 0.4f, 0.f}, {9.f, 9.f, 9.f}});
   w.gt_valid = torch::tensor({1, 1, 1, 0}, torch::kBool);
   w.gt_category = torch::zeros({4}, torch::kInt64);
   w.gt_instance = torch::zeros({4}, torch::kInt64);
@@ -53,7 +55,8 @@ TEST(DeflowLoss, SpeedGroupsByHand) {
   EXPECT_NEAR(zero.at("epe_fast"), 0.5, 1e-7);
   // Prediction: exact for the slow point, 0.1 off in z for the medium one, (0.3, 0, 0) for the fast
   // one (error 0.4); the invalid point's prediction never counts.
-  const torch::Tensor f = torch::tensor({{0.01f, 0.f, 0.f}, {0.f, 0.07f, 0.1f}, {0.3f, 0.f, 0.f}, {100.f, 0.f, 0.f}});
+  const torch::Tensor f =
+      torch::tensor({{0.01f, 0.f, 0.f}, {0.f, 0.07f, 0.1f}, {0.3f, 0.f, 0.f}, {100.f, 0.f, 0.f}});
   const auto some = Values(loss->Compute(one, {f}));
   EXPECT_NEAR(some.at("epe_slow"), 0.0, 1e-7);
   EXPECT_NEAR(some.at("epe_medium"), 0.1, 1e-6);
@@ -62,10 +65,14 @@ TEST(DeflowLoss, SpeedGroupsByHand) {
   teflow::Batch two;
   two.windows = {Window(), Window()};
   EXPECT_NEAR(Values(loss->Compute(two, {f, torch::zeros({4, 3})})).at("epe_fast"), 0.9, 1e-6);
-  EXPECT_NEAR(Values(Make("{batch_reduction: mean}")->Compute(two, {f, torch::zeros({4, 3})})).at("epe_fast"), 0.45, 1e-6);
+  EXPECT_NEAR(Values(Make("{batch_reduction: mean}")->Compute(two, {f, torch::zeros({4, 3})}))
+                  .at("epe_fast"),
+              0.45,
+              1e-6);
   // Moving the edges moves the points between groups: with edges (0.05, 0.6) m/s the 0.1 m/s point
   // is medium, the 0.7 m/s point fast: medium = 0.01, fast = mean(0.07, 0.5).
-  const auto moved = Values(Make("{speed_edges: [0.05, 0.6]}")->Compute(one, {torch::zeros({4, 3})}));
+  const auto moved =
+      Values(Make("{speed_edges: [0.05, 0.6]}")->Compute(one, {torch::zeros({4, 3})}));
   EXPECT_NEAR(moved.at("epe_slow"), 0.0, 1e-7);  // empty group: 0
   EXPECT_NEAR(moved.at("epe_medium"), 0.01, 1e-7);
   EXPECT_NEAR(moved.at("epe_fast"), 0.285, 1e-6);
@@ -95,7 +102,9 @@ TEST(DeflowLoss, InstanceBalanceAveragesEachObjectOnce) {
   w.gt_valid = torch::ones({4}, torch::kBool);
   w.gt_category = torch::zeros({4}, torch::kInt64);
   w.gt_instance = torch::tensor({7, 7, 7, 9}, torch::kInt64);
-  const torch::Tensor f = w.gt_flow + torch::tensor({{0.f, 0.f, 0.1f}, {0.f, 0.f, 0.1f}, {0.f, 0.f, 0.1f}, {0.f, 0.f, 0.5f}});
+  const torch::Tensor f =
+      w.gt_flow +
+      torch::tensor({{0.f, 0.f, 0.1f}, {0.f, 0.f, 0.1f}, {0.f, 0.f, 0.1f}, {0.f, 0.f, 0.5f}});
   teflow::Batch one;
   one.windows = {w};
   EXPECT_NEAR(Values(Make("{}")->Compute(one, {f})).at("epe_fast"), 0.2, 1e-6);
@@ -104,7 +113,8 @@ TEST(DeflowLoss, InstanceBalanceAveragesEachObjectOnce) {
   // Its gradient through the per-object sums.
   one.windows.front().gt_flow = one.windows.front().gt_flow.to(torch::kFloat64);
   const double error = teflow::testing::MaxGradientError(
-      [&](const torch::Tensor& x) { return teflow::TotalLoss(balanced->Compute(one, {x})); }, f.to(torch::kFloat64));
+      [&](const torch::Tensor& x) { return teflow::TotalLoss(balanced->Compute(one, {x})); },
+      f.to(torch::kFloat64));
   EXPECT_LT(error, 1e-6);
   // Without instance ids it says what is missing; an unknown balance is refused.
   one.windows.front().gt_instance = torch::Tensor();
@@ -116,7 +126,9 @@ TEST(DeflowLoss, GradientMatchesFiniteDifferences) {
   auto loss = Make("{}");
   teflow::Batch one;
   one.windows = {Window()};
-  const torch::Tensor f = torch::tensor({{0.02f, 0.01f, 0.f}, {0.f, 0.05f, 0.1f}, {0.3f, 0.1f, 0.f}, {0.f, 0.f, 0.f}}).to(torch::kFloat64);
+  const torch::Tensor f =
+      torch::tensor({{0.02f, 0.01f, 0.f}, {0.f, 0.05f, 0.1f}, {0.3f, 0.1f, 0.f}, {0.f, 0.f, 0.f}})
+          .to(torch::kFloat64);
   one.windows.front().gt_flow = one.windows.front().gt_flow.to(torch::kFloat64);
   const double error = teflow::testing::MaxGradientError(
       [&](const torch::Tensor& x) { return teflow::TotalLoss(loss->Compute(one, {x})); }, f);

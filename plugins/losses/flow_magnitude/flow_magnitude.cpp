@@ -44,7 +44,8 @@ class FlowMagnitude final : public Supervisor {
     return needs;
   }
 
-  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+  std::vector<LossTerm> Compute(const Batch& batch,
+                                const std::vector<torch::Tensor>& flow) override {
     if (flow.size() != batch.size()) {
       throw ShapeError("flow_magnitude: got " + std::to_string(flow.size()) + " flow tensors for " +
                        std::to_string(batch.size()) + " windows");
@@ -63,8 +64,9 @@ class FlowMagnitude final : public Supervisor {
             dynamic.scalar_type() != torch::kBool) {
           throw ShapeError("flow_magnitude (static_only): windows[" + std::to_string(b) +
                            "].dynamic must be [" + std::to_string(f.size(0)) + "] bool, got " +
-                           (dynamic.defined() ? c10::str(dynamic.sizes(), " ", dynamic.scalar_type())
-                                              : std::string("undefined")));
+                           (dynamic.defined()
+                                ? c10::str(dynamic.sizes(), " ", dynamic.scalar_type())
+                                : std::string("undefined")));
         }
         kept = f.index({dynamic.logical_not()});
       }
@@ -90,5 +92,8 @@ class FlowMagnitude final : public Supervisor {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::FlowMagnitude, teflow::Supervisor, "flow_magnitude",
-              "Residual-flow magnitude regularizer (mean |f| or |f|^2, optionally static points only)");
+TEFLOW_PLUGIN(
+    teflow::plugins::FlowMagnitude,
+    teflow::Supervisor,
+    "flow_magnitude",
+    "Residual-flow magnitude regularizer (mean |f| or |f|^2, optionally static points only)");

@@ -77,7 +77,8 @@ TEST(FlowMagnitude, BadOptionsAndInputsAreClearErrors) {
     Make("{norm: l3}");
     FAIL() << "norm l3 accepted";
   } catch (const teflow::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("test.yaml:1:8: supervisor.options.norm = 'l3'"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("test.yaml:1:8: supervisor.options.norm = 'l3'"),
+              std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("accepted: l1, l2"), std::string::npos) << e.what();
   }

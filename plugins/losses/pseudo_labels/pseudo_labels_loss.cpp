@@ -10,10 +10,10 @@
 // ZeroFlow's weight trusts a static-looking teacher point a tenth as much as one moving at ≥ 1 m/s
 // (the teacher is noisiest where it reports almost no motion). Not an oracle: it never reads
 // the ground truth.
+#include <torch/torch.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
@@ -30,11 +30,20 @@ struct PseudoLabelsOptions {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("key", key_, "dataset of the stored flow (frame t's absolute flow [N, 3]; segmenter/teacher_flow's key)");
-    v.Choice("weighting", weighting_, {"zeroflow", "uniform"},
-             "zeroflow: each point's error times clamp(1.8 speed - 0.8, 0.1, 1) of the teacher's speed; uniform: 1");
+    v.Field("key",
+            key_,
+            "dataset of the stored flow (frame t's absolute flow [N, 3]; segmenter/teacher_flow's "
+            "key)");
+    v.Choice("weighting",
+             weighting_,
+             {"zeroflow", "uniform"},
+             "zeroflow: each point's error times clamp(1.8 speed - 0.8, 0.1, 1) of the teacher's "
+             "speed; uniform: 1");
     v.Field("frame_seconds", frame_seconds_, "speed = |teacher residual| / frame_seconds (10 Hz)");
-    v.Choice("batch_reduction", batch_reduction_, {"sum", "mean"}, "sum over windows (the reference) or mean");
+    v.Choice("batch_reduction",
+             batch_reduction_,
+             {"sum", "mean"},
+             "sum over windows (the reference) or mean");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(!key_.empty(), "key", "\"\"", "a non-empty dataset name");
@@ -53,7 +62,8 @@ class PseudoLabelsLoss final : public Supervisor {
     return needs;
   }
 
-  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+  std::vector<LossTerm> Compute(const Batch& batch,
+                                const std::vector<torch::Tensor>& flow) override {
     RequireFlowPerWindow("supervisor/pseudo_labels", batch, flow);
     const auto options = flow.empty() ? torch::TensorOptions() : flow.front().options();
     torch::Tensor total = torch::zeros({}, options);
@@ -61,9 +71,10 @@ class PseudoLabelsLoss final : public Supervisor {
       const Window& w = batch.windows[s];
       const torch::Tensor& f = flow[s];
       if (!w.stored_flow.defined() || w.stored_flow.size(0) != f.size(0)) {
-        throw ShapeError("supervisor/pseudo_labels: window " + std::to_string(s) + " (" + w.scene + ", frame " +
-                         std::to_string(w.frame_index) + ") has no stored flow '" + options_.key() + "' for its " +
-                         std::to_string(f.size(0)) + " points (the window builder fills it from Needs().stored_flow)");
+        throw ShapeError("supervisor/pseudo_labels: window " + std::to_string(s) + " (" + w.scene +
+                         ", frame " + std::to_string(w.frame_index) + ") has no stored flow '" +
+                         options_.key() + "' for its " + std::to_string(f.size(0)) +
+                         " points (the window builder fills it from Needs().stored_flow)");
       }
       const torch::Tensor g = w.stored_flow.to(f.device(), f.scalar_type());
       const torch::Tensor keep = torch::isfinite(g).all(1) & torch::isfinite(f).all(1);
@@ -76,7 +87,8 @@ class PseudoLabelsLoss final : public Supervisor {
       }
       total = total + (weight * e).mean();
     }
-    if (options_.batch_reduction() == "mean" && batch.size() > 0) total = total / static_cast<double>(batch.size());
+    if (options_.batch_reduction() == "mean" && batch.size() > 0)
+      total = total / static_cast<double>(batch.size());
     return {{"distillation", total, 1.0}};
   }
 
@@ -86,5 +98,8 @@ class PseudoLabelsLoss final : public Supervisor {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::PseudoLabelsLoss, teflow::Supervisor, "pseudo_labels",
-              "Distillation of a stored flow (ZeroFlow): speed-weighted end-point error against a teacher's flow");
+TEFLOW_PLUGIN(teflow::plugins::PseudoLabelsLoss,
+              teflow::Supervisor,
+              "pseudo_labels",
+              "Distillation of a stored flow (ZeroFlow): speed-weighted end-point error against a "
+              "teacher's flow");

@@ -17,7 +17,8 @@ namespace {
 
 std::shared_ptr<teflow::Supervisor> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Supervisor>("pseudo_labels", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Supervisor>(
+      "pseudo_labels", teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 // Teacher residuals 0, 0.05 and 0.2 m/frame along x (0, 0.5 and 2 m/s at 10 Hz); a zero prediction.
@@ -25,7 +26,8 @@ teflow::Window TeacherWindow() {
   teflow::Window w;
   w.scene = "pseudo";
   w.points = torch::zeros({3, 3});
-  w.stored_flow = torch::tensor({0.0f, 0.0f, 0.0f, 0.05f, 0.0f, 0.0f, 0.2f, 0.0f, 0.0f}).view({3, 3});
+  w.stored_flow =
+      torch::tensor({0.0f, 0.0f, 0.0f, 0.05f, 0.0f, 0.0f, 0.2f, 0.0f, 0.0f}).view({3, 3});
   return w;
 }
 
@@ -52,7 +54,8 @@ TEST(PseudoLabels, WindowsAreSummedOrAveragedAndNonFiniteTeacherRowsSkipped) {
   teflow::Batch batch;
   batch.windows.push_back(TeacherWindow());
   teflow::Window second = TeacherWindow();
-  second.stored_flow[0][0] = std::numeric_limits<float>::quiet_NaN();  // that row is left out: (0.005 + 0.2) / 2
+  second.stored_flow[0][0] =
+      std::numeric_limits<float>::quiet_NaN();  // that row is left out: (0.005 + 0.2) / 2
   batch.windows.push_back(second);
   const double one = (0.005 + 0.2) / 3.0, two = (0.005 + 0.2) / 2.0;
   EXPECT_NEAR(Loss(Make("{}"), batch), one + two, 1e-7);

@@ -5,17 +5,18 @@
 //   chamfer          = CD_τ(p + f, q), τ = 4 m², averaged over the windows;
 //   dynamic_chamfer  = CD_τ(p[dyn] + f[dyn], q[dyn]) over the windows with more than
 //                      `min_dynamic_points` dynamic points on both sides (0 when none qualifies);
-//   static_flow      = Σ over windows of mean_{static} ‖f‖₂ (a SUM over the batch, as the reference);
-//   dynamic_cluster  = in the qualifying windows, for every cluster C: its points sorted by their
+//   static_flow      = Σ over windows of mean_{static} ‖f‖₂ (a SUM over the batch, as the
+//   reference); dynamic_cluster  = in the qualifying windows, for every cluster C: its points
+//   sorted by their
 //                      squared NN distance d to q (p without flow), the first whose NN is dynamic
 //                      gives the target m_C = NN(p) − p; every point of C adds ‖f_i − m_C‖₂, the
 //                      mean over all such points of the batch. No cluster with a target but a
 //                      qualifying window: the mean of d ≤ τ there (a constant, the reference's
 //                      fallback); otherwise 0.
+#include <torch/torch.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
@@ -34,7 +35,8 @@ class SeflowLoss final : public InspectableSupervisor {
   SupervisorNeeds Needs() const override { return SupervisorNeeds::WithLabels({+1}); }
 
  private:
-  std::vector<LossTerm> Run(const Batch& batch, const std::vector<torch::Tensor>& flow,
+  std::vector<LossTerm> Run(const Batch& batch,
+                            const std::vector<torch::Tensor>& flow,
                             std::vector<ClusterSupervision>* inspect) const override {
     RequireFlowPerWindow("supervisor/seflow", batch, flow);
     const auto options = flow.empty() ? torch::TensorOptions() : flow.front().options();
@@ -45,19 +47,26 @@ class SeflowLoss final : public InspectableSupervisor {
       const Window& win = batch.windows[s];
       const torch::Tensor& f = flow[s];
       const WindowFrame* next = FrameAt(win, +1);
-      if (next == nullptr) throw ShapeError("supervisor/seflow: window " + std::to_string(s) + " has no frame t+1");
+      if (next == nullptr)
+        throw ShapeError("supervisor/seflow: window " + std::to_string(s) + " has no frame t+1");
       const torch::Tensor p = win.points.to(f.scalar_type()), q = next->points.to(f.scalar_type());
       const torch::Tensor dyn = DynamicClusterMask(win), dyn_q = FrameDynamicMask(*next);
-      if (p.size(0) > 0 && q.size(0) > 0) chamfer = chamfer + ZeroIfNan(TruncatedChamfer(p + f, q, options_.truncate()).loss);
+      if (p.size(0) > 0 && q.size(0) > 0)
+        chamfer = chamfer + ZeroIfNan(TruncatedChamfer(p + f, q, options_.truncate()).loss);
       static_flow = static_flow + StaticFlowTerm(f, dyn);
       if (!QualifiesForDynamicTerms(dyn, dyn_q, options_.min_dynamic_points())) continue;
-      dynamic_chamfer = dynamic_chamfer + ZeroIfNan(TruncatedChamfer((p + f).index({dyn}), q.index({dyn_q}), options_.truncate()).loss);
+      dynamic_chamfer =
+          dynamic_chamfer +
+          ZeroIfNan(
+              TruncatedChamfer((p + f).index({dyn}), q.index({dyn_q}), options_.truncate()).loss);
       moved.Add(s, win, *next, p, f, dyn);
     }
     const double windows = static_cast<double>(std::max<std::size_t>(1, batch.size()));
     const auto& w = options_.weights();
     return {{"chamfer", chamfer / windows, w.chamfer()},
-            {"dynamic_chamfer", moved.qualifying() > 0 ? dynamic_chamfer / static_cast<double>(moved.qualifying()) : dynamic_chamfer,
+            {"dynamic_chamfer",
+             moved.qualifying() > 0 ? dynamic_chamfer / static_cast<double>(moved.qualifying())
+                                    : dynamic_chamfer,
              w.dynamic_chamfer()},
             {"static_flow", static_flow, w.static_flow()},
             {"dynamic_cluster", moved.Loss(options), w.dynamic_cluster()}};
@@ -68,5 +77,8 @@ class SeflowLoss final : public InspectableSupervisor {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::SeflowLoss, teflow::Supervisor, "seflow",
-              "SeFlow two-frame self-supervision: chamfer, dynamic chamfer, static and moved-cluster terms");
+TEFLOW_PLUGIN(
+    teflow::plugins::SeflowLoss,
+    teflow::Supervisor,
+    "seflow",
+    "SeFlow two-frame self-supervision: chamfer, dynamic chamfer, static and moved-cluster terms");

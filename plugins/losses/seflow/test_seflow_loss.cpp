@@ -14,12 +14,16 @@ namespace {
 
 std::shared_ptr<teflow::Supervisor> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Supervisor>("seflow", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Supervisor>(
+      "seflow", teflow::ParseYaml(yaml, "test.yaml"));
 }
 
-teflow::Window Sideways(int64_t n = 300, int64_t m = 400, torch::ScalarType dtype = torch::kFloat32) {
+teflow::Window Sideways(int64_t n = 300,
+                        int64_t m = 400,
+                        torch::ScalarType dtype = torch::kFloat32) {
   torch::manual_seed(0);
-  const torch::Tensor cluster = torch::stack({torch::linspace(0, 3, n), torch::full({n}, 5.0), torch::zeros({n})}, 1);
+  const torch::Tensor cluster =
+      torch::stack({torch::linspace(0, 3, n), torch::full({n}, 5.0), torch::zeros({n})}, 1);
   const torch::Tensor still = torch::rand({m, 3}) * 20 - 10 + torch::tensor({0.f, -15.f, 0.f});
   teflow::Window w;
   w.points = torch::cat({cluster, still}).to(dtype);
@@ -49,7 +53,8 @@ TEST(SeflowLoss, ZeroAndPerfectPredictionsAndTheBatchSum) {
   EXPECT_EQ(zero.at("static_flow"), 0.0);
   torch::Tensor perfect = torch::zeros({700, 3});
   perfect.slice(0, 0, 300).select(1, 1).fill_(1.0);
-  for (const auto& [name, value] : Values(loss->Compute(one, {perfect}))) EXPECT_NEAR(value, 0.0, 1e-6) << name;
+  for (const auto& [name, value] : Values(loss->Compute(one, {perfect})))
+    EXPECT_NEAR(value, 0.0, 1e-6) << name;
   // Static points moving 0.1 m: the static term is the SUM over windows (two windows: 0.2).
   torch::Tensor drift = perfect.clone();
   drift.slice(0, 300).select(1, 0).fill_(0.1);
@@ -57,7 +62,8 @@ TEST(SeflowLoss, ZeroAndPerfectPredictionsAndTheBatchSum) {
   two.windows = {Sideways(), Sideways()};
   EXPECT_NEAR(Values(loss->Compute(two, {drift, drift})).at("static_flow"), 0.2, 1e-6);
   // Too few dynamic points: no dynamic terms.
-  const auto few = Values(Make("{min_dynamic_points: 1000}")->Compute(one, {torch::zeros({700, 3})}));
+  const auto few =
+      Values(Make("{min_dynamic_points: 1000}")->Compute(one, {torch::zeros({700, 3})}));
   EXPECT_EQ(few.at("dynamic_cluster"), 0.0);
   EXPECT_EQ(few.at("dynamic_chamfer"), 0.0);
   teflow::Window no_next = Sideways();
@@ -73,7 +79,9 @@ TEST(SeflowLoss, GradientsMatchFiniteDifferences) {
   torch::manual_seed(2);
   const torch::Tensor x = torch::randn({70, 3}, torch::kFloat64) * 0.1;
   auto loss = Make("{min_dynamic_points: 10}");
-  auto f = [&](const torch::Tensor& flow) { return teflow::TotalLoss(loss->Compute(batch, {flow})); };
+  auto f = [&](const torch::Tensor& flow) {
+    return teflow::TotalLoss(loss->Compute(batch, {flow}));
+  };
   EXPECT_LT(teflow::testing::MaxGradientError(f, x), 1e-5);
 }
 

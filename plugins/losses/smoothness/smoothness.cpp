@@ -4,21 +4,21 @@
 // For window b with points P_b ([N_b, 3] float32) and predicted residual flow F_b = flow[b]
 // ([N_b, 3] float32, requiring grad in training):
 //
-//   E_b = { (p, q) : q is one of the k nearest neighbours of p in P_b, q ≠ p, ‖P_p − P_q‖₂ ≤ radius }
-//   L_b = (1/|E_b|) Σ_{(p,q)∈E_b} ρ(F_p − F_q),   ρ(d) = ‖d‖₂ (norm: l1)  or  ‖d‖₂² (norm: l2)
-//   L   = (1/|B'|) Σ_{b∈B'} L_b,                   B' = the windows with |E_b| > 0
+//   E_b = { (p, q) : q is one of the k nearest neighbours of p in P_b, q ≠ p, ‖P_p − P_q‖₂ ≤ radius
+//   } L_b = (1/|E_b|) Σ_{(p,q)∈E_b} ρ(F_p − F_q),   ρ(d) = ‖d‖₂ (norm: l1)  or  ‖d‖₂² (norm: l2) L
+//   = (1/|B'|) Σ_{b∈B'} L_b,                   B' = the windows with |E_b| > 0
 //
 // Pairs are directed (each point's own neighbours), so a mutual pair counts twice. A window with
 // N_b ≤ k uses its N_b − 1 other points; a window with fewer than 2 points, or no pair within
 // radius, contributes nothing and does not count in B'. A batch without any pair returns an exact
 // 0 that still depends on the flow (never NaN). The neighbour search (one exact k-d tree build and
 // query per window, on the CPU) runs without grad on the points; the gradient reaches F only.
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
@@ -57,7 +57,8 @@ class Smoothness final : public Supervisor {
   // No other frame, no labels: the points of frame t and the predicted flow are enough.
   SupervisorNeeds Needs() const override { return SupervisorNeeds(); }
 
-  std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+  std::vector<LossTerm> Compute(const Batch& batch,
+                                const std::vector<torch::Tensor>& flow) override {
     RequireFlowPerWindow("supervisor/smoothness", batch, flow);
     torch::Tensor total;
     int64_t counted = 0;
@@ -86,8 +87,9 @@ class Smoothness final : public Supervisor {
     if (n < 2) return {};
     const torch::Tensor& points = window.points;
     if (points.dim() != 2 || points.size(1) != 3) {
-      throw ShapeError("supervisor/smoothness: windows[" + std::to_string(b) + "].points must be [" +
-                       std::to_string(n) + ", 3], got " + c10::str(points.sizes()));
+      throw ShapeError("supervisor/smoothness: windows[" + std::to_string(b) +
+                       "].points must be [" + std::to_string(n) + ", 3], got " +
+                       c10::str(points.sizes()));
     }
     const int64_t k = std::min<int64_t>(options_.k(), n - 1);
     torch::Tensor from, to;
@@ -108,7 +110,8 @@ class Smoothness final : public Supervisor {
       to = index.masked_select(keep);
     }
     if (from.numel() == 0) return {};
-    const torch::Tensor diff = f.index_select(0, from.to(f.device())) - f.index_select(0, to.to(f.device()));
+    const torch::Tensor diff =
+        f.index_select(0, from.to(f.device())) - f.index_select(0, to.to(f.device()));
     const torch::Tensor squared = (diff * diff).sum(1);
     if (options_.norm() == "l2") return squared.mean();
     // ‖d‖₂ with value 0 and gradient 0 at d = 0 (sqrt's slope is infinite there): the square root
@@ -123,6 +126,9 @@ class Smoothness final : public Supervisor {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::Smoothness, teflow::Supervisor, "smoothness",
-              "Spatial smoothness regulariser: mean ||f_p - f_q|| over each point's k nearest neighbours "
-              "(combine with a self-supervised loss)");
+TEFLOW_PLUGIN(
+    teflow::plugins::Smoothness,
+    teflow::Supervisor,
+    "smoothness",
+    "Spatial smoothness regulariser: mean ||f_p - f_q|| over each point's k nearest neighbours "
+    "(combine with a self-supervised loss)");

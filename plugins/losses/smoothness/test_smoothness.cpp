@@ -33,14 +33,18 @@ teflow::Batch BatchOf(const std::vector<torch::Tensor>& points) {
   return batch;
 }
 
-double Value(const std::string& yaml, const teflow::Batch& batch, const std::vector<torch::Tensor>& flow) {
+double Value(const std::string& yaml,
+             const teflow::Batch& batch,
+             const std::vector<torch::Tensor>& flow) {
   return Make(yaml)->Compute(batch, flow)[0].value.item<double>();
 }
 
 // Four points on the x axis, 0.5 m apart: p0 = 0, p1 = 0.5, p2 = 1.0, p3 = 1.5.
-torch::Tensor Line() { return torch::tensor({{0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {1.f, 0.f, 0.f}, {1.5f, 0.f, 0.f}}); }
-// F0 = 0, F1 = (0.3, 0, 0), F2 = (0.3, 0.4, 0), F3 = 0. |F0-F1| = 0.3, |F0-F2| = 0.5, |F1-F2| = 0.4,
-// |F2-F3| = 0.5, |F1-F3| = 0.3.
+torch::Tensor Line() {
+  return torch::tensor({{0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {1.f, 0.f, 0.f}, {1.5f, 0.f, 0.f}});
+}
+// F0 = 0, F1 = (0.3, 0, 0), F2 = (0.3, 0.4, 0), F3 = 0. |F0-F1| = 0.3, |F0-F2| = 0.5, |F1-F2| =
+// 0.4, |F2-F3| = 0.5, |F1-F3| = 0.3.
 torch::Tensor LineFlow() {
   return torch::tensor({{0.f, 0.f, 0.f}, {0.3f, 0.f, 0.f}, {0.3f, 0.4f, 0.f}, {0.f, 0.f, 0.f}});
 }
@@ -60,8 +64,10 @@ TEST(Smoothness, HandComputedValueOnALine) {
   // k = 1 on p = 0, 0.5, 1.2, 1.5 (no ties): p0 -> p1, p1 -> p0, p2 -> p3, p3 -> p2. With
   // F3 = (0.3, 0.4, 1.2): |F0-F1| = 0.3, |F2-F3| = 1.2, each pair twice.
   //   l1: (0.3 + 0.3 + 1.2 + 1.2) / 4 = 0.75;  l2: (0.09 + 0.09 + 1.44 + 1.44) / 4 = 0.765
-  const auto points = torch::tensor({{0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {1.2f, 0.f, 0.f}, {1.5f, 0.f, 0.f}});
-  const auto flow = torch::tensor({{0.f, 0.f, 0.f}, {0.3f, 0.f, 0.f}, {0.3f, 0.4f, 0.f}, {0.3f, 0.4f, 1.2f}});
+  const auto points =
+      torch::tensor({{0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {1.2f, 0.f, 0.f}, {1.5f, 0.f, 0.f}});
+  const auto flow =
+      torch::tensor({{0.f, 0.f, 0.f}, {0.3f, 0.f, 0.f}, {0.3f, 0.4f, 0.f}, {0.3f, 0.4f, 1.2f}});
   EXPECT_NEAR(Value("{k: 1, norm: l1}", BatchOf({points}), {flow}), 0.75, 1e-6);
   EXPECT_NEAR(Value("{k: 1, norm: l2}", BatchOf({points}), {flow}), 0.765, 1e-6);
 }
@@ -70,10 +76,14 @@ TEST(Smoothness, AveragesOverWindowsWithPairs) {
   // Window 0: the line above, l2 = 0.1675. Window 1: two points, k = 2 falls back to N - 1 = 1:
   // pairs (0, 1) and (1, 0) with |dF| = 1, l2 = 1. Windows 2 (empty) and 3 (one point) have no
   // pair and do not count: (0.1675 + 1) / 2 = 0.58375.
-  const auto batch = BatchOf({Line(), torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.5f, 0.f}}), torch::zeros({0, 3}),
+  const auto batch = BatchOf({Line(),
+                              torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.5f, 0.f}}),
+                              torch::zeros({0, 3}),
                               torch::tensor({{3.f, 3.f, 3.f}})});
-  const std::vector<torch::Tensor> flow = {LineFlow(), torch::tensor({{0.f, 0.f, 0.f}, {1.f, 0.f, 0.f}}),
-                                           torch::zeros({0, 3}), torch::tensor({{9.f, 9.f, 9.f}})};
+  const std::vector<torch::Tensor> flow = {LineFlow(),
+                                           torch::tensor({{0.f, 0.f, 0.f}, {1.f, 0.f, 0.f}}),
+                                           torch::zeros({0, 3}),
+                                           torch::tensor({{9.f, 9.f, 9.f}})};
   EXPECT_NEAR(Value("{k: 2, radius: 2.0}", batch, flow), (0.1675 + 1.0) / 2.0, 1e-6);
 }
 
@@ -98,12 +108,15 @@ TEST(Smoothness, ConstantFlowAndRigidTranslationGiveExactlyZero) {
 
 TEST(Smoothness, RadiusExcludesFarPairs) {
   // p0 = 0, p1 = 0.5, p2 = 1.0 on the x axis and p3 = 100 m away. F0 = 0, F1 = F2 = (0.2, 0, 0).
-  // k = 2, radius 0.75: p0 -> p1 (p2 at 1 m dropped), p1 -> p0, p2, p2 -> p1 (p0 dropped), p3 -> none.
+  // k = 2, radius 0.75: p0 -> p1 (p2 at 1 m dropped), p1 -> p0, p2, p2 -> p1 (p0 dropped), p3 ->
+  // none.
   //   l2: (0.04 + 0.04 + 0 + 0) / 4 = 0.02, whatever F3 is.
-  const auto points = torch::tensor({{0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {1.f, 0.f, 0.f}, {100.f, 0.f, 0.f}});
+  const auto points =
+      torch::tensor({{0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {1.f, 0.f, 0.f}, {100.f, 0.f, 0.f}});
   const auto batch = BatchOf({points});
   auto flow = torch::tensor({{0.f, 0.f, 0.f}, {0.2f, 0.f, 0.f}, {0.2f, 0.f, 0.f}, {0.f, 0.f, 0.f}});
-  const auto far = torch::tensor({{0.f, 0.f, 0.f}, {0.2f, 0.f, 0.f}, {0.2f, 0.f, 0.f}, {5.f, -3.f, 2.f}});
+  const auto far =
+      torch::tensor({{0.f, 0.f, 0.f}, {0.2f, 0.f, 0.f}, {0.2f, 0.f, 0.f}, {5.f, -3.f, 2.f}});
   EXPECT_NEAR(Value("{k: 2, radius: 0.75}", batch, {flow}), 0.02, 1e-7);
   EXPECT_NEAR(Value("{k: 2, radius: 0.75}", batch, {far}), 0.02, 1e-7);
   // The far point gets no gradient.
@@ -121,8 +134,8 @@ TEST(Smoothness, L1AndL2DifferAsComputedByHand) {
   // The line, k = 2, radius 0.75 m: only the 0.5 m pairs (0,1), (1,0), (1,2), (2,1), (2,3), (3,2),
   // |dF| = 0.3, 0.3, 0.4, 0.4, 0.5, 0.5.
   //   l1: 2.4 / 6 = 0.4;  l2: (0.18 + 0.32 + 0.5) / 6 = 1 / 6
-  // With radius 2 m the 1 m pairs (0,2) and (3,1) join (|dF| = 0.5 and 0.3): l1 = 3.2 / 8 = 0.4 again,
-  // l2 = 1.34 / 8 = 0.1675.
+  // With radius 2 m the 1 m pairs (0,2) and (3,1) join (|dF| = 0.5 and 0.3): l1 = 3.2 / 8 = 0.4
+  // again, l2 = 1.34 / 8 = 0.1675.
   const auto batch = BatchOf({Line()});
   EXPECT_NEAR(Value("{k: 2, radius: 0.75, norm: l1}", batch, {LineFlow()}), 0.4, 1e-6);
   EXPECT_NEAR(Value("{k: 2, radius: 0.75, norm: l2}", batch, {LineFlow()}), 1.0 / 6.0, 1e-6);
@@ -134,8 +147,9 @@ TEST(Smoothness, L1AndL2DifferAsComputedByHand) {
 
 TEST(Smoothness, DuplicatePointsNeverPairWithThemselves) {
   // p0 = p1 = 0, p2 = (0.5, 0, 0); k = 1. Ties go to the lower index, so p1's self-query returns
-  // p0 first and p1 second: the first column is dropped as usual and the self pair (1, 1) is masked.
-  // Pairs: (0, 1) with |dF| = 1 and (2, 0) with |dF| = 0: l2 = 1 / 2 (a kept self pair would give 1/3).
+  // p0 first and p1 second: the first column is dropped as usual and the self pair (1, 1) is
+  // masked. Pairs: (0, 1) with |dF| = 1 and (2, 0) with |dF| = 0: l2 = 1 / 2 (a kept self pair
+  // would give 1/3).
   const auto points = torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
   const auto flow = torch::tensor({{0.f, 0.f, 0.f}, {1.f, 0.f, 0.f}, {0.f, 0.f, 0.f}});
   EXPECT_NEAR(Value("{k: 1}", BatchOf({points}), {flow}), 0.5, 1e-6);
@@ -146,7 +160,8 @@ TEST(Smoothness, GradientMatchesFiniteDifferences) {
   const auto points = torch::rand({10, 3}) * 2.0;
   const auto batch = BatchOf({points.slice(0, 0, 6), points.slice(0, 6, 10)});
   const auto x = torch::randn({10, 3}, torch::kFloat64);
-  for (const char* yaml : {"{k: 3, radius: 1.5, norm: l1}", "{k: 3, radius: 1.5, norm: l2}", "{k: 8, norm: l2}"}) {
+  for (const char* yaml :
+       {"{k: 3, radius: 1.5, norm: l1}", "{k: 3, radius: 1.5, norm: l2}", "{k: 8, norm: l2}"}) {
     auto supervisor = Make(yaml);
     auto f = [&](const torch::Tensor& flow) {
       return supervisor->Compute(batch, {flow.slice(0, 0, 6), flow.slice(0, 6, 10)})[0].value;
@@ -167,7 +182,10 @@ TEST(Smoothness, EmptyAndSinglePointWindowsGiveFiniteZero) {
     value.backward();
     // Two points farther apart than radius: no pair either.
     auto apart = torch::tensor({{1.f, 0.f, 0.f}, {0.f, 1.f, 0.f}}).requires_grad_(true);
-    auto far = Make(yaml)->Compute(BatchOf({torch::tensor({{0.f, 0.f, 0.f}, {5.f, 0.f, 0.f}})}), {apart})[0].value;
+    auto far =
+        Make(yaml)
+            ->Compute(BatchOf({torch::tensor({{0.f, 0.f, 0.f}, {5.f, 0.f, 0.f}})}), {apart})[0]
+            .value;
     EXPECT_EQ(far.item<double>(), 0.0) << yaml;
     EXPECT_TRUE(far.requires_grad()) << yaml;
     far.backward();
@@ -210,9 +228,11 @@ TEST(Smoothness, WrongFlowShapesAreShapeErrors) {
   auto supervisor = Make("{}");
   EXPECT_THROW(supervisor->Compute(batch, {torch::zeros({4, 2})}), teflow::ShapeError);
   EXPECT_THROW(supervisor->Compute(batch, {torch::zeros({3, 3})}), teflow::ShapeError);
-  EXPECT_THROW(supervisor->Compute(batch, {torch::zeros({4, 3}), torch::zeros({4, 3})}), teflow::ShapeError);
+  EXPECT_THROW(supervisor->Compute(batch, {torch::zeros({4, 3}), torch::zeros({4, 3})}),
+               teflow::ShapeError);
   EXPECT_THROW(supervisor->Compute(batch, {torch::Tensor()}), teflow::ShapeError);
-  EXPECT_THROW(supervisor->Compute(BatchOf({torch::zeros({4, 2})}), {torch::zeros({4, 3})}), teflow::ShapeError);
+  EXPECT_THROW(supervisor->Compute(BatchOf({torch::zeros({4, 2})}), {torch::zeros({4, 3})}),
+               teflow::ShapeError);
   try {
     supervisor->Compute(batch, {torch::zeros({4, 2})});
   } catch (const teflow::ShapeError& e) {

@@ -1,31 +1,31 @@
 // metric/bucketed_epe — Dynamic Bucket-Normalized EPE (reference/data-and-evaluation.md §3.3).
 //
-// Per point (kept: finite, flow_is_valid, inside the range), with relative flows gt_rel = gt − rigid
-// and est_rel = est − rigid: speed = ‖gt_rel‖ (m/frame), err = ‖est_rel − gt_rel‖.
-// Buckets: edges 0, 0.04, ..., 2.0 (linspace(0, 2, 51)) and ∞ → 51 buckets; bucket 0 = [0, 0.04)
-// is the static column. Meta-classes by AV2 category (BACKGROUND 0; CAR 19; OTHER_VEHICLES 2, 6, 7,
-// 11, 18, 20, 25, 26, 27; PEDESTRIAN 16, 17, 23, 28; WHEELED_VRU 3, 4, 14, 15, 29, 30; others
-// ignored). Every background point goes to the static column whatever its speed (OpenSceneFlow).
-// Cells accumulate err, speed and count over the whole set (point-weighted). Then
+// Per point (kept: finite, flow_is_valid, inside the range), with relative flows gt_rel = gt −
+// rigid and est_rel = est − rigid: speed = ‖gt_rel‖ (m/frame), err = ‖est_rel − gt_rel‖. Buckets:
+// edges 0, 0.04, ..., 2.0 (linspace(0, 2, 51)) and ∞ → 51 buckets; bucket 0 = [0, 0.04) is the
+// static column. Meta-classes by AV2 category (BACKGROUND 0; CAR 19; OTHER_VEHICLES 2, 6, 7, 11,
+// 18, 20, 25, 26, 27; PEDESTRIAN 16, 17, 23, 28; WHEELED_VRU 3, 4, 14, 15, 29, 30; others ignored).
+// Every background point goes to the static column whatever its speed (OpenSceneFlow). Cells
+// accumulate err, speed and count over the whole set (point-weighted). Then
 //   Static_c  = EPE(c, 0)                           (metres)
 //   Dynamic_c = nanmean_{k ≥ 1} EPE(c, k) / mean_speed(c, k)   (unitless)
 //   Mean      = nanmean over the five classes (BACKGROUND's Dynamic is always NaN).
 // With `per_bucket: true` the table (eval.txt) also lists every non-empty dynamic cell — points,
 // mean speed, mean error, their ratio — and each class's Dynamic split at 0.4 m/frame, to show
 // which buckets a class's value comes from (every bucket weighs the same, however few its points).
+#include <torch/torch.h>
+
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
 
-#include <torch/torch.h>
-
 #include "teflow/api/metric.hpp"
-#include "teflow/data/categories.hpp"
 #include "teflow/core/number_text.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
+#include "teflow/data/categories.hpp"
 
 namespace teflow::plugins {
 namespace {
@@ -41,20 +41,26 @@ struct BucketedEpeOptions {
   TEFLOW_ARG(bool, per_bucket) = false;
   template <class V>
   void Visit(V& v) {
-    v.Choice("range_shape", range_shape_, {"radius", "box", "none"},
+    v.Choice("range_shape",
+             range_shape_,
+             {"radius", "box", "none"},
              "radius: ‖xy‖₂ <= max_range (OpenSceneFlow); box: ‖xy‖∞ < max_range (official); none");
     v.Field("max_range", max_range_, "metres");
-    v.Field("per_bucket", per_bucket_,
+    v.Field("per_bucket",
+            per_bucket_,
             "also list every non-empty dynamic bucket (points, speed, error, ratio) in the table");
   }
-  void Validate(OptionsCheck& c) const { c.Require(max_range_ > 0, "max_range", max_range_, "max_range > 0"); }
+  void Validate(OptionsCheck& c) const {
+    c.Require(max_range_ > 0, "max_range", max_range_, "max_range > 0");
+  }
 };
 
 class BucketedEpe final : public Metric {
  public:
   using Options = BucketedEpeOptions;
   explicit BucketedEpe(const Options& options) : options_(options) {
-    for (int k = 0; k < kBuckets; ++k) edges_.push_back(k * (2.0 / 50.0));  // numpy linspace(0, 2, 51)
+    for (int k = 0; k < kBuckets; ++k)
+      edges_.push_back(k * (2.0 / 50.0));  // numpy linspace(0, 2, 51)
     Reset();
   }
 
@@ -67,12 +73,15 @@ class BucketedEpe final : public Metric {
 
   void Add(const MetricFrame& frame) override {
     CheckMetricFrame(frame, "bucketed_epe");
-    const torch::Tensor est = frame.prediction.to(torch::kFloat64), gt = frame.gt_flow.to(torch::kFloat64);
-    const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64), pc = frame.points.to(torch::kFloat64);
+    const torch::Tensor est = frame.prediction.to(torch::kFloat64),
+                        gt = frame.gt_flow.to(torch::kFloat64);
+    const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64),
+                        pc = frame.points.to(torch::kFloat64);
     torch::Tensor kept = FiniteAndValid(frame);
     const torch::Tensor xy = pc.slice(1, 0, 2);
     if (options_.range_shape() == "radius") kept &= xy.norm(2, 1) <= options_.max_range();
-    if (options_.range_shape() == "box") kept &= std::get<0>(xy.abs().max(1)) < options_.max_range();
+    if (options_.range_shape() == "box")
+      kept &= std::get<0>(xy.abs().max(1)) < options_.max_range();
     const torch::Tensor gt_rel = gt - rigid, est_rel = est - rigid;
     const torch::Tensor speed = gt_rel.norm(2, 1), err = (est_rel - gt_rel).norm(2, 1);
     const auto k = kept.accessor<bool, 1>();
@@ -86,7 +95,9 @@ class BucketedEpe final : public Metric {
       if (cls < 0) continue;
       int bucket = 0;
       if (cls > 0) {
-        bucket = static_cast<int>(std::upper_bound(edges_.begin(), edges_.end(), s[i]) - edges_.begin()) - 1;
+        bucket = static_cast<int>(std::upper_bound(edges_.begin(), edges_.end(), s[i]) -
+                                  edges_.begin()) -
+                 1;
         bucket = std::max(0, std::min(bucket, kBuckets - 1));
       }
       const std::size_t cell = static_cast<std::size_t>(cls * kBuckets + bucket);
@@ -112,10 +123,14 @@ class BucketedEpe final : public Metric {
     }
     std::vector<MetricValue> out;
     for (int cls = 0; cls < kClasses; ++cls)
-      out.push_back({std::string("bucketed_epe.static.") + MetaClassKeys()[static_cast<std::size_t>(cls)], statics[static_cast<std::size_t>(cls)]});
+      out.push_back(
+          {std::string("bucketed_epe.static.") + MetaClassKeys()[static_cast<std::size_t>(cls)],
+           statics[static_cast<std::size_t>(cls)]});
     out.push_back({"bucketed_epe.static.mean", NanMean(statics)});
     for (int cls = 0; cls < kClasses; ++cls)
-      out.push_back({std::string("bucketed_epe.dynamic.") + MetaClassKeys()[static_cast<std::size_t>(cls)], dynamics[static_cast<std::size_t>(cls)]});
+      out.push_back(
+          {std::string("bucketed_epe.dynamic.") + MetaClassKeys()[static_cast<std::size_t>(cls)],
+           dynamics[static_cast<std::size_t>(cls)]});
     out.push_back({"bucketed_epe.dynamic.mean", NanMean(dynamics)});
     out.push_back({"bucketed_epe.frames", static_cast<double>(frames_)});
     return out;
@@ -123,11 +138,16 @@ class BucketedEpe final : public Metric {
 
   std::string Table() const override {
     const auto v = Values();
-    std::string out = "Dynamic Bucket-Normalized EPE (" + options_.range_shape() + ")\n  class            Static    Dynamic\n";
+    std::string out = "Dynamic Bucket-Normalized EPE (" + options_.range_shape() +
+                      ")\n  class            Static    Dynamic\n";
     char line[96];
     for (int r = 0; r < 6; ++r) {
       const char* name = r < kClasses ? MetaClassNames()[static_cast<std::size_t>(r)] : "Mean";
-      std::snprintf(line, sizeof line, "  %-16s %8.4f %10.4f\n", name, v[static_cast<std::size_t>(r)].value,
+      std::snprintf(line,
+                    sizeof line,
+                    "  %-16s %8.4f %10.4f\n",
+                    name,
+                    v[static_cast<std::size_t>(r)].value,
                     v[static_cast<std::size_t>(r + 6)].value);
       out += line;
     }
@@ -140,7 +160,9 @@ class BucketedEpe final : public Metric {
   // buckets below and from kSlowEdge m/frame (the unweighted means that make up Dynamic_c).
   std::string BucketTable() const {
     constexpr double kSlowEdge = 0.4;
-    std::string out = "\n  per bucket (m/frame): class, speed bucket, points, mean speed, mean error, error / speed\n";
+    std::string out =
+        "\n  per bucket (m/frame): class, speed bucket, points, mean speed, mean error, error / "
+        "speed\n";
     char line[160];
     for (int cls = 1; cls < kClasses; ++cls) {
       std::vector<double> slow, fast;
@@ -148,22 +170,41 @@ class BucketedEpe final : public Metric {
         const std::size_t cell = static_cast<std::size_t>(cls * kBuckets + b);
         if (count_[cell] <= 0) continue;
         const double lo = edges_[static_cast<std::size_t>(b)];
-        const std::string hi = b + 1 < kBuckets ? FixedDecimal(edges_[static_cast<std::size_t>(b + 1)], 2) : std::string("inf");
-        std::snprintf(line, sizeof line, "  %-16s [%s, %s) %9.0f %8.3f %8.3f %8.3f\n",
-                      MetaClassNames()[static_cast<std::size_t>(cls)], FixedDecimal(lo, 2).c_str(), hi.c_str(),
-                      count_[cell], speed_[cell] / count_[cell], err_[cell] / count_[cell], CellRatio(cell));
+        const std::string hi = b + 1 < kBuckets
+                                   ? FixedDecimal(edges_[static_cast<std::size_t>(b + 1)], 2)
+                                   : std::string("inf");
+        std::snprintf(line,
+                      sizeof line,
+                      "  %-16s [%s, %s) %9.0f %8.3f %8.3f %8.3f\n",
+                      MetaClassNames()[static_cast<std::size_t>(cls)],
+                      FixedDecimal(lo, 2).c_str(),
+                      hi.c_str(),
+                      count_[cell],
+                      speed_[cell] / count_[cell],
+                      err_[cell] / count_[cell],
+                      CellRatio(cell));
         out += line;
         (lo < kSlowEdge ? slow : fast).push_back(CellRatio(cell));
       }
-      std::snprintf(line, sizeof line, "  %-16s below %.1f: %zu buckets, mean ratio %.4f; from %.1f: %zu buckets, mean ratio %.4f\n",
-                    MetaClassNames()[static_cast<std::size_t>(cls)], kSlowEdge, slow.size(), NanMean(slow), kSlowEdge,
-                    fast.size(), NanMean(fast));
+      std::snprintf(line,
+                    sizeof line,
+                    "  %-16s below %.1f: %zu buckets, mean ratio %.4f; from %.1f: %zu buckets, "
+                    "mean ratio %.4f\n",
+                    MetaClassNames()[static_cast<std::size_t>(cls)],
+                    kSlowEdge,
+                    slow.size(),
+                    NanMean(slow),
+                    kSlowEdge,
+                    fast.size(),
+                    NanMean(fast));
       out += line;
     }
     return out;
   }
   // A non-empty cell's mean error over its mean speed (the term Dynamic_c averages).
-  double CellRatio(std::size_t cell) const { return (err_[cell] / count_[cell]) / (speed_[cell] / count_[cell]); }
+  double CellRatio(std::size_t cell) const {
+    return (err_[cell] / count_[cell]) / (speed_[cell] / count_[cell]);
+  }
 
   Options options_;
   std::vector<double> edges_;
@@ -173,5 +214,7 @@ class BucketedEpe final : public Metric {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::BucketedEpe, teflow::Metric, "bucketed_epe",
+TEFLOW_PLUGIN(teflow::plugins::BucketedEpe,
+              teflow::Metric,
+              "bucketed_epe",
               "Dynamic Bucket-Normalized EPE (51 speed buckets, 5 meta-classes)");

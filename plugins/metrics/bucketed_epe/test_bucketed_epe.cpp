@@ -18,7 +18,8 @@ using teflow::testing::ValuesByKey;
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Metric>("bucketed_epe", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Metric>("bucketed_epe",
+                                                           teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 TEST(BucketedEpe, ToyExampleGivesTheReferenceTable) {
@@ -41,8 +42,13 @@ TEST(BucketedEpe, ToyExampleGivesTheReferenceTable) {
 TEST(BucketedEpe, PerfectIsZeroAndEgoMotionOnlyIsOnePerMovingClass) {
   teflow::MetricFrame f = ToyMetricFrame();
   f.category = torch::tensor({0, 0, 19, 7, 4, 19, 19}, torch::kUInt8);  // car, bus, cyclist moving
-  f.gt_flow = f.pose_flow + torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {0.f, 1.3f, 0.f},
-                                           {0.2f, 0.1f, 0.f}, {1.0f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
+  f.gt_flow = f.pose_flow + torch::tensor({{0.f, 0.f, 0.f},
+                                           {0.f, 0.f, 0.f},
+                                           {0.5f, 0.f, 0.f},
+                                           {0.f, 1.3f, 0.f},
+                                           {0.2f, 0.1f, 0.f},
+                                           {1.0f, 0.f, 0.f},
+                                           {0.5f, 0.f, 0.f}});
   f.prediction = f.gt_flow.clone();
   auto perfect = Make("{}");
   perfect->Add(f);
@@ -59,12 +65,14 @@ TEST(BucketedEpe, PerfectIsZeroAndEgoMotionOnlyIsOnePerMovingClass) {
   EXPECT_NEAR(v["bucketed_epe.dynamic.car"], 1.0, 1e-9);
   EXPECT_NEAR(v["bucketed_epe.dynamic.other_vehicles"], 1.0, 1e-9);
   EXPECT_NEAR(v["bucketed_epe.dynamic.wheeled_vru"], 1.0, 1e-9);
-  EXPECT_TRUE(std::isnan(v["bucketed_epe.dynamic.pedestrian"]));  // no pedestrian: NaN, skipped in the mean
+  EXPECT_TRUE(
+      std::isnan(v["bucketed_epe.dynamic.pedestrian"]));  // no pedestrian: NaN, skipped in the mean
   EXPECT_NEAR(v["bucketed_epe.dynamic.mean"], 1.0, 1e-9);
 }
 
 TEST(BucketedEpe, RangeOptionsAndPointWeightedAccumulation) {
-  // Without a range cut p6 (40 m, car, 1.0 m/frame, error 0.2) adds a bucket [1.0, 1.04): 0.2 / 1.0.
+  // Without a range cut p6 (40 m, car, 1.0 m/frame, error 0.2) adds a bucket [1.0, 1.04): 0.2
+  // / 1.0.
   auto all = Make("{range_shape: none}");
   all->Add(ToyMetricFrame());
   EXPECT_NEAR(ValuesByKey(*all)["bucketed_epe.dynamic.car"], (0.2 + 0.2) / 2.0, 1e-6);
@@ -86,19 +94,36 @@ TEST(BucketedEpe, PerBucketTableListsEveryNonEmptyDynamicCell) {
   auto detailed = Make("{per_bucket: true}");
   detailed->Add(ToyMetricFrame());
   const std::string table = detailed->Table();
-  EXPECT_NE(table.find("CAR              [0.48, 0.52)         2    0.500    0.100    0.200"), std::string::npos) << table;
-  EXPECT_NE(table.find("CAR              below 0.4: 0 buckets, mean ratio nan; from 0.4: 1 buckets, mean ratio 0.2000"),
-            std::string::npos) << table;
-  // A second car point at 0.1 m/frame, 0.05 off: a slow bucket of its own, weighing as much as the fast one.
+  EXPECT_NE(table.find("CAR              [0.48, 0.52)         2    0.500    0.100    0.200"),
+            std::string::npos)
+      << table;
+  EXPECT_NE(table.find("CAR              below 0.4: 0 buckets, mean ratio nan; from 0.4: 1 "
+                       "buckets, mean ratio 0.2000"),
+            std::string::npos)
+      << table;
+  // A second car point at 0.1 m/frame, 0.05 off: a slow bucket of its own, weighing as much as the
+  // fast one.
   teflow::MetricFrame f = ToyMetricFrame();
   f.category = torch::tensor({0, 0, 19, 19, 16, 19, 19}, torch::kUInt8);
-  f.gt_flow = f.pose_flow + torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.5f, 0.f, 0.f}, {0.1f, 0.f, 0.f},
-                                           {0.f, 0.f, 0.f}, {1.0f, 0.f, 0.f}, {0.5f, 0.f, 0.f}});
-  f.prediction = f.gt_flow + torch::tensor({{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.1f, 0.f, 0.f}, {0.f, 0.05f, 0.f},
-                                            {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}});
+  f.gt_flow = f.pose_flow + torch::tensor({{0.f, 0.f, 0.f},
+                                           {0.f, 0.f, 0.f},
+                                           {0.5f, 0.f, 0.f},
+                                           {0.1f, 0.f, 0.f},
+                                           {0.f, 0.f, 0.f},
+                                           {1.0f, 0.f, 0.f},
+                                           {0.5f, 0.f, 0.f}});
+  f.prediction = f.gt_flow + torch::tensor({{0.f, 0.f, 0.f},
+                                            {0.f, 0.f, 0.f},
+                                            {0.1f, 0.f, 0.f},
+                                            {0.f, 0.05f, 0.f},
+                                            {0.f, 0.f, 0.f},
+                                            {0.f, 0.f, 0.f},
+                                            {0.f, 0.f, 0.f}});
   auto two = Make("{per_bucket: true}");
   two->Add(f);
-  EXPECT_NE(two->Table().find("[0.08, 0.12)         1    0.100    0.050    0.500"), std::string::npos) << two->Table();
+  EXPECT_NE(two->Table().find("[0.08, 0.12)         1    0.100    0.050    0.500"),
+            std::string::npos)
+      << two->Table();
   EXPECT_NEAR(ValuesByKey(*two)["bucketed_epe.dynamic.car"], (0.2 + 0.5) / 2.0, 1e-6);
   // Off by default: the table is the class summary only.
   auto plain = Make("{}");

@@ -8,14 +8,14 @@
 // err and d accumulate over the whole set (count-weighted over frames). Values per cell: mean err
 // (metres), NaN when empty; Mean = nanmean over the ranges of one motion. (The reference prints a
 // cell in the range containing its mean distance, which is always its own range.)
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/metric.hpp"
 #include "teflow/core/options.hpp"
@@ -29,16 +29,24 @@ struct RangeEpeOptions {
   TEFLOW_ARG(double, frame_rate) = 10.0;
   template <class V>
   void Visit(V& v) {
-    v.Field("edges", edges_, "lower range edges in metres (3-D distance), ascending; the last range is open");
-    v.Field("speed_threshold", speed_threshold_, "m/s; a point is dynamic when its relative GT speed is at least this");
+    v.Field("edges",
+            edges_,
+            "lower range edges in metres (3-D distance), ascending; the last range is open");
+    v.Field("speed_threshold",
+            speed_threshold_,
+            "m/s; a point is dynamic when its relative GT speed is at least this");
     v.Field("frame_rate", frame_rate_, "Hz; flow is per frame, speed = |flow| * frame_rate");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(!edges_.empty() && edges_.front() == 0.0, "edges", edges_.empty() ? -1.0 : edges_.front(),
+    c.Require(!edges_.empty() && edges_.front() == 0.0,
+              "edges",
+              edges_.empty() ? -1.0 : edges_.front(),
               "edges start at 0");
     c.Require(std::is_sorted(edges_.begin(), edges_.end()) &&
                   std::adjacent_find(edges_.begin(), edges_.end()) == edges_.end(),
-              "edges", edges_.size(), "strictly ascending edges");
+              "edges",
+              edges_.size(),
+              "strictly ascending edges");
     c.Require(speed_threshold_ > 0, "speed_threshold", speed_threshold_, "speed_threshold > 0");
     c.Require(frame_rate_ > 0, "frame_rate", frame_rate_, "frame_rate > 0");
   }
@@ -56,8 +64,10 @@ class RangeEpe final : public Metric {
       };
       const double lo = options_.edges()[r];
       const bool last = r + 1 == options_.edges().size();
-      names_.push_back(text(lo) + "_" + (last ? std::string("inf") : text(options_.edges()[r + 1])));
-      labels_.push_back(text(lo) + (last ? std::string("+") : "-" + text(options_.edges()[r + 1])) + " m");
+      names_.push_back(text(lo) + "_" +
+                       (last ? std::string("inf") : text(options_.edges()[r + 1])));
+      labels_.push_back(text(lo) + (last ? std::string("+") : "-" + text(options_.edges()[r + 1])) +
+                        " m");
     }
     Reset();
   }
@@ -71,11 +81,13 @@ class RangeEpe final : public Metric {
 
   void Add(const MetricFrame& frame) override {
     CheckMetricFrame(frame, "range_epe");
-    const torch::Tensor est = frame.prediction.to(torch::kFloat64), gt = frame.gt_flow.to(torch::kFloat64);
+    const torch::Tensor est = frame.prediction.to(torch::kFloat64),
+                        gt = frame.gt_flow.to(torch::kFloat64);
     const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64);
     const torch::Tensor kept = FiniteAndValid(frame);
     const torch::Tensor gt_rel = gt - rigid, est_rel = est - rigid;
-    const torch::Tensor speed = gt_rel.norm(2, 1) * options_.frame_rate(), err = (est_rel - gt_rel).norm(2, 1);
+    const torch::Tensor speed = gt_rel.norm(2, 1) * options_.frame_rate(),
+                        err = (est_rel - gt_rel).norm(2, 1);
     const torch::Tensor distance = frame.points.to(torch::kFloat64).norm(2, 1);
     const auto k = kept.accessor<bool, 1>();
     const auto s = speed.accessor<double, 1>();
@@ -85,7 +97,10 @@ class RangeEpe final : public Metric {
     const std::size_t ranges = edges.size();
     for (int64_t i = 0; i < speed.size(0); ++i) {
       if (!k[i]) continue;
-      const std::size_t range = static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(), d[i]) - edges.begin()) - 1;
+      const std::size_t range =
+          static_cast<std::size_t>(std::upper_bound(edges.begin(), edges.end(), d[i]) -
+                                   edges.begin()) -
+          1;
       const std::size_t cell = (s[i] >= options_.speed_threshold() ? ranges : 0) + range;
       err_[cell] += e[i];
       count_[cell] += 1;
@@ -101,12 +116,14 @@ class RangeEpe final : public Metric {
       std::vector<double> cells;
       for (std::size_t r = 0; r < ranges; ++r) {
         const std::size_t cell = motion * ranges + r;
-        cells.push_back(count_[cell] > 0 ? err_[cell] / count_[cell] : std::numeric_limits<double>::quiet_NaN());
+        cells.push_back(count_[cell] > 0 ? err_[cell] / count_[cell]
+                                         : std::numeric_limits<double>::quiet_NaN());
         out.push_back({prefix + names_[r], cells.back()});
       }
       out.push_back({prefix + "mean", NanMean(cells)});
     }
-    for (std::size_t r = 0; r < ranges; ++r) out.push_back({"range_epe.points." + names_[r], count_[r] + count_[ranges + r]});
+    for (std::size_t r = 0; r < ranges; ++r)
+      out.push_back({"range_epe.points." + names_[r], count_[r] + count_[ranges + r]});
     out.push_back({"range_epe.frames", static_cast<double>(frames_)});
     return out;
   }
@@ -115,8 +132,14 @@ class RangeEpe final : public Metric {
     const auto v = Values();
     const std::size_t ranges = options_.edges().size();
     char line[128];
-    std::snprintf(line, sizeof line, "Range-wise EPE (SSF; dynamic >= %g m/s)\n  %-12s %10s %10s %12s\n",
-                  options_.speed_threshold(), "range", "Static", "Dynamic", "points");
+    std::snprintf(line,
+                  sizeof line,
+                  "Range-wise EPE (SSF; dynamic >= %g m/s)\n  %-12s %10s %10s %12s\n",
+                  options_.speed_threshold(),
+                  "range",
+                  "Static",
+                  "Dynamic",
+                  "points");
     std::string out = line;
     // Values() order: static cells, static mean, dynamic cells, dynamic mean, points per range.
     double total_points = 0;
@@ -124,8 +147,13 @@ class RangeEpe final : public Metric {
       const bool mean = r == ranges;
       const double points = mean ? total_points : v[2 * ranges + 2 + r].value;
       total_points += mean ? 0 : points;
-      std::snprintf(line, sizeof line, "  %-12s %10.4f %10.4f %12.0f\n", mean ? "Mean" : labels_[r].c_str(), v[r].value,
-                    v[ranges + 1 + r].value, points);
+      std::snprintf(line,
+                    sizeof line,
+                    "  %-12s %10.4f %10.4f %12.0f\n",
+                    mean ? "Mean" : labels_[r].c_str(),
+                    v[r].value,
+                    v[ranges + 1 + r].value,
+                    points);
       out += line;
     }
     return out;
@@ -140,5 +168,7 @@ class RangeEpe final : public Metric {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::RangeEpe, teflow::Metric, "range_epe",
+TEFLOW_PLUGIN(teflow::plugins::RangeEpe,
+              teflow::Metric,
+              "range_epe",
               "Range-wise EPE (OpenSceneFlow SSF: static/dynamic by 3-D distance range)");

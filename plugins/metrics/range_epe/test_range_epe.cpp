@@ -17,7 +17,8 @@ using teflow::testing::ValuesByKey;
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Metric>("range_epe", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Metric>("range_epe",
+                                                           teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 TEST(RangeEpe, ToyExampleGivesTheReferenceNumbers) {
@@ -67,7 +68,8 @@ TEST(RangeEpe, CountWeightedOverFramesThresholdAndOptions) {
   auto zero = Make("{}");
   zero->Add(perfect);
   for (const auto& [key, value] : ValuesByKey(*zero)) {
-    if (key.find(".points.") == std::string::npos && key != "range_epe.frames" && !std::isnan(value)) {
+    if (key.find(".points.") == std::string::npos && key != "range_epe.frames" &&
+        !std::isnan(value)) {
       EXPECT_EQ(value, 0.0) << key;
     }
   }

@@ -17,7 +17,8 @@ using teflow::testing::ValuesByKey;
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Metric>("threeway_epe", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Metric>("threeway_epe",
+                                                           teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 TEST(ThreewayEpe, ToyExampleGivesTheReferenceNumbers) {
@@ -43,7 +44,10 @@ TEST(ThreewayEpe, PerfectPredictionIsZeroAndEmptySubsetsFollowTheConvention) {
   auto m = Make("{}");
   m->Add(f);
   auto v = ValuesByKey(*m);
-  for (const char* k : {"threeway_epe.epe_bs", "threeway_epe.epe_fd", "threeway_epe.epe_fs", "threeway_epe.angle_error"})
+  for (const char* k : {"threeway_epe.epe_bs",
+                        "threeway_epe.epe_fd",
+                        "threeway_epe.epe_fs",
+                        "threeway_epe.angle_error"})
     EXPECT_EQ(v[k], 0.0) << k;
   EXPECT_NEAR(v["threeway_epe.accuracy_strict"], 1.0, 1e-12);
   // A frame without dynamic foreground adds 0 to the per-frame mean of EPE_FD (OpenSceneFlow);

@@ -4,19 +4,20 @@
 //   gt_dyn = ‖gt − rigid‖ ≥ τ_dyn,  est_dyn = ‖est − rigid‖ ≥ τ_dyn  (τ_dyn = 0.05 m/frame)
 //   kept   = finite(est, rigid, pc0, gt) ∧ valid ∧ ‖pc0.xy‖ ≤ max_radius (35 m; 0 = no cut)
 //   EPE_BS = mean err over kept background static, EPE_FD over foreground dynamic, EPE_FS over
-//   foreground static (foreground = AV2 category 1..30); IoU = TP / (TP + FP + FN) of est_dyn vs gt_dyn.
+//   foreground static (foreground = AV2 category 1..30); IoU = TP / (TP + FP + FN) of est_dyn vs
+//   gt_dyn.
 // averaging: per_frame (OpenSceneFlow's local evaluation: each value is the plain mean of per-frame
 //   values, an empty subset counts 0, IoU has +1e-6 in the denominator) or whole_set (the official
 //   leaderboard: every point of every frame pooled, an empty subset is NaN).
 // Three-way = mean(EPE_FD, EPE_BS, EPE_FS). Accuracy strict/relax (err < a or err/(‖gt‖+1e-10) < a,
-// a = 0.05 / 0.1) and the angle error (arccos of the normalised (f, 0.1) vectors, radians) are pooled
-// over all kept points in both modes.
+// a = 0.05 / 0.1) and the angle error (arccos of the normalised (f, 0.1) vectors, radians) are
+// pooled over all kept points in both modes.
+#include <torch/torch.h>
+
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/metric.hpp"
 #include "teflow/core/options.hpp"
@@ -30,14 +31,20 @@ struct ThreewayEpeOptions {
   TEFLOW_ARG(double, dynamic_threshold) = 0.05;
   template <class V>
   void Visit(V& v) {
-    v.Choice("averaging", averaging_, {"per_frame", "whole_set"},
-             "per_frame: mean of per-frame values (OpenSceneFlow local); whole_set: pooled (official)");
+    v.Choice(
+        "averaging",
+        averaging_,
+        {"per_frame", "whole_set"},
+        "per_frame: mean of per-frame values (OpenSceneFlow local); whole_set: pooled (official)");
     v.Field("max_radius", max_radius_, "keep points with ‖xy‖ <= this (m); 0 keeps all");
-    v.Field("dynamic_threshold", dynamic_threshold_, "‖flow − pose flow‖ at or above this is dynamic (m/frame)");
+    v.Field("dynamic_threshold",
+            dynamic_threshold_,
+            "‖flow − pose flow‖ at or above this is dynamic (m/frame)");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(max_radius_ >= 0, "max_radius", max_radius_, "max_radius >= 0");
-    c.Require(dynamic_threshold_ > 0, "dynamic_threshold", dynamic_threshold_, "dynamic_threshold > 0");
+    c.Require(
+        dynamic_threshold_ > 0, "dynamic_threshold", dynamic_threshold_, "dynamic_threshold > 0");
   }
 };
 
@@ -58,8 +65,10 @@ class ThreewayEpe final : public Metric {
 
   void Add(const MetricFrame& frame) override {
     CheckMetricFrame(frame, "threeway_epe");
-    const torch::Tensor est = frame.prediction.to(torch::kFloat64), gt = frame.gt_flow.to(torch::kFloat64);
-    const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64), pc = frame.points.to(torch::kFloat64);
+    const torch::Tensor est = frame.prediction.to(torch::kFloat64),
+                        gt = frame.gt_flow.to(torch::kFloat64);
+    const torch::Tensor rigid = frame.pose_flow.to(torch::kFloat64),
+                        pc = frame.points.to(torch::kFloat64);
     torch::Tensor kept = FiniteAndValid(frame);
     if (options_.max_radius() > 0) kept &= pc.slice(1, 0, 2).norm(2, 1) <= options_.max_radius();
     const torch::Tensor gt_dyn = (gt - rigid).norm(2, 1) >= options_.dynamic_threshold();
@@ -67,8 +76,8 @@ class ThreewayEpe final : public Metric {
     const torch::Tensor fg = frame.category.to(torch::kInt64) > 0;
     const torch::Tensor err = (est - gt).norm(2, 1);
     const torch::Tensor subsets[3] = {kept & fg.logical_not() & gt_dyn.logical_not(),  // BS
-                                      kept & fg & gt_dyn,                               // FD
-                                      kept & fg & gt_dyn.logical_not()};                // FS
+                                      kept & fg & gt_dyn,                              // FD
+                                      kept & fg & gt_dyn.logical_not()};               // FS
     for (int s = 0; s < 3; ++s) {
       const double sum = err.index({subsets[s]}).sum().item<double>();
       const double count = subsets[s].sum().item<double>();
@@ -123,11 +132,18 @@ class ThreewayEpe final : public Metric {
   }
 
   std::string Table() const override {
-    std::string out = "Three-way EPE (" + options_.averaging() + ", radius " +
-                      (options_.max_radius() > 0 ? std::to_string(options_.max_radius()).substr(0, 4) + " m" : "none") + ")\n";
+    std::string out =
+        "Three-way EPE (" + options_.averaging() + ", radius " +
+        (options_.max_radius() > 0 ? std::to_string(options_.max_radius()).substr(0, 4) + " m"
+                                   : "none") +
+        ")\n";
     char line[96];
     for (const MetricValue& v : Values()) {
-      std::snprintf(line, sizeof line, "  %-18s %10.4f\n", v.key.substr(v.key.find('.') + 1).c_str(), v.value);
+      std::snprintf(line,
+                    sizeof line,
+                    "  %-18s %10.4f\n",
+                    v.key.substr(v.key.find('.') + 1).c_str(),
+                    v.value);
       out += line;
     }
     return out;
@@ -151,5 +167,7 @@ class ThreewayEpe final : public Metric {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::ThreewayEpe, teflow::Metric, "threeway_epe",
+TEFLOW_PLUGIN(teflow::plugins::ThreewayEpe,
+              teflow::Metric,
+              "threeway_epe",
               "Three-way EPE (FD, BS, FS), dynamic IoU, accuracy and angle error");

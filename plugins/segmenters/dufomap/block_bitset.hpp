@@ -20,7 +20,8 @@ using Block = std::array<uint64_t, kWordsPerBlock>;
 /// Packs block coordinates (each within ±2^20 blocks) into one key.
 inline int64_t BlockKey(int64_t bx, int64_t by, int64_t bz) {
   constexpr int64_t kHalf = int64_t{1} << 20;
-  return static_cast<int64_t>(static_cast<uint64_t>(bx + kHalf) << 42 | static_cast<uint64_t>(by + kHalf) << 21 |
+  return static_cast<int64_t>(static_cast<uint64_t>(bx + kHalf) << 42 |
+                              static_cast<uint64_t>(by + kHalf) << 21 |
                               static_cast<uint64_t>(bz + kHalf));
 }
 inline void BlockCoords(int64_t key, int64_t& bx, int64_t& by, int64_t& bz) {
@@ -61,7 +62,8 @@ class BlockBitset {
   void Or(const BlockBitset& other) {
     for (const auto& [key, block] : other.blocks_) {
       Block& mine = Get(key);
-      for (int w = 0; w < kWordsPerBlock; ++w) mine[static_cast<std::size_t>(w)] |= (*block)[static_cast<std::size_t>(w)];
+      for (int w = 0; w < kWordsPerBlock; ++w)
+        mine[static_cast<std::size_t>(w)] |= (*block)[static_cast<std::size_t>(w)];
     }
   }
   const Map& blocks() const { return blocks_; }
@@ -82,7 +84,8 @@ class BlockReader {
       key_ = key;
       block_ = set_.Find(key);
     }
-    return block_ != nullptr && ((*block_)[static_cast<std::size_t>(WordIndex(y, z))] >> (x & 63) & 1) != 0;
+    return block_ != nullptr &&
+           ((*block_)[static_cast<std::size_t>(WordIndex(y, z))] >> (x & 63) & 1) != 0;
   }
 
  private:

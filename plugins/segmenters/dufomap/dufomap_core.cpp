@@ -1,17 +1,19 @@
 #include "dufomap_core.hpp"
 
-#include "teflow/core/parallel.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 
+#include "teflow/core/parallel.hpp"
+
 namespace teflow::plugins::dufo {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
 
 // Amanatides–Woo traversal of the voxels along a + t·d from t = 0, for at most `steps` voxels
 // (the first is a's voxel); visit(x, y, z) returns false to stop.
@@ -37,7 +39,8 @@ void Traverse(const double* a, const double* d, double resolution, int64_t steps
   }
   for (int64_t i = 0; i < steps; ++i) {
     if (!visit(v[0], v[1], v[2])) return;
-    const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    const int k =
+        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     v[k] += step[k];
     t_max[k] += t_delta[k];
   }
@@ -79,11 +82,15 @@ BlockBitset ErodeAxis(const BlockBitset& in, int axis) {
           below = (word << 1) | (lo ? (*lo)[static_cast<std::size_t>(w)] >> 63 : 0);
           above = (word >> 1) | (hi ? ((*hi)[static_cast<std::size_t>(w)] & 1) << 63 : 0);
         } else if (axis == 1) {
-          below = y > 0 ? b[static_cast<std::size_t>(w - 1)] : (lo ? (*lo)[static_cast<std::size_t>(z * 64 + 63)] : 0);
-          above = y < 63 ? b[static_cast<std::size_t>(w + 1)] : (hi ? (*hi)[static_cast<std::size_t>(z * 64)] : 0);
+          below = y > 0 ? b[static_cast<std::size_t>(w - 1)]
+                        : (lo ? (*lo)[static_cast<std::size_t>(z * 64 + 63)] : 0);
+          above = y < 63 ? b[static_cast<std::size_t>(w + 1)]
+                         : (hi ? (*hi)[static_cast<std::size_t>(z * 64)] : 0);
         } else {
-          below = z > 0 ? b[static_cast<std::size_t>(w - 64)] : (lo ? (*lo)[static_cast<std::size_t>(63 * 64 + y)] : 0);
-          above = z < 63 ? b[static_cast<std::size_t>(w + 64)] : (hi ? (*hi)[static_cast<std::size_t>(y)] : 0);
+          below = z > 0 ? b[static_cast<std::size_t>(w - 64)]
+                        : (lo ? (*lo)[static_cast<std::size_t>(63 * 64 + y)] : 0);
+          above = z < 63 ? b[static_cast<std::size_t>(w + 64)]
+                         : (hi ? (*hi)[static_cast<std::size_t>(y)] : 0);
         }
         e[static_cast<std::size_t>(w)] = word & below & above;
         any = any || e[static_cast<std::size_t>(w)] != 0;
@@ -105,7 +112,9 @@ BlockBitset Erode(const BlockBitset& set, int radius) {
   return current;
 }
 
-int64_t DufoMap::VoxelOf(double c) const { return static_cast<int64_t>(std::floor(c / p_.resolution)); }
+int64_t DufoMap::VoxelOf(double c) const {
+  return static_cast<int64_t>(std::floor(c / p_.resolution));
+}
 
 ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin) {
   ScanTiming timing;
@@ -114,7 +123,8 @@ ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin
   const int threads = std::max(1, p_.threads);
   // Goals: the centres of the distinct hit voxels.
   BlockBitset hit_voxels;
-  for (int64_t i = 0; i < n; ++i) hit_voxels.Set(VoxelOf(xyz[i * 3]), VoxelOf(xyz[i * 3 + 1]), VoxelOf(xyz[i * 3 + 2]));
+  for (int64_t i = 0; i < n; ++i)
+    hit_voxels.Set(VoxelOf(xyz[i * 3]), VoxelOf(xyz[i * 3 + 1]), VoxelOf(xyz[i * 3 + 2]));
   std::vector<double> goals;
   for (const auto& [key, block] : hit_voxels.blocks()) {
     int64_t bx, by, bz;
@@ -122,9 +132,12 @@ ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin
     for (int w = 0; w < kWordsPerBlock; ++w) {
       for (uint64_t word = (*block)[static_cast<std::size_t>(w)]; word != 0; word &= word - 1) {
         const int x = __builtin_ctzll(word);
-        const int64_t vx = bx * kBlockSize + x, vy = by * kBlockSize + (w % 64), vz = bz * kBlockSize + (w / 64);
-        goals.insert(goals.end(), {(static_cast<double>(vx) + 0.5) * res, (static_cast<double>(vy) + 0.5) * res,
-                                   (static_cast<double>(vz) + 0.5) * res});
+        const int64_t vx = bx * kBlockSize + x, vy = by * kBlockSize + (w % 64),
+                      vz = bz * kBlockSize + (w / 64);
+        goals.insert(goals.end(),
+                     {(static_cast<double>(vx) + 0.5) * res,
+                      (static_cast<double>(vy) + 0.5) * res,
+                      (static_cast<double>(vz) + 0.5) * res});
       }
     }
   }
@@ -159,17 +172,21 @@ ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin
       const double* goal = goals.data() + g * 3;
       const double d[3] = {goal[0] - origin[0], goal[1] - origin[1], goal[2] - origin[2]};
       int64_t remaining = -1;  // steps left after the first hit voxel; -1 = none met yet
-      Traverse(origin, d, res, VoxelSteps(origin, goal, res) + extra, [&](int64_t x, int64_t y, int64_t z) {
-        if (remaining == 0) return false;
-        f.Set(x, y, z);
-        if (remaining > 0) {
-          --remaining;
-        } else if (!p_.ray_passthrough_hits && h.Test(x, y, z)) {
-          remaining = extra;
-          if (remaining == 0) return false;
-        }
-        return true;
-      });
+      Traverse(origin,
+               d,
+               res,
+               VoxelSteps(origin, goal, res) + extra,
+               [&](int64_t x, int64_t y, int64_t z) {
+                 if (remaining == 0) return false;
+                 f.Set(x, y, z);
+                 if (remaining > 0) {
+                   --remaining;
+                 } else if (!p_.ray_passthrough_hits && h.Test(x, y, z)) {
+                   remaining = extra;
+                   if (remaining == 0) return false;
+                 }
+                 return true;
+               });
     }
   });
   for (int t = 1; t < threads; ++t) free[0].Or(free[static_cast<std::size_t>(t)]);
@@ -180,7 +197,8 @@ ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin
     const Block* h = hit_set.Find(key);
     Block& target = seen_free_.Get(key);
     for (int w = 0; w < kWordsPerBlock; ++w) {
-      target[static_cast<std::size_t>(w)] |= (*block)[static_cast<std::size_t>(w)] & ~(h ? (*h)[static_cast<std::size_t>(w)] : 0);
+      target[static_cast<std::size_t>(w)] |=
+          (*block)[static_cast<std::size_t>(w)] & ~(h ? (*h)[static_cast<std::size_t>(w)] : 0);
     }
   }
   const auto t3 = Clock::now();
@@ -193,7 +211,8 @@ ScanTiming DufoMap::Integrate(const double* xyz, int64_t n, const double* origin
 void DufoMap::Segment(const double* xyz, int64_t n, uint8_t* dynamic) const {
   BlockReader seen(seen_free_);
   for (int64_t i = 0; i < n; ++i) {
-    dynamic[i] = seen.Test(VoxelOf(xyz[i * 3]), VoxelOf(xyz[i * 3 + 1]), VoxelOf(xyz[i * 3 + 2])) ? 1 : 0;
+    dynamic[i] =
+        seen.Test(VoxelOf(xyz[i * 3]), VoxelOf(xyz[i * 3 + 1]), VoxelOf(xyz[i * 3 + 2])) ? 1 : 0;
   }
 }
 

@@ -3,11 +3,12 @@
 //
 // Per scan (points P in world coordinates, sensor origin o), with voxel size v:
 //   goals  G = the centres of the distinct voxels hit by P ("center" down-sampling);
-//   hits   H = for each goal g, the voxels a DDA (Amanatides–Woo) traverses from g − d_s·(g − o)/‖g − o‖
+//   hits   H = for each goal g, the voxels a DDA (Amanatides–Woo) traverses from g − d_s·(g − o)/‖g
+//   − o‖
 //              to g, g's voxel included (the sensor-noise margin d_s);
 //   free   F = for each goal, the voxels a DDA traverses from o towards g, up to and including the
-//              first voxel in H (rays do not pass through hits); with `inflate_unknown_compensation`
-//              the ray goes on for d_p more voxels;
+//              first voxel in H (rays do not pass through hits); with
+//              `inflate_unknown_compensation` the ray goes on for d_p more voxels;
 //   void   V = { x ∉ H : the (2·d_p + 1)³ cube around x lies in F }  — F eroded d_p times by the
 //              3×3×3 cube (separable, word-parallel), minus H;
 //   the map's seen-free set |= V (sticky: nothing ever clears it).
@@ -23,9 +24,9 @@
 namespace teflow::plugins::dufo {
 
 struct DufoMapParams {
-  double resolution = 0.15;     ///< v, metres
+  double resolution = 0.15;        ///< v, metres
   double inflate_hits_dist = 0.2;  ///< d_s, metres
-  int inflate_unknown = 1;      ///< d_p, voxels (0..4)
+  int inflate_unknown = 1;         ///< d_p, voxels (0..4)
   bool inflate_unknown_compensation = true;
   bool ray_passthrough_hits = false;
   int threads = 1;

@@ -1,6 +1,7 @@
 // segmenter/dufomap — DUFOMap dynamic-point labels ("dufo") for every frame of a scene, the way
 // OpenSceneFlow's process.py makes them (reference/labels-dufomap-hdbscan.md §5):
-//   0. the poses: an earlier link's "pose_refined" (segmenter/icp_poses) when present, else the stored ones;
+//   0. the poses: an earlier link's "pose_refined" (segmenter/icp_poses) when present, else the
+//   stored ones;
 //   1. poses normalised to the scene's first frame (pose_i' = pose_0⁻¹ · pose_i, float64);
 //   2. every frame integrated into one map (dufomap_core.hpp), its points in world coordinates
 //      with the pose translation as ray origin, restricted to min_range < ‖p‖ < max_range
@@ -10,18 +11,18 @@
 // Defaults are OpenSceneFlow's training-label settings: resolution 0.15 m, d_s 0.2 m, d_p 1 voxel
 // (the DUFOMap paper's own configuration is 0.1 m). The reference's optional map clustering
 // (setCluster) is not reproduced: its effect on the per-point labels is not documented.
+#include <torch/torch.h>
+
 #include <cmath>
 #include <string>
 #include <vector>
 
-#include <torch/torch.h>
-
 #include "dufomap_core.hpp"
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/error.hpp"
-#include "teflow/core/parallel.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/options.hpp"
+#include "teflow/core/parallel.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/rigid.hpp"
 
@@ -39,20 +40,31 @@ struct DufomapOptions {
   template <class V>
   void Visit(V& v) {
     v.Field("resolution", resolution_, "voxel size (m)");
-    v.Field("d_s", d_s_, "hit inflation: the last d_s metres before each hit never become void (m)");
-    v.Field("d_p", d_p_, "unknown inflation: a void voxel's (2 d_p + 1)^3 cube must be observed free (voxels, 0..4)");
+    v.Field(
+        "d_s", d_s_, "hit inflation: the last d_s metres before each hit never become void (m)");
+    v.Field("d_p",
+            d_p_,
+            "unknown inflation: a void voxel's (2 d_p + 1)^3 cube must be observed free (voxels, "
+            "0..4)");
     v.Field("hit_extension", hit_extension_, "extend each ray d_p voxels past the first hit voxel");
-    v.Field("ray_passthrough_hits", ray_passthrough_hits_, "rays continue through this scan's hit voxels");
+    v.Field("ray_passthrough_hits",
+            ray_passthrough_hits_,
+            "rays continue through this scan's hit voxels");
     v.Field("min_range", min_range_, "integrate points farther than this from the sensor (m, 3-D)");
     v.Field("max_range", max_range_, "integrate points nearer than this (m, 3-D; 0 = no limit)");
-    v.Field("static_within", static_within_, "label points nearer than this to the sensor static (m; 0 = off, as the reference)");
+    v.Field("static_within",
+            static_within_,
+            "label points nearer than this to the sensor static (m; 0 = off, as the reference)");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(resolution_ > 0, "resolution", resolution_, "resolution > 0");
     c.Require(d_s_ >= 0, "d_s", d_s_, "d_s >= 0");
     c.Require(d_p_ >= 0 && d_p_ <= 4, "d_p", d_p_, "0 <= d_p <= 4");
     c.Require(min_range_ >= 0, "min_range", min_range_, "min_range >= 0");
-    c.Require(max_range_ == 0 || max_range_ > min_range_, "max_range", max_range_, "0 (none) or > min_range");
+    c.Require(max_range_ == 0 || max_range_ > min_range_,
+              "max_range",
+              max_range_,
+              "0 (none) or > min_range");
     c.Require(static_within_ >= 0, "static_within", static_within_, "static_within >= 0");
   }
 };
@@ -89,15 +101,17 @@ class Dufomap final : public Segmenter {
       if (options_.max_range() > 0) keep &= range < options_.max_range();
       const torch::Tensor world = World(f.points.index({keep}), pose);
       const torch::Tensor origin = pose.slice(0, 0, 3).select(1, 3).contiguous();
-      const dufo::ScanTiming t = map.Integrate(world.data_ptr<double>(), world.size(0), origin.data_ptr<double>());
+      const dufo::ScanTiming t =
+          map.Integrate(world.data_ptr<double>(), world.size(0), origin.data_ptr<double>());
       hits_ms += t.hits_ms, rays_ms += t.rays_ms, void_ms += t.void_ms;
       integrated += world.size(0);
       if (context.progress) context.progress(i + 1, 2 * frames);
     }
     if (frames > 0) {
-      TEFLOW_LOG(kDebug) << "segmenter/dufomap: " << scene.name() << ": " << frames << " frames, " << integrated
-                         << " points integrated; per frame: hits " << hits_ms / frames << " ms, rays "
-                         << rays_ms / frames << " ms, void " << void_ms / frames << " ms";
+      TEFLOW_LOG(kDebug) << "segmenter/dufomap: " << scene.name() << ": " << frames << " frames, "
+                         << integrated << " points integrated; per frame: hits " << hits_ms / frames
+                         << " ms, rays " << rays_ms / frames << " ms, void " << void_ms / frames
+                         << " ms";
     }
     for (int64_t i = 0; i < frames; ++i) {
       const Frame f = scene.Read(i);
@@ -122,7 +136,8 @@ class Dufomap final : public Segmenter {
   // [N, 3] float64 contiguous: p·Rᵀ + t in float64.
   static torch::Tensor World(const torch::Tensor& points, const torch::Tensor& pose) {
     const torch::Tensor p = points.to(torch::kFloat64);
-    return (p.matmul(pose.slice(0, 0, 3).slice(1, 0, 3).t()) + pose.slice(0, 0, 3).select(1, 3)).contiguous();
+    return (p.matmul(pose.slice(0, 0, 3).slice(1, 0, 3).t()) + pose.slice(0, 0, 3).select(1, 3))
+        .contiguous();
   }
 
   Options options_;
@@ -130,5 +145,7 @@ class Dufomap final : public Segmenter {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::Dufomap, teflow::Segmenter, "dufomap",
+TEFLOW_PLUGIN(teflow::plugins::Dufomap,
+              teflow::Segmenter,
+              "dufomap",
               "DUFOMap dynamic points (ray casting into a void-aware voxel map) -> dufo");

@@ -15,7 +15,8 @@ namespace {
 
 std::shared_ptr<teflow::Segmenter> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Segmenter>("dufomap", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Segmenter>("dufomap",
+                                                              teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 // A wall at x = 10 m (y in [-4, 4], z in [-1.5, 2.5], 4 cm grid) seen from the origin, and
@@ -24,7 +25,8 @@ torch::Tensor WallAndBox(bool box) {
   std::vector<float> xyz;
   for (float y = -4.f; y <= 4.f; y += 0.04f) {
     for (float z = -1.5f; z <= 2.5f; z += 0.04f) {
-      const bool hidden = box && std::abs(y / 10.f) < 0.5f / 5.f && z / 10.f > 0.f && z / 10.f < 1.f / 5.f;
+      const bool hidden =
+          box && std::abs(y / 10.f) < 0.5f / 5.f && z / 10.f > 0.f && z / 10.f < 1.f / 5.f;
       if (!hidden) xyz.insert(xyz.end(), {10.f, y, z});
     }
   }
@@ -32,7 +34,8 @@ torch::Tensor WallAndBox(bool box) {
     for (float y = -0.5f; y <= 0.5f; y += 0.02f)
       for (float z = 0.f; z <= 1.f; z += 0.02f) xyz.insert(xyz.end(), {5.f, y, z});
   }
-  return torch::from_blob(xyz.data(), {static_cast<int64_t>(xyz.size() / 3), 3}, torch::kFloat32).clone();
+  return torch::from_blob(xyz.data(), {static_cast<int64_t>(xyz.size() / 3), 3}, torch::kFloat32)
+      .clone();
 }
 
 teflow::Frame Frame(const torch::Tensor& points, int index) {
@@ -77,7 +80,8 @@ TEST(Dufomap, StaticAndSingleFrameScenesHaveNoDynamicPoints) {
   teflow::InMemoryScene still("still", {Frame(view, 0), moved});
   teflow::SceneLabels labels(2);
   d->Label(still, labels, {});
-  EXPECT_EQ(labels.At(0, "dufo").sum().item<int64_t>() + labels.At(1, "dufo").sum().item<int64_t>(), 0);
+  EXPECT_EQ(labels.At(0, "dufo").sum().item<int64_t>() + labels.At(1, "dufo").sum().item<int64_t>(),
+            0);
   teflow::InMemoryScene one("one", {Frame(view, 0)});
   teflow::SceneLabels single(1);
   d->Label(one, single, {});
@@ -91,7 +95,8 @@ TEST(Dufomap, AccuracyOnASyntheticSceneWithGroundTruth) {
   // labelled dynamic (|flow - pose flow| >= 0.05 m); frames with a next frame only. The cpu preset
   // (one 32-beam lidar): measured SA 0.9977, DA 0.7663 (bench/RESULTS.md has every preset; the
   // sparse smoke preset leaves too few rays per voxel for any void at 0.15 m).
-  const std::vector<teflow::Frame> frames = teflow::GenerateSynthScene(teflow::SynthPresetNamed("cpu"), 42069, 0, 12);
+  const std::vector<teflow::Frame> frames =
+      teflow::GenerateSynthScene(teflow::SynthPresetNamed("cpu"), 42069, 0, 12);
   teflow::InMemoryScene scene("synth", frames);
   teflow::SceneLabels labels(static_cast<int64_t>(frames.size()));
   Make("{}")->Label(scene, labels, {});
@@ -99,7 +104,8 @@ TEST(Dufomap, AccuracyOnASyntheticSceneWithGroundTruth) {
   for (std::size_t i = 0; i + 1 < frames.size(); ++i) {
     const teflow::Frame& f = frames[i];
     const torch::Tensor pose_flow =
-        teflow::TransformPoints(f.points, teflow::RelativePose(f.pose, frames[i + 1].pose)) - f.points;
+        teflow::TransformPoints(f.points, teflow::RelativePose(f.pose, frames[i + 1].pose)) -
+        f.points;
     const torch::Tensor moving = (f.flow - pose_flow).norm(2, 1) >= 0.05;
     const torch::Tensor kept = ~f.ground_mask.to(torch::kBool);
     const torch::Tensor label = labels.At(static_cast<int64_t>(i), "dufo").to(torch::kBool);
@@ -110,7 +116,11 @@ TEST(Dufomap, AccuracyOnASyntheticSceneWithGroundTruth) {
   }
   ASSERT_GT(dynamic_n, 100);
   const double sa = static_ok / static_n, da = dynamic_ok / dynamic_n;
-  std::printf("synthetic cpu scene: SA %.4f DA %.4f (%.0f static, %.0f dynamic points)\n", sa, da, static_n, dynamic_n);
+  std::printf("synthetic cpu scene: SA %.4f DA %.4f (%.0f static, %.0f dynamic points)\n",
+              sa,
+              da,
+              static_n,
+              dynamic_n);
   EXPECT_GE(sa, 0.99);
   EXPECT_GE(da, 0.70);
 }

@@ -10,14 +10,16 @@
 //   "dufo"        [N] uint8  = 1 where ‖r‖ ≥ dynamic_threshold (0.05 m/frame, the evaluation's
 //                 dynamic rule), flow_is_valid, finite, and not ground; 0 elsewhere;
 //   "dufocluster" [N] int16  = flow_instance_id where dufo = 1 and the instance has at least
-//                 min_cluster_points dynamic points in the frame; 0 elsewhere (instance 0 = no object).
-// The last frame of a scene has no flow (OpenSceneFlow's layout): its points are dynamic where their
-// instance was dynamic in the frame before (`last_frame: previous`), or all static (`static`).
+//                 min_cluster_points dynamic points in the frame; 0 elsewhere (instance 0 = no
+//                 object).
+// The last frame of a scene has no flow (OpenSceneFlow's layout): its points are dynamic where
+// their instance was dynamic in the frame before (`last_frame: previous`), or all static
+// (`static`).
+#include <torch/torch.h>
+
 #include <set>
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/error.hpp"
@@ -33,14 +35,25 @@ struct GroundTruthSegmenterOptions {
   TEFLOW_ARG(std::string, last_frame) = "previous";
   template <class V>
   void Visit(V& v) {
-    v.Field("dynamic_threshold", dynamic_threshold_, "m/frame: a point is dynamic when its residual flow is at least this");
-    v.Field("min_cluster_points", min_cluster_points_, "an instance with fewer dynamic points in a frame gets no cluster");
-    v.Choice("last_frame", last_frame_, {"previous", "static"},
-             "frames without flow: dynamic where the instance was dynamic in the frame before, or all static");
+    v.Field("dynamic_threshold",
+            dynamic_threshold_,
+            "m/frame: a point is dynamic when its residual flow is at least this");
+    v.Field("min_cluster_points",
+            min_cluster_points_,
+            "an instance with fewer dynamic points in a frame gets no cluster");
+    v.Choice("last_frame",
+             last_frame_,
+             {"previous", "static"},
+             "frames without flow: dynamic where the instance was dynamic in the frame before, or "
+             "all static");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(dynamic_threshold_ >= 0, "dynamic_threshold", dynamic_threshold_, "dynamic_threshold >= 0");
-    c.Require(min_cluster_points_ >= 1, "min_cluster_points", min_cluster_points_, "min_cluster_points >= 1");
+    c.Require(
+        dynamic_threshold_ >= 0, "dynamic_threshold", dynamic_threshold_, "dynamic_threshold >= 0");
+    c.Require(min_cluster_points_ >= 1,
+              "min_cluster_points",
+              min_cluster_points_,
+              "min_cluster_points >= 1");
   }
 };
 
@@ -57,22 +70,28 @@ class GroundTruthSegmenter final : public Segmenter {
     for (int64_t i = 0; i < scene.size(); ++i) {
       const Frame f = scene.Read(i);
       const int64_t n = f.size();
-      torch::Tensor instance = f.instance_id.defined() ? f.instance_id.to(torch::kInt64) : torch::zeros({n}, torch::kInt64);
+      torch::Tensor instance = f.instance_id.defined() ? f.instance_id.to(torch::kInt64)
+                                                       : torch::zeros({n}, torch::kInt64);
       torch::Tensor dynamic;
       if (f.flow.defined()) {
         if (f.flow.dim() != 2 || f.flow.size(0) != n || f.flow.size(1) != 3) {
-          throw DataError("segmenter/ground_truth: scene " + scene.name() + ", frame " + std::to_string(i) + ": flow is " +
-                          c10::str(f.flow.sizes()) + ", expected [" + std::to_string(n) + ", 3]");
+          throw DataError("segmenter/ground_truth: scene " + scene.name() + ", frame " +
+                          std::to_string(i) + ": flow is " + c10::str(f.flow.sizes()) +
+                          ", expected [" + std::to_string(n) + ", 3]");
         }
-        // The pose flow as the evaluation takes it (from the poses); the stored ego_motion only when
-        // the next frame is not in the scene.
-        torch::Tensor ego = i + 1 < scene.size() ? RelativePose(f.pose, scene.Read(i + 1).pose) : f.ego_motion;
+        // The pose flow as the evaluation takes it (from the poses); the stored ego_motion only
+        // when the next frame is not in the scene.
+        torch::Tensor ego =
+            i + 1 < scene.size() ? RelativePose(f.pose, scene.Read(i + 1).pose) : f.ego_motion;
         if (!ego.defined()) {
-          throw DataError("segmenter/ground_truth: scene " + scene.name() + ", frame " + std::to_string(i) +
-                          " has flow but neither an ego_motion nor a next frame to take its pose flow from");
+          throw DataError(
+              "segmenter/ground_truth: scene " + scene.name() + ", frame " + std::to_string(i) +
+              " has flow but neither an ego_motion nor a next frame to take its pose flow from");
         }
-        const torch::Tensor residual = f.flow.to(torch::kFloat32) - (TransformPoints(f.points, ego) - f.points);
-        dynamic = torch::isfinite(residual).all(1) & (residual.norm(2, 1) >= options_.dynamic_threshold());
+        const torch::Tensor residual =
+            f.flow.to(torch::kFloat32) - (TransformPoints(f.points, ego) - f.points);
+        dynamic = torch::isfinite(residual).all(1) &
+                  (residual.norm(2, 1) >= options_.dynamic_threshold());
         if (f.flow_is_valid.defined()) dynamic &= f.flow_is_valid.to(torch::kBool);
       } else if (options_.last_frame() == "previous" && !previous_dynamic.empty()) {
         dynamic = torch::zeros({n}, torch::kBool);
@@ -84,12 +103,14 @@ class GroundTruthSegmenter final : public Segmenter {
       torch::Tensor cluster = torch::where(dynamic, instance, torch::zeros_like(instance));
       previous_dynamic.clear();
       if (dynamic.any().item<bool>()) {
-        const auto [ids, inverse, counts] = at::_unique2(cluster.index({dynamic}), true, false, true);
+        const auto [ids, inverse, counts] =
+            at::_unique2(cluster.index({dynamic}), true, false, true);
         for (int64_t k = 0; k < ids.size(0); ++k) {
           const int64_t id = ids[k].item<int64_t>();
           if (id == 0) continue;
           previous_dynamic.insert(id);
-          if (counts[k].item<int64_t>() < options_.min_cluster_points()) cluster.masked_fill_(cluster == id, 0);
+          if (counts[k].item<int64_t>() < options_.min_cluster_points())
+            cluster.masked_fill_(cluster == id, 0);
         }
       }
       auto& out = labels.frames.at(static_cast<std::size_t>(i));
@@ -105,5 +126,8 @@ class GroundTruthSegmenter final : public Segmenter {
 
 }  // namespace teflow::plugins
 
-TEFLOW_ORACLE_PLUGIN(teflow::plugins::GroundTruthSegmenter, teflow::Segmenter, "ground_truth",
-                     "Oracle labels from the ground truth (dynamic = residual flow >= 0.05 m/frame, clusters = instances)");
+TEFLOW_ORACLE_PLUGIN(teflow::plugins::GroundTruthSegmenter,
+                     teflow::Segmenter,
+                     "ground_truth",
+                     "Oracle labels from the ground truth (dynamic = residual flow >= 0.05 "
+                     "m/frame, clusters = instances)");

@@ -1,14 +1,15 @@
 // segmenter/hdbscan — per-frame HDBSCAN clusters, OpenSceneFlow's process.py labels
 // (reference/labels-dufomap-hdbscan.md §5):
 //   input: dynamic     → "dufocluster": HDBSCAN of the points with dufo == 1 (needs "dufo");
-//   input: non_ground  → "cluster":     HDBSCAN of the non-ground points (the reference uses alpha 1.1).
+//   input: non_ground  → "cluster":     HDBSCAN of the non-ground points (the reference uses
+//   alpha 1.1).
 // Stored labels are HDBSCAN's + 1: 0 = not an input point or noise, k >= 1 = cluster k, int16.
 // A frame with fewer than `min_points` input points gets all zeros (the reference's guard for
 // frames with too few dynamic points). The clustering itself is teflow::Hdbscan (exact mode).
+#include <torch/torch.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/segmenter.hpp"
 #include "teflow/cluster/hdbscan.hpp"
@@ -26,8 +27,11 @@ struct HdbscanSegmenterOptions : HdbscanOptions {
   HdbscanSegmenterOptions() { cluster_selection_epsilon(0.7); }  // the reference's label setting
   template <class V>
   void Visit(V& v) {
-    v.Choice("input", input_, {"dynamic", "non_ground"},
-             "dynamic: cluster dufo points into 'dufocluster'; non_ground: all non-ground points into 'cluster'");
+    v.Choice("input",
+             input_,
+             {"dynamic", "non_ground"},
+             "dynamic: cluster dufo points into 'dufocluster'; non_ground: all non-ground points "
+             "into 'cluster'");
     HdbscanOptions::Visit(v);
     v.Field("min_points", min_points_, "frames with fewer input points get no clusters");
   }
@@ -43,7 +47,8 @@ class HdbscanSegmenter final : public Segmenter {
   explicit HdbscanSegmenter(const Options& options) : options_(options) {}
 
   std::vector<std::string> Consumes() const override {
-    return options_.input() == "dynamic" ? std::vector<std::string>{"dufo"} : std::vector<std::string>{};
+    return options_.input() == "dynamic" ? std::vector<std::string>{"dufo"}
+                                         : std::vector<std::string>{};
   }
   std::vector<std::string> Produces() const override {
     return {options_.input() == "dynamic" ? "dufocluster" : "cluster"};
@@ -59,11 +64,13 @@ class HdbscanSegmenter final : public Segmenter {
       if (options_.input() == "dynamic") {
         mask = labels.At(i, "dufo").to(torch::kBool);
       } else {
-        mask = f.ground_mask.defined() ? ~f.ground_mask.to(torch::kBool) : torch::ones({f.size()}, torch::kBool);
+        mask = f.ground_mask.defined() ? ~f.ground_mask.to(torch::kBool)
+                                       : torch::ones({f.size()}, torch::kBool);
       }
       if (mask.size(0) != f.size()) {
-        throw DataError("segmenter/hdbscan: scene " + scene.name() + ", frame " + f.key + ": the input mask has " +
-                        std::to_string(mask.size(0)) + " entries for " + std::to_string(f.size()) + " points");
+        throw DataError("segmenter/hdbscan: scene " + scene.name() + ", frame " + f.key +
+                        ": the input mask has " + std::to_string(mask.size(0)) + " entries for " +
+                        std::to_string(f.size()) + " points");
       }
       torch::Tensor out = torch::zeros({f.size()}, torch::kInt16);
       const torch::Tensor rows = mask.nonzero().squeeze(1);
@@ -82,5 +89,8 @@ class HdbscanSegmenter final : public Segmenter {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::HdbscanSegmenter, teflow::Segmenter, "hdbscan",
-              "HDBSCAN clusters per frame: dynamic points -> dufocluster, or non-ground points -> cluster");
+TEFLOW_PLUGIN(
+    teflow::plugins::HdbscanSegmenter,
+    teflow::Segmenter,
+    "hdbscan",
+    "HDBSCAN clusters per frame: dynamic points -> dufocluster, or non-ground points -> cluster");

@@ -12,7 +12,8 @@ namespace {
 
 std::shared_ptr<teflow::Segmenter> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Segmenter>("hdbscan", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Segmenter>("hdbscan",
+                                                              teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 teflow::Frame TwoObjectsAndGround(int seed) {
@@ -22,7 +23,8 @@ teflow::Frame TwoObjectsAndGround(int seed) {
   f.key = std::to_string(seed);
   const torch::Tensor a = torch::randn({40, 3}) * 0.2 + torch::tensor({5.f, 0.f, 0.5f});
   const torch::Tensor b = torch::randn({40, 3}) * 0.2 + torch::tensor({-6.f, 3.f, 0.5f});
-  const torch::Tensor ground = torch::rand({100, 3}) * torch::tensor({30.f, 30.f, 0.f}) - torch::tensor({15.f, 15.f, 0.f});
+  const torch::Tensor ground =
+      torch::rand({100, 3}) * torch::tensor({30.f, 30.f, 0.f}) - torch::tensor({15.f, 15.f, 0.f});
   f.points = torch::cat({a, b, ground});
   f.pose = torch::eye(4, torch::kFloat64);
   f.ground_mask = torch::cat({torch::zeros({80}, torch::kBool), torch::ones({100}, torch::kBool)});
@@ -36,8 +38,10 @@ TEST(HdbscanSegmenter, ClustersDynamicPointsIntoDufocluster) {
   teflow::InMemoryScene scene("s", {TwoObjectsAndGround(1), TwoObjectsAndGround(2)});
   teflow::SceneLabels labels(2);
   // Frame 0: both objects dynamic. Frame 1: only 10 dynamic points (< min_points 20).
-  labels.frames[0]["dufo"] = torch::cat({torch::ones({80}, torch::kUInt8), torch::zeros({100}, torch::kUInt8)});
-  labels.frames[1]["dufo"] = torch::cat({torch::ones({10}, torch::kUInt8), torch::zeros({170}, torch::kUInt8)});
+  labels.frames[0]["dufo"] =
+      torch::cat({torch::ones({80}, torch::kUInt8), torch::zeros({100}, torch::kUInt8)});
+  labels.frames[1]["dufo"] =
+      torch::cat({torch::ones({10}, torch::kUInt8), torch::zeros({170}, torch::kUInt8)});
   int64_t progress = 0;
   teflow::SegmenterContext context;
   context.progress = [&](int64_t done, int64_t total) { progress = done * 100 + total; };

@@ -6,18 +6,18 @@
 // Produces "pose_refined" ([4, 4] float64 per frame, sensor -> world like Frame::pose), which
 // segmenter/dufomap uses instead of the stored pose when an earlier link produced it; the label
 // stage writes it into the sidecar and a KITTI-style <scene>.poses.txt beside it.
+#include <torch/torch.h>
+
 #include <cmath>
 #include <string>
 #include <vector>
 
-#include <torch/torch.h>
-
 #include "point_to_plane_icp.hpp"
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/error.hpp"
-#include "teflow/core/parallel.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/options.hpp"
+#include "teflow/core/parallel.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/geometry/voxel.hpp"
@@ -37,7 +37,8 @@ struct IcpPosesOptions {
     v.Field("voxel", voxel_, "scans are reduced to one centroid per voxel of this size (m)");
     v.Field("min_range", min_range_, "use points farther than this from the sensor (m)");
     v.Field("max_range", max_range_, "use points nearer than this (m)");
-    v.Field("max_distance", max_distance_, "correspondences farther apart than this are ignored (m)");
+    v.Field(
+        "max_distance", max_distance_, "correspondences farther apart than this are ignored (m)");
     v.Field("huber", huber_, "Huber loss scale of the point-to-plane residual (m)");
     v.Field("iterations", iterations_, "correspondence/solve rounds per frame pair");
     v.Field("normal_neighbours", normal_neighbours_, "neighbours of the target normal estimate");
@@ -48,7 +49,10 @@ struct IcpPosesOptions {
     c.Require(max_distance_ > 0, "max_distance", max_distance_, "max_distance > 0");
     c.Require(huber_ > 0, "huber", huber_, "huber > 0");
     c.Require(iterations_ >= 1, "iterations", iterations_, "iterations >= 1");
-    c.Require(normal_neighbours_ >= 3 && normal_neighbours_ <= 64, "normal_neighbours", normal_neighbours_, "3..64");
+    c.Require(normal_neighbours_ >= 3 && normal_neighbours_ <= 64,
+              "normal_neighbours",
+              normal_neighbours_,
+              "3..64");
   }
 };
 
@@ -75,7 +79,8 @@ class IcpPoses final : public Segmenter {
       const torch::Tensor cloud = Reduce(f.points);
       torch::Tensor refined = f.pose.clone();
       if (i > 0) {
-        const Eigen::Isometry3d seed = ToIsometry(RelativePose(f.pose, previous_given));  // frame i -> frame i-1
+        const Eigen::Isometry3d seed =
+            ToIsometry(RelativePose(f.pose, previous_given));  // frame i -> frame i-1
         const icp::IcpResult r = icp::PointToPlaneIcp(cloud, previous_cloud, seed, params);
         const Eigen::Isometry3d change = seed.inverse() * r.transform;
         correction_m += change.translation().norm();
@@ -91,9 +96,10 @@ class IcpPoses final : public Segmenter {
     }
     if (scene.size() > 1) {
       const double pairs = static_cast<double>(scene.size() - 1);
-      TEFLOW_LOG(kInfo) << "segmenter/icp_poses: " << scene.name() << ": mean change of the relative pose "
-                        << correction_m / pairs << " m, " << correction_deg / pairs << " deg; point-to-plane RMS "
-                        << rms / pairs << " m";
+      TEFLOW_LOG(kInfo) << "segmenter/icp_poses: " << scene.name()
+                        << ": mean change of the relative pose " << correction_m / pairs << " m, "
+                        << correction_deg / pairs << " deg; point-to-plane RMS " << rms / pairs
+                        << " m";
     }
   }
 
@@ -105,8 +111,9 @@ class IcpPoses final : public Segmenter {
     const torch::Tensor kept = p.index({(r > options_.min_range()) & (r < options_.max_range())});
     const Voxelization v = Voxelize(kept, {options_.voxel(), options_.voxel(), options_.voxel()});
     const torch::Tensor valid = v.point_voxel >= 0;
-    const torch::Tensor sums = torch::zeros({v.coords.size(0), 3}, torch::kFloat64)
-                                   .index_add_(0, v.point_voxel.index({valid}), kept.index({valid}));
+    const torch::Tensor sums =
+        torch::zeros({v.coords.size(0), 3}, torch::kFloat64)
+            .index_add_(0, v.point_voxel.index({valid}), kept.index({valid}));
     return sums / v.counts.unsqueeze(1).to(torch::kFloat64);
   }
   static Eigen::Isometry3d ToIsometry(const torch::Tensor& m) {
@@ -133,5 +140,8 @@ class IcpPoses final : public Segmenter {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::IcpPoses, teflow::Segmenter, "icp_poses",
-              "pose refinement by frame-to-frame point-to-plane ICP (Ceres) -> pose_refined, for DUFOMap");
+TEFLOW_PLUGIN(
+    teflow::plugins::IcpPoses,
+    teflow::Segmenter,
+    "icp_poses",
+    "pose refinement by frame-to-frame point-to-plane ICP (Ceres) -> pose_refined, for DUFOMap");

@@ -9,9 +9,9 @@
 // solve, `iterations` times or until the update is below 1e-4 m / 1e-5 rad. Seeded by `initial`.
 #pragma once
 
-#include <Eigen/Geometry>
-
 #include <torch/types.h>
+
+#include <Eigen/Geometry>
 
 namespace teflow::plugins::icp {
 
@@ -26,12 +26,14 @@ struct IcpParams {
 struct IcpResult {
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();  ///< source -> target coordinates
   int iterations = 0;
-  int64_t correspondences = 0;   ///< in the last iteration
-  double rms = 0.0;              ///< point-to-plane RMS of the last iteration (m)
+  int64_t correspondences = 0;  ///< in the last iteration
+  double rms = 0.0;             ///< point-to-plane RMS of the last iteration (m)
 };
 
 /// source [N, 3], target [M, 3] (float32 or float64, already down-sampled).
-IcpResult PointToPlaneIcp(const torch::Tensor& source, const torch::Tensor& target, const Eigen::Isometry3d& initial,
+IcpResult PointToPlaneIcp(const torch::Tensor& source,
+                          const torch::Tensor& target,
+                          const Eigen::Isometry3d& initial,
                           const IcpParams& params);
 
 }  // namespace teflow::plugins::icp

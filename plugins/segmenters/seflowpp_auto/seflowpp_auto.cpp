@@ -13,11 +13,11 @@
 // (the label) from it instead of dufo / dufocluster (teflow/data/labelled_scene.hpp), as
 // OpenSceneFlow's `ssl_label=seflowpp_auto` does; supervisor/seflowpp is trained on them in
 // experiments/compare_baselines.yaml.
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <string>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/segmenter.hpp"
 #include "teflow/core/error.hpp"
@@ -35,9 +35,15 @@ struct SeflowppAutoOptions {
   TEFLOW_ARG(double, nnd_max) = 4.4;
   template <class V>
   void Visit(V& v) {
-    v.Field("tau1", tau1_, "a cluster is dynamic when the smaller of its dufo and nnd fractions exceeds this ...");
-    v.Field("tau2", tau2_, "... and the larger exceeds this (the reference suggests 0.01 / 0.05 for highways)");
-    v.Field("nnd_min", nnd_min_, "metres: a point is nnd-marked from this nearest-neighbour distance to frame t+1 ...");
+    v.Field("tau1",
+            tau1_,
+            "a cluster is dynamic when the smaller of its dufo and nnd fractions exceeds this ...");
+    v.Field("tau2",
+            tau2_,
+            "... and the larger exceeds this (the reference suggests 0.01 / 0.05 for highways)");
+    v.Field("nnd_min",
+            nnd_min_,
+            "metres: a point is nnd-marked from this nearest-neighbour distance to frame t+1 ...");
     v.Field("nnd_max", nnd_max_, "... up to (excluding) this one");
   }
   void Validate(OptionsCheck& c) const {
@@ -58,8 +64,8 @@ class SeflowppAuto final : public Segmenter {
 
   void Label(const Scene& scene, SceneLabels& labels, const SegmenterContext& context) override {
     if (scene.size() < 2) {
-      throw DataError("segmenter/seflowpp_auto: scene " + scene.name() + " has " + std::to_string(scene.size()) +
-                      " frame(s); nnd needs a frame t+1 (or t−1)");
+      throw DataError("segmenter/seflowpp_auto: scene " + scene.name() + " has " +
+                      std::to_string(scene.size()) + " frame(s); nnd needs a frame t+1 (or t−1)");
     }
     Frame next = scene.Read(1), current = scene.Read(0), previous;
     for (int64_t i = 0; i < scene.size(); ++i) {
@@ -74,9 +80,10 @@ class SeflowppAuto final : public Segmenter {
       const torch::Tensor dufo = labels.At(i, "dufo").reshape({-1}).to(torch::kBool);
       const torch::Tensor cluster = labels.At(i, "cluster").reshape({-1}).to(torch::kInt64);
       if (dufo.size(0) != current.size() || cluster.size(0) != current.size()) {
-        throw DataError("segmenter/seflowpp_auto: scene " + scene.name() + ", frame " + current.key + ": dufo has " +
-                        std::to_string(dufo.size(0)) + " and cluster " + std::to_string(cluster.size(0)) +
-                        " entries for " + std::to_string(current.size()) + " points");
+        throw DataError("segmenter/seflowpp_auto: scene " + scene.name() + ", frame " +
+                        current.key + ": dufo has " + std::to_string(dufo.size(0)) +
+                        " and cluster " + std::to_string(cluster.size(0)) + " entries for " +
+                        std::to_string(current.size()) + " points");
       }
       frame_labels["nnd"] = nnd.to(torch::kUInt8);
       frame_labels["seflowpp_auto"] = DynamicClusters(cluster, dufo, nnd).to(torch::kInt16);
@@ -91,20 +98,27 @@ class SeflowppAuto final : public Segmenter {
     if (frame.size() == 0) return torch::zeros({0}, torch::kBool);
     if (other.size() == 0) return torch::zeros({frame.size()}, torch::kBool);
     const torch::Tensor moved = TransformPoints(frame.points, RelativePose(frame.pose, other.pose));
-    const torch::Tensor d = NearestNeighbors(moved, other.points, 1, threads).dist2.reshape({-1}).sqrt();
+    const torch::Tensor d =
+        NearestNeighbors(moved, other.points, 1, threads).dist2.reshape({-1}).sqrt();
     return (d >= options_.nnd_min()) & (d < options_.nnd_max());
   }
 
-  // [N] int64: the cluster id on the points of clusters that pass the two-threshold rule, 0 elsewhere.
-  torch::Tensor DynamicClusters(const torch::Tensor& cluster, const torch::Tensor& dufo, const torch::Tensor& nnd) const {
+  // [N] int64: the cluster id on the points of clusters that pass the two-threshold rule, 0
+  // elsewhere.
+  torch::Tensor DynamicClusters(const torch::Tensor& cluster,
+                                const torch::Tensor& dufo,
+                                const torch::Tensor& nnd) const {
     torch::Tensor out = torch::zeros_like(cluster);
     const int64_t ids = cluster.numel() ? cluster.max().item<int64_t>() + 1 : 0;
     if (ids <= 1) return out;
     const torch::Tensor in_cluster = cluster > 0;
     const torch::Tensor id = cluster.masked_select(in_cluster);
     const auto count = torch::bincount(id, {}, ids).to(torch::kFloat64);
-    const auto r_dufo = torch::bincount(id, dufo.masked_select(in_cluster).to(torch::kFloat64), ids) / count.clamp_min(1);
-    const auto r_nnd = torch::bincount(id, nnd.masked_select(in_cluster).to(torch::kFloat64), ids) / count.clamp_min(1);
+    const auto r_dufo =
+        torch::bincount(id, dufo.masked_select(in_cluster).to(torch::kFloat64), ids) /
+        count.clamp_min(1);
+    const auto r_nnd = torch::bincount(id, nnd.masked_select(in_cluster).to(torch::kFloat64), ids) /
+                       count.clamp_min(1);
     const torch::Tensor dynamic = (torch::minimum(r_dufo, r_nnd) > options_.tau1()) &
                                   (torch::maximum(r_dufo, r_nnd) > options_.tau2()) & (count > 0);
     dynamic[0] = false;  // 0 is ground or noise, never a cluster
@@ -116,6 +130,9 @@ class SeflowppAuto final : public Segmenter {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::SeflowppAuto, teflow::Segmenter, "seflowpp_auto",
-              "SeFlow++ labels: nnd (ego-compensated NN distance to t+1 in [0.14, 4.4) m) and seflowpp_auto "
-              "(non-ground clusters with enough dufo and nnd points)");
+TEFLOW_PLUGIN(
+    teflow::plugins::SeflowppAuto,
+    teflow::Segmenter,
+    "seflowpp_auto",
+    "SeFlow++ labels: nnd (ego-compensated NN distance to t+1 in [0.14, 4.4) m) and seflowpp_auto "
+    "(non-ground clusters with enough dufo and nnd points)");

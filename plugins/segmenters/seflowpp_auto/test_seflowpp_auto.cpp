@@ -18,7 +18,8 @@ namespace {
 
 std::shared_ptr<teflow::Segmenter> Make(const std::string& yaml) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Segmenter>("seflowpp_auto", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Segmenter>("seflowpp_auto",
+                                                              teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 // Per point: cluster id, dufo, distance to its counterpart in the other frame.
@@ -30,12 +31,19 @@ struct PointSpec {
 
 std::vector<PointSpec> Specs() {
   std::vector<PointSpec> s;
-  const auto add = [&](int cluster, int n, int dufo, int marked, float marked_shift, float other_shift) {
-    for (int i = 0; i < n; ++i) s.push_back({cluster, i < dufo, i < marked ? marked_shift : other_shift});
-  };
-  add(1, 10, 1, 4, 0.5f, 0.0f);   // r_dufo 0.1, r_nnd 0.4 -> dynamic
-  add(2, 10, 5, 0, 0.5f, 0.1f);   // 0.5, 0 (0.1 m is below nnd_min) -> static
-  add(3, 10, 1, 2, 0.5f, 5.0f);   // 0.1, 0.2 (5 m is beyond nnd_max) -> static (dynamic with tau2 0.15)
+  const auto add =
+      [&](int cluster, int n, int dufo, int marked, float marked_shift, float other_shift) {
+        for (int i = 0; i < n; ++i)
+          s.push_back({cluster, i < dufo, i < marked ? marked_shift : other_shift});
+      };
+  add(1, 10, 1, 4, 0.5f, 0.0f);  // r_dufo 0.1, r_nnd 0.4 -> dynamic
+  add(2, 10, 5, 0, 0.5f, 0.1f);  // 0.5, 0 (0.1 m is below nnd_min) -> static
+  add(3,
+      10,
+      1,
+      2,
+      0.5f,
+      5.0f);  // 0.1, 0.2 (5 m is beyond nnd_max) -> static (dynamic with tau2 0.15)
   add(4, 10, 0, 10, 0.5f, 0.0f);  // 0, 1 -> static
   add(0, 3, 0, 3, 0.5f, 0.0f);    // not in a cluster: nnd marked, never labelled
   return s;
@@ -47,7 +55,8 @@ teflow::InMemoryScene TwoFrames() {
   torch::Tensor p0 = torch::zeros({n, 3}), p1 = torch::zeros({n, 3});
   for (int64_t i = 0; i < n; ++i) {
     p0[i][0] = 20.0f * static_cast<float>(i);
-    p1[i][0] = 20.0f * static_cast<float>(i) + specs[static_cast<std::size_t>(i)].shift - 100.0f;  // frame 1 is 100 m ahead
+    p1[i][0] = 20.0f * static_cast<float>(i) + specs[static_cast<std::size_t>(i)].shift -
+               100.0f;  // frame 1 is 100 m ahead
   }
   std::vector<teflow::Frame> frames(2);
   for (int k = 0; k < 2; ++k) {
@@ -81,7 +90,8 @@ TEST(SeflowppAuto, HandComputedNndAndClusterRatios) {
   teflow::SceneLabels labels = InputLabels();
   Make("{}")->Label(scene, labels, {});
   const std::vector<PointSpec> specs = Specs();
-  for (int frame = 0; frame < 2; ++frame) {  // frame 1 (the last) measures against frame 0: the same distances
+  for (int frame = 0; frame < 2;
+       ++frame) {  // frame 1 (the last) measures against frame 0: the same distances
     const torch::Tensor nnd = labels.At(frame, "nnd");
     const torch::Tensor out = labels.At(frame, "seflowpp_auto");
     ASSERT_EQ(nnd.scalar_type(), torch::kUInt8);
@@ -90,7 +100,8 @@ TEST(SeflowppAuto, HandComputedNndAndClusterRatios) {
       const auto at = static_cast<int64_t>(i);
       const bool marked = specs[i].shift > 0.14f && specs[i].shift < 4.4f;
       EXPECT_EQ(nnd[at].item<int>(), marked ? 1 : 0) << "frame " << frame << " point " << i;
-      EXPECT_EQ(out[at].item<int>(), specs[i].cluster == 1 ? 1 : 0) << "frame " << frame << " point " << i;
+      EXPECT_EQ(out[at].item<int>(), specs[i].cluster == 1 ? 1 : 0)
+          << "frame " << frame << " point " << i;
     }
   }
   // A lower tau2 lets cluster 3 (max fraction 0.2) in; cluster 2 (min 0) and 4 (min 0) stay out.

@@ -1,6 +1,6 @@
 // segmenter/teacher_flow — a solver's flow of every frame as a label: the teacher of ZeroFlow-style
-// distillation (Vedder et al., ICLR 2024: NSFP's flows on the train split, learned by a feed-forward
-// network with supervisor/pseudo_labels).
+// distillation (Vedder et al., ICLR 2024: NSFP's flows on the train split, learned by a
+// feed-forward network with supervisor/pseudo_labels).
 //
 // For each frame t with a next frame: the window the evaluator would give the solver (frame t
 // ego-compensated into t+1, ground removed, cropped to the solver's point_cloud_range; see
@@ -10,11 +10,11 @@
 // flow alone elsewhere. The last frame (no next frame) gets zeros. Labels are cached by the label
 // stage like any other (the key of the cache hashes the solver and its options), so the teacher
 // runs once per train split.
+#include <torch/torch.h>
+
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <torch/torch.h>
 
 #include "teflow/api/segmenter.hpp"
 #include "teflow/api/solver.hpp"
@@ -36,13 +36,17 @@ struct TeacherFlowOptions {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("solver", solver_, "the teacher: a solver plugin {name, options} (e.g. nsfp, fastnsf, icpflow)");
+    v.Field("solver",
+            solver_,
+            "the teacher: a solver plugin {name, options} (e.g. nsfp, fastnsf, icpflow)");
     v.Field("key", key_, "label key of the stored flow (the pseudo_labels supervisor's `key`)");
     v.Field("seed", seed_, "frame t's solve is seeded with seed + t");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(!key_.empty(), "key", "\"\"", "a non-empty key");
-    c.Require(key_ != "dufo" && key_ != "dufocluster" && key_ != "cluster", "key", key_,
+    c.Require(key_ != "dufo" && key_ != "dufocluster" && key_ != "cluster",
+              "key",
+              key_,
               "a key other than the label keys dufo, dufocluster and cluster");
   }
 };
@@ -52,12 +56,13 @@ class TeacherFlow final : public Segmenter {
   using Options = TeacherFlowOptions;
   explicit TeacherFlow(const Options& options)
       : options_(options),
-        solver_(Registry::Global().Create<Solver>(options.solver().name(), options.solver().options(),
-                                                  "segmenter/teacher_flow: solver")),
-        windows_(WindowsForSolver(solver_->Needs(),
-                                  PointCloudRange(Registry::Global()
-                                                      .Find(Solver::kKind, options.solver().name())
-                                                      .resolve_options(options.solver().options())))) {}
+        solver_(Registry::Global().Create<Solver>(
+            options.solver().name(), options.solver().options(), "segmenter/teacher_flow: solver")),
+        windows_(
+            WindowsForSolver(solver_->Needs(),
+                             PointCloudRange(Registry::Global()
+                                                 .Find(Solver::kKind, options.solver().name())
+                                                 .resolve_options(options.solver().options())))) {}
 
   std::vector<std::string> Consumes() const override { return {}; }
   std::vector<std::string> Produces() const override { return {options_.key()}; }
@@ -90,5 +95,8 @@ class TeacherFlow final : public Segmenter {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::TeacherFlow, teflow::Segmenter, "teacher_flow",
-              "a solver's flow of every frame stored as a label (the teacher of ZeroFlow-style distillation)");
+TEFLOW_PLUGIN(teflow::plugins::TeacherFlow,
+              teflow::Segmenter,
+              "teacher_flow",
+              "a solver's flow of every frame stored as a label (the teacher of ZeroFlow-style "
+              "distillation)");

@@ -30,11 +30,13 @@ void LoadPlugins() {
 
 std::shared_ptr<teflow::Segmenter> Make(const std::string& yaml) {
   LoadPlugins();
-  return teflow::Registry::Global().Create<teflow::Segmenter>("teacher_flow", teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::Registry::Global().Create<teflow::Segmenter>("teacher_flow",
+                                                              teflow::ParseYaml(yaml, "test.yaml"));
 }
 
 teflow::InMemoryScene Scene() {
-  return teflow::InMemoryScene("teacher", teflow::GenerateSynthScene(teflow::SynthPresetNamed("smoke"), 42069, 0, 4));
+  return teflow::InMemoryScene(
+      "teacher", teflow::GenerateSynthScene(teflow::SynthPresetNamed("smoke"), 42069, 0, 4));
 }
 
 TEST(TeacherFlow, EgoMotionTeacherStoresThePoseFlowOfEveryPointAndZerosForTheLastFrame) {
@@ -60,8 +62,10 @@ TEST(TeacherFlow, TrainingWindowsCarryTheSolversAnswer) {
   teflow::SceneLabels labels(scene.size());
   teacher->Label(scene, labels, {});
   const teflow::LabelledScene labelled(scene, labels);
-  const auto solver = teflow::Registry::Global().Create<teflow::Solver>("icpflow", teflow::ParseYaml(options, "test.yaml"));
-  const teflow::WindowOptions evaluated = teflow::WindowsForSolver(solver->Needs(), {-20, -20, -3, 20, 20, 3});
+  const auto solver = teflow::Registry::Global().Create<teflow::Solver>(
+      "icpflow", teflow::ParseYaml(options, "test.yaml"));
+  const teflow::WindowOptions evaluated =
+      teflow::WindowsForSolver(solver->Needs(), {-20, -20, -3, 20, 20, 3});
   double moved = 0.0;
   for (int64_t t : {0, 2}) {
     const teflow::Window w = teflow::BuildWindow(scene, t, evaluated);

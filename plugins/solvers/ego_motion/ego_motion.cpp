@@ -32,5 +32,8 @@ class EgoMotion final : public Solver {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::EgoMotion, teflow::Solver, "ego_motion",
-              "Ego-motion flow baseline: zero residual flow (every point moves with the ego vehicle)");
+TEFLOW_PLUGIN(
+    teflow::plugins::EgoMotion,
+    teflow::Solver,
+    "ego_motion",
+    "Ego-motion flow baseline: zero residual flow (every point moves with the ego vehicle)");

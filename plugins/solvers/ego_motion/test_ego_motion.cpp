@@ -11,7 +11,8 @@ namespace {
 
 TEST(EgoMotion, ResidualFlowIsZeroForEveryPoint) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  auto solver = teflow::Registry::Global().Create<teflow::Solver>("ego_motion", teflow::ConfigNode::Map());
+  auto solver =
+      teflow::Registry::Global().Create<teflow::Solver>("ego_motion", teflow::ConfigNode::Map());
   teflow::Window window;
   window.points = torch::randn({17, 3});
   teflow::WindowFrame next;

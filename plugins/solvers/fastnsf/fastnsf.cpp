@@ -12,9 +12,9 @@
 //      every iteration: keep f(P0) of the lowest L so far (≤), early stopping on L (patience,
 //      min_delta), backward, step; at most `iterations`.
 // The answer is the kept f(P0): [N, 3] float32 residual flow.
-#include <cmath>
-
 #include <torch/torch.h>
+
+#include <cmath>
 
 #include "teflow/api/solver.hpp"
 #include "teflow/core/options.hpp"
@@ -33,12 +33,18 @@ struct FastNsfOptions : NeuralPriorOptions {
   template <class V>
   void Visit(V& v) {
     NeuralPriorOptions::Visit(v);
-    v.Field("grid_factor", grid_factor_, "cells per metre of the distance field (10 = 0.1 m cells)");
-    v.Field("init_weight", init_weight_, "Xavier-uniform weights and zero biases (the reference's init_weights)");
+    v.Field(
+        "grid_factor", grid_factor_, "cells per metre of the distance field (10 = 0.1 m cells)");
+    v.Field("init_weight",
+            init_weight_,
+            "Xavier-uniform weights and zero biases (the reference's init_weights)");
   }
   void Validate(OptionsCheck& c) const {
     NeuralPriorOptions::Validate(c);
-    c.Require(grid_factor_ > 0 && grid_factor_ <= 100, "grid_factor", grid_factor_, "0 < grid_factor <= 100");
+    c.Require(grid_factor_ > 0 && grid_factor_ <= 100,
+              "grid_factor",
+              grid_factor_,
+              "0 < grid_factor <= 100");
   }
 };
 
@@ -52,12 +58,14 @@ class FastNsf final : public Solver {
   SolverResult Solve(const Window& window, const SolverContext&) override {
     torch::Tensor p0, p1;
     SolverResult result;
-    if (!SolverPairInputs(window, "solver/fastnsf", p0, p1, result)) return result;  // the pose flow alone
+    if (!SolverPairInputs(window, "solver/fastnsf", p0, p1, result))
+      return result;  // the pose flow alone
 
     const Options& o = options_;
     const double g = o.grid_factor();
     const torch::Tensor both = torch::cat({p0, p1});
-    const torch::Tensor low = std::get<0>(both.min(0)).to(torch::kFloat64), high = std::get<0>(both.max(0)).to(torch::kFloat64);
+    const torch::Tensor low = std::get<0>(both.min(0)).to(torch::kFloat64),
+                        high = std::get<0>(both.max(0)).to(torch::kFloat64);
     std::array<double, 3> lower{}, upper{};
     for (int a = 0; a < 3; ++a) {
       lower[static_cast<std::size_t>(a)] = std::floor(low[a].item<double>() * g - 1.0) / g;
@@ -67,10 +75,14 @@ class FastNsf final : public Solver {
 
     NeuralPrior net(o.filter_size(), o.layer_size(), o.act_fn());
     if (o.init_weight()) net->XavierInit();
-    FitNeuralPrior(net->parameters(), o, [&]() {
-      const torch::Tensor flow = net->forward(p0);
-      return std::make_pair(flow, field.Lookup(p0 + flow).mean());
-    }, result);
+    FitNeuralPrior(
+        net->parameters(),
+        o,
+        [&]() {
+          const torch::Tensor flow = net->forward(p0);
+          return std::make_pair(flow, field.Lookup(p0 + flow).mean());
+        },
+        result);
     return result;
   }
 
@@ -80,5 +92,8 @@ class FastNsf final : public Solver {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::FastNsf, teflow::Solver, "fastnsf",
-              "Fast Neural Scene Flow: one MLP fitted to a distance transform of the next frame (test-time optimisation)");
+TEFLOW_PLUGIN(teflow::plugins::FastNsf,
+              teflow::Solver,
+              "fastnsf",
+              "Fast Neural Scene Flow: one MLP fitted to a distance transform of the next frame "
+              "(test-time optimisation)");

@@ -18,7 +18,8 @@ std::shared_ptr<teflow::Solver> Make(const std::string& yaml) {
   return teflow::Registry::Global().Create<teflow::Solver>("fastnsf", options);
 }
 
-// The loss falls below 0.3 of its start: its floor is the distance from each point to the centre of the cell it occupies in frame t+1, about 0.05 m on 0.1 m cells, against 0.26 m at the start.
+// The loss falls below 0.3 of its start: its floor is the distance from each point to the centre of
+// the cell it occupies in frame t+1, about 0.05 m on 0.1 m cells, against 0.26 m at the start.
 TEST(FastNsf, RecoversAPlantedRigidTranslation) {
   teflow::testing::ExpectRecoversRigidTranslation(Make, "{iterations: 600}", 0.3);
 }

@@ -11,10 +11,10 @@
 //      reference applies T·T_ego to the raw points and subtracts the pose flow: the same thing);
 //      every other point keeps the ego motion (residual 0).
 // Answer: [N, 3] float32. iterations = ICP iterations summed over every registered pair.
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <map>
-
-#include <torch/torch.h>
 
 #include "point_to_point_icp.hpp"
 #include "segment_matching.hpp"
@@ -44,27 +44,42 @@ struct IcpFlowOptions {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("thres_dist", thres_dist_, "histogram cell, ICP correspondence and inlier distance (m)");
-    v.Field("translation_frame", translation_frame_, "largest motion of a cluster per frame (m): histogram range, checks");
+    v.Field(
+        "thres_dist", thres_dist_, "histogram cell, ICP correspondence and inlier distance (m)");
+    v.Field("translation_frame",
+            translation_frame_,
+            "largest motion of a cluster per frame (m): histogram range, checks");
     v.Field("thres_iou", thres_iou_, "smallest min(IoU_src, IoU_dst) of an accepted pair");
     v.Field("max_points", max_points_, "segments larger than this are randomly subsampled to it");
-    v.Field("min_cluster_size", min_cluster_size_, "HDBSCAN's smallest cluster, and the smallest matched segment");
+    v.Field("min_cluster_size",
+            min_cluster_size_,
+            "HDBSCAN's smallest cluster, and the smallest matched segment");
     v.Field("max_clusters", max_clusters_, "clusters kept after HDBSCAN (the largest)");
     v.Field("thres_box", thres_box_, "smallest ratio of matching bounding-box sides (min/max)");
-    v.Field("thres_rot", thres_rot_, "largest roll and pitch of an accepted pair, as a fraction of 90 degrees");
+    v.Field("thres_rot",
+            thres_rot_,
+            "largest roll and pitch of an accepted pair, as a fraction of 90 degrees");
     v.Field("thres_error", thres_error_, "largest min(mean NN error src, dst) of a kept match (m)");
     v.Field("icp_iterations", icp_iterations_, "ICP iterations per pair at most");
-    v.Field("relative_rmse", relative_rmse_, "ICP stops when the RMSE falls by at most this fraction");
+    v.Field(
+        "relative_rmse", relative_rmse_, "ICP stops when the RMSE falls by at most this fraction");
     v.Field("top_k", top_k_, "histogram peaks tried besides the zero translation");
-    v.Field("nms_kernel", nms_kernel_, "non-maximum suppression window of the histogram (cells, odd)");
-    v.Field("point_cloud_range", point_cloud_range_, "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
+    v.Field(
+        "nms_kernel", nms_kernel_, "non-maximum suppression window of the histogram (cells, odd)");
+    v.Field("point_cloud_range",
+            point_cloud_range_,
+            "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(thres_dist_ > 0, "thres_dist", thres_dist_, "thres_dist > 0");
-    c.Require(translation_frame_ > thres_dist_, "translation_frame", translation_frame_, "translation_frame > thres_dist");
+    c.Require(translation_frame_ > thres_dist_,
+              "translation_frame",
+              translation_frame_,
+              "translation_frame > thres_dist");
     c.Require(thres_iou_ >= 0 && thres_iou_ <= 1, "thres_iou", thres_iou_, "0 <= thres_iou <= 1");
     c.Require(max_points_ >= 3, "max_points", max_points_, "max_points >= 3");
-    c.Require(min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
+    c.Require(
+        min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
     c.Require(max_clusters_ >= 1, "max_clusters", max_clusters_, "max_clusters >= 1");
     c.Require(thres_box_ >= 0 && thres_box_ <= 1, "thres_box", thres_box_, "0 <= thres_box <= 1");
     c.Require(thres_rot_ >= 0, "thres_rot", thres_rot_, "thres_rot >= 0");
@@ -72,8 +87,12 @@ struct IcpFlowOptions {
     c.Require(icp_iterations_ >= 1, "icp_iterations", icp_iterations_, "icp_iterations >= 1");
     c.Require(relative_rmse_ >= 0, "relative_rmse", relative_rmse_, "relative_rmse >= 0");
     c.Require(top_k_ >= 1, "top_k", top_k_, "top_k >= 1");
-    c.Require(nms_kernel_ >= 1 && nms_kernel_ % 2 == 1, "nms_kernel", nms_kernel_, "an odd number >= 1");
-    c.Require(point_cloud_range_.size() == 6, "point_cloud_range", point_cloud_range_.size(), "six numbers");
+    c.Require(
+        nms_kernel_ >= 1 && nms_kernel_ % 2 == 1, "nms_kernel", nms_kernel_, "an odd number >= 1");
+    c.Require(point_cloud_range_.size() == 6,
+              "point_cloud_range",
+              point_cloud_range_.size(),
+              "six numbers");
   }
 };
 
@@ -84,8 +103,11 @@ torch::Tensor KeepLargestClusters(const torch::Tensor& labels, int64_t keep) {
   for (int64_t i = 0; i < labels.size(0); ++i)
     if (l[i] >= 0) ++sizes[l[i]];
   std::vector<std::pair<int64_t, int64_t>> by_size(sizes.begin(), sizes.end());
-  std::stable_sort(by_size.begin(), by_size.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
-  std::vector<char> kept(by_size.empty() ? 0 : static_cast<std::size_t>(sizes.rbegin()->first + 1), 0);
+  std::stable_sort(by_size.begin(), by_size.end(), [](const auto& a, const auto& b) {
+    return a.second > b.second;
+  });
+  std::vector<char> kept(by_size.empty() ? 0 : static_cast<std::size_t>(sizes.rbegin()->first + 1),
+                         0);
   for (std::size_t k = 0; k < by_size.size() && static_cast<int64_t>(k) < keep; ++k)
     kept[static_cast<std::size_t>(by_size[k].first)] = 1;
   torch::Tensor out = labels.clone();
@@ -105,7 +127,8 @@ class IcpFlow final : public Solver {
   SolverResult Solve(const Window& window, const SolverContext& context) override {
     torch::Tensor p0, p1;
     SolverResult result;
-    if (!SolverPairInputs(window, "solver/icpflow", p0, p1, result)) return result;  // the pose flow alone
+    if (!SolverPairInputs(window, "solver/icpflow", p0, p1, result))
+      return result;  // the pose flow alone
 
     const Options& o = options_;
     HdbscanOptions clustering;
@@ -122,7 +145,8 @@ class IcpFlow final : public Solver {
     params.thres_rot = o.thres_rot(), params.thres_error = o.thres_error();
     params.icp_iterations = o.icp_iterations(), params.relative_rmse = o.relative_rmse();
     params.top_k = o.top_k(), params.nms_kernel = o.nms_kernel();
-    const icpflow::MatchingOutcome outcome = icpflow::MatchSegments(p0, p1, src_labels, dst_labels, params, context.threads);
+    const icpflow::MatchingOutcome outcome =
+        icpflow::MatchSegments(p0, p1, src_labels, dst_labels, params, context.threads);
 
     for (const icpflow::SegmentMatch& m : outcome.matches) {
       const torch::Tensor rows = src_labels.eq(m.src_label).nonzero().select(1, 0);
@@ -130,8 +154,9 @@ class IcpFlow final : public Solver {
       result.flow.index_copy_(0, rows, icpflow::Transformed(points, m.transform) - points);
     }
     result.iterations = outcome.icp_iterations;
-    TEFLOW_LOG(kDebug) << "solver/icpflow: " << window.scene << " frame " << window.frame_index << ": "
-                       << outcome.pairs_registered << " pairs registered, " << outcome.matches.size() << " matched";
+    TEFLOW_LOG(kDebug) << "solver/icpflow: " << window.scene << " frame " << window.frame_index
+                       << ": " << outcome.pairs_registered << " pairs registered, "
+                       << outcome.matches.size() << " matched";
     return result;
   }
 
@@ -141,6 +166,9 @@ class IcpFlow final : public Solver {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::IcpFlow, teflow::Solver, "icpflow",
-              "ICP-Flow: joint HDBSCAN clusters of both frames, histogram-initialised point-to-point ICP per pair, "
+TEFLOW_PLUGIN(teflow::plugins::IcpFlow,
+              teflow::Solver,
+              "icpflow",
+              "ICP-Flow: joint HDBSCAN clusters of both frames, histogram-initialised "
+              "point-to-point ICP per pair, "
               "greedy matching (test-time registration, no training)");

@@ -1,18 +1,20 @@
 // point_to_point_icp.cpp — see point_to_point_icp.hpp.
 #include "point_to_point_icp.hpp"
 
-#include <cmath>
+#include <torch/torch.h>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
-#include <torch/torch.h>
+#include <cmath>
 
 #include "teflow/geometry/knn.hpp"
 #include "teflow/geometry/rigid.hpp"
 
 namespace teflow::plugins::icpflow {
 
-Eigen::Matrix4d WeightedRigidFit(const torch::Tensor& x, const torch::Tensor& y, const torch::Tensor& weight) {
+Eigen::Matrix4d WeightedRigidFit(const torch::Tensor& x,
+                                 const torch::Tensor& y,
+                                 const torch::Tensor& weight) {
   const auto xa = x.accessor<float, 2>();
   const auto ya = y.accessor<float, 2>();
   const auto wa = weight.accessor<float, 1>();
@@ -35,7 +37,8 @@ Eigen::Matrix4d WeightedRigidFit(const torch::Tensor& x, const torch::Tensor& y,
     covariance += wa[i] * xc * yc.transpose();
   }
   covariance /= total;
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance,
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d reflection = Eigen::Matrix3d::Identity();
   reflection(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
   const Eigen::Matrix3d rotation = svd.matrixV() * reflection * svd.matrixU().transpose();
@@ -52,8 +55,12 @@ torch::Tensor Transformed(const torch::Tensor& points, const Eigen::Matrix4d& tr
   return TransformPoints(points, t);
 }
 
-IcpOutcome PointToPointIcp(const torch::Tensor& src, const torch::Tensor& dst, const KdTree& dst_tree,
-                           const Eigen::Matrix4d& init, double max_distance, int64_t max_iterations,
+IcpOutcome PointToPointIcp(const torch::Tensor& src,
+                           const torch::Tensor& dst,
+                           const KdTree& dst_tree,
+                           const Eigen::Matrix4d& init,
+                           double max_distance,
+                           int64_t max_iterations,
                            double relative_rmse) {
   IcpOutcome outcome;
   const torch::Tensor start = Transformed(src, init);
@@ -77,7 +84,8 @@ IcpOutcome PointToPointIcp(const torch::Tensor& src, const torch::Tensor& dst, c
     }
     fit = WeightedRigidFit(start, matched, weight);
     current = Transformed(start, fit);
-    const double rmse = std::sqrt(((current - matched).pow(2).sum(1) * weight).sum().item<double>() / used);
+    const double rmse =
+        std::sqrt(((current - matched).pow(2).sum(1) * weight).sum().item<double>() / used);
     if (previous >= 0.0) {
       const double relative = previous > 0.0 ? (previous - rmse) / previous : 0.0;
       if (relative <= relative_rmse) break;

@@ -13,14 +13,15 @@
 // of all-zero weights) and the loop stops there.
 //
 // WeightedRigidFit(x, y, w): the rotation R and translation t minimising Σ w_i ‖R x_i + t − y_i‖²
-// (Umeyama 1991 without scale): Σ = Σ w (x − x̄)(y − ȳ)ᵀ / Σ w = U S Vᵀ, R = V diag(1, 1, det(V Uᵀ)) Uᵀ,
-// t = ȳ − R x̄ (the weighted means). x, y [n, 3] float32, w [n] float32 ≥ 0; identity when Σ w = 0.
+// (Umeyama 1991 without scale): Σ = Σ w (x − x̄)(y − ȳ)ᵀ / Σ w = U S Vᵀ, R = V diag(1, 1, det(V Uᵀ))
+// Uᵀ, t = ȳ − R x̄ (the weighted means). x, y [n, 3] float32, w [n] float32 ≥ 0; identity when Σ w =
+// 0.
 #pragma once
 
-#include <cstdint>
+#include <torch/types.h>
 
 #include <Eigen/Core>
-#include <torch/types.h>
+#include <cstdint>
 
 namespace teflow {
 class KdTree;
@@ -28,7 +29,9 @@ class KdTree;
 
 namespace teflow::plugins::icpflow {
 
-Eigen::Matrix4d WeightedRigidFit(const torch::Tensor& x, const torch::Tensor& y, const torch::Tensor& weight);
+Eigen::Matrix4d WeightedRigidFit(const torch::Tensor& x,
+                                 const torch::Tensor& y,
+                                 const torch::Tensor& weight);
 
 struct IcpOutcome {
   Eigen::Matrix4d transform = Eigen::Matrix4d::Identity();  ///< src → dst, including `init`
@@ -36,8 +39,12 @@ struct IcpOutcome {
 };
 
 /// `dst_tree` indexes `dst`. src, dst: [n, 3], [m, 3] float32.
-IcpOutcome PointToPointIcp(const torch::Tensor& src, const torch::Tensor& dst, const KdTree& dst_tree,
-                           const Eigen::Matrix4d& init, double max_distance, int64_t max_iterations,
+IcpOutcome PointToPointIcp(const torch::Tensor& src,
+                           const torch::Tensor& dst,
+                           const KdTree& dst_tree,
+                           const Eigen::Matrix4d& init,
+                           double max_distance,
+                           int64_t max_iterations,
                            double relative_rmse);
 
 /// `points` [n, 3] float32 transformed by `transform` (p' = R p + t), float32.

@@ -1,6 +1,9 @@
 // segment_matching.cpp — see segment_matching.hpp.
 #include "segment_matching.hpp"
 
+#include <torch/torch.h>
+
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -8,9 +11,6 @@
 #include <map>
 #include <set>
 #include <utility>
-
-#include <Eigen/Geometry>
-#include <torch/torch.h>
 
 #include "point_to_point_icp.hpp"
 #include "teflow/core/parallel.hpp"
@@ -51,7 +51,8 @@ SegmentStats Stats(const torch::Tensor& points, const std::vector<int64_t>& rows
     hi = hi.cwiseMax(q);
   }
   if (s.count > 0) s.mean /= static_cast<double>(s.count);
-  for (int a = 0; a < 3; ++a) s.extents[static_cast<std::size_t>(a)] = s.count > 0 ? std::abs(hi[a] - lo[a]) : 0.0;
+  for (int a = 0; a < 3; ++a)
+    s.extents[static_cast<std::size_t>(a)] = s.count > 0 ? std::abs(hi[a] - lo[a]) : 0.0;
   std::sort(s.extents.begin(), s.extents.end());
   return s;
 }
@@ -60,15 +61,20 @@ bool Sane(const SegmentStats& a, const SegmentStats& b, const MatchingParams& pa
   if (std::min(a.count, b.count) < params.min_cluster_size) return false;
   if ((b.mean - a.mean).head<2>().norm() > params.translation_frame) return false;
   for (std::size_t k = 0; k < 3; ++k) {
-    if (std::min(a.extents[k], b.extents[k]) < params.thres_box * std::max(a.extents[k], b.extents[k])) return false;
+    if (std::min(a.extents[k], b.extents[k]) <
+        params.thres_box * std::max(a.extents[k], b.extents[k]))
+      return false;
   }
   return true;
 }
 
 // The segment's points, randomly subsampled to max_points when larger (torch's generator).
-torch::Tensor SegmentPoints(const torch::Tensor& points, const std::vector<int64_t>& rows, int64_t max_points) {
+torch::Tensor SegmentPoints(const torch::Tensor& points,
+                            const std::vector<int64_t>& rows,
+                            int64_t max_points) {
   torch::Tensor index = torch::tensor(rows, torch::kInt64);
-  if (index.size(0) > max_points) index = index.index_select(0, torch::randperm(index.size(0)).slice(0, 0, max_points));
+  if (index.size(0) > max_points)
+    index = index.index_select(0, torch::randperm(index.size(0)).slice(0, 0, max_points));
   return points.index_select(0, index).contiguous();
 }
 
@@ -80,9 +86,15 @@ struct Candidate {
   bool accepted = false;
 };
 
-std::vector<SegmentMatch> RunStage(const std::vector<std::pair<int64_t, int64_t>>& pairs, const torch::Tensor& src_points,
-                                   const torch::Tensor& dst_points, const LabelRows& src_rows, const LabelRows& dst_rows,
-                                   const MatchingParams& params, int threads, int stage, MatchingOutcome& outcome) {
+std::vector<SegmentMatch> RunStage(const std::vector<std::pair<int64_t, int64_t>>& pairs,
+                                   const torch::Tensor& src_points,
+                                   const torch::Tensor& dst_points,
+                                   const LabelRows& src_rows,
+                                   const LabelRows& dst_rows,
+                                   const MatchingParams& params,
+                                   int threads,
+                                   int stage,
+                                   MatchingOutcome& outcome) {
   std::vector<Candidate> candidates;
   for (const auto& [s, d] : pairs) {  // subsampled in pair order, before any thread starts
     Candidate c;
@@ -91,14 +103,18 @@ std::vector<SegmentMatch> RunStage(const std::vector<std::pair<int64_t, int64_t>
     c.dst = SegmentPoints(dst_points, dst_rows.at(d), params.max_points);
     candidates.push_back(std::move(c));
   }
-  ParallelBlocks(static_cast<int64_t>(candidates.size()), WorkerCount(threads), 1, [&](int, int64_t begin, int64_t end) {
-    for (int64_t k = begin; k < end; ++k) {
-      Candidate& c = candidates[static_cast<std::size_t>(k)];
-      c.registration = RegisterSegments(c.src, c.dst, params);
-      c.quality = EvaluatePair(c.src, c.dst, c.registration.transform, params.thres_dist);
-      c.accepted = AcceptPair(c.quality, params);
-    }
-  });
+  ParallelBlocks(static_cast<int64_t>(candidates.size()),
+                 WorkerCount(threads),
+                 1,
+                 [&](int, int64_t begin, int64_t end) {
+                   for (int64_t k = begin; k < end; ++k) {
+                     Candidate& c = candidates[static_cast<std::size_t>(k)];
+                     c.registration = RegisterSegments(c.src, c.dst, params);
+                     c.quality =
+                         EvaluatePair(c.src, c.dst, c.registration.transform, params.thres_dist);
+                     c.accepted = AcceptPair(c.quality, params);
+                   }
+                 });
   std::map<int64_t, const Candidate*> best;  // per src label, pairs in ascending (src, dst) order
   for (const Candidate& c : candidates) {
     outcome.pairs_registered += 1;
@@ -106,7 +122,8 @@ std::vector<SegmentMatch> RunStage(const std::vector<std::pair<int64_t, int64_t>
     if (!c.accepted) continue;
     const double error = std::min(c.quality.src_error, c.quality.dst_error);
     auto it = best.find(c.src_label);
-    if (it == best.end() || error < std::min(it->second->quality.src_error, it->second->quality.dst_error))
+    if (it == best.end() ||
+        error < std::min(it->second->quality.src_error, it->second->quality.dst_error))
       best[c.src_label] = &c;
   }
   std::vector<SegmentMatch> matches;
@@ -124,7 +141,9 @@ std::vector<SegmentMatch> RunStage(const std::vector<std::pair<int64_t, int64_t>
 
 }  // namespace
 
-SegmentRegistration RegisterSegments(const torch::Tensor& src, const torch::Tensor& dst, const MatchingParams& params) {
+SegmentRegistration RegisterSegments(const torch::Tensor& src,
+                                     const torch::Tensor& dst,
+                                     const MatchingParams& params) {
   SegmentRegistration out;
   if (src.size(0) == 0 || dst.size(0) == 0) return out;
   const bool swapped = src.size(0) > dst.size(0);  // the smaller onto the larger
@@ -137,8 +156,8 @@ SegmentRegistration RegisterSegments(const torch::Tensor& src, const torch::Tens
       HistogramPeaks(TranslationHistogram(a, b, bins), bins, params.top_k, params.nms_kernel);
   Eigen::Matrix4d init = Eigen::Matrix4d::Identity();
   init.topRightCorner<3, 1>() = BestTranslation(a, b, tree_a, tree_b, peaks);
-  const IcpOutcome icp =
-      PointToPointIcp(a, b, tree_b, init, params.thres_dist, params.icp_iterations, params.relative_rmse);
+  const IcpOutcome icp = PointToPointIcp(
+      a, b, tree_b, init, params.thres_dist, params.icp_iterations, params.relative_rmse);
   out.icp_iterations = icp.iterations;
   const double error_init = MeanNearestDistance(Transformed(a, init), tree_b);
   const double error_icp = MeanNearestDistance(Transformed(a, icp.transform), tree_b);
@@ -147,7 +166,9 @@ SegmentRegistration RegisterSegments(const torch::Tensor& src, const torch::Tens
   return out;
 }
 
-PairQuality EvaluatePair(const torch::Tensor& src, const torch::Tensor& dst, const Eigen::Matrix4d& transform,
+PairQuality EvaluatePair(const torch::Tensor& src,
+                         const torch::Tensor& dst,
+                         const Eigen::Matrix4d& transform,
                          double thres_dist) {
   PairQuality q;
   if (src.size(0) == 0 || dst.size(0) == 0) return q;
@@ -164,7 +185,8 @@ PairQuality EvaluatePair(const torch::Tensor& src, const torch::Tensor& dst, con
   q.src_iou = in_src / (n_src + n_dst - in_dst);
   q.dst_iou = in_dst / (n_src + n_dst - in_src);
   const torch::Tensor shift = (moved - src).to(torch::kFloat64).mean(0);
-  q.translation = Eigen::Vector3d(shift[0].item<double>(), shift[1].item<double>(), shift[2].item<double>());
+  q.translation =
+      Eigen::Vector3d(shift[0].item<double>(), shift[1].item<double>(), shift[2].item<double>());
   // ZYX Euler angles R = Rz(yaw) Ry(pitch) Rx(roll): pitch = asin(−R20), roll = atan2(R21, R22).
   const Eigen::Matrix3d r = transform.topLeftCorner<3, 3>();
   q.pitch_deg = std::asin(std::clamp(-r(2, 0), -1.0, 1.0)) * kRadToDeg;
@@ -179,15 +201,20 @@ bool AcceptPair(const PairQuality& quality, const MatchingParams& params) {
   return std::max(std::abs(quality.roll_deg), std::abs(quality.pitch_deg)) <= max_rotation;
 }
 
-MatchingOutcome MatchSegments(const torch::Tensor& src_points, const torch::Tensor& dst_points,
-                              const torch::Tensor& src_labels, const torch::Tensor& dst_labels,
-                              const MatchingParams& params, int threads) {
+MatchingOutcome MatchSegments(const torch::Tensor& src_points,
+                              const torch::Tensor& dst_points,
+                              const torch::Tensor& src_labels,
+                              const torch::Tensor& dst_labels,
+                              const MatchingParams& params,
+                              int threads) {
   MatchingOutcome outcome;
   const LabelRows src_rows = RowsByLabel(src_labels), dst_rows = RowsByLabel(dst_labels);
   std::map<int64_t, SegmentStats> src_stats, dst_stats;
   for (const auto& [l, rows] : src_rows) src_stats[l] = Stats(src_points, rows);
   for (const auto& [l, rows] : dst_rows) dst_stats[l] = Stats(dst_points, rows);
-  auto sane_pairs = [&](const std::set<int64_t>& src_set, const std::set<int64_t>& dst_set, bool same_label_only) {
+  auto sane_pairs = [&](const std::set<int64_t>& src_set,
+                        const std::set<int64_t>& dst_set,
+                        bool same_label_only) {
     std::vector<std::pair<int64_t, int64_t>> pairs;
     for (int64_t s : src_set) {
       for (int64_t d : dst_set) {
@@ -202,16 +229,30 @@ MatchingOutcome MatchSegments(const torch::Tensor& src_points, const torch::Tens
   for (const auto& [l, rows] : dst_rows) dst_set.insert(l);
 
   // Stage 1: the same label on both sides.
-  outcome.matches = RunStage(sane_pairs(src_set, dst_set, true), src_points, dst_points, src_rows, dst_rows, params,
-                             threads, 1, outcome);
+  outcome.matches = RunStage(sane_pairs(src_set, dst_set, true),
+                             src_points,
+                             dst_points,
+                             src_rows,
+                             dst_rows,
+                             params,
+                             threads,
+                             1,
+                             outcome);
   // Stage 2: what stage 1 left, every src label with every dst label (nothing when stage 1 matched
   // every label: the reference's skip of this stage).
   for (const SegmentMatch& m : outcome.matches) {
     src_set.erase(m.src_label);
     dst_set.erase(m.dst_label);
   }
-  const std::vector<SegmentMatch> dynamic = RunStage(sane_pairs(src_set, dst_set, false), src_points, dst_points,
-                                                     src_rows, dst_rows, params, threads, 2, outcome);
+  const std::vector<SegmentMatch> dynamic = RunStage(sane_pairs(src_set, dst_set, false),
+                                                     src_points,
+                                                     dst_points,
+                                                     src_rows,
+                                                     dst_rows,
+                                                     params,
+                                                     threads,
+                                                     2,
+                                                     outcome);
   outcome.matches.insert(outcome.matches.end(), dynamic.begin(), dynamic.end());
   return outcome;
 }

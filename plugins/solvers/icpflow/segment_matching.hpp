@@ -1,6 +1,7 @@
 // segment_matching.hpp — ICP-Flow's pairing of the clusters of frame t (src, ego-compensated) with
 // those of frame t+1 (dst) and the rigid motion of each matched src cluster (OpenSceneFlow
-// src/models/basic/icpflow_lib.py, match_pcds / sanity_check / match_pairs / hist_icp / match_eval):
+// src/models/basic/icpflow_lib.py, match_pcds / sanity_check / match_pairs / hist_icp /
+// match_eval):
 //
 //   stage 1  pairs (l, l) for every label l ≥ 0 in either frame (the joint clustering gives a
 //            static object one label in both);
@@ -15,17 +16,18 @@
 //   evaluate with T·src against dst: errors e_src, e_dst (mean NN distances both ways), inliers
 //            (NN < thres_dist), IoU_src = in_src / (|src| + |dst| − in_dst), IoU_dst likewise,
 //            translation = centroid(T·src) − centroid(src), roll and pitch (ZYX Euler angles of R);
-//   accept   ‖translation‖ ≤ translation_frame, min(IoU) ≥ thres_iou, |roll|, |pitch| ≤ thres_rot·90°;
-//   choose   per src label, the accepted dst of the lowest min(e_src, e_dst) (ties: the lower dst
+//   accept   ‖translation‖ ≤ translation_frame, min(IoU) ≥ thres_iou, |roll|, |pitch| ≤
+//   thres_rot·90°; choose   per src label, the accepted dst of the lowest min(e_src, e_dst) (ties:
+//   the lower dst
 //            label), kept when that is < thres_error. Several src clusters may take one dst.
 // Points [n, 3] float32, labels [n] int64 (−1 = none); transforms [4, 4] double, src → dst.
 #pragma once
 
-#include <cstdint>
-#include <vector>
+#include <torch/types.h>
 
 #include <Eigen/Core>
-#include <torch/types.h>
+#include <cstdint>
+#include <vector>
 
 namespace teflow::plugins::icpflow {
 
@@ -50,7 +52,9 @@ struct SegmentRegistration {
 };
 
 /// One pair's registration (the `register` step above, without the subsampling).
-SegmentRegistration RegisterSegments(const torch::Tensor& src, const torch::Tensor& dst, const MatchingParams& params);
+SegmentRegistration RegisterSegments(const torch::Tensor& src,
+                                     const torch::Tensor& dst,
+                                     const MatchingParams& params);
 
 struct PairQuality {
   double src_error = 0.0, dst_error = 0.0;  ///< mean NN distances (m)
@@ -60,7 +64,9 @@ struct PairQuality {
 };
 
 /// The `evaluate` step above.
-PairQuality EvaluatePair(const torch::Tensor& src, const torch::Tensor& dst, const Eigen::Matrix4d& transform,
+PairQuality EvaluatePair(const torch::Tensor& src,
+                         const torch::Tensor& dst,
+                         const Eigen::Matrix4d& transform,
                          double thres_dist);
 
 /// The `accept` step above.
@@ -74,15 +80,19 @@ struct SegmentMatch {
 };
 
 struct MatchingOutcome {
-  std::vector<SegmentMatch> matches;  ///< at most one per src label, stage 1 first, labels ascending
+  std::vector<SegmentMatch>
+      matches;  ///< at most one per src label, stage 1 first, labels ascending
   int64_t pairs_registered = 0;
   int64_t icp_iterations = 0;
 };
 
 /// Both stages above. `threads` registers pairs in parallel (0 = all cores); the answer does not
 /// depend on it.
-MatchingOutcome MatchSegments(const torch::Tensor& src_points, const torch::Tensor& dst_points,
-                              const torch::Tensor& src_labels, const torch::Tensor& dst_labels,
-                              const MatchingParams& params, int threads);
+MatchingOutcome MatchSegments(const torch::Tensor& src_points,
+                              const torch::Tensor& dst_points,
+                              const torch::Tensor& src_labels,
+                              const torch::Tensor& dst_labels,
+                              const MatchingParams& params,
+                              int threads);
 
 }  // namespace teflow::plugins::icpflow

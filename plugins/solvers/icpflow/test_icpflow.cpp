@@ -4,9 +4,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include <cmath>
-
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "point_to_point_icp.hpp"
 #include "segment_matching.hpp"
@@ -33,7 +32,9 @@ std::shared_ptr<teflow::Solver> Make(const std::string& yaml) {
 // The surface of a w × l × h box (a car-like segment), `n` points, seeded.
 torch::Tensor BoxSurface(int64_t n, double w, double l, double h, uint64_t seed) {
   torch::manual_seed(seed);
-  torch::Tensor p = torch::rand({n, 3}) * torch::tensor({static_cast<float>(w), static_cast<float>(l), static_cast<float>(h)});
+  torch::Tensor p =
+      torch::rand({n, 3}) *
+      torch::tensor({static_cast<float>(w), static_cast<float>(l), static_cast<float>(h)});
   // Snap one coordinate of each point to a face so the points lie on the box's surface.
   const torch::Tensor axis = torch::randint(0, 3, {n});
   const torch::Tensor high = torch::rand({n}).gt(0.5);
@@ -49,7 +50,8 @@ Eigen::Matrix4d Pose(double yaw_deg, double roll_deg, const Eigen::Vector3d& t) 
   const double yaw = yaw_deg * M_PI / 180.0, roll = roll_deg * M_PI / 180.0;
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   m.topLeftCorner<3, 3>() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX())).toRotationMatrix();
+                             Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
   m.topRightCorner<3, 1>() = t;
   return m;
 }
@@ -65,19 +67,22 @@ TEST(IcpFlowHistogram, BinsAreTheReferenceAranges) {
   EXPECT_NEAR(bins.z[2], 0.1f, 1e-7);
 }
 
-// One src point at the origin; dst (0.5, 0.2, 0) counts in cell (floor(2.17/3.4·35), floor(1.87/3.4·35),
-// floor(0.1/0.2·3)) = (22, 19, 1); a difference of −2 m in x or 0.15 m in z is outside the range.
+// One src point at the origin; dst (0.5, 0.2, 0) counts in cell (floor(2.17/3.4·35),
+// floor(1.87/3.4·35), floor(0.1/0.2·3)) = (22, 19, 1); a difference of −2 m in x or 0.15 m in z is
+// outside the range.
 TEST(IcpFlowHistogram, CountsEachPairwiseDifferenceInTheReferenceCell) {
   const TranslationBins bins = ReferenceBins(1.67, 0.1);
   const torch::Tensor src = torch::zeros({1, 3});
-  const torch::Tensor dst = torch::tensor({0.5f, 0.2f, 0.0f, -2.0f, 0.0f, 0.0f, 0.5f, 0.2f, 0.15f}).view({3, 3});
+  const torch::Tensor dst =
+      torch::tensor({0.5f, 0.2f, 0.0f, -2.0f, 0.0f, 0.0f, 0.5f, 0.2f, 0.15f}).view({3, 3});
   const torch::Tensor h = TranslationHistogram(src, dst, bins);
   ASSERT_EQ(h.sizes(), (std::vector<int64_t>{35, 35, 3}));
   EXPECT_EQ(h.sum().item<float>(), 1.0f);
   EXPECT_EQ(h[22][19][1].item<float>(), 1.0f);
 }
 
-// Two peaks 3 cells apart: the weaker is suppressed by the kernel-11 window; with kernel 1 both stand.
+// Two peaks 3 cells apart: the weaker is suppressed by the kernel-11 window; with kernel 1 both
+// stand.
 TEST(IcpFlowHistogram, NonMaximumSuppressionKeepsOnlyTheStrongerOfTwoNearbyPeaks) {
   const TranslationBins bins = ReferenceBins(1.67, 0.1);
   torch::Tensor h = torch::zeros({35, 35, 3});
@@ -93,14 +98,15 @@ TEST(IcpFlowHistogram, NonMaximumSuppressionKeepsOnlyTheStrongerOfTwoNearbyPeaks
   EXPECT_NEAR(unsuppressed[1].x(), bins.x[13], 1e-6);
 }
 
-// A segment moved by a planted translation: the strongest peak, and the chosen candidate, lie within
-// one cell (0.1 m, the reference places a peak at its bin value, not the cell centre) of it.
+// A segment moved by a planted translation: the strongest peak, and the chosen candidate, lie
+// within one cell (0.1 m, the reference places a peak at its bin value, not the cell centre) of it.
 TEST(IcpFlowHistogram, FindsAPlantedTranslation) {
   const torch::Tensor src = BoxSurface(400, 1.8, 4.2, 1.5, 5);
   const Eigen::Vector3d planted(0.83, -0.47, 0.04);
   const torch::Tensor dst = src + torch::tensor({0.83f, -0.47f, 0.04f});
   const TranslationBins bins = ReferenceBins(1.67, 0.1);
-  const std::vector<Eigen::Vector3d> peaks = HistogramPeaks(TranslationHistogram(src, dst, bins), bins, 5, 11);
+  const std::vector<Eigen::Vector3d> peaks =
+      HistogramPeaks(TranslationHistogram(src, dst, bins), bins, 5, 11);
   ASSERT_EQ(peaks.size(), 5u);
   EXPECT_LT((peaks[0] - planted).cwiseAbs().maxCoeff(), 0.1) << peaks[0].transpose();
   const teflow::KdTree src_tree(src), dst_tree(dst);
@@ -128,7 +134,8 @@ TEST(IcpFlowRegistration, PointToPointIcpConvergesFromANearbyStart) {
   const Eigen::Matrix4d truth = Pose(3.0, 0.0, Eigen::Vector3d(0.04, -0.03, 0.02));
   const torch::Tensor dst = Transformed(src, truth);
   const teflow::KdTree tree(dst);
-  const IcpOutcome icp = PointToPointIcp(src, dst, tree, Eigen::Matrix4d::Identity(), 0.1, 100, 1e-6);
+  const IcpOutcome icp =
+      PointToPointIcp(src, dst, tree, Eigen::Matrix4d::Identity(), 0.1, 100, 1e-6);
   EXPECT_GT(icp.iterations, 1);
   EXPECT_LT((Transformed(src, icp.transform) - dst).norm(2, 1).max().item<double>(), 0.01);
 }
@@ -146,8 +153,8 @@ TEST(IcpFlowRegistration, RegisterSegmentsRecoversAMovedCarEitherWayRound) {
   EXPECT_LT((Transformed(dst, back.transform) - src).norm(2, 1).mean().item<double>(), 0.03);
 }
 
-// EvaluatePair by hand: an exact copy is all inliers (IoU 1, error 0); moved 10 m away nothing is an
-// inlier; 10° of roll is rejected by thres_rot 0.1 (9°).
+// EvaluatePair by hand: an exact copy is all inliers (IoU 1, error 0); moved 10 m away nothing is
+// an inlier; 10° of roll is rejected by thres_rot 0.1 (9°).
 TEST(IcpFlowRegistration, EvaluatePairAndAcceptanceFollowTheReferenceThresholds) {
   const torch::Tensor src = BoxSurface(300, 1.8, 4.2, 1.5, 11);
   MatchingParams params;
@@ -170,7 +177,8 @@ TEST(IcpFlowRegistration, EvaluatePairAndAcceptanceFollowTheReferenceThresholds)
 TEST(IcpFlow, RecoversARigidlyMovingCarAndLeavesTheStaticWall) {
   const torch::Tensor car = BoxSurface(800, 1.8, 4.2, 1.5, 13) + torch::tensor({5.0f, -3.0f, 0.2f});
   torch::manual_seed(14);
-  const torch::Tensor wall = torch::rand({1500, 3}) * torch::tensor({12.0f, 0.3f, 3.0f}) + torch::tensor({-6.0f, 6.0f, 0.0f});
+  const torch::Tensor wall = torch::rand({1500, 3}) * torch::tensor({12.0f, 0.3f, 3.0f}) +
+                             torch::tensor({-6.0f, 6.0f, 0.0f});
   const Eigen::Matrix4d motion = Pose(2.0, 0.0, Eigen::Vector3d(1.2, 0.3, 0.0));
   // Rotate the car about its own centre: T = translate(c) · R · translate(−c), then move.
   const Eigen::Vector3d centre(5.9, -0.9, 0.95);
@@ -185,7 +193,8 @@ TEST(IcpFlow, RecoversARigidlyMovingCarAndLeavesTheStaticWall) {
   next.offset = 1;
   next.points = torch::cat({wall, Transformed(car, car_motion)});
   window.frames.push_back(next);
-  const torch::Tensor truth = torch::cat({torch::zeros({1500, 3}), Transformed(car, car_motion) - car});
+  const torch::Tensor truth =
+      torch::cat({torch::zeros({1500, 3}), Transformed(car, car_motion) - car});
   torch::manual_seed(1);
   const teflow::SolverResult r = Make("{}")->Solve(window, {});
   ASSERT_EQ(r.flow.sizes(), (std::vector<int64_t>{2300, 3}));
@@ -207,14 +216,18 @@ TEST(IcpFlow, RecoversARigidlyMovingCarAndLeavesTheStaticWall) {
 // 0.26, as the reference's rules allow.)
 TEST(IcpFlowMatching, TwoStagesMatchTheStaticWallAndTheRelabelledCar) {
   const torch::Tensor car = BoxSurface(800, 1.8, 4.2, 1.5, 13);
-  const torch::Tensor decoy = BoxSurface(300, 0.1, 0.1, 3.0, 17) + torch::tensor({1.0f, 1.0f, 0.0f});
+  const torch::Tensor decoy =
+      BoxSurface(300, 0.1, 0.1, 3.0, 17) + torch::tensor({1.0f, 1.0f, 0.0f});
   torch::manual_seed(14);
-  const torch::Tensor wall = torch::rand({1500, 3}) * torch::tensor({12.0f, 0.3f, 3.0f}) + torch::tensor({-6.0f, 6.0f, 0.0f});
+  const torch::Tensor wall = torch::rand({1500, 3}) * torch::tensor({12.0f, 0.3f, 3.0f}) +
+                             torch::tensor({-6.0f, 6.0f, 0.0f});
   const Eigen::Matrix4d motion = Pose(0.0, 0.0, Eigen::Vector3d(-1.3, 0.5, 0.0));
   const torch::Tensor src = torch::cat({wall, car});
   const torch::Tensor dst = torch::cat({wall, Transformed(car, motion), decoy});
-  const torch::Tensor src_labels = torch::cat({torch::zeros({1500}, torch::kInt64), torch::ones({800}, torch::kInt64)});
-  const torch::Tensor dst_labels = torch::cat({torch::zeros({1500}, torch::kInt64), torch::full({800}, 2, torch::kInt64),
+  const torch::Tensor src_labels =
+      torch::cat({torch::zeros({1500}, torch::kInt64), torch::ones({800}, torch::kInt64)});
+  const torch::Tensor dst_labels = torch::cat({torch::zeros({1500}, torch::kInt64),
+                                               torch::full({800}, 2, torch::kInt64),
                                                torch::full({300}, 3, torch::kInt64)});
   torch::manual_seed(1);
   const MatchingOutcome out = MatchSegments(src, dst, src_labels, dst_labels, MatchingParams{}, 2);
@@ -225,12 +238,14 @@ TEST(IcpFlowMatching, TwoStagesMatchTheStaticWallAndTheRelabelledCar) {
   EXPECT_EQ(out.matches[1].stage, 2);
   EXPECT_EQ(out.matches[1].src_label, 1);
   EXPECT_EQ(out.matches[1].dst_label, 2);
-  EXPECT_LT((out.matches[1].transform - motion).cwiseAbs().maxCoeff(), 0.01) << out.matches[1].transform;
+  EXPECT_LT((out.matches[1].transform - motion).cwiseAbs().maxCoeff(), 0.01)
+      << out.matches[1].transform;
   EXPECT_EQ(out.pairs_registered, 2);  // (0, 0), then (1, 2) only: (1, 3) fails the sanity check
 }
 
 TEST(IcpFlow, EmptyFrameGivesTheEgoMotionAnswerAndBadInputIsNamed) {
-  teflow::testing::RigidPairCase pair = teflow::testing::RigidPair(torch::tensor({0.6f, 0.3f, 0.0f}));
+  teflow::testing::RigidPairCase pair =
+      teflow::testing::RigidPair(torch::tensor({0.6f, 0.3f, 0.0f}));
   pair.window.frames[0].points = torch::zeros({0, 3});
   const teflow::SolverResult r = Make("{}")->Solve(pair.window, {});
   EXPECT_EQ(r.flow.abs().sum().item<float>(), 0.0f);

@@ -29,7 +29,9 @@ struct NsfpOptions : NeuralPriorOptions {
   template <class V>
   void Visit(V& v) {
     NeuralPriorOptions::Visit(v);
-    v.Field("truncate", truncate_, "squared nearest-neighbour distances at or above this count 0 (m^2)");
+    v.Field("truncate",
+            truncate_,
+            "squared nearest-neighbour distances at or above this count 0 (m^2)");
   }
   void Validate(OptionsCheck& c) const {
     NeuralPriorOptions::Validate(c);
@@ -38,7 +40,10 @@ struct NsfpOptions : NeuralPriorOptions {
 };
 
 // mean_i τ(‖a_i − b_nn(i)‖²) with the nearest neighbours from `tree` (built over b).
-torch::Tensor TruncatedTerm(const torch::Tensor& a, const torch::Tensor& b, const KdTree& tree, double truncate,
+torch::Tensor TruncatedTerm(const torch::Tensor& a,
+                            const torch::Tensor& b,
+                            const KdTree& tree,
+                            double truncate,
                             int threads) {
   const torch::Tensor nearest = tree.Query(a.detach(), 1, threads).index.select(1, 0);
   const torch::Tensor d = (a - b.index_select(0, nearest)).pow(2).sum(1);
@@ -55,7 +60,8 @@ class Nsfp final : public Solver {
   SolverResult Solve(const Window& window, const SolverContext& context) override {
     torch::Tensor p0, p1;
     SolverResult result;
-    if (!SolverPairInputs(window, "solver/nsfp", p0, p1, result)) return result;  // the pose flow alone
+    if (!SolverPairInputs(window, "solver/nsfp", p0, p1, result))
+      return result;  // the pose flow alone
 
     const Options& o = options_;
     NeuralPrior forward(o.filter_size(), o.layer_size(), o.act_fn());
@@ -66,18 +72,22 @@ class Nsfp final : public Solver {
     const KdTree tree1(p1, KnnBackend::kCompact, 0, context.threads);
     const int threads = context.threads;
     const double truncate = o.truncate();
-    FitNeuralPrior(parameters, o, [&]() {
-      const torch::Tensor flow = forward->forward(p0);
-      const torch::Tensor warped = p0 + flow;
-      const torch::Tensor back = warped - backward->forward(warped);
-      const KdTree tree_warped(warped.detach(), KnnBackend::kCompact, 0, threads);
-      const KdTree tree_back(back.detach(), KnnBackend::kCompact, 0, threads);
-      const torch::Tensor loss = TruncatedTerm(warped, p1, tree1, truncate, threads) +
-                                 TruncatedTerm(p1, warped, tree_warped, truncate, threads) +
-                                 TruncatedTerm(back, p0, tree0, truncate, threads) +
-                                 TruncatedTerm(p0, back, tree_back, truncate, threads);
-      return std::make_pair(flow, loss);
-    }, result);
+    FitNeuralPrior(
+        parameters,
+        o,
+        [&]() {
+          const torch::Tensor flow = forward->forward(p0);
+          const torch::Tensor warped = p0 + flow;
+          const torch::Tensor back = warped - backward->forward(warped);
+          const KdTree tree_warped(warped.detach(), KnnBackend::kCompact, 0, threads);
+          const KdTree tree_back(back.detach(), KnnBackend::kCompact, 0, threads);
+          const torch::Tensor loss = TruncatedTerm(warped, p1, tree1, truncate, threads) +
+                                     TruncatedTerm(p1, warped, tree_warped, truncate, threads) +
+                                     TruncatedTerm(back, p0, tree0, truncate, threads) +
+                                     TruncatedTerm(p0, back, tree_back, truncate, threads);
+          return std::make_pair(flow, loss);
+        },
+        result);
     return result;
   }
 
@@ -87,5 +97,8 @@ class Nsfp final : public Solver {
 
 }  // namespace teflow::plugins
 
-TEFLOW_PLUGIN(teflow::plugins::Nsfp, teflow::Solver, "nsfp",
-              "Neural Scene Flow Prior: per-pair forward/backward MLPs fitted to a truncated chamfer (test-time optimisation)");
+TEFLOW_PLUGIN(teflow::plugins::Nsfp,
+              teflow::Solver,
+              "nsfp",
+              "Neural Scene Flow Prior: per-pair forward/backward MLPs fitted to a truncated "
+              "chamfer (test-time optimisation)");

@@ -18,7 +18,8 @@ std::shared_ptr<teflow::Solver> Make(const std::string& yaml) {
   return teflow::Registry::Global().Create<teflow::Solver>("nsfp", options);
 }
 
-// The loss falls below 0.2 of its start: a chamfer fit is exact up to the ambiguity within the point spacing.
+// The loss falls below 0.2 of its start: a chamfer fit is exact up to the ambiguity within the
+// point spacing.
 TEST(Nsfp, RecoversAPlantedRigidTranslation) {
   teflow::testing::ExpectRecoversRigidTranslation(Make, "{iterations: 600}", 0.2);
 }

@@ -16,15 +16,21 @@ class Other final : public teflow::Supervisor {
   using Options = NoOptions;
   explicit Other(const Options&) {}
   teflow::SupervisorNeeds Needs() const override { return {}; }
-  std::vector<teflow::LossTerm> Compute(const teflow::Batch&, const std::vector<torch::Tensor>&) override {
+  std::vector<teflow::LossTerm> Compute(const teflow::Batch&,
+                                        const std::vector<torch::Tensor>&) override {
     return {};
   }
 };
 
 const TeflowPluginDescriptor* Describe() {
-  static const TeflowPluginDescriptor d = {TEFLOW_PLUGIN_ABI_VERSION, TEFLOW_VERSION_STRING,
-                                           TEFLOW_TORCH_VERSION_MAJOR, TEFLOW_TORCH_VERSION_MINOR,
-                                           TEFLOW_CXX11_ABI, "supervisor", "declared_name", "mislabelled"};
+  static const TeflowPluginDescriptor d = {TEFLOW_PLUGIN_ABI_VERSION,
+                                           TEFLOW_VERSION_STRING,
+                                           TEFLOW_TORCH_VERSION_MAJOR,
+                                           TEFLOW_TORCH_VERSION_MINOR,
+                                           TEFLOW_CXX11_ABI,
+                                           "supervisor",
+                                           "declared_name",
+                                           "mislabelled"};
   return &d;
 }
 void Register(teflow::Registry& r) { r.Register<teflow::Supervisor, Other>("other_name", "x"); }

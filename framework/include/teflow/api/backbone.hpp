@@ -6,10 +6,10 @@
 // what it needs to its parameters' device.
 #pragma once
 
-#include <vector>
-
 #include <torch/nn/module.h>
 #include <torch/types.h>
+
+#include <vector>
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/batch.hpp"

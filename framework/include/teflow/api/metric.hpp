@@ -6,10 +6,10 @@
 // leaderboard) it follows and where they differ.
 #pragma once
 
+#include <torch/types.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 

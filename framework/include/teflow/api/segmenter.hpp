@@ -6,13 +6,13 @@
 // The labels travel in SceneLabels (teflow/data/scene_labels.hpp, with the keys and their dtypes).
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"

@@ -10,10 +10,10 @@
 // the ground truth (the windows carry no gt_* field) nor the label chain's labels.
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/batch.hpp"
@@ -22,7 +22,8 @@ namespace teflow {
 
 /// What a solver needs in each window.
 struct TEFLOW_API SolverNeeds {
-  /// Frame offsets relative to t besides t itself: +1 always; −1 … −h where the solver reads history.
+  /// Frame offsets relative to t besides t itself: +1 always; −1 … −h where the solver reads
+  /// history.
   std::vector<int> frames = {1};
 };
 
@@ -32,8 +33,8 @@ struct TEFLOW_API SolverContext {
 
 /// One window's answer.
 struct TEFLOW_API SolverResult {
-  torch::Tensor flow;      ///< [N, 3] float32 residual flow of window.points (CPU); 0 = pose flow alone
-  int64_t iterations = 0;  ///< objective evaluations made (0 for a closed-form solver)
+  torch::Tensor flow;  ///< [N, 3] float32 residual flow of window.points (CPU); 0 = pose flow alone
+  int64_t iterations = 0;      ///< objective evaluations made (0 for a closed-form solver)
   std::vector<double> losses;  ///< the objective at each of them (empty for a closed-form solver)
 };
 
@@ -56,7 +57,10 @@ class TEFLOW_API Solver {
 /// float32, contiguous, detached), and `result` set to the ego-motion answer (zero residual flow).
 /// False when either is empty: then `result` is the answer. ShapeError naming `owner` without
 /// frame t+1.
-TEFLOW_API bool SolverPairInputs(const Window& window, const char* owner, torch::Tensor& p0, torch::Tensor& p1,
+TEFLOW_API bool SolverPairInputs(const Window& window,
+                                 const char* owner,
+                                 torch::Tensor& p0,
+                                 torch::Tensor& p1,
                                  SolverResult& result);
 
 }  // namespace teflow

@@ -4,13 +4,13 @@
 // are supervisors.
 #pragma once
 
+#include <torch/types.h>
+
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/core/registry.hpp"
@@ -37,8 +37,9 @@ struct TEFLOW_API SupervisorNeeds {
   bool ground_truth = false;
   /// Name of a per-frame dataset holding a stored flow to learn from (a teacher's absolute flow
   /// t → t+1 for every point, OpenSceneFlow's prediction convention: a scene file's dataset or a
-  /// label of the chain, e.g. segmenter/teacher_flow's), copied into Window::stored_flow as residual
-  /// flow; empty = none. A non-empty name makes the label stage run (the chain may produce it).
+  /// label of the chain, e.g. segmenter/teacher_flow's), copied into Window::stored_flow as
+  /// residual flow; empty = none. A non-empty name makes the label stage run (the chain may produce
+  /// it).
   std::string stored_flow;
 
   /// `frames` plus dynamic and cluster labels (what the self-supervised losses need).
@@ -48,23 +49,23 @@ struct TEFLOW_API SupervisorNeeds {
 /// One motion candidate of a cluster's pool, as `teflow supervise` shows it.
 struct TEFLOW_API SupervisionCandidate {
   std::array<double, 3> flow{};  ///< per-frame flow vector (m/frame)
-  int source = 0;                ///< t' − t of the frame it came from; 0 = the network's own (internal)
-  double weight = 1.0;           ///< reliability weight w
-  double score = 0.0;            ///< vote S = (M w) of this candidate
+  int source = 0;       ///< t' − t of the frame it came from; 0 = the network's own (internal)
+  double weight = 1.0;  ///< reliability weight w
+  double score = 0.0;   ///< vote S = (M w) of this candidate
   bool agrees_with_winner = false;  ///< M_{a†, this}: averaged into the target
 };
 
 /// Why one dynamic cluster got the target it got (supervisors with cluster targets fill this).
 struct TEFLOW_API ClusterSupervision {
-  std::size_t window = 0;    ///< index of the window in the batch
-  int64_t cluster = 0;       ///< cluster id (Window::cluster)
-  int64_t points = 0;        ///< |C|
-  std::array<double, 3> mean_prediction{};  ///< mean predicted flow of the cluster's points
+  std::size_t window = 0;                        ///< index of the window in the batch
+  int64_t cluster = 0;                           ///< cluster id (Window::cluster)
+  int64_t points = 0;                            ///< |C|
+  std::array<double, 3> mean_prediction{};       ///< mean predicted flow of the cluster's points
   std::vector<SupervisionCandidate> candidates;  ///< the pool, in vote order
-  int64_t winner = -1;       ///< index into candidates; -1 = no target (the cluster adds no loss)
+  int64_t winner = -1;  ///< index into candidates; -1 = no target (the cluster adds no loss)
   std::array<double, 3> target{};  ///< the cluster's supervision target (valid when winner >= 0)
-  double mean_error = 0.0;   ///< mean_{i∈C} of the per-point error the loss uses against the target
-  std::string note;          ///< e.g. why the cluster has no target
+  double mean_error = 0.0;  ///< mean_{i∈C} of the per-point error the loss uses against the target
+  std::string note;         ///< e.g. why the cluster has no target
 };
 
 /// Terms plus the per-cluster record behind them.
@@ -96,7 +97,8 @@ class TEFLOW_API Supervisor {
 
   /// Only the per-cluster records (what the targets stage and `teflow targets` measure): a plugin
   /// may skip the terms that do not shape its targets. The default returns Inspect()'s clusters.
-  virtual std::vector<ClusterSupervision> Targets(const Batch& batch, const std::vector<torch::Tensor>& flow);
+  virtual std::vector<ClusterSupervision> Targets(const Batch& batch,
+                                                  const std::vector<torch::Tensor>& flow);
 };
 
 /// A supervisor whose Compute() and Inspect() share one body: implement Run(), which appends the
@@ -105,25 +107,32 @@ class TEFLOW_API InspectableSupervisor : public Supervisor {
  public:
   std::vector<LossTerm> Compute(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
   Supervision Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
-  std::vector<ClusterSupervision> Targets(const Batch& batch, const std::vector<torch::Tensor>& flow) final;
+  std::vector<ClusterSupervision> Targets(const Batch& batch,
+                                          const std::vector<torch::Tensor>& flow) final;
 
  protected:
-  virtual std::vector<LossTerm> Run(const Batch& batch, const std::vector<torch::Tensor>& flow,
+  virtual std::vector<LossTerm> Run(const Batch& batch,
+                                    const std::vector<torch::Tensor>& flow,
                                     std::vector<ClusterSupervision>* clusters) const = 0;
   /// Fills `clusters` for Targets(); the terms it returns are ignored. The default runs Run().
-  virtual void RunTargets(const Batch& batch, const std::vector<torch::Tensor>& flow,
+  virtual void RunTargets(const Batch& batch,
+                          const std::vector<torch::Tensor>& flow,
                           std::vector<ClusterSupervision>& clusters) const;
 };
 
 /// Creates supervisor `name` from `options` and checks its ground-truth access: a supervisor whose
 /// Needs() ask for ground truth but which is not registered as an oracle is refused (ConfigError
 /// naming it, `context` first). The one way the framework makes supervisors.
-TEFLOW_API std::shared_ptr<Supervisor> CreateSupervisor(const Registry& registry, const std::string& name,
-                                                        const ConfigNode& options, const std::string& context = "");
+TEFLOW_API std::shared_ptr<Supervisor> CreateSupervisor(const Registry& registry,
+                                                        const std::string& name,
+                                                        const ConfigNode& options,
+                                                        const std::string& context = "");
 
 /// Throws ShapeError unless there is one [N_i, 3] flow per window (`plugin` names the caller,
 /// e.g. "supervisor/teflow"; the message names the window's scene and frame).
-TEFLOW_API void RequireFlowPerWindow(const std::string& plugin, const Batch& batch, const std::vector<torch::Tensor>& flow);
+TEFLOW_API void RequireFlowPerWindow(const std::string& plugin,
+                                     const Batch& batch,
+                                     const std::vector<torch::Tensor>& flow);
 
 /// sum_k weight_k * value_k (a [] float32 tensor; zero for no terms).
 TEFLOW_API torch::Tensor TotalLoss(const std::vector<LossTerm>& terms);

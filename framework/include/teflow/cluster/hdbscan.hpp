@@ -12,7 +12,8 @@
 //      at least min_cluster_size points, otherwise the small side's points fall out;
 //   6. stability S(C) = Σ (λ_leave − λ_birth(C)) · size over what leaves C;
 //   7. excess-of-mass selection (leaves first, root excluded);
-//   8. with cluster_selection_epsilon ε > 0: a selected cluster born below distance ε is replaced by
+//   8. with cluster_selection_epsilon ε > 0: a selected cluster born below distance ε is replaced
+//   by
 //      its first ancestor born above ε, stopping below the root (Malzer & Baum);
 //   9. every point gets the label of its nearest selected ancestor cluster, numbered 0..K−1 in
 //      cluster-id order; points outside every selected cluster are noise (−1).
@@ -21,10 +22,10 @@
 // (compare by adjusted Rand index, not label equality; the tests and bench/RESULTS.md do).
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <string>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/core/options.hpp"
@@ -32,33 +33,41 @@
 namespace teflow {
 
 struct TEFLOW_API HdbscanOptions {
-  TEFLOW_ARG(int64_t, min_cluster_size) = 20;   ///< smallest cluster (points), >= 2
-  TEFLOW_ARG(int64_t, min_samples) = 0;         ///< k of the core distance; 0 = min_cluster_size
+  TEFLOW_ARG(int64_t, min_cluster_size) = 20;  ///< smallest cluster (points), >= 2
+  TEFLOW_ARG(int64_t, min_samples) = 0;        ///< k of the core distance; 0 = min_cluster_size
   TEFLOW_ARG(double, cluster_selection_epsilon) = 0.0;  ///< metres; 0 = plain excess of mass
-  TEFLOW_ARG(double, alpha) = 1.0;              ///< distance scaling of the mutual reachability
-  TEFLOW_ARG(int64_t, threads) = 0;             ///< worker threads for the k-d tree queries; 0 = all cores
+  TEFLOW_ARG(double, alpha) = 1.0;   ///< distance scaling of the mutual reachability
+  TEFLOW_ARG(int64_t, threads) = 0;  ///< worker threads for the k-d tree queries; 0 = all cores
 
   template <class V>
   void Visit(V& v) {
     v.Field("min_cluster_size", min_cluster_size_, "smallest cluster in points (>= 2)");
     v.Field("min_samples", min_samples_, "neighbours of the core distance; 0 = min_cluster_size");
-    v.Field("cluster_selection_epsilon", cluster_selection_epsilon_, "metres; clusters are not split below it (0 = off)");
-    v.Field("alpha", alpha_, "mutual-reachability distance scaling (reference: 1.0 dufocluster, 1.1 cluster)");
+    v.Field("cluster_selection_epsilon",
+            cluster_selection_epsilon_,
+            "metres; clusters are not split below it (0 = off)");
+    v.Field("alpha",
+            alpha_,
+            "mutual-reachability distance scaling (reference: 1.0 dufocluster, 1.1 cluster)");
     v.Field("threads", threads_, "worker threads; 0 = all cores");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
+    c.Require(
+        min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
     c.Require(min_samples_ >= 0, "min_samples", min_samples_, "min_samples >= 0");
-    c.Require(cluster_selection_epsilon_ >= 0, "cluster_selection_epsilon", cluster_selection_epsilon_, ">= 0");
+    c.Require(cluster_selection_epsilon_ >= 0,
+              "cluster_selection_epsilon",
+              cluster_selection_epsilon_,
+              ">= 0");
     c.Require(alpha_ > 0, "alpha", alpha_, "alpha > 0");
     c.Require(threads_ >= 0, "threads", threads_, "threads >= 0");
   }
 };
 
 struct TEFLOW_API HdbscanResult {
-  torch::Tensor labels;       ///< [N] int64: −1 noise, 0..K−1 clusters
-  int64_t clusters = 0;       ///< K
-  torch::Tensor mst;          ///< [N−1, 3] float64 rows (a, b, mrd), ascending mrd
+  torch::Tensor labels;         ///< [N] int64: −1 noise, 0..K−1 clusters
+  int64_t clusters = 0;         ///< K
+  torch::Tensor mst;            ///< [N−1, 3] float64 rows (a, b, mrd), ascending mrd
   torch::Tensor core_distance;  ///< [N] float64
 };
 

@@ -2,8 +2,9 @@
 //
 // A ConfigNode is a null, a scalar (kept as the text written), a sequence or an ordered map. Every
 // node carries its SourceLocation (file:line:column, or the --set argument or profile that produced
-// it) and its dotted YAML path ("supervisor.options.weight", "eval.metrics[0].name"), so every error
-// about a value can say exactly where that value was written. Trees are plain values: copy freely.
+// it) and its dotted YAML path ("supervisor.options.weight", "eval.metrics[0].name"), so every
+// error about a value can say exactly where that value was written. Trees are plain values: copy
+// freely.
 //
 // Typed reads (AsBool, AsInt, AsDouble, AsString) are strict: "1.5" is not an integer, "yes" is
 // not a boolean, a quoted "true" is a string. Failures throw ConfigError with location and path.
@@ -109,7 +110,9 @@ TEFLOW_API ConfigNode DeepMerge(const ConfigNode& base, const ConfigNode& over);
 
 /// Set the value at a dotted path ("train.lr"), creating intermediate maps. A path segment that
 /// runs into a scalar or sequence throws ConfigError naming `origin`.
-TEFLOW_API void SetAtPath(ConfigNode& root, const std::string& dotted_path, ConfigNode value,
+TEFLOW_API void SetAtPath(ConfigNode& root,
+                          const std::string& dotted_path,
+                          ConfigNode value,
                           const SourceLocation& origin);
 
 /// Throws ConfigError naming `origin` unless `dotted_path` is a valid key path

@@ -37,7 +37,8 @@ struct TEFLOW_API Override {
 
 /// Parse "a.b.c=value". Throws ConfigError for a missing '=', an empty or malformed path, or a
 /// value that is not valid YAML. `origin` names the flag in messages and locations.
-TEFLOW_API Override ParseOverride(const std::string& argument, const std::string& origin = "--set",
+TEFLOW_API Override ParseOverride(const std::string& argument,
+                                  const std::string& origin = "--set",
                                   Override::Mode mode = Override::Mode::kMerge);
 
 /// `--add-supervisor YAML`: one `supervisor.add` entry ({name, weight, options}), appended.

@@ -41,7 +41,7 @@ class TEFLOW_API LogLine {
 
 }  // namespace teflow
 
-#define TEFLOW_LOG(level)                                                   \
-  if (::teflow::LogLevel::level < ::teflow::GetLogLevel()) {                \
-  } else                                                                    \
+#define TEFLOW_LOG(level)                                    \
+  if (::teflow::LogLevel::level < ::teflow::GetLogLevel()) { \
+  } else                                                     \
     ::teflow::LogLine(::teflow::LogLevel::level)

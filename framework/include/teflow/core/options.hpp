@@ -12,13 +12,14 @@
 //       v.Field("weight", weight_, "multiplier of the term");
 //       v.Choice("norm", norm_, {"l1", "l2"}, "penalty on the residual flow");
 //     }
-//     void Validate(teflow::OptionsCheck& c) const { c.Require(weight_ >= 0, "weight", weight_, "weight >= 0"); }
+//     void Validate(teflow::OptionsCheck& c) const { c.Require(weight_ >= 0, "weight", weight_,
+//     "weight >= 0"); }
 //   };
 //
 //   auto options = teflow::OptionsFromConfig<FlowMagnitudeOptions>(node);   // YAML -> struct
 //   teflow::ConfigNode resolved = teflow::OptionsToConfig(options);          // struct -> YAML
-//   auto docs = teflow::DescribeOptions<FlowMagnitudeOptions>();             // for `teflow plugins`
-//   FlowMagnitudeOptions().weight(0.5).norm("l1");                          // C++ style
+//   auto docs = teflow::DescribeOptions<FlowMagnitudeOptions>();             // for `teflow
+//   plugins` FlowMagnitudeOptions().weight(0.5).norm("l1");                          // C++ style
 //
 // Supported field types: bool, int, int64_t, double, float, std::string, std::vector of int64_t,
 // double or std::string, ConfigNode (a free-form subtree, e.g. a plugin's own options), another
@@ -38,14 +39,14 @@
 
 /// A field with a default, a chainable setter `name(value)` and a getter `name()`:
 ///   TEFLOW_ARG(double, lr) = 2e-3;
-#define TEFLOW_ARG(T, name)                           \
- public:                                              \
-  auto name(const T& new_##name)->decltype(*this) {   \
-    this->name##_ = new_##name;                       \
-    return *this;                                     \
-  }                                                   \
+#define TEFLOW_ARG(T, name)                                \
+ public:                                                   \
+  auto name(const T& new_##name)->decltype(*this) {        \
+    this->name##_ = new_##name;                            \
+    return *this;                                          \
+  }                                                        \
   const T& name() const noexcept { return this->name##_; } \
-  T& name() noexcept { return this->name##_; }        \
+  T& name() noexcept { return this->name##_; }             \
   T name##_
 
 namespace teflow {
@@ -85,8 +86,10 @@ namespace internal {
 template <class T, class = void>
 struct HasValidate : std::false_type {};
 template <class T>
-struct HasValidate<T, std::void_t<decltype(std::declval<const T&>().Validate(
-                          std::declval<OptionsCheck&>()))>> : std::true_type {};
+struct HasValidate<
+    T,
+    std::void_t<decltype(std::declval<const T&>().Validate(std::declval<OptionsCheck&>()))>>
+    : std::true_type {};
 
 template <class T>
 struct IsVector : std::false_type {};
@@ -121,10 +124,12 @@ TEFLOW_API void RequireMap(const ConfigNode& n, const std::string& what);
 /// Throws unless `n` is a sequence (null counts as empty).
 TEFLOW_API void RequireSequence(const ConfigNode& n, const std::string& what);
 /// Throws ConfigError for every key of `n` not in `accepted`, naming the accepted keys.
-TEFLOW_API void RejectUnknownKeys(const ConfigNode& n, const std::vector<std::string>& accepted,
+TEFLOW_API void RejectUnknownKeys(const ConfigNode& n,
+                                  const std::vector<std::string>& accepted,
                                   const std::string& what);
 /// Throws ConfigError when a choice value is not among `choices`.
-TEFLOW_API void CheckChoice(const ConfigNode& n, const std::string& value,
+TEFLOW_API void CheckChoice(const ConfigNode& n,
+                            const std::string& value,
                             const std::vector<std::string>& choices);
 
 template <class T>
@@ -140,7 +145,9 @@ class ReadVisitor {
     keys_.emplace_back(key);
     if (const ConfigNode* n = node_.Find(key)) ReadAny(*n, field);
   }
-  void Choice(const char* key, std::string& field, const std::vector<std::string>& choices,
+  void Choice(const char* key,
+              std::string& field,
+              const std::vector<std::string>& choices,
               const char* /*doc*/) {
     keys_.emplace_back(key);
     if (const ConfigNode* n = node_.Find(key)) {
@@ -161,7 +168,9 @@ class WriteVisitor {
   void Field(const char* key, const T& field, const char* /*doc*/) {
     out_.Set(key, WriteAny(field));
   }
-  void Choice(const char* key, const std::string& field, const std::vector<std::string>&,
+  void Choice(const char* key,
+              const std::string& field,
+              const std::vector<std::string>&,
               const char*) {
     out_.Set(key, Write(field));
   }
@@ -174,7 +183,9 @@ class DocVisitor {
   void Field(const char* key, const T& field, const char* doc) {
     docs_.push_back({key, TypeOf(static_cast<T*>(nullptr)), WriteAny(field).ToFlow(), doc});
   }
-  void Choice(const char* key, const std::string& field, const std::vector<std::string>& choices,
+  void Choice(const char* key,
+              const std::string& field,
+              const std::vector<std::string>& choices,
               const char* doc) {
     std::string type = "one of:";
     for (std::size_t i = 0; i < choices.size(); ++i) type += (i ? ", " : " ") + choices[i];

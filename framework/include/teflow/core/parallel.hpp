@@ -12,7 +12,8 @@ namespace teflow {
 
 /// `requested` worker threads, or every core when `requested` <= 0 (at least 1).
 inline int WorkerCount(int64_t requested) {
-  return requested > 0 ? static_cast<int>(requested) : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return requested > 0 ? static_cast<int>(requested)
+                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 /// Runs body(worker, begin, end) over [0, n) in blocks of `block` items handed out through an

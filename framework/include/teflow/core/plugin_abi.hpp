@@ -17,9 +17,8 @@
 // row that uses one is marked.
 #pragma once
 
-#include <cstdint>
-
 #include <boost/dll/alias.hpp>
+#include <cstdint>
 
 #include "teflow/core/registry.hpp"
 #include "teflow/core/version.hpp"
@@ -54,20 +53,24 @@ using PluginDescriptorFn = const TeflowPluginDescriptor*();
 using PluginRegisterFn = void(Registry&);
 }  // namespace teflow
 
-#define TEFLOW_PLUGIN_WITH_ACCESS(ImplClass, InterfaceClass, plugin_name, plugin_summary, oracle)  \
-  namespace {                                                                                  \
-  const TeflowPluginDescriptor* teflow_plugin_descriptor_impl() {                               \
-    static const TeflowPluginDescriptor descriptor = {                                         \
-        TEFLOW_PLUGIN_ABI_VERSION, TEFLOW_VERSION_STRING, TEFLOW_TORCH_VERSION_MAJOR,           \
-        TEFLOW_TORCH_VERSION_MINOR, TEFLOW_CXX11_ABI, InterfaceClass::kKind, plugin_name,       \
-        plugin_summary};                                                                       \
-    return &descriptor;                                                                        \
-  }                                                                                            \
-  void teflow_plugin_register_impl(::teflow::Registry& registry) {                             \
-    registry.Register<InterfaceClass, ImplClass>(plugin_name, plugin_summary, oracle);         \
-  }                                                                                            \
-  }                                                                                            \
-  BOOST_DLL_ALIAS(teflow_plugin_descriptor_impl, teflow_plugin_descriptor)                     \
+#define TEFLOW_PLUGIN_WITH_ACCESS(ImplClass, InterfaceClass, plugin_name, plugin_summary, oracle) \
+  namespace {                                                                                     \
+  const TeflowPluginDescriptor* teflow_plugin_descriptor_impl() {                                 \
+    static const TeflowPluginDescriptor descriptor = {TEFLOW_PLUGIN_ABI_VERSION,                  \
+                                                      TEFLOW_VERSION_STRING,                      \
+                                                      TEFLOW_TORCH_VERSION_MAJOR,                 \
+                                                      TEFLOW_TORCH_VERSION_MINOR,                 \
+                                                      TEFLOW_CXX11_ABI,                           \
+                                                      InterfaceClass::kKind,                      \
+                                                      plugin_name,                                \
+                                                      plugin_summary};                            \
+    return &descriptor;                                                                           \
+  }                                                                                               \
+  void teflow_plugin_register_impl(::teflow::Registry& registry) {                                \
+    registry.Register<InterfaceClass, ImplClass>(plugin_name, plugin_summary, oracle);            \
+  }                                                                                               \
+  }                                                                                               \
+  BOOST_DLL_ALIAS(teflow_plugin_descriptor_impl, teflow_plugin_descriptor)                        \
   BOOST_DLL_ALIAS(teflow_plugin_register_impl, teflow_plugin_register)
 
 #define TEFLOW_PLUGIN(ImplClass, InterfaceClass, plugin_name, plugin_summary) \

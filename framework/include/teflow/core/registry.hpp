@@ -72,7 +72,8 @@ class TEFLOW_API Registry {
   /// The entry of kind/name. Throws PluginNotFoundError listing every available key of that kind
   /// with a did-you-mean suggestion; `context` (e.g. "experiments/x.yaml:4:9: model.name") leads
   /// the message.
-  const PluginEntry& Find(const std::string& kind, const std::string& name,
+  const PluginEntry& Find(const std::string& kind,
+                          const std::string& name,
                           const std::string& context = "") const;
   /// All plugins (of one kind when `kind` is not empty), sorted by key.
   std::vector<PluginInfo> List(const std::string& kind = "") const;
@@ -85,7 +86,8 @@ class TEFLOW_API Registry {
 
   /// Create a plugin instance of `Interface`'s kind from YAML options.
   template <class Interface>
-  std::shared_ptr<Interface> Create(const std::string& name, const ConfigNode& options,
+  std::shared_ptr<Interface> Create(const std::string& name,
+                                    const ConfigNode& options,
                                     const std::string& context = "") const {
     const PluginEntry& entry = Find(Interface::kKind, name, context);
     return std::static_pointer_cast<Interface>(entry.create(options));

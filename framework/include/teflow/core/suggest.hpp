@@ -14,12 +14,15 @@ TEFLOW_API std::size_t EditDistance(const std::string& a, const std::string& b);
 
 /// The candidate closest to `word`, or "" when none is close enough to be a plausible typo
 /// (distance <= max(1, |word| / 3), or one is a prefix of the other).
-TEFLOW_API std::string ClosestMatch(const std::string& word, const std::vector<std::string>& candidates);
+TEFLOW_API std::string ClosestMatch(const std::string& word,
+                                    const std::vector<std::string>& candidates);
 
 /// "a, b, c" — the candidates joined for messages; "(none)" when empty.
-TEFLOW_API std::string JoinNames(const std::vector<std::string>& names, const std::string& sep = ", ");
+TEFLOW_API std::string JoinNames(const std::vector<std::string>& names,
+                                 const std::string& sep = ", ");
 
 /// " (did you mean 'x'?)" when ClosestMatch finds one, else "".
-TEFLOW_API std::string DidYouMean(const std::string& word, const std::vector<std::string>& candidates);
+TEFLOW_API std::string DidYouMean(const std::string& word,
+                                  const std::vector<std::string>& candidates);
 
 }  // namespace teflow

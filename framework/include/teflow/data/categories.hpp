@@ -9,7 +9,13 @@
 namespace teflow {
 
 /// Meta-classes in table order.
-enum class MetaClass : int { kBackground = 0, kCar = 1, kOtherVehicles = 2, kPedestrian = 3, kWheeledVru = 4 };
+enum class MetaClass : int {
+  kBackground = 0,
+  kCar = 1,
+  kOtherVehicles = 2,
+  kPedestrian = 3,
+  kWheeledVru = 4
+};
 inline constexpr int kMetaClassCount = 5;
 
 /// The meta-class of an AV2 category index, or -1 for the ids the metric ignores (ANIMAL, BOLLARD,

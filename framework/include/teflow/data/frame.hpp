@@ -4,19 +4,19 @@
 // CPU. Optional tensors are undefined (`!t.defined()`) when the source has no such data.
 #pragma once
 
+#include <torch/types.h>
+
 #include <map>
 #include <string>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 
 namespace teflow {
 
 struct TEFLOW_API Frame {
-  std::string scene;          ///< scene / log id
-  std::string key;            ///< frame key: the h5 group name (timestamp string) or the file stem
-  double timestamp_s = 0.0;   ///< seconds (scene-relative or absolute, as the source gives)
+  std::string scene;         ///< scene / log id
+  std::string key;           ///< frame key: the h5 group name (timestamp string) or the file stem
+  double timestamp_s = 0.0;  ///< seconds (scene-relative or absolute, as the source gives)
 
   torch::Tensor points;       ///< [N, 3] float32, sensor frame, metres
   torch::Tensor pose;         ///< [4, 4] float64, sensor/ego -> world
@@ -29,7 +29,7 @@ struct TEFLOW_API Frame {
   torch::Tensor instance_id;    ///< [N] int16, 0 = no object
   torch::Tensor eval_mask;      ///< [N] bool
 
-  torch::Tensor ego_motion;     ///< [4, 4] float64, frame t -> t+1 (pose1⁻¹ · pose0), with GT
+  torch::Tensor ego_motion;  ///< [4, 4] float64, frame t -> t+1 (pose1⁻¹ · pose0), with GT
 
   // Sensor details (undefined when absent).
   torch::Tensor lidar_id;  ///< [N] uint8, which lidar of a multi-lidar rig (AV2: 1 up, 2 down)

@@ -22,11 +22,11 @@
 // Frames are sorted by the numeric value of their group name (the reference's order).
 #pragma once
 
+#include <torch/types.h>
+
 #include <map>
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"
@@ -45,7 +45,9 @@ class TEFLOW_API H5Scene final : public Scene {
   /// Reads one group. Throws DataError naming file, group and key for a missing required key
   /// (lidar, pose), a wrong dtype or shape, or unreadable data.
   Frame Read(int64_t index) const override;
-  std::string FrameKey(int64_t index) const override { return keys_.at(static_cast<std::size_t>(index)); }
+  std::string FrameKey(int64_t index) const override {
+    return keys_.at(static_cast<std::size_t>(index));
+  }
   /// Group names in frame order.
   const std::vector<std::string>& frame_keys() const { return keys_; }
   const std::string& path() const { return path_; }
@@ -62,17 +64,20 @@ TEFLOW_API void WriteH5Scene(const std::string& path, const std::vector<Frame>& 
 
 /// A label sidecar file: one group per frame key holding that frame's label datasets (OpenSceneFlow
 /// keys "dufo" uint8, "dufocluster" / "cluster" int16, each [N]), written atomically.
-TEFLOW_API void WriteH5Labels(const std::string& path, const std::vector<std::string>& frame_keys,
+TEFLOW_API void WriteH5Labels(const std::string& path,
+                              const std::vector<std::string>& frame_keys,
                               const std::vector<std::map<std::string, torch::Tensor>>& labels);
 /// Every dataset of every listed frame group of a label sidecar. Throws DataError naming the file
 /// and group when one is missing.
-TEFLOW_API std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(const std::string& path,
-                                                                          const std::vector<std::string>& frame_keys);
+TEFLOW_API std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(
+    const std::string& path, const std::vector<std::string>& frame_keys);
 
 /// Add (or replace) the dataset `method` — predicted absolute flow [N, 3] float32 for all N points
 /// of the frame — in group `frame_key` of an existing scene file, as OpenSceneFlow's save.py does.
-TEFLOW_API void WriteH5Prediction(const std::string& path, const std::string& frame_key,
-                                  const std::string& method, const torch::Tensor& flow);
+TEFLOW_API void WriteH5Prediction(const std::string& path,
+                                  const std::string& frame_key,
+                                  const std::string& method,
+                                  const torch::Tensor& flow);
 
 /// Scene file `source` with label datasets added to its frame groups, at `destination` (may equal
 /// `source`: in place). The file is copied byte for byte to `<destination>.tmp`, each label
@@ -83,8 +88,10 @@ TEFLOW_API void WriteH5Prediction(const std::string& path, const std::string& fr
 /// DataError naming file, group and key for a missing group, a label whose length is not the
 /// frame's point count, a label named like a scene dataset that is not an OpenSceneFlow label key
 /// (data/label_keys.hpp), or a destination that cannot be written (the temporary file is removed).
-TEFLOW_API void WriteH5LabelsIntoScene(const std::string& source, const std::string& destination,
-                                       const std::vector<std::string>& frame_keys,
-                                       const std::vector<std::map<std::string, torch::Tensor>>& labels);
+TEFLOW_API void WriteH5LabelsIntoScene(
+    const std::string& source,
+    const std::string& destination,
+    const std::vector<std::string>& frame_keys,
+    const std::vector<std::map<std::string, torch::Tensor>>& labels);
 
 }  // namespace teflow

@@ -19,7 +19,9 @@ namespace teflow {
 struct TEFLOW_API IndexEntry {
   std::string scene;      ///< scene id (the .h5 file name without extension)
   std::string timestamp;  ///< frame group name
-  bool operator==(const IndexEntry& o) const { return scene == o.scene && timestamp == o.timestamp; }
+  bool operator==(const IndexEntry& o) const {
+    return scene == o.scene && timestamp == o.timestamp;
+  }
 };
 
 /// Read an index file. Throws DataError for a missing, truncated or malformed file, or an entry
@@ -36,14 +38,19 @@ TEFLOW_API std::vector<IndexEntry> BuildIndexTotal(const std::string& folder);
 /// index_eval of a folder, OpenSceneFlow's rule for datasets without official masks
 /// (tools/create_evalpkl.py): per scene, frames min_index + margin, + interval, ... before
 /// max_index − margin, kept only with at least `min_points` non-ground points.
-TEFLOW_API std::vector<IndexEntry> BuildIndexEval(const std::string& folder, int interval = 5, int margin = 10,
+TEFLOW_API std::vector<IndexEntry> BuildIndexEval(const std::string& folder,
+                                                  int interval = 5,
+                                                  int margin = 10,
                                                   int64_t min_points = 10000);
 
 /// One line per scene of `folder` that gives `eval` (BuildIndexEval's result with the same
 /// arguments) no frame, saying why: fewer than 2 · margin + 1 frames (21 by default), or too few
 /// non-ground points in every candidate frame (naming the most found). Empty when every scene has
 /// an evaluated frame.
-TEFLOW_API std::vector<std::string> IndexEvalShortfalls(const std::string& folder, const std::vector<IndexEntry>& eval,
-                                                        int interval = 5, int margin = 10, int64_t min_points = 10000);
+TEFLOW_API std::vector<std::string> IndexEvalShortfalls(const std::string& folder,
+                                                        const std::vector<IndexEntry>& eval,
+                                                        int interval = 5,
+                                                        int margin = 10,
+                                                        int64_t min_points = 10000);
 
 }  // namespace teflow

@@ -2,16 +2,17 @@
 //
 // Folder layout (the native KITTI one): velodyne/NNNNNN.bin (N x 4 float32 little-endian: x, y, z,
 // reflectance; Velodyne frame, x forward, y left, z up), poses.txt (per frame a 3x4 row-major
-// camera-0 pose P_i in the camera-0 frame of frame 0), calib.txt (line "Tr:" = Velodyne -> camera 0,
-// 3x4), times.txt (seconds). Frame poses are converted to the Velodyne frame:
-//   P_velo,i = Tr⁻¹ · P_i · Tr      (so RelativePose(P_velo,i, P_velo,i+1) maps scan i into scan i+1)
+// camera-0 pose P_i in the camera-0 frame of frame 0), calib.txt (line "Tr:" = Velodyne -> camera
+// 0, 3x4), times.txt (seconds). Frame poses are converted to the Velodyne frame:
+//   P_velo,i = Tr⁻¹ · P_i · Tr      (so RelativePose(P_velo,i, P_velo,i+1) maps scan i into scan
+//   i+1)
 // KITTI has no ground mask, ground truth or labels: those tensors stay undefined.
 #pragma once
 
+#include <torch/types.h>
+
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"

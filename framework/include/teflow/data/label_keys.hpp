@@ -3,19 +3,20 @@
 // data-and-evaluation.md §2) and which of its `ssl_label` functions needs each:
 //
 //   key           shape  dtype   meaning                                         ssl_label
-//   dufo          (N,)   uint8   1 = dynamic (DUFOMap), 0 = static                seflow_auto, seflowpp_auto
-//   dufocluster   (N,)   int16   clusters of the dynamic points, 0 = none/noise   seflow_auto
-//   cluster       (N,)   int16   clusters of all non-ground points, 0 = none      seflowpp_auto
-//   nnd           (N,)   uint8   1 = NN distance to frame t+1 in [0.14, 4.4) m    seflowpp_auto
+//   dufo          (N,)   uint8   1 = dynamic (DUFOMap), 0 = static                seflow_auto,
+//   seflowpp_auto dufocluster   (N,)   int16   clusters of the dynamic points, 0 = none/noise
+//   seflow_auto cluster       (N,)   int16   clusters of all non-ground points, 0 = none
+//   seflowpp_auto nnd           (N,)   uint8   1 = NN distance to frame t+1 in [0.14, 4.4) m
+//   seflowpp_auto
 //
 // These are the keys teflow's label stage produces under the same names; other label-stage outputs
 // (e.g. icp_poses' "pose_refined") stay in teflow's sidecar and never go into a scene file.
 #pragma once
 
+#include <c10/core/ScalarType.h>
+
 #include <string>
 #include <vector>
-
-#include <c10/core/ScalarType.h>
 
 #include "teflow/core/export.hpp"
 

@@ -3,10 +3,10 @@
 // (Frame::cluster) labels, so the window builder copies them into windows.
 #pragma once
 
+#include <torch/types.h>
+
 #include <map>
 #include <string>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"

@@ -37,7 +37,9 @@ class TEFLOW_API InMemoryScene final : public Scene {
   std::string name() const override { return name_; }
   int64_t size() const override { return static_cast<int64_t>(frames_.size()); }
   Frame Read(int64_t index) const override;
-  std::string FrameKey(int64_t index) const override { return frames_.at(static_cast<std::size_t>(index)).key; }
+  std::string FrameKey(int64_t index) const override {
+    return frames_.at(static_cast<std::size_t>(index)).key;
+  }
 
  private:
   std::string name_;

@@ -1,5 +1,6 @@
 // teflow/data/scene_labels.hpp — the per-point self-supervision labels of one scene, as the label
-// chain (teflow/api/segmenter.hpp) writes them and windows read them (teflow/data/labelled_scene.hpp).
+// chain (teflow/api/segmenter.hpp) writes them and windows read them
+// (teflow/data/labelled_scene.hpp).
 //
 // Label keys are OpenSceneFlow's h5 dataset names (reference/data-and-evaluation.md §2):
 //   "dufo"          [N] uint8   1 = dynamic (DUFOMap), 0 = static; always 0 on ground points
@@ -13,12 +14,12 @@
 // OpenSceneFlow's training reads from scene files.
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 

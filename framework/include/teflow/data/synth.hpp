@@ -26,8 +26,8 @@ namespace teflow {
 
 /// One spinning LiDAR of the rig.
 struct TEFLOW_API SynthLidar {
-  std::vector<double> elevations_deg;  ///< one per beam
-  int azimuth_steps = 1800;            ///< columns per revolution
+  std::vector<double> elevations_deg;                    ///< one per beam
+  int azimuth_steps = 1800;                              ///< columns per revolution
   double mount_x = 1.35, mount_y = 0.0, mount_z = 1.64;  ///< in the ego frame (m)
   int lidar_id = 1;
 };
@@ -37,11 +37,11 @@ struct TEFLOW_API SynthPreset {
   std::string name;
   std::vector<SynthLidar> lidars;
   double min_range = 1.5, max_range = 80.0;
-  double range_noise = 0.02;     ///< sigma of the range noise (m)
-  double dropout = 0.05;         ///< probability that a return is lost
-  double mixed_edge = 0.05;      ///< within this distance (m) of an agent's silhouette edge ...
+  double range_noise = 0.02;       ///< sigma of the range noise (m)
+  double dropout = 0.05;           ///< probability that a return is lost
+  double mixed_edge = 0.05;        ///< within this distance (m) of an agent's silhouette edge ...
   double mixed_probability = 0.5;  ///< ... a return mixes with the background behind it
-  double pose_noise_xy = 0.0;    ///< sigma (m) of noise on the stored poses (not the GT)
+  double pose_noise_xy = 0.0;      ///< sigma (m) of noise on the stored poses (not the GT)
   double pose_noise_yaw_deg = 0.0;
   int cars = 10, trucks = 2, buses = 1, articulated = 1, pedestrians = 10, cyclists = 3;
   int parked = 8;
@@ -55,9 +55,12 @@ TEFLOW_API SynthPreset SynthPresetNamed(const std::string& name);
 TEFLOW_API std::vector<std::string> SynthPresetNames();
 
 /// Generate `frames` frames of scene number `scene_index` of the world seeded with `seed`.
-/// Frame keys are 10 Hz timestamps in nanoseconds; the scene name is "synth-<preset>-<seed>-<index>".
-TEFLOW_API std::vector<Frame> GenerateSynthScene(const SynthPreset& preset, std::uint64_t seed,
-                                                 int scene_index, int frames);
+/// Frame keys are 10 Hz timestamps in nanoseconds; the scene name is
+/// "synth-<preset>-<seed>-<index>".
+TEFLOW_API std::vector<Frame> GenerateSynthScene(const SynthPreset& preset,
+                                                 std::uint64_t seed,
+                                                 int scene_index,
+                                                 int frames);
 
 /// Statistics of generated frames (what `teflow synth` prints).
 struct TEFLOW_API SynthStats {

@@ -18,8 +18,8 @@
 //    scene) lies in the next frame's axes: for frame t those are t+1's already, other frames' are
 //    rotated into t+1's axes; validity = flow_is_valid ∧ finite;
 //  * with `stored_flow` = K, frame t's dataset K (Frame::extra, [N, 3] absolute flow t → t+1 as a
-//    prediction is stored) minus pose_flow at the kept rows → Window::stored_flow; a frame without K
-//    is a DataError naming scene, frame and K and listing the [N, 3] datasets it has.
+//    prediction is stored) minus pose_flow at the kept rows → Window::stored_flow; a frame without
+//    K is a DataError naming scene, frame and K and listing the [N, 3] datasets it has.
 #pragma once
 
 #include <vector>
@@ -44,10 +44,13 @@ struct TEFLOW_API WindowOptions {
     v.Field("remove_ground", remove_ground_, "drop points of the frame's ground mask");
     v.Field("range", range_, "[xmin, ymin, zmin, xmax, ymax, zmax] in frame t+1 (empty = all)");
     v.Field("with_labels", with_labels_, "copy dynamic/cluster labels when the frames have them");
-    v.Field("with_ground_truth", with_ground_truth_,
+    v.Field("with_ground_truth",
+            with_ground_truth_,
             "fill the gt_* fields where the data has flow (oracle plugins and measurements only)");
-    v.Field("stored_flow", stored_flow_,
-            "frame t's dataset of absolute flow [N, 3] to copy into Window::stored_flow as residual flow (empty = none)");
+    v.Field("stored_flow",
+            stored_flow_,
+            "frame t's dataset of absolute flow [N, 3] to copy into Window::stored_flow as "
+            "residual flow (empty = none)");
   }
   void Validate(OptionsCheck& c) const;
 };

@@ -38,7 +38,8 @@ struct TEFLOW_API EvalFrame {
 /// Every target frame t of every scene (TargetFrames(size, history)), scene by scene. With
 /// `max_frames` > 0 and fewer than that many frames wanted: that many, spread evenly (the first
 /// and last included) so a short validation still sees every scene.
-TEFLOW_API std::vector<EvalFrame> EvalFrames(const std::vector<const Scene*>& scenes, int64_t history,
+TEFLOW_API std::vector<EvalFrame> EvalFrames(const std::vector<const Scene*>& scenes,
+                                             int64_t history,
                                              int64_t max_frames = 0);
 
 /// `count` of `frames` spread evenly, the first and last included (all of them when count <= 0
@@ -48,14 +49,16 @@ TEFLOW_API std::vector<EvalFrame> SpreadEvenly(const std::vector<EvalFrame>& fra
 /// Resolve "SCENE:T" entries against the scenes. Throws ConfigError naming the entry and what
 /// exists (the scene names, or the frame range of that scene) when one does not resolve.
 TEFLOW_API std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries,
-                                                  const std::vector<const Scene*>& scenes, int64_t history,
+                                                  const std::vector<const Scene*>& scenes,
+                                                  int64_t history,
                                                   const std::string& what);
 
 struct TEFLOW_API EvalOutputs {
-  std::vector<EvalFrame> bev_frames;  ///< drawn when evaluated (frames not in the evaluation are ignored)
-  std::string bev_dir;                ///< <bev_dir>/<scene>_<t>.png
-  std::string predictions_dir;        ///< empty = predictions are not written
-  std::string method_label;           ///< shown above the prediction image
+  std::vector<EvalFrame>
+      bev_frames;               ///< drawn when evaluated (frames not in the evaluation are ignored)
+  std::string bev_dir;          ///< <bev_dir>/<scene>_<t>.png
+  std::string predictions_dir;  ///< empty = predictions are not written
+  std::string method_label;     ///< shown above the prediction image
   /// Also predict the frames that have no ground-truth flow (data without labels, e.g. a test
   /// split): written with the others, not scored, counted in the report's notes.
   bool predict_unscored = false;
@@ -66,8 +69,8 @@ struct TEFLOW_API EvalOutputs {
 using ResidualFlowFn = std::function<torch::Tensor(const Window& window, int64_t& iterations)>;
 
 /// The evaluation loop every model shares. Besides the metrics' values the report carries
-///   runtime.seconds_per_frame       mean wall time of one `model` call (the window built, not scored)
-///   runtime.seconds_per_157_frames  157 times that: the paper's "runtime per sequence" (an
+///   runtime.seconds_per_frame       mean wall time of one `model` call (the window built, not
+///   scored) runtime.seconds_per_157_frames  157 times that: the paper's "runtime per sequence" (an
 ///                                   Argoverse 2 sequence has about 157 frames)
 ///   runtime.iterations_per_frame    mean `iterations` (only when some call set it)
 ///
@@ -77,21 +80,29 @@ using ResidualFlowFn = std::function<torch::Tensor(const Window& window, int64_t
 /// written by one rank, so the sum is exact), and rank 0 alone scores them in frame order, draws
 /// and writes. Rank 0's report is the one-process report given the same predictions (the runtime
 /// values are the mean over every rank's calls); the other ranks' reports have no metric values.
-TEFLOW_API EvalReport EvaluateFlow(const ResidualFlowFn& model, const std::vector<EvalFrame>& frames,
-                                   const WindowOptions& window, const std::vector<MetricRequest>& metrics,
-                                   const std::string& label, const EvalOutputs& outputs = {},
+TEFLOW_API EvalReport EvaluateFlow(const ResidualFlowFn& model,
+                                   const std::vector<EvalFrame>& frames,
+                                   const WindowOptions& window,
+                                   const std::vector<MetricRequest>& metrics,
+                                   const std::string& label,
+                                   const EvalOutputs& outputs = {},
                                    ProcessGroup* group = nullptr);
 
 /// A backbone in eval mode without gradients (EvaluateFlow over Backbone::Forward). With
 /// `group`, every rank must hold the same weights (BroadcastFromRankZero).
-TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<EvalFrame>& frames,
-                                       const WindowOptions& window, const std::vector<MetricRequest>& metrics,
-                                       const std::string& label, const EvalOutputs& outputs = {},
+TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone,
+                                       const std::vector<EvalFrame>& frames,
+                                       const WindowOptions& window,
+                                       const std::vector<MetricRequest>& metrics,
+                                       const std::string& label,
+                                       const EvalOutputs& outputs = {},
                                        ProcessGroup* group = nullptr);
 
 /// All target frames of `scenes`.
-TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const std::vector<const Scene*>& scenes,
-                                       const WindowOptions& window, const std::vector<MetricRequest>& metrics,
+TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone,
+                                       const std::vector<const Scene*>& scenes,
+                                       const WindowOptions& window,
+                                       const std::vector<MetricRequest>& metrics,
                                        const std::string& label);
 
 }  // namespace teflow

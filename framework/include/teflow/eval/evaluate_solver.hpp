@@ -15,13 +15,19 @@
 
 namespace teflow {
 
-TEFLOW_API EvalReport EvaluateSolver(Solver& solver, const SolverContext& context, uint64_t seed,
-                                     const std::vector<EvalFrame>& frames, const WindowOptions& window,
-                                     const std::vector<MetricRequest>& metrics, const std::string& label,
-                                     const EvalOutputs& outputs = {}, ProcessGroup* group = nullptr);
+TEFLOW_API EvalReport EvaluateSolver(Solver& solver,
+                                     const SolverContext& context,
+                                     uint64_t seed,
+                                     const std::vector<EvalFrame>& frames,
+                                     const WindowOptions& window,
+                                     const std::vector<MetricRequest>& metrics,
+                                     const std::string& label,
+                                     const EvalOutputs& outputs = {},
+                                     ProcessGroup* group = nullptr);
 
 /// The window options a solver needs: history = its deepest past frame, `range` its
 /// point_cloud_range option (empty = no crop), no labels, no ground truth.
-TEFLOW_API WindowOptions WindowsForSolver(const SolverNeeds& needs, const std::vector<double>& range);
+TEFLOW_API WindowOptions WindowsForSolver(const SolverNeeds& needs,
+                                          const std::vector<double>& range);
 
 }  // namespace teflow

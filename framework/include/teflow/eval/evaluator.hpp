@@ -4,18 +4,19 @@
 // One evaluated frame t, the OpenSceneFlow way (eval.py → eval_only_step_):
 //   pose_flow = p·Rᵀ + t − p with [R | t] = pose_{t+1}⁻¹ · pose_t (float64, then float32), on the
 //               stored points (cal_pose0to1);
-//   m         = eval_mask & ~ground_mask (no eval_mask: ~ground; no ground mask either: all points);
-//   every metric receives prediction[m], flow[m], pose_flow[m], points[m], flow_is_valid[m] and
-//   flow_category_indices[m]. Predictions are ABSOLUTE flow [N, 3] float32 for all N points.
+//   m         = eval_mask & ~ground_mask (no eval_mask: ~ground; no ground mask either: all
+//   points); every metric receives prediction[m], flow[m], pose_flow[m], points[m],
+//   flow_is_valid[m] and flow_category_indices[m]. Predictions are ABSOLUTE flow [N, 3] float32 for
+//   all N points.
 // A frame without flow_is_valid counts every point valid; without flow_category_indices every
 // point is background (0) and the report says so in `notes`.
 #pragma once
 
+#include <torch/types.h>
+
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/api/metric.hpp"
 #include "teflow/core/config.hpp"
@@ -37,8 +38,10 @@ TEFLOW_API std::vector<MetricRequest> DefaultMetricRequests();
 /// `next_pose`, for `prediction` ([N, 3] absolute flow of all points). Throws DataError naming the
 /// scene, frame and tensor when ground truth is missing or shapes disagree. `notes` collects
 /// one-line remarks (e.g. "no flow_category_indices: all points background").
-TEFLOW_API MetricFrame MakeMetricFrame(const Frame& frame, const torch::Tensor& next_pose,
-                                       const torch::Tensor& prediction, std::vector<std::string>* notes = nullptr);
+TEFLOW_API MetricFrame MakeMetricFrame(const Frame& frame,
+                                       const torch::Tensor& next_pose,
+                                       const torch::Tensor& prediction,
+                                       std::vector<std::string>* notes = nullptr);
 
 /// Everything an evaluation produced: values by stable dotted name, in metric order, and the
 /// metrics' own tables.
@@ -60,8 +63,8 @@ struct TEFLOW_API EvalReport {
   std::string ToText() const;
   /// "key,value" lines with a header; NaN written as "nan".
   std::string ToCsv() const;
-  /// {"teflow_version": ..., "context": {...}, "frames": n, "metrics": {"a.b": v, ...}, "notes": [...]}
-  /// with values at full double precision and NaN written as null (JSON has no NaN).
+  /// {"teflow_version": ..., "context": {...}, "frames": n, "metrics": {"a.b": v, ...}, "notes":
+  /// [...]} with values at full double precision and NaN written as null (JSON has no NaN).
   std::string ToJson() const;
 };
 

@@ -20,13 +20,14 @@ namespace teflow {
 
 struct TEFLOW_API StoredEvalRequest {
   std::string folder;
-  std::string prediction;                               ///< h5 dataset name; "flow" scores the ground truth itself
-  std::string index;                                    ///< optional index file (see above)
+  std::string prediction;  ///< h5 dataset name; "flow" scores the ground truth itself
+  std::string index;       ///< optional index file (see above)
   std::vector<MetricRequest> metrics = DefaultMetricRequests();
 };
 
-/// Shows a progress bar with ETA on stderr. Throws DataError naming the folder, scene file, frame group or dataset that is missing or
-/// malformed (a missing prediction lists the frame's [N, 3] datasets that could be meant).
+/// Shows a progress bar with ETA on stderr. Throws DataError naming the folder, scene file, frame
+/// group or dataset that is missing or malformed (a missing prediction lists the frame's [N, 3]
+/// datasets that could be meant).
 TEFLOW_API EvalReport EvaluateStoredPredictions(const StoredEvalRequest& request);
 
 /// Parses "threeway_epe,bucketed_epe" into requests with default options. Throws ConfigError for

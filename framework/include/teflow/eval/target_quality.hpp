@@ -13,9 +13,10 @@
 // A cluster is *moving* when ‖g_C‖ ≥ moving_threshold (default 0.1 m/frame = 1 m/s). The summary
 // statistics (median/mean e, median a and r, share with e > 1 m/frame) are over moving clusters
 // with a target; the others ("not moving": label false positives, or objects slower than the
-// threshold) are counted, with the median ‖target‖ they were given. Frame-to-frame change: for the same (scene, object)
-// in consecutive target frames t and t+1 (both measured), mean ‖target(t+1) − target(t)‖, and the
-// same for the truth g (the object's own change, what a perfect target would show).
+// threshold) are counted, with the median ‖target‖ they were given. Frame-to-frame change: for the
+// same (scene, object) in consecutive target frames t and t+1 (both measured), mean ‖target(t+1) −
+// target(t)‖, and the same for the truth g (the object's own change, what a perfect target would
+// show).
 //
 // Labels, over frame t's window points with valid ground truth (gt dynamic = ‖gt_flow‖ ≥
 // dynamic_threshold, 0.05 m/frame, the evaluation's rule):
@@ -38,8 +39,8 @@
 namespace teflow {
 
 struct TEFLOW_API TargetQualityOptions {
-  double moving_threshold = 0.1;   ///< m/frame: a cluster whose truth is slower is not moving
-  double dynamic_threshold = 0.05; ///< m/frame: a point is dynamic in the ground truth at or above
+  double moving_threshold = 0.1;    ///< m/frame: a cluster whose truth is slower is not moving
+  double dynamic_threshold = 0.05;  ///< m/frame: a point is dynamic in the ground truth at or above
 };
 
 /// One cluster's target beside its truth.
@@ -62,14 +63,15 @@ struct TEFLOW_API TargetQuality {
   int64_t clusters = 0;            ///< cluster records of the supervisor
   int64_t without_target = 0;      ///< records with no target (winner −1)
   int64_t moving = 0;              ///< moving clusters with a target (the statistics below)
-  int64_t not_moving = 0;      ///< clusters with a target whose truth is below moving_threshold
-  double epe_median = 0, epe_mean = 0, angle_median_deg = 0, magnitude_error_median = 0, share_over_1m = 0;
-  double not_moving_target_median = 0;  ///< median ‖target‖ of the clusters not moving
+  int64_t not_moving = 0;          ///< clusters with a target whose truth is below moving_threshold
+  double epe_median = 0, epe_mean = 0, angle_median_deg = 0, magnitude_error_median = 0,
+         share_over_1m = 0;
+  double not_moving_target_median = 0;          ///< median ‖target‖ of the clusters not moving
   double f2f_change = 0, truth_f2f_change = 0;  ///< mean frame-to-frame change (targets; truth)
   int64_t f2f_pairs = 0;
   double static_accuracy = 0, dynamic_accuracy = 0, cluster_purity = 0;
-  int64_t label_points = 0;        ///< points with valid ground truth and a dynamic label
-  std::string note;                ///< why something is missing (no ground truth, no cluster records)
+  int64_t label_points = 0;  ///< points with valid ground truth and a dynamic label
+  std::string note;          ///< why something is missing (no ground truth, no cluster records)
   std::vector<ClusterTargetSample> samples;
 
   /// Flat values for reports, keyed "targets.epe_median", "labels.dynamic_accuracy", ...

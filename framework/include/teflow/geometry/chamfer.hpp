@@ -29,7 +29,9 @@ struct TEFLOW_API ChamferTerms {
   torch::Tensor index1;  ///< [M] int64 nearest a of each b (−1 beyond τ when τ > 0)
 };
 
-TEFLOW_API ChamferTerms TruncatedChamfer(const torch::Tensor& a, const torch::Tensor& b, double truncate = -1.0,
+TEFLOW_API ChamferTerms TruncatedChamfer(const torch::Tensor& a,
+                                         const torch::Tensor& b,
+                                         double truncate = -1.0,
                                          int threads = 0);
 
 }  // namespace teflow

@@ -26,24 +26,36 @@ enum class SearchPath { kAuto, kTree, kTorch };
 
 /// The k nearest of `points` [M, 3] for every query [N, 3] through LibTorch operations (any device,
 /// float32 or float64 inputs; computed in float32). Throws ShapeError for bad shapes or k > M.
-TEFLOW_API KnnResult TorchNearest(const torch::Tensor& queries, const torch::Tensor& points, int k = 1);
+TEFLOW_API KnnResult TorchNearest(const torch::Tensor& queries,
+                                  const torch::Tensor& points,
+                                  int k = 1);
 
 /// The nearest point within squared distance `max_dist2`: index −1 and dist2 +inf where none is.
-TEFLOW_API KnnResult TorchNearestWithin(const torch::Tensor& queries, const torch::Tensor& points, double max_dist2);
+TEFLOW_API KnnResult TorchNearestWithin(const torch::Tensor& queries,
+                                        const torch::Tensor& points,
+                                        double max_dist2);
 
-/// Whether `path` searches `queries` with TorchNearest (kAuto: CUDA tensors, or a ScopedSearchPath).
+/// Whether `path` searches `queries` with TorchNearest (kAuto: CUDA tensors, or a
+/// ScopedSearchPath).
 TEFLOW_API bool UsesTorchSearch(SearchPath path, const torch::Tensor& queries);
 
 /// k-NN on the path `path` chooses; results on the queries' device.
-TEFLOW_API KnnResult NearestOnDevice(const torch::Tensor& queries, const torch::Tensor& points, int k = 1,
-                                     SearchPath path = SearchPath::kAuto, int threads = 0);
+TEFLOW_API KnnResult NearestOnDevice(const torch::Tensor& queries,
+                                     const torch::Tensor& points,
+                                     int k = 1,
+                                     SearchPath path = SearchPath::kAuto,
+                                     int threads = 0);
 
 /// The bounded 1-NN (KdTree::NearestWithin's contract) on the path `path` chooses; results on the
 /// queries' device.
-TEFLOW_API KnnResult NearestWithinOnDevice(const torch::Tensor& queries, const torch::Tensor& points, double max_dist2,
-                                           SearchPath path = SearchPath::kAuto, int threads = 0);
+TEFLOW_API KnnResult NearestWithinOnDevice(const torch::Tensor& queries,
+                                           const torch::Tensor& points,
+                                           double max_dist2,
+                                           SearchPath path = SearchPath::kAuto,
+                                           int threads = 0);
 
-/// While alive, kAuto resolves to `path` (kTree or kTorch) in this process. Not nested across threads.
+/// While alive, kAuto resolves to `path` (kTree or kTorch) in this process. Not nested across
+/// threads.
 class TEFLOW_API ScopedSearchPath {
  public:
   explicit ScopedSearchPath(SearchPath path);

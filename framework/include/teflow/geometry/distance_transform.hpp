@@ -18,10 +18,10 @@
 //     (torch grid_sample, align_corners), as the reference's torch_bilinear_distance.
 #pragma once
 
+#include <torch/types.h>
+
 #include <array>
 #include <cstdint>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 
@@ -37,8 +37,10 @@ struct TEFLOW_API DistanceGrid {
   double grid_factor = 10.0;                   ///< cells per metre
   torch::Tensor distance;                      ///< [X, Y, Z] float32 (m)
 
-  static DistanceGrid Build(const torch::Tensor& points, const std::array<double, 3>& lower,
-                            const std::array<double, 3>& upper, double grid_factor);
+  static DistanceGrid Build(const torch::Tensor& points,
+                            const std::array<double, 3>& lower,
+                            const std::array<double, 3>& upper,
+                            double grid_factor);
   torch::Tensor Lookup(const torch::Tensor& queries) const;
 };
 

@@ -10,9 +10,9 @@
 // matrix) for tests. Distances are SQUARED Euclidean, as the reference chamfer returns them.
 #pragma once
 
-#include <memory>
-
 #include <torch/types.h>
+
+#include <memory>
 
 #include "teflow/core/export.hpp"
 
@@ -29,7 +29,9 @@ class TEFLOW_API KdTree {
  public:
   /// `points`: [M, 3] (copied to float32 CPU memory the tree keeps). M may be 0. `leaf_size` 0
   /// takes the back end's tuned default (24 compact, 32 FLANN); `threads` builds (compact only).
-  explicit KdTree(const torch::Tensor& points, KnnBackend backend = KnnBackend::kCompact, int leaf_size = 0,
+  explicit KdTree(const torch::Tensor& points,
+                  KnnBackend backend = KnnBackend::kCompact,
+                  int leaf_size = 0,
                   int threads = 0);
   ~KdTree();
   KdTree(const KdTree&) = delete;
@@ -52,10 +54,15 @@ class TEFLOW_API KdTree {
 };
 
 /// One-shot: build a tree over `points` and query it.
-TEFLOW_API KnnResult NearestNeighbors(const torch::Tensor& queries, const torch::Tensor& points, int k = 1,
-                                      int threads = 0, KnnBackend backend = KnnBackend::kCompact);
+TEFLOW_API KnnResult NearestNeighbors(const torch::Tensor& queries,
+                                      const torch::Tensor& points,
+                                      int k = 1,
+                                      int threads = 0,
+                                      KnnBackend backend = KnnBackend::kCompact);
 
 /// Exact brute force (float64 accumulation), ties to the lower index.
-TEFLOW_API KnnResult BruteForceNearest(const torch::Tensor& queries, const torch::Tensor& points, int k = 1);
+TEFLOW_API KnnResult BruteForceNearest(const torch::Tensor& queries,
+                                       const torch::Tensor& points,
+                                       int k = 1);
 
 }  // namespace teflow

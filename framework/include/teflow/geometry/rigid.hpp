@@ -21,15 +21,20 @@ TEFLOW_API torch::Tensor RelativePose(const torch::Tensor& from, const torch::Te
 
 /// p' = p·Rᵀ + t for `points` [N, 3] float32 and `transform` [4, 4] (any float dtype; cast to
 /// float32). Returns [N, 3] float32.
-TEFLOW_API torch::Tensor TransformPoints(const torch::Tensor& points, const torch::Tensor& transform);
+TEFLOW_API torch::Tensor TransformPoints(const torch::Tensor& points,
+                                         const torch::Tensor& transform);
 
-/// The rigid ego-motion ("pose") flow of `points` [N, 3] float32 of a frame with pose `pose` towards
-/// the frame with pose `next_pose`: TransformPoints(points, RelativePose(pose, next_pose)) − points,
-/// OpenSceneFlow's cal_pose0to1 on the stored points. [N, 3] float32.
-TEFLOW_API torch::Tensor PoseFlow(const torch::Tensor& points, const torch::Tensor& pose, const torch::Tensor& next_pose);
+/// The rigid ego-motion ("pose") flow of `points` [N, 3] float32 of a frame with pose `pose`
+/// towards the frame with pose `next_pose`: TransformPoints(points, RelativePose(pose, next_pose))
+/// − points, OpenSceneFlow's cal_pose0to1 on the stored points. [N, 3] float32.
+TEFLOW_API torch::Tensor PoseFlow(const torch::Tensor& points,
+                                  const torch::Tensor& pose,
+                                  const torch::Tensor& next_pose);
 
 /// Throws ShapeError unless `pose` is a [4, 4] float64 tensor whose last row is (0, 0, 0, 1) and
 /// whose rotation is orthonormal to `tolerance`. `what` names it in the message.
-TEFLOW_API void CheckRigid(const torch::Tensor& pose, const std::string& what, double tolerance = 1e-4);
+TEFLOW_API void CheckRigid(const torch::Tensor& pose,
+                           const std::string& what,
+                           double tolerance = 1e-4);
 
 }  // namespace teflow

@@ -15,12 +15,12 @@
 // (point_voxel = −1), as a fixed-size network grid does.
 #pragma once
 
+#include <torch/types.h>
+
 #include <array>
 #include <cstdint>
 #include <optional>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 
@@ -60,7 +60,8 @@ struct TEFLOW_API Voxelization {
 
 /// points: [N, 3] float32/float64 (non-finite points are dropped with −1). `grid`: optional
 /// number of voxels per axis.
-TEFLOW_API Voxelization Voxelize(const torch::Tensor& points, const std::array<double, 3>& voxel_size,
+TEFLOW_API Voxelization Voxelize(const torch::Tensor& points,
+                                 const std::array<double, 3>& voxel_size,
                                  const std::array<double, 3>& origin = {0.0, 0.0, 0.0},
                                  const std::optional<std::array<int64_t, 3>>& grid = std::nullopt);
 

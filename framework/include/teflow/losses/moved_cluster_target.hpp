@@ -13,7 +13,8 @@ namespace teflow {
 /// dist2 [|C|] squared NN distances, nn_dynamic [|C|] bool (the neighbour is a dynamic point),
 /// displacement [|C|, 3] NN(p) − p. Returns the [3] target, or an undefined tensor when no
 /// neighbour is dynamic. Ties in dist2 keep the cluster's point order.
-TEFLOW_API torch::Tensor MovedClusterTarget(const torch::Tensor& dist2, const torch::Tensor& nn_dynamic,
+TEFLOW_API torch::Tensor MovedClusterTarget(const torch::Tensor& dist2,
+                                            const torch::Tensor& nn_dynamic,
                                             const torch::Tensor& displacement);
 
 }  // namespace teflow

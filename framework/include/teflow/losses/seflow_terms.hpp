@@ -7,10 +7,10 @@
 // differentiable), dyn [N] bool (teflow/losses/window_labels.hpp), next frame t+1.
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/export.hpp"
@@ -28,7 +28,9 @@ struct SeflowOptions {
   template <class V>
   void Visit(V& v) {
     v.Field("truncate", truncate_, "chamfer truncation (squared metres)");
-    v.Field("min_dynamic_points", min_dynamic_points_, "dynamic terms: dynamic points needed in frame t and in the target frame");
+    v.Field("min_dynamic_points",
+            min_dynamic_points_,
+            "dynamic terms: dynamic points needed in frame t and in the target frame");
     v.Field("weights", weights_, "term weights");
   }
   void Validate(OptionsCheck& c) const {
@@ -42,7 +44,9 @@ struct SeflowOptions {
 TEFLOW_API torch::Tensor StaticFlowTerm(const torch::Tensor& f, const torch::Tensor& dyn);
 
 /// More than `min_points` dynamic points in frame t (`dyn`) and in the target frame (`dyn_target`).
-TEFLOW_API bool QualifiesForDynamicTerms(const torch::Tensor& dyn, const torch::Tensor& dyn_target, int64_t min_points);
+TEFLOW_API bool QualifiesForDynamicTerms(const torch::Tensor& dyn,
+                                         const torch::Tensor& dyn_target,
+                                         int64_t min_points);
 
 /// The moved-cluster term summed over a batch: Add() each qualifying window, then Loss().
 ///   For every cluster C of a window: m_C = the moved-cluster target (teflow/losses/
@@ -55,8 +59,12 @@ class TEFLOW_API MovedClusterTerm {
  public:
   explicit MovedClusterTerm(double truncate, std::vector<ClusterSupervision>* inspect = nullptr)
       : truncate_(truncate), inspect_(inspect) {}
-  void Add(std::size_t window_index, const Window& window, const WindowFrame& next, const torch::Tensor& p,
-           const torch::Tensor& f, const torch::Tensor& dyn);
+  void Add(std::size_t window_index,
+           const Window& window,
+           const WindowFrame& next,
+           const torch::Tensor& p,
+           const torch::Tensor& f,
+           const torch::Tensor& dyn);
   torch::Tensor Loss(const torch::TensorOptions& options) const;
   int64_t qualifying() const { return qualifying_; }
 

@@ -5,25 +5,28 @@
 // For cluster C_j of frame t:
 //   internal candidate   f̂_C = mean_{i ∈ C} f̂_i                                  (Eq. internal_f)
 //   external candidates  f^{t'}_{C,k} = (NN(p_k, P_{t'}) − p_k) / (t' − t), for the K points
-//                        p_k of C with the largest NN displacement, per other frame t'  (Eq. external_f)
-//   consensus            M_ab = [cos(f_a, f_b) > τ_cos]  (zero vectors agree with nothing)  (Eq. direction)
-//   reliability          w_i = γ^{m_i} (1 + ‖f_i‖²), m_i = |t' − t| (0 for f̂_C)      (Eq. rel_weight)
+//                        p_k of C with the largest NN displacement, per other frame t'  (Eq.
+//                        external_f)
+//   consensus            M_ab = [cos(f_a, f_b) > τ_cos]  (zero vectors agree with nothing)  (Eq.
+//   direction) reliability          w_i = γ^{m_i} (1 + ‖f_i‖²), m_i = |t' − t| (0 for f̂_C) (Eq.
+//   rel_weight)
 //                        reference code: w_i = γ^{m_i} (1 + D̂_i), D̂ the pool's min-max normalised
 //                        squared NN distances (‖f̂_C‖ unsquared for the internal one)
 //   winner               a† = argmax_i (M w)_i, the first maximum                   (Eq. voting)
 //   target               f̄_C = Σ_b M_{a†b} w_b f_b / Σ_b M_{a†b} w_b  (f_{a†} if the sum ≤ 1e-6)
-//                                                                                  (Eq. avg_consesus_flow)
+//                                                                                  (Eq.
+//                                                                                  avg_consesus_flow)
 // Pool order: the external candidates frame by frame (t+1 first, then t−1, t−2, ...), each frame's
-// K by decreasing displacement, then the internal candidate (the reference's order; it decides ties).
-// Every switch of the paper's ablations is an option. Tensors on the CPU, in the dtype of the
-// prediction (float32 in training; float64 for gradient checks).
+// K by decreasing displacement, then the internal candidate (the reference's order; it decides
+// ties). Every switch of the paper's ablations is an option. Tensors on the CPU, in the dtype of
+// the prediction (float32 in training; float64 for gradient checks).
 #pragma once
+
+#include <torch/types.h>
 
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/core/options.hpp"
@@ -31,42 +34,63 @@
 namespace teflow {
 
 struct TEFLOW_API EnsembleOptions {
-  TEFLOW_ARG(std::string, candidate_pool) = "both";   ///< internal | external | both (tab:candidate_pool)
-  TEFLOW_ARG(int64_t, top_k) = 5;                    ///< K external candidates per frame
-  TEFLOW_ARG(double, time_decay) = 0.9;              ///< γ
-  TEFLOW_ARG(double, cos_threshold) = 0.7071;        ///< τ_cos
-  TEFLOW_ARG(bool, consensus) = true;                ///< false: M = 1 (tab:ab_voting)
-  TEFLOW_ARG(bool, reliability) = true;              ///< false: w = 1
-  TEFLOW_ARG(bool, aggregation) = true;              ///< false: the winner alone is the target
-  TEFLOW_ARG(std::string, weight_formula) = "paper"; ///< paper: γ^m(1 + ‖f‖²); reference: γ^m(1 + D̂)
-  TEFLOW_ARG(std::string, small_clusters) = "use_all";  ///< use_all: min(K, |C|) candidates; skip: the
-                                                        ///< reference skips a frame when |C| <= K
+  TEFLOW_ARG(std::string,
+             candidate_pool) = "both";         ///< internal | external | both (tab:candidate_pool)
+  TEFLOW_ARG(int64_t, top_k) = 5;              ///< K external candidates per frame
+  TEFLOW_ARG(double, time_decay) = 0.9;        ///< γ
+  TEFLOW_ARG(double, cos_threshold) = 0.7071;  ///< τ_cos
+  TEFLOW_ARG(bool, consensus) = true;          ///< false: M = 1 (tab:ab_voting)
+  TEFLOW_ARG(bool, reliability) = true;        ///< false: w = 1
+  TEFLOW_ARG(bool, aggregation) = true;        ///< false: the winner alone is the target
+  TEFLOW_ARG(std::string,
+             weight_formula) = "paper";  ///< paper: γ^m(1 + ‖f‖²); reference: γ^m(1 + D̂)
+  TEFLOW_ARG(std::string,
+             small_clusters) = "use_all";  ///< use_all: min(K, |C|) candidates; skip: the
+                                           ///< reference skips a frame when |C| <= K
 
   template <class V>
   void Visit(V& v) {
-    v.Choice("candidate_pool", candidate_pool_, {"internal", "external", "both"}, "which candidates enter the vote");
+    v.Choice("candidate_pool",
+             candidate_pool_,
+             {"internal", "external", "both"},
+             "which candidates enter the vote");
     v.Field("top_k", top_k_, "external candidates per frame and cluster (largest displacements)");
     v.Field("time_decay", time_decay_, "gamma: weight decay per frame of time offset");
-    v.Field("cos_threshold", cos_threshold_, "candidates agree when their cosine similarity exceeds this");
-    v.Field("consensus", consensus_, "directional consensus matrix (false: every candidate agrees with every other)");
+    v.Field("cos_threshold",
+            cos_threshold_,
+            "candidates agree when their cosine similarity exceeds this");
+    v.Field("consensus",
+            consensus_,
+            "directional consensus matrix (false: every candidate agrees with every other)");
     v.Field("reliability", reliability_, "reliability weights (false: all 1)");
-    v.Field("aggregation", aggregation_, "average the winner's agreeing candidates (false: the winner alone)");
-    v.Choice("weight_formula", weight_formula_, {"paper", "reference"},
+    v.Field("aggregation",
+            aggregation_,
+            "average the winner's agreeing candidates (false: the winner alone)");
+    v.Choice("weight_formula",
+             weight_formula_,
+             {"paper", "reference"},
              "paper: gamma^m (1 + |f|^2); reference: gamma^m (1 + min-max normalised NN distance)");
-    v.Choice("small_clusters", small_clusters_, {"use_all", "skip"},
-             "clusters with <= K points: use all their points (default) or skip the frame (reference)");
+    v.Choice(
+        "small_clusters",
+        small_clusters_,
+        {"use_all", "skip"},
+        "clusters with <= K points: use all their points (default) or skip the frame (reference)");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(top_k_ >= 1, "top_k", top_k_, "top_k >= 1");
-    c.Require(time_decay_ > 0 && time_decay_ <= 1, "time_decay", time_decay_, "0 < time_decay <= 1");
-    c.Require(cos_threshold_ >= -1 && cos_threshold_ < 1, "cos_threshold", cos_threshold_, "-1 <= cos_threshold < 1");
+    c.Require(
+        time_decay_ > 0 && time_decay_ <= 1, "time_decay", time_decay_, "0 < time_decay <= 1");
+    c.Require(cos_threshold_ >= -1 && cos_threshold_ < 1,
+              "cos_threshold",
+              cos_threshold_,
+              "-1 <= cos_threshold < 1");
   }
 };
 
 /// The external evidence of one cluster from one other frame: the NN displacements of its points.
 struct TEFLOW_API FrameEvidence {
-  int offset = 0;               ///< t' − t: +1, −1, −2, ...
-  torch::Tensor displacement;   ///< [|C|, 3] NN(p) − p for every point of the cluster (no gradient)
+  int offset = 0;              ///< t' − t: +1, −1, −2, ...
+  torch::Tensor displacement;  ///< [|C|, 3] NN(p) − p for every point of the cluster (no gradient)
 };
 
 /// One cluster's pool, votes and target (for inspection, `teflow supervise`).
@@ -77,7 +101,7 @@ struct TEFLOW_API ClusterTarget {
   torch::Tensor scores;      ///< [P] S = M w
   torch::Tensor agreeing;    ///< [P] bool M_{a†, b}: the candidates averaged into the target
   int64_t winner = -1;       ///< a†, or -1 when the pool is empty (no target)
-  torch::Tensor target;      ///< [3] f̄_C (differentiable through the internal candidate), or undefined
+  torch::Tensor target;  ///< [3] f̄_C (differentiable through the internal candidate), or undefined
 };
 
 /// Every dynamic cluster of a window at once: rows [start[c], start[c + 1]) of the cluster-sorted
@@ -85,14 +109,15 @@ struct TEFLOW_API ClusterTarget {
 struct TEFLOW_API ClusterEvidence {
   std::vector<int64_t> start;               ///< [C + 1] row offsets, start[0] = 0
   std::vector<int> offsets;                 ///< per frame: t' − t
-  std::vector<torch::Tensor> displacement;  ///< per frame: [D, 3] float32 (CPU), or undefined when the
-                                            ///< frame has no point to match; a NaN row = that point
-                                            ///< has no match (it gives no candidate)
+  std::vector<torch::Tensor> displacement;  ///< per frame: [D, 3] float32 (CPU), or undefined when
+                                            ///< the frame has no point to match; a NaN row = that
+                                            ///< point has no match (it gives no candidate)
 };
 
 struct TEFLOW_API EnsembleTargets {
-  torch::Tensor targets;     ///< [C, 3] f̄_C in the dtype of `means`, differentiable through it; 0 where none
-  torch::Tensor has_target;  ///< [C] bool
+  torch::Tensor
+      targets;  ///< [C, 3] f̄_C in the dtype of `means`, differentiable through it; 0 where none
+  torch::Tensor has_target;            ///< [C] bool
   std::vector<ClusterTarget> details;  ///< one per cluster, filled only when asked for
 };
 
@@ -102,13 +127,16 @@ struct TEFLOW_API EnsembleTargets {
 /// tensor operations, so its gradient w.r.t. `means` is exact (also through the reference
 /// formula's min-max normalisation, where ‖f̂_C‖ can be the pool's minimum or maximum).
 /// Top-K ties go to the lower row.
-TEFLOW_API EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means, const ClusterEvidence& evidence,
-                                                  const EnsembleOptions& options, bool details = false);
+TEFLOW_API EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means,
+                                                  const ClusterEvidence& evidence,
+                                                  const EnsembleOptions& options,
+                                                  bool details = false);
 
 /// The target of one cluster. `predicted` [|C|, 3] is the network's residual flow of its points
 /// (requires grad in training); `evidence` one entry per other frame (an empty displacement tensor
 /// when the frame has no point to match). The one-cluster form of EnsembleClusterTargets.
-TEFLOW_API ClusterTarget EnsembleClusterTarget(const torch::Tensor& predicted, const std::vector<FrameEvidence>& evidence,
+TEFLOW_API ClusterTarget EnsembleClusterTarget(const torch::Tensor& predicted,
+                                               const std::vector<FrameEvidence>& evidence,
                                                const EnsembleOptions& options);
 
 }  // namespace teflow

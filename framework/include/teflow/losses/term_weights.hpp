@@ -22,8 +22,10 @@ struct SelfSupervisedWeights {
     v.Field("dynamic_cluster", dynamic_cluster_, "weight of the dynamic cluster term (0 = off)");
   }
   void Validate(OptionsCheck& c) const {
-    for (const auto& [key, value] : {std::pair<const char*, double>{"chamfer", chamfer_}, {"static_flow", static_flow_},
-                                     {"dynamic_chamfer", dynamic_chamfer_}, {"dynamic_cluster", dynamic_cluster_}}) {
+    for (const auto& [key, value] : {std::pair<const char*, double>{"chamfer", chamfer_},
+                                     {"static_flow", static_flow_},
+                                     {"dynamic_chamfer", dynamic_chamfer_},
+                                     {"dynamic_cluster", dynamic_cluster_}}) {
       c.Require(value >= 0, std::string("weights.") + key, value, "weights >= 0");
     }
   }

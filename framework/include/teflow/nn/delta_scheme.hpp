@@ -5,9 +5,9 @@
 // feature being 0 where it has no voxel. Voxels whose Δ is exactly 0 stay active.
 #pragma once
 
-#include <vector>
-
 #include <torch/types.h>
+
+#include <vector>
 
 #include "teflow/core/export.hpp"
 #include "teflow/nn/pillar_feature_net.hpp"
@@ -15,12 +15,16 @@
 namespace teflow::sparse {
 
 struct TEFLOW_API DeltaVoxels {
-  torch::Tensor coords;    ///< [U, 3] int32 (x, y, z): t+1's voxels first, then new ones in frame order
+  torch::Tensor
+      coords;  ///< [U, 3] int32 (x, y, z): t+1's voxels first, then new ones in frame order
   torch::Tensor features;  ///< [U, C] float32 Δ, differentiable in every frame's voxel features
-  std::vector<torch::Tensor> frame_rows;  ///< per frame τ: [V_τ] int64 row in `coords` of its voxels
+  std::vector<torch::Tensor>
+      frame_rows;  ///< per frame τ: [V_τ] int64 row in `coords` of its voxels
 };
 
 /// `next` = frame t+1, `frames` = t, t−1, … (τ = 0, 1, …), all encoded on one grid.
-TEFLOW_API DeltaVoxels ComputeDelta(const EncodedFrame& next, const std::vector<EncodedFrame>& frames, double decay);
+TEFLOW_API DeltaVoxels ComputeDelta(const EncodedFrame& next,
+                                    const std::vector<EncodedFrame>& frames,
+                                    double decay);
 
 }  // namespace teflow::sparse

@@ -11,11 +11,11 @@
 // Linear weights are Xavier-uniform (the reference's weights_init).
 #pragma once
 
-#include <cstdint>
-
 #include <torch/nn/modules/linear.h>
 #include <torch/nn/pimpl.h>
 #include <torch/types.h>
+
+#include <cstdint>
 
 #include "teflow/core/export.hpp"
 #include "teflow/nn/sparse_batch_norm.hpp"

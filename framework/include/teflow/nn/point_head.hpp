@@ -4,12 +4,12 @@
 // Call it once per sample: the BN statistics are per sample, as in the reference.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <torch/nn/modules/linear.h>
 #include <torch/nn/pimpl.h>
 #include <torch/types.h>
+
+#include <cstdint>
+#include <vector>
 
 #include "teflow/core/export.hpp"
 #include "teflow/data/batch.hpp"
@@ -27,8 +27,10 @@ class TEFLOW_API PointHeadImpl : public torch::nn::Module {
   /// residual at the kept frame-t points `targets[s].kept`, whose voxel features are
   /// `features.index_select(0, rows[s])`. `features` undefined (no active site in the batch)
   /// gives zeros everywhere. On the head's device.
-  std::vector<torch::Tensor> Residuals(const torch::Tensor& features, const std::vector<EncodedFrame>& targets,
-                                       const std::vector<torch::Tensor>& rows, const Batch& batch);
+  std::vector<torch::Tensor> Residuals(const torch::Tensor& features,
+                                       const std::vector<EncodedFrame>& targets,
+                                       const std::vector<torch::Tensor>& rows,
+                                       const Batch& batch);
   torch::nn::Linear hidden{nullptr}, output{nullptr};
   SparseBatchNorm norm{nullptr};  ///< BatchNorm1d that tolerates a single row
 };

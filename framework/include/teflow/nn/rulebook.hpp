@@ -17,10 +17,10 @@
 // input row (strided) order.
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 
@@ -34,7 +34,8 @@ struct TEFLOW_API Rulebook {
   std::vector<int64_t> kernel;  ///< extent per spatial axis
   torch::Tensor in_index;       ///< [P] int64 (CPU) input row of every pair, grouped by offset
   torch::Tensor out_index;      ///< [P] int64 (CPU) output row of every pair
-  std::vector<int64_t> offset_start;  ///< [K + 1]: pairs of offset r are [offset_start[r], offset_start[r+1])
+  std::vector<int64_t>
+      offset_start;  ///< [K + 1]: pairs of offset r are [offset_start[r], offset_start[r+1])
   int64_t num_in = 0;
   int64_t num_out = 0;
   /// Offset whose pairs are (i, i) for every row (the submanifold centre), or −1. The convolution
@@ -48,15 +49,19 @@ struct TEFLOW_API Rulebook {
 };
 
 /// coords [N, 1 + D] int32 (batch, spatial...), rows unique, in range of `shape`; `kernel` odd.
-TEFLOW_API Rulebook SubmanifoldRulebook(const torch::Tensor& coords, const std::vector<int64_t>& shape,
+TEFLOW_API Rulebook SubmanifoldRulebook(const torch::Tensor& coords,
+                                        const std::vector<int64_t>& shape,
                                         const std::vector<int64_t>& kernel);
 
 /// Coarse sites and pairs of a strided convolution with kernel = stride = `kernel` per axis.
 /// Returns the coarse coords [M, 1 + D] int32 (first-appearance order) through `coarse_coords`.
-TEFLOW_API Rulebook StridedRulebook(const torch::Tensor& coords, const std::vector<int64_t>& shape,
-                                    const std::vector<int64_t>& kernel, torch::Tensor& coarse_coords);
+TEFLOW_API Rulebook StridedRulebook(const torch::Tensor& coords,
+                                    const std::vector<int64_t>& shape,
+                                    const std::vector<int64_t>& kernel,
+                                    torch::Tensor& coarse_coords);
 
 /// Output extents of a strided convolution: floor(shape[d] / kernel[d]).
-TEFLOW_API std::vector<int64_t> StridedShape(const std::vector<int64_t>& shape, const std::vector<int64_t>& kernel);
+TEFLOW_API std::vector<int64_t> StridedShape(const std::vector<int64_t>& shape,
+                                             const std::vector<int64_t>& kernel);
 
 }  // namespace teflow::sparse

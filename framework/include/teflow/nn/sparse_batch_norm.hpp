@@ -11,10 +11,10 @@
 // alone: one window lives on one rank, so its statistics are already those of one process.
 #pragma once
 
-#include <cstdint>
-
 #include <torch/nn/modules/batchnorm.h>
 #include <torch/nn/pimpl.h>
+
+#include <cstdint>
 
 #include "teflow/core/export.hpp"
 #include "teflow/nn/sparse_tensor.hpp"
@@ -23,7 +23,10 @@ namespace teflow::sparse {
 
 class TEFLOW_API SparseBatchNormImpl : public torch::nn::Module {
  public:
-  explicit SparseBatchNormImpl(int64_t channels, double eps = 1e-5, double momentum = 0.1, bool per_window = false);
+  explicit SparseBatchNormImpl(int64_t channels,
+                               double eps = 1e-5,
+                               double momentum = 0.1,
+                               bool per_window = false);
   torch::Tensor forward(const torch::Tensor& features);
   SparseTensor forward(const SparseTensor& x) { return x.Replace(forward(x.features)); }
   bool per_window() const { return per_window_; }
@@ -36,6 +39,7 @@ TORCH_MODULE(SparseBatchNorm);
 
 /// features [N, C] normalised with bn's running statistics, which stay unchanged (the fallback for
 /// fewer than two sites in training, with or without synchronisation).
-TEFLOW_API torch::Tensor NormaliseWithRunningStatistics(const torch::Tensor& features, torch::nn::BatchNorm1dImpl& bn);
+TEFLOW_API torch::Tensor NormaliseWithRunningStatistics(const torch::Tensor& features,
+                                                        torch::nn::BatchNorm1dImpl& bn);
 
 }  // namespace teflow::sparse

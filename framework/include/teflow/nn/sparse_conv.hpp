@@ -14,12 +14,12 @@
 // Initialisation as spconv: W, b ~ U(−1/√fan_in, 1/√fan_in), fan_in = C_in·K.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <torch/nn/module.h>
 #include <torch/nn/pimpl.h>
 #include <torch/types.h>
+
+#include <cstdint>
+#include <vector>
 
 #include "teflow/core/export.hpp"
 #include "teflow/nn/rulebook.hpp"
@@ -32,16 +32,23 @@ enum class ConvBackend { kAuto, kCpuKernel, kTorchOps };
 
 /// out [rulebook.num_out, C_out] = Σ_r scatter(gather(x, in_r) · weight[r], out_r). Differentiable
 /// in x and weight.
-TEFLOW_API torch::Tensor ApplyRulebook(const torch::Tensor& x, const torch::Tensor& weight, const Rulebook& rulebook,
+TEFLOW_API torch::Tensor ApplyRulebook(const torch::Tensor& x,
+                                       const torch::Tensor& weight,
+                                       const Rulebook& rulebook,
                                        ConvBackend backend = ConvBackend::kAuto);
 
 /// Multiply–adds of one application: Σ_r pairs_r · C_in · C_out (the useful work; ×2 for FLOPs).
-TEFLOW_API int64_t RulebookMacs(const Rulebook& rulebook, int64_t in_channels, int64_t out_channels);
+TEFLOW_API int64_t RulebookMacs(const Rulebook& rulebook,
+                                int64_t in_channels,
+                                int64_t out_channels);
 
 /// Submanifold convolution, odd kernel per axis (3×3×3, 3×3×3×1, 1×1×1×3, all-ones = 1×1).
 class TEFLOW_API SubMConvImpl : public torch::nn::Module {
  public:
-  SubMConvImpl(int64_t in_channels, int64_t out_channels, std::vector<int64_t> kernel, bool bias = false);
+  SubMConvImpl(int64_t in_channels,
+               int64_t out_channels,
+               std::vector<int64_t> kernel,
+               bool bias = false);
   SparseTensor forward(const SparseTensor& x);
   torch::Tensor weight;  ///< [K, C_in, C_out]
   torch::Tensor bias;    ///< [C_out] or undefined

@@ -11,11 +11,11 @@
 // Batch norm over active sites is torch::nn::BatchNorm1d on `features`.
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <memory>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/core/export.hpp"
 #include "teflow/nn/rulebook.hpp"
@@ -32,7 +32,9 @@ struct TEFLOW_API SparseTensor {
   std::shared_ptr<IndexCache> cache;
 
   /// Checks shapes, dtypes and ranges (ShapeError naming the first bad row) and starts a cache.
-  static SparseTensor Create(torch::Tensor features, torch::Tensor coords, std::vector<int64_t> spatial_shape,
+  static SparseTensor Create(torch::Tensor features,
+                             torch::Tensor coords,
+                             std::vector<int64_t> spatial_shape,
                              int64_t batch_size);
   /// The same sites (and cache) with other features [N, C'].
   SparseTensor Replace(torch::Tensor new_features) const;
@@ -46,7 +48,7 @@ struct TEFLOW_API SparseTensor {
 struct TEFLOW_API Downsampled {
   torch::Tensor coords;  ///< [M, 1 + D] int32 coarse sites, first-appearance order over fine rows
   std::vector<int64_t> spatial_shape;
-  Rulebook rulebook;     ///< in = fine rows, out = coarse rows
+  Rulebook rulebook;  ///< in = fine rows, out = coarse rows
 };
 
 /// The rulebooks of one network input, keyed by (sites of a level, kernel). Thread-safe.
@@ -58,7 +60,9 @@ class TEFLOW_API IndexCache {
   const Downsampled& Strided(const SparseTensor& x, const std::vector<int64_t>& kernel);
   /// The inverse of the strided convolution that took `fine` to `coarse`: in = coarse rows,
   /// out = fine rows. Throws ShapeError when `coarse` is not that convolution's output.
-  const Rulebook& Inverse(const SparseTensor& coarse, const SparseTensor& fine, const std::vector<int64_t>& kernel);
+  const Rulebook& Inverse(const SparseTensor& coarse,
+                          const SparseTensor& fine,
+                          const std::vector<int64_t>& kernel);
   /// How many rulebooks were built (for tests of the reuse).
   int64_t builds() const;
 

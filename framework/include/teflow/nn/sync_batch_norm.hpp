@@ -7,7 +7,8 @@
 //   forward   μ_c = Σ x / N,  σ²_c = Σ x² / N − μ_c²  (biased; sums in float64, one all-reduce of
 //             [2C + 1]: the sums, the sums of squares and the site count),
 //             y = (x − μ) / sqrt(σ² + eps) · weight + bias,
-//             running_mean ← (1 − m)·running_mean + m·μ, running_var ← (1 − m)·running_var + m·σ²·N/(N − 1);
+//             running_mean ← (1 − m)·running_mean + m·μ, running_var ← (1 − m)·running_var +
+//             m·σ²·N/(N − 1);
 //   backward  x̂ = (x − μ)/sqrt(σ² + eps), with Σ over every rank (one all-reduce of [2C]):
 //             dx = weight/sqrt(σ² + eps) · (dy − Σ dy / N − x̂ · Σ(dy·x̂) / N),
 //             dweight = Σ_local dy·x̂, dbias = Σ_local dy  (the gradient averager then averages
@@ -49,7 +50,8 @@ TEFLOW_API ProcessGroup* SyncBatchNormGroup();
 
 /// features [N, C] float32 (N may be 0): the training-mode forward of `bn` with the statistics of
 /// every rank of `group`, updating bn's running statistics; differentiable as described above.
-TEFLOW_API torch::Tensor SyncBatchNormTrain(const torch::Tensor& features, torch::nn::BatchNorm1dImpl& bn,
+TEFLOW_API torch::Tensor SyncBatchNormTrain(const torch::Tensor& features,
+                                            torch::nn::BatchNorm1dImpl& bn,
                                             ProcessGroup& group);
 
 }  // namespace teflow::sparse

@@ -23,12 +23,15 @@ struct TEFLOW_API VoxelGrid {
   /// From the option values; ConfigError naming `owner` (e.g. "backbone/deltaflow") and the key
   /// when a size is not positive, the range is not 6 increasing pairs, or an extent is not a
   /// whole number of voxels (within 1e-6).
-  static VoxelGrid FromOptions(const std::vector<double>& voxel_size, const std::vector<double>& range,
+  static VoxelGrid FromOptions(const std::vector<double>& voxel_size,
+                               const std::vector<double>& range,
                                const std::string& owner);
   std::vector<int64_t> Shape() const { return {shape[0], shape[1], shape[2]}; }
   /// ConfigError naming `owner` and the axis when shape[a] < least[a]; `why` says what needs them
   /// (e.g. "four stride-2 levels").
-  void RequireAtLeast(const std::array<int64_t, 3>& least, const std::string& owner, const std::string& why) const;
+  void RequireAtLeast(const std::array<int64_t, 3>& least,
+                      const std::string& owner,
+                      const std::string& why) const;
 };
 
 }  // namespace teflow::sparse

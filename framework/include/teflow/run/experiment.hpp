@@ -2,10 +2,10 @@
 //
 // File structure (docs/experiments.md has the full reference):
 //   extends:   [base/...yaml]        deep-merged first, in order
-//   experiment: {name, title, paper_table, description, reference_variant, columns, default_profile}
-//   data, labels, model, supervisor, train, eval, runtime, plugin_dirs   the pipeline
-//   profiles:  {smoke: {dotted.path: value, ...}, cpu: {...}, paper: {...}}
-//   variants:  {name: {description, replace: {dotted.path: value}, set: {dotted.path: value},
+//   experiment: {name, title, paper_table, description, reference_variant, columns,
+//   default_profile} data, labels, model, supervisor, train, eval, runtime, plugin_dirs   the
+//   pipeline profiles:  {smoke: {dotted.path: value, ...}, cpu: {...}, paper: {...}} variants:
+//   {name: {description, replace: {dotted.path: value}, set: {dotted.path: value},
 //                      profiles: {smoke: {dotted.path: value}, ...}, paper: {column: number}}}
 //
 // Resolution order for each variant (later wins): the file with its bases, the profile's
@@ -49,7 +49,8 @@ struct TEFLOW_API SupervisorTerm {
   void Visit(V& v) {
     v.Field("name", name_, "registry name of the supervisor (kind supervisor)");
     v.Field("weight", weight_, "multiplier of every term of this supervisor");
-    v.Field("options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
+    v.Field(
+        "options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -65,8 +66,11 @@ struct TEFLOW_API SupervisorSection {
   template <class V>
   void Visit(V& v) {
     v.Field("name", name_, "registry name of the supervisor (kind supervisor)");
-    v.Field("options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
-    v.Field("add", add_, "more supervisors whose weighted terms are added: [{name, weight, options}, ...]");
+    v.Field(
+        "options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
+    v.Field("add",
+            add_,
+            "more supervisors whose weighted terms are added: [{name, weight, options}, ...]");
   }
   void Validate(OptionsCheck& c) const { c.Require(!name_.empty(), "name", "\"\"", "name is set"); }
 };
@@ -116,16 +120,20 @@ struct TEFLOW_API DataSection {
   TEFLOW_ARG(std::int64_t, seed) = 42069;
   template <class V>
   void Visit(V& v) {
-    v.Field("source", source_,
-            "synth:<preset> | h5:<OpenSceneFlow dataset root (train/, val/) or a folder of .h5 scenes> | "
+    v.Field("source",
+            source_,
+            "synth:<preset> | h5:<OpenSceneFlow dataset root (train/, val/) or a folder of .h5 "
+            "scenes> | "
             "kitti:<sequence folder>");
     v.Field("train", train_, "the train split's own source (same forms as source; \"\" = source)");
     v.Field("val", val_, "the val split's own source (same forms as source; \"\" = source)");
     v.Field("cache_dir", cache_dir_, "where generated scenes and labels are cached");
     v.Field("train_scenes", train_scenes_, "scenes used for training (synthetic: generated)");
     v.Field("val_scenes", val_scenes_, "scenes used for evaluation (synthetic: generated)");
-    v.Field("val_first_scene", val_first_scene_,
-            "synthetic: index of the first val scene; -1 = right after the train scenes (set it to compare "
+    v.Field("val_first_scene",
+            val_first_scene_,
+            "synthetic: index of the first val scene; -1 = right after the train scenes (set it to "
+            "compare "
             "runs with different train_scenes on the same val scenes)");
     v.Field("frames_per_scene", frames_per_scene_, "frames per synthetic scene (10 Hz)");
     v.Field("seed", seed_, "seed of the synthetic world");
@@ -153,18 +161,31 @@ struct TEFLOW_API EvalSection {
   template <class V>
   void Visit(V& v) {
     v.Field("metrics", metrics_, "metric plugins, each accumulated over the whole split");
-    v.Field("max_frames", max_frames_,
-            "frames scored, spread evenly over the split, first and last included (0 = every target frame)");
-    v.Field("first_frame", first_frame_,
-            "first frame t scored in each scene, at least the model's history (rows with different histories "
+    v.Field("max_frames",
+            max_frames_,
+            "frames scored, spread evenly over the split, first and last included (0 = every "
+            "target frame)");
+    v.Field("first_frame",
+            first_frame_,
+            "first frame t scored in each scene, at least the model's history (rows with different "
+            "histories "
             "then score the same frames)");
     v.Choice("split", split_, {"val", "train"}, "scenes evaluated");
-    v.Choice("checkpoint", checkpoint_, {"best", "last"},
-             "weights evaluated: best.pt of the validation (last when no validation ran) or the final model.pt");
-    v.Field("bev_frames", bev_frames_, "frames drawn as bird's-eye images, ground truth beside prediction: 'SCENE:T'");
-    v.Field("bev_auto", bev_auto_, "with bev_frames empty: this many frames spread over the first eval scene");
-    v.Field("write_predictions", write_predictions_,
-            "write predictions/<scene>.h5 in OpenSceneFlow's layout (dataset 'prediction'), scored by teflow eval");
+    v.Choice("checkpoint",
+             checkpoint_,
+             {"best", "last"},
+             "weights evaluated: best.pt of the validation (last when no validation ran) or the "
+             "final model.pt");
+    v.Field("bev_frames",
+            bev_frames_,
+            "frames drawn as bird's-eye images, ground truth beside prediction: 'SCENE:T'");
+    v.Field("bev_auto",
+            bev_auto_,
+            "with bev_frames empty: this many frames spread over the first eval scene");
+    v.Field("write_predictions",
+            write_predictions_,
+            "write predictions/<scene>.h5 in OpenSceneFlow's layout (dataset 'prediction'), scored "
+            "by teflow eval");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -177,10 +198,15 @@ struct TEFLOW_API TargetsSection {
   TEFLOW_ARG(double, moving_threshold) = 0.1;
   template <class V>
   void Visit(V& v) {
-    v.Field("enabled", enabled_, "measure the targets (targets.json, report columns) before training");
-    v.Field("max_windows", max_windows_, "at most this many windows, whole scenes in order (0 = every window)");
-    v.Field("moving_threshold", moving_threshold_,
-            "m/frame: clusters slower in the ground truth are counted as not moving, not as target errors");
+    v.Field(
+        "enabled", enabled_, "measure the targets (targets.json, report columns) before training");
+    v.Field("max_windows",
+            max_windows_,
+            "at most this many windows, whole scenes in order (0 = every window)");
+    v.Field("moving_threshold",
+            moving_threshold_,
+            "m/frame: clusters slower in the ground truth are counted as not moving, not as target "
+            "errors");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -221,7 +247,8 @@ struct TEFLOW_API ExperimentConfig {
     v.Field("supervisor", supervisor_, "the training objective (kind supervisor)");
     v.Field("train", train_, "optimisation");
     v.Field("eval", eval_, "evaluation");
-    v.Field("targets", targets_, "target and label quality against the ground truth, before training");
+    v.Field(
+        "targets", targets_, "target and label quality against the ground truth, before training");
     v.Field("runtime", runtime_, "threads, device, output folder");
     v.Field("plugin_dirs", plugin_dirs_, "extra folders searched for plugin libraries");
   }
@@ -249,9 +276,9 @@ struct TEFLOW_API ExperimentPlan {
 };
 
 struct TEFLOW_API ExperimentRequest {
-  std::string profile;                 ///< "" = the file's default_profile
-  std::vector<Override> overrides;     ///< --set / --replace / --add-supervisor, applied last in order
-  std::vector<std::string> only;       ///< variant names; empty = all
+  std::string profile;              ///< "" = the file's default_profile
+  std::vector<Override> overrides;  ///< --set / --replace / --add-supervisor, applied last in order
+  std::vector<std::string> only;    ///< variant names; empty = all
 };
 
 /// Load, resolve and validate every variant. Throws ConfigError with file:line:column for any

@@ -7,10 +7,10 @@
 //     every file and its folder must be writable, checked for all scenes before the first is
 //     touched, so a read-only dataset is refused whole with a message naming the folder;
 //   copies (`--into-copies DIR`): each scene goes to DIR/<scene>.h5 — an .h5 scene copied byte for
-//     byte, any other scene (KITTI) written in OpenSceneFlow's layout (a warning when its frames lack
-//     the ground_mask OpenSceneFlow's loader reads) — with its labels, plus
-//     index_total.pkl and index_eval.pkl: copied from the source folder when it has them, built
-//     with OpenSceneFlow's rule otherwise (scenes too short for any evaluated frame are named).
+//     byte, any other scene (KITTI) written in OpenSceneFlow's layout (a warning when its frames
+//     lack the ground_mask OpenSceneFlow's loader reads) — with its labels, plus index_total.pkl
+//     and index_eval.pkl: copied from the source folder when it has them, built with
+//     OpenSceneFlow's rule otherwise (scenes too short for any evaluated frame are named).
 //
 // Each file is written atomically (WriteH5LabelsIntoScene): an interrupted export leaves every
 // scene either as it was or fully labelled; running it again rewrites the same labels in place.
@@ -27,14 +27,14 @@
 namespace teflow {
 
 struct TEFLOW_API LabelExportReport {
-  std::string folder;                     ///< where the labelled scene files are
+  std::string folder;  ///< where the labelled scene files are
   int64_t scenes = 0;
   int64_t frames = 0;
-  std::vector<std::string> keys;          ///< label datasets written, OpenSceneFlow names, table order
+  std::vector<std::string> keys;  ///< label datasets written, OpenSceneFlow names, table order
   std::vector<std::string> kept_in_sidecar;  ///< sidecar keys that are not OpenSceneFlow labels
-  std::vector<std::string> ssl_labels;    ///< OpenSceneFlow `ssl_label` values the written keys serve
-  std::string index;                      ///< how the index files were handled, one line
-  std::vector<std::string> warnings;      ///< e.g. scenes without an evaluated frame
+  std::vector<std::string> ssl_labels;  ///< OpenSceneFlow `ssl_label` values the written keys serve
+  std::string index;                    ///< how the index files were handled, one line
+  std::vector<std::string> warnings;    ///< e.g. scenes without an evaluated frame
 };
 
 /// The OpenSceneFlow `ssl_label` functions whose every key is in `keys`: "seflow_auto" needs dufo
@@ -47,7 +47,8 @@ TEFLOW_API std::vector<std::string> SupportedSslLabels(const std::vector<std::st
 /// the folder or file: a synthetic source (its scenes are teflow's cache), a read-only folder or
 /// file, a scene that is not an .h5 file (those three in place), a scene without labels, or labels
 /// that no longer fit the scene.
-TEFLOW_API LabelExportReport ExportLabelsToScenes(const DataSplit& split, const std::string& label_folder,
+TEFLOW_API LabelExportReport ExportLabelsToScenes(const DataSplit& split,
+                                                  const std::string& label_folder,
                                                   const std::string& copies_dir);
 
 }  // namespace teflow

@@ -33,12 +33,12 @@ namespace teflow {
 class ProcessGroup;
 
 struct TEFLOW_API LabelStageReport {
-  std::string folder;         ///< where the sidecars are
+  std::string folder;  ///< where the sidecars are
   int64_t scenes = 0;
-  int64_t labelled = 0;       ///< scenes labelled by this call
-  int64_t cached = 0;         ///< scenes whose labels were already there
-  int ranks = 1;              ///< processes that shared the labelling
-  int64_t labelled_here = 0;  ///< of `labelled`, the scenes this process labelled
+  int64_t labelled = 0;           ///< scenes labelled by this call
+  int64_t cached = 0;             ///< scenes whose labels were already there
+  int ranks = 1;                  ///< processes that shared the labelling
+  int64_t labelled_here = 0;      ///< of `labelled`, the scenes this process labelled
   std::vector<std::string> keys;  ///< label keys the chain produces, in order
   /// One line per scene: frames, points, share labelled dynamic, clusters per frame.
   std::vector<std::string> scene_lines;
@@ -46,7 +46,9 @@ struct TEFLOW_API LabelStageReport {
 
 /// The sidecar folder of `chain` over `split` (plugins must be loaded: options are resolved
 /// through the registry). Throws PluginNotFoundError / ConfigError for a bad chain.
-TEFLOW_API std::string LabelFolder(const DataSplit& split, const std::vector<PluginRef>& chain, const std::string& cache_dir);
+TEFLOW_API std::string LabelFolder(const DataSplit& split,
+                                   const std::vector<PluginRef>& chain,
+                                   const std::string& cache_dir);
 
 /// Label every scene of `split` that has no sidecar yet; a progress bar with ETA per scene goes to
 /// stderr (rank 0's scenes only, in a job). Throws ConfigError when a link consumes a key no
@@ -54,12 +56,17 @@ TEFLOW_API std::string LabelFolder(const DataSplit& split, const std::vector<Plu
 /// report has every scene's line (the others' only their own), and rank 0 throws DataError naming
 /// the scene and the rank when a sidecar another rank wrote is not in the folder it sees.
 /// DistributedError when a rank is lost meanwhile.
-TEFLOW_API LabelStageReport RunLabelStage(const DataSplit& split, const std::vector<PluginRef>& chain,
-                                          const std::string& cache_dir, int threads, ProcessGroup* group = nullptr);
+TEFLOW_API LabelStageReport RunLabelStage(const DataSplit& split,
+                                          const std::vector<PluginRef>& chain,
+                                          const std::string& cache_dir,
+                                          int threads,
+                                          ProcessGroup* group = nullptr);
 
 /// Runs `chain` over one scene in memory, without sidecars (tools, tests). Same checks as
 /// RunLabelStage.
-TEFLOW_API SceneLabels LabelScene(const Scene& scene, const std::vector<PluginRef>& chain, int threads);
+TEFLOW_API SceneLabels LabelScene(const Scene& scene,
+                                  const std::vector<PluginRef>& chain,
+                                  int threads);
 
 /// Copies each frame's "dufo" and "dufocluster" labels into Frame::dynamic (bool) and
 /// Frame::cluster, the fields the window builder reads.

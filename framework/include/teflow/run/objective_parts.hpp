@@ -13,7 +13,8 @@
 namespace teflow {
 
 /// `tree` is the variant's resolved YAML (VariantPlan::tree), for the locations.
-TEFLOW_API std::vector<ObjectivePart> ObjectiveParts(const SupervisorSection& section, const ConfigNode& tree);
+TEFLOW_API std::vector<ObjectivePart> ObjectiveParts(const SupervisorSection& section,
+                                                     const ConfigNode& tree);
 
 /// One `supervisor.add` entry as a part, named at `where`.
 TEFLOW_API ObjectivePart ObjectivePartOf(const SupervisorTerm& term, const std::string& where);

@@ -8,8 +8,8 @@
 // (SplitEvalFrames, teflow/run/data_stage.hpp): every t of every scene with `window_history` past
 // frames and a next frame (from `first_frame` on; only the frames of an OpenSceneFlow val folder's
 // index_eval.pkl; `max_frames` > 0 spreads that many evenly), so a run's best.pt predicted over
-// its own val split scores to the numbers of its eval.json. Frames without ground-truth flow are predicted and
-// written too (not scored, not in index_eval.pkl).
+// its own val split scores to the numbers of its eval.json. Frames without ground-truth flow are
+// predicted and written too (not scored, not in index_eval.pkl).
 //
 // Output (`out`, when set): <out>/<scene>.h5 — every dataset of the scene plus `prediction`
 // (absolute flow [N, 3] float32) in each predicted frame's group — and <out>/index_eval.pkl of
@@ -29,8 +29,9 @@
 namespace teflow {
 
 struct TEFLOW_API PredictRequest {
-  std::string checkpoint;   ///< best.pt or model.pt
-  DataSection data;         ///< source (synth:<preset> | h5:<folder> | kitti:<folder>) and, for synth, the world
+  std::string checkpoint;  ///< best.pt or model.pt
+  DataSection
+      data;  ///< source (synth:<preset> | h5:<folder> | kitti:<folder>) and, for synth, the world
   std::string split = "val";
   std::string out;          ///< prediction folder; "" = score only
   ModelRecord fallback;     ///< the backbone when the file records none (name "" = none known)
@@ -40,11 +41,11 @@ struct TEFLOW_API PredictRequest {
 };
 
 struct TEFLOW_API PredictResult {
-  std::string model;       ///< "backbone/deltaflow (recorded in FILE)"
-  std::string data;        ///< the split's description
-  int64_t history = 0;     ///< past frames of each window
-  int64_t predicted = 0;   ///< frames predicted (scored or not)
-  EvalReport report;       ///< the scored frames' metrics, the runtime per frame
+  std::string model;      ///< "backbone/deltaflow (recorded in FILE)"
+  std::string data;       ///< the split's description
+  int64_t history = 0;    ///< past frames of each window
+  int64_t predicted = 0;  ///< frames predicted (scored or not)
+  EvalReport report;      ///< the scored frames' metrics, the runtime per frame
 };
 
 /// Throws DataError naming the file (missing, not a model file, tensors that do not fit) or the

@@ -31,7 +31,8 @@ struct TEFLOW_API VariantResult {
   /// marks the row.
   std::vector<std::string> oracle;
   int64_t steps = 0;
-  int ranks = 1;  ///< processes that trained it (a data-parallel job: each step's batch is ranks × train.batch_size)
+  int ranks = 1;  ///< processes that trained it (a data-parallel job: each step's batch is ranks ×
+                  ///< train.batch_size)
   double train_seconds = 0;
   double eval_seconds = 0;
 };
@@ -42,9 +43,11 @@ struct TEFLOW_API ExperimentReport {
   std::string json;
 };
 
-TEFLOW_API ExperimentReport BuildReport(const ExperimentPlan& plan, const std::vector<VariantResult>& results);
+TEFLOW_API ExperimentReport BuildReport(const ExperimentPlan& plan,
+                                        const std::vector<VariantResult>& results);
 
 /// The "metrics" map of an EvalReport::ToJson() text (null -> NaN).
-TEFLOW_API std::map<std::string, double> ReadMetricsJson(const std::string& json_text, const std::string& origin);
+TEFLOW_API std::map<std::string, double> ReadMetricsJson(const std::string& json_text,
+                                                         const std::string& origin);
 
 }  // namespace teflow

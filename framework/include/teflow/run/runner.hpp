@@ -19,8 +19,8 @@ namespace teflow {
 /// Exit codes of teflow-run.
 enum RunExit : int {
   kRunOk = 0,
-  kRunError = 1,            ///< a teflow::Error (bad config, plugin missing, bad data)
-  kRunUsage = 2             ///< bad command line
+  kRunError = 1,  ///< a teflow::Error (bad config, plugin missing, bad data)
+  kRunUsage = 2   ///< bad command line
 };
 
 class ProcessGroup;
@@ -59,7 +59,9 @@ TEFLOW_API std::vector<ResolvedPlugin> ResolvePlugins(const VariantPlan& variant
 TEFLOW_API void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostream& out);
 
 /// Run the plan; returns a RunExit code. Throws teflow::Error for user errors.
-TEFLOW_API int RunExperiment(const ExperimentPlan& plan, const Registry& registry,
-                             const RunOptions& options, std::ostream& out);
+TEFLOW_API int RunExperiment(const ExperimentPlan& plan,
+                             const Registry& registry,
+                             const RunOptions& options,
+                             std::ostream& out);
 
 }  // namespace teflow

@@ -1,15 +1,15 @@
-// teflow/run/seed_summary.hpp — several runs of one experiment (seeds, or any repetitions) read from
-// their report.json files and summarised on one metric key: every variant's value per run, the mean
-// and the sample standard deviation (n − 1), the paper's value, and every ordering the paper's
+// teflow/run/seed_summary.hpp — several runs of one experiment (seeds, or any repetitions) read
+// from their report.json files and summarised on one metric key: every variant's value per run, the
+// mean and the sample standard deviation (n − 1), the paper's value, and every ordering the paper's
 // values imply between two variants, marked held or not held.
 //
 // The rule (the cpu-profile issue): the paper ranks a before b when paper(a) < paper(b) (lower is
 // better, as for the EPE metrics); the ordering is *held* when mean(a) < mean(b) and the gap
-// mean(b) − mean(a) exceeds the larger of the two standard deviations. A variant with one run has no
-// sd of its own: it is judged against `noise_sd` (the seed spread measured for the profile, given by
-// the caller; 0 by default, so that one run holds an ordering when its values are ordered). A variant whose value is missing in some
-// run (failed, or the key absent) is summarised over the runs that have it and its orderings are
-// not judged ("no value").
+// mean(b) − mean(a) exceeds the larger of the two standard deviations. A variant with one run has
+// no sd of its own: it is judged against `noise_sd` (the seed spread measured for the profile,
+// given by the caller; 0 by default, so that one run holds an ordering when its values are
+// ordered). A variant whose value is missing in some run (failed, or the key absent) is summarised
+// over the runs that have it and its orderings are not judged ("no value").
 #pragma once
 
 #include <string>
@@ -28,30 +28,33 @@ struct TEFLOW_API SeedVariant {
 };
 
 struct TEFLOW_API SeedOrdering {
-  std::string better, worse;   ///< the paper: better < worse on the key
-  bool judged = false;         ///< both variants have a value in every run
+  std::string better, worse;  ///< the paper: better < worse on the key
+  bool judged = false;        ///< both variants have a value in every run
   bool held = false;
-  double gap = 0;              ///< mean(worse) − mean(better)
-  double larger_sd = 0;         ///< of the two variants' sds (noise_sd for a variant with one run)
+  double gap = 0;        ///< mean(worse) − mean(better)
+  double larger_sd = 0;  ///< of the two variants' sds (noise_sd for a variant with one run)
 };
 
 struct TEFLOW_API SeedSummary {
   std::string experiment, key;
-  std::vector<std::string> runs;  ///< column heading of each report (the path component that differs)
+  std::vector<std::string>
+      runs;  ///< column heading of each report (the path component that differs)
   std::vector<SeedVariant> variants;
   std::vector<SeedOrdering> orderings;
   int held = 0, judged = 0;
-  double noise_sd = 0;            ///< the sd a variant with one run is judged against
+  double noise_sd = 0;  ///< the sd a variant with one run is judged against
 };
 
 /// Reads the reports (at least one; all of the same experiment, else a ConfigError naming the file)
 /// and summarises `key` (e.g. bucketed_epe.dynamic.mean). Variants in the first report's order; a
 /// variant missing from a later report counts as no value there. `noise_sd` (≥ 0, else a
 /// ConfigError) stands in for the sd of a variant with one run when an ordering is judged.
-TEFLOW_API SeedSummary SummarizeReports(const std::vector<std::string>& report_files, const std::string& key,
+TEFLOW_API SeedSummary SummarizeReports(const std::vector<std::string>& report_files,
+                                        const std::string& key,
                                         double noise_sd = 0);
 
-/// Markdown: the table (variant, each run, mean ± sd, paper) and the orderings with held / not held.
+/// Markdown: the table (variant, each run, mean ± sd, paper) and the orderings with held / not
+/// held.
 TEFLOW_API std::string SeedSummaryMarkdown(const SeedSummary& summary);
 
 }  // namespace teflow

@@ -15,29 +15,32 @@
 #include <vector>
 
 #include "teflow/api/supervisor.hpp"
-#include "teflow/train/objective.hpp"
 #include "teflow/core/config.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/run/experiment.hpp"
+#include "teflow/train/objective.hpp"
 
 namespace teflow {
 
 struct TEFLOW_API SuperviseRequest {
-  std::string data;                 ///< folder of OpenSceneFlow .h5 scenes
-  std::string scene;                ///< scene name (the file name, with or without .h5)
-  int64_t frame = 0;                ///< target frame t (0-based)
+  std::string data;   ///< folder of OpenSceneFlow .h5 scenes
+  std::string scene;  ///< scene name (the file name, with or without .h5)
+  int64_t frame = 0;  ///< target frame t (0-based)
   std::string supervisor = "teflow";
-  ConfigNode supervisor_options = ConfigNode::Map();  ///< the supervisor's options (--set key=value)
+  ConfigNode supervisor_options =
+      ConfigNode::Map();             ///< the supervisor's options (--set key=value)
   std::vector<ObjectivePart> added;  ///< supervisors added to it (an experiment's supervisor.add)
-  int64_t history = 3;              ///< past frames in the window (at least what the plugins need)
-  std::vector<double> range;        ///< [xmin, ymin, zmin, xmax, ymax, zmax] (empty: the backbone's or all)
-  std::string labels;               ///< folder of label sidecars (the label stage's labels-<hash>/);
-                                    ///< "" = the scene's own datasets, else the chain
-  std::vector<PluginRef> label_chain;  ///< labels when the scene has none (empty: DUFOMap + HDBSCAN)
-  std::string checkpoint;           ///< model.pt of a trained backbone ("" = zero prediction)
-  std::string backbone;             ///< the checkpoint's backbone plugin ("" = the file's record);
-                                    ///< without a checkpoint it only shapes the window (its frames
-                                    ///< and point_cloud_range)
+  int64_t history = 3;               ///< past frames in the window (at least what the plugins need)
+  std::vector<double>
+      range;           ///< [xmin, ymin, zmin, xmax, ymax, zmax] (empty: the backbone's or all)
+  std::string labels;  ///< folder of label sidecars (the label stage's labels-<hash>/);
+                       ///< "" = the scene's own datasets, else the chain
+  std::vector<PluginRef>
+      label_chain;         ///< labels when the scene has none (empty: DUFOMap + HDBSCAN)
+  std::string checkpoint;  ///< model.pt of a trained backbone ("" = zero prediction)
+  std::string backbone;    ///< the checkpoint's backbone plugin ("" = the file's record);
+                           ///< without a checkpoint it only shapes the window (its frames
+                           ///< and point_cloud_range)
   ConfigNode backbone_options = ConfigNode::Map();
   int threads = 0;
 };
@@ -57,7 +60,8 @@ struct TEFLOW_API SuperviseResult {
 TEFLOW_API SuperviseResult RunSupervise(const SuperviseRequest& request);
 
 /// JSON: the request, the window, the terms and every cluster record.
-TEFLOW_API std::string SuperviseJson(const SuperviseRequest& request, const SuperviseResult& result);
+TEFLOW_API std::string SuperviseJson(const SuperviseRequest& request,
+                                     const SuperviseResult& result);
 
 /// A person's view: the terms, then one line per cluster (pool size, winner, target, error).
 TEFLOW_API std::string SuperviseText(const SuperviseResult& result);

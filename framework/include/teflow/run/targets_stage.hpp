@@ -3,8 +3,8 @@
 // train split, without training (teflow/eval/target_quality.hpp has the definitions).
 //
 // Windows are shaped as training shapes them (the backbone's and the supervisor's Needs(), the
-// backbone's point_cloud_range) and carry the labels of the label stage's sidecars. The ground truth
-// is filled for the measurement only: a supervisor that is not an oracle is given the window
+// backbone's point_cloud_range) and carry the labels of the label stage's sidecars. The ground
+// truth is filled for the measurement only: a supervisor that is not an oracle is given the window
 // without it (StripGroundTruth). The prediction is zero (the start of training), so TeFlow's
 // internal candidate is zero and internal_only's targets are zero.
 #pragma once
@@ -26,26 +26,36 @@ namespace teflow {
 /// The train split of `c` with the label stage's labels attached (the sidecars must exist when the
 /// chain is not empty and `needs_labels`; otherwise the scenes as they are). `labelled` owns the
 /// wrappers.
-TEFLOW_API std::vector<const Scene*> LabelledTrainScenes(const ExperimentConfig& c, const DataSplit& train,
-                                                         std::vector<std::unique_ptr<LabelledScene>>& labelled,
-                                                         bool needs_labels = true);
+TEFLOW_API std::vector<const Scene*> LabelledTrainScenes(
+    const ExperimentConfig& c,
+    const DataSplit& train,
+    std::vector<std::unique_ptr<LabelledScene>>& labelled,
+    bool needs_labels = true);
 
 /// The measurement itself, on pieces the caller has built: `supervisor` over the windows of
 /// `scenes` shaped by `windows` (ground truth is added here and hidden from a non-oracle
 /// supervisor), at most `max_windows` (0 = all, whole scenes in order); writes `dir`/targets.json.
-TEFLOW_API TargetQuality MeasureTargets(Supervisor& supervisor, const std::string& supervisor_name, bool oracle,
-                                        const std::vector<const Scene*>& scenes, WindowOptions windows,
-                                        int64_t max_windows, double moving_threshold, const std::string& label,
+TEFLOW_API TargetQuality MeasureTargets(Supervisor& supervisor,
+                                        const std::string& supervisor_name,
+                                        bool oracle,
+                                        const std::vector<const Scene*>& scenes,
+                                        WindowOptions windows,
+                                        int64_t max_windows,
+                                        double moving_threshold,
+                                        const std::string& label,
                                         const std::string& dir);
 
 /// Measures variant `v` over its train split (labels from the label stage's sidecars, which must
 /// exist when the chain is not empty: run RunLabelStage first) and writes `dir`/targets.json.
 /// `max_windows` < 0 takes the variant's targets.max_windows. A split without ground truth gives a
 /// result with a note, not an error.
-TEFLOW_API TargetQuality RunTargetsStage(const VariantPlan& v, const Registry& registry, const std::string& dir,
+TEFLOW_API TargetQuality RunTargetsStage(const VariantPlan& v,
+                                         const Registry& registry,
+                                         const std::string& dir,
                                          int64_t max_windows = -1);
 
 /// The targets.json of a variant measured earlier: its values (NaN for null) and its note.
-TEFLOW_API std::map<std::string, double> ReadTargetsJson(const std::string& path, std::string* note = nullptr);
+TEFLOW_API std::map<std::string, double> ReadTargetsJson(const std::string& path,
+                                                         std::string* note = nullptr);
 
 }  // namespace teflow

@@ -17,15 +17,15 @@
 //     backward and one Adam step (lr, no weight decay) on `parameters`; at most `iterations`.
 #pragma once
 
+#include <torch/nn/module.h>
+#include <torch/nn/modules/container/sequential.h>
+#include <torch/types.h>
+
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <torch/nn/module.h>
-#include <torch/nn/modules/container/sequential.h>
-#include <torch/types.h>
 
 #include "teflow/api/solver.hpp"
 #include "teflow/core/export.hpp"
@@ -51,8 +51,12 @@ struct TEFLOW_API NeuralPriorOptions {
     v.Field("iterations", iterations_, "at most this many Adam steps per pair (itr_num)");
     v.Field("lr", lr_, "Adam learning rate");
     v.Field("min_delta", min_delta_, "an iteration improves when the loss drops by more than this");
-    v.Field("early_patience", early_patience_, "stop after this many iterations without improvement (0 = never)");
-    v.Field("point_cloud_range", point_cloud_range_, "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
+    v.Field("early_patience",
+            early_patience_,
+            "stop after this many iterations without improvement (0 = never)");
+    v.Field("point_cloud_range",
+            point_cloud_range_,
+            "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -62,8 +66,10 @@ using NeuralPriorStep = std::function<std::pair<torch::Tensor, torch::Tensor>()>
 
 /// The shared optimisation loop (above): sets result.iterations and result.losses, and
 /// result.flow to the kept flow (detached) unless every loss was NaN (then it is left as it was).
-TEFLOW_API void FitNeuralPrior(const std::vector<torch::Tensor>& parameters, const NeuralPriorOptions& options,
-                               const NeuralPriorStep& step, SolverResult& result);
+TEFLOW_API void FitNeuralPrior(const std::vector<torch::Tensor>& parameters,
+                               const NeuralPriorOptions& options,
+                               const NeuralPriorStep& step,
+                               SolverResult& result);
 
 class TEFLOW_API NeuralPriorImpl : public torch::nn::Module {
  public:
@@ -77,7 +83,9 @@ TORCH_MODULE(NeuralPrior);
 
 /// An independent copy of `net` (same architecture, same parameter values): NSFP's
 /// copy.deepcopy(net) for the backward network.
-TEFLOW_API NeuralPrior CloneNeuralPrior(const NeuralPrior& net, int64_t filter_size, int64_t layer_size,
+TEFLOW_API NeuralPrior CloneNeuralPrior(const NeuralPrior& net,
+                                        int64_t filter_size,
+                                        int64_t layer_size,
                                         const std::string& activation);
 
 class TEFLOW_API EarlyStopping {

@@ -3,12 +3,12 @@
 // outside the grid, determinism and save/load, and the error for a missing frame.
 #pragma once
 
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/error.hpp"
@@ -19,7 +19,9 @@ namespace teflow::testing {
 
 /// Windows of target frames `targets` (history `history`, uncropped) of a 6-frame `smoke`
 /// synthetic scene.
-inline Batch SynthWindows(int64_t history, const std::vector<int64_t>& targets = {3, 4}, uint64_t seed = 7) {
+inline Batch SynthWindows(int64_t history,
+                          const std::vector<int64_t>& targets = {3, 4},
+                          uint64_t seed = 7) {
   const InMemoryScene scene("synth", GenerateSynthScene(SynthPresetNamed("smoke"), seed, 0, 6));
   WindowOptions options;
   options.history(history);
@@ -31,7 +33,8 @@ inline Batch SynthWindows(int64_t history, const std::vector<int64_t>& targets =
 /// Train-mode forward + backward of Σ (flow − 0.3)²: one [N_s, 3] flow per window, and every
 /// parameter with a defined, finite gradient that is non-zero unless its name contains one of
 /// `zero_allowed` (e.g. a bias right before a batch norm, whose gradient is exactly zero).
-inline void ExpectGradientsReachEveryParameter(Backbone& model, const Batch& batch,
+inline void ExpectGradientsReachEveryParameter(Backbone& model,
+                                               const Batch& batch,
                                                const std::vector<std::string>& zero_allowed = {}) {
   model.train();
   model.zero_grad();
@@ -48,7 +51,8 @@ inline void ExpectGradientsReachEveryParameter(Backbone& model, const Batch& bat
     ASSERT_TRUE(g.defined()) << item.key();
     EXPECT_TRUE(torch::isfinite(g).all().item<bool>()) << item.key();
     bool allowed = false;
-    for (const std::string& z : zero_allowed) allowed = allowed || item.key().find(z) != std::string::npos;
+    for (const std::string& z : zero_allowed)
+      allowed = allowed || item.key().find(z) != std::string::npos;
     if (!allowed) {
       EXPECT_GT(g.abs().max().item<double>(), 0.0) << item.key();
     }
@@ -57,12 +61,15 @@ inline void ExpectGradientsReachEveryParameter(Backbone& model, const Batch& bat
 
 /// Eval mode: exactly 0 residual for window 0's points outside `range` [x0, y0, z0, x1, y1, z1]
 /// (there must be some), and some non-zero residual inside.
-inline void ExpectZeroResidualOutside(Backbone& model, const Batch& batch, const std::vector<double>& range) {
+inline void ExpectZeroResidualOutside(Backbone& model,
+                                      const Batch& batch,
+                                      const std::vector<double>& range) {
   model.eval();
   const auto flow = model.Forward(batch);
   const torch::Tensor p = batch.windows[0].points;
   torch::Tensor outside = torch::zeros({p.size(0)}, torch::kBool);
-  for (int a = 0; a < 3; ++a) outside |= (p.select(1, a) < range[a]) | (p.select(1, a) >= range[a + 3]);
+  for (int a = 0; a < 3; ++a)
+    outside |= (p.select(1, a) < range[a]) | (p.select(1, a) >= range[a + 3]);
   ASSERT_GT(outside.sum().item<int64_t>(), 0);
   EXPECT_EQ(flow[0].index({outside}).abs().max().item<double>(), 0.0);
   EXPECT_GT(flow[0].index({~outside}).abs().max().item<double>(), 0.0);
@@ -96,7 +103,9 @@ inline void ExpectMissingFrameNamed(Backbone& model, Batch batch) {
     model.Forward(batch);
     ADD_FAILURE() << "expected a ShapeError";
   } catch (const ShapeError& e) {
-    EXPECT_NE(std::string(e.what()).find("no frame at offset " + std::to_string(offset)), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no frame at offset " + std::to_string(offset)),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -6,16 +6,17 @@
 //   EXPECT_LT(teflow::testing::MaxGradientError(f, x), 1e-6);
 #pragma once
 
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <functional>
-
-#include <torch/torch.h>
 
 namespace teflow::testing {
 
 /// `f` maps a tensor shaped like `x` to a [] scalar. `x` is copied to float64; f must accept that.
 inline double MaxGradientError(const std::function<torch::Tensor(const torch::Tensor&)>& f,
-                               const torch::Tensor& x, double step = 1e-6) {
+                               const torch::Tensor& x,
+                               double step = 1e-6) {
   torch::Tensor point = x.detach().to(torch::kFloat64).clone().requires_grad_(true);
   torch::Tensor value = f(point);
   torch::Tensor analytic = torch::autograd::grad({value}, {point})[0].contiguous();

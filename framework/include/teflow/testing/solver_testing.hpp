@@ -1,28 +1,30 @@
 // teflow/testing/solver_testing.hpp — helpers for solver plugin tests (header-only).
 //
 // RigidPair(translation): a window with known motion — a static scatter of 400 points in
-// [−10, 10] × [−10, 10] × [0, 2] m and a Gaussian blob of 200 points (σ 0.5 m around (3, 0, 1)) that
-// moves by `translation` ([3] float32); frame t+1 holds the same points moved (exact
+// [−10, 10] × [−10, 10] × [0, 2] m and a Gaussian blob of 200 points (σ 0.5 m around (3, 0, 1))
+// that moves by `translation` ([3] float32); frame t+1 holds the same points moved (exact
 // correspondences exist). `truth` is the residual flow, `moving` marks the blob.
 //
 // The checks every fitting solver (NSFP, FastNSF, ...) passes, given a factory from YAML options
 // (e.g. "{iterations: 600}") to a solver; GoogleTest assertions inside:
 //   ExpectRecoversRigidTranslation(make, options, loss_fraction): with the blob moved by
-//     (0.6, 0.3, 0) m (0.67 m; a zero answer has EPE 0.67 there) the mean EPE is < 0.15 m on the blob
-//     and < 0.10 m on the static scatter, and the best loss is below loss_fraction × the first;
+//     (0.6, 0.3, 0) m (0.67 m; a zero answer has EPE 0.67 there) the mean EPE is < 0.15 m on the
+//     blob and < 0.10 m on the static scatter, and the best loss is below loss_fraction × the
+//     first;
 //   ExpectEarlyStoppingAsSpecified(make): with min_delta 1000 no iteration improves, so patience 7
 //     stops after exactly 1 + 7 evaluations; patience 0 runs every one of 25 iterations;
 //   ExpectEmptyAndMissingFramesHandled(make): an empty frame t+1 gives zero residual flow and no
-//     iteration, a window without frame t+1 a ShapeError, early_patience −1 a ConfigError naming it.
+//     iteration, a window without frame t+1 a ShapeError, early_patience −1 a ConfigError naming
+//     it.
 #pragma once
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include <algorithm>
 #include <functional>
 #include <memory>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <torch/torch.h>
 
 #include "teflow/api/solver.hpp"
 #include "teflow/core/error.hpp"
@@ -38,8 +40,8 @@ struct RigidPairCase {
 
 inline RigidPairCase RigidPair(const torch::Tensor& translation, uint64_t seed = 3) {
   torch::manual_seed(seed);
-  const torch::Tensor background =
-      torch::rand({400, 3}) * torch::tensor({20.0f, 20.0f, 2.0f}) - torch::tensor({10.0f, 10.0f, 0.0f});
+  const torch::Tensor background = torch::rand({400, 3}) * torch::tensor({20.0f, 20.0f, 2.0f}) -
+                                   torch::tensor({10.0f, 10.0f, 0.0f});
   const torch::Tensor blob = torch::randn({200, 3}) * 0.5f + torch::tensor({3.0f, 0.0f, 1.0f});
   RigidPairCase pair;
   pair.window.scene = "rigid-pair";
@@ -55,13 +57,17 @@ inline RigidPairCase RigidPair(const torch::Tensor& translation, uint64_t seed =
 }
 
 /// Mean end-point error of `flow` against `truth` over the rows `mask` selects.
-inline double MeanEpe(const torch::Tensor& flow, const torch::Tensor& truth, const torch::Tensor& mask) {
+inline double MeanEpe(const torch::Tensor& flow,
+                      const torch::Tensor& truth,
+                      const torch::Tensor& mask) {
   return (flow - truth).index({mask}).norm(2, 1).mean().item<double>();
 }
 
 using SolverFactory = std::function<std::shared_ptr<Solver>(const std::string& yaml_options)>;
 
-inline void ExpectRecoversRigidTranslation(const SolverFactory& make, const std::string& options, double loss_fraction) {
+inline void ExpectRecoversRigidTranslation(const SolverFactory& make,
+                                           const std::string& options,
+                                           double loss_fraction) {
   const RigidPairCase pair = RigidPair(torch::tensor({0.6f, 0.3f, 0.0f}));
   const auto solver = make(options);
   torch::manual_seed(1);
@@ -76,7 +82,8 @@ inline void ExpectRecoversRigidTranslation(const SolverFactory& make, const std:
 inline void ExpectEarlyStoppingAsSpecified(const SolverFactory& make) {
   const RigidPairCase pair = RigidPair(torch::tensor({0.6f, 0.3f, 0.0f}));
   torch::manual_seed(1);
-  const SolverResult stopped = make("{iterations: 100, early_patience: 7, min_delta: 1000}")->Solve(pair.window, {});
+  const SolverResult stopped =
+      make("{iterations: 100, early_patience: 7, min_delta: 1000}")->Solve(pair.window, {});
   EXPECT_EQ(stopped.iterations, 8);
   torch::manual_seed(1);
   const SolverResult full = make("{iterations: 25, early_patience: 0}")->Solve(pair.window, {});

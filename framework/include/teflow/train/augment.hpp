@@ -3,8 +3,8 @@
 //   1. RandomHeight: with probability height_p, h ~ U(height_range) is added to z of every point of
 //      every frame (window.points, window.original, frames[].points). Flows are unchanged.
 //   2. RandomFlip: x is mirrored with probability flip_p, and independently y: the coordinate is
-//      negated in every point set and in every flow (pose_flow, gt_flow of the window and its frames),
-//      so the window describes the mirrored world exactly.
+//      negated in every point set and in every flow (pose_flow, gt_flow of the window and its
+//      frames), so the window describes the mirrored world exactly.
 //   3. RandomJitter: independent noise clip(N(0, jitter_sigma²), ±jitter_clip) added to each
 //      coordinate of every point of every frame (frame t: the same noise on points and original);
 //      ground-truth flows are not adjusted (as the reference).
@@ -33,6 +33,8 @@ struct TEFLOW_API AugmentDraw {
 
 /// Augments `window` in place (new tensors for every changed field); `rng` gives every draw,
 /// including the jitter noise, so a seed reproduces the augmentation exactly.
-TEFLOW_API AugmentDraw AugmentWindow(Window& window, const AugmentSection& augment, std::mt19937_64& rng);
+TEFLOW_API AugmentDraw AugmentWindow(Window& window,
+                                     const AugmentSection& augment,
+                                     std::mt19937_64& rng);
 
 }  // namespace teflow

@@ -27,24 +27,27 @@ class Module;
 namespace torch::serialize {
 class InputArchive;
 class OutputArchive;
-}
+}  // namespace torch::serialize
 
 namespace teflow {
 
 struct TEFLOW_API ModelRecord {
-  std::string name;              ///< backbone plugin name
-  ConfigNode options;            ///< its resolved options (a map)
-  int64_t window_history = -1;   ///< -1 = not recorded
+  std::string name;             ///< backbone plugin name
+  ConfigNode options;           ///< its resolved options (a map)
+  int64_t window_history = -1;  ///< -1 = not recorded
   /// The YAML text stored in the file (the keys above, in that order).
   std::string ToYaml() const;
 };
 
 /// Saves `archive` to `path` through a temporary file and a rename, so a crash never leaves a
 /// half-written file under the final name.
-TEFLOW_API void SaveArchiveAtomically(torch::serialize::OutputArchive& archive, const std::string& path);
+TEFLOW_API void SaveArchiveAtomically(torch::serialize::OutputArchive& archive,
+                                      const std::string& path);
 
 /// Writes `model`'s parameters and buffers and, when `record` has a name, the record (atomically).
-TEFLOW_API void SaveModelFile(const torch::nn::Module& model, const ModelRecord& record, const std::string& path);
+TEFLOW_API void SaveModelFile(const torch::nn::Module& model,
+                              const ModelRecord& record,
+                              const std::string& path);
 
 /// A model file opened once: its record and its weights, read from the same archive.
 class TEFLOW_API ModelFile {

@@ -30,24 +30,28 @@ inline bool NeedsLabels(const SupervisorNeeds& needs) {
 
 /// One supervisor of an objective.
 struct TEFLOW_API ObjectivePart {
-  std::string name;                     ///< registry name (kind supervisor)
+  std::string name;  ///< registry name (kind supervisor)
   ConfigNode options = ConfigNode::Map();
-  double weight = 1.0;                  ///< multiplies every term of this part
-  std::string where;                    ///< where it was named (file:line:column), for messages
+  double weight = 1.0;  ///< multiplies every term of this part
+  std::string where;    ///< where it was named (file:line:column), for messages
 };
 
 /// Creates every part with CreateSupervisor (ground-truth access checked per part) and composes
 /// them as above. Throws ConfigError for no parts, a negative or non-finite weight, or one
 /// supervisor named twice (naming both places); PluginNotFoundError for an unknown name.
-TEFLOW_API std::shared_ptr<Supervisor> CreateObjective(const Registry& registry, const std::vector<ObjectivePart>& parts);
+TEFLOW_API std::shared_ptr<Supervisor> CreateObjective(const Registry& registry,
+                                                       const std::vector<ObjectivePart>& parts);
 
 /// The composed supervisor itself (CreateObjective makes it for two or more parts, or one part
 /// with a weight other than 1), for tests and tools that build the parts themselves.
-TEFLOW_API std::shared_ptr<Supervisor> ComposeSupervisors(std::vector<std::shared_ptr<Supervisor>> parts,
-                                                          std::vector<std::string> names, std::vector<double> weights);
+TEFLOW_API std::shared_ptr<Supervisor> ComposeSupervisors(
+    std::vector<std::shared_ptr<Supervisor>> parts,
+    std::vector<std::string> names,
+    std::vector<double> weights);
 
 /// "supervisor/<name>" of every part registered as an oracle (TEFLOW_ORACLE_PLUGIN).
-TEFLOW_API std::vector<std::string> OracleParts(const Registry& registry, const std::vector<ObjectivePart>& parts);
+TEFLOW_API std::vector<std::string> OracleParts(const Registry& registry,
+                                                const std::vector<ObjectivePart>& parts);
 
 /// The parts' names joined with " + " (e.g. "teflow + 0.1 × smoothness"), for logs and reports.
 TEFLOW_API std::string DescribeObjective(const std::vector<ObjectivePart>& parts);

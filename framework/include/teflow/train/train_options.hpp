@@ -20,12 +20,17 @@ struct TEFLOW_API SchedulerSection {
   TEFLOW_ARG(double, min_lr_factor) = 0.1;
   template <class V>
   void Visit(V& v) {
-    v.Choice("name", name_, {"none", "step", "cosine"},
-             "learning-rate schedule, set once per epoch (step: StepLR; cosine: OpenSceneFlow's WarmupCosLR)");
+    v.Choice("name",
+             name_,
+             {"none", "step", "cosine"},
+             "learning-rate schedule, set once per epoch (step: StepLR; cosine: OpenSceneFlow's "
+             "WarmupCosLR)");
     v.Field("step_size", step_size_, "epochs between decays (step)");
     v.Field("gamma", gamma_, "decay factor (step)");
     v.Field("warmup_epochs", warmup_epochs_, "epochs of linear warm-up, lr*(e+1)/W (cosine)");
-    v.Field("min_lr_factor", min_lr_factor_, "the cosine ends at min_lr_factor * lr (cosine; reference 0.1)");
+    v.Field("min_lr_factor",
+            min_lr_factor_,
+            "the cosine ends at min_lr_factor * lr (cosine; reference 0.1)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -38,7 +43,9 @@ struct TEFLOW_API ValidationSection {
   TEFLOW_ARG(std::int64_t, max_frames) = 0;
   template <class V>
   void Visit(V& v) {
-    v.Field("every", every_, "validate after every N epochs and after the last (0 = never; no best.pt)");
+    v.Field("every",
+            every_,
+            "validate after every N epochs and after the last (0 = never; no best.pt)");
     v.Field("monitor", monitor_, "metric key whose lowest value selects best.pt");
     v.Field("max_frames", max_frames_, "frames scored per validation, spread evenly (0 = all)");
   }
@@ -57,11 +64,20 @@ struct TEFLOW_API AugmentSection {
   TEFLOW_ARG(double, jitter_clip) = 0.05;
   template <class V>
   void Visit(V& v) {
-    v.Field("enabled", enabled_, "augment the training windows (the reference trains TeFlow and DeltaFlow with it)");
-    v.Field("height_p", height_p_, "probability of shifting every point of the window by h ~ U(height_range) in z");
-    v.Field("height_range", height_range_, "[low, high] of the height shift, metres (reference: [-0.5, 2.0])");
-    v.Field("flip_p", flip_p_, "probability of mirroring x, and independently y (points and flows)");
-    v.Field("jitter_sigma", jitter_sigma_, "sd of the per-point noise added to every frame's coordinates, metres");
+    v.Field("enabled",
+            enabled_,
+            "augment the training windows (the reference trains TeFlow and DeltaFlow with it)");
+    v.Field("height_p",
+            height_p_,
+            "probability of shifting every point of the window by h ~ U(height_range) in z");
+    v.Field("height_range",
+            height_range_,
+            "[low, high] of the height shift, metres (reference: [-0.5, 2.0])");
+    v.Field(
+        "flip_p", flip_p_, "probability of mirroring x, and independently y (points and flows)");
+    v.Field("jitter_sigma",
+            jitter_sigma_,
+            "sd of the per-point noise added to every frame's coordinates, metres");
     v.Field("jitter_clip", jitter_clip_, "the noise is clipped to +-jitter_clip, metres");
   }
   void Validate(OptionsCheck& c) const;
@@ -90,12 +106,15 @@ struct TEFLOW_API TrainSection {
     v.Field("grad_clip", grad_clip_, "clip the global gradient L2 norm (0 = off)");
     v.Field("max_steps", max_steps_, "stop after this many steps (0 = no limit)");
     v.Field("seed", seed_, "seed of initialisation and shuffling");
-    v.Field("checkpoint_every", checkpoint_every_,
+    v.Field("checkpoint_every",
+            checkpoint_every_,
             "steps between checkpoints inside an epoch (0 = only at the end of each epoch)");
     v.Field("validation", validation_, "validation during training and the best checkpoint");
     v.Field("augment", augment_, "augmentation of the training windows");
-    v.Field("sync_batch_norm", sync_batch_norm_,
-            "data-parallel: the batch-wide batch norms train with the statistics of every rank's windows "
+    v.Field("sync_batch_norm",
+            sync_batch_norm_,
+            "data-parallel: the batch-wide batch norms train with the statistics of every rank's "
+            "windows "
             "(PyTorch's SyncBatchNorm; no effect on one process)");
   }
   void Validate(OptionsCheck& c) const;

@@ -21,8 +21,8 @@
 // running counters, the best value, LibTorch's CPU generator state, the resolved configuration),
 // model.pt (like best.pt: the weights and the model's record, teflow/train/model_file.hpp) and
 // step_profile.json (the seconds of each part of the steps: window building, forward, supervision,
-// backward, optimizer, logging, validation, checkpoints; teflow/train/step_profile.hpp) at the end. Every
-// file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
+// backward, optimizer, logging, validation, checkpoints; teflow/train/step_profile.hpp) at the end.
+// Every file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
 //
 // Data-parallel (`group` set, teflow/dist/): parameters and buffers start as rank 0's; each rank
 // trains on its slice of every global batch of world × batch_size windows (teflow/dist/shard.hpp;
@@ -42,11 +42,11 @@
 // process sends itself SIGKILL right after step N (no cleanup, as a crash or `kill -9`).
 #pragma once
 
+#include <torch/types.h>
+
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <torch/types.h>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/api/supervisor.hpp"
@@ -62,9 +62,10 @@ namespace teflow {
 class ProcessGroup;
 
 struct TEFLOW_API TrainJob {
-  std::string label;                 ///< shown by the progress bar (the variant's name)
-  std::vector<const Scene*> scenes;  ///< training scenes, labels attached when the supervisor needs them
-  WindowOptions window;              ///< history, range, ground removal
+  std::string label;  ///< shown by the progress bar (the variant's name)
+  std::vector<const Scene*>
+      scenes;            ///< training scenes, labels attached when the supervisor needs them
+  WindowOptions window;  ///< history, range, ground removal
   TrainSection train;
   std::string output_dir;
   /// Continue from output_dir/checkpoint.pt when it exists, at the step it was written (mid-epoch
@@ -76,8 +77,8 @@ struct TEFLOW_API TrainJob {
   /// different one is refused (ConfigError naming the first differing line), so a changed option
   /// never continues a run silently. Empty = not checked.
   std::string config_yaml;
-  /// What the backbone is (plugin name, resolved options), recorded in best.pt and model.pt with the
-  /// window's history (teflow/train/model_file.hpp); an empty name writes the weights alone.
+  /// What the backbone is (plugin name, resolved options), recorded in best.pt and model.pt with
+  /// the window's history (teflow/train/model_file.hpp); an empty name writes the weights alone.
   ModelRecord model;
   /// Validation scenes (ground truth needed); empty = no validation, no best.pt.
   std::vector<const Scene*> validation_scenes;
@@ -90,14 +91,15 @@ struct TEFLOW_API TrainJob {
 struct TEFLOW_API TrainResult {
   int64_t steps = 0;
   int64_t resumed_from_step = -1;  ///< the checkpoint's step when resumed, −1 otherwise
-  int64_t skipped_steps = 0;  ///< non-finite loss
-  int64_t constant_steps = 0;  ///< the loss did not depend on the prediction (no gradient; no update)
+  int64_t skipped_steps = 0;       ///< non-finite loss
+  int64_t constant_steps =
+      0;  ///< the loss did not depend on the prediction (no gradient; no update)
   double seconds = 0;
-  double last_loss = 0;       ///< mean total loss of the last epoch's steps
-  int64_t validations = 0;    ///< validations run by this call (not those before a resume)
-  int64_t best_step = -1;     ///< the step of best.pt, −1 when there is none
+  double last_loss = 0;     ///< mean total loss of the last epoch's steps
+  int64_t validations = 0;  ///< validations run by this call (not those before a resume)
+  int64_t best_step = -1;   ///< the step of best.pt, −1 when there is none
   int64_t best_epoch = -1;
-  double best_value = 0;      ///< its monitored value (NaN when there is no best.pt)
+  double best_value = 0;  ///< its monitored value (NaN when there is no best.pt)
 };
 
 /// The learning rate of `epoch` (0-based) under the schedule of `train`.
@@ -109,10 +111,12 @@ TEFLOW_API TrainResult Train(Backbone& backbone, Supervisor& supervisor, const T
 /// The window options a backbone and a supervisor need together: history = the deepest past frame
 /// either asks for; `range` = the backbone's point_cloud_range option when it has one; ground truth
 /// only when the supervisor asks for it (CreateSupervisor has checked that it may).
-TEFLOW_API WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor,
+TEFLOW_API WindowOptions WindowsFor(const BackboneNeeds& backbone,
+                                    const SupervisorNeeds& supervisor,
                                     const std::vector<double>& range);
 
-/// A backbone's `point_cloud_range` option ([xmin, ymin, zmin, xmax, ymax, zmax]), empty when absent.
+/// A backbone's `point_cloud_range` option ([xmin, ymin, zmin, xmax, ymax, zmax]), empty when
+/// absent.
 TEFLOW_API std::vector<double> PointCloudRange(const ConfigNode& model_options);
 
 }  // namespace teflow

@@ -16,7 +16,7 @@ struct TEFLOW_API PlotSeries {
   std::string name;
   std::vector<double> x, y;  ///< same length
   Rgb colour;
-  bool markers = false;      ///< a square at every point (for short series such as one per epoch)
+  bool markers = false;  ///< a square at every point (for short series such as one per epoch)
 };
 
 struct TEFLOW_API PlotOptions {

@@ -30,7 +30,10 @@ TEFLOW_API CsvColumns ReadCsvColumns(const std::string& path);
 TEFLOW_API std::vector<double> MovingAverage(const std::vector<double>& v, int window);
 
 /// Write `png` from `metrics_csv` and, when it exists, `validation_csv` (its `monitor` column).
-TEFLOW_API void WriteLossCurve(const std::string& metrics_csv, const std::string& validation_csv,
-                               const std::string& monitor, const std::string& png, const std::string& title);
+TEFLOW_API void WriteLossCurve(const std::string& metrics_csv,
+                               const std::string& validation_csv,
+                               const std::string& monitor,
+                               const std::string& png,
+                               const std::string& title);
 
 }  // namespace teflow

@@ -1,8 +1,8 @@
 // Ray casts every frame of a synthetic scene and writes exact ground truth.
+#include <torch/torch.h>
+
 #include <cmath>
 #include <random>
-
-#include <torch/torch.h>
 
 #include "synth_world.hpp"
 
@@ -51,12 +51,14 @@ void ToSensor(const SensorPose& s, const double w[3], double out[3]) {
 }
 
 // Where the world point `w` on object `o` is at frame k + 1 (rigid with the object).
-void MoveWithObject(const Object& o, const synth::Ground& g, int k, const double w[3], double out[3]) {
+void MoveWithObject(
+    const Object& o, const synth::Ground& g, int k, const double w[3], double out[3]) {
   const Pose2& a = o.PoseAt(k);
   const Pose2& b = o.PoseAt(k + 1);
   const double za = g.Height(a.x, a.y), zb = g.Height(b.x, b.y);
   const double ca = std::cos(a.yaw), sa = std::sin(a.yaw);
-  const double lx = ca * (w[0] - a.x) + sa * (w[1] - a.y), ly = -sa * (w[0] - a.x) + ca * (w[1] - a.y);
+  const double lx = ca * (w[0] - a.x) + sa * (w[1] - a.y),
+               ly = -sa * (w[0] - a.x) + ca * (w[1] - a.y);
   const double cb = std::cos(b.yaw), sb = std::sin(b.yaw);
   out[0] = b.x + cb * lx - sb * ly;
   out[1] = b.y + sb * lx + cb * ly;
@@ -65,14 +67,19 @@ void MoveWithObject(const Object& o, const synth::Ground& g, int k, const double
 
 }  // namespace
 
-std::vector<Frame> GenerateSynthScene(const SynthPreset& preset, std::uint64_t seed, int scene_index, int frames) {
-  std::mt19937_64 rng(seed * 1000003ULL + static_cast<std::uint64_t>(scene_index) * 7919ULL + 17ULL);
+std::vector<Frame> GenerateSynthScene(const SynthPreset& preset,
+                                      std::uint64_t seed,
+                                      int scene_index,
+                                      int frames) {
+  std::mt19937_64 rng(seed * 1000003ULL + static_cast<std::uint64_t>(scene_index) * 7919ULL +
+                      17ULL);
   const World world = synth::BuildWorld(preset, rng, frames);
   std::normal_distribution<double> noise(0.0, preset.range_noise);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::normal_distribution<double> pose_xy(0.0, preset.pose_noise_xy);
   std::normal_distribution<double> pose_yaw(0.0, preset.pose_noise_yaw_deg * M_PI / 180.0);
-  const std::string scene = "synth-" + preset.name + "-" + std::to_string(seed) + "-" + std::to_string(scene_index);
+  const std::string scene =
+      "synth-" + preset.name + "-" + std::to_string(seed) + "-" + std::to_string(scene_index);
   const int n_objects = static_cast<int>(world.objects.size());
 
   std::vector<Frame> out;
@@ -105,9 +112,11 @@ std::vector<Frame> GenerateSynthScene(const SynthPreset& preset, std::uint64_t s
         }
         const double centre = std::atan2(dy, dx) - s.yaw;
         const double half = std::asin(std::min(1.0, (o.radius + 0.3) / dist));
-        const int from = static_cast<int>(std::floor((centre - half - phase) / (2 * M_PI) * columns));
+        const int from =
+            static_cast<int>(std::floor((centre - half - phase) / (2 * M_PI) * columns));
         const int to = static_cast<int>(std::ceil((centre + half - phase) / (2 * M_PI) * columns));
-        for (int c = from; c <= to; ++c) candidates[static_cast<std::size_t>(((c % columns) + columns) % columns)].push_back(i);
+        for (int c = from; c <= to; ++c)
+          candidates[static_cast<std::size_t>(((c % columns) + columns) % columns)].push_back(i);
       }
       for (double elevation_deg : lidar.elevations_deg) {
         const double e = elevation_deg * M_PI / 180.0;
@@ -118,25 +127,45 @@ std::vector<Frame> GenerateSynthScene(const SynthPreset& preset, std::uint64_t s
           hit.t = preset.max_range;
           synth::IntersectGround(world.ground, origin, d, preset.min_range, preset.max_range, hit);
           for (int i : candidates[static_cast<std::size_t>(col)]) {
-            const bool any = synth::IntersectObject(world.objects[static_cast<std::size_t>(i)], k, world.ground,
-                                                    origin, d, preset.min_range, preset.max_range, i, hit);
-            if (any && world.objects[static_cast<std::size_t>(i)].kind == Kind::kAgent) ++hits_any[static_cast<std::size_t>(i)];
+            const bool any = synth::IntersectObject(world.objects[static_cast<std::size_t>(i)],
+                                                    k,
+                                                    world.ground,
+                                                    origin,
+                                                    d,
+                                                    preset.min_range,
+                                                    preset.max_range,
+                                                    i,
+                                                    hit);
+            if (any && world.objects[static_cast<std::size_t>(i)].kind == Kind::kAgent)
+              ++hits_any[static_cast<std::size_t>(i)];
           }
           if (hit.t >= preset.max_range) continue;  // no return
           if (hit.object >= 0) ++hits_nearest[static_cast<std::size_t>(hit.object)];
           if (unit(rng) < preset.dropout) continue;
           double t = hit.t;
           int owner = hit.object;
-          std::uint8_t kind = owner < 0 ? 0 : static_cast<std::uint8_t>(world.objects[static_cast<std::size_t>(owner)].kind);
-          if (owner >= 0 && kind == 2 && hit.edge_distance < preset.mixed_edge && unit(rng) < preset.mixed_probability) {
-            // Mixed return: the beam footprint straddles the edge; range between fore- and background.
+          std::uint8_t kind =
+              owner < 0
+                  ? 0
+                  : static_cast<std::uint8_t>(world.objects[static_cast<std::size_t>(owner)].kind);
+          if (owner >= 0 && kind == 2 && hit.edge_distance < preset.mixed_edge &&
+              unit(rng) < preset.mixed_probability) {
+            // Mixed return: the beam footprint straddles the edge; range between fore- and
+            // background.
             Hit behind;
             behind.t = preset.max_range;
             synth::IntersectGround(world.ground, origin, d, t, preset.max_range, behind);
             for (int i : candidates[static_cast<std::size_t>(col)])
               if (i != owner)
-                synth::IntersectObject(world.objects[static_cast<std::size_t>(i)], k, world.ground, origin, d, t,
-                                       preset.max_range, i, behind);
+                synth::IntersectObject(world.objects[static_cast<std::size_t>(i)],
+                                       k,
+                                       world.ground,
+                                       origin,
+                                       d,
+                                       t,
+                                       preset.max_range,
+                                       i,
+                                       behind);
             if (behind.t < preset.max_range) {
               t = 0.5 * (t + behind.t);
               owner = -2;  // belongs to nothing: background, static
@@ -147,9 +176,10 @@ std::vector<Frame> GenerateSynthScene(const SynthPreset& preset, std::uint64_t s
           const double w[3] = {origin[0] + t * d[0], origin[1] + t * d[1], origin[2] + t * d[2]};
           double p[3], moved_w[3], q[3];
           ToSensor(s0, w, p);  // every lidar's points are stored in the first lidar's frame
-          const Object* agent = (owner >= 0 && world.objects[static_cast<std::size_t>(owner)].kind == Kind::kAgent)
-                                    ? &world.objects[static_cast<std::size_t>(owner)]
-                                    : nullptr;
+          const Object* agent =
+              (owner >= 0 && world.objects[static_cast<std::size_t>(owner)].kind == Kind::kAgent)
+                  ? &world.objects[static_cast<std::size_t>(owner)]
+                  : nullptr;
           if (agent && has_next) {
             MoveWithObject(*agent, world.ground, k, w, moved_w);
           } else {
@@ -175,14 +205,16 @@ std::vector<Frame> GenerateSynthScene(const SynthPreset& preset, std::uint64_t s
     Frame f;
     f.scene = scene;
     f.timestamp_s = 1.6e9 + scene_index * 1000.0 + 0.1 * k;
-    f.key = std::to_string(1600000000000000000LL + static_cast<long long>(scene_index) * 1000000000000LL +
+    f.key = std::to_string(1600000000000000000LL +
+                           static_cast<long long>(scene_index) * 1000000000000LL +
                            static_cast<long long>(k) * 100000000LL);
     f.points = torch::from_blob(pts.data(), {n, 3}, torch::kFloat32).clone();
     SensorPose stored = s0;
     stored.x += pose_xy(rng), stored.y += pose_xy(rng), stored.yaw += pose_yaw(rng);
     f.pose = PoseMatrix(preset.pose_noise_xy > 0 || preset.pose_noise_yaw_deg > 0 ? stored : s0);
     f.ground_mask = torch::empty({n}, torch::kBool);
-    for (int64_t i = 0; i < n; ++i) f.ground_mask[i] = static_cast<bool>(ground[static_cast<std::size_t>(i)]);
+    for (int64_t i = 0; i < n; ++i)
+      f.ground_mask[i] = static_cast<bool>(ground[static_cast<std::size_t>(i)]);
     f.lidar_id = torch::from_blob(lidar_id.data(), {n}, torch::kUInt8).clone();
     f.lidar_dt = torch::from_blob(dt.data(), {n}, torch::kFloat32).clone();
     f.extra["synth_hit"] = torch::from_blob(hit_kind.data(), {n}, torch::kUInt8).clone();
@@ -191,10 +223,14 @@ std::vector<Frame> GenerateSynthScene(const SynthPreset& preset, std::uint64_t s
     for (int i = 0; i < n_objects; ++i) {
       const Object& o = world.objects[static_cast<std::size_t>(i)];
       if (o.kind != Kind::kAgent || hits_any[static_cast<std::size_t>(i)] == 0) continue;
-      vis.insert(vis.end(), {o.instance, hits_nearest[static_cast<std::size_t>(i)], hits_any[static_cast<std::size_t>(i)]});
+      vis.insert(vis.end(),
+                 {o.instance,
+                  hits_nearest[static_cast<std::size_t>(i)],
+                  hits_any[static_cast<std::size_t>(i)]});
     }
     f.extra["synth_visibility"] =
-        torch::from_blob(vis.data(), {static_cast<int64_t>(vis.size() / 3), 3}, torch::kInt64).clone();
+        torch::from_blob(vis.data(), {static_cast<int64_t>(vis.size() / 3), 3}, torch::kInt64)
+            .clone();
     if (has_next) {
       f.flow = torch::from_blob(flow.data(), {n, 3}, torch::kFloat32).clone();
       f.flow_is_valid = torch::ones({n}, torch::kBool);

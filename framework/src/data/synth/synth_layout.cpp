@@ -12,15 +12,17 @@
 namespace teflow::synth {
 namespace {
 
-constexpr double kDt = 0.1;       // seconds per frame
-constexpr int kSubsteps = 10;     // integration steps per frame
+constexpr double kDt = 0.1;    // seconds per frame
+constexpr int kSubsteps = 10;  // integration steps per frame
 constexpr double kRoadHalf = 8.0;
 
 // AV2 category indices (reference/data-and-evaluation.md §3.8).
 constexpr std::uint8_t kRegularVehicle = 19, kTruck = 25, kBoxTruck = 6, kBus = 7, kTruckCab = 26,
                        kTrailer = 27, kPedestrian = 17, kBicyclist = 4;
 
-double Uniform(std::mt19937_64& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
+double Uniform(std::mt19937_64& rng, double a, double b) {
+  return std::uniform_real_distribution<double>(a, b)(rng);
+}
 bool Chance(std::mt19937_64& rng, double p) { return Uniform(rng, 0, 1) < p; }
 
 // A motion phase: from time `start` (s), apply `accel` (m/s²) and `yaw_rate` (rad/s) until the
@@ -56,7 +58,11 @@ std::vector<Pose2> Integrate(const Motion& m, int frames) {
   return poses;
 }
 
-Object MakeBoxObject(Kind kind, std::uint8_t category, std::int16_t instance, double length, double width,
+Object MakeBoxObject(Kind kind,
+                     std::uint8_t category,
+                     std::int16_t instance,
+                     double length,
+                     double width,
                      double height) {
   Object o;
   o.kind = kind;
@@ -72,7 +78,10 @@ Object MakeBoxObject(Kind kind, std::uint8_t category, std::int16_t instance, do
   return o;
 }
 
-Object Static(const std::vector<Box>& boxes, const std::vector<Cylinder>& cylinders, double x, double y) {
+Object Static(const std::vector<Box>& boxes,
+              const std::vector<Cylinder>& cylinders,
+              double x,
+              double y) {
   Object o;
   o.kind = Kind::kStatic;
   o.boxes = boxes;
@@ -102,7 +111,8 @@ Motion RoadMotion(std::mt19937_64& rng, Pose2 start, double speed, double durati
   } else if (may_turn) {
     const double radius = Uniform(rng, 10, 25), angle = (Chance(rng, 0.5) ? 1 : -1) * M_PI / 2;
     const double yaw_rate = std::copysign(speed / radius, angle);
-    m.phases = {{0, -0.5, 0}, {at, 0, yaw_rate}, {at + std::abs(angle) / std::abs(yaw_rate), 0.5, 0}};
+    m.phases = {
+        {0, -0.5, 0}, {at, 0, yaw_rate}, {at + std::abs(angle) / std::abs(yaw_rate), 0.5, 0}};
   } else {
     m.phases = {{0, 0, 0}};
   }
@@ -132,16 +142,21 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
     if (r < 0.4) {
       ego.phases = {{0, 0.3, 0}};
     } else if (r < 0.7) {  // brake to a stop before the crossing, wait, go
-      ego.phases = {{0, 0, 0}, {reach * 0.5, -3.0, 0}, {reach * 0.5 + ego_speed / 3.0 + 1.5, 1.5, 0}};
+      ego.phases = {
+          {0, 0, 0}, {reach * 0.5, -3.0, 0}, {reach * 0.5 + ego_speed / 3.0 + 1.5, 1.5, 0}};
     } else {  // left turn onto the cross road (radius ~ 10 m)
       const double radius = 10.0;
-      ego.phases = {{0, 0, 0}, {reach, 0, ego_speed / radius}, {reach + (M_PI / 2) * radius / ego_speed, 0, 0}};
+      ego.phases = {{0, 0, 0},
+                    {reach, 0, ego_speed / radius},
+                    {reach + (M_PI / 2) * radius / ego_speed, 0, 0}};
     }
     world.ego = Integrate(ego, frames);
   }
 
   // Structures: curbs (segments), poles, trees, buildings along both sides, away from the crossing.
-  auto near_cross = [&](double x, double margin) { return std::abs(x - cross_x) < kRoadHalf + margin; };
+  auto near_cross = [&](double x, double margin) {
+    return std::abs(x - cross_x) < kRoadHalf + margin;
+  };
   for (int side : {-1, 1}) {
     for (double x = x_min; x < x_max; x += 20.0) {
       if (near_cross(x + 10.0, 2.0)) continue;
@@ -155,11 +170,15 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
     for (double x = x_min + Uniform(rng, 0, 10); x < x_max; x += Uniform(rng, 12, 20)) {
       if (near_cross(x, 3.0)) continue;
       if (Chance(rng, 0.5)) {
-        world.objects.push_back(Static({}, {Cylinder{0, 0, 0.12, 0, Uniform(rng, 5, 8)}}, x, side * 10.5));
+        world.objects.push_back(
+            Static({}, {Cylinder{0, 0, 0.12, 0, Uniform(rng, 5, 8)}}, x, side * 10.5));
       } else {
         const double crown = Uniform(rng, 1.2, 2.2);
         world.objects.push_back(
-            Static({}, {Cylinder{0, 0, 0.2, 0, 2.6}, Cylinder{0, 0, crown, 2.4, 2.4 + 2 * crown}}, x, side * 10.5));
+            Static({},
+                   {Cylinder{0, 0, 0.2, 0, 2.6}, Cylinder{0, 0, crown, 2.4, 2.4 + 2 * crown}},
+                   x,
+                   side * 10.5));
       }
     }
     for (double x = x_min; x < x_max;) {
@@ -170,7 +189,8 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
         b.hx = w / 2;
         b.hy = depth / 2;
         b.z1 = Uniform(rng, 5, 22);
-        world.objects.push_back(Static({b}, {}, cx, side * (13.0 + depth / 2 + Uniform(rng, 0, 3))));
+        world.objects.push_back(
+            Static({b}, {}, cx, side * (13.0 + depth / 2 + Uniform(rng, 0, 3))));
       }
       x += w + gap;
     }
@@ -181,7 +201,8 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
         b.hx = Uniform(rng, 4, 8);
         b.hy = Uniform(rng, 5, 10);
         b.z1 = Uniform(rng, 5, 18);
-        world.objects.push_back(Static({b}, {}, cross_x + cross_side * (kRoadHalf + 5.0 + b.hx), side * (y + b.hy)));
+        world.objects.push_back(
+            Static({b}, {}, cross_x + cross_side * (kRoadHalf + 5.0 + b.hx), side * (y + b.hy)));
       }
     }
   }
@@ -192,7 +213,8 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
     world.objects.push_back(std::move(o));
   };
   auto lane_start = [&](double lane_y, int direction) {
-    const double x = direction > 0 ? Uniform(rng, x_min + 10, x_max - 40) : Uniform(rng, x_min + 40, x_max - 10);
+    const double x =
+        direction > 0 ? Uniform(rng, x_min + 10, x_max - 40) : Uniform(rng, x_min + 40, x_max - 10);
     return Pose2{x, lane_y, direction > 0 ? 0.0 : M_PI};
   };
   auto random_lane = [&](int& direction) {
@@ -206,26 +228,45 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
     const int side = Chance(rng, 0.5) ? 1 : -1;
     double x = Uniform(rng, x_min + 5, x_max - 5);
     if (near_cross(x, 3.0)) x += 2 * kRoadHalf + 8.0;
-    Object car = MakeBoxObject(Kind::kAgent, kRegularVehicle, next_instance++, Uniform(rng, 4.2, 4.9), 1.9,
+    Object car = MakeBoxObject(Kind::kAgent,
+                               kRegularVehicle,
+                               next_instance++,
+                               Uniform(rng, 4.2, 4.9),
+                               1.9,
                                Uniform(rng, 1.4, 1.7));
     add_agent(car, {Pose2{x, side * 7.0, side > 0 ? M_PI : 0.0}});
   }
   // Moving vehicles: cars, trucks, buses (in the lanes; one in four on the cross road).
-  auto vehicle = [&](std::uint8_t category, double len, double wid, double hei, double vmin, double vmax) {
-    int direction = 1;
-    Pose2 start;
-    if (Chance(rng, 0.25)) {
-      direction = Chance(rng, 0.5) ? 1 : -1;
-      start = Pose2{cross_x + (direction > 0 ? 1.75 : -1.75), direction > 0 ? Uniform(rng, -60, -15) : Uniform(rng, 15, 60),
-                    direction > 0 ? M_PI / 2 : -M_PI / 2};
-    } else {
-      start = lane_start(random_lane(direction), direction);
-    }
-    Object o = MakeBoxObject(Kind::kAgent, category, next_instance++, len, wid, hei);
-    add_agent(o, Integrate(RoadMotion(rng, start, Uniform(rng, vmin, vmax), duration, true), frames));
-  };
-  for (int i = 0; i < preset.cars; ++i) vehicle(kRegularVehicle, Uniform(rng, 4.2, 5.0), Uniform(rng, 1.8, 2.0), Uniform(rng, 1.4, 1.8), 4, 14);
-  for (int i = 0; i < preset.trucks; ++i) vehicle(Chance(rng, 0.5) ? kTruck : kBoxTruck, Uniform(rng, 7, 9), 2.5, Uniform(rng, 3.0, 3.6), 3, 10);
+  auto vehicle =
+      [&](std::uint8_t category, double len, double wid, double hei, double vmin, double vmax) {
+        int direction = 1;
+        Pose2 start;
+        if (Chance(rng, 0.25)) {
+          direction = Chance(rng, 0.5) ? 1 : -1;
+          start = Pose2{cross_x + (direction > 0 ? 1.75 : -1.75),
+                        direction > 0 ? Uniform(rng, -60, -15) : Uniform(rng, 15, 60),
+                        direction > 0 ? M_PI / 2 : -M_PI / 2};
+        } else {
+          start = lane_start(random_lane(direction), direction);
+        }
+        Object o = MakeBoxObject(Kind::kAgent, category, next_instance++, len, wid, hei);
+        add_agent(
+            o, Integrate(RoadMotion(rng, start, Uniform(rng, vmin, vmax), duration, true), frames));
+      };
+  for (int i = 0; i < preset.cars; ++i)
+    vehicle(kRegularVehicle,
+            Uniform(rng, 4.2, 5.0),
+            Uniform(rng, 1.8, 2.0),
+            Uniform(rng, 1.4, 1.8),
+            4,
+            14);
+  for (int i = 0; i < preset.trucks; ++i)
+    vehicle(Chance(rng, 0.5) ? kTruck : kBoxTruck,
+            Uniform(rng, 7, 9),
+            2.5,
+            Uniform(rng, 3.0, 3.6),
+            3,
+            10);
   for (int i = 0; i < preset.buses; ++i) vehicle(kBus, Uniform(rng, 11, 13), 2.6, 3.2, 3, 9);
 
   // Articulated truck: a cab pulling a trailer hinged 0.5 m behind it (kinematic trailer model).
@@ -234,7 +275,9 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
     const Pose2 start = lane_start(random_lane(direction), direction);
     Motion m = RoadMotion(rng, start, Uniform(rng, 3, 9), duration, false);
     // Make it turn often: the articulation is the point of this agent.
-    if (Chance(rng, 0.6)) m.phases = {{0, 0, 0}, {Uniform(rng, 0, duration * 0.3), 0, std::copysign(0.15, Uniform(rng, -1, 1))}};
+    if (Chance(rng, 0.6))
+      m.phases = {{0, 0, 0},
+                  {Uniform(rng, 0, duration * 0.3), 0, std::copysign(0.15, Uniform(rng, -1, 1))}};
     const std::vector<Pose2> cab = Integrate(m, frames);
     const double cab_len = 6.0, trailer_len = 12.0;
     std::vector<Pose2> trailer;
@@ -246,11 +289,13 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
       }
       const double hinge_x = cab[k].x - (cab_len / 2 + 0.5) * std::cos(cab[k].yaw);
       const double hinge_y = cab[k].y - (cab_len / 2 + 0.5) * std::sin(cab[k].yaw);
-      trailer.push_back(Pose2{hinge_x - trailer_len / 2 * std::cos(trailer_yaw), hinge_y - trailer_len / 2 * std::sin(trailer_yaw),
+      trailer.push_back(Pose2{hinge_x - trailer_len / 2 * std::cos(trailer_yaw),
+                              hinge_y - trailer_len / 2 * std::sin(trailer_yaw),
                               trailer_yaw});
     }
     add_agent(MakeBoxObject(Kind::kAgent, kTruckCab, next_instance++, cab_len, 2.5, 3.6), cab);
-    add_agent(MakeBoxObject(Kind::kAgent, kTrailer, next_instance++, trailer_len, 2.5, 3.9), trailer);
+    add_agent(MakeBoxObject(Kind::kAgent, kTrailer, next_instance++, trailer_len, 2.5, 3.9),
+              trailer);
   }
 
   // Pedestrians: along the sidewalks, crossing the road, stopping, turning.
@@ -263,7 +308,9 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
     if (r < 0.3) {  // cross the main road
       m.start = Pose2{Uniform(rng, 5, x_max * 0.6), side * 9.0, side > 0 ? -M_PI / 2 : M_PI / 2};
     } else {
-      m.start = Pose2{Uniform(rng, x_min + 5, x_max - 5), side * Uniform(rng, 8.8, 10.0), Chance(rng, 0.5) ? 0.0 : M_PI};
+      m.start = Pose2{Uniform(rng, x_min + 5, x_max - 5),
+                      side * Uniform(rng, 8.8, 10.0),
+                      Chance(rng, 0.5) ? 0.0 : M_PI};
     }
     const double at = Uniform(rng, 0, std::max(0.5, duration * 0.6));
     const double kind = Uniform(rng, 0, 1);
@@ -274,8 +321,12 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
     } else if (kind < 0.65) {
       m.phases = {{0, 0.4, 0}, {at, -0.6, 0}};  // speed up, slow down
     }
-    Object o = MakeBoxObject(Kind::kAgent, kPedestrian, next_instance++, Uniform(rng, 0.45, 0.65),
-                             Uniform(rng, 0.4, 0.6), Uniform(rng, 1.5, 1.9));
+    Object o = MakeBoxObject(Kind::kAgent,
+                             kPedestrian,
+                             next_instance++,
+                             Uniform(rng, 0.45, 0.65),
+                             Uniform(rng, 0.4, 0.6),
+                             Uniform(rng, 1.5, 1.9));
     add_agent(o, Integrate(m, frames));
   }
   // Cyclists at the lane edge.

@@ -8,7 +8,13 @@ namespace teflow::synth {
 namespace {
 
 // Ray in the frame of a box placed at (bx, by, bz) with yaw `yaw` (world -> local).
-void ToLocal(double bx, double by, double bz, double yaw, const double o[3], const double d[3], double lo[3],
+void ToLocal(double bx,
+             double by,
+             double bz,
+             double yaw,
+             const double o[3],
+             const double d[3],
+             double lo[3],
              double ld[3]) {
   const double c = std::cos(yaw), s = std::sin(yaw);
   const double px = o[0] - bx, py = o[1] - by;
@@ -21,7 +27,11 @@ void ToLocal(double bx, double by, double bz, double yaw, const double o[3], con
 }
 
 // Slab test against [-hx, hx] x [-hy, hy] x [z0, z1]; returns entry distance and the axis hit.
-bool Slab(const double lo[3], const double ld[3], const double lower[3], const double upper[3], double& t_enter,
+bool Slab(const double lo[3],
+          const double ld[3],
+          const double lower[3],
+          const double upper[3],
+          double& t_enter,
           int& axis) {
   double t0 = -1e30, t1 = 1e30;
   axis = -1;
@@ -45,7 +55,11 @@ bool Slab(const double lo[3], const double ld[3], const double lower[3], const d
 
 }  // namespace
 
-bool IntersectGround(const Ground& ground, const double o[3], const double d[3], double t_min, double t_max,
+bool IntersectGround(const Ground& ground,
+                     const double o[3],
+                     const double d[3],
+                     double t_min,
+                     double t_max,
                      Hit& hit) {
   // z = sx x + sy y  <=>  (o + t d)·n = 0 with n = (sx, sy, -1).
   const double denom = ground.slope_x * d[0] + ground.slope_y * d[1] - d[2];
@@ -58,8 +72,15 @@ bool IntersectGround(const Ground& ground, const double o[3], const double d[3],
   return true;
 }
 
-bool IntersectObject(const Object& object, int frame, const Ground& ground, const double o[3], const double d[3],
-                     double t_min, double t_max, int index, Hit& hit) {
+bool IntersectObject(const Object& object,
+                     int frame,
+                     const Ground& ground,
+                     const double o[3],
+                     const double d[3],
+                     double t_min,
+                     double t_max,
+                     int index,
+                     Hit& hit) {
   const Pose2& p = object.PoseAt(frame);
   const double bz = ground.Height(p.x, p.y);
   bool any = false;

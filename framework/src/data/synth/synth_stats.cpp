@@ -1,9 +1,9 @@
 // Statistics of generated scenes, for `teflow synth` and for comparing with real data.
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "teflow/data/categories.hpp"
 #include "teflow/data/synth.hpp"
@@ -38,7 +38,8 @@ SynthStats ComputeSynthStats(const std::vector<std::vector<Frame>>& scenes) {
       ground += f.ground_mask.sum().item<double>();
       const auto vis = f.extra.find("synth_visibility");
       if (vis != f.extra.end() && vis->second.size(0) > 0) {
-        const torch::Tensor ratio = vis->second.select(1, 1).to(torch::kFloat64) / vis->second.select(1, 2).to(torch::kFloat64);
+        const torch::Tensor ratio = vis->second.select(1, 1).to(torch::kFloat64) /
+                                    vis->second.select(1, 2).to(torch::kFloat64);
         visible += (vis->second.select(1, 1) > 0).sum().item<int64_t>();
         occluded += ((vis->second.select(1, 1) > 0) & (ratio < 0.6)).sum().item<int64_t>();
       }
@@ -63,20 +64,33 @@ SynthStats ComputeSynthStats(const std::vector<std::vector<Frame>>& scenes) {
                                    Percentile(speeds[static_cast<std::size_t>(m)], 0.5),
                                    Percentile(speeds[static_cast<std::size_t>(m)], 0.9)});
   }
-  s.partly_occluded_agents = visible > 0 ? static_cast<double>(occluded) / static_cast<double>(visible) : 0.0;
+  s.partly_occluded_agents =
+      visible > 0 ? static_cast<double>(occluded) / static_cast<double>(visible) : 0.0;
   return s;
 }
 
 std::string SynthStats::ToText() const {
   std::ostringstream out;
   char line[256];
-  std::snprintf(line, sizeof line, "frames %lld, points per frame %.0f, ground %.1f %%, partly occluded agents %.1f %%\n",
-                static_cast<long long>(frames), points_per_frame, 100 * ground_fraction, 100 * partly_occluded_agents);
+  std::snprintf(
+      line,
+      sizeof line,
+      "frames %lld, points per frame %.0f, ground %.1f %%, partly occluded agents %.1f %%\n",
+      static_cast<long long>(frames),
+      points_per_frame,
+      100 * ground_fraction,
+      100 * partly_occluded_agents);
   out << line;
   out << "  class            dynamic %   speed p10 / p50 / p90 (m/s)\n";
   for (std::size_t m = 0; m < classes.size(); ++m) {
-    std::snprintf(line, sizeof line, "  %-16s %8.2f    %5.1f / %5.1f / %5.1f\n", classes[m].c_str(), 100 * dynamic_fraction[m],
-                  speed_percentiles[m][0], speed_percentiles[m][1], speed_percentiles[m][2]);
+    std::snprintf(line,
+                  sizeof line,
+                  "  %-16s %8.2f    %5.1f / %5.1f / %5.1f\n",
+                  classes[m].c_str(),
+                  100 * dynamic_fraction[m],
+                  speed_percentiles[m][0],
+                  speed_percentiles[m][1],
+                  speed_percentiles[m][2]);
     out << line;
   }
   return out.str();

@@ -38,9 +38,11 @@ struct Object {
   std::int16_t instance = 0;  ///< 0 for structures
   std::vector<Box> boxes;
   std::vector<Cylinder> cylinders;
-  std::vector<Pose2> poses;   ///< per frame (frames + 1 entries for agents; 1 for static)
-  double radius = 1.0;        ///< bounding radius around the origin (broad phase)
-  const Pose2& PoseAt(int frame) const { return poses.size() == 1 ? poses[0] : poses[static_cast<std::size_t>(frame)]; }
+  std::vector<Pose2> poses;  ///< per frame (frames + 1 entries for agents; 1 for static)
+  double radius = 1.0;       ///< bounding radius around the origin (broad phase)
+  const Pose2& PoseAt(int frame) const {
+    return poses.size() == 1 ? poses[0] : poses[static_cast<std::size_t>(frame)];
+  }
 };
 
 struct World {
@@ -62,10 +64,21 @@ struct Hit {
 
 /// Intersect a ray (origin o, unit direction d, world frame) with one object at `frame`; returns
 /// false if it misses within (t_min, t_max). Updates `hit` when nearer.
-bool IntersectObject(const Object& object, int frame, const Ground& ground, const double o[3],
-                     const double d[3], double t_min, double t_max, int index, Hit& hit);
+bool IntersectObject(const Object& object,
+                     int frame,
+                     const Ground& ground,
+                     const double o[3],
+                     const double d[3],
+                     double t_min,
+                     double t_max,
+                     int index,
+                     Hit& hit);
 /// Intersect with the ground plane.
-bool IntersectGround(const Ground& ground, const double o[3], const double d[3], double t_min, double t_max,
+bool IntersectGround(const Ground& ground,
+                     const double o[3],
+                     const double d[3],
+                     double t_min,
+                     double t_max,
                      Hit& hit);
 
 }  // namespace teflow::synth

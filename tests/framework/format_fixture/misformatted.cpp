@@ -1,0 +1,1 @@
+int  misformatted( int a ){return a;}
