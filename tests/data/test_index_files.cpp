@@ -126,5 +126,19 @@ TEST(IndexFiles, SelfContainingAndDeeplyNestedListsAreRefusedCleanly) {
   fs::remove_all(dir);
 }
 
+// Found by fuzz_index_pickle (a 10 s timeout): BINUNICODE8 with a length of 2^64 - 9 made the
+// bounds check's sum wrap, and the reader went back to byte 2 and read the same opcodes forever.
+TEST(IndexFiles, AStringLengthNear2To64IsTruncationNotAHang) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("teflow_index_huge_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string huge = (dir / "huge.pkl").string();
+  std::ofstream(huge, std::ios::binary)
+      << std::string("\x80\x94\x8d\xf7\xff\xff\xff\xff\xff\xff\xff\x8drrrrrrrr\x01", 21);
+  EXPECT_NE(test::ErrorOf<DataError>([&] { ReadIndexPkl(huge); }).find("truncated"),
+            std::string::npos);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace teflow

@@ -120,7 +120,9 @@ class Reader {
                     ": " + what);
   }
   std::string Take(std::uint64_t n) {
-    if (pos_ + n > b_.size()) Fail("truncated");
+    // n - not pos_ + n - against what is left: a length near 2^64 (BINUNICODE8) must not wrap
+    // around to a small sum and send the reader back to an earlier byte, forever.
+    if (n > b_.size() - pos_) Fail("truncated");
     std::string s = b_.substr(pos_, n);
     pos_ += n;
     return s;
