@@ -3,6 +3,7 @@
 // resolved options.
 #include <iomanip>
 #include <ostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -12,10 +13,21 @@
 
 namespace teflow {
 
-using run_detail::Indent;
 using run_detail::IsSolverVariant;
 using run_detail::Number;
 using run_detail::VariantDir;
+
+namespace {
+
+std::string Indent(const std::string& text, int spaces) {
+  std::istringstream in(text);
+  std::string line, out;
+  while (std::getline(in, line))
+    out += std::string(static_cast<std::size_t>(spaces), ' ') + line + "\n";
+  return out;
+}
+
+}  // namespace
 
 void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostream& out) {
   const ExperimentMeta& meta = plan.meta();

@@ -24,14 +24,6 @@ inline std::filesystem::path VariantDir(const ExperimentPlan& plan, const Varian
   return std::filesystem::path(v.config.runtime().output_dir()) / plan.meta().name() / v.name;
 }
 
-inline std::string Indent(const std::string& text, int spaces) {
-  std::istringstream in(text);
-  std::string line, out;
-  while (std::getline(in, line))
-    out += std::string(static_cast<std::size_t>(spaces), ' ') + line + "\n";
-  return out;
-}
-
 inline std::string Number(double v) {
   std::ostringstream s;
   s << v;
