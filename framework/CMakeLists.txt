@@ -78,6 +78,15 @@ add_library(teflow_core SHARED
   src/dist/shard.cpp
   src/dist/local_launcher.cpp
   src/train/trainer.cpp
+  src/train/checkpoint.cpp
+  src/train/lr_schedule.cpp
+  src/train/optimizer_factory.cpp
+  src/train/observers/train_observer.cpp
+  src/train/observers/metrics_log.cpp
+  src/train/observers/validator.cpp
+  src/train/observers/checkpointer.cpp
+  src/train/observers/loss_curve_drawer.cpp
+  src/train/observers/progress_reporter.cpp
   src/eval/evaluate_backbone.cpp
   src/eval/evaluate_solver.cpp
   src/solvers/neural_prior.cpp

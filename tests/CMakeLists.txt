@@ -63,7 +63,8 @@ teflow_test(test_framework SOURCES
   train/test_augment.cpp
   train/test_objective.cpp
   train/test_step_profile.cpp
-  train/test_model_file.cpp)
+  train/test_model_file.cpp
+  train/test_train_loop.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp

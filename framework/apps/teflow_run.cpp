@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
   teflow_apps::OverrideFlags overrides;
   bool dry_run = false, resume = false, evaluate_only = false;
   std::string checkpoint;
-  long long threads = -1;
+  long long threads = -1, fault_kill_at_step = 0;
   app.add_option("experiment", file, "experiment YAML, e.g. experiments/ablate_pool.yaml")
       ->required();
   app.add_option("--profile", profile, "smoke | cpu | paper (default: the file's default_profile)");
@@ -75,6 +75,11 @@ int main(int argc, char** argv) {
                  nproc,
                  "data-parallel: start N ranks on this machine (see README, \"Several processes "
                  "and machines\")");
+  app.add_option("--fault-kill-at-step",
+                 fault_kill_at_step,
+                 "testing: the trainer kills its own process with SIGKILL right after step N, as a "
+                 "crash would (to test --resume)")
+      ->group("Testing");
   try {
     std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
     app.parse(reversed);
@@ -115,6 +120,7 @@ int main(int argc, char** argv) {
     options.dry_run = dry_run;
     options.resume = resume;
     options.evaluate_checkpoint = checkpoint;
+    options.fault_kill_at_step = fault_kill_at_step;
     options.group = group.get();
     return teflow::RunExperiment(plan, teflow::Registry::Global(), options, std::cout);
   } catch (const teflow::Error& e) {

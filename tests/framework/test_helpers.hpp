@@ -1,7 +1,10 @@
 // Helpers shared by the framework tests.
 #pragma once
 
+#include <unistd.h>
+
 #include <exception>
+#include <filesystem>
 #include <string>
 
 #include "teflow/core/error.hpp"
@@ -11,6 +14,15 @@ namespace teflow::test {
 /// Path of a file in tests/framework/fixtures/.
 inline std::string Fixture(const std::string& name) {
   return std::string(TEFLOW_FIXTURES) + "/" + name;
+}
+
+/// An empty folder teflow_<name>_<pid> under the system's temporary folder (emptied first).
+inline std::filesystem::path TempDir(const std::string& name) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("teflow_" + name + "_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 
 /// The message of the E that `f` throws; a marker string when it throws something else or nothing.

@@ -579,7 +579,7 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   ASSERT_EQ(straight.code, 0) << straight.output;
   // 8 steps per epoch (2 scenes x 4 target frames, batch 1), checkpoints at steps 5, 8, 10, 15, 16,
   // ...: killed at step 12, in the middle of epoch 2, two steps after the last checkpoint.
-  const Result killed = RunCommand("TEFLOW_FAULT_KILL_AT_STEP=12 " + command("b"));
+  const Result killed = RunCommand(command("b") + " --fault-kill-at-step 12");
   EXPECT_NE(killed.code, 0) << killed.output;
   const fs::path variant = dir / "b/ablate_pool/both";
   EXPECT_TRUE(fs::exists(variant / "checkpoint.pt"));

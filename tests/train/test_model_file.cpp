@@ -17,16 +17,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("teflow_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 TEST(ModelFile, RecordAndWeightsRoundTrip) {
-  const fs::path dir = TempDir("model_file");
+  const fs::path dir = test::TempDir("model_file");
   torch::manual_seed(3);
   torch::nn::Linear written(4, 2);
   ModelRecord record;
@@ -56,7 +48,7 @@ TEST(ModelFile, RecordAndWeightsRoundTrip) {
 }
 
 TEST(ModelFile, AFileWithoutARecordReadsAsNone) {
-  const fs::path dir = TempDir("model_file_plain");
+  const fs::path dir = test::TempDir("model_file_plain");
   torch::nn::Linear module(3, 3);
   SaveModelFile(*module, ModelRecord{}, (dir / "model.pt").string());  // no name: the weights alone
   EXPECT_FALSE(ModelFile((dir / "model.pt").string()).record().has_value());
@@ -68,7 +60,7 @@ TEST(ModelFile, AFileWithoutARecordReadsAsNone) {
 }
 
 TEST(ModelFile, BrokenFilesAreDataErrorsNamingThem) {
-  const fs::path dir = TempDir("model_file_broken");
+  const fs::path dir = test::TempDir("model_file_broken");
   const std::string missing = (dir / "missing.pt").string();
   EXPECT_NE(
       test::ErrorOf<DataError>([&] { ModelFile{missing}; }).find(missing + ": no such model file"),

@@ -30,6 +30,7 @@
 #include "teflow/run/report.hpp"
 #include "teflow/run/targets_stage.hpp"
 #include "teflow/train/model_file.hpp"
+#include "teflow/train/observers.hpp"
 #include "teflow/train/trainer.hpp"
 #include "variant_helpers.hpp"
 
@@ -231,10 +232,10 @@ void RunSolverVariant(const VariantPlan& v,
 void RunVariant(const VariantPlan& v,
                 const Registry& registry,
                 const fs::path& dir,
-                bool resume,
-                ProcessGroup* group,
+                const RunOptions& options,
                 VariantResult& r) {
   const ExperimentConfig& c = v.config;
+  ProcessGroup* const group = options.group;
   const bool lead = group == nullptr || group->rank() == 0;  // measures targets, evaluates, reports
   if (IsSolverVariant(c, registry)) {
     RunSolverVariant(v, registry, dir, group, r);
@@ -287,7 +288,10 @@ void RunVariant(const VariantPlan& v,
   job.window = windows;
   job.train = c.train();
   job.output_dir = dir.string();
-  job.resume = resume;
+  job.resume = options.resume;
+  std::optional<KillAtStep> fault;  // teflow-run --fault-kill-at-step N (the resume test)
+  if (options.fault_kill_at_step > 0)
+    job.observers.push_back(&fault.emplace(options.fault_kill_at_step));
   for (const char* section : {"data", "labels", "model", "supervisor", "train"}) {
     if (const ConfigNode* n = FindAtPath(v.tree, section))
       job.config_yaml += std::string(section) + ":\n" + n->ToYaml(2);
@@ -530,7 +534,7 @@ int RunExperiment(const ExperimentPlan& plan,
                   // one
       group->Barrier(kStageWait);
       r.oracle = OraclePlugins(v, registry);
-      RunVariant(v, registry, dir, options.resume, group, r);
+      RunVariant(v, registry, dir, options, r);
       results.push_back(r);
       continue;
     }
@@ -539,7 +543,7 @@ int RunExperiment(const ExperimentPlan& plan,
       if (evaluate_only) {
         EvaluateCheckpointVariant(v, registry, dir, options.evaluate_checkpoint, r);
       } else {
-        RunVariant(v, registry, dir, options.resume, nullptr, r);
+        RunVariant(v, registry, dir, options, r);
       }
     } catch (const c10::Error&
                  e) {  // a LibTorch error inside a plugin: that variant fails, the others run

@@ -6,6 +6,7 @@
 // (PrintPlan), runner.cpp (the stages).
 #pragma once
 
+#include <cstdint>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -39,6 +40,10 @@ struct TEFLOW_API RunOptions {
   /// and is evaluated as after training, into the variant's folder and the report. A folder that
   /// holds a trained run is refused (nothing finished is overwritten). Empty = train as usual.
   std::string evaluate_checkpoint;
+  /// Testing (teflow-run --fault-kill-at-step N): every variant's training kills its own process
+  /// with SIGKILL right after step N (teflow/train/observers.hpp KillAtStep), as a crash would;
+  /// 0 = never. The resume test uses it.
+  int64_t fault_kill_at_step = 0;
 };
 
 /// How one plugin named by a variant resolves against the registry.

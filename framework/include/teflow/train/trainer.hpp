@@ -5,24 +5,26 @@
 // generator seeded by (seed, epoch). Per step: a batch of `batch_size` windows, the backbone's
 // residual flow, the supervisor's terms, Σ weight·term, backward, gradient-norm clipping, the
 // optimizer step (Adam or AdamW). A non-finite loss skips the step (as the reference skips NaN
-// loss items) and is counted. The learning rate is set once per epoch e (as Lightning steps the
-// reference's schedulers): `step` multiplies lr by gamma every step_size epochs; `cosine` is
-// OpenSceneFlow's WarmupCosLR: lr·(e+1)/W for e < W, then
-// min_lr + ½(lr − min_lr)(1 + cos(π(e − W)/(E − W))) with min_lr = min_lr_factor·lr.
+// loss items) and is counted. The learning rate is set once per epoch
+// (teflow/train/lr_schedule.hpp).
 //
 // Validation (train.validation, when `validation_scenes` is not empty): after every `every`
 // epochs and after the last one, the backbone is scored on those scenes (eval mode, no
 // gradients); the lowest `monitor` value so far is saved as best.pt (model only) and best.json.
 //
-// Writes into `output_dir`: metrics.jsonl and metrics.csv (one line per step: epoch, step, lr,
-// total and every term, seconds), validation.csv (one line per validation: epoch, step, every
-// metric value), loss.png (the curves, redrawn after every epoch), checkpoint.pt every
-// `checkpoint_every` steps and after each epoch (model, optimizer, position in the epoch, the
-// running counters, the best value, LibTorch's CPU generator state, the resolved configuration),
-// model.pt (like best.pt: the weights and the model's record, teflow/train/model_file.hpp) and
-// step_profile.json (the seconds of each part of the steps: window building, forward, supervision,
-// backward, optimizer, logging, validation, checkpoints; teflow/train/step_profile.hpp) at the end.
-// Every file is written to a temporary name and renamed, so a crash never leaves half a checkpoint.
+// The loop composes batch → forward → supervise → step; everything else is an observer
+// (teflow/train/train_observer.hpp), called after every step, every epoch and at the end. The
+// standard ones (teflow/train/observers.hpp) write into `output_dir`: metrics.jsonl and metrics.csv
+// (one line per step: epoch, step, lr, total and every term, seconds), validation.csv (one line per
+// validation: epoch, step, every metric value), loss.png (the curves, redrawn after every epoch),
+// checkpoint.pt every `checkpoint_every` steps and after each epoch (teflow/train/checkpoint.hpp:
+// model, optimizer, position in the epoch, the running counters, the best value, LibTorch's CPU
+// generator state, the resolved configuration), model.pt (like best.pt: the weights and the model's
+// record, teflow/train/model_file.hpp) and step_profile.json (the seconds of each part of the
+// steps: window building, forward, supervision, backward, optimizer, logging, validation,
+// checkpoints; teflow/train/step_profile.hpp) at the end. Every file is written to a temporary name
+// and renamed, so a crash never leaves half a checkpoint. The optimizer and the learning-rate
+// schedule come from factories (teflow/train/optimizer_factory.hpp, teflow/train/lr_schedule.hpp).
 //
 // Data-parallel (`group` set, teflow/dist/): parameters and buffers start as rank 0's; each rank
 // trains on its slice of every global batch of world × batch_size windows (teflow/dist/shard.hpp;
@@ -37,9 +39,6 @@
 // Augmentation draws per (seed, epoch, step, rank) when there is more than one rank. A checkpoint
 // records the global batch, so --resume continues with another world size when the windows done in
 // the epoch are a whole number of the new global batch.
-//
-// Fault injection for the resume test: with TEFLOW_FAULT_KILL_AT_STEP=N in the environment the
-// process sends itself SIGKILL right after step N (no cleanup, as a crash or `kill -9`).
 #pragma once
 
 #include <torch/types.h>
@@ -54,7 +53,9 @@
 #include "teflow/data/scene.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/eval/evaluator.hpp"
+#include "teflow/train/lr_schedule.hpp"
 #include "teflow/train/model_file.hpp"
+#include "teflow/train/train_observer.hpp"
 #include "teflow/train/train_options.hpp"
 
 namespace teflow {
@@ -86,6 +87,9 @@ struct TEFLOW_API TrainJob {
   std::vector<MetricRequest> validation_metrics;  ///< must produce train.validation.monitor
   /// This rank's data-parallel group (teflow/dist/process_group.hpp); nullptr = one process.
   ProcessGroup* group = nullptr;
+  /// Observers called after the standard ones (not owned), e.g. a test's KillAtStep or a fake that
+  /// records what the loop reports.
+  std::vector<TrainObserver*> observers;
 };
 
 struct TEFLOW_API TrainResult {
@@ -102,10 +106,8 @@ struct TEFLOW_API TrainResult {
   double best_value = 0;  ///< its monitored value (NaN when there is no best.pt)
 };
 
-/// The learning rate of `epoch` (0-based) under the schedule of `train`.
-TEFLOW_API double LearningRate(const TrainSection& train, int64_t epoch);
-
-/// Throws DataError when no scene has a target frame, ConfigError for an unknown optimizer.
+/// Throws DataError when no scene has a target frame, ConfigError for an unknown optimizer or
+/// schedule, or a validation monitor the validation metrics do not produce.
 TEFLOW_API TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job);
 
 /// The window options a backbone and a supervisor need together: history = the deepest past frame
