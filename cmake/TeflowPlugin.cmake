@@ -5,6 +5,7 @@
 #     KIND    supervisor               # backbone | supervisor | segmenter | metric | solver
 #     SOURCES flow_magnitude.cpp ...   # the registering .cpp plus private sources
 #     [TEST   test_flow_magnitude.cpp] # GoogleTest file; gets TEFLOW_PLUGIN_FILE defined
+#     [TEST_SOURCES internal.cpp ...]   # private sources the test compiles in, to test them directly
 #     [LIBS   extra link targets]
 #     [OUTPUT_DIR dir])                # default: the build's plugin folder
 #
@@ -39,7 +40,7 @@ function(teflow_use_torch_pch target)
 endfunction()
 
 function(teflow_add_plugin)
-  cmake_parse_arguments(ARG "" "NAME;KIND;TEST;OUTPUT_DIR" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME;KIND;TEST;OUTPUT_DIR" "SOURCES;LIBS;TEST_SOURCES" ${ARGN})
   if(NOT ARG_NAME OR NOT ARG_KIND OR NOT ARG_SOURCES)
     message(FATAL_ERROR "teflow_add_plugin: NAME, KIND and SOURCES are required")
   endif()
@@ -85,7 +86,7 @@ function(teflow_add_plugin)
       find_package(GTest REQUIRED)
     endif()
     set(test_target test_${ARG_KIND}_${ARG_NAME})
-    add_executable(${test_target} ${ARG_TEST})
+    add_executable(${test_target} ${ARG_TEST} ${ARG_TEST_SOURCES})
     if(TARGET teflow_core)
       target_link_libraries(${test_target} PRIVATE teflow_core GTest::gtest_main)
     else()

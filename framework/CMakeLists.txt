@@ -78,6 +78,7 @@ add_library(teflow_core SHARED
   src/dist/shard.cpp
   src/dist/local_launcher.cpp
   src/train/trainer.cpp
+  src/run/tool_defaults.cpp
   src/train/checkpoint.cpp
   src/train/lr_schedule.cpp
   src/train/optimizer_factory.cpp
@@ -111,7 +112,6 @@ add_library(teflow_core SHARED
   src/nn/voxel_grid.cpp
   src/nn/pillar_feature_net.cpp
   src/nn/point_head.cpp
-  src/nn/delta_scheme.cpp
   src/nn/conv_profile.cpp
   src/cluster/mutual_reachability_mst.cpp
   src/cluster/hdbscan.cpp
@@ -157,6 +157,9 @@ target_include_directories(teflow_core SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE} ${T
 target_compile_features(teflow_core PUBLIC cxx_std_17)
 teflow_set_warnings(teflow_core)
 teflow_use_torch_pch(teflow_core)
+# The source tree's experiments: where a build that is not installed finds base/tool_defaults.yaml.
+set_source_files_properties(src/run/tool_defaults.cpp PROPERTIES
+  COMPILE_DEFINITIONS "TEFLOW_SOURCE_EXPERIMENTS_DIR=\"${PROJECT_SOURCE_DIR}/experiments\"")
 
 # ---- apps
 find_path(TEFLOW_CLI11_INCLUDE CLI/CLI.hpp REQUIRED)  # libcli11-dev (header-only)
@@ -189,4 +192,6 @@ install(TARGETS teflow_core teflow_run teflow_main EXPORT teflowTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/teflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+# The experiments, with base/tool_defaults.yaml (teflow/run/tool_defaults.hpp finds it there).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/experiments DESTINATION ${CMAKE_INSTALL_DATADIR}/teflow)
 install(DIRECTORY ${TEFLOW_GENERATED_INCLUDE}/teflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -57,6 +57,7 @@ teflow_test(test_framework SOURCES
   framework/test_ground_truth_access.cpp
   framework/test_seed_summary.cpp
   framework/test_process_environment.cpp
+  framework/test_tool_defaults.cpp
   viz/test_bev.cpp
   viz/test_plots.cpp
   train/test_schedule.cpp

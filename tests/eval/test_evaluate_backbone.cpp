@@ -17,6 +17,7 @@
 #include "teflow/eval/stored_predictions.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/run/session.hpp"
+#include "teflow/run/tool_defaults.hpp"
 #include "teflow/viz/image.hpp"
 
 namespace teflow {
@@ -105,7 +106,7 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
   outputs.bev_dir = (dir / "bev").string();
   outputs.bev_frames = ParseEvalFrames({"scene-0:2"}, Scenes(), 1, "test");
   const EvalReport inside = EvaluateBackbone(
-      backbone, EvalFrames(Scenes(), 1), window, DefaultMetricRequests(), "half_right", outputs);
+      backbone, EvalFrames(Scenes(), 1), window, LoadToolDefaults().metrics, "half_right", outputs);
   ASSERT_EQ(inside.frames, 8);
   // Every frame of each scene is in the file; only the evaluated ones (t = 1..4) have a prediction.
   H5Scene stored((dir / "predictions/scene-0.h5").string());
@@ -117,6 +118,7 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
   StoredEvalRequest request;
   request.folder = outputs.predictions_dir;
   request.prediction = "prediction";
+  request.metrics = LoadToolDefaults().metrics;
   const EvalReport outside = EvaluateStoredPredictions(request);
   ASSERT_EQ(outside.frames, inside.frames);
   // In process the report also times the model (runtime.*, the last values); stored predictions
@@ -163,7 +165,7 @@ TEST_F(EvaluateBackboneTest, FramesWithoutGroundTruthArePredictedAndWrittenOnReq
     outputs.predictions_dir = out.string();
     outputs.predict_unscored = on_request;
     const EvalReport report = EvaluateBackbone(
-        backbone, EvalFrames(scenes, 1), window, DefaultMetricRequests(), "half_right", outputs);
+        backbone, EvalFrames(scenes, 1), window, LoadToolDefaults().metrics, "half_right", outputs);
     EXPECT_EQ(report.frames, 4) << on_request;  // scene-0's t = 1..4 only
     EXPECT_EQ(ReadIndexPkl((out / "index_eval.pkl").string()).size(), 4u) << on_request;
     H5Scene stored((out / "scene-1.h5").string());

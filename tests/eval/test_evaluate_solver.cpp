@@ -10,6 +10,7 @@
 #include "teflow/data/synth.hpp"
 #include "teflow/eval/evaluate_solver.hpp"
 #include "teflow/run/session.hpp"
+#include "teflow/run/tool_defaults.hpp"
 
 namespace teflow {
 namespace {
@@ -67,14 +68,14 @@ class EvaluateSolverTest : public ::testing::Test {
 std::unique_ptr<InMemoryScene> EvaluateSolverTest::scene_;
 
 TEST_F(EvaluateSolverTest, ScoresLikeABackboneGivingTheSameFlowAndReportsRuntime) {
-  const WindowOptions window = WindowsForSolver({}, {});
+  const WindowOptions window = WindowsForSolver({});
   const std::vector<EvalFrame> frames = EvalFrames({scene_.get()}, 0);
   ConstantSolver solver;
   const EvalReport solved =
-      EvaluateSolver(solver, {}, 5, frames, window, DefaultMetricRequests(), "constant");
+      EvaluateSolver(solver, {}, 5, frames, window, LoadToolDefaults().metrics, "constant");
   ConstantBackbone backbone;
   const EvalReport learned =
-      EvaluateBackbone(backbone, frames, window, DefaultMetricRequests(), "constant");
+      EvaluateBackbone(backbone, frames, window, LoadToolDefaults().metrics, "constant");
   ASSERT_EQ(solved.frames, static_cast<int64_t>(frames.size()));
   int compared = 0;
   for (const MetricValue& v : learned.values) {
@@ -93,7 +94,7 @@ TEST_F(EvaluateSolverTest, ScoresLikeABackboneGivingTheSameFlowAndReportsRuntime
 }
 
 TEST_F(EvaluateSolverTest, TheKthWindowStartsFromSeedPlusK) {
-  const WindowOptions window = WindowsForSolver({}, {});
+  const WindowOptions window = WindowsForSolver({});
   const std::vector<EvalFrame> frames = EvalFrames({scene_.get()}, 0);
   ConstantSolver solver;
   EvaluateSolver(solver, {}, 100, frames, window, {MetricRequest{"threeway_epe"}}, "seeded");
@@ -111,7 +112,7 @@ TEST_F(EvaluateSolverTest, WrongShapesAndMissingNextFrameAreNamed) {
                    {},
                    0,
                    EvalFrames({scene_.get()}, 0),
-                   WindowsForSolver({}, {}),
+                   WindowsForSolver({}),
                    {MetricRequest{"threeway_epe"}},
                    "wrong");
   });
@@ -119,12 +120,12 @@ TEST_F(EvaluateSolverTest, WrongShapesAndMissingNextFrameAreNamed) {
   EXPECT_NE(e.find("expected [N, 3]"), std::string::npos) << e;
   SolverNeeds history_only;
   history_only.frames = {-1};
-  EXPECT_NE(
-      ErrorOf<ConfigError>([&] { WindowsForSolver(history_only, {}); }).find("must contain +1"),
-      std::string::npos);
+  EXPECT_NE(ErrorOf<ConfigError>([&] { WindowsForSolver(history_only); }).find("must contain +1"),
+            std::string::npos);
   SolverNeeds deep;
   deep.frames = {1, -1, -2};
-  const WindowOptions w = WindowsForSolver(deep, {-10, -10, -3, 10, 10, 3});
+  deep.range = {-10, -10, -3, 10, 10, 3};
+  const WindowOptions w = WindowsForSolver(deep);
   EXPECT_EQ(w.history(), 2);
   EXPECT_FALSE(w.with_labels());
   EXPECT_FALSE(w.with_ground_truth());

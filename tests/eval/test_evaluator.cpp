@@ -16,6 +16,7 @@
 #include "teflow/eval/stored_predictions.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/run/session.hpp"
+#include "teflow/run/tool_defaults.hpp"
 
 namespace teflow {
 namespace {
@@ -119,6 +120,7 @@ class StoredPredictions : public ::testing::Test {
     StoredEvalRequest request;
     request.folder = dir_.string();
     request.prediction = pred;
+    request.metrics = LoadToolDefaults().metrics;
     request.index = index;
     return EvaluateStoredPredictions(request);
   }

@@ -13,9 +13,9 @@ struct InnerOptions {
   TEFLOW_ARG(std::int64_t, k) = 5;
   template <class V>
   void Visit(V& v) {
-    v.Field("k", k_, "candidates per frame");
+    TEFLOW_FIELD(v, k, "candidates per frame");
   }
-  void Validate(OptionsCheck& c) const { c.Require(k_ > 0, "k", k_, "k > 0"); }
+  void Validate(OptionsCheck& c) const { TEFLOW_REQUIRE(c, k_ > 0, k, "k > 0"); }
 };
 
 struct DemoOptions {
@@ -28,17 +28,17 @@ struct DemoOptions {
   TEFLOW_ARG(std::vector<InnerOptions>, list) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("weight", weight_, "term weight");
-    v.Field("iterations", iterations_, "refinement iterations");
-    v.Field("enabled", enabled_, "switch");
+    TEFLOW_FIELD(v, weight, "term weight");
+    TEFLOW_FIELD(v, iterations, "refinement iterations");
+    TEFLOW_FIELD(v, enabled, "switch");
     v.Choice("mode", mode_, {"internal", "external", "both"}, "candidate pool");
-    v.Field("voxel_size", voxel_size_, "voxel edge lengths (m)");
-    v.Field("inner", inner_, "nested options");
-    v.Field("list", list_, "list of nested options");
+    TEFLOW_FIELD(v, voxel_size, "voxel edge lengths (m)");
+    TEFLOW_FIELD(v, inner, "nested options");
+    TEFLOW_FIELD(v, list, "list of nested options");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(weight_ >= 0, "weight", weight_, "weight >= 0");
-    c.Require(iterations_ >= 1, "iterations", iterations_, "iterations >= 1");
+    TEFLOW_REQUIRE(c, weight_ >= 0, weight, "weight >= 0");
+    TEFLOW_REQUIRE(c, iterations_ >= 1, iterations, "iterations >= 1");
   }
 };
 
@@ -147,6 +147,53 @@ TEST(Options, DescribeListsKeyTypeDefaultAndDoc) {
   EXPECT_EQ(docs[3].type, "one of: internal, external, both");
   EXPECT_EQ(docs[4].type, "list of number");
   EXPECT_EQ(docs[5].type, "map");
+}
+
+enum class Pool { kInternal, kExternal, kBoth };
+TEFLOW_ENUM_NAMES(Pool,
+                  {Pool::kInternal, "internal"},
+                  {Pool::kExternal, "external"},
+                  {Pool::kBoth, "both"})
+
+struct EnumOptions {
+  TEFLOW_ARG(Pool, pool) = Pool::kBoth;
+  template <class V>
+  void Visit(V& v) {
+    TEFLOW_ENUM(v, pool, "candidate pool");
+  }
+};
+
+TEST(Options, EnumsAreReadWrittenAndDocumentedByTheirNames) {
+  EXPECT_EQ(OptionsFromConfig<EnumOptions>(ConfigNode()).pool(), Pool::kBoth);
+  EXPECT_EQ(OptionsFromConfig<EnumOptions>(Yaml("{pool: external}")).pool(), Pool::kExternal);
+  const std::string e =
+      test::ErrorOf([] { OptionsFromConfig<EnumOptions>(Yaml("{pool: externl}")); });
+  EXPECT_NE(
+      e.find("model.options.pool = 'externl': not an accepted value (did you mean 'external'?); "
+             "accepted: internal, external, both"),
+      std::string::npos)
+      << e;
+  EXPECT_NE(test::ErrorOf([] { OptionsFromConfig<EnumOptions>(Yaml("{pool: 2}")); }).find("pool"),
+            std::string::npos);
+  const ConfigNode written = OptionsToConfig(EnumOptions().pool(Pool::kInternal));
+  EXPECT_EQ(written.At("pool").AsString(), "internal");
+  EXPECT_EQ(OptionsFromConfig<EnumOptions>(ParseYaml(written.ToYaml(), "w.yaml")).pool(),
+            Pool::kInternal);
+  const auto docs = DescribeOptions<EnumOptions>();
+  ASSERT_EQ(docs.size(), 1u);
+  EXPECT_EQ(docs[0].type, "one of: internal, external, both");
+  EXPECT_EQ(docs[0].default_value, "both");
+}
+
+TEST(Options, EnumNamesConvertBothWays) {
+  EXPECT_STREQ(EnumName(Pool::kExternal), "external");
+  EXPECT_STREQ(EnumName(static_cast<Pool>(7)), "?");
+  EXPECT_EQ(EnumNames<Pool>(), (std::vector<std::string>{"internal", "external", "both"}));
+  Pool p = Pool::kBoth;
+  EXPECT_TRUE(EnumFromName("internal", &p));
+  EXPECT_EQ(p, Pool::kInternal);
+  EXPECT_FALSE(EnumFromName("Internal", &p));  // names are exact
+  EXPECT_EQ(p, Pool::kInternal);
 }
 
 }  // namespace

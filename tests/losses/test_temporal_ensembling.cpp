@@ -60,14 +60,16 @@ TEST(TemporalEnsembling, HandComputedPoolAndEverySwitch) {
                4.1 / 4.0,
                0.0,
                "w = 1");
-  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().candidate_pool("internal")),
-               1.0,
-               0.0,
-               "internal only");
-  ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().candidate_pool("external")),
-               5.7879 / 5.589,
-               0.0,
-               "external only");
+  ExpectTarget(
+      EnsembleClusterTarget(Predicted(), Evidence(), K2().candidate_pool(CandidatePool::kInternal)),
+      1.0,
+      0.0,
+      "internal only");
+  ExpectTarget(
+      EnsembleClusterTarget(Predicted(), Evidence(), K2().candidate_pool(CandidatePool::kExternal)),
+      5.7879 / 5.589,
+      0.0,
+      "external only");
   // γ = 1: no temporal decay (weights 2.44, 2, 2.21, 2, 2).
   ExpectTarget(EnsembleClusterTarget(Predicted(), Evidence(), K2().time_decay(1.0)),
                (2 + 2.431 + 2 + 2) / 8.21,
@@ -76,8 +78,8 @@ TEST(TemporalEnsembling, HandComputedPoolAndEverySwitch) {
   // The reference's weights: min-max normalised NN distances D = [1.44, 1, 1.21, 1, |f̂| = 1].
   const double d0 = 0.44 / (0.44 + 1e-6), d2 = 0.21 / (0.44 + 1e-6);
   const double w1 = 0.9, w2 = 0.9 * (1 + d2), w3 = 0.9, w4 = 1.0;
-  const ClusterTarget ref =
-      EnsembleClusterTarget(Predicted(), Evidence(), K2().weight_formula("reference"));
+  const ClusterTarget ref = EnsembleClusterTarget(
+      Predicted(), Evidence(), K2().weight_formula(WeightFormula::kReference));
   EXPECT_NEAR(ref.weights[0].item<double>(), 0.9 * (1 + d0), 1e-9);
   ExpectTarget(ref, (w1 + 1.1 * w2 + w3 + w4) / (w1 + w2 + w3 + w4), 0.0, "reference weights");
   // τ_cos = 0.99: the x-direction candidates are exactly parallel (cosine 1) and still agree.
@@ -91,8 +93,8 @@ TEST(TemporalEnsembling, SmallClustersAbsentFramesAndZeroCandidates) {
   // (reference).
   EXPECT_EQ(EnsembleClusterTarget(Predicted(), Evidence(), EnsembleOptions()).candidates.size(0),
             7);
-  const ClusterTarget skipped =
-      EnsembleClusterTarget(Predicted(), Evidence(), EnsembleOptions().small_clusters("skip"));
+  const ClusterTarget skipped = EnsembleClusterTarget(
+      Predicted(), Evidence(), EnsembleOptions().small_clusters(SmallClusters::kSkip));
   EXPECT_EQ(skipped.candidates.size(0), 1);
   ExpectTarget(skipped, 1.0, 0.0, "only the internal candidate is left");
   // A frame where the cluster has no counterpart contributes nothing.
@@ -102,7 +104,7 @@ TEST(TemporalEnsembling, SmallClustersAbsentFramesAndZeroCandidates) {
   // External only and nothing to match: no target.
   absent[0].displacement = torch::empty({0, 3}, torch::kFloat64);
   const ClusterTarget none =
-      EnsembleClusterTarget(Predicted(), absent, K2().candidate_pool("external"));
+      EnsembleClusterTarget(Predicted(), absent, K2().candidate_pool(CandidatePool::kExternal));
   EXPECT_EQ(none.winner, -1);
   EXPECT_FALSE(none.target.defined());
   // A NaN row (that point found no match) is no candidate: K = 2 picks the two matched rows.
@@ -127,7 +129,7 @@ TEST(TemporalEnsembling, SmallClustersAbsentFramesAndZeroCandidates) {
 TEST(TemporalEnsembling, GradientThroughTheInternalCandidate) {
   const torch::Tensor x =
       torch::tensor({{1.0, 0.1, 0.0}, {0.9, 0.0, 0.05}, {1.1, -0.1, 0.0}}, torch::kFloat64);
-  for (const char* formula : {"paper", "reference"}) {
+  for (const WeightFormula formula : {WeightFormula::kPaper, WeightFormula::kReference}) {
     auto f = [&](const torch::Tensor& p) {
       return (EnsembleClusterTarget(p, Evidence(), K2().weight_formula(formula)).target *
               torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64))
@@ -136,7 +138,8 @@ TEST(TemporalEnsembling, GradientThroughTheInternalCandidate) {
     // ‖f̂_C‖ near 1 sits inside the pool's distances; scaled by 3 it is their maximum, by 0.2 the
     // minimum: the reference's min-max normalisation then moves with it.
     for (double scale : {1.0, 3.0, 0.2})
-      EXPECT_LT(testing::MaxGradientError(f, x * scale), 1e-6) << formula << " x" << scale;
+      EXPECT_LT(testing::MaxGradientError(f, x * scale), 1e-6)
+          << EnumName(formula) << " x" << scale;
   }
 }
 
@@ -150,7 +153,7 @@ TEST(TemporalEnsembling, AllClustersAtOnceEqualOneByOne) {
       torch::randn({9, 3}, torch::kFloat64) * 0.3 + torch::tensor({1.0, 0.0, 0.0}, torch::kFloat64);
   torch::Tensor past =
       torch::randn({9, 3}, torch::kFloat64) * 0.3 - torch::tensor({1.0, 0.0, 0.0}, torch::kFloat64);
-  for (const char* formula : {"paper", "reference"}) {
+  for (const WeightFormula formula : {WeightFormula::kPaper, WeightFormula::kReference}) {
     const EnsembleOptions o = K2().weight_formula(formula);
     ClusterEvidence e;
     e.start = start;
@@ -167,7 +170,7 @@ TEST(TemporalEnsembling, AllClustersAtOnceEqualOneByOne) {
                                                        {-1, past.slice(0, start[c], start[c + 1])}},
                                                       o);
       EXPECT_TRUE(torch::allclose(all.targets[static_cast<int64_t>(c)], one.target, 1e-12, 1e-12))
-          << formula << " cluster " << c;
+          << EnumName(formula) << " cluster " << c;
       EXPECT_EQ(all.details[c].winner, one.winner);
       EXPECT_TRUE(torch::allclose(all.details[c].weights, one.weights));
     }
@@ -181,7 +184,7 @@ TEST(TemporalEnsembling, AllClustersAtOnceEqualOneByOne) {
               torch::tensor({1.0, -2.0, 0.5}, torch::kFloat64))
           .sum();
     };
-    EXPECT_LT(testing::MaxGradientError(f, pred), 1e-6) << formula;
+    EXPECT_LT(testing::MaxGradientError(f, pred), 1e-6) << EnumName(formula);
   }
   // An empty pool (external only, nothing to match) leaves that cluster without a target, at zero.
   ClusterEvidence none;
@@ -189,7 +192,7 @@ TEST(TemporalEnsembling, AllClustersAtOnceEqualOneByOne) {
   none.offsets = {+1};
   none.displacement = {torch::Tensor()};
   const EnsembleTargets empty = EnsembleClusterTargets(
-      torch::zeros({3, 3}, torch::kFloat64), none, K2().candidate_pool("external"));
+      torch::zeros({3, 3}, torch::kFloat64), none, K2().candidate_pool(CandidatePool::kExternal));
   EXPECT_FALSE(empty.has_target.any().item<bool>());
   EXPECT_EQ(empty.targets.abs().sum().item<double>(), 0.0);
 }

@@ -5,7 +5,6 @@
 #include <torch/torch.h>
 
 #include "teflow/core/error.hpp"
-#include "teflow/nn/delta_scheme.hpp"
 #include "teflow/nn/pillar_feature_net.hpp"
 #include "teflow/nn/point_head.hpp"
 #include "teflow/nn/sparse_batch_norm.hpp"
@@ -99,35 +98,6 @@ TEST(SparseBatchNorm, NormalisesOverRowsAndToleratesOneRow) {
   EXPECT_EQ(one.sizes(), (std::vector<int64_t>{1, 3}));
   EXPECT_TRUE(bn->bn->running_mean.equal(before));
   EXPECT_EQ(bn->forward(torch::zeros({0, 3})).size(0), 0);
-}
-
-}  // namespace
-
-namespace {
-
-teflow::sparse::EncodedFrame Voxels(std::vector<int32_t> xyz, std::vector<float> feature) {
-  teflow::sparse::EncodedFrame f;
-  const auto v = static_cast<int64_t>(feature.size());
-  f.voxel_coords = torch::tensor(xyz, torch::kInt32).view({v, 3});
-  f.voxel_features = torch::tensor(feature).view({v, 1});
-  return f;
-}
-
-TEST(DeltaScheme, HandComputedUnionAndDecay) {
-  // Voxels A = (0,0,0), B = (1,0,0), C = (0,2,0). t+1 has A, B; t has B, C; t−1 has A.
-  const auto next = Voxels({0, 0, 0, 1, 0, 0}, {1.0f, 2.0f});
-  const auto t0 = Voxels({1, 0, 0, 0, 2, 0}, {5.0f, 7.0f});
-  const auto t1 = Voxels({0, 0, 0}, {3.0f});
-  const auto d = teflow::sparse::ComputeDelta(next, {t0, t1}, 0.5);
-  ASSERT_EQ(d.coords.size(0), 3);
-  EXPECT_TRUE(
-      d.coords.equal(torch::tensor({0, 0, 0, 1, 0, 0, 0, 2, 0}, torch::kInt32).view({3, 3})));
-  // Δ = (1/2) [ (F1 − F_t) + 0.5 (F1 − F_{t−1}) ]
-  EXPECT_NEAR(d.features[0][0].item<double>(), 0.5 * ((1 - 0) + 0.5 * (1 - 3)), 1e-6);  // A
-  EXPECT_NEAR(d.features[1][0].item<double>(), 0.5 * ((2 - 5) + 0.5 * (2 - 0)), 1e-6);  // B
-  EXPECT_NEAR(d.features[2][0].item<double>(), 0.5 * ((0 - 7) + 0.5 * (0 - 0)), 1e-6);  // C
-  EXPECT_TRUE(d.frame_rows[0].equal(torch::tensor({1, 2}, torch::kInt64)));
-  EXPECT_TRUE(d.frame_rows[1].equal(torch::tensor({0}, torch::kInt64)));
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ struct ScaleOptions {
   TEFLOW_ARG(double, scale) = 1.0;
   template <class V>
   void Visit(V& v) {
-    v.Field("scale", scale_, "multiplier");
+    TEFLOW_FIELD(v, scale, "multiplier");
   }
   void Validate(OptionsCheck&) const {}
 };

@@ -33,8 +33,7 @@ TEST(SupervisedCeiling, DeflowDrivesABackboneBelowZeroFlowInAFewSteps) {
       "test");
   auto backbone = Registry::Global().Create<Backbone>("deltaflow", options);
   auto supervisor = CreateSupervisor(Registry::Global(), "deflow", ConfigNode::Map());
-  const WindowOptions windows =
-      WindowsFor(backbone->Needs(), supervisor->Needs(), PointCloudRange(options));
+  const WindowOptions windows = WindowsFor(backbone->Needs(), supervisor->Needs());
   ASSERT_TRUE(windows.with_ground_truth());
   // The two windows of a smoke scene with the most moving points.
   const InMemoryScene scene("synth", GenerateSynthScene(SynthPresetNamed("smoke"), 42069, 0, 12));

@@ -100,7 +100,7 @@ class TrainLoopTest : public ::testing::Test {
     TrainJob job;
     job.label = "tiny";
     for (const auto& s : scenes_) job.scenes.push_back(s.get());
-    job.window = WindowsFor(TinyBackbone().Needs(), ConstantFlowSupervisor().Needs(), {});
+    job.window = WindowsFor(TinyBackbone().Needs(), ConstantFlowSupervisor().Needs());
     job.train.epochs(3).batch_size(1).lr(3e-2).checkpoint_every(4).seed(7);
     job.train.validation().every(0);
     job.output_dir = dir.string();

@@ -6,6 +6,7 @@
 #include "teflow/core/files.hpp"
 #include "teflow/eval/stored_predictions.hpp"
 #include "teflow/run/session.hpp"
+#include "teflow/run/tool_defaults.hpp"
 
 namespace teflow_apps {
 namespace {
@@ -15,8 +16,6 @@ class EvalCommand : public Command {
   CLI::App* AddTo(CLI::App& app, CommandContext&) override {
     CLI::App* command =
         app.add_subcommand("eval", "score predictions stored under a key of the scenes' .h5 files");
-    for (const teflow::MetricRequest& m : teflow::DefaultMetricRequests())
-      metrics_ += (metrics_.empty() ? "" : ",") + m.name;
     command->add_option("--data", data_, "folder of OpenSceneFlow .h5 scenes with ground truth")
         ->required();
     command
@@ -25,8 +24,10 @@ class EvalCommand : public Command {
             pred_,
             "dataset name of the predictions (absolute flow [N, 3]); 'flow' = the ground truth")
         ->required();
-    command->add_option("--metrics", metrics_, "comma-separated metric plugins")
-        ->capture_default_str();
+    command->add_option("--metrics",
+                        metrics_,
+                        "comma-separated metric plugins (default: eval.metrics of "
+                        "experiments/base/tool_defaults.yaml)");
     command->add_option("--index",
                         index_,
                         "index_eval.pkl-style file (default: DIR/index_eval.pkl if present, else "
@@ -44,7 +45,8 @@ class EvalCommand : public Command {
     request.folder = data_;
     request.prediction = pred_;
     request.index = index_;
-    request.metrics = teflow::ParseMetricList(metrics_);
+    request.metrics =
+        metrics_.empty() ? teflow::LoadToolDefaults().metrics : teflow::ParseMetricList(metrics_);
     const teflow::EvalReport report = teflow::EvaluateStoredPredictions(request);
     std::cout << report.ToText();
     if (!json_.empty()) {

@@ -23,6 +23,7 @@
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/predict.hpp"
 #include "teflow/run/session.hpp"
+#include "teflow/run/tool_defaults.hpp"
 
 namespace teflow_apps {
 namespace {
@@ -101,7 +102,7 @@ class PredictCommand : public Command {
       request.metrics.clear();
       for (const teflow::PluginRef& m : c.eval().metrics())
         request.metrics.push_back({m.name(), m.options()});
-      if (request.metrics.empty()) request.metrics = teflow::DefaultMetricRequests();
+      if (request.metrics.empty()) request.metrics = teflow::LoadToolDefaults().metrics;
       if (teflow::Registry::Global().Has("backbone", c.model().name())) {
         request.fallback.name = c.model().name();
         request.fallback.options = c.model().options();

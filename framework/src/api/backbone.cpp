@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <string>
+#include <utility>
 
 #include "teflow/core/error.hpp"
 
@@ -10,10 +11,11 @@ namespace teflow {
 
 Backbone::~Backbone() = default;
 
-BackboneNeeds BackboneNeeds::ForFrames(int64_t num_frames) {
+BackboneNeeds BackboneNeeds::ForFrames(int64_t num_frames, std::vector<double> range) {
   BackboneNeeds needs;
   needs.frames = {+1};
   for (int k = 1; k <= num_frames - 2; ++k) needs.frames.push_back(-k);
+  needs.range = std::move(range);
   return needs;
 }
 

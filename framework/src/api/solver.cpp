@@ -2,9 +2,17 @@
 
 #include <torch/torch.h>
 
+#include <utility>
+
 namespace teflow {
 
 Solver::~Solver() = default;
+
+SolverNeeds SolverNeeds::Cropped(std::vector<double> range) {
+  SolverNeeds needs;
+  needs.range = std::move(range);
+  return needs;
+}
 
 bool SolverPairInputs(const Window& window,
                       const char* owner,

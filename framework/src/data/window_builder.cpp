@@ -11,7 +11,7 @@
 namespace teflow {
 
 void WindowOptions::Validate(OptionsCheck& c) const {
-  c.Require(history_ >= 0, "history", history_, "history >= 0");
+  TEFLOW_REQUIRE(c, history_ >= 0, history, "history >= 0");
   c.Require(range_.empty() || range_.size() == 6,
             "range",
             "[" + std::to_string(range_.size()) + " values]",

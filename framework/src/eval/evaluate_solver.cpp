@@ -11,7 +11,7 @@
 
 namespace teflow {
 
-WindowOptions WindowsForSolver(const SolverNeeds& needs, const std::vector<double>& range) {
+WindowOptions WindowsForSolver(const SolverNeeds& needs) {
   int64_t history = 0;
   bool next = false;
   for (int o : needs.frames) {
@@ -21,7 +21,7 @@ WindowOptions WindowsForSolver(const SolverNeeds& needs, const std::vector<doubl
   if (!next)
     throw ConfigError("solver: Needs().frames must contain +1 (the frame the flow points to)");
   WindowOptions w;
-  w.history(history).range(range);
+  w.history(history).range(needs.range);
   return EvaluationWindows(w);
 }
 

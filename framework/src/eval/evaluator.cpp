@@ -33,10 +33,6 @@ void AddNote(std::vector<std::string>& notes, const std::string& note) {
 
 }  // namespace
 
-std::vector<MetricRequest> DefaultMetricRequests() {
-  return {{"threeway_epe"}, {"bucketed_epe"}, {"range_epe"}};
-}
-
 MetricFrame MakeMetricFrame(const Frame& frame,
                             const torch::Tensor& next_pose,
                             const torch::Tensor& prediction,

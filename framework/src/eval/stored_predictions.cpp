@@ -75,6 +75,8 @@ EvalReport EvaluateStoredPredictions(const StoredEvalRequest& request) {
   }
   if (scenes.empty()) throw DataError(request.folder + ": no .h5 scene files");
 
+  if (request.metrics.empty())
+    throw ConfigError("no metric plugin named (expected e.g. threeway_epe,bucketed_epe)");
   Evaluator evaluator(request.metrics);
   std::string index_path = request.index;
   if (index_path.empty() && fs::exists(fs::path(request.folder) / "index_eval.pkl")) {

@@ -53,10 +53,10 @@ Vote CastVote(int64_t begin,
               const EnsembleOptions& o) {
   Vote v;
   const int64_t n = end - begin;
-  const bool use_external = o.candidate_pool() != "internal",
-             use_internal = o.candidate_pool() != "external";
+  const bool use_external = o.candidate_pool() != CandidatePool::kInternal,
+             use_internal = o.candidate_pool() != CandidatePool::kExternal;
   const double gamma = o.time_decay();
-  if (use_external && !(o.small_clusters() == "skip" && n <= o.top_k())) {
+  if (use_external && !(o.small_clusters() == SmallClusters::kSkip && n <= o.top_k())) {
     const int64_t k = std::min<int64_t>(o.top_k(), n);
     std::vector<int64_t> rows;
     rows.reserve(static_cast<std::size_t>(n));
@@ -115,7 +115,7 @@ Vote CastVote(int64_t begin,
     for (std::size_t i = 0; i < p; ++i) {
       const Candidate& c = v.pool[i];
       const double decay = std::pow(gamma, std::abs(static_cast<double>(c.offset)));
-      v.weight[i] = o.weight_formula() == "paper"
+      v.weight[i] = o.weight_formula() == WeightFormula::kPaper
                         ? decay * (1.0 + Norm2(c.f))
                         : decay * (1.0 + (c.distance - lo) / (hi - lo + 1e-6));
     }
@@ -148,7 +148,7 @@ Vote CastVote(int64_t begin,
   const bool best_internal = v.internal && best + 1 == p;
   if (o.aggregation() && den > 1e-6) {
     v.mode = Mode::kAverage;
-    const bool reference = o.reliability() && o.weight_formula() == "reference";
+    const bool reference = o.reliability() && o.weight_formula() == WeightFormula::kReference;
     for (std::size_t y = 0; y < p; ++y) {
       if (!v.agrees[y]) continue;
       if (v.internal && y + 1 == p) {
@@ -270,7 +270,7 @@ EnsembleTargets EnsembleClusterTargets(const torch::Tensor& means,
   torch::Tensor num = mat(A), den = col(a), w_int;
   if (!o.reliability()) {
     w_int = torch::ones({clusters}, m.options().requires_grad(false));
-  } else if (o.weight_formula() == "paper") {
+  } else if (o.weight_formula() == WeightFormula::kPaper) {
     w_int = 1.0 + m.pow(2).sum(1);
   } else {
     const torch::Tensor norm = m.norm(2, 1);

@@ -21,7 +21,7 @@ void ExperimentMeta::Validate(OptionsCheck& c) const {
 
 void SupervisorTerm::Validate(OptionsCheck& c) const {
   c.Require(!name_.empty(), "name", "\"\"", "name is set");
-  c.Require(std::isfinite(weight_) && weight_ >= 0, "weight", weight_, "weight >= 0 and finite");
+  TEFLOW_REQUIRE(c, std::isfinite(weight_) && weight_ >= 0, weight, "weight >= 0 and finite");
 }
 
 void DataSection::Validate(OptionsCheck& c) const {
@@ -38,14 +38,15 @@ void DataSection::Validate(OptionsCheck& c) const {
             "val",
             "'" + val_ + "'",
             "val is empty (= source), synth:<preset>, h5:<folder> or kitti:<folder>");
-  c.Require(train_scenes_ >= 0, "train_scenes", train_scenes_, "train_scenes >= 0");
-  c.Require(val_scenes_ >= 0, "val_scenes", val_scenes_, "val_scenes >= 0");
-  c.Require(val_first_scene_ == -1 || val_first_scene_ >= train_scenes_,
-            "val_first_scene",
-            val_first_scene_,
-            "val_first_scene is -1 (after the train scenes) or >= train_scenes (val must not reuse "
-            "a train scene)");
-  c.Require(frames_per_scene_ >= 2, "frames_per_scene", frames_per_scene_, "frames_per_scene >= 2");
+  TEFLOW_REQUIRE(c, train_scenes_ >= 0, train_scenes, "train_scenes >= 0");
+  TEFLOW_REQUIRE(c, val_scenes_ >= 0, val_scenes, "val_scenes >= 0");
+  TEFLOW_REQUIRE(
+      c,
+      val_first_scene_ == -1 || val_first_scene_ >= train_scenes_,
+      val_first_scene,
+      "val_first_scene is -1 (after the train scenes) or >= train_scenes (val must not reuse "
+      "a train scene)");
+  TEFLOW_REQUIRE(c, frames_per_scene_ >= 2, frames_per_scene, "frames_per_scene >= 2");
 }
 
 void EvalSection::Validate(OptionsCheck& c) const {
@@ -55,20 +56,19 @@ void EvalSection::Validate(OptionsCheck& c) const {
               "bev_frames",
               "'" + f + "'",
               "each entry is SCENE:T, e.g. scene-0:12");
-  c.Require(bev_auto_ >= 0, "bev_auto", bev_auto_, "bev_auto >= 0 (0 = none)");
-  c.Require(
-      max_frames_ >= 0, "max_frames", max_frames_, "max_frames >= 0 (0 = every target frame)");
-  c.Require(first_frame_ >= 0, "first_frame", first_frame_, "first_frame >= 0");
+  TEFLOW_REQUIRE(c, bev_auto_ >= 0, bev_auto, "bev_auto >= 0 (0 = none)");
+  TEFLOW_REQUIRE(c, max_frames_ >= 0, max_frames, "max_frames >= 0 (0 = every target frame)");
+  TEFLOW_REQUIRE(c, first_frame_ >= 0, first_frame, "first_frame >= 0");
 }
 
 void TargetsSection::Validate(OptionsCheck& c) const {
-  c.Require(max_windows_ >= 0, "max_windows", max_windows_, "max_windows >= 0 (0 = every window)");
-  c.Require(moving_threshold_ >= 0, "moving_threshold", moving_threshold_, "moving_threshold >= 0");
+  TEFLOW_REQUIRE(c, max_windows_ >= 0, max_windows, "max_windows >= 0 (0 = every window)");
+  TEFLOW_REQUIRE(c, moving_threshold_ >= 0, moving_threshold, "moving_threshold >= 0");
 }
 
 void RuntimeSection::Validate(OptionsCheck& c) const {
   static const std::regex kDevice("cpu|cuda(:[0-9]+)?");
-  c.Require(threads_ >= 0, "threads", threads_, "threads >= 0 (0 = all cores)");
+  TEFLOW_REQUIRE(c, threads_ >= 0, threads, "threads >= 0 (0 = all cores)");
   c.Require(std::regex_match(device_, kDevice),
             "device",
             "'" + device_ + "'",

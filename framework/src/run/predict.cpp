@@ -13,6 +13,7 @@
 #include "teflow/core/registry.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/run/data_stage.hpp"
+#include "teflow/run/tool_defaults.hpp"
 #include "teflow/train/trainer.hpp"
 
 namespace teflow {
@@ -35,8 +36,7 @@ PredictResult RunPredict(const PredictRequest& request) {
       record.name, record.options, request.checkpoint + ": model record");
   model_file.LoadWeightsInto(*backbone, "backbone/" + record.name + " with the recorded options");
 
-  WindowOptions window = EvaluationWindows(
-      WindowsFor(backbone->Needs(), SupervisorNeeds{}, PointCloudRange(record.options)));
+  WindowOptions window = EvaluationWindows(WindowsFor(backbone->Needs(), SupervisorNeeds{}));
   // The run's windows may have been deeper (a supervisor that looks further back): the record says.
   window.history(std::max(window.history(), record.window_history));
   result.history = window.history();
@@ -61,7 +61,9 @@ PredictResult RunPredict(const PredictRequest& request) {
   outputs.predictions_dir = request.out;
   outputs.predict_unscored = true;
   outputs.method_label = record.name;
-  result.report = EvaluateBackbone(*backbone, frames, window, request.metrics, "predict", outputs);
+  const std::vector<MetricRequest>& metrics =
+      request.metrics.empty() ? LoadToolDefaults().metrics : request.metrics;
+  result.report = EvaluateBackbone(*backbone, frames, window, metrics, "predict", outputs);
   result.report.context.push_back({"checkpoint", request.checkpoint});
   result.report.context.push_back({"data", split.description});
   return result;

@@ -29,6 +29,7 @@
 #include "teflow/run/objective_parts.hpp"
 #include "teflow/run/report.hpp"
 #include "teflow/run/targets_stage.hpp"
+#include "teflow/run/tool_defaults.hpp"
 #include "teflow/train/model_file.hpp"
 #include "teflow/train/observers.hpp"
 #include "teflow/train/trainer.hpp"
@@ -121,7 +122,7 @@ EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions
   const ExperimentConfig& c = v.config;
   EvalPlan plan;
   for (const PluginRef& m : c.eval().metrics()) plan.metrics.push_back({m.name(), m.options()});
-  if (plan.metrics.empty()) plan.metrics = DefaultMetricRequests();
+  if (plan.metrics.empty()) plan.metrics = LoadToolDefaults().metrics;
   plan.split = OpenDataSplit(c.data(), c.eval().split());
   for (const auto& scene : plan.split.scenes) plan.scenes.push_back(scene.get());
   // TargetFrames(size, h) starts at t = h: a later first frame is a deeper "history" for the range.
@@ -200,9 +201,7 @@ void RunSolverVariant(const VariantPlan& v,
   const ExperimentConfig& c = v.config;
   auto solver =
       registry.Create<Solver>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
-  const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
-  const WindowOptions windows = WindowsForSolver(
-      solver->Needs(), model_options ? PointCloudRange(*model_options) : std::vector<double>{});
+  const WindowOptions windows = WindowsForSolver(solver->Needs());
   EvalPlan plan = PlanEval(v, dir, windows);
   r.targets_note =
       "a solver (" + c.model().name() + ") has no supervision targets and no training stage";
@@ -247,11 +246,7 @@ void RunVariant(const VariantPlan& v,
   const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
   auto supervisor = CreateObjective(registry, parts);
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
-  const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
-  const WindowOptions windows =
-      WindowsFor(backbone->Needs(),
-                 supervisor->Needs(),
-                 model_options ? PointCloudRange(*model_options) : std::vector<double>{});
+  const WindowOptions windows = WindowsFor(backbone->Needs(), supervisor->Needs());
 
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
@@ -329,7 +324,7 @@ void RunVariant(const VariantPlan& v,
 
   // The weights evaluated: best.pt (the lowest validation value) unless eval.checkpoint is last.
   std::string weights = "model.pt (after the last step)";
-  if (c.eval().checkpoint() == "best" &&
+  if (c.eval().checkpoint() == EvalCheckpoint::kBest &&
       lead) {  // rank 0 chooses and loads; the others get its weights below
     if (fs::exists(dir / "best.pt")) {
       ModelFile((dir / "best.pt").string())
@@ -385,11 +380,8 @@ void EvaluateCheckpointVariant(const VariantPlan& v,
   backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
   auto supervisor = CreateObjective(
       registry, ObjectiveParts(c.supervisor(), v.tree));  // shapes the windows as in training
-  const ConfigNode* model_options = FindAtPath(v.tree, "model.options");
-  const WindowOptions eval_windows = EvaluationWindows(
-      WindowsFor(backbone->Needs(),
-                 supervisor->Needs(),
-                 model_options ? PointCloudRange(*model_options) : std::vector<double>{}));
+  const WindowOptions eval_windows =
+      EvaluationWindows(WindowsFor(backbone->Needs(), supervisor->Needs()));
   EvalPlan plan = PlanEval(v, dir, eval_windows);
   r.targets_note = "targets not measured (--evaluate-only)";
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << file
@@ -400,6 +392,165 @@ void EvaluateCheckpointVariant(const VariantPlan& v,
   report.context.push_back({"weights", file + " (--evaluate-only)"});
   WriteFileAtomically((dir / "evaluated_from.txt").string(), file + "\n");
   FinishEval(v, dir, plan, report, t0, r);
+}
+
+}  // namespace
+
+namespace {
+
+// --evaluate-only scores one model file as one variant, in one process, into a folder that holds no
+// trained run of it (checked before the config stage writes into the folder).
+void CheckEvaluateOnly(const ExperimentPlan& plan, const RunOptions& options) {
+  if (plan.variants.size() != 1) {
+    std::vector<std::string> names;
+    for (const VariantPlan& v : plan.variants) names.push_back(v.name);
+    throw ConfigError(
+        "--evaluate-only scores one model file as one variant; choose it with --only (variants: " +
+        JoinNames(names) + ")");
+  }
+  if (options.group) throw ConfigError("--evaluate-only runs in one process (no --nproc)");
+  const fs::path dir = VariantDir(plan, plan.variants.front());
+  if (fs::exists(dir / "checkpoint.pt") ||
+      (fs::exists(dir / "DONE") && !fs::exists(dir / "evaluated_from.txt"))) {
+    throw ConfigError("--evaluate-only: " + dir.generic_string() +
+                      " holds a trained run of variant " + plan.variants.front().name +
+                      "; it is kept. Write the evaluation elsewhere: --set runtime.output_dir=DIR");
+  }
+}
+
+// Stage config (rank 0): each variant's resolved configuration into its folder, unless the variant
+// finished earlier or continues from a checkpoint under the configuration it started with.
+void ConfigStage(const ExperimentPlan& plan, const RunOptions& options) {
+  for (const VariantPlan& v : plan.variants) {
+    const fs::path dir = VariantDir(plan, v);
+    if (options.resume && fs::exists(dir / "DONE")) {
+      TEFLOW_LOG(kInfo) << "variant " << v.name << ": finished earlier (" << (dir / "DONE").string()
+                        << "), skipped";
+      continue;
+    }
+    if (options.resume && fs::exists(dir / "checkpoint.pt") && fs::exists(dir / "config.yaml")) {
+      continue;  // the trainer checks the configuration against the checkpoint's
+    }
+    WriteFileAtomically((dir / "config.yaml").string(),
+                        "# resolved configuration of variant " + v.name + " (profile " +
+                            plan.profile + ")\n" + v.tree.ToYaml());
+    TEFLOW_LOG(kInfo) << "stage config: " << v.name << " -> "
+                      << (dir / "config.yaml").generic_string();
+  }
+}
+
+// Stage data (rank 0): open (and for synthetic sources generate) both splits of every distinct data
+// section.
+void DataStage(const ExperimentPlan& plan) {
+  std::vector<std::string> opened;
+  for (const VariantPlan& v : plan.variants) {
+    const std::string key = FindAtPath(v.tree, "data") ? FindAtPath(v.tree, "data")->ToFlow() : "";
+    if (std::find(opened.begin(), opened.end(), key) != opened.end()) continue;
+    opened.push_back(key);
+    for (const char* split : {"train", "val"}) {
+      const DataSplit data = OpenDataSplit(v.config.data(), split);
+      TEFLOW_LOG(kInfo) << "stage data: " << data.description << " <- " << data.location;
+    }
+  }
+}
+
+// Stage labels: the label chain over the train split of every distinct (data, chain), cached in
+// label sidecars. In a data-parallel job every rank labels its share of the scenes (the same
+// sequence of stages on every rank).
+void LabelsStage(const ExperimentPlan& plan, const Registry& registry, ProcessGroup* group) {
+  std::vector<std::string> labelled;
+  for (const VariantPlan& v : plan.variants) {
+    const ExperimentConfig& c = v.config;
+    if (c.labels().chain().empty()) continue;
+    if (!VariantNeedsLabels(v, registry)) {
+      TEFLOW_LOG(kInfo) << "stage labels: " << v.name << ": skipped, "
+                        << (IsSolverVariant(c, registry)
+                                ? "solver/" + c.model().name() + " reads no labels"
+                                : "its objective (" +
+                                      DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) +
+                                      ") uses no labels");
+      continue;
+    }
+    const ConfigNode* data_node = FindAtPath(v.tree, "data");
+    const ConfigNode* chain_node = FindAtPath(v.tree, "labels");
+    const std::string key =
+        (data_node ? data_node->ToFlow() : "") + "|" + (chain_node ? chain_node->ToFlow() : "");
+    if (std::find(labelled.begin(), labelled.end(), key) != labelled.end()) continue;
+    labelled.push_back(key);
+    const DataSplit train = OpenDataSplit(c.data(), "train");
+    const LabelStageReport r =
+        RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), StageThreads(c), group);
+    TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled
+                      << " labelled"
+                      << (r.ranks > 1 ? " by " + std::to_string(r.ranks) + " ranks (" +
+                                            std::to_string(r.labelled_here) + " by rank 0)"
+                                      : std::string())
+                      << ", " << r.cached << " from cache -> " << r.folder;
+    for (const std::string& line : r.scene_lines) TEFLOW_LOG(kInfo) << "  " << line;
+  }
+}
+
+// A variant that finished earlier (--resume): its row from its eval.json, targets.json and DONE.
+void ReadFinishedVariant(const VariantPlan& v,
+                         const Registry& registry,
+                         const fs::path& dir,
+                         VariantResult& r) {
+  r.values =
+      ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
+  if (fs::exists(dir / "targets.json"))
+    r.targets = ReadTargetsJson((dir / "targets.json").string(), &r.targets_note);
+  r.oracle = OraclePlugins(v, registry);
+  ReadDone(dir / "DONE", r);
+}
+
+// Stages train, eval (and targets) of one variant in one process: a failure is logged and marks
+// the variant failed, and the others still run.
+void RunVariantKeepingOthers(const VariantPlan& v,
+                             const Registry& registry,
+                             const fs::path& dir,
+                             const RunOptions& options,
+                             VariantResult& r,
+                             int& failures) {
+  try {
+    r.oracle = OraclePlugins(v, registry);
+    if (!options.evaluate_checkpoint.empty()) {
+      EvaluateCheckpointVariant(v, registry, dir, options.evaluate_checkpoint, r);
+    } else {
+      RunVariant(v, registry, dir, options, r);
+    }
+  } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails
+    r.status = "failed";
+    ++failures;
+    TEFLOW_LOG(kError) << "variant " << v.name
+                       << " failed in LibTorch: " << e.what_without_backtrace();
+  } catch (const std::exception& e) {  // teflow::Error and the rest
+    r.status = "failed";
+    ++failures;
+    TEFLOW_LOG(kError) << "variant " << v.name << " failed: " << e.what();
+  }
+}
+
+// Stage report (rank 0): report.md, report.csv and report.json; the table printed.
+int ReportStage(const ExperimentPlan& plan,
+                const std::vector<VariantResult>& results,
+                int failures,
+                std::ostream& out) {
+  const ExperimentReport report = BuildReport(plan, results);
+  const fs::path root =
+      fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name();
+  WriteFileAtomically((root / "report.md").string(), report.markdown);
+  WriteFileAtomically((root / "report.csv").string(), report.csv);
+  WriteFileAtomically((root / "report.json").string(), report.json);
+  out << "\n"
+      << report.markdown << "\nReport: " << (root / "report.md").generic_string()
+      << " (and report.csv, report.json)\n";
+  if (failures > 0) {
+    out << failures
+        << " variant(s) failed; their rows have no numbers (see the log above). Re-run with "
+           "--resume to retry only those.\n";
+    return kRunError;
+  }
+  return kRunOk;
 }
 
 }  // namespace
@@ -415,100 +566,17 @@ int RunExperiment(const ExperimentPlan& plan,
   ProcessGroup* const group = options.group;
   const bool lead = group == nullptr || group->rank() == 0;
   const bool evaluate_only = !options.evaluate_checkpoint.empty();
-  if (evaluate_only && plan.variants.size() != 1) {
-    std::vector<std::string> names;
-    for (const VariantPlan& v : plan.variants) names.push_back(v.name);
-    throw ConfigError(
-        "--evaluate-only scores one model file as one variant; choose it with --only (variants: " +
-        JoinNames(names) + ")");
-  }
-  if (evaluate_only && group) throw ConfigError("--evaluate-only runs in one process (no --nproc)");
-  if (evaluate_only) {  // before the config stage writes into the folder
-    const fs::path dir = VariantDir(plan, plan.variants.front());
-    if (fs::exists(dir / "checkpoint.pt") ||
-        (fs::exists(dir / "DONE") && !fs::exists(dir / "evaluated_from.txt"))) {
-      throw ConfigError(
-          "--evaluate-only: " + dir.generic_string() + " holds a trained run of variant " +
-          plan.variants.front().name +
-          "; it is kept. Write the evaluation elsewhere: --set runtime.output_dir=DIR");
-    }
-  }
-  // Stage: config — resolve plugins of every variant first (fails fast on a misspelled name or a
-  // bad option), then save each variant's resolved configuration.
+  if (evaluate_only) CheckEvaluateOnly(plan, options);
+  // Every variant's plugins resolve first: a misspelled name or a bad option fails fast.
   for (const VariantPlan& v : plan.variants) ResolvePlugins(v, registry);
   // Ranks other than 0 wait until rank 0 has written the configurations and the data (a rank 0
   // that fails ends the wait at once), then read the caches; all ranks share the labelling.
-  if (!lead) group->Barrier(kStageWait);
-  for (const VariantPlan& v : plan.variants) {
-    if (!lead) break;
-    const fs::path dir = VariantDir(plan, v);
-    if (options.resume && fs::exists(dir / "DONE")) {
-      TEFLOW_LOG(kInfo) << "variant " << v.name << ": finished earlier (" << (dir / "DONE").string()
-                        << "), skipped";
-      continue;
-    }
-    if (options.resume && fs::exists(dir / "checkpoint.pt") && fs::exists(dir / "config.yaml")) {
-      continue;  // the run continues under the configuration it started with (the trainer checks
-                 // it)
-    }
-    WriteFileAtomically((dir / "config.yaml").string(),
-                        "# resolved configuration of variant " + v.name + " (profile " +
-                            plan.profile + ")\n" + v.tree.ToYaml());
-    TEFLOW_LOG(kInfo) << "stage config: " << v.name << " -> "
-                      << (dir / "config.yaml").generic_string();
+  if (lead) {
+    ConfigStage(plan, options);
+    DataStage(plan);
   }
-
-  // Stage: data — open (and for synthetic sources generate) the scenes of every distinct data
-  // section, both splits.
-  std::vector<std::string> opened;
-  for (const VariantPlan& v : plan.variants) {
-    if (!lead) break;
-    const std::string key = FindAtPath(v.tree, "data") ? FindAtPath(v.tree, "data")->ToFlow() : "";
-    if (std::find(opened.begin(), opened.end(), key) != opened.end()) continue;
-    opened.push_back(key);
-    for (const char* split : {"train", "val"}) {
-      const DataSplit data = OpenDataSplit(v.config.data(), split);
-      TEFLOW_LOG(kInfo) << "stage data: " << data.description << " <- " << data.location;
-    }
-  }
-
-  if (group && lead) group->Barrier(kStageWait);  // configurations and data are ready
-
-  // Stage: labels — the label chain over the train split of every distinct (data, chain); cached
-  // in label sidecars. In a data-parallel job every rank labels its share of the scenes (the same
-  // sequence of stages on every rank).
-  std::vector<std::string> labelled;
-  if (!evaluate_only) {
-    for (const VariantPlan& v : plan.variants) {
-      const ExperimentConfig& c = v.config;
-      if (c.labels().chain().empty()) continue;
-      if (!VariantNeedsLabels(v, registry)) {
-        TEFLOW_LOG(kInfo) << "stage labels: " << v.name << ": skipped, "
-                          << (IsSolverVariant(c, registry)
-                                  ? "solver/" + c.model().name() + " reads no labels"
-                                  : "its objective (" +
-                                        DescribeObjective(ObjectiveParts(c.supervisor(), v.tree)) +
-                                        ") uses no labels");
-        continue;
-      }
-      const ConfigNode* data_node = FindAtPath(v.tree, "data");
-      const ConfigNode* chain_node = FindAtPath(v.tree, "labels");
-      const std::string key =
-          (data_node ? data_node->ToFlow() : "") + "|" + (chain_node ? chain_node->ToFlow() : "");
-      if (std::find(labelled.begin(), labelled.end(), key) != labelled.end()) continue;
-      labelled.push_back(key);
-      const DataSplit train = OpenDataSplit(c.data(), "train");
-      const LabelStageReport r =
-          RunLabelStage(train, c.labels().chain(), c.data().cache_dir(), StageThreads(c), group);
-      TEFLOW_LOG(kInfo) << "stage labels: " << r.scenes << " train scene(s), " << r.labelled
-                        << " labelled"
-                        << (r.ranks > 1 ? " by " + std::to_string(r.ranks) + " ranks (" +
-                                              std::to_string(r.labelled_here) + " by rank 0)"
-                                        : std::string())
-                        << ", " << r.cached << " from cache -> " << r.folder;
-      for (const std::string& line : r.scene_lines) TEFLOW_LOG(kInfo) << "  " << line;
-    }
-  }
+  if (group) group->Barrier(kStageWait);  // configurations and data are ready
+  if (!evaluate_only) LabelsStage(plan, registry, group);
 
   // Stages train, eval, report — per variant; one failure does not lose the others (in a
   // data-parallel job it ends the job: the other ranks are inside the same training).
@@ -521,61 +589,17 @@ int RunExperiment(const ExperimentPlan& plan,
     r.paper = v.paper_withheld.empty() ? v.paper : ConfigNode::Map();
     r.paper_withheld = v.paper_withheld;
     if (options.resume && fs::exists(dir / "DONE") && fs::exists(dir / "eval.json")) {
-      r.values =
-          ReadMetricsJson(ReadFileText((dir / "eval.json").string()), (dir / "eval.json").string());
-      if (fs::exists(dir / "targets.json"))
-        r.targets = ReadTargetsJson((dir / "targets.json").string(), &r.targets_note);
-      r.oracle = OraclePlugins(v, registry);
-      ReadDone(dir / "DONE", r);
-      results.push_back(r);
-      continue;
-    }
-    if (group) {  // every rank starts the variant together; rank 0 may still be evaluating the last
-                  // one
+      ReadFinishedVariant(v, registry, dir, r);
+    } else if (group) {  // every rank starts the variant together; rank 0 may still be evaluating
       group->Barrier(kStageWait);
       r.oracle = OraclePlugins(v, registry);
       RunVariant(v, registry, dir, options, r);
-      results.push_back(r);
-      continue;
-    }
-    try {
-      r.oracle = OraclePlugins(v, registry);
-      if (evaluate_only) {
-        EvaluateCheckpointVariant(v, registry, dir, options.evaluate_checkpoint, r);
-      } else {
-        RunVariant(v, registry, dir, options, r);
-      }
-    } catch (const c10::Error&
-                 e) {  // a LibTorch error inside a plugin: that variant fails, the others run
-      r.status = "failed";
-      ++failures;
-      TEFLOW_LOG(kError) << "variant " << v.name
-                         << " failed in LibTorch: " << e.what_without_backtrace();
-    } catch (const std::exception& e) {  // teflow::Error and the rest
-      r.status = "failed";
-      ++failures;
-      TEFLOW_LOG(kError) << "variant " << v.name << " failed: " << e.what();
+    } else {
+      RunVariantKeepingOthers(v, registry, dir, options, r, failures);
     }
     results.push_back(r);
   }
-  if (!lead) return kRunOk;
-  const ExperimentReport report = BuildReport(plan, results);
-  const fs::path root =
-      fs::path(plan.variants.front().config.runtime().output_dir()) / plan.meta().name();
-  WriteFileAtomically((root / "report.md").string(), report.markdown);
-  WriteFileAtomically((root / "report.csv").string(), report.csv);
-  WriteFileAtomically((root / "report.json").string(), report.json);
-  out << "\n"
-      << report.markdown << "\nReport: " << (root / "report.md").generic_string()
-      << " (and report.csv, report.json)\n";
-  if (failures > 0) {
-    out << failures
-        << " variant(s) failed; their rows have no numbers (see the log above). Re-run with "
-           "--resume to "
-           "retry only those.\n";
-    return kRunError;
-  }
-  return kRunOk;
+  return lead ? ReportStage(plan, results, failures, out) : kRunOk;
 }
 
 }  // namespace teflow

@@ -18,6 +18,7 @@
 #include "teflow/data/window_builder.hpp"
 #include "teflow/losses/window_labels.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/run/tool_defaults.hpp"
 #include "teflow/train/model_file.hpp"
 #include "teflow/train/trainer.hpp"
 
@@ -25,11 +26,6 @@ namespace teflow {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The experiments' label chain: both segmenters' defaults are the reference's label settings.
-std::vector<PluginRef> DefaultLabelChain() {
-  return {PluginRef().name("dufomap"), PluginRef().name("hdbscan")};
-}
 
 std::string ChainText(const std::vector<PluginRef>& chain) {
   std::string out;
@@ -109,19 +105,17 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
         "label sidecar " + (fs::path(request.labels) / (scene.name() + ".h5")).generic_string();
   } else {
     const std::vector<PluginRef> chain =
-        request.label_chain.empty() ? DefaultLabelChain() : request.label_chain;
+        request.label_chain.empty() ? LoadToolDefaults().label_chain : request.label_chain;
     TEFLOW_LOG(kInfo) << "supervise: " << scene.name() << " has no dufo labels; labelling it with "
                       << ChainText(chain);
     labelled = std::make_unique<LabelledScene>(scene, LabelScene(scene, chain, request.threads));
     source = labelled.get();
     result.labels_from = "label chain " + ChainText(chain);
   }
-  std::vector<double> range = request.range;
-  if (range.empty() && backbone) range = PointCloudRange(backbone_options);
   WindowOptions windows =
       WindowsFor(backbone ? backbone->Needs() : BackboneNeeds::ForFrames(request.history + 2),
-                 supervisor->Needs(),
-                 range);
+                 supervisor->Needs());
+  if (!request.range.empty()) windows.range(request.range);  // --range over the backbone's grid
   windows.history(std::max(windows.history(), request.history));
   Batch batch;
   batch.windows = {BuildWindow(*source, request.frame, windows)};

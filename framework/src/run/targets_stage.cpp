@@ -101,11 +101,9 @@ TargetQuality RunTargetsStage(const VariantPlan& v,
   const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
   auto supervisor = CreateObjective(registry, parts);
   BackboneNeeds backbone_needs = BackboneNeeds::ForFrames(2);
-  std::vector<double> range;
   if (registry.Has(Backbone::kKind, c.model().name())) {
     backbone_needs =
         registry.Create<Backbone>(c.model().name(), c.model().options(), "model.name")->Needs();
-    range = PointCloudRange(c.model().options());
   }
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
@@ -113,7 +111,7 @@ TargetQuality RunTargetsStage(const VariantPlan& v,
                         DescribeObjective(parts),
                         !OracleParts(registry, parts).empty(),
                         LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs())),
-                        WindowsFor(backbone_needs, supervisor->Needs(), range),
+                        WindowsFor(backbone_needs, supervisor->Needs()),
                         max_windows < 0 ? c.targets().max_windows() : max_windows,
                         c.targets().moving_threshold(),
                         v.name,

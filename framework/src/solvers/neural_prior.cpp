@@ -9,14 +9,9 @@
 
 namespace teflow {
 
-NeuralPriorImpl::NeuralPriorImpl(int64_t filter_size,
-                                 int64_t layer_size,
-                                 const std::string& activation) {
-  if (activation != "relu" && activation != "sigmoid") {
-    throw ConfigError("neural prior: activation '" + activation + "' is not one of: relu, sigmoid");
-  }
+NeuralPriorImpl::NeuralPriorImpl(int64_t filter_size, int64_t layer_size, Activation activation) {
   const auto act = [&]() -> torch::nn::AnyModule {
-    if (activation == "relu") return torch::nn::AnyModule(torch::nn::ReLU());
+    if (activation == Activation::kRelu) return torch::nn::AnyModule(torch::nn::ReLU());
     return torch::nn::AnyModule(torch::nn::Sigmoid());
   };
   if (layer_size >= 1) {
@@ -46,7 +41,7 @@ void NeuralPriorImpl::XavierInit() {
 NeuralPrior CloneNeuralPrior(const NeuralPrior& net,
                              int64_t filter_size,
                              int64_t layer_size,
-                             const std::string& activation) {
+                             Activation activation) {
   NeuralPrior copy(filter_size, layer_size, activation);
   torch::NoGradGuard no_grad;
   const auto from = net->parameters();
@@ -73,15 +68,13 @@ bool EarlyStopping::Step(double value) {
 }
 
 void NeuralPriorOptions::Validate(OptionsCheck& c) const {
-  c.Require(filter_size_ >= 1, "filter_size", filter_size_, "filter_size >= 1");
-  c.Require(layer_size_ >= 0, "layer_size", layer_size_, "layer_size >= 0");
-  c.Require(iterations_ >= 1, "iterations", iterations_, "iterations >= 1");
-  c.Require(lr_ > 0, "lr", lr_, "lr > 0");
-  c.Require(min_delta_ >= 0, "min_delta", min_delta_, "min_delta >= 0");
-  c.Require(early_patience_ >= 0,
-            "early_patience",
-            early_patience_,
-            "early_patience >= 0 (0 = never stop early)");
+  TEFLOW_REQUIRE(c, filter_size_ >= 1, filter_size, "filter_size >= 1");
+  TEFLOW_REQUIRE(c, layer_size_ >= 0, layer_size, "layer_size >= 0");
+  TEFLOW_REQUIRE(c, iterations_ >= 1, iterations, "iterations >= 1");
+  TEFLOW_REQUIRE(c, lr_ > 0, lr, "lr > 0");
+  TEFLOW_REQUIRE(c, min_delta_ >= 0, min_delta, "min_delta >= 0");
+  TEFLOW_REQUIRE(
+      c, early_patience_ >= 0, early_patience, "early_patience >= 0 (0 = never stop early)");
   c.Require(point_cloud_range_.size() == 6,
             "point_cloud_range",
             point_cloud_range_.size(),

@@ -182,28 +182,62 @@ TrainProgress Resume(Backbone& backbone,
   return p;
 }
 
+// The sample order of `epoch`: a shuffle that depends only on (seed, epoch), so a resumed run
+// draws the same.
+std::vector<std::size_t> EpochOrder(std::size_t samples, int64_t seed, int64_t epoch) {
+  std::vector<std::size_t> order(samples);
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::mt19937_64 rng(static_cast<uint64_t>(seed) * 1000003u + static_cast<uint64_t>(epoch));
+  std::shuffle(order.begin(), order.end(), rng);
+  return order;
+}
+
+// The step's place in the running counters: a skipped step is counted (and warned about), every
+// other one adds its loss to the epoch's mean.
+void Account(TrainProgress& p, const StepEvent& step, const std::string& label) {
+  if (step.outcome == StepEvent::Outcome::kSkipped) {
+    ++p.skipped;
+    TEFLOW_LOG(kWarn) << "train " << label << ": step " << p.steps
+                      << " has a non-finite loss; skipped";
+    return;
+  }
+  if (step.outcome == StepEvent::Outcome::kConstant) ++p.constant;
+  p.epoch_loss += step.loss;
+  ++p.epoch_steps;
+}
+
+// Data-parallel: every rank starts from rank 0's weights and batch-norm statistics, and averages
+// its gradients in buckets. Synchronised batch norms all-reduce inside the backward; bucket
+// all-reduces started by hooks during the backward could then be ordered differently on two ranks,
+// so they wait for its end. nullptr for one process.
+std::unique_ptr<GradientAverager> JoinRanks(Backbone& backbone,
+                                            const std::vector<torch::Tensor>& params,
+                                            const Plan& plan,
+                                            const std::string& label) {
+  if (!plan.group) return nullptr;
+  if (plan.sync_batch_norm && plan.rank == 0) {
+    TEFLOW_LOG(kInfo) << "train " << label << ": batch norm synchronised over " << plan.world
+                      << " ranks";
+  }
+  BroadcastFromRankZero(backbone, *plan.group);
+  return std::make_unique<GradientAverager>(params,
+                                            *plan.group,
+                                            GradientAverager::kDefaultBucketBytes,
+                                            /*overlap=*/!plan.sync_batch_norm);
+}
+
 }  // namespace
 
-WindowOptions WindowsFor(const BackboneNeeds& backbone,
-                         const SupervisorNeeds& supervisor,
-                         const std::vector<double>& range) {
+WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor) {
   int64_t history = 0;
   for (int o : backbone.frames) history = std::max<int64_t>(history, -o);
   for (int o : supervisor.frames) history = std::max<int64_t>(history, -o);
   WindowOptions w;
   w.history(history)
-      .range(range)
+      .range(backbone.range)
       .with_ground_truth(supervisor.ground_truth)
       .stored_flow(supervisor.stored_flow);
   return w;
-}
-
-std::vector<double> PointCloudRange(const ConfigNode& model_options) {
-  std::vector<double> range;
-  if (const ConfigNode* n = model_options.Find("point_cloud_range")) {
-    for (const ConfigNode& item : n->items()) range.push_back(item.AsDouble());
-  }
-  return range;
 }
 
 TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job) {
@@ -238,20 +272,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     result.resumed_from_step = p.steps;
   }
   p.global_batch = plan.batch * plan.world;
-  if (plan.sync_batch_norm && plan.rank == 0) {
-    TEFLOW_LOG(kInfo) << "train " << job.label << ": batch norm synchronised over " << plan.world
-                      << " ranks";
-  }
-  std::unique_ptr<GradientAverager> averager;
-  if (plan.group) {  // every rank starts from rank 0's weights and batch-norm statistics
-    BroadcastFromRankZero(backbone, *plan.group);
-    // Synchronised batch norms all-reduce inside the backward; bucket all-reduces started by hooks
-    // during the backward could then be ordered differently on two ranks, so they wait for its end.
-    averager = std::make_unique<GradientAverager>(params,
-                                                  *plan.group,
-                                                  GradientAverager::kDefaultBucketBytes,
-                                                  /*overlap=*/!plan.sync_batch_norm);
-  }
+  const std::unique_ptr<GradientAverager> averager = JoinRanks(backbone, params, plan, job.label);
 
   StepProfile profile;  // this call's steps (a resumed run profiles the steps after the resume)
   TrainContext context{job, backbone, *optimizer, p, profile, plan.group};
@@ -273,10 +294,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     const int64_t epoch = p.epoch;
     const double lr = schedule->At(epoch);
     for (auto& param_group : optimizer->param_groups()) param_group.options().set_lr(lr);
-    std::vector<std::size_t> order(plan.samples.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::mt19937_64 rng(static_cast<uint64_t>(t.seed()) * 1000003u + static_cast<uint64_t>(epoch));
-    std::shuffle(order.begin(), order.end(), rng);
+    const std::vector<std::size_t> order = EpochOrder(plan.samples.size(), t.seed(), epoch);
     for (int64_t& b = p.batches_done; b < plan.per_epoch && p.steps < plan.total && !stopped;) {
       StepTimer timer(profile);
       if (plan.group) plan.group->MarkStep(p.steps + 1);
@@ -297,15 +315,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       step.step = p.steps;
       step.lr = lr;
       step.epoch_ends = b == plan.per_epoch || p.steps == plan.total;
-      if (step.outcome == StepEvent::Outcome::kSkipped) {
-        ++p.skipped;
-        TEFLOW_LOG(kWarn) << "train " << job.label << ": step " << p.steps
-                          << " has a non-finite loss; skipped";
-      } else {
-        if (step.outcome == StepEvent::Outcome::kConstant) ++p.constant;
-        p.epoch_loss += step.loss;
-        ++p.epoch_steps;
-      }
+      Account(p, step, job.label);
       context.seconds = elapsed();
       for (TrainObserver* o : observers)
         stopped = o->OnStep(context, step) == TrainObserver::Decision::kStop || stopped;

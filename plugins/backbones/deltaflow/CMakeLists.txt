@@ -4,4 +4,5 @@ if(NOT TARGET teflow_core)
   find_package(teflow REQUIRED)
   enable_testing()
 endif()
-teflow_add_plugin(NAME deltaflow KIND backbone SOURCES deltaflow.cpp minkunet.cpp TEST test_deltaflow.cpp)
+teflow_add_plugin(NAME deltaflow KIND backbone SOURCES deltaflow.cpp minkunet.cpp delta_scheme.cpp
+  TEST test_deltaflow.cpp TEST_SOURCES delta_scheme.cpp)

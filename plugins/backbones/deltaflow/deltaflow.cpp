@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
+#include "delta_scheme.hpp"
 #include "minkunet.hpp"
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
-#include "teflow/nn/delta_scheme.hpp"
 #include "teflow/nn/pillar_feature_net.hpp"
 #include "teflow/nn/point_head.hpp"
 
@@ -32,29 +32,28 @@ struct DeltaFlowOptions {
   TEFLOW_ARG(double, decay_factor) = 0.4;
   template <class V>
   void Visit(V& v) {
-    v.Field("num_frames",
-            num_frames_,
-            "frames per window: t+1, t and num_frames − 2 past frames (paper: 5)");
-    v.Field("voxel_size", voxel_size_, "voxel edge per axis, metres (paper: 0.15)");
-    v.Field("point_cloud_range",
-            point_cloud_range_,
-            "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
-    v.Field("planes",
-            planes_,
-            "10 widths: PFN/input, conv_input, stages 1–4, up 1–4 (the last is the head's voxel "
-            "width)");
-    v.Field("num_layer",
-            num_layer_,
-            "9 Res-block counts: stages 1–4, up 1–4 (the 9th is unused, as in the reference)");
-    v.Field("decay_factor", decay_factor_, "weight decay^τ of frame t−τ in Δ (paper: 0.4)");
+    TEFLOW_FIELD(
+        v, num_frames, "frames per window: t+1, t and num_frames − 2 past frames (paper: 5)");
+    TEFLOW_FIELD(v, voxel_size, "voxel edge per axis, metres (paper: 0.15)");
+    TEFLOW_FIELD(
+        v, point_cloud_range, "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
+    TEFLOW_FIELD(
+        v,
+        planes,
+        "10 widths: PFN/input, conv_input, stages 1–4, up 1–4 (the last is the head's voxel "
+        "width)");
+    TEFLOW_FIELD(v,
+                 num_layer,
+                 "9 Res-block counts: stages 1–4, up 1–4 (the 9th is unused, as in the reference)");
+    TEFLOW_FIELD(v, decay_factor, "weight decay^τ of frame t−τ in Δ (paper: 0.4)");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(num_frames_ >= 2, "num_frames", num_frames_, ">= 2 (t and t+1)");
+    TEFLOW_REQUIRE(c, num_frames_ >= 2, num_frames, ">= 2 (t and t+1)");
     c.Require(planes_.size() == 10, "planes", planes_.size(), "10 entries");
     for (int64_t p : planes_) c.Require(p >= 1, "planes", p, "every width >= 1");
     c.Require(num_layer_.size() == 9, "num_layer", num_layer_.size(), "9 entries");
     for (int64_t n : num_layer_) c.Require(n >= 1, "num_layer", n, "every count >= 1");
-    c.Require(decay_factor_ > 0 && decay_factor_ <= 1, "decay_factor", decay_factor_, "in (0, 1]");
+    TEFLOW_REQUIRE(c, decay_factor_ > 0 && decay_factor_ <= 1, decay_factor, "in (0, 1]");
   }
 };
 
@@ -74,7 +73,9 @@ class DeltaFlow final : public Backbone {
     head_ = register_module("head", sparse::PointHead(planes[9], planes[0]));
   }
 
-  BackboneNeeds Needs() const override { return BackboneNeeds::ForFrames(options_.num_frames()); }
+  BackboneNeeds Needs() const override {
+    return BackboneNeeds::ForFrames(options_.num_frames(), options_.point_cloud_range());
+  }
 
   std::vector<torch::Tensor> Forward(const Batch& batch) override {
     const int64_t frames = options_.num_frames() - 1;  // T: t and the past frames

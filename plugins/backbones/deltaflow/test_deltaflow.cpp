@@ -1,8 +1,10 @@
-// backbone/deltaflow: the reference parameter counts, gradients reaching every parameter from
-// windows of a synthetic scene, zero residuals outside the grid, save/load, and clear errors.
+// backbone/deltaflow: the Δ scheme by hand, the reference parameter counts, gradients reaching
+// every parameter from windows of a synthetic scene, zero residuals outside the grid, save/load,
+// and clear errors.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include "delta_scheme.hpp"
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
@@ -66,6 +68,35 @@ TEST(DeltaFlow, ClearErrors) {
   EXPECT_THROW(Make("{voxel_size: [0.6, 0.6, 0.6]}"), teflow::ConfigError);  // z: 10 voxels < 16
   auto model = Make(kSmoke);
   teflow::testing::ExpectMissingFrameNamed(*model, SynthBatch());  // t−3
+}
+
+}  // namespace
+
+namespace {
+
+teflow::sparse::EncodedFrame Voxels(std::vector<int32_t> xyz, std::vector<float> feature) {
+  teflow::sparse::EncodedFrame f;
+  const auto v = static_cast<int64_t>(feature.size());
+  f.voxel_coords = torch::tensor(xyz, torch::kInt32).view({v, 3});
+  f.voxel_features = torch::tensor(feature).view({v, 1});
+  return f;
+}
+
+TEST(DeltaScheme, HandComputedUnionAndDecay) {
+  // Voxels A = (0,0,0), B = (1,0,0), C = (0,2,0). t+1 has A, B; t has B, C; t−1 has A.
+  const auto next = Voxels({0, 0, 0, 1, 0, 0}, {1.0f, 2.0f});
+  const auto t0 = Voxels({1, 0, 0, 0, 2, 0}, {5.0f, 7.0f});
+  const auto t1 = Voxels({0, 0, 0}, {3.0f});
+  const auto d = teflow::sparse::ComputeDelta(next, {t0, t1}, 0.5);
+  ASSERT_EQ(d.coords.size(0), 3);
+  EXPECT_TRUE(
+      d.coords.equal(torch::tensor({0, 0, 0, 1, 0, 0, 0, 2, 0}, torch::kInt32).view({3, 3})));
+  // Δ = (1/2) [ (F1 − F_t) + 0.5 (F1 − F_{t−1}) ]
+  EXPECT_NEAR(d.features[0][0].item<double>(), 0.5 * ((1 - 0) + 0.5 * (1 - 3)), 1e-6);  // A
+  EXPECT_NEAR(d.features[1][0].item<double>(), 0.5 * ((2 - 5) + 0.5 * (2 - 0)), 1e-6);  // B
+  EXPECT_NEAR(d.features[2][0].item<double>(), 0.5 * ((0 - 7) + 0.5 * (0 - 0)), 1e-6);  // C
+  EXPECT_TRUE(d.frame_rows[0].equal(torch::tensor({1, 2}, torch::kInt64)));
+  EXPECT_TRUE(d.frame_rows[1].equal(torch::tensor({0}, torch::kInt64)));
 }
 
 }  // namespace

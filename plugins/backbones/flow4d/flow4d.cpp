@@ -28,20 +28,19 @@ struct Flow4DOptions {
   TEFLOW_ARG(int64_t, model_size) = 16;
   template <class V>
   void Visit(V& v) {
-    v.Field("num_frames",
-            num_frames_,
-            "frames per window: t+1, t and num_frames − 2 past frames (reference: 5)");
-    v.Field("voxel_size", voxel_size_, "voxel edge per axis, metres (reference: 0.2)");
-    v.Field("point_cloud_range",
-            point_cloud_range_,
-            "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
-    v.Field("model_size",
-            model_size_,
-            "base width m: PFN and head width; the network uses m, 2m, 4m, 8m (reference: 16)");
+    TEFLOW_FIELD(
+        v, num_frames, "frames per window: t+1, t and num_frames − 2 past frames (reference: 5)");
+    TEFLOW_FIELD(v, voxel_size, "voxel edge per axis, metres (reference: 0.2)");
+    TEFLOW_FIELD(
+        v, point_cloud_range, "[x_min, y_min, z_min, x_max, y_max, z_max] in frame t+1, metres");
+    TEFLOW_FIELD(
+        v,
+        model_size,
+        "base width m: PFN and head width; the network uses m, 2m, 4m, 8m (reference: 16)");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(num_frames_ >= 2, "num_frames", num_frames_, ">= 2 (t and t+1)");
-    c.Require(model_size_ >= 1, "model_size", model_size_, ">= 1");
+    TEFLOW_REQUIRE(c, num_frames_ >= 2, num_frames, ">= 2 (t and t+1)");
+    TEFLOW_REQUIRE(c, model_size_ >= 1, model_size, ">= 1");
   }
 };
 
@@ -61,7 +60,9 @@ class Flow4D final : public Backbone {
     head_ = register_module("head", sparse::PointHead(m, m));
   }
 
-  BackboneNeeds Needs() const override { return BackboneNeeds::ForFrames(options_.num_frames()); }
+  BackboneNeeds Needs() const override {
+    return BackboneNeeds::ForFrames(options_.num_frames(), options_.point_cloud_range());
+  }
 
   std::vector<torch::Tensor> Forward(const Batch& batch) override {
     const int64_t frames = options_.num_frames();

@@ -26,6 +26,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
+#include "teflow/losses/batch_reduction.hpp"
 
 namespace teflow::plugins {
 
@@ -35,43 +36,43 @@ struct DeflowWeights {
   TEFLOW_ARG(double, epe_fast) = 1.0;
   template <class V>
   void Visit(V& v) {
-    v.Field("epe_slow", epe_slow_, "weight of the mean EPE of points slower than speed_edges[0]");
-    v.Field("epe_medium", epe_medium_, "weight of the mean EPE of points between the two edges");
-    v.Field("epe_fast", epe_fast_, "weight of the mean EPE of points faster than speed_edges[1]");
+    TEFLOW_FIELD(v, epe_slow, "weight of the mean EPE of points slower than speed_edges[0]");
+    TEFLOW_FIELD(v, epe_medium, "weight of the mean EPE of points between the two edges");
+    TEFLOW_FIELD(v, epe_fast, "weight of the mean EPE of points faster than speed_edges[1]");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(epe_slow_ >= 0 && epe_medium_ >= 0 && epe_fast_ >= 0,
-              "epe_slow",
-              epe_slow_,
-              "every weight >= 0");
+    TEFLOW_REQUIRE(
+        c, epe_slow_ >= 0 && epe_medium_ >= 0 && epe_fast_ >= 0, epe_slow, "every weight >= 0");
   }
 };
+
+/// What each speed group averages over: its points (the reference) or its objects.
+enum class DeflowBalance { kPoints, kInstances };
+TEFLOW_ENUM_NAMES(DeflowBalance,
+                  {DeflowBalance::kPoints, "points"},
+                  {DeflowBalance::kInstances, "instances"})
 
 struct DeflowOptions {
   TEFLOW_ARG(std::vector<double>, speed_edges) = {0.4, 1.0};
   TEFLOW_ARG(double, frame_seconds) = 0.1;
-  TEFLOW_ARG(std::string, batch_reduction) = "sum";
-  TEFLOW_ARG(std::string, balance) = "points";
+  TEFLOW_ARG(BatchReduction, batch_reduction) = BatchReduction::kSum;
+  TEFLOW_ARG(DeflowBalance, balance) = DeflowBalance::kPoints;
   TEFLOW_ARG(DeflowWeights, weights) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("speed_edges",
-            speed_edges_,
-            "[slow/medium, medium/fast] speed edges in m/s (reference: 0.4, 1.0)");
-    v.Field("frame_seconds",
-            frame_seconds_,
-            "seconds per frame: speed = ‖ground-truth residual‖ / frame_seconds");
-    v.Choice("batch_reduction",
-             batch_reduction_,
-             {"sum", "mean"},
-             "sum over the windows of a batch (the reference) or their mean");
-    v.Choice("balance",
-             balance_,
-             {"points", "instances"},
-             "points: each group's mean over its points (the reference); instances: the mean over "
-             "the group's "
-             "objects of each object's mean (points of no object, instance 0, are one more unit)");
-    v.Field("weights", weights_, "per speed-group weights {epe_slow, epe_medium, epe_fast}");
+    TEFLOW_FIELD(
+        v, speed_edges, "[slow/medium, medium/fast] speed edges in m/s (reference: 0.4, 1.0)");
+    TEFLOW_FIELD(
+        v, frame_seconds, "seconds per frame: speed = ‖ground-truth residual‖ / frame_seconds");
+    TEFLOW_ENUM(
+        v, batch_reduction, "sum over the windows of a batch (the reference) or their mean");
+    TEFLOW_ENUM(
+        v,
+        balance,
+        "points: each group's mean over its points (the reference); instances: the mean over "
+        "the group's "
+        "objects of each object's mean (points of no object, instance 0, are one more unit)");
+    TEFLOW_FIELD(v, weights, "per speed-group weights {epe_slow, epe_medium, epe_fast}");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(
@@ -79,7 +80,7 @@ struct DeflowOptions {
         "speed_edges",
         "[" + std::to_string(speed_edges_.size()) + " values]",
         "two edges, 0 <= slow/medium <= medium/fast");
-    c.Require(frame_seconds_ > 0, "frame_seconds", frame_seconds_, "frame_seconds > 0");
+    TEFLOW_REQUIRE(c, frame_seconds_ > 0, frame_seconds, "frame_seconds > 0");
   }
 };
 
@@ -115,7 +116,7 @@ class DeflowLoss final : public Supervisor {
       const torch::Tensor speed = g.norm(2, 1) / options_.frame_seconds();
       const double lo = options_.speed_edges()[0], hi = options_.speed_edges()[1];
       const torch::Tensor masks[3] = {speed<lo, (speed >= lo) & (speed <= hi), speed> hi};
-      const bool by_instance = options_.balance() == "instances";
+      const bool by_instance = options_.balance() == DeflowBalance::kInstances;
       if (by_instance && (!w.gt_instance.defined() || w.gt_instance.size(0) != f.size(0))) {
         throw ShapeError("supervisor/deflow: balance: instances needs the instance ids of window " +
                          std::to_string(s) + " (" + w.scene + ", frame " +
@@ -131,7 +132,7 @@ class DeflowLoss final : public Supervisor {
                     (by_instance ? MeanOfInstanceMeans(in, instance.index({masks[k]})) : in.mean());
       }
     }
-    if (options_.batch_reduction() == "mean" && batch.size() > 0) {
+    if (options_.batch_reduction() == BatchReduction::kMean && batch.size() > 0) {
       for (torch::Tensor& g : groups) g = g / static_cast<double>(batch.size());
     }
     const DeflowWeights& w = options_.weights();

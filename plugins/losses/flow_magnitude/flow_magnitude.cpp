@@ -17,20 +17,22 @@
 
 namespace teflow::plugins {
 
+/// l1: mean ‖f‖₂; l2: mean ‖f‖₂².
+enum class FlowMagnitudeNorm { kL1, kL2 };
+TEFLOW_ENUM_NAMES(FlowMagnitudeNorm, {FlowMagnitudeNorm::kL1, "l1"}, {FlowMagnitudeNorm::kL2, "l2"})
+
 struct FlowMagnitudeOptions {
   TEFLOW_ARG(double, weight) = 1.0;
-  TEFLOW_ARG(std::string, norm) = "l1";
+  TEFLOW_ARG(FlowMagnitudeNorm, norm) = FlowMagnitudeNorm::kL1;
   TEFLOW_ARG(bool, static_only) = false;
 
   template <class V>
   void Visit(V& v) {
-    v.Field("weight", weight_, "multiplier of the term in the total loss");
-    v.Choice("norm", norm_, {"l1", "l2"}, "l1: mean ‖f‖₂; l2: mean ‖f‖₂²");
-    v.Field("static_only", static_only_, "only points labelled static (needs dynamic labels)");
+    TEFLOW_FIELD(v, weight, "multiplier of the term in the total loss");
+    TEFLOW_ENUM(v, norm, "l1: mean ‖f‖₂; l2: mean ‖f‖₂²");
+    TEFLOW_FIELD(v, static_only, "only points labelled static (needs dynamic labels)");
   }
-  void Validate(OptionsCheck& c) const {
-    c.Require(weight_ >= 0.0, "weight", weight_, "weight >= 0");
-  }
+  void Validate(OptionsCheck& c) const { TEFLOW_REQUIRE(c, weight_ >= 0.0, weight, "weight >= 0"); }
 };
 
 class FlowMagnitude final : public Supervisor {
@@ -74,7 +76,8 @@ class FlowMagnitude final : public Supervisor {
       if (kept.size(0) > 0) {
         const torch::Tensor squared = (kept * kept).sum(1);
         // clamp_min keeps the gradient of ‖f‖ finite at f = 0 (it is 0 there).
-        term = options_.norm() == "l2" ? squared.mean() : squared.clamp_min(1e-12).sqrt().mean();
+        term = options_.norm() == FlowMagnitudeNorm::kL2 ? squared.mean()
+                                                         : squared.clamp_min(1e-12).sqrt().mean();
       }
       total = total.defined() ? total + term : term;
     }

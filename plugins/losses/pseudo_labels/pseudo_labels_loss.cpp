@@ -19,35 +19,40 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
+#include "teflow/losses/batch_reduction.hpp"
 
 namespace teflow::plugins {
 
+/// Per-point weight of the error: ZeroFlow's speed ramp, or 1.
+enum class PseudoLabelWeighting { kZeroflow, kUniform };
+TEFLOW_ENUM_NAMES(PseudoLabelWeighting,
+                  {PseudoLabelWeighting::kZeroflow, "zeroflow"},
+                  {PseudoLabelWeighting::kUniform, "uniform"})
+
 struct PseudoLabelsOptions {
   TEFLOW_ARG(std::string, key) = "teacher";
-  TEFLOW_ARG(std::string, weighting) = "zeroflow";
+  TEFLOW_ARG(PseudoLabelWeighting, weighting) = PseudoLabelWeighting::kZeroflow;
   TEFLOW_ARG(double, frame_seconds) = 0.1;
-  TEFLOW_ARG(std::string, batch_reduction) = "sum";
+  TEFLOW_ARG(BatchReduction, batch_reduction) = BatchReduction::kSum;
 
   template <class V>
   void Visit(V& v) {
-    v.Field("key",
-            key_,
-            "dataset of the stored flow (frame t's absolute flow [N, 3]; segmenter/teacher_flow's "
-            "key)");
-    v.Choice("weighting",
-             weighting_,
-             {"zeroflow", "uniform"},
-             "zeroflow: each point's error times clamp(1.8 speed - 0.8, 0.1, 1) of the teacher's "
-             "speed; uniform: 1");
-    v.Field("frame_seconds", frame_seconds_, "speed = |teacher residual| / frame_seconds (10 Hz)");
-    v.Choice("batch_reduction",
-             batch_reduction_,
-             {"sum", "mean"},
-             "sum over windows (the reference) or mean");
+    TEFLOW_FIELD(
+        v,
+        key,
+        "dataset of the stored flow (frame t's absolute flow [N, 3]; segmenter/teacher_flow's "
+        "key)");
+    TEFLOW_ENUM(
+        v,
+        weighting,
+        "zeroflow: each point's error times clamp(1.8 speed - 0.8, 0.1, 1) of the teacher's "
+        "speed; uniform: 1");
+    TEFLOW_FIELD(v, frame_seconds, "speed = |teacher residual| / frame_seconds (10 Hz)");
+    TEFLOW_ENUM(v, batch_reduction, "sum over windows (the reference) or mean");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(!key_.empty(), "key", "\"\"", "a non-empty dataset name");
-    c.Require(frame_seconds_ > 0, "frame_seconds", frame_seconds_, "frame_seconds > 0");
+    TEFLOW_REQUIRE(c, frame_seconds_ > 0, frame_seconds, "frame_seconds > 0");
   }
 };
 
@@ -82,12 +87,12 @@ class PseudoLabelsLoss final : public Supervisor {
       const torch::Tensor gk = g.index({keep});
       const torch::Tensor e = (f.index({keep}) - gk).norm(2, 1);
       torch::Tensor weight = torch::ones_like(e);
-      if (options_.weighting() == "zeroflow") {
+      if (options_.weighting() == PseudoLabelWeighting::kZeroflow) {
         weight = (1.8 * gk.norm(2, 1) / options_.frame_seconds() - 0.8).clamp(0.1, 1.0);
       }
       total = total + (weight * e).mean();
     }
-    if (options_.batch_reduction() == "mean" && batch.size() > 0)
+    if (options_.batch_reduction() == BatchReduction::kMean && batch.size() > 0)
       total = total / static_cast<double>(batch.size());
     return {{"distillation", total, 1.0}};
   }

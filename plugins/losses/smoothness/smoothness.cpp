@@ -28,24 +28,29 @@
 
 namespace teflow::plugins {
 
+/// l1: mean ‖f_p − f_q‖₂; l2: mean ‖f_p − f_q‖₂².
+enum class SmoothnessNorm { kL1, kL2 };
+TEFLOW_ENUM_NAMES(SmoothnessNorm, {SmoothnessNorm::kL1, "l1"}, {SmoothnessNorm::kL2, "l2"})
+
 struct SmoothnessOptions {
   TEFLOW_ARG(double, weight) = 1.0;
   TEFLOW_ARG(std::int64_t, k) = 8;
   TEFLOW_ARG(double, radius) = 1.0;
-  TEFLOW_ARG(std::string, norm) = "l2";
+  TEFLOW_ARG(SmoothnessNorm, norm) = SmoothnessNorm::kL2;
 
   template <class V>
   void Visit(V& v) {
-    v.Field("weight", weight_, "multiplier of the term in the total loss");
-    v.Field("k", k_, "neighbours per point among the window's own points (at most N - 1 are used)");
-    v.Field("radius", radius_, "metres; pairs farther than radius are ignored");
-    v.Choice("norm", norm_, {"l1", "l2"}, "l1: mean ‖f_p − f_q‖₂; l2: mean ‖f_p − f_q‖₂²");
+    TEFLOW_FIELD(v, weight, "multiplier of the term in the total loss");
+    TEFLOW_FIELD(
+        v, k, "neighbours per point among the window's own points (at most N - 1 are used)");
+    TEFLOW_FIELD(v, radius, "metres; pairs farther than radius are ignored");
+    TEFLOW_ENUM(v, norm, "l1: mean ‖f_p − f_q‖₂; l2: mean ‖f_p − f_q‖₂²");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(weight_ >= 0.0, "weight", weight_, "weight >= 0");
+    TEFLOW_REQUIRE(c, weight_ >= 0.0, weight, "weight >= 0");
     // The k-d tree is queried with k + 1 (the point itself comes first) and serves at most 64.
-    c.Require(k_ >= 1 && k_ <= 63, "k", k_, "1 <= k <= 63");
-    c.Require(radius_ > 0.0, "radius", radius_, "radius > 0 (metres)");
+    TEFLOW_REQUIRE(c, k_ >= 1 && k_ <= 63, k, "1 <= k <= 63");
+    TEFLOW_REQUIRE(c, radius_ > 0.0, radius, "radius > 0 (metres)");
   }
 };
 
@@ -113,7 +118,7 @@ class Smoothness final : public Supervisor {
     const torch::Tensor diff =
         f.index_select(0, from.to(f.device())) - f.index_select(0, to.to(f.device()));
     const torch::Tensor squared = (diff * diff).sum(1);
-    if (options_.norm() == "l2") return squared.mean();
+    if (options_.norm() == SmoothnessNorm::kL2) return squared.mean();
     // ‖d‖₂ with value 0 and gradient 0 at d = 0 (sqrt's slope is infinite there): the square root
     // only ever sees positive inputs, so a constant flow gives exactly 0 and finite gradients.
     const torch::Tensor positive = squared.gt(0);

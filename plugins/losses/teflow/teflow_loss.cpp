@@ -48,15 +48,38 @@
 
 namespace teflow::plugins {
 
+/// The other frames a term uses: all of the window's (the paper) or t−1 and t+1 (shipped code).
+enum class FrameSet { kAll, kAdjacent };
+TEFLOW_ENUM_NAMES(FrameSet, {FrameSet::kAll, "all"}, {FrameSet::kAdjacent, "adjacent"})
+/// What an external candidate's nearest neighbour is searched among in the other frame.
+enum class ExternalTargets { kDynamic, kAll };
+TEFLOW_ENUM_NAMES(ExternalTargets,
+                  {ExternalTargets::kDynamic, "dynamic"},
+                  {ExternalTargets::kAll, "all"})
+/// The terms of the dynamic cluster loss (tab:dcls_term).
+enum class DclsTerms { kPoint, kCluster, kBoth };
+TEFLOW_ENUM_NAMES(DclsTerms,
+                  {DclsTerms::kPoint, "point"},
+                  {DclsTerms::kCluster, "cluster"},
+                  {DclsTerms::kBoth, "both"})
+/// paper: squared L2 in both terms; reference: MSE (/3) and an unsquared cluster term.
+enum class LossForm { kPaper, kReference };
+TEFLOW_ENUM_NAMES(LossForm, {LossForm::kPaper, "paper"}, {LossForm::kReference, "reference"})
+/// The other frames' dynamic points: DUFOMap-dynamic (paper) or also clustered (shipped code).
+enum class OtherFrameLabels { kDynamic, kDynamicClustered };
+TEFLOW_ENUM_NAMES(OtherFrameLabels,
+                  {OtherFrameLabels::kDynamic, "dynamic"},
+                  {OtherFrameLabels::kDynamicClustered, "dynamic_clustered"})
+
 struct TeflowLossOptions : EnsembleOptions {
-  TEFLOW_ARG(std::string, pool_frames) = "all";
-  TEFLOW_ARG(std::string, chamfer_frames) = "all";
-  TEFLOW_ARG(std::string, external_targets) = "dynamic";
-  TEFLOW_ARG(std::string, dcls_terms) = "both";
-  TEFLOW_ARG(std::string, loss_form) = "paper";
+  TEFLOW_ARG(FrameSet, pool_frames) = FrameSet::kAll;
+  TEFLOW_ARG(FrameSet, chamfer_frames) = FrameSet::kAll;
+  TEFLOW_ARG(ExternalTargets, external_targets) = ExternalTargets::kDynamic;
+  TEFLOW_ARG(DclsTerms, dcls_terms) = DclsTerms::kBoth;
+  TEFLOW_ARG(LossForm, loss_form) = LossForm::kPaper;
   TEFLOW_ARG(bool, detach_target) = false;
   TEFLOW_ARG(double, max_candidate_motion) = 0.0;
-  TEFLOW_ARG(std::string, other_frame_labels) = "dynamic";
+  TEFLOW_ARG(OtherFrameLabels, other_frame_labels) = OtherFrameLabels::kDynamic;
   TEFLOW_ARG(bool, require_external) = false;
   TEFLOW_ARG(double, truncate) = 4.0;
   TEFLOW_ARG(int64_t, min_dynamic_points) = 256;
@@ -64,54 +87,44 @@ struct TeflowLossOptions : EnsembleOptions {
   template <class V>
   void Visit(V& v) {
     EnsembleOptions::Visit(v);
-    v.Choice("pool_frames",
-             pool_frames_,
-             {"all", "adjacent"},
-             "frames giving external candidates: all (paper) or t-1 and t+1 (shipped code)");
-    v.Choice("chamfer_frames", chamfer_frames_, {"all", "adjacent"}, "frames of the chamfer terms");
-    v.Choice("external_targets",
-             external_targets_,
-             {"dynamic", "all"},
-             "nearest neighbours among the other frame's dynamic points (paper) or all points");
-    v.Choice("dcls_terms",
-             dcls_terms_,
-             {"point", "cluster", "both"},
-             "terms of the dynamic cluster loss (tab:dcls_term)");
-    v.Choice("loss_form",
-             loss_form_,
-             {"paper", "reference"},
-             "paper: squared L2 in both terms; reference: MSE (/3) + unsquared cluster term");
-    v.Field("detach_target",
-            detach_target_,
-            "stop gradients through the cluster targets (the reference does not)");
-    v.Field("max_candidate_motion",
-            max_candidate_motion_,
-            "m per frame; > 0: an external candidate whose nearest neighbour is farther than this "
-            "times |t'-t| is "
-            "dropped (a plausibility gate, not in the paper; 0 = off)");
-    v.Choice("other_frame_labels",
-             other_frame_labels_,
-             {"dynamic", "dynamic_clustered"},
-             "dynamic points of the other frames: DUFOMap-dynamic (paper) or DUFOMap-dynamic and "
-             "clustered (shipped code)");
-    v.Field("require_external",
-            require_external_,
-            "a cluster without any external candidate gets no target (shipped code); false: the "
-            "pool decides (paper)");
-    v.Field("truncate",
-            truncate_,
-            "chamfer truncation for t+1 (squared metres; scaled by the frame gap)");
-    v.Field(
-        "min_dynamic_points", min_dynamic_points_, "dynamic chamfer: points needed on both sides");
-    v.Field("weights", weights_, "term weights");
+    TEFLOW_ENUM(v,
+                pool_frames,
+                "frames giving external candidates: all (paper) or t-1 and t+1 (shipped code)");
+    TEFLOW_ENUM(v, chamfer_frames, "frames of the chamfer terms");
+    TEFLOW_ENUM(v,
+                external_targets,
+                "nearest neighbours among the other frame's dynamic points (paper) or all points");
+    TEFLOW_ENUM(v, dcls_terms, "terms of the dynamic cluster loss (tab:dcls_term)");
+    TEFLOW_ENUM(v,
+                loss_form,
+                "paper: squared L2 in both terms; reference: MSE (/3) + unsquared cluster term");
+    TEFLOW_FIELD(
+        v, detach_target, "stop gradients through the cluster targets (the reference does not)");
+    TEFLOW_FIELD(
+        v,
+        max_candidate_motion,
+        "m per frame; > 0: an external candidate whose nearest neighbour is farther than this "
+        "times |t'-t| is "
+        "dropped (a plausibility gate, not in the paper; 0 = off)");
+    TEFLOW_ENUM(
+        v,
+        other_frame_labels,
+        "dynamic points of the other frames: DUFOMap-dynamic (paper) or DUFOMap-dynamic and "
+        "clustered (shipped code)");
+    TEFLOW_FIELD(
+        v,
+        require_external,
+        "a cluster without any external candidate gets no target (shipped code); false: the "
+        "pool decides (paper)");
+    TEFLOW_FIELD(
+        v, truncate, "chamfer truncation for t+1 (squared metres; scaled by the frame gap)");
+    TEFLOW_FIELD(v, min_dynamic_points, "dynamic chamfer: points needed on both sides");
+    TEFLOW_FIELD(v, weights, "term weights");
   }
   void Validate(OptionsCheck& c) const {
     EnsembleOptions::Validate(c);
-    c.Require(min_dynamic_points_ >= 0, "min_dynamic_points", min_dynamic_points_, ">= 0");
-    c.Require(max_candidate_motion_ >= 0,
-              "max_candidate_motion",
-              max_candidate_motion_,
-              ">= 0 (0 = no gate)");
+    TEFLOW_REQUIRE(c, min_dynamic_points_ >= 0, min_dynamic_points, ">= 0");
+    TEFLOW_REQUIRE(c, max_candidate_motion_ >= 0, max_candidate_motion, ">= 0 (0 = no gate)");
     weights_.Validate(c);
   }
 };
@@ -189,9 +202,11 @@ class TeflowLoss final : public InspectableSupervisor {
     torch::Tensor dcls = torch::zeros({}, options);
     const torch::Tensor all = point_errors.empty() ? torch::Tensor() : torch::cat(point_errors);
     if (all.defined() && all.numel() > 0) {  // some cluster has a target
-      const bool reference = options_.loss_form() == "reference";
-      if (options_.dcls_terms() != "cluster") dcls = dcls + all.mean() / (reference ? 3.0 : 1.0);
-      if (options_.dcls_terms() != "point") dcls = dcls + torch::cat(cluster_errors).mean();
+      const bool reference = options_.loss_form() == LossForm::kReference;
+      if (options_.dcls_terms() != DclsTerms::kCluster)
+        dcls = dcls + all.mean() / (reference ? 3.0 : 1.0);
+      if (options_.dcls_terms() != DclsTerms::kPoint)
+        dcls = dcls + torch::cat(cluster_errors).mean();
     }
     return {{"chamfer", chamfer / windows, w.chamfer()},
             {"dynamic_chamfer", dynamic_chamfer / windows, w.dynamic_chamfer()},
@@ -200,8 +215,9 @@ class TeflowLoss final : public InspectableSupervisor {
   }
 
   torch::Tensor OtherFrameDynamic(const WindowFrame& frame) const {
-    return options_.other_frame_labels() == "dynamic_clustered" ? FrameDynamicClusterMask(frame)
-                                                                : FrameDynamicMask(frame);
+    return options_.other_frame_labels() == OtherFrameLabels::kDynamicClustered
+               ? FrameDynamicClusterMask(frame)
+               : FrameDynamicMask(frame);
   }
 
   // [C] bool: cluster c has at least one external candidate (a matched row in some pool frame that
@@ -216,7 +232,8 @@ class TeflowLoss final : public InspectableSupervisor {
       for (int64_t c = 0; c < clusters; ++c) {
         const int64_t a = evidence.start[static_cast<std::size_t>(c)],
                       b = evidence.start[static_cast<std::size_t>(c + 1)];
-        if (options_.small_clusters() == "skip" && b - a <= options_.top_k()) continue;
+        if (options_.small_clusters() == SmallClusters::kSkip && b - a <= options_.top_k())
+          continue;
         for (int64_t i = a; i < b && !any[static_cast<std::size_t>(c)]; ++i)
           any[static_cast<std::size_t>(c)] = m[i] ? 1 : 0;
       }
@@ -225,10 +242,10 @@ class TeflowLoss final : public InspectableSupervisor {
         .to(torch::kBool);
   }
 
-  static std::vector<const WindowFrame*> Select(const Window& win, const std::string& which) {
+  static std::vector<const WindowFrame*> Select(const Window& win, FrameSet which) {
     std::vector<const WindowFrame*> out;
     for (const WindowFrame& f : win.frames)
-      if (which == "all" || f.offset == 1 || f.offset == -1) out.push_back(&f);
+      if (which == FrameSet::kAll || f.offset == 1 || f.offset == -1) out.push_back(&f);
     return out;
   }
 
@@ -261,7 +278,7 @@ class TeflowLoss final : public InspectableSupervisor {
     const torch::Tensor src = p.detach().index_select(0, rows).to(torch::kFloat32);
     for (const WindowFrame* frame : Select(win, options_.pool_frames())) {
       torch::Tensor targets = frame->points;
-      if (options_.external_targets() == "dynamic")
+      if (options_.external_targets() == ExternalTargets::kDynamic)
         targets = frame->points.index({OtherFrameDynamic(*frame)});
       evidence.offsets.push_back(frame->offset);
       if (targets.size(0) == 0) {
@@ -287,13 +304,13 @@ class TeflowLoss final : public InspectableSupervisor {
         at::segment_reduce(pred, "mean", counts);  // rows are contiguous per cluster
     EnsembleTargets t = EnsembleClusterTargets(means, evidence, options_, inspect != nullptr);
     torch::Tensor no_external;  // [C] bool: targets dropped by require_external
-    if (options_.require_external() && options_.candidate_pool() != "internal") {
+    if (options_.require_external() && options_.candidate_pool() != CandidatePool::kInternal) {
       no_external = t.has_target & HasExternalCandidate(evidence).logical_not();
       t.has_target = t.has_target & no_external.logical_not();
     }
     const torch::Tensor targets = options_.detach_target() ? t.targets.detach() : t.targets;
     const torch::Tensor sq = (pred - targets.index_select(0, owner)).pow(2).sum(1);  // [D]
-    const bool reference = options_.loss_form() == "reference";
+    const bool reference = options_.loss_form() == LossForm::kReference;
     const torch::Tensor per_point = reference ? (sq + 1e-12).sqrt() : sq;
     const torch::Tensor cluster_mean = at::segment_reduce(per_point, "mean", counts);
     point_errors.push_back(sq.index({t.has_target.index_select(0, owner)}));

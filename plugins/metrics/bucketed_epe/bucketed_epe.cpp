@@ -35,23 +35,31 @@ constexpr int kBuckets = 51;
 
 }  // namespace
 
+/// Which points are scored: within a radius (OpenSceneFlow), a box (official), or all.
+enum class RangeShape { kRadius, kBox, kNone };
+TEFLOW_ENUM_NAMES(RangeShape,
+                  {RangeShape::kRadius, "radius"},
+                  {RangeShape::kBox, "box"},
+                  {RangeShape::kNone, "none"})
+
 struct BucketedEpeOptions {
-  TEFLOW_ARG(std::string, range_shape) = "radius";
+  TEFLOW_ARG(RangeShape, range_shape) = RangeShape::kRadius;
   TEFLOW_ARG(double, max_range) = 35.0;
   TEFLOW_ARG(bool, per_bucket) = false;
   template <class V>
   void Visit(V& v) {
-    v.Choice("range_shape",
-             range_shape_,
-             {"radius", "box", "none"},
-             "radius: ‖xy‖₂ <= max_range (OpenSceneFlow); box: ‖xy‖∞ < max_range (official); none");
-    v.Field("max_range", max_range_, "metres");
-    v.Field("per_bucket",
-            per_bucket_,
-            "also list every non-empty dynamic bucket (points, speed, error, ratio) in the table");
+    TEFLOW_ENUM(
+        v,
+        range_shape,
+        "radius: ‖xy‖₂ <= max_range (OpenSceneFlow); box: ‖xy‖∞ < max_range (official); none");
+    TEFLOW_FIELD(v, max_range, "metres");
+    TEFLOW_FIELD(
+        v,
+        per_bucket,
+        "also list every non-empty dynamic bucket (points, speed, error, ratio) in the table");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(max_range_ > 0, "max_range", max_range_, "max_range > 0");
+    TEFLOW_REQUIRE(c, max_range_ > 0, max_range, "max_range > 0");
   }
 };
 
@@ -79,8 +87,9 @@ class BucketedEpe final : public Metric {
                         pc = frame.points.to(torch::kFloat64);
     torch::Tensor kept = FiniteAndValid(frame);
     const torch::Tensor xy = pc.slice(1, 0, 2);
-    if (options_.range_shape() == "radius") kept &= xy.norm(2, 1) <= options_.max_range();
-    if (options_.range_shape() == "box")
+    if (options_.range_shape() == RangeShape::kRadius)
+      kept &= xy.norm(2, 1) <= options_.max_range();
+    if (options_.range_shape() == RangeShape::kBox)
       kept &= std::get<0>(xy.abs().max(1)) < options_.max_range();
     const torch::Tensor gt_rel = gt - rigid, est_rel = est - rigid;
     const torch::Tensor speed = gt_rel.norm(2, 1), err = (est_rel - gt_rel).norm(2, 1);
@@ -138,7 +147,8 @@ class BucketedEpe final : public Metric {
 
   std::string Table() const override {
     const auto v = Values();
-    std::string out = "Dynamic Bucket-Normalized EPE (" + options_.range_shape() +
+    std::string out = "Dynamic Bucket-Normalized EPE (" +
+                      std::string(EnumName(options_.range_shape())) +
                       ")\n  class            Static    Dynamic\n";
     char line[96];
     for (int r = 0; r < 6; ++r) {

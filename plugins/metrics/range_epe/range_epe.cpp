@@ -29,13 +29,11 @@ struct RangeEpeOptions {
   TEFLOW_ARG(double, frame_rate) = 10.0;
   template <class V>
   void Visit(V& v) {
-    v.Field("edges",
-            edges_,
-            "lower range edges in metres (3-D distance), ascending; the last range is open");
-    v.Field("speed_threshold",
-            speed_threshold_,
-            "m/s; a point is dynamic when its relative GT speed is at least this");
-    v.Field("frame_rate", frame_rate_, "Hz; flow is per frame, speed = |flow| * frame_rate");
+    TEFLOW_FIELD(
+        v, edges, "lower range edges in metres (3-D distance), ascending; the last range is open");
+    TEFLOW_FIELD(
+        v, speed_threshold, "m/s; a point is dynamic when its relative GT speed is at least this");
+    TEFLOW_FIELD(v, frame_rate, "Hz; flow is per frame, speed = |flow| * frame_rate");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(!edges_.empty() && edges_.front() == 0.0,
@@ -47,8 +45,8 @@ struct RangeEpeOptions {
               "edges",
               edges_.size(),
               "strictly ascending edges");
-    c.Require(speed_threshold_ > 0, "speed_threshold", speed_threshold_, "speed_threshold > 0");
-    c.Require(frame_rate_ > 0, "frame_rate", frame_rate_, "frame_rate > 0");
+    TEFLOW_REQUIRE(c, speed_threshold_ > 0, speed_threshold, "speed_threshold > 0");
+    TEFLOW_REQUIRE(c, frame_rate_ > 0, frame_rate, "frame_rate > 0");
   }
 };
 

@@ -25,26 +25,28 @@
 
 namespace teflow::plugins {
 
+/// Mean of per-frame values (OpenSceneFlow local) or pooled over the set (official).
+enum class ThreewayAveraging { kPerFrame, kWholeSet };
+TEFLOW_ENUM_NAMES(ThreewayAveraging,
+                  {ThreewayAveraging::kPerFrame, "per_frame"},
+                  {ThreewayAveraging::kWholeSet, "whole_set"})
+
 struct ThreewayEpeOptions {
-  TEFLOW_ARG(std::string, averaging) = "per_frame";
+  TEFLOW_ARG(ThreewayAveraging, averaging) = ThreewayAveraging::kPerFrame;
   TEFLOW_ARG(double, max_radius) = 35.0;
   TEFLOW_ARG(double, dynamic_threshold) = 0.05;
   template <class V>
   void Visit(V& v) {
-    v.Choice(
-        "averaging",
-        averaging_,
-        {"per_frame", "whole_set"},
+    TEFLOW_ENUM(
+        v,
+        averaging,
         "per_frame: mean of per-frame values (OpenSceneFlow local); whole_set: pooled (official)");
-    v.Field("max_radius", max_radius_, "keep points with ‖xy‖ <= this (m); 0 keeps all");
-    v.Field("dynamic_threshold",
-            dynamic_threshold_,
-            "‖flow − pose flow‖ at or above this is dynamic (m/frame)");
+    TEFLOW_FIELD(v, max_radius, "keep points with ‖xy‖ <= this (m); 0 keeps all");
+    TEFLOW_FIELD(v, dynamic_threshold, "‖flow − pose flow‖ at or above this is dynamic (m/frame)");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(max_radius_ >= 0, "max_radius", max_radius_, "max_radius >= 0");
-    c.Require(
-        dynamic_threshold_ > 0, "dynamic_threshold", dynamic_threshold_, "dynamic_threshold > 0");
+    TEFLOW_REQUIRE(c, max_radius_ >= 0, max_radius, "max_radius >= 0");
+    TEFLOW_REQUIRE(c, dynamic_threshold_ > 0, dynamic_threshold, "dynamic_threshold > 0");
   }
 };
 
@@ -113,7 +115,7 @@ class ThreewayEpe final : public Metric {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     double epe[3];
     double iou;
-    if (options_.averaging() == "per_frame") {
+    if (options_.averaging() == ThreewayAveraging::kPerFrame) {
       for (int s = 0; s < 3; ++s) epe[s] = Mean(per_frame_[s]);
       iou = Mean(per_frame_iou_);
     } else {
@@ -133,7 +135,7 @@ class ThreewayEpe final : public Metric {
 
   std::string Table() const override {
     std::string out =
-        "Three-way EPE (" + options_.averaging() + ", radius " +
+        "Three-way EPE (" + std::string(EnumName(options_.averaging())) + ", radius " +
         (options_.max_radius() > 0 ? std::to_string(options_.max_radius()).substr(0, 4) + " m"
                                    : "none") +
         ")\n";

@@ -39,33 +39,31 @@ struct DufomapOptions {
   TEFLOW_ARG(double, static_within) = 0.0;
   template <class V>
   void Visit(V& v) {
-    v.Field("resolution", resolution_, "voxel size (m)");
-    v.Field(
-        "d_s", d_s_, "hit inflation: the last d_s metres before each hit never become void (m)");
-    v.Field("d_p",
-            d_p_,
-            "unknown inflation: a void voxel's (2 d_p + 1)^3 cube must be observed free (voxels, "
-            "0..4)");
-    v.Field("hit_extension", hit_extension_, "extend each ray d_p voxels past the first hit voxel");
-    v.Field("ray_passthrough_hits",
-            ray_passthrough_hits_,
-            "rays continue through this scan's hit voxels");
-    v.Field("min_range", min_range_, "integrate points farther than this from the sensor (m, 3-D)");
-    v.Field("max_range", max_range_, "integrate points nearer than this (m, 3-D; 0 = no limit)");
-    v.Field("static_within",
-            static_within_,
-            "label points nearer than this to the sensor static (m; 0 = off, as the reference)");
+    TEFLOW_FIELD(v, resolution, "voxel size (m)");
+    TEFLOW_FIELD(
+        v, d_s, "hit inflation: the last d_s metres before each hit never become void (m)");
+    TEFLOW_FIELD(
+        v,
+        d_p,
+        "unknown inflation: a void voxel's (2 d_p + 1)^3 cube must be observed free (voxels, "
+        "0..4)");
+    TEFLOW_FIELD(v, hit_extension, "extend each ray d_p voxels past the first hit voxel");
+    TEFLOW_FIELD(v, ray_passthrough_hits, "rays continue through this scan's hit voxels");
+    TEFLOW_FIELD(v, min_range, "integrate points farther than this from the sensor (m, 3-D)");
+    TEFLOW_FIELD(v, max_range, "integrate points nearer than this (m, 3-D; 0 = no limit)");
+    TEFLOW_FIELD(
+        v,
+        static_within,
+        "label points nearer than this to the sensor static (m; 0 = off, as the reference)");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(resolution_ > 0, "resolution", resolution_, "resolution > 0");
-    c.Require(d_s_ >= 0, "d_s", d_s_, "d_s >= 0");
-    c.Require(d_p_ >= 0 && d_p_ <= 4, "d_p", d_p_, "0 <= d_p <= 4");
-    c.Require(min_range_ >= 0, "min_range", min_range_, "min_range >= 0");
-    c.Require(max_range_ == 0 || max_range_ > min_range_,
-              "max_range",
-              max_range_,
-              "0 (none) or > min_range");
-    c.Require(static_within_ >= 0, "static_within", static_within_, "static_within >= 0");
+    TEFLOW_REQUIRE(c, resolution_ > 0, resolution, "resolution > 0");
+    TEFLOW_REQUIRE(c, d_s_ >= 0, d_s, "d_s >= 0");
+    TEFLOW_REQUIRE(c, d_p_ >= 0 && d_p_ <= 4, d_p, "0 <= d_p <= 4");
+    TEFLOW_REQUIRE(c, min_range_ >= 0, min_range, "min_range >= 0");
+    TEFLOW_REQUIRE(
+        c, max_range_ == 0 || max_range_ > min_range_, max_range, "0 (none) or > min_range");
+    TEFLOW_REQUIRE(c, static_within_ >= 0, static_within, "static_within >= 0");
   }
 };
 

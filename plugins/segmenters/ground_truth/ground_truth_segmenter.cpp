@@ -29,31 +29,32 @@
 
 namespace teflow::plugins {
 
+/// Labels of a frame without flow: the instance's label in the frame before, or static.
+enum class LastFrameLabels { kPrevious, kStatic };
+TEFLOW_ENUM_NAMES(LastFrameLabels,
+                  {LastFrameLabels::kPrevious, "previous"},
+                  {LastFrameLabels::kStatic, "static"})
+
 struct GroundTruthSegmenterOptions {
   TEFLOW_ARG(double, dynamic_threshold) = 0.05;
   TEFLOW_ARG(int64_t, min_cluster_points) = 1;
-  TEFLOW_ARG(std::string, last_frame) = "previous";
+  TEFLOW_ARG(LastFrameLabels, last_frame) = LastFrameLabels::kPrevious;
   template <class V>
   void Visit(V& v) {
-    v.Field("dynamic_threshold",
-            dynamic_threshold_,
-            "m/frame: a point is dynamic when its residual flow is at least this");
-    v.Field("min_cluster_points",
-            min_cluster_points_,
-            "an instance with fewer dynamic points in a frame gets no cluster");
-    v.Choice("last_frame",
-             last_frame_,
-             {"previous", "static"},
-             "frames without flow: dynamic where the instance was dynamic in the frame before, or "
-             "all static");
+    TEFLOW_FIELD(v,
+                 dynamic_threshold,
+                 "m/frame: a point is dynamic when its residual flow is at least this");
+    TEFLOW_FIELD(
+        v, min_cluster_points, "an instance with fewer dynamic points in a frame gets no cluster");
+    TEFLOW_ENUM(
+        v,
+        last_frame,
+        "frames without flow: dynamic where the instance was dynamic in the frame before, or "
+        "all static");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(
-        dynamic_threshold_ >= 0, "dynamic_threshold", dynamic_threshold_, "dynamic_threshold >= 0");
-    c.Require(min_cluster_points_ >= 1,
-              "min_cluster_points",
-              min_cluster_points_,
-              "min_cluster_points >= 1");
+    TEFLOW_REQUIRE(c, dynamic_threshold_ >= 0, dynamic_threshold, "dynamic_threshold >= 0");
+    TEFLOW_REQUIRE(c, min_cluster_points_ >= 1, min_cluster_points, "min_cluster_points >= 1");
   }
 };
 
@@ -93,7 +94,7 @@ class GroundTruthSegmenter final : public Segmenter {
         dynamic = torch::isfinite(residual).all(1) &
                   (residual.norm(2, 1) >= options_.dynamic_threshold());
         if (f.flow_is_valid.defined()) dynamic &= f.flow_is_valid.to(torch::kBool);
-      } else if (options_.last_frame() == "previous" && !previous_dynamic.empty()) {
+      } else if (options_.last_frame() == LastFrameLabels::kPrevious && !previous_dynamic.empty()) {
         dynamic = torch::zeros({n}, torch::kBool);
         for (int64_t id : previous_dynamic) dynamic |= instance == id;
       } else {

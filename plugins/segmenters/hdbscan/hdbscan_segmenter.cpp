@@ -19,25 +19,31 @@
 
 namespace teflow::plugins {
 
+/// What is clustered: DUFOMap's dynamic points, or every non-ground point.
+enum class HdbscanInput { kDynamic, kNonGround };
+TEFLOW_ENUM_NAMES(HdbscanInput,
+                  {HdbscanInput::kDynamic, "dynamic"},
+                  {HdbscanInput::kNonGround, "non_ground"})
+
 // The clustering options are teflow::HdbscanOptions' own (one definition, one documentation);
 // `threads` 0 takes the label stage's thread count.
 struct HdbscanSegmenterOptions : HdbscanOptions {
-  TEFLOW_ARG(std::string, input) = "dynamic";
+  TEFLOW_ARG(HdbscanInput, input) = HdbscanInput::kDynamic;
   TEFLOW_ARG(int64_t, min_points) = 20;
   HdbscanSegmenterOptions() { cluster_selection_epsilon(0.7); }  // the reference's label setting
   template <class V>
   void Visit(V& v) {
-    v.Choice("input",
-             input_,
-             {"dynamic", "non_ground"},
-             "dynamic: cluster dufo points into 'dufocluster'; non_ground: all non-ground points "
-             "into 'cluster'");
+    TEFLOW_ENUM(
+        v,
+        input,
+        "dynamic: cluster dufo points into 'dufocluster'; non_ground: all non-ground points "
+        "into 'cluster'");
     HdbscanOptions::Visit(v);
-    v.Field("min_points", min_points_, "frames with fewer input points get no clusters");
+    TEFLOW_FIELD(v, min_points, "frames with fewer input points get no clusters");
   }
   void Validate(OptionsCheck& c) const {
     HdbscanOptions::Validate(c);
-    c.Require(min_points_ >= 0, "min_points", min_points_, "min_points >= 0");
+    TEFLOW_REQUIRE(c, min_points_ >= 0, min_points, "min_points >= 0");
   }
 };
 
@@ -47,11 +53,11 @@ class HdbscanSegmenter final : public Segmenter {
   explicit HdbscanSegmenter(const Options& options) : options_(options) {}
 
   std::vector<std::string> Consumes() const override {
-    return options_.input() == "dynamic" ? std::vector<std::string>{"dufo"}
-                                         : std::vector<std::string>{};
+    return options_.input() == HdbscanInput::kDynamic ? std::vector<std::string>{"dufo"}
+                                                      : std::vector<std::string>{};
   }
   std::vector<std::string> Produces() const override {
-    return {options_.input() == "dynamic" ? "dufocluster" : "cluster"};
+    return {options_.input() == HdbscanInput::kDynamic ? "dufocluster" : "cluster"};
   }
 
   void Label(const Scene& scene, SceneLabels& labels, const SegmenterContext& context) override {
@@ -61,7 +67,7 @@ class HdbscanSegmenter final : public Segmenter {
     for (int64_t i = 0; i < scene.size(); ++i) {
       const Frame f = scene.Read(i);
       torch::Tensor mask;
-      if (options_.input() == "dynamic") {
+      if (options_.input() == HdbscanInput::kDynamic) {
         mask = labels.At(i, "dufo").to(torch::kBool);
       } else {
         mask = f.ground_mask.defined() ? ~f.ground_mask.to(torch::kBool)

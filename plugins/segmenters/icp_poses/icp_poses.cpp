@@ -34,25 +34,22 @@ struct IcpPosesOptions {
   TEFLOW_ARG(int64_t, normal_neighbours) = 10;
   template <class V>
   void Visit(V& v) {
-    v.Field("voxel", voxel_, "scans are reduced to one centroid per voxel of this size (m)");
-    v.Field("min_range", min_range_, "use points farther than this from the sensor (m)");
-    v.Field("max_range", max_range_, "use points nearer than this (m)");
-    v.Field(
-        "max_distance", max_distance_, "correspondences farther apart than this are ignored (m)");
-    v.Field("huber", huber_, "Huber loss scale of the point-to-plane residual (m)");
-    v.Field("iterations", iterations_, "correspondence/solve rounds per frame pair");
-    v.Field("normal_neighbours", normal_neighbours_, "neighbours of the target normal estimate");
+    TEFLOW_FIELD(v, voxel, "scans are reduced to one centroid per voxel of this size (m)");
+    TEFLOW_FIELD(v, min_range, "use points farther than this from the sensor (m)");
+    TEFLOW_FIELD(v, max_range, "use points nearer than this (m)");
+    TEFLOW_FIELD(v, max_distance, "correspondences farther apart than this are ignored (m)");
+    TEFLOW_FIELD(v, huber, "Huber loss scale of the point-to-plane residual (m)");
+    TEFLOW_FIELD(v, iterations, "correspondence/solve rounds per frame pair");
+    TEFLOW_FIELD(v, normal_neighbours, "neighbours of the target normal estimate");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(voxel_ > 0, "voxel", voxel_, "voxel > 0");
-    c.Require(max_range_ > min_range_, "max_range", max_range_, "max_range > min_range");
-    c.Require(max_distance_ > 0, "max_distance", max_distance_, "max_distance > 0");
-    c.Require(huber_ > 0, "huber", huber_, "huber > 0");
-    c.Require(iterations_ >= 1, "iterations", iterations_, "iterations >= 1");
-    c.Require(normal_neighbours_ >= 3 && normal_neighbours_ <= 64,
-              "normal_neighbours",
-              normal_neighbours_,
-              "3..64");
+    TEFLOW_REQUIRE(c, voxel_ > 0, voxel, "voxel > 0");
+    TEFLOW_REQUIRE(c, max_range_ > min_range_, max_range, "max_range > min_range");
+    TEFLOW_REQUIRE(c, max_distance_ > 0, max_distance, "max_distance > 0");
+    TEFLOW_REQUIRE(c, huber_ > 0, huber, "huber > 0");
+    TEFLOW_REQUIRE(c, iterations_ >= 1, iterations, "iterations >= 1");
+    TEFLOW_REQUIRE(
+        c, normal_neighbours_ >= 3 && normal_neighbours_ <= 64, normal_neighbours, "3..64");
   }
 };
 

@@ -35,22 +35,25 @@ struct SeflowppAutoOptions {
   TEFLOW_ARG(double, nnd_max) = 4.4;
   template <class V>
   void Visit(V& v) {
-    v.Field("tau1",
-            tau1_,
-            "a cluster is dynamic when the smaller of its dufo and nnd fractions exceeds this ...");
-    v.Field("tau2",
-            tau2_,
-            "... and the larger exceeds this (the reference suggests 0.01 / 0.05 for highways)");
-    v.Field("nnd_min",
-            nnd_min_,
-            "metres: a point is nnd-marked from this nearest-neighbour distance to frame t+1 ...");
-    v.Field("nnd_max", nnd_max_, "... up to (excluding) this one");
+    TEFLOW_FIELD(
+        v,
+        tau1,
+        "a cluster is dynamic when the smaller of its dufo and nnd fractions exceeds this ...");
+    TEFLOW_FIELD(
+        v,
+        tau2,
+        "... and the larger exceeds this (the reference suggests 0.01 / 0.05 for highways)");
+    TEFLOW_FIELD(
+        v,
+        nnd_min,
+        "metres: a point is nnd-marked from this nearest-neighbour distance to frame t+1 ...");
+    TEFLOW_FIELD(v, nnd_max, "... up to (excluding) this one");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(tau1_ >= 0 && tau1_ < 1, "tau1", tau1_, "0 <= tau1 < 1");
-    c.Require(tau2_ >= 0 && tau2_ < 1, "tau2", tau2_, "0 <= tau2 < 1");
-    c.Require(nnd_min_ >= 0, "nnd_min", nnd_min_, "nnd_min >= 0");
-    c.Require(nnd_max_ > nnd_min_, "nnd_max", nnd_max_, "nnd_max > nnd_min");
+    TEFLOW_REQUIRE(c, tau1_ >= 0 && tau1_ < 1, tau1, "0 <= tau1 < 1");
+    TEFLOW_REQUIRE(c, tau2_ >= 0 && tau2_ < 1, tau2, "0 <= tau2 < 1");
+    TEFLOW_REQUIRE(c, nnd_min_ >= 0, nnd_min, "nnd_min >= 0");
+    TEFLOW_REQUIRE(c, nnd_max_ > nnd_min_, nnd_max, "nnd_max > nnd_min");
   }
 };
 

@@ -36,18 +36,17 @@ struct TeacherFlowOptions {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("solver",
-            solver_,
-            "the teacher: a solver plugin {name, options} (e.g. nsfp, fastnsf, icpflow)");
-    v.Field("key", key_, "label key of the stored flow (the pseudo_labels supervisor's `key`)");
-    v.Field("seed", seed_, "frame t's solve is seeded with seed + t");
+    TEFLOW_FIELD(
+        v, solver, "the teacher: a solver plugin {name, options} (e.g. nsfp, fastnsf, icpflow)");
+    TEFLOW_FIELD(v, key, "label key of the stored flow (the pseudo_labels supervisor's `key`)");
+    TEFLOW_FIELD(v, seed, "frame t's solve is seeded with seed + t");
   }
   void Validate(OptionsCheck& c) const {
     c.Require(!key_.empty(), "key", "\"\"", "a non-empty key");
-    c.Require(key_ != "dufo" && key_ != "dufocluster" && key_ != "cluster",
-              "key",
-              key_,
-              "a key other than the label keys dufo, dufocluster and cluster");
+    TEFLOW_REQUIRE(c,
+                   key_ != "dufo" && key_ != "dufocluster" && key_ != "cluster",
+                   key,
+                   "a key other than the label keys dufo, dufocluster and cluster");
   }
 };
 
@@ -58,11 +57,7 @@ class TeacherFlow final : public Segmenter {
       : options_(options),
         solver_(Registry::Global().Create<Solver>(
             options.solver().name(), options.solver().options(), "segmenter/teacher_flow: solver")),
-        windows_(
-            WindowsForSolver(solver_->Needs(),
-                             PointCloudRange(Registry::Global()
-                                                 .Find(Solver::kKind, options.solver().name())
-                                                 .resolve_options(options.solver().options())))) {}
+        windows_(WindowsForSolver(solver_->Needs())) {}
 
   std::vector<std::string> Consumes() const override { return {}; }
   std::vector<std::string> Produces() const override { return {options_.key()}; }

@@ -64,8 +64,8 @@ TEST(TeacherFlow, TrainingWindowsCarryTheSolversAnswer) {
   const teflow::LabelledScene labelled(scene, labels);
   const auto solver = teflow::Registry::Global().Create<teflow::Solver>(
       "icpflow", teflow::ParseYaml(options, "test.yaml"));
-  const teflow::WindowOptions evaluated =
-      teflow::WindowsForSolver(solver->Needs(), {-20, -20, -3, 20, 20, 3});
+  const teflow::WindowOptions evaluated = teflow::WindowsForSolver(solver->Needs());
+  EXPECT_EQ(evaluated.range(), (std::vector<double>{-20, -20, -3, 20, 20, 3}));
   double moved = 0.0;
   for (int64_t t : {0, 2}) {
     const teflow::Window w = teflow::BuildWindow(scene, t, evaluated);

@@ -33,18 +33,14 @@ struct FastNsfOptions : NeuralPriorOptions {
   template <class V>
   void Visit(V& v) {
     NeuralPriorOptions::Visit(v);
-    v.Field(
-        "grid_factor", grid_factor_, "cells per metre of the distance field (10 = 0.1 m cells)");
-    v.Field("init_weight",
-            init_weight_,
-            "Xavier-uniform weights and zero biases (the reference's init_weights)");
+    TEFLOW_FIELD(v, grid_factor, "cells per metre of the distance field (10 = 0.1 m cells)");
+    TEFLOW_FIELD(
+        v, init_weight, "Xavier-uniform weights and zero biases (the reference's init_weights)");
   }
   void Validate(OptionsCheck& c) const {
     NeuralPriorOptions::Validate(c);
-    c.Require(grid_factor_ > 0 && grid_factor_ <= 100,
-              "grid_factor",
-              grid_factor_,
-              "0 < grid_factor <= 100");
+    TEFLOW_REQUIRE(
+        c, grid_factor_ > 0 && grid_factor_ <= 100, grid_factor, "0 < grid_factor <= 100");
   }
 };
 
@@ -53,7 +49,7 @@ class FastNsf final : public Solver {
   using Options = FastNsfOptions;
   explicit FastNsf(const Options& options) : options_(options) {}
 
-  SolverNeeds Needs() const override { return {}; }
+  SolverNeeds Needs() const override { return SolverNeeds::Cropped(options_.point_cloud_range()); }
 
   SolverResult Solve(const Window& window, const SolverContext&) override {
     torch::Tensor p0, p1;

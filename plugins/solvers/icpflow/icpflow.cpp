@@ -44,51 +44,40 @@ struct IcpFlowOptions {
 
   template <class V>
   void Visit(V& v) {
-    v.Field(
-        "thres_dist", thres_dist_, "histogram cell, ICP correspondence and inlier distance (m)");
-    v.Field("translation_frame",
-            translation_frame_,
-            "largest motion of a cluster per frame (m): histogram range, checks");
-    v.Field("thres_iou", thres_iou_, "smallest min(IoU_src, IoU_dst) of an accepted pair");
-    v.Field("max_points", max_points_, "segments larger than this are randomly subsampled to it");
-    v.Field("min_cluster_size",
-            min_cluster_size_,
-            "HDBSCAN's smallest cluster, and the smallest matched segment");
-    v.Field("max_clusters", max_clusters_, "clusters kept after HDBSCAN (the largest)");
-    v.Field("thres_box", thres_box_, "smallest ratio of matching bounding-box sides (min/max)");
-    v.Field("thres_rot",
-            thres_rot_,
-            "largest roll and pitch of an accepted pair, as a fraction of 90 degrees");
-    v.Field("thres_error", thres_error_, "largest min(mean NN error src, dst) of a kept match (m)");
-    v.Field("icp_iterations", icp_iterations_, "ICP iterations per pair at most");
-    v.Field(
-        "relative_rmse", relative_rmse_, "ICP stops when the RMSE falls by at most this fraction");
-    v.Field("top_k", top_k_, "histogram peaks tried besides the zero translation");
-    v.Field(
-        "nms_kernel", nms_kernel_, "non-maximum suppression window of the histogram (cells, odd)");
-    v.Field("point_cloud_range",
-            point_cloud_range_,
-            "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
+    TEFLOW_FIELD(v, thres_dist, "histogram cell, ICP correspondence and inlier distance (m)");
+    TEFLOW_FIELD(
+        v, translation_frame, "largest motion of a cluster per frame (m): histogram range, checks");
+    TEFLOW_FIELD(v, thres_iou, "smallest min(IoU_src, IoU_dst) of an accepted pair");
+    TEFLOW_FIELD(v, max_points, "segments larger than this are randomly subsampled to it");
+    TEFLOW_FIELD(
+        v, min_cluster_size, "HDBSCAN's smallest cluster, and the smallest matched segment");
+    TEFLOW_FIELD(v, max_clusters, "clusters kept after HDBSCAN (the largest)");
+    TEFLOW_FIELD(v, thres_box, "smallest ratio of matching bounding-box sides (min/max)");
+    TEFLOW_FIELD(
+        v, thres_rot, "largest roll and pitch of an accepted pair, as a fraction of 90 degrees");
+    TEFLOW_FIELD(v, thres_error, "largest min(mean NN error src, dst) of a kept match (m)");
+    TEFLOW_FIELD(v, icp_iterations, "ICP iterations per pair at most");
+    TEFLOW_FIELD(v, relative_rmse, "ICP stops when the RMSE falls by at most this fraction");
+    TEFLOW_FIELD(v, top_k, "histogram peaks tried besides the zero translation");
+    TEFLOW_FIELD(v, nms_kernel, "non-maximum suppression window of the histogram (cells, odd)");
+    TEFLOW_FIELD(
+        v, point_cloud_range, "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(thres_dist_ > 0, "thres_dist", thres_dist_, "thres_dist > 0");
-    c.Require(translation_frame_ > thres_dist_,
-              "translation_frame",
-              translation_frame_,
-              "translation_frame > thres_dist");
-    c.Require(thres_iou_ >= 0 && thres_iou_ <= 1, "thres_iou", thres_iou_, "0 <= thres_iou <= 1");
-    c.Require(max_points_ >= 3, "max_points", max_points_, "max_points >= 3");
-    c.Require(
-        min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
-    c.Require(max_clusters_ >= 1, "max_clusters", max_clusters_, "max_clusters >= 1");
-    c.Require(thres_box_ >= 0 && thres_box_ <= 1, "thres_box", thres_box_, "0 <= thres_box <= 1");
-    c.Require(thres_rot_ >= 0, "thres_rot", thres_rot_, "thres_rot >= 0");
-    c.Require(thres_error_ > 0, "thres_error", thres_error_, "thres_error > 0");
-    c.Require(icp_iterations_ >= 1, "icp_iterations", icp_iterations_, "icp_iterations >= 1");
-    c.Require(relative_rmse_ >= 0, "relative_rmse", relative_rmse_, "relative_rmse >= 0");
-    c.Require(top_k_ >= 1, "top_k", top_k_, "top_k >= 1");
-    c.Require(
-        nms_kernel_ >= 1 && nms_kernel_ % 2 == 1, "nms_kernel", nms_kernel_, "an odd number >= 1");
+    TEFLOW_REQUIRE(c, thres_dist_ > 0, thres_dist, "thres_dist > 0");
+    TEFLOW_REQUIRE(
+        c, translation_frame_ > thres_dist_, translation_frame, "translation_frame > thres_dist");
+    TEFLOW_REQUIRE(c, thres_iou_ >= 0 && thres_iou_ <= 1, thres_iou, "0 <= thres_iou <= 1");
+    TEFLOW_REQUIRE(c, max_points_ >= 3, max_points, "max_points >= 3");
+    TEFLOW_REQUIRE(c, min_cluster_size_ >= 2, min_cluster_size, "min_cluster_size >= 2");
+    TEFLOW_REQUIRE(c, max_clusters_ >= 1, max_clusters, "max_clusters >= 1");
+    TEFLOW_REQUIRE(c, thres_box_ >= 0 && thres_box_ <= 1, thres_box, "0 <= thres_box <= 1");
+    TEFLOW_REQUIRE(c, thres_rot_ >= 0, thres_rot, "thres_rot >= 0");
+    TEFLOW_REQUIRE(c, thres_error_ > 0, thres_error, "thres_error > 0");
+    TEFLOW_REQUIRE(c, icp_iterations_ >= 1, icp_iterations, "icp_iterations >= 1");
+    TEFLOW_REQUIRE(c, relative_rmse_ >= 0, relative_rmse, "relative_rmse >= 0");
+    TEFLOW_REQUIRE(c, top_k_ >= 1, top_k, "top_k >= 1");
+    TEFLOW_REQUIRE(c, nms_kernel_ >= 1 && nms_kernel_ % 2 == 1, nms_kernel, "an odd number >= 1");
     c.Require(point_cloud_range_.size() == 6,
               "point_cloud_range",
               point_cloud_range_.size(),
@@ -122,7 +111,7 @@ class IcpFlow final : public Solver {
   using Options = IcpFlowOptions;
   explicit IcpFlow(const Options& options) : options_(options) {}
 
-  SolverNeeds Needs() const override { return {}; }
+  SolverNeeds Needs() const override { return SolverNeeds::Cropped(options_.point_cloud_range()); }
 
   SolverResult Solve(const Window& window, const SolverContext& context) override {
     torch::Tensor p0, p1;

@@ -29,13 +29,11 @@ struct NsfpOptions : NeuralPriorOptions {
   template <class V>
   void Visit(V& v) {
     NeuralPriorOptions::Visit(v);
-    v.Field("truncate",
-            truncate_,
-            "squared nearest-neighbour distances at or above this count 0 (m^2)");
+    TEFLOW_FIELD(v, truncate, "squared nearest-neighbour distances at or above this count 0 (m^2)");
   }
   void Validate(OptionsCheck& c) const {
     NeuralPriorOptions::Validate(c);
-    c.Require(truncate_ > 0, "truncate", truncate_, "truncate > 0");
+    TEFLOW_REQUIRE(c, truncate_ > 0, truncate, "truncate > 0");
   }
 };
 
@@ -55,7 +53,7 @@ class Nsfp final : public Solver {
   using Options = NsfpOptions;
   explicit Nsfp(const Options& options) : options_(options) {}
 
-  SolverNeeds Needs() const override { return {}; }
+  SolverNeeds Needs() const override { return SolverNeeds::Cropped(options_.point_cloud_range()); }
 
   SolverResult Solve(const Window& window, const SolverContext& context) override {
     torch::Tensor p0, p1;

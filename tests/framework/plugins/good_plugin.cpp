@@ -8,7 +8,7 @@ struct GoodOptions {
   TEFLOW_ARG(double, scale) = 2.0;
   template <class V>
   void Visit(V& v) {
-    v.Field("scale", scale_, "multiplies the flow sum");
+    TEFLOW_FIELD(v, scale, "multiplies the flow sum");
   }
 };
 

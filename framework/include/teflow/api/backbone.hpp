@@ -20,8 +20,13 @@ namespace teflow {
 struct TEFLOW_API BackboneNeeds {
   /// Frame offsets relative to t besides t itself: +1 and the history −1 … −h.
   std::vector<int> frames;
-  /// A window of `num_frames` frames: t+1 and the past frames t−1 … t−(num_frames − 2).
-  static BackboneNeeds ForFrames(int64_t num_frames);
+  /// [x_min, y_min, z_min, x_max, y_max, z_max] of the network's grid in frame t+1, metres: the
+  /// windows keep only the points inside it (training, validation, evaluation, prediction alike);
+  /// empty = every point.
+  std::vector<double> range;
+  /// A window of `num_frames` frames: t+1 and the past frames t−1 … t−(num_frames − 2), cropped to
+  /// `range` (empty: every point).
+  static BackboneNeeds ForFrames(int64_t num_frames, std::vector<double> range = {});
 };
 
 class TEFLOW_API Backbone : public torch::nn::Module {

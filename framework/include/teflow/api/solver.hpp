@@ -25,6 +25,11 @@ struct TEFLOW_API SolverNeeds {
   /// Frame offsets relative to t besides t itself: +1 always; −1 … −h where the solver reads
   /// history.
   std::vector<int> frames = {1};
+  /// [x_min, y_min, z_min, x_max, y_max, z_max] crop of both frames in frame t+1, metres; empty =
+  /// every point.
+  std::vector<double> range;
+  /// Frames {+1}, cropped to `range`.
+  static SolverNeeds Cropped(std::vector<double> range);
 };
 
 struct TEFLOW_API SolverContext {

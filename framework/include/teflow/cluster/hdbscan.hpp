@@ -41,26 +41,19 @@ struct TEFLOW_API HdbscanOptions {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("min_cluster_size", min_cluster_size_, "smallest cluster in points (>= 2)");
-    v.Field("min_samples", min_samples_, "neighbours of the core distance; 0 = min_cluster_size");
-    v.Field("cluster_selection_epsilon",
-            cluster_selection_epsilon_,
-            "metres; clusters are not split below it (0 = off)");
-    v.Field("alpha",
-            alpha_,
-            "mutual-reachability distance scaling (reference: 1.0 dufocluster, 1.1 cluster)");
-    v.Field("threads", threads_, "worker threads; 0 = all cores");
+    TEFLOW_FIELD(v, min_cluster_size, "smallest cluster in points (>= 2)");
+    TEFLOW_FIELD(v, min_samples, "neighbours of the core distance; 0 = min_cluster_size");
+    TEFLOW_FIELD(v, cluster_selection_epsilon, "metres; clusters are not split below it (0 = off)");
+    TEFLOW_FIELD(
+        v, alpha, "mutual-reachability distance scaling (reference: 1.0 dufocluster, 1.1 cluster)");
+    TEFLOW_FIELD(v, threads, "worker threads; 0 = all cores");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(
-        min_cluster_size_ >= 2, "min_cluster_size", min_cluster_size_, "min_cluster_size >= 2");
-    c.Require(min_samples_ >= 0, "min_samples", min_samples_, "min_samples >= 0");
-    c.Require(cluster_selection_epsilon_ >= 0,
-              "cluster_selection_epsilon",
-              cluster_selection_epsilon_,
-              ">= 0");
-    c.Require(alpha_ > 0, "alpha", alpha_, "alpha > 0");
-    c.Require(threads_ >= 0, "threads", threads_, "threads >= 0");
+    TEFLOW_REQUIRE(c, min_cluster_size_ >= 2, min_cluster_size, "min_cluster_size >= 2");
+    TEFLOW_REQUIRE(c, min_samples_ >= 0, min_samples, "min_samples >= 0");
+    TEFLOW_REQUIRE(c, cluster_selection_epsilon_ >= 0, cluster_selection_epsilon, ">= 0");
+    TEFLOW_REQUIRE(c, alpha_ > 0, alpha, "alpha > 0");
+    TEFLOW_REQUIRE(c, threads_ >= 0, threads, "threads >= 0");
   }
 };
 

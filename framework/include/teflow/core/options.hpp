@@ -2,28 +2,38 @@
 // function that rejects unknown keys.
 //
 // An options struct declares its fields with TEFLOW_ARG (a field with a default, a chainable setter
-// and a getter) and lists them once in Visit(), with the YAML key (= the field name) and a one-line
-// description. Optional Validate(OptionsCheck&) states the constraints, Ceres style.
+// and a getter) and lists them once in Visit() with TEFLOW_FIELD, which makes the YAML key the
+// field's name by construction, and a one-line description. An option with a fixed set of values
+// is an enum whose names are declared once beside it with TEFLOW_ENUM_NAMES (Ceres style: the
+// string form exists only in YAML, the code compares enum values). Optional
+// Validate(OptionsCheck&) states the constraints with TEFLOW_REQUIRE.
+//
+//   enum class Norm { kL1, kL2 };
+//   TEFLOW_ENUM_NAMES(Norm, {Norm::kL1, "l1"}, {Norm::kL2, "l2"})
 //
 //   struct FlowMagnitudeOptions {
-//     TEFLOW_ARG(double, weight) = 1.0;          ///< multiplier of the term
-//     TEFLOW_ARG(std::string, norm) = "l2";      ///< l1 | l2
+//     TEFLOW_ARG(double, weight) = 1.0;
+//     TEFLOW_ARG(Norm, norm) = Norm::kL2;
 //     template <class V> void Visit(V& v) {
-//       v.Field("weight", weight_, "multiplier of the term");
-//       v.Choice("norm", norm_, {"l1", "l2"}, "penalty on the residual flow");
+//       TEFLOW_FIELD(v, weight, "multiplier of the term");
+//       TEFLOW_ENUM(v, norm, "penalty on the residual flow");    // YAML: norm: l1 | l2
 //     }
-//     void Validate(teflow::OptionsCheck& c) const { c.Require(weight_ >= 0, "weight", weight_,
-//     "weight >= 0"); }
+//     void Validate(teflow::OptionsCheck& c) const {
+//       TEFLOW_REQUIRE(c, weight_ >= 0, weight, "weight >= 0");
+//     }
 //   };
 //
 //   auto options = teflow::OptionsFromConfig<FlowMagnitudeOptions>(node);   // YAML -> struct
 //   teflow::ConfigNode resolved = teflow::OptionsToConfig(options);          // struct -> YAML
-//   auto docs = teflow::DescribeOptions<FlowMagnitudeOptions>();             // for `teflow
-//   plugins` FlowMagnitudeOptions().weight(0.5).norm("l1");                          // C++ style
+//   auto docs = teflow::DescribeOptions<FlowMagnitudeOptions>();  // for `teflow plugins --options`
+//   FlowMagnitudeOptions().weight(0.5).norm(Norm::kL1);                      // C++ style
+//   teflow::EnumName(Norm::kL1);                                             // "l1"
 //
 // Supported field types: bool, int, int64_t, double, float, std::string, std::vector of int64_t,
 // double or std::string, ConfigNode (a free-form subtree, e.g. a plugin's own options), another
-// options struct (anything with Visit), and std::vector of options structs.
+// options struct (anything with Visit), and std::vector of options structs; enums through
+// TEFLOW_ENUM; a string restricted to a list computed elsewhere (the names of a factory) through
+// v.Choice(key, field, names, doc).
 #pragma once
 
 #include <cstdint>
@@ -49,7 +59,54 @@
   T& name() noexcept { return this->name##_; }             \
   T name##_
 
+/// Visit a field whose YAML key is its name: TEFLOW_FIELD(v, lr, "learning rate") visits `lr_`
+/// under the key "lr".
+#define TEFLOW_FIELD(v, name, doc) (v).Field(#name, name##_, doc)
+/// Visit an enum field (its names declared with TEFLOW_ENUM_NAMES) under the key of its name.
+#define TEFLOW_ENUM(v, name, doc) (v).Enum(#name, name##_, doc)
+/// A constraint on a field, reported under its key with its value (OptionsCheck::Require).
+#define TEFLOW_REQUIRE(c, ok, name, rule) (c).Require(ok, #name, name##_, rule)
+
+/// The YAML names of enum E's values, declared once in E's namespace (found by argument-dependent
+/// lookup, so it works inside anonymous namespaces too):
+///   TEFLOW_ENUM_NAMES(Norm, {Norm::kL1, "l1"}, {Norm::kL2, "l2"})
+#define TEFLOW_ENUM_NAMES(E, ...)                                                        \
+  [[maybe_unused]] inline const std::vector<std::pair<E, const char*>>& TeflowEnumNames( \
+      const E*) {                                                                        \
+    static const std::vector<std::pair<E, const char*>> names{__VA_ARGS__};              \
+    return names;                                                                        \
+  }
+
 namespace teflow {
+
+/// The YAML name of an enum value (declared with TEFLOW_ENUM_NAMES); "?" for a value not listed.
+template <class E>
+const char* EnumName(E value) {
+  for (const auto& [v, name] : TeflowEnumNames(static_cast<const E*>(nullptr)))
+    if (v == value) return name;
+  return "?";
+}
+
+/// Every name of enum E, in declaration order.
+template <class E>
+std::vector<std::string> EnumNames() {
+  std::vector<std::string> out;
+  for (const auto& entry : TeflowEnumNames(static_cast<const E*>(nullptr)))
+    out.emplace_back(entry.second);
+  return out;
+}
+
+/// Sets `out` to the value named `name`; false (and `out` unchanged) when no value has that name.
+template <class E>
+bool EnumFromName(const std::string& name, E* out) {
+  for (const auto& [v, n] : TeflowEnumNames(static_cast<const E*>(nullptr))) {
+    if (name == n) {
+      *out = v;
+      return true;
+    }
+  }
+  return false;
+}
 
 /// One documented option, as `teflow plugins --options` prints it.
 struct TEFLOW_API OptionDoc {
@@ -155,6 +212,16 @@ class ReadVisitor {
       CheckChoice(*n, field, choices);
     }
   }
+  template <class E>
+  void Enum(const char* key, E& field, const char* /*doc*/) {
+    keys_.emplace_back(key);
+    if (const ConfigNode* n = node_.Find(key)) {
+      std::string name;
+      Read(*n, name);
+      CheckChoice(*n, name, EnumNames<E>());
+      EnumFromName(name, &field);
+    }
+  }
   const std::vector<std::string>& keys() const { return keys_; }
 
  private:
@@ -174,6 +241,10 @@ class WriteVisitor {
               const char*) {
     out_.Set(key, Write(field));
   }
+  template <class E>
+  void Enum(const char* key, const E& field, const char* /*doc*/) {
+    out_.Set(key, Write(std::string(EnumName(field))));
+  }
   ConfigNode out_ = ConfigNode::Map();
 };
 
@@ -190,6 +261,10 @@ class DocVisitor {
     std::string type = "one of:";
     for (std::size_t i = 0; i < choices.size(); ++i) type += (i ? ", " : " ") + choices[i];
     docs_.push_back({key, type, field, doc});
+  }
+  template <class E>
+  void Enum(const char* key, const E& field, const char* doc) {
+    Choice(key, EnumName(field), EnumNames<E>(), doc);
   }
   std::vector<OptionDoc> docs_;
 

@@ -40,17 +40,18 @@ struct TEFLOW_API WindowOptions {
   TEFLOW_ARG(std::string, stored_flow) = "";
   template <class V>
   void Visit(V& v) {
-    v.Field("history", history_, "past frames t-1 ... t-h besides t and t+1");
-    v.Field("remove_ground", remove_ground_, "drop points of the frame's ground mask");
-    v.Field("range", range_, "[xmin, ymin, zmin, xmax, ymax, zmax] in frame t+1 (empty = all)");
-    v.Field("with_labels", with_labels_, "copy dynamic/cluster labels when the frames have them");
-    v.Field("with_ground_truth",
-            with_ground_truth_,
-            "fill the gt_* fields where the data has flow (oracle plugins and measurements only)");
-    v.Field("stored_flow",
-            stored_flow_,
-            "frame t's dataset of absolute flow [N, 3] to copy into Window::stored_flow as "
-            "residual flow (empty = none)");
+    TEFLOW_FIELD(v, history, "past frames t-1 ... t-h besides t and t+1");
+    TEFLOW_FIELD(v, remove_ground, "drop points of the frame's ground mask");
+    TEFLOW_FIELD(v, range, "[xmin, ymin, zmin, xmax, ymax, zmax] in frame t+1 (empty = all)");
+    TEFLOW_FIELD(v, with_labels, "copy dynamic/cluster labels when the frames have them");
+    TEFLOW_FIELD(
+        v,
+        with_ground_truth,
+        "fill the gt_* fields where the data has flow (oracle plugins and measurements only)");
+    TEFLOW_FIELD(v,
+                 stored_flow,
+                 "frame t's dataset of absolute flow [N, 3] to copy into Window::stored_flow as "
+                 "residual flow (empty = none)");
   }
   void Validate(OptionsCheck& c) const;
 };

@@ -25,9 +25,8 @@ TEFLOW_API EvalReport EvaluateSolver(Solver& solver,
                                      const EvalOutputs& outputs = {},
                                      ProcessGroup* group = nullptr);
 
-/// The window options a solver needs: history = its deepest past frame, `range` its
-/// point_cloud_range option (empty = no crop), no labels, no ground truth.
-TEFLOW_API WindowOptions WindowsForSolver(const SolverNeeds& needs,
-                                          const std::vector<double>& range);
+/// The window options a solver needs: history = its deepest past frame, its range (empty = no
+/// crop), no labels, no ground truth.
+TEFLOW_API WindowOptions WindowsForSolver(const SolverNeeds& needs);
 
 }  // namespace teflow

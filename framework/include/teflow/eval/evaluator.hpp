@@ -31,9 +31,6 @@ struct TEFLOW_API MetricRequest {
   ConfigNode options = ConfigNode::Map();
 };
 
-/// The metrics OpenSceneFlow's eval.py prints: threeway_epe, bucketed_epe, range_epe (defaults).
-TEFLOW_API std::vector<MetricRequest> DefaultMetricRequests();
-
 /// Builds the MetricFrame of frame `frame` (with ground truth) whose next frame has pose
 /// `next_pose`, for `prediction` ([N, 3] absolute flow of all points). Throws DataError naming the
 /// scene, frame and tensor when ground truth is missing or shapes disagree. `notes` collects

@@ -22,7 +22,8 @@ struct TEFLOW_API StoredEvalRequest {
   std::string folder;
   std::string prediction;  ///< h5 dataset name; "flow" scores the ground truth itself
   std::string index;       ///< optional index file (see above)
-  std::vector<MetricRequest> metrics = DefaultMetricRequests();
+  /// At least one (the tools default to teflow/run/tool_defaults.hpp's eval.metrics).
+  std::vector<MetricRequest> metrics;
 };
 
 /// Shows a progress bar with ETA on stderr. Throws DataError naming the folder, scene file, frame

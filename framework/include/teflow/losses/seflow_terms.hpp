@@ -27,15 +27,15 @@ struct SeflowOptions {
   TEFLOW_ARG(SelfSupervisedWeights, weights) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("truncate", truncate_, "chamfer truncation (squared metres)");
-    v.Field("min_dynamic_points",
-            min_dynamic_points_,
-            "dynamic terms: dynamic points needed in frame t and in the target frame");
-    v.Field("weights", weights_, "term weights");
+    TEFLOW_FIELD(v, truncate, "chamfer truncation (squared metres)");
+    TEFLOW_FIELD(v,
+                 min_dynamic_points,
+                 "dynamic terms: dynamic points needed in frame t and in the target frame");
+    TEFLOW_FIELD(v, weights, "term weights");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(truncate_ > 0, "truncate", truncate_, "truncate > 0");
-    c.Require(min_dynamic_points_ >= 0, "min_dynamic_points", min_dynamic_points_, ">= 0");
+    TEFLOW_REQUIRE(c, truncate_ > 0, truncate, "truncate > 0");
+    TEFLOW_REQUIRE(c, min_dynamic_points_ >= 0, min_dynamic_points, ">= 0");
     weights_.Validate(c);
   }
 };

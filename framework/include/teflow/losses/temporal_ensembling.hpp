@@ -33,57 +33,60 @@
 
 namespace teflow {
 
+/// Which candidates enter the vote (tab:candidate_pool).
+enum class CandidatePool { kInternal, kExternal, kBoth };
+TEFLOW_ENUM_NAMES(CandidatePool,
+                  {CandidatePool::kInternal, "internal"},
+                  {CandidatePool::kExternal, "external"},
+                  {CandidatePool::kBoth, "both"})
+/// The reliability weight: paper γ^m(1 + ‖f‖²); reference (the released code) γ^m(1 + D̂).
+enum class WeightFormula { kPaper, kReference };
+TEFLOW_ENUM_NAMES(WeightFormula,
+                  {WeightFormula::kPaper, "paper"},
+                  {WeightFormula::kReference, "reference"})
+/// Clusters with <= K points: use all their points, or skip the frame (the released code).
+enum class SmallClusters { kUseAll, kSkip };
+TEFLOW_ENUM_NAMES(SmallClusters,
+                  {SmallClusters::kUseAll, "use_all"},
+                  {SmallClusters::kSkip, "skip"})
+
 struct TEFLOW_API EnsembleOptions {
-  TEFLOW_ARG(std::string,
-             candidate_pool) = "both";         ///< internal | external | both (tab:candidate_pool)
+  TEFLOW_ARG(CandidatePool, candidate_pool) = CandidatePool::kBoth;
   TEFLOW_ARG(int64_t, top_k) = 5;              ///< K external candidates per frame
   TEFLOW_ARG(double, time_decay) = 0.9;        ///< γ
   TEFLOW_ARG(double, cos_threshold) = 0.7071;  ///< τ_cos
   TEFLOW_ARG(bool, consensus) = true;          ///< false: M = 1 (tab:ab_voting)
   TEFLOW_ARG(bool, reliability) = true;        ///< false: w = 1
   TEFLOW_ARG(bool, aggregation) = true;        ///< false: the winner alone is the target
-  TEFLOW_ARG(std::string,
-             weight_formula) = "paper";  ///< paper: γ^m(1 + ‖f‖²); reference: γ^m(1 + D̂)
-  TEFLOW_ARG(std::string,
-             small_clusters) = "use_all";  ///< use_all: min(K, |C|) candidates; skip: the
-                                           ///< reference skips a frame when |C| <= K
+  TEFLOW_ARG(WeightFormula, weight_formula) = WeightFormula::kPaper;
+  TEFLOW_ARG(SmallClusters, small_clusters) = SmallClusters::kUseAll;
 
   template <class V>
   void Visit(V& v) {
-    v.Choice("candidate_pool",
-             candidate_pool_,
-             {"internal", "external", "both"},
-             "which candidates enter the vote");
-    v.Field("top_k", top_k_, "external candidates per frame and cluster (largest displacements)");
-    v.Field("time_decay", time_decay_, "gamma: weight decay per frame of time offset");
-    v.Field("cos_threshold",
-            cos_threshold_,
-            "candidates agree when their cosine similarity exceeds this");
-    v.Field("consensus",
-            consensus_,
-            "directional consensus matrix (false: every candidate agrees with every other)");
-    v.Field("reliability", reliability_, "reliability weights (false: all 1)");
-    v.Field("aggregation",
-            aggregation_,
-            "average the winner's agreeing candidates (false: the winner alone)");
-    v.Choice("weight_formula",
-             weight_formula_,
-             {"paper", "reference"},
-             "paper: gamma^m (1 + |f|^2); reference: gamma^m (1 + min-max normalised NN distance)");
-    v.Choice(
-        "small_clusters",
-        small_clusters_,
-        {"use_all", "skip"},
+    TEFLOW_ENUM(v, candidate_pool, "which candidates enter the vote");
+    TEFLOW_FIELD(v, top_k, "external candidates per frame and cluster (largest displacements)");
+    TEFLOW_FIELD(v, time_decay, "gamma: weight decay per frame of time offset");
+    TEFLOW_FIELD(v, cos_threshold, "candidates agree when their cosine similarity exceeds this");
+    TEFLOW_FIELD(v,
+                 consensus,
+                 "directional consensus matrix (false: every candidate agrees with every other)");
+    TEFLOW_FIELD(v, reliability, "reliability weights (false: all 1)");
+    TEFLOW_FIELD(
+        v, aggregation, "average the winner's agreeing candidates (false: the winner alone)");
+    TEFLOW_ENUM(
+        v,
+        weight_formula,
+        "paper: gamma^m (1 + |f|^2); reference: gamma^m (1 + min-max normalised NN distance)");
+    TEFLOW_ENUM(
+        v,
+        small_clusters,
         "clusters with <= K points: use all their points (default) or skip the frame (reference)");
   }
   void Validate(OptionsCheck& c) const {
-    c.Require(top_k_ >= 1, "top_k", top_k_, "top_k >= 1");
-    c.Require(
-        time_decay_ > 0 && time_decay_ <= 1, "time_decay", time_decay_, "0 < time_decay <= 1");
-    c.Require(cos_threshold_ >= -1 && cos_threshold_ < 1,
-              "cos_threshold",
-              cos_threshold_,
-              "-1 <= cos_threshold < 1");
+    TEFLOW_REQUIRE(c, top_k_ >= 1, top_k, "top_k >= 1");
+    TEFLOW_REQUIRE(c, time_decay_ > 0 && time_decay_ <= 1, time_decay, "0 < time_decay <= 1");
+    TEFLOW_REQUIRE(
+        c, cos_threshold_ >= -1 && cos_threshold_ < 1, cos_threshold, "-1 <= cos_threshold < 1");
   }
 };
 

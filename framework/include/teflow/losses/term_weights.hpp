@@ -16,10 +16,10 @@ struct SelfSupervisedWeights {
   TEFLOW_ARG(double, dynamic_cluster) = 1.0;
   template <class V>
   void Visit(V& v) {
-    v.Field("chamfer", chamfer_, "weight of the (multi-frame) chamfer term (0 = off)");
-    v.Field("static_flow", static_flow_, "weight of the static term (0 = off)");
-    v.Field("dynamic_chamfer", dynamic_chamfer_, "weight of the dynamic chamfer (0 = off)");
-    v.Field("dynamic_cluster", dynamic_cluster_, "weight of the dynamic cluster term (0 = off)");
+    TEFLOW_FIELD(v, chamfer, "weight of the (multi-frame) chamfer term (0 = off)");
+    TEFLOW_FIELD(v, static_flow, "weight of the static term (0 = off)");
+    TEFLOW_FIELD(v, dynamic_chamfer, "weight of the dynamic chamfer (0 = off)");
+    TEFLOW_FIELD(v, dynamic_cluster, "weight of the dynamic cluster term (0 = off)");
   }
   void Validate(OptionsCheck& c) const {
     for (const auto& [key, value] : {std::pair<const char*, double>{"chamfer", chamfer_},

@@ -33,8 +33,8 @@ struct TEFLOW_API PluginRef {
   TEFLOW_ARG(ConfigNode, options) = ConfigNode::Map();
   template <class V>
   void Visit(V& v) {
-    v.Field("name", name_, "registry name of the plugin (its kind is given by the section)");
-    v.Field("options", options_, "the plugin's own options (see `teflow plugins --options KEY`)");
+    TEFLOW_FIELD(v, name, "registry name of the plugin (its kind is given by the section)");
+    TEFLOW_FIELD(v, options, "the plugin's own options (see `teflow plugins --options KEY`)");
   }
   void Validate(OptionsCheck& c) const { c.Require(!name_.empty(), "name", "\"\"", "name is set"); }
 };
@@ -47,10 +47,9 @@ struct TEFLOW_API SupervisorTerm {
   TEFLOW_ARG(ConfigNode, options) = ConfigNode::Map();
   template <class V>
   void Visit(V& v) {
-    v.Field("name", name_, "registry name of the supervisor (kind supervisor)");
-    v.Field("weight", weight_, "multiplier of every term of this supervisor");
-    v.Field(
-        "options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
+    TEFLOW_FIELD(v, name, "registry name of the supervisor (kind supervisor)");
+    TEFLOW_FIELD(v, weight, "multiplier of every term of this supervisor");
+    TEFLOW_FIELD(v, options, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -65,12 +64,10 @@ struct TEFLOW_API SupervisorSection {
   TEFLOW_ARG(std::vector<SupervisorTerm>, add) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("name", name_, "registry name of the supervisor (kind supervisor)");
-    v.Field(
-        "options", options_, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
-    v.Field("add",
-            add_,
-            "more supervisors whose weighted terms are added: [{name, weight, options}, ...]");
+    TEFLOW_FIELD(v, name, "registry name of the supervisor (kind supervisor)");
+    TEFLOW_FIELD(v, options, "the supervisor's own options (see `teflow plugins supervisor/NAME`)");
+    TEFLOW_FIELD(
+        v, add, "more supervisors whose weighted terms are added: [{name, weight, options}, ...]");
   }
   void Validate(OptionsCheck& c) const { c.Require(!name_.empty(), "name", "\"\"", "name is set"); }
 };
@@ -81,8 +78,8 @@ struct TEFLOW_API ReportColumn {
   TEFLOW_ARG(std::string, label) = "";  ///< e.g. "Mean"
   template <class V>
   void Visit(V& v) {
-    v.Field("key", key_, "metric result key, <metric>.<value>");
-    v.Field("label", label_, "column heading");
+    TEFLOW_FIELD(v, key, "metric result key, <metric>.<value>");
+    TEFLOW_FIELD(v, label, "column heading");
   }
   void Validate(OptionsCheck& c) const { c.Require(!key_.empty(), "key", "\"\"", "key is set"); }
 };
@@ -97,13 +94,13 @@ struct TEFLOW_API ExperimentMeta {
   TEFLOW_ARG(std::vector<ReportColumn>, columns) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("name", name_, "short name; results go to runs/<name>/");
-    v.Field("title", title_, "one line for reports");
-    v.Field("paper_table", paper_table_, "LaTeX label of the paper table reproduced");
-    v.Field("description", description_, "what the experiment shows");
-    v.Field("reference_variant", reference_variant_, "variant the change column is relative to");
-    v.Field("default_profile", default_profile_, "profile used without --profile");
-    v.Field("columns", columns_, "results table columns (metric keys and headings)");
+    TEFLOW_FIELD(v, name, "short name; results go to runs/<name>/");
+    TEFLOW_FIELD(v, title, "one line for reports");
+    TEFLOW_FIELD(v, paper_table, "LaTeX label of the paper table reproduced");
+    TEFLOW_FIELD(v, description, "what the experiment shows");
+    TEFLOW_FIELD(v, reference_variant, "variant the change column is relative to");
+    TEFLOW_FIELD(v, default_profile, "profile used without --profile");
+    TEFLOW_FIELD(v, columns, "results table columns (metric keys and headings)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -120,23 +117,25 @@ struct TEFLOW_API DataSection {
   TEFLOW_ARG(std::int64_t, seed) = 42069;
   template <class V>
   void Visit(V& v) {
-    v.Field("source",
-            source_,
-            "synth:<preset> | h5:<OpenSceneFlow dataset root (train/, val/) or a folder of .h5 "
-            "scenes> | "
-            "kitti:<sequence folder>");
-    v.Field("train", train_, "the train split's own source (same forms as source; \"\" = source)");
-    v.Field("val", val_, "the val split's own source (same forms as source; \"\" = source)");
-    v.Field("cache_dir", cache_dir_, "where generated scenes and labels are cached");
-    v.Field("train_scenes", train_scenes_, "scenes used for training (synthetic: generated)");
-    v.Field("val_scenes", val_scenes_, "scenes used for evaluation (synthetic: generated)");
-    v.Field("val_first_scene",
-            val_first_scene_,
-            "synthetic: index of the first val scene; -1 = right after the train scenes (set it to "
-            "compare "
-            "runs with different train_scenes on the same val scenes)");
-    v.Field("frames_per_scene", frames_per_scene_, "frames per synthetic scene (10 Hz)");
-    v.Field("seed", seed_, "seed of the synthetic world");
+    TEFLOW_FIELD(
+        v,
+        source,
+        "synth:<preset> | h5:<OpenSceneFlow dataset root (train/, val/) or a folder of .h5 "
+        "scenes> | "
+        "kitti:<sequence folder>");
+    TEFLOW_FIELD(v, train, "the train split's own source (same forms as source; \"\" = source)");
+    TEFLOW_FIELD(v, val, "the val split's own source (same forms as source; \"\" = source)");
+    TEFLOW_FIELD(v, cache_dir, "where generated scenes and labels are cached");
+    TEFLOW_FIELD(v, train_scenes, "scenes used for training (synthetic: generated)");
+    TEFLOW_FIELD(v, val_scenes, "scenes used for evaluation (synthetic: generated)");
+    TEFLOW_FIELD(
+        v,
+        val_first_scene,
+        "synthetic: index of the first val scene; -1 = right after the train scenes (set it to "
+        "compare "
+        "runs with different train_scenes on the same val scenes)");
+    TEFLOW_FIELD(v, frames_per_scene, "frames per synthetic scene (10 Hz)");
+    TEFLOW_FIELD(v, seed, "seed of the synthetic world");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -145,14 +144,18 @@ struct TEFLOW_API LabelsSection {
   TEFLOW_ARG(std::vector<PluginRef>, chain) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("chain", chain_, "segmenters run in order; each sees the labels of the earlier ones");
+    TEFLOW_FIELD(v, chain, "segmenters run in order; each sees the labels of the earlier ones");
   }
 };
+
+/// The weights a variant is evaluated with: best.pt of the validation, or the final model.pt.
+enum class EvalCheckpoint { kBest, kLast };
+TEFLOW_ENUM_NAMES(EvalCheckpoint, {EvalCheckpoint::kBest, "best"}, {EvalCheckpoint::kLast, "last"})
 
 struct TEFLOW_API EvalSection {
   TEFLOW_ARG(std::vector<PluginRef>, metrics) = {};
   TEFLOW_ARG(std::string, split) = "val";
-  TEFLOW_ARG(std::string, checkpoint) = "best";
+  TEFLOW_ARG(EvalCheckpoint, checkpoint) = EvalCheckpoint::kBest;
   TEFLOW_ARG(std::vector<std::string>, bev_frames) = {};
   TEFLOW_ARG(std::int64_t, bev_auto) = 2;
   TEFLOW_ARG(bool, write_predictions) = false;
@@ -160,32 +163,32 @@ struct TEFLOW_API EvalSection {
   TEFLOW_ARG(std::int64_t, first_frame) = 0;
   template <class V>
   void Visit(V& v) {
-    v.Field("metrics", metrics_, "metric plugins, each accumulated over the whole split");
-    v.Field("max_frames",
-            max_frames_,
-            "frames scored, spread evenly over the split, first and last included (0 = every "
-            "target frame)");
-    v.Field("first_frame",
-            first_frame_,
-            "first frame t scored in each scene, at least the model's history (rows with different "
-            "histories "
-            "then score the same frames)");
+    TEFLOW_FIELD(v, metrics, "metric plugins, each accumulated over the whole split");
+    TEFLOW_FIELD(v,
+                 max_frames,
+                 "frames scored, spread evenly over the split, first and last included (0 = every "
+                 "target frame)");
+    TEFLOW_FIELD(
+        v,
+        first_frame,
+        "first frame t scored in each scene, at least the model's history (rows with different "
+        "histories "
+        "then score the same frames)");
     v.Choice("split", split_, {"val", "train"}, "scenes evaluated");
-    v.Choice("checkpoint",
-             checkpoint_,
-             {"best", "last"},
-             "weights evaluated: best.pt of the validation (last when no validation ran) or the "
-             "final model.pt");
-    v.Field("bev_frames",
-            bev_frames_,
-            "frames drawn as bird's-eye images, ground truth beside prediction: 'SCENE:T'");
-    v.Field("bev_auto",
-            bev_auto_,
-            "with bev_frames empty: this many frames spread over the first eval scene");
-    v.Field("write_predictions",
-            write_predictions_,
-            "write predictions/<scene>.h5 in OpenSceneFlow's layout (dataset 'prediction'), scored "
-            "by teflow eval");
+    TEFLOW_ENUM(v,
+                checkpoint,
+                "weights evaluated: best.pt of the validation (last when no validation ran) or the "
+                "final model.pt");
+    TEFLOW_FIELD(v,
+                 bev_frames,
+                 "frames drawn as bird's-eye images, ground truth beside prediction: 'SCENE:T'");
+    TEFLOW_FIELD(
+        v, bev_auto, "with bev_frames empty: this many frames spread over the first eval scene");
+    TEFLOW_FIELD(
+        v,
+        write_predictions,
+        "write predictions/<scene>.h5 in OpenSceneFlow's layout (dataset 'prediction'), scored "
+        "by teflow eval");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -198,15 +201,14 @@ struct TEFLOW_API TargetsSection {
   TEFLOW_ARG(double, moving_threshold) = 0.1;
   template <class V>
   void Visit(V& v) {
-    v.Field(
-        "enabled", enabled_, "measure the targets (targets.json, report columns) before training");
-    v.Field("max_windows",
-            max_windows_,
-            "at most this many windows, whole scenes in order (0 = every window)");
-    v.Field("moving_threshold",
-            moving_threshold_,
-            "m/frame: clusters slower in the ground truth are counted as not moving, not as target "
-            "errors");
+    TEFLOW_FIELD(v, enabled, "measure the targets (targets.json, report columns) before training");
+    TEFLOW_FIELD(
+        v, max_windows, "at most this many windows, whole scenes in order (0 = every window)");
+    TEFLOW_FIELD(
+        v,
+        moving_threshold,
+        "m/frame: clusters slower in the ground truth are counted as not moving, not as target "
+        "errors");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -218,9 +220,9 @@ struct TEFLOW_API RuntimeSection {
   TEFLOW_ARG(std::string, log_level) = "info";
   template <class V>
   void Visit(V& v) {
-    v.Field("threads", threads_, "intra-op threads of LibTorch (0 = all cores)");
-    v.Field("device", device_, "cpu | cuda | cuda:N (a CUDA build of LibTorch is needed for cuda)");
-    v.Field("output_dir", output_dir_, "artefacts go to <output_dir>/<experiment>/<variant>/");
+    TEFLOW_FIELD(v, threads, "intra-op threads of LibTorch (0 = all cores)");
+    TEFLOW_FIELD(v, device, "cpu | cuda | cuda:N (a CUDA build of LibTorch is needed for cuda)");
+    TEFLOW_FIELD(v, output_dir, "artefacts go to <output_dir>/<experiment>/<variant>/");
     v.Choice("log_level", log_level_, {"debug", "info", "warn", "error"}, "log verbosity");
   }
   void Validate(OptionsCheck& c) const;
@@ -240,17 +242,16 @@ struct TEFLOW_API ExperimentConfig {
   TEFLOW_ARG(std::vector<std::string>, plugin_dirs) = {};
   template <class V>
   void Visit(V& v) {
-    v.Field("experiment", experiment_, "name, title and the paper table");
-    v.Field("data", data_, "scenes");
-    v.Field("labels", labels_, "self-supervised label chain");
-    v.Field("model", model_, "the backbone (kind backbone) or solver (kind solver)");
-    v.Field("supervisor", supervisor_, "the training objective (kind supervisor)");
-    v.Field("train", train_, "optimisation");
-    v.Field("eval", eval_, "evaluation");
-    v.Field(
-        "targets", targets_, "target and label quality against the ground truth, before training");
-    v.Field("runtime", runtime_, "threads, device, output folder");
-    v.Field("plugin_dirs", plugin_dirs_, "extra folders searched for plugin libraries");
+    TEFLOW_FIELD(v, experiment, "name, title and the paper table");
+    TEFLOW_FIELD(v, data, "scenes");
+    TEFLOW_FIELD(v, labels, "self-supervised label chain");
+    TEFLOW_FIELD(v, model, "the backbone (kind backbone) or solver (kind solver)");
+    TEFLOW_FIELD(v, supervisor, "the training objective (kind supervisor)");
+    TEFLOW_FIELD(v, train, "optimisation");
+    TEFLOW_FIELD(v, eval, "evaluation");
+    TEFLOW_FIELD(v, targets, "target and label quality against the ground truth, before training");
+    TEFLOW_FIELD(v, runtime, "threads, device, output folder");
+    TEFLOW_FIELD(v, plugin_dirs, "extra folders searched for plugin libraries");
   }
 };
 

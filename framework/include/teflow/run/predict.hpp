@@ -37,7 +37,8 @@ struct TEFLOW_API PredictRequest {
   ModelRecord fallback;     ///< the backbone when the file records none (name "" = none known)
   int64_t first_frame = 0;  ///< the first target frame (at least the window's history)
   int64_t max_frames = 0;   ///< 0 = every target frame
-  std::vector<MetricRequest> metrics = DefaultMetricRequests();
+  /// Empty = the tool defaults' eval.metrics (teflow/run/tool_defaults.hpp).
+  std::vector<MetricRequest> metrics;
 };
 
 struct TEFLOW_API PredictResult {

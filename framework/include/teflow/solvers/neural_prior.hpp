@@ -33,10 +33,14 @@
 
 namespace teflow {
 
+/// The activation after every hidden layer of the neural prior.
+enum class Activation { kRelu, kSigmoid };
+TEFLOW_ENUM_NAMES(Activation, {Activation::kRelu, "relu"}, {Activation::kSigmoid, "sigmoid"})
+
 struct TEFLOW_API NeuralPriorOptions {
   TEFLOW_ARG(int64_t, filter_size) = 128;
   TEFLOW_ARG(int64_t, layer_size) = 8;
-  TEFLOW_ARG(std::string, act_fn) = "relu";
+  TEFLOW_ARG(Activation, act_fn) = Activation::kRelu;
   TEFLOW_ARG(int64_t, iterations) = 5000;
   TEFLOW_ARG(double, lr) = 8e-3;
   TEFLOW_ARG(double, min_delta) = 5e-5;
@@ -45,18 +49,16 @@ struct TEFLOW_API NeuralPriorOptions {
 
   template <class V>
   void Visit(V& v) {
-    v.Field("filter_size", filter_size_, "width of every hidden layer");
-    v.Field("layer_size", layer_size_, "hidden layers of each MLP (the reference's 8)");
-    v.Choice("act_fn", act_fn_, {"relu", "sigmoid"}, "activation after every hidden layer");
-    v.Field("iterations", iterations_, "at most this many Adam steps per pair (itr_num)");
-    v.Field("lr", lr_, "Adam learning rate");
-    v.Field("min_delta", min_delta_, "an iteration improves when the loss drops by more than this");
-    v.Field("early_patience",
-            early_patience_,
-            "stop after this many iterations without improvement (0 = never)");
-    v.Field("point_cloud_range",
-            point_cloud_range_,
-            "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
+    TEFLOW_FIELD(v, filter_size, "width of every hidden layer");
+    TEFLOW_FIELD(v, layer_size, "hidden layers of each MLP (the reference's 8)");
+    TEFLOW_ENUM(v, act_fn, "activation after every hidden layer");
+    TEFLOW_FIELD(v, iterations, "at most this many Adam steps per pair (itr_num)");
+    TEFLOW_FIELD(v, lr, "Adam learning rate");
+    TEFLOW_FIELD(v, min_delta, "an iteration improves when the loss drops by more than this");
+    TEFLOW_FIELD(
+        v, early_patience, "stop after this many iterations without improvement (0 = never)");
+    TEFLOW_FIELD(
+        v, point_cloud_range, "crop of both frames [xmin, ymin, zmin, xmax, ymax, zmax] (m)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -73,7 +75,7 @@ TEFLOW_API void FitNeuralPrior(const std::vector<torch::Tensor>& parameters,
 
 class TEFLOW_API NeuralPriorImpl : public torch::nn::Module {
  public:
-  NeuralPriorImpl(int64_t filter_size, int64_t layer_size, const std::string& activation);
+  NeuralPriorImpl(int64_t filter_size, int64_t layer_size, Activation activation);
   torch::Tensor forward(const torch::Tensor& x);
   /// FastNSF's init_weights: xavier_uniform_ on every weight, biases 0.
   void XavierInit();
@@ -86,7 +88,7 @@ TORCH_MODULE(NeuralPrior);
 TEFLOW_API NeuralPrior CloneNeuralPrior(const NeuralPrior& net,
                                         int64_t filter_size,
                                         int64_t layer_size,
-                                        const std::string& activation);
+                                        Activation activation);
 
 class TEFLOW_API EarlyStopping {
  public:

@@ -25,12 +25,10 @@ struct TEFLOW_API SchedulerSection {
              {"none", "step", "cosine"},
              "learning-rate schedule, set once per epoch (step: StepLR; cosine: OpenSceneFlow's "
              "WarmupCosLR)");
-    v.Field("step_size", step_size_, "epochs between decays (step)");
-    v.Field("gamma", gamma_, "decay factor (step)");
-    v.Field("warmup_epochs", warmup_epochs_, "epochs of linear warm-up, lr*(e+1)/W (cosine)");
-    v.Field("min_lr_factor",
-            min_lr_factor_,
-            "the cosine ends at min_lr_factor * lr (cosine; reference 0.1)");
+    TEFLOW_FIELD(v, step_size, "epochs between decays (step)");
+    TEFLOW_FIELD(v, gamma, "decay factor (step)");
+    TEFLOW_FIELD(v, warmup_epochs, "epochs of linear warm-up, lr*(e+1)/W (cosine)");
+    TEFLOW_FIELD(v, min_lr_factor, "the cosine ends at min_lr_factor * lr (cosine; reference 0.1)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -43,11 +41,10 @@ struct TEFLOW_API ValidationSection {
   TEFLOW_ARG(std::int64_t, max_frames) = 0;
   template <class V>
   void Visit(V& v) {
-    v.Field("every",
-            every_,
-            "validate after every N epochs and after the last (0 = never; no best.pt)");
-    v.Field("monitor", monitor_, "metric key whose lowest value selects best.pt");
-    v.Field("max_frames", max_frames_, "frames scored per validation, spread evenly (0 = all)");
+    TEFLOW_FIELD(
+        v, every, "validate after every N epochs and after the last (0 = never; no best.pt)");
+    TEFLOW_FIELD(v, monitor, "metric key whose lowest value selects best.pt");
+    TEFLOW_FIELD(v, max_frames, "frames scored per validation, spread evenly (0 = all)");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -64,21 +61,19 @@ struct TEFLOW_API AugmentSection {
   TEFLOW_ARG(double, jitter_clip) = 0.05;
   template <class V>
   void Visit(V& v) {
-    v.Field("enabled",
-            enabled_,
-            "augment the training windows (the reference trains TeFlow and DeltaFlow with it)");
-    v.Field("height_p",
-            height_p_,
-            "probability of shifting every point of the window by h ~ U(height_range) in z");
-    v.Field("height_range",
-            height_range_,
-            "[low, high] of the height shift, metres (reference: [-0.5, 2.0])");
-    v.Field(
-        "flip_p", flip_p_, "probability of mirroring x, and independently y (points and flows)");
-    v.Field("jitter_sigma",
-            jitter_sigma_,
-            "sd of the per-point noise added to every frame's coordinates, metres");
-    v.Field("jitter_clip", jitter_clip_, "the noise is clipped to +-jitter_clip, metres");
+    TEFLOW_FIELD(
+        v,
+        enabled,
+        "augment the training windows (the reference trains TeFlow and DeltaFlow with it)");
+    TEFLOW_FIELD(v,
+                 height_p,
+                 "probability of shifting every point of the window by h ~ U(height_range) in z");
+    TEFLOW_FIELD(
+        v, height_range, "[low, high] of the height shift, metres (reference: [-0.5, 2.0])");
+    TEFLOW_FIELD(v, flip_p, "probability of mirroring x, and independently y (points and flows)");
+    TEFLOW_FIELD(
+        v, jitter_sigma, "sd of the per-point noise added to every frame's coordinates, metres");
+    TEFLOW_FIELD(v, jitter_clip, "the noise is clipped to +-jitter_clip, metres");
   }
   void Validate(OptionsCheck& c) const;
 };
@@ -98,24 +93,25 @@ struct TEFLOW_API TrainSection {
   TEFLOW_ARG(bool, sync_batch_norm) = false;
   template <class V>
   void Visit(V& v) {
-    v.Field("epochs", epochs_, "passes over the training windows");
-    v.Field("batch_size", batch_size_, "windows per step");
-    v.Field("lr", lr_, "learning rate");
+    TEFLOW_FIELD(v, epochs, "passes over the training windows");
+    TEFLOW_FIELD(v, batch_size, "windows per step");
+    TEFLOW_FIELD(v, lr, "learning rate");
     v.Choice("optimizer", optimizer_, {"adam", "adamw"}, "optimizer");
-    v.Field("scheduler", scheduler_, "learning-rate schedule");
-    v.Field("grad_clip", grad_clip_, "clip the global gradient L2 norm (0 = off)");
-    v.Field("max_steps", max_steps_, "stop after this many steps (0 = no limit)");
-    v.Field("seed", seed_, "seed of initialisation and shuffling");
-    v.Field("checkpoint_every",
-            checkpoint_every_,
-            "steps between checkpoints inside an epoch (0 = only at the end of each epoch)");
-    v.Field("validation", validation_, "validation during training and the best checkpoint");
-    v.Field("augment", augment_, "augmentation of the training windows");
-    v.Field("sync_batch_norm",
-            sync_batch_norm_,
-            "data-parallel: the batch-wide batch norms train with the statistics of every rank's "
-            "windows "
-            "(PyTorch's SyncBatchNorm; no effect on one process)");
+    TEFLOW_FIELD(v, scheduler, "learning-rate schedule");
+    TEFLOW_FIELD(v, grad_clip, "clip the global gradient L2 norm (0 = off)");
+    TEFLOW_FIELD(v, max_steps, "stop after this many steps (0 = no limit)");
+    TEFLOW_FIELD(v, seed, "seed of initialisation and shuffling");
+    TEFLOW_FIELD(v,
+                 checkpoint_every,
+                 "steps between checkpoints inside an epoch (0 = only at the end of each epoch)");
+    TEFLOW_FIELD(v, validation, "validation during training and the best checkpoint");
+    TEFLOW_FIELD(v, augment, "augmentation of the training windows");
+    TEFLOW_FIELD(
+        v,
+        sync_batch_norm,
+        "data-parallel: the batch-wide batch norms train with the statistics of every rank's "
+        "windows "
+        "(PyTorch's SyncBatchNorm; no effect on one process)");
   }
   void Validate(OptionsCheck& c) const;
 };

@@ -111,14 +111,9 @@ struct TEFLOW_API TrainResult {
 TEFLOW_API TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job);
 
 /// The window options a backbone and a supervisor need together: history = the deepest past frame
-/// either asks for; `range` = the backbone's point_cloud_range option when it has one; ground truth
-/// only when the supervisor asks for it (CreateSupervisor has checked that it may).
+/// either asks for; range = the backbone's (its grid); ground truth only when the supervisor asks
+/// for it (CreateSupervisor has checked that it may).
 TEFLOW_API WindowOptions WindowsFor(const BackboneNeeds& backbone,
-                                    const SupervisorNeeds& supervisor,
-                                    const std::vector<double>& range);
-
-/// A backbone's `point_cloud_range` option ([xmin, ymin, zmin, xmax, ymax, zmax]), empty when
-/// absent.
-TEFLOW_API std::vector<double> PointCloudRange(const ConfigNode& model_options);
+                                    const SupervisorNeeds& supervisor);
 
 }  // namespace teflow

@@ -20,11 +20,11 @@ struct TEFLOW_API BevOptions {
   TEFLOW_ARG(std::string, title) = "";
   template <class V>
   void Visit(V& v) {
-    v.Field("range", range_, "half width of the view (m)");
-    v.Field("metres_per_pixel", metres_per_pixel_, "resolution");
-    v.Field("max_flow", max_flow_, "colour-wheel radius in m/frame (0 = per-frame maximum)");
-    v.Field("static_threshold", static_threshold_, "flow at or below this is drawn grey");
-    v.Field("title", title_, "text at the top");
+    TEFLOW_FIELD(v, range, "half width of the view (m)");
+    TEFLOW_FIELD(v, metres_per_pixel, "resolution");
+    TEFLOW_FIELD(v, max_flow, "colour-wheel radius in m/frame (0 = per-frame maximum)");
+    TEFLOW_FIELD(v, static_threshold, "flow at or below this is drawn grey");
+    TEFLOW_FIELD(v, title, "text at the top");
   }
 };
 

@@ -1,4 +1,4 @@
-#include "teflow/nn/delta_scheme.hpp"
+#include "delta_scheme.hpp"
 
 #include <torch/torch.h>
 

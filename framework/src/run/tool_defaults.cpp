@@ -1,0 +1,107 @@
+#include "teflow/run/tool_defaults.hpp"
+
+#include <dlfcn.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+
+#include "teflow/core/config_loader.hpp"
+#include "teflow/core/error.hpp"
+#include "teflow/core/options.hpp"
+
+namespace teflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kRelative = "base/tool_defaults.yaml";
+
+// <prefix>/share/teflow/experiments beside <prefix>/lib*/libteflow_core.so.
+std::string InstalledExperimentsDir() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&InstalledExperimentsDir), &info) == 0 ||
+      info.dli_fname == nullptr) {
+    return "";
+  }
+  std::error_code ec;
+  const fs::path core = fs::canonical(info.dli_fname, ec);
+  if (ec) return "";
+  return (core.parent_path().parent_path() / "share" / "teflow" / "experiments").string();
+}
+
+// The file: the two sections the defaults come from (any other key is refused).
+struct DefaultsFile {
+  struct Eval {
+    TEFLOW_ARG(std::vector<PluginRef>, metrics) = {};
+    template <class V>
+    void Visit(V& v) {
+      TEFLOW_FIELD(v, metrics, "metric plugins");
+    }
+    void Validate(OptionsCheck& c) const {
+      c.Require(!metrics_.empty(), "metrics", "[]", "at least one metric plugin");
+    }
+  };
+  struct Labels {
+    TEFLOW_ARG(std::vector<PluginRef>, chain) = {};
+    template <class V>
+    void Visit(V& v) {
+      TEFLOW_FIELD(v, chain, "segmenters run in order");
+    }
+    void Validate(OptionsCheck& c) const {
+      c.Require(!chain_.empty(), "chain", "[]", "at least one segmenter");
+    }
+  };
+  TEFLOW_ARG(Eval, eval) = {};
+  TEFLOW_ARG(Labels, labels) = {};
+  template <class V>
+  void Visit(V& v) {
+    TEFLOW_FIELD(v, eval, "the metrics");
+    TEFLOW_FIELD(v, labels, "the label chain");
+  }
+};
+
+}  // namespace
+
+std::vector<std::string> ToolDefaultsSearchPath() {
+  std::vector<std::string> path;
+  if (const char* env = std::getenv("TEFLOW_EXPERIMENTS"); env != nullptr && *env != '\0')
+    path.push_back((fs::path(env) / kRelative).string());
+  if (const std::string installed = InstalledExperimentsDir(); !installed.empty())
+    path.push_back((fs::path(installed) / kRelative).string());
+  path.push_back((fs::path(TEFLOW_SOURCE_EXPERIMENTS_DIR) / kRelative).string());
+  return path;
+}
+
+ToolDefaults ReadToolDefaults(const std::string& file) {
+  const ConfigNode root = LoadConfigFile(file);
+  const DefaultsFile d = OptionsFromConfig<DefaultsFile>(root);
+  ToolDefaults out;
+  out.file = file;
+  for (const PluginRef& m : d.eval().metrics()) out.metrics.push_back({m.name(), m.options()});
+  out.label_chain = d.labels().chain();
+  return out;
+}
+
+const ToolDefaults& LoadToolDefaults() {
+  static std::once_flag once;
+  static ToolDefaults defaults;
+  std::call_once(once, [] {
+    const std::vector<std::string> path = ToolDefaultsSearchPath();
+    for (const std::string& file : path) {
+      if (fs::exists(file)) {
+        defaults = ReadToolDefaults(file);
+        return;
+      }
+    }
+    std::string searched;
+    for (const std::string& file : path) searched += "\n  " + file;
+    throw ConfigError(
+        "no tool defaults file (the metrics and label chain the tools use when none is named); "
+        "searched:" +
+        searched + "\nset TEFLOW_EXPERIMENTS to a folder with base/tool_defaults.yaml");
+  });
+  return defaults;
+}
+
+}  // namespace teflow
