@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
@@ -84,24 +85,21 @@ ToolDefaults ReadToolDefaults(const std::string& file) {
 }
 
 const ToolDefaults& LoadToolDefaults() {
-  static std::once_flag once;
-  static ToolDefaults defaults;
-  std::call_once(once, [] {
-    const std::vector<std::string> path = ToolDefaultsSearchPath();
-    for (const std::string& file : path) {
-      if (fs::exists(file)) {
-        defaults = ReadToolDefaults(file);
-        return;
-      }
-    }
-    std::string searched;
-    for (const std::string& file : path) searched += "\n  " + file;
-    throw ConfigError(
-        "no tool defaults file (the metrics and label chain the tools use when none is named); "
-        "searched:" +
-        searched + "\nset TEFLOW_EXPERIMENTS to a folder with base/tool_defaults.yaml");
-  });
-  return defaults;
+  // A mutex rather than std::call_once: the search may throw, and the next call must search again.
+  static std::mutex mutex;
+  static std::optional<ToolDefaults> defaults;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (defaults) return *defaults;
+  const std::vector<std::string> path = ToolDefaultsSearchPath();
+  for (const std::string& file : path) {
+    if (fs::exists(file)) return defaults.emplace(ReadToolDefaults(file));
+  }
+  std::string searched;
+  for (const std::string& file : path) searched += "\n  " + file;
+  throw ConfigError(
+      "no tool defaults file (the metrics and label chain the tools use when none is named); "
+      "searched:" +
+      searched + "\nset TEFLOW_EXPERIMENTS to a folder with base/tool_defaults.yaml");
 }
 
 }  // namespace teflow
