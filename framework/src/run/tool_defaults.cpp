@@ -1,7 +1,5 @@
 #include "teflow/run/tool_defaults.hpp"
 
-#include <dlfcn.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -10,6 +8,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
+#include "teflow/core/plugin_loader.hpp"
 
 namespace teflow {
 namespace {
@@ -18,17 +17,13 @@ namespace fs = std::filesystem;
 
 constexpr const char* kRelative = "base/tool_defaults.yaml";
 
-// <prefix>/share/teflow/experiments beside <prefix>/lib*/libteflow_core.so.
+// <prefix>/share/teflow/experiments beside <prefix>/lib*/libteflow_core.so, whose plugin folder is
+// <prefix>/lib*/teflow/plugins (BundledPluginDir).
 std::string InstalledExperimentsDir() {
-  Dl_info info{};
-  if (dladdr(reinterpret_cast<void*>(&InstalledExperimentsDir), &info) == 0 ||
-      info.dli_fname == nullptr) {
-    return "";
-  }
-  std::error_code ec;
-  const fs::path core = fs::canonical(info.dli_fname, ec);
-  if (ec) return "";
-  return (core.parent_path().parent_path() / "share" / "teflow" / "experiments").string();
+  const std::string plugins = BundledPluginDir();
+  if (plugins.empty()) return "";
+  const fs::path libdir = fs::path(plugins).parent_path().parent_path();
+  return (libdir.parent_path() / "share" / "teflow" / "experiments").string();
 }
 
 // The file: the two sections the defaults come from (any other key is refused).
