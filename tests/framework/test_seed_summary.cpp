@@ -1,6 +1,8 @@
 // teflow seeds: runs of one experiment read from report.json files, mean and sample sd by hand, the
 // paper's orderings held or not by the stated rule, headings from the differing path component,
-// and the errors for a missing file, a file that is not a report and reports of two experiments.
+// a run made of several partial reports ('+'), --only's selection and order, and the errors for a
+// missing file, a file that is not a report, reports of two experiments or profiles, and a variant
+// given twice in one run.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -151,6 +153,77 @@ TEST_F(SeedSummaryTest, OneRunIsJudgedAgainstTheGivenNoiseSd) {
               SummarizeReports({z}, "m", -0.1);
             }).find("--noise-sd -0.100000: expected a standard deviation >= 0"),
             std::string::npos);
+}
+
+// One variant's report, as `teflow-run --only NAME` writes it.
+std::string OneVariant(const std::string& name, double value, double paper, const char* profile) {
+  return "{\"experiment\": \"ablate_pool\", \"profile\": \"" + std::string(profile) +
+         "\", \"variants\": [{\"name\": \"" + name +
+         "\", \"ok\": true, \"ours\": {\"m\": " + std::to_string(value) +
+         "}, \"paper\": {\"m\": " + std::to_string(paper) + "}}]}";
+}
+
+TEST_F(SeedSummaryTest, ARunInPartsIsOneRun) {
+  // Seed 1 in one call; seed 2 in two calls (external_only alone, then both): joined with '+'.
+  const std::string whole = Write("seed-1", Report("ablate_pool", 1.0, 0.9, "0.5"));
+  const std::string ext = Write("ext-2", OneVariant("external_only", 0.7, 0.321, ""));
+  const std::string both = Write("both-2", OneVariant("both", 0.6, 0.265, ""));
+  const SeedSummary s = SummarizeReports({whole, ext + "+" + both}, "m");
+  ASSERT_EQ(s.runs, (std::vector<std::string>{"seed-1", "ext-2"}));
+  ASSERT_EQ(s.variants.size(), 4u);
+  EXPECT_EQ(s.variants[1].name, "external_only");
+  EXPECT_NEAR(s.variants[1].mean, 0.8, 1e-12);  // (0.9 + 0.7) / 2
+  EXPECT_NEAR(s.variants[2].mean, 0.55, 1e-12);
+  EXPECT_EQ(s.variants[0].runs, 1);  // internal_only: no value in run 2
+  EXPECT_TRUE(std::isnan(s.variants[0].values[1]));
+  // both < external_only: gap 0.25; sds sqrt(0.02) = 0.141 and sqrt(0.005) = 0.071.
+  for (const SeedOrdering& o : s.orderings)
+    if (o.better == "both" && o.worse == "external_only") {
+      EXPECT_TRUE(o.judged);
+      EXPECT_NEAR(o.gap, 0.25, 1e-12);
+      EXPECT_NEAR(o.larger_sd, std::sqrt(0.02), 1e-12);
+      EXPECT_TRUE(o.held);
+    }
+  // The same parts in the other order: the variants come in order of first appearance.
+  const SeedSummary swapped = SummarizeReports({both + "+" + ext}, "m");
+  ASSERT_EQ(swapped.variants.size(), 2u);
+  EXPECT_EQ(swapped.variants[0].name, "both");
+}
+
+TEST_F(SeedSummaryTest, OnlySelectsAndOrdersTheVariants) {
+  const std::vector<std::string> files = {Write("seed-1", Report("ablate_pool", 1.0, 0.9, "0.5")),
+                                          Write("seed-2", Report("ablate_pool", 1.2, 0.7, "0.6"))};
+  const SeedSummary s = SummarizeReports(files, "m", 0, {"both", "internal_only"});
+  ASSERT_EQ(s.variants.size(), 2u);
+  EXPECT_EQ(s.variants[0].name, "both");
+  EXPECT_EQ(s.variants[1].name, "internal_only");
+  ASSERT_EQ(s.orderings.size(), 1u);  // external_only's two orderings are not listed
+  EXPECT_EQ(s.orderings[0].better, "both");
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] { SummarizeReports(files, "m", 0, {"bothh"}); })
+                .find("--only bothh: no such variant in the reports (they have: internal_only, "
+                      "external_only, both, extra)"),
+            std::string::npos);
+}
+
+TEST_F(SeedSummaryTest, APartsRunRefusesDuplicatesAndMixedProfiles) {
+  const std::string a = Write("a", OneVariant("both", 0.6, 0.265, "cpu"));
+  const std::string b = Write("b", OneVariant("both", 0.7, 0.265, "cpu"));
+  const std::string c = Write("c", OneVariant("external_only", 0.7, 0.321, "smoke"));
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] {
+              SummarizeReports({a + "+" + b}, "m");
+            }).find(": variant 'both' is also in " + a + " of the same run"),
+            std::string::npos);
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] {
+              SummarizeReports({a + "+" + c}, "m");
+            }).find(c + ": profile 'smoke', not 'cpu' like " + a + " in the same run"),
+            std::string::npos);
+  EXPECT_NE(test::ErrorOf<ConfigError>([&] {
+              SummarizeReports({a, c}, "m");
+            }).find("runs of different profiles do not compare"),
+            std::string::npos);
+  EXPECT_NE(
+      test::ErrorOf<ConfigError>([&] { SummarizeReports({a + "+"}, "m"); }).find("an empty part"),
+      std::string::npos);
 }
 
 TEST_F(SeedSummaryTest, ClearErrors) {

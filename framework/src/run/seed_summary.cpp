@@ -28,9 +28,12 @@ double NumberOrNaN(const ConfigNode* map, const std::string& key) {
   return v != nullptr && v->IsScalar() ? v->AsDouble() : kNaN;
 }
 
-std::vector<ReportVariant> ReadReport(const std::string& file,
-                                      const std::string& key,
-                                      std::string& experiment) {
+struct Report {
+  std::string file, experiment, profile;
+  std::vector<ReportVariant> variants;
+};
+
+Report ReadReport(const std::string& file, const std::string& key) {
   if (!std::filesystem::exists(file))
     throw ConfigError(file +
                       ": no such report (a run's report.json, e.g. runs/ablate_pool/report.json)");
@@ -40,8 +43,11 @@ std::vector<ReportVariant> ReadReport(const std::string& file,
   if (name == nullptr || !name->IsScalar() || variants == nullptr || !variants->IsSequence())
     throw ConfigError(file +
                       ": not a teflow-run report.json (needs 'experiment' and a 'variants' list)");
-  experiment = name->text();
-  std::vector<ReportVariant> out;
+  Report out;
+  out.file = file;
+  out.experiment = name->text();
+  const ConfigNode* profile = root.Find("profile");
+  if (profile != nullptr && profile->IsScalar()) out.profile = profile->text();
   for (const ConfigNode& v : variants->items()) {
     ReportVariant r;
     const ConfigNode* n = v.Find("name");
@@ -49,14 +55,79 @@ std::vector<ReportVariant> ReadReport(const std::string& file,
     const ConfigNode* ok = v.Find("ok");
     if (ok == nullptr || !ok->IsScalar() || ok->AsBool()) r.ours = NumberOrNaN(v.Find("ours"), key);
     r.paper = NumberOrNaN(v.Find("paper"), key);
-    out.push_back(r);
+    out.variants.push_back(r);
   }
   return out;
 }
 
+// One run's report files: the argument itself when it names a file, else its '+'-separated parts
+// (a run made with several `teflow-run --only` calls).
+std::vector<std::string> RunParts(const std::string& run) {
+  if (std::filesystem::exists(run) || run.find('+') == std::string::npos) return {run};
+  std::vector<std::string> parts;
+  std::size_t begin = 0;
+  for (std::size_t plus = run.find('+');; plus = run.find('+', begin)) {
+    parts.push_back(run.substr(begin, plus - begin));
+    if (plus == std::string::npos) break;
+    begin = plus + 1;
+  }
+  for (const std::string& part : parts)
+    if (part.empty())
+      throw ConfigError("'" + run +
+                        "': an empty part (a run of several reports is written a.json+b.json)");
+  return parts;
+}
+
+// One run read from its parts: their variants together, in the order given. A variant in two
+// parts, or parts of different profiles, is refused: the run would not be one run.
+Report ReadRun(const std::string& run, const std::string& key) {
+  Report merged;
+  for (const std::string& file : RunParts(run)) {
+    Report part = ReadReport(file, key);
+    if (merged.file.empty()) {
+      merged = part;
+      continue;
+    }
+    if (part.experiment != merged.experiment)
+      throw ConfigError(file + ": a report of experiment '" + part.experiment + "', not '" +
+                        merged.experiment + "' like " + merged.file + " in the same run");
+    if (part.profile != merged.profile)
+      throw ConfigError(file + ": profile '" + part.profile + "', not '" + merged.profile +
+                        "' like " + merged.file + " in the same run");
+    for (const ReportVariant& v : part.variants) {
+      for (const ReportVariant& seen : merged.variants)
+        if (seen.name == v.name)
+          throw ConfigError(file + ": variant '" + v.name + "' is also in " + merged.file +
+                            " of the same run; give each variant once per run");
+      merged.variants.push_back(v);
+    }
+  }
+  return merged;
+}
+
+// Every variant of the runs, in order of first appearance; with `only`, those, in that order.
+std::vector<std::string> VariantNames(const std::vector<Report>& runs,
+                                      const std::vector<std::string>& only) {
+  std::vector<std::string> all;
+  for (const Report& run : runs)
+    for (const ReportVariant& v : run.variants)
+      if (std::find(all.begin(), all.end(), v.name) == all.end()) all.push_back(v.name);
+  if (only.empty()) return all;
+  for (const std::string& name : only)
+    if (std::find(all.begin(), all.end(), name) == all.end()) {
+      std::string known;
+      for (const std::string& a : all) known += (known.empty() ? "" : ", ") + a;
+      throw ConfigError("--only " + name + ": no such variant in the reports (they have: " + known +
+                        ")");
+    }
+  return only;
+}
+
 // The first path component in which the files differ (runs/seed-1/ablate_pool/report.json and
 // runs/seed-2/... give seed-1, seed-2); "run k" when they do not differ.
-std::vector<std::string> RunHeadings(const std::vector<std::string>& files) {
+std::vector<std::string> RunHeadings(const std::vector<std::string>& runs) {
+  std::vector<std::string> files;
+  for (const std::string& run : runs) files.push_back(RunParts(run).front());
   std::vector<std::vector<std::string>> parts;
   for (const std::string& f : files) {
     std::vector<std::string> p;
@@ -87,10 +158,11 @@ std::string Fixed(double v) { return FixedDecimal(v, 3, "—"); }
 
 }  // namespace
 
-SeedSummary SummarizeReports(const std::vector<std::string>& files,
+SeedSummary SummarizeReports(const std::vector<std::string>& runs,
                              const std::string& key,
-                             double noise_sd) {
-  if (files.empty()) throw ConfigError("no report.json given: name one or more runs' report files");
+                             double noise_sd,
+                             const std::vector<std::string>& only) {
+  if (runs.empty()) throw ConfigError("no report.json given: name one or more runs' report files");
   if (key.empty())
     throw ConfigError("--key is empty: give a metric key such as bucketed_epe.dynamic.mean");
   if (!(noise_sd >= 0) || !std::isfinite(noise_sd))
@@ -100,25 +172,32 @@ SeedSummary SummarizeReports(const std::vector<std::string>& files,
   SeedSummary s;
   s.key = key;
   s.noise_sd = noise_sd;
-  s.runs = RunHeadings(files);
-  std::vector<std::vector<ReportVariant>> reports;
-  for (const std::string& f : files) {
-    std::string experiment;
-    reports.push_back(ReadReport(f, key, experiment));
-    if (s.experiment.empty()) s.experiment = experiment;
-    if (experiment != s.experiment)
-      throw ConfigError(f + ": a report of experiment '" + experiment + "', not '" + s.experiment +
-                        "' like " + files.front());
+  s.runs = RunHeadings(runs);
+  std::vector<Report> reports;
+  for (const std::string& run : runs) {
+    reports.push_back(ReadRun(run, key));
+    const Report& first = reports.front();
+    const Report& r = reports.back();
+    if (r.experiment != first.experiment)
+      throw ConfigError(r.file + ": a report of experiment '" + r.experiment + "', not '" +
+                        first.experiment + "' like " + first.file);
+    if (r.profile != first.profile)
+      throw ConfigError(r.file + ": a run on profile '" + r.profile + "', not '" + first.profile +
+                        "' like " + first.file + " (runs of different profiles do not compare)");
   }
-  for (const ReportVariant& first : reports.front()) {
+  s.experiment = reports.front().experiment;
+  for (const std::string& name : VariantNames(reports, only)) {
     SeedVariant v;
-    v.name = first.name;
-    v.paper = first.paper;
+    v.name = name;
+    v.paper = kNaN;
     double sum = 0;
     for (const auto& report : reports) {
       double value = kNaN;
-      for (const ReportVariant& r : report)
-        if (r.name == first.name) value = r.ours;
+      for (const ReportVariant& r : report.variants)
+        if (r.name == name) {
+          value = r.ours;
+          if (!std::isfinite(v.paper)) v.paper = r.paper;
+        }
       v.values.push_back(value);
       if (std::isfinite(value)) {
         sum += value;
@@ -132,7 +211,7 @@ SeedSummary SummarizeReports(const std::vector<std::string>& files,
     v.sd = v.runs > 1 ? std::sqrt(sq / (v.runs - 1)) : (v.runs == 1 ? 0.0 : kNaN);
     s.variants.push_back(v);
   }
-  const int runs = static_cast<int>(files.size());
+  const int run_count = static_cast<int>(runs.size());
   for (const SeedVariant& a : s.variants)
     for (const SeedVariant& b : s.variants) {
       if (&a == &b || !std::isfinite(a.paper) || !std::isfinite(b.paper) || !(a.paper < b.paper))
@@ -140,7 +219,7 @@ SeedSummary SummarizeReports(const std::vector<std::string>& files,
       SeedOrdering o;
       o.better = a.name;
       o.worse = b.name;
-      o.judged = a.runs == runs && b.runs == runs;
+      o.judged = a.runs == run_count && b.runs == run_count;
       if (o.judged) {
         o.gap = b.mean - a.mean;
         const auto judged_sd = [&](const SeedVariant& v) { return v.runs > 1 ? v.sd : noise_sd; };

@@ -38,20 +38,25 @@ struct TEFLOW_API SeedOrdering {
 struct TEFLOW_API SeedSummary {
   std::string experiment, key;
   std::vector<std::string>
-      runs;  ///< column heading of each report (the path component that differs)
+      runs;  ///< column heading of each run (the path component that differs; a run's first part)
   std::vector<SeedVariant> variants;
   std::vector<SeedOrdering> orderings;
   int held = 0, judged = 0;
   double noise_sd = 0;  ///< the sd a variant with one run is judged against
 };
 
-/// Reads the reports (at least one; all of the same experiment, else a ConfigError naming the file)
-/// and summarises `key` (e.g. bucketed_epe.dynamic.mean). Variants in the first report's order; a
-/// variant missing from a later report counts as no value there. `noise_sd` (≥ 0, else a
-/// ConfigError) stands in for the sd of a variant with one run when an ordering is judged.
-TEFLOW_API SeedSummary SummarizeReports(const std::vector<std::string>& report_files,
+/// Reads the runs (at least one; all of the same experiment and profile, else a ConfigError naming
+/// the file) and summarises `key` (e.g. bucketed_epe.dynamic.mean). Each run is a report.json, or
+/// several joined with '+' (a.json+b.json: one seed run in parts with `teflow-run --only`; a
+/// variant in two parts is refused); a string naming an existing file is always that one file.
+/// Variants in order of first appearance, or `only`'s names in its order (a name no report has is
+/// a ConfigError listing those it has); a variant missing from a run counts as no value there.
+/// `noise_sd` (≥ 0, else a ConfigError) stands in for the sd of a variant with one run when an
+/// ordering is judged.
+TEFLOW_API SeedSummary SummarizeReports(const std::vector<std::string>& runs,
                                         const std::string& key,
-                                        double noise_sd = 0);
+                                        double noise_sd = 0,
+                                        const std::vector<std::string>& only = {});
 
 /// Markdown: the table (variant, each run, mean ± sd, paper) and the orderings with held / not
 /// held.
