@@ -89,6 +89,9 @@ add_library(teflow_core SHARED
   src/train/observers/loss_curve_drawer.cpp
   src/train/observers/progress_reporter.cpp
   src/eval/evaluate_backbone.cpp
+  src/eval/evaluate_flow.cpp
+  src/eval/eval_round.cpp
+  src/eval/prediction_writer.cpp
   src/eval/evaluate_solver.cpp
   src/solvers/neural_prior.cpp
   src/run/report.cpp
