@@ -184,6 +184,9 @@ TEST_F(SeedSummaryTest, ARunInPartsIsOneRun) {
       EXPECT_NEAR(o.larger_sd, std::sqrt(0.02), 1e-12);
       EXPECT_TRUE(o.held);
     }
+  // A file whose own path has a '+' is that file, not two parts.
+  const std::string plus = Write("seed+3", Report("ablate_pool", 1.0, 0.9, "0.5"));
+  EXPECT_EQ(SummarizeReports({plus}, "m").variants.size(), 4u);
   // The same parts in the other order: the variants come in order of first appearance.
   const SeedSummary swapped = SummarizeReports({both + "+" + ext}, "m");
   ASSERT_EQ(swapped.variants.size(), 2u);
