@@ -80,9 +80,9 @@ std::vector<std::string> RunParts(const std::string& run) {
 
 // One run read from its parts: their variants together, in the order given. A variant in two
 // parts, or parts of different profiles, is refused: the run would not be one run.
-Report ReadRun(const std::string& run, const std::string& key) {
+Report ReadRun(const std::vector<std::string>& parts, const std::string& key) {
   Report merged;
-  for (const std::string& file : RunParts(run)) {
+  for (const std::string& file : parts) {
     Report part = ReadReport(file, key);
     if (merged.file.empty()) {
       merged = part;
@@ -125,9 +125,9 @@ std::vector<std::string> VariantNames(const std::vector<Report>& runs,
 
 // The first path component in which the files differ (runs/seed-1/ablate_pool/report.json and
 // runs/seed-2/... give seed-1, seed-2); "run k" when they do not differ.
-std::vector<std::string> RunHeadings(const std::vector<std::string>& runs) {
+std::vector<std::string> RunHeadings(const std::vector<std::vector<std::string>>& runs) {
   std::vector<std::string> files;
-  for (const std::string& run : runs) files.push_back(RunParts(run).front());
+  for (const auto& parts : runs) files.push_back(parts.front());
   std::vector<std::vector<std::string>> parts;
   for (const std::string& f : files) {
     std::vector<std::string> p;
@@ -172,9 +172,11 @@ SeedSummary SummarizeReports(const std::vector<std::string>& runs,
   SeedSummary s;
   s.key = key;
   s.noise_sd = noise_sd;
-  s.runs = RunHeadings(runs);
+  std::vector<std::vector<std::string>> parts;
+  for (const std::string& run : runs) parts.push_back(RunParts(run));
+  s.runs = RunHeadings(parts);
   std::vector<Report> reports;
-  for (const std::string& run : runs) {
+  for (const auto& run : parts) {
     reports.push_back(ReadRun(run, key));
     const Report& first = reports.front();
     const Report& r = reports.back();
