@@ -78,6 +78,7 @@ add_library(teflow_core SHARED
   src/dist/shard.cpp
   src/dist/local_launcher.cpp
   src/train/trainer.cpp
+  src/train/window_cache.cpp
   src/run/tool_defaults.cpp
   src/train/checkpoint.cpp
   src/train/lr_schedule.cpp

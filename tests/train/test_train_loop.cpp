@@ -1,7 +1,9 @@
 // The training loop alone (teflow/train/trainer.hpp): a tiny backbone (one linear layer on the
 // scaled points) learns a constant flow, watched by a fake observer. Checks what the loop reports
 // to its observers and in what order, that an observer can stop it, that a crash after a mid-epoch
-// checkpoint resumes to exactly the parameters of an uninterrupted run, and the factories.
+// checkpoint resumes to exactly the parameters of an uninterrupted run, that the window cache
+// reads each frame in the first epoch only and trains to exactly the uncached parameters, and the
+// factories.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 #include <unistd.h>
@@ -23,6 +25,7 @@
 #include "teflow/train/observers.hpp"
 #include "teflow/train/optimizer_factory.hpp"
 #include "teflow/train/trainer.hpp"
+#include "teflow/train/window_cache.hpp"
 
 namespace teflow {
 namespace {
@@ -207,6 +210,87 @@ TEST_F(TrainLoopTest, ACrashAfterAMidEpochCheckpointResumesToTheUninterruptedPar
     EXPECT_TRUE(torch::equal(a[i], b[i])) << "tensor " << i;
   fs::remove_all(straight_dir);
   fs::remove_all(crashed_dir);
+}
+
+// A scene that counts its reads (what the window cache saves).
+class CountingScene final : public Scene {
+ public:
+  explicit CountingScene(const Scene& inner) : inner_(inner) {}
+  std::string name() const override { return inner_.name(); }
+  int64_t size() const override { return inner_.size(); }
+  Frame Read(int64_t index) const override {
+    ++reads;
+    return inner_.Read(index);
+  }
+  mutable int64_t reads = 0;
+
+ private:
+  const Scene& inner_;
+};
+
+TEST_F(TrainLoopTest, TheWindowCacheReadsOnlyInTheFirstEpochAndTrainsToTheUncachedParameters) {
+  const fs::path cached_dir = test::TempDir("train_loop_cached");
+  const fs::path uncached_dir = test::TempDir("train_loop_uncached");
+  ConstantFlowSupervisor supervisor;
+  std::vector<int64_t> reads;
+  std::vector<std::vector<torch::Tensor>> parameters;
+  for (const int64_t mib : {int64_t{64}, int64_t{0}}) {
+    std::vector<std::unique_ptr<CountingScene>> counting;
+    TrainJob job = Job(mib > 0 ? cached_dir : uncached_dir, nullptr);
+    job.scenes.clear();
+    for (const auto& s : scenes_) {
+      counting.push_back(std::make_unique<CountingScene>(*s));
+      job.scenes.push_back(counting.back().get());
+    }
+    job.train.window_cache_mb(mib);
+    // Augmented on every draw: a cached window must still be flipped, shifted and jittered anew.
+    job.train.augment().enabled(true).flip_p(0.5);
+    torch::manual_seed(5);
+    TinyBackbone backbone;
+    Train(backbone, supervisor, job);
+    reads.push_back(counting[0]->reads + counting[1]->reads);
+    parameters.push_back(Parameters(backbone));
+  }
+  // 6 windows of 2 frames (t, t+1) per epoch, 3 epochs.
+  EXPECT_EQ(reads[0], 6 * 2);
+  EXPECT_EQ(reads[1], 3 * 6 * 2);
+  ASSERT_EQ(parameters[0].size(), parameters[1].size());
+  for (std::size_t i = 0; i < parameters[0].size(); ++i)
+    EXPECT_TRUE(torch::equal(parameters[0][i], parameters[1][i])) << "tensor " << i;
+  fs::remove_all(cached_dir);
+  fs::remove_all(uncached_dir);
+}
+
+TEST(WindowCache, KeepsWindowsUntilTheBudgetAndBuildsThePastOnesOnEveryDraw) {
+  Window w;
+  w.points = torch::zeros({10, 3});                            // 120 bytes
+  w.frames.emplace_back().points = torch::zeros({5, 3});       // 60 bytes
+  w.frames.back().cluster = torch::zeros({5}, torch::kInt64);  // 40 bytes
+  ASSERT_EQ(WindowBytes(w), 220);
+  int built = 0;
+  const auto build = [&] {
+    ++built;
+    return w;
+  };
+  WindowCache cache(3, 2 * 220 + 100);  // room for two windows
+  for (int epoch = 0; epoch < 3; ++epoch)
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(cache.Get(i, build).points.size(0), 10);
+  EXPECT_EQ(built, 2 + 3);  // windows 0 and 1 once, window 2 on each of the three draws
+  EXPECT_EQ(cache.cached(), 2);
+  EXPECT_EQ(cache.bytes(), 440);
+  EXPECT_EQ(cache.hits(), 4);
+  EXPECT_EQ(cache.builds(), 5);
+  EXPECT_TRUE(cache.full());
+  // A copy shares the cached tensors; replacing a field of the copy leaves the cache as it was.
+  Window copy = cache.Get(0, build);
+  copy.points = copy.points + 1;
+  EXPECT_EQ(cache.Get(0, build).points.sum().item<float>(), 0.0F);
+  WindowCache off(3, 0);
+  off.Get(0, build);
+  off.Get(0, build);
+  EXPECT_EQ(off.hits(), 0);
+  EXPECT_EQ(off.builds(), 2);
+  EXPECT_FALSE(off.full());
 }
 
 TEST(TrainFactories, TheOptionChoicesAreTheFactoriesNames) {

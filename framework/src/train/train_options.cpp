@@ -42,6 +42,10 @@ void TrainSection::Validate(OptionsCheck& c) const {
   TEFLOW_REQUIRE(c, max_steps_ >= 0, max_steps, "max_steps >= 0 (0 = no limit)");
   TEFLOW_REQUIRE(
       c, checkpoint_every_ >= 0, checkpoint_every, "checkpoint_every >= 0 (0 = per epoch)");
+  TEFLOW_REQUIRE(c,
+                 window_cache_mb_ >= 0,
+                 window_cache_mb,
+                 "window_cache_mb >= 0 (MiB of cached training windows; 0 = no cache)");
   c.Require(scheduler_.name() != "cosine" || scheduler_.warmup_epochs() < epochs_,
             "scheduler.warmup_epochs",
             scheduler_.warmup_epochs(),

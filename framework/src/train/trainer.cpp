@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
@@ -18,6 +19,7 @@
 #include "teflow/train/observers.hpp"
 #include "teflow/train/optimizer_factory.hpp"
 #include "teflow/train/step_profile.hpp"
+#include "teflow/train/window_cache.hpp"
 
 namespace teflow {
 namespace {
@@ -60,11 +62,12 @@ Plan MakePlan(const TrainJob& job) {
   return plan;
 }
 
-// The windows of batch `b` of an epoch shuffled as `order`, augmented when the run augments. The
-// augmentation of a step depends only on (seed, epoch, step in the epoch[, rank]): a resumed run
-// draws the same.
+// The windows of batch `b` of an epoch shuffled as `order` (from `cache`, built when not there),
+// augmented when the run augments. The augmentation of a step depends only on (seed, epoch, step in
+// the epoch[, rank]): a resumed run draws the same.
 Batch BuildBatch(const TrainJob& job,
                  const Plan& plan,
+                 WindowCache& cache,
                  const std::vector<std::size_t>& order,
                  int64_t epoch,
                  int64_t b) {
@@ -77,7 +80,7 @@ Batch BuildBatch(const TrainJob& job,
   Batch windows;
   for (const std::size_t i : RankBatch(order, b, plan.batch, plan.rank, plan.world)) {
     const Sample& s = plan.samples[i];
-    windows.windows.push_back(BuildWindow(*s.scene, s.t, job.window));
+    windows.windows.push_back(cache.Get(i, [&] { return BuildWindow(*s.scene, s.t, job.window); }));
     if (t.augment().enabled()) AugmentWindow(windows.windows.back(), t.augment(), augment_rng);
   }
   return windows;
@@ -226,6 +229,19 @@ std::unique_ptr<GradientAverager> JoinRanks(Backbone& backbone,
                                             /*overlap=*/!plan.sync_batch_norm);
 }
 
+// One line on what the window cache held and served (rank 0 speaks for the ranks).
+void LogWindowCache(const WindowCache& cache, const Plan& plan, const std::string& label) {
+  if (plan.rank != 0 || !cache.on() || cache.builds() + cache.hits() == 0) return;
+  char mib[32];
+  std::snprintf(mib, sizeof mib, "%.1f", static_cast<double>(cache.bytes()) / (1 << 20));
+  TEFLOW_LOG(kInfo) << "train " << label << ": window cache held " << cache.cached() << " of "
+                    << plan.samples.size() << " windows (" << mib << " MiB), served "
+                    << cache.hits() << " of " << cache.hits() + cache.builds() << " draws"
+                    << (cache.full() ? "; train.window_cache_mb was reached: the windows past it "
+                                       "were built on every draw"
+                                     : "");
+}
+
 }  // namespace
 
 WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor) {
@@ -287,6 +303,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
   const auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
+  WindowCache cache(plan.samples.size(), t.window_cache_mb() * (int64_t{1} << 20));
   for (TrainObserver* o : observers) o->OnStart(context);
   bool stopped = false;  // an observer asked to end the run
   for (; p.epoch < t.epochs() && p.steps < plan.total && !stopped;
@@ -298,7 +315,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
     for (int64_t& b = p.batches_done; b < plan.per_epoch && p.steps < plan.total && !stopped;) {
       StepTimer timer(profile);
       if (plan.group) plan.group->MarkStep(p.steps + 1);
-      const Batch windows = BuildBatch(job, plan, order, epoch, b);
+      const Batch windows = BuildBatch(job, plan, cache, order, epoch, b);
       timer.Lap("window");
       StepEvent step = ForwardSuperviseStep(backbone,
                                             supervisor,
@@ -334,6 +351,7 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
         p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
   }
   for (TrainObserver* o : observers) o->OnFinish(context);
+  LogWindowCache(cache, plan, job.label);
   result.steps = p.steps;
   result.skipped_steps = p.skipped;
   result.constant_steps = p.constant;

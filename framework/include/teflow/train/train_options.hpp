@@ -91,6 +91,7 @@ struct TEFLOW_API TrainSection {
   TEFLOW_ARG(ValidationSection, validation) = {};
   TEFLOW_ARG(AugmentSection, augment) = {};
   TEFLOW_ARG(bool, sync_batch_norm) = false;
+  TEFLOW_ARG(std::int64_t, window_cache_mb) = 4096;
   template <class V>
   void Visit(V& v) {
     TEFLOW_FIELD(v, epochs, "passes over the training windows");
@@ -112,6 +113,10 @@ struct TEFLOW_API TrainSection {
         "data-parallel: the batch-wide batch norms train with the statistics of every rank's "
         "windows "
         "(PyTorch's SyncBatchNorm; no effect on one process)");
+    TEFLOW_FIELD(v,
+                 window_cache_mb,
+                 "MiB of built training windows kept for the later epochs (before augmentation, "
+                 "which still runs on every draw; 0 = build every window on every draw)");
   }
   void Validate(OptionsCheck& c) const;
 };
