@@ -229,14 +229,16 @@ std::unique_ptr<GradientAverager> JoinRanks(Backbone& backbone,
                                             /*overlap=*/!plan.sync_batch_norm);
 }
 
-// One line on what the window cache held and served (rank 0 speaks for the ranks).
+// One line on what the window cache held and served. Each rank caches the windows of its own shard;
+// rank 0 reports its own.
 void LogWindowCache(const WindowCache& cache, const Plan& plan, const std::string& label) {
   if (plan.rank != 0 || !cache.on() || cache.builds() + cache.hits() == 0) return;
   char mib[32];
   std::snprintf(mib, sizeof mib, "%.1f", static_cast<double>(cache.bytes()) / (1 << 20));
-  TEFLOW_LOG(kInfo) << "train " << label << ": window cache held " << cache.cached() << " of "
-                    << plan.samples.size() << " windows (" << mib << " MiB), served "
-                    << cache.hits() << " of " << cache.hits() + cache.builds() << " draws"
+  TEFLOW_LOG(kInfo) << "train " << label << ": window cache" << (plan.world > 1 ? " of rank 0" : "")
+                    << " held " << cache.cached() << " of " << plan.samples.size() << " windows ("
+                    << mib << " MiB), served " << cache.hits() << " of "
+                    << cache.hits() + cache.builds() << " draws"
                     << (cache.full() ? "; train.window_cache_mb was reached: the windows past it "
                                        "were built on every draw"
                                      : "");
