@@ -17,8 +17,8 @@ profiles:
     data.train_scenes: 8
     data.val_scenes: 2
     data.frames_per_scene: 40
-    train.epochs: 6               # 864 steps of batch 2: the supervised ceiling falls from ~1.0 after 432 steps
-    train.scheduler.step_size: 4  # to ~0.75 (docs/experiments.md, 2026-12-19); the lr halves for the last two
+    train.epochs: 8               # 1152 steps of batch 2 (2026-12-22; 6 before): ablate_pool holds 2 of 3 orderings
+    train.scheduler.step_size: 5  # on three seeds, 1 of 3 at 6 (docs/experiments.md); the lr halves for the last three
     model.options.voxel_size: [0.3, 0.3, 0.3]
     model.options.point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
     model.options.planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]
