@@ -5,7 +5,8 @@
 # SeFlow++ DeFlowPP), and ZeroFlow's distillation of a teacher's flows into DeltaFlow (the paper's
 # ZeroFlow row distils NSFP into FastFlow3D; here the teacher is ICP-Flow except on the paper profile).
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
-# The `baselines` profile is the cpu profile's data and training with every row scored on the same
+# The `baselines` profile is the cpu profile's data and model with the cpu profile's training of
+# 2026-12-18 (3 epochs; the cpu profile trains 8 since 2026-12-22) and every row scored on the same
 # 8 val frames (t >= 3, spread evenly), so the solvers (minutes per frame on 2 cores) fit beside
 # the learned rows.
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
