@@ -229,8 +229,9 @@ std::unique_ptr<GradientAverager> JoinRanks(Backbone& backbone,
                                             /*overlap=*/!plan.sync_batch_norm);
 }
 
-// One line on what the window cache held and served. Each rank caches the windows of its own shard;
-// rank 0 reports its own.
+// One line on what the window cache held and served. Each rank caches the windows it drew itself
+// (its slices of each epoch's shuffled order, so over the epochs up to the whole split, within its
+// own budget); rank 0 reports its own.
 void LogWindowCache(const WindowCache& cache, const Plan& plan, const std::string& label) {
   if (plan.rank != 0 || !cache.on() || cache.builds() + cache.hits() == 0) return;
   char mib[32];
