@@ -5,10 +5,9 @@
 # SeFlow++ DeFlowPP), and ZeroFlow's distillation of a teacher's flows into DeltaFlow (the paper's
 # ZeroFlow row distils NSFP into FastFlow3D; here the teacher is ICP-Flow except on the paper profile).
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
-# The `baselines` profile is the cpu profile's data and model with the cpu profile's training of
-# 2026-12-18 (3 epochs; the cpu profile trains 8 since 2026-12-22) and every row scored on the same
-# 8 val frames (t >= 3, spread evenly), so the solvers (minutes per frame on 2 cores) fit beside
-# the learned rows.
+# The `baselines` profile is the cpu profile's data, model and training (8 epochs since 2026-12-23;
+# 3 before) with every row scored on the same 8 val frames (t >= 3, spread evenly), so the solvers
+# (minutes per frame on 2 cores) fit beside the learned rows: about 33 minutes for the eight rows.
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
@@ -42,8 +41,8 @@ profiles:
     data.train_scenes: 8
     data.val_scenes: 2
     data.frames_per_scene: 40
-    train.epochs: 3
-    train.scheduler.step_size: 2
+    train.epochs: 8               # the cpu profile's training (2026-12-23; 3 epochs before)
+    train.scheduler.step_size: 5
     model.options.voxel_size: [0.3, 0.3, 0.3]
     model.options.point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
     model.options.planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]
