@@ -5,9 +5,9 @@
 # SeFlow++ DeFlowPP), and ZeroFlow's distillation of a teacher's flows into DeltaFlow (the paper's
 # ZeroFlow row distils NSFP into FastFlow3D; here the teacher is ICP-Flow except on the paper profile).
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
-# The `baselines` profile is the cpu profile's data, model and training (8 epochs since 2026-12-23;
-# 3 before) with every row scored on the same 8 val frames (t >= 3, spread evenly), so the solvers
-# (minutes per frame on 2 cores) fit beside the learned rows: about 33 minutes for the eight rows.
+# The `baselines` profile extends the cpu profile (its data, model and training: 8 epochs since
+# 2026-12-23, 3 before) and scores every row on the same 8 val frames (t >= 3, spread evenly), so the
+# solvers (minutes per frame on 2 cores) fit beside the learned rows: about 33 minutes for all eight.
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
@@ -36,16 +36,8 @@ experiment:
     - {key: runtime.seconds_per_157_frames, label: s/seq}
 
 profiles:
-  baselines:
-    data.source: synth:cpu
-    data.train_scenes: 8
-    data.val_scenes: 2
-    data.frames_per_scene: 40
-    train.epochs: 8               # the cpu profile's training (2026-12-23; 3 epochs before)
-    train.scheduler.step_size: 5
-    model.options.voxel_size: [0.3, 0.3, 0.3]
-    model.options.point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
-    model.options.planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]
+  baselines:                      # the cpu profile (base/profiles.yaml), every row on 8 val frames
+    extends: cpu
     eval.max_frames: 8
     eval.first_frame: 3           # TeFlow's history: every row scores the same 8 frames
 

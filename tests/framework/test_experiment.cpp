@@ -208,6 +208,61 @@ TEST(Experiment, AVariantsExtendsMergesFragmentsIntoThatVariantOnly) {
             std::string::npos);
 }
 
+TEST(Experiment, ProfileExtendsAnotherProfileWhoseOverridesApplyFirst) {
+  const auto train = [](const char* profile) {
+    ExperimentRequest request;
+    request.profile = profile;
+    return LoadExperiment(Fixture("exp_profile_extends.yaml"), request)
+        .variants.at(0)
+        .config.train();
+  };
+  EXPECT_EQ(train("base").epochs(), 3);
+  EXPECT_EQ(train("child").epochs(), 7);         // its own key wins over the base's
+  EXPECT_DOUBLE_EQ(train("child").lr(), 0.001);  // the base's key
+  EXPECT_EQ(train("grandchild").epochs(), 7);
+  EXPECT_DOUBLE_EQ(train("grandchild").lr(), 0.001);
+  EXPECT_EQ(train("grandchild").batch_size(), 4);
+}
+
+TEST(Experiment, ProfileExtendsNamesAnExistingProfileWithoutACircle) {
+  const auto error = [](const char* profile) {
+    ExperimentRequest request;
+    request.profile = profile;
+    return ErrorOf([&] { LoadExperiment(Fixture("exp_profile_extends.yaml"), request); });
+  };
+  EXPECT_NE(error("typo").find("profiles.typo.extends = 'bsae': not a profile of this experiment "
+                               "(did you mean 'base'?)"),
+            std::string::npos)
+      << error("typo");
+  EXPECT_NE(error("listed").find("profiles.listed.extends: the name of another profile"),
+            std::string::npos)
+      << error("listed");
+  EXPECT_NE(error("loop_a").find("the profiles extend each other in a circle (loop_a, loop_b, "
+                                 "loop_a)"),
+            std::string::npos)
+      << error("loop_a");
+}
+
+// compare_baselines' own profile is the cpu profile (data, model, training) scoring 8 frames.
+TEST(Experiment, BaselinesProfileIsTheCpuProfileScoringEightFrames) {
+  const std::string file = std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml";
+  ExperimentRequest cpu;
+  cpu.profile = "cpu";
+  const ExperimentPlan on_cpu = LoadExperiment(file, cpu);
+  const ExperimentPlan on_baselines = LoadExperiment(file);  // its default profile
+  EXPECT_EQ(on_baselines.profile, "baselines");
+  ASSERT_EQ(on_cpu.variants.size(), on_baselines.variants.size());
+  for (std::size_t i = 0; i < on_cpu.variants.size(); ++i) {
+    for (const char* section : {"data", "model", "train", "supervisor", "labels"}) {
+      EXPECT_EQ(on_baselines.variants[i].tree.At(section).ToFlow(),
+                on_cpu.variants[i].tree.At(section).ToFlow())
+          << on_cpu.variants[i].name << " " << section;
+    }
+    EXPECT_EQ(on_baselines.variants[i].config.eval().max_frames(), 8);
+    EXPECT_EQ(on_baselines.variants[i].config.eval().first_frame(), 3);
+  }
+}
+
 TEST(Experiment, ShippedAblatePoolResolvesForEveryProfile) {
   const std::string file = std::string(TEFLOW_SOURCE_DIR) + "/experiments/ablate_pool.yaml";
   for (const char* profile : {"smoke", "cpu", "paper"}) {

@@ -110,6 +110,42 @@ void ApplyDottedMap(ConfigNode& cfg, const ConfigNode& overrides) {
   }
 }
 
+// The dotted override maps of profile `name` in the order they apply: a profile with
+// `extends: OTHER` (another profile of the experiment, which may extend a third) is OTHER's
+// overrides followed by its own, so `baselines: {extends: cpu, eval.max_frames: 8}` stays the cpu
+// profile when that changes. `extends` itself is not an override; a circle is an error.
+std::vector<ConfigNode> ProfileChain(const ConfigNode& profiles,
+                                     const std::string& name,
+                                     const std::vector<std::string>& names) {
+  std::vector<ConfigNode> chain;
+  std::vector<std::string> visited;
+  for (std::string current = name; !current.empty();) {
+    ConfigNode own = *profiles.Find(current);
+    internal::RequireMap(own, "dotted overrides");
+    visited.push_back(current);
+    std::string base;
+    if (const ConfigNode* extends = own.Find("extends")) {
+      const std::string at = extends->where().ToString() + ": profiles." + current + ".extends";
+      if (!extends->IsScalar()) {
+        throw ConfigError(at + ": the name of another profile; profiles: " + JoinNames(names));
+      }
+      base = extends->AsString();
+      if (profiles.Find(base) == nullptr) {
+        throw ConfigError(at + " = '" + base + "': not a profile of this experiment" +
+                          DidYouMean(base, names) + "; profiles: " + JoinNames(names));
+      }
+      if (std::find(visited.begin(), visited.end(), base) != visited.end()) {
+        throw ConfigError(at + " = '" + base + "': the profiles extend each other in a circle (" +
+                          JoinNames(visited) + ", " + base + ")");
+      }
+      own.Erase("extends");
+    }
+    chain.insert(chain.begin(), std::move(own));
+    current = base;
+  }
+  return chain;
+}
+
 // The parts of a configuration a paper number belongs to: the model plugin, the whole objective
 // (supervisor, its options, added supervisors), the label chain and the kind of data.
 std::string Aspect(const ConfigNode& cfg, const std::string& aspect) {
@@ -174,7 +210,9 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
                       DidYouMean(profile, plan.profiles) +
                       "; profiles in this experiment: " + JoinNames(plan.profiles));
   }
-  if (profile_overrides) internal::RequireMap(*profile_overrides, "dotted overrides");
+  const std::vector<ConfigNode> profile_chain = profile_overrides
+                                                    ? ProfileChain(profiles, profile, plan.profiles)
+                                                    : std::vector<ConfigNode>{};
   plan.profile = profile;
 
   // No variants: the experiment itself is the only row. A variant set to null (`big: null` in a
@@ -211,7 +249,7 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
     if (const ConfigNode* d = spec.Find("description")) variant.description = d->AsString();
 
     ConfigNode cfg = root;
-    if (profile_overrides) ApplyDottedMap(cfg, *profile_overrides);
+    for (const ConfigNode& overrides : profile_chain) ApplyDottedMap(cfg, overrides);
     if (const ConfigNode* extends = spec.Find("extends")) {
       // Fragments deep-merged into this variant alone (e.g. base/teflow_released.yaml), relative to
       // the experiment file like its own extends.
