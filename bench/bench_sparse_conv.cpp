@@ -3,6 +3,8 @@
 // voxelized like the paper's DeltaFlow (0.15 m, grid 512 × 512 × 40). Features random.
 // Useful GFLOP/s = 2 · Σ_r pairs_r · C_in · C_out per application / time (empty kernel slots are
 // never multiplied, so this is the work a dense-per-site method would also have to do).
+// Paths: 0 = the fused CPU kernel (isa 0: the best this CPU has; 1 generic, 2 AVX2, 3 AVX-512,
+// forced), 1 = the per-offset gather–GEMM–scatter path, 2 = LibTorch ops.
 // Run: build/bin/bench_sparse_conv --benchmark_repetitions=3
 // --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -13,6 +15,7 @@
 #include "teflow/data/window_builder.hpp"
 #include "teflow/geometry/voxel.hpp"
 #include "teflow/nn/conv_profile.hpp"
+#include "teflow/nn/kernel_isa.hpp"
 #include "teflow/nn/sparse_conv.hpp"
 
 namespace {
@@ -49,12 +52,29 @@ void SubmConv(benchmark::State& state) {
   const SparseTensor& s = Sites();
   const int64_t c = state.range(0);
   const bool backward = state.range(1) != 0;
-  const auto backend = state.range(2) == 0 ? teflow::sparse::ConvBackend::kCpuKernel
-                                           : teflow::sparse::ConvBackend::kTorchOps;
+  const teflow::sparse::ConvBackend backends[] = {teflow::sparse::ConvBackend::kCpuFused,
+                                                  teflow::sparse::ConvBackend::kCpuGemm,
+                                                  teflow::sparse::ConvBackend::kTorchOps};
+  const auto backend = backends[state.range(2)];
+  const teflow::sparse::KernelIsa isas[] = {teflow::sparse::KernelIsa::kAuto,
+                                            teflow::sparse::KernelIsa::kGeneric,
+                                            teflow::sparse::KernelIsa::kAvx2,
+                                            teflow::sparse::KernelIsa::kAvx512};
+  try {
+    teflow::sparse::ForceKernelIsa(isas[state.range(3)]);
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  state.SetLabel(std::string(teflow::sparse::ConvBackendName(backend)) +
+                 (backend == teflow::sparse::ConvBackend::kCpuFused
+                      ? " " + teflow::sparse::KernelIsaName(teflow::sparse::ActiveKernelIsa())
+                      : ""));
   torch::manual_seed(0);
   const auto& rb = s.cache->Submanifold(s, {3, 3, 3});
   const torch::Tensor x = torch::randn({s.rows(), c}).requires_grad_(backward);
   const torch::Tensor w = (torch::randn({27, c, c}) * 0.05).requires_grad_(backward);
+  teflow::sparse::ApplyRulebook(x.detach(), w.detach(), rb, backend);  // plans built outside
   teflow::sparse::ResetConvProfile();
   teflow::sparse::EnableConvProfile(true);
   for (auto _ : state) {
@@ -63,8 +83,10 @@ void SubmConv(benchmark::State& state) {
     benchmark::DoNotOptimize(y.data_ptr());
   }
   teflow::sparse::EnableConvProfile(false);
+  teflow::sparse::ForceKernelIsa(teflow::sparse::KernelIsa::kAuto);
   const auto p = teflow::sparse::ConvProfileTotals();
   const double it = static_cast<double>(state.iterations());
+  state.counters["fused_ms"] = p.fused_s / it * 1e3;
   state.counters["gather_ms"] = p.gather_s / it * 1e3;
   state.counters["gemm_ms"] = p.gemm_s / it * 1e3;
   state.counters["scatter_ms"] = p.scatter_s / it * 1e3;
@@ -75,19 +97,17 @@ void SubmConv(benchmark::State& state) {
   state.counters["pairs"] = static_cast<double>(rb.pairs());
 }
 BENCHMARK(SubmConv)
-    ->ArgNames({"C", "backward", "torch_ops"})
-    ->Args({16, 0, 0})
-    ->Args({32, 0, 0})
-    ->Args({64, 0, 0})
-    ->Args({128, 0, 0})
-    ->Args({256, 0, 0})
-    ->Args({32, 1, 0})
-    ->Args({64, 1, 0})
-    ->Args({128, 1, 0})
-    ->Args({32, 0, 1})
-    ->Args({64, 0, 1})
-    ->Args({128, 0, 1})
-    ->Args({64, 1, 1})
+    ->ArgNames({"C", "backward", "path", "isa"})
+    ->ArgsProduct({{8, 16, 32, 64}, {0, 1}, {0, 1}, {0}})
+    ->ArgsProduct({{16, 32}, {0, 1}, {0}, {1, 2}})
+    ->Args({128, 0, 0, 0})
+    ->Args({128, 1, 0, 0})
+    ->Args({128, 0, 1, 0})
+    ->Args({128, 1, 1, 0})
+    ->Args({256, 0, 0, 0})
+    ->Args({256, 0, 1, 0})
+    ->Args({32, 0, 2, 0})
+    ->Args({64, 1, 2, 0})
     ->Unit(benchmark::kMillisecond);
 
 // Dense float GEMM [rows, C] · [C, C] (the per-offset product shape) and 1024³.

@@ -29,7 +29,22 @@ endif()
 set(TEFLOW_GENERATED_INCLUDE ${PROJECT_BINARY_DIR}/generated/include)
 configure_file(include/teflow/core/version.hpp.in ${TEFLOW_GENERATED_INCLUDE}/teflow/core/version.hpp @ONLY)
 
+# The fused sparse-convolution kernels: one translation unit per instruction set, each with its
+# own target flags and no LibTorch header (so no precompiled header); the build stays portable and
+# teflow/nn/kernel_isa.hpp picks the variant at run time.
+add_library(teflow_fused_kernels OBJECT
+  src/nn/kernels/fused_conv_generic.cpp
+  src/nn/kernels/fused_conv_avx2.cpp
+  src/nn/kernels/fused_conv_avx512.cpp)
+set_target_properties(teflow_fused_kernels PROPERTIES POSITION_INDEPENDENT_CODE ON)
+teflow_set_warnings(teflow_fused_kernels)
+set_source_files_properties(src/nn/kernels/fused_conv_avx2.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast")
+set_source_files_properties(src/nn/kernels/fused_conv_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512vl;-mavx2;-mfma;-ffp-contract=fast")
+
 add_library(teflow_core SHARED
+  $<TARGET_OBJECTS:teflow_fused_kernels>
   src/core/error.cpp
   src/core/files.cpp
   src/core/number_text.cpp
@@ -111,7 +126,10 @@ add_library(teflow_core SHARED
   src/nn/rulebook.cpp
   src/nn/sparse_tensor.cpp
   src/nn/sparse_conv.cpp
+  src/nn/fused_conv.cpp
+  src/nn/kernels/kernel_isa.cpp
   src/nn/sparse_batch_norm.cpp
+  src/nn/batch_norm_relu.cpp
   src/nn/sync_batch_norm.cpp
   src/nn/voxel_grid.cpp
   src/nn/pillar_feature_net.cpp

@@ -1,7 +1,8 @@
 // Sparse convolutions against dense LibTorch convolutions on the same data scattered into a grid:
 // submanifold (3×3×3 and 1×1), strided 2×2×2 with odd extents (the dropped last slice), the paired
 // inverse, and 4-D kernels (3,3,3,1) and (1,1,1,3) — forward values and gradients of features
-// and weights, for both back ends. Also the rulebook cache and input checks.
+// and weights, for every back end (fused CPU, CPU GEMM, LibTorch ops). Also the rulebook cache and
+// input checks.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -83,9 +84,9 @@ void ExpectClose(const Grads& a, const Grads& b, double tol) {
   EXPECT_TRUE(torch::allclose(a.dw, b.dw, tol, tol)) << (a.dw - b.dw).abs().max().item<double>();
 }
 
-class BothBackends : public ::testing::TestWithParam<ConvBackend> {};
+class EveryBackend : public ::testing::TestWithParam<ConvBackend> {};
 
-TEST_P(BothBackends, SubmanifoldEqualsDenseConv3dAtActiveSites) {
+TEST_P(EveryBackend, SubmanifoldEqualsDenseConv3dAtActiveSites) {
   for (const std::vector<int64_t>& kernel :
        {std::vector<int64_t>{3, 3, 3}, std::vector<int64_t>{1, 1, 1}}) {
     SparseTensor x = RandomSites({7, 6, 5}, 2, 0.3, 4, torch::kFloat64, 1);
@@ -113,7 +114,7 @@ TEST_P(BothBackends, SubmanifoldEqualsDenseConv3dAtActiveSites) {
   }
 }
 
-TEST_P(BothBackends, StridedEqualsDenseConv3dWithTheOddSliceDropped) {
+TEST_P(EveryBackend, StridedEqualsDenseConv3dWithTheOddSliceDropped) {
   SparseTensor x = RandomSites({7, 6, 5}, 2, 0.35, 3, torch::kFloat64, 2);
   const std::vector<int64_t> k = {2, 2, 2};
   const auto& down = x.cache->Strided(x, k);
@@ -144,7 +145,7 @@ TEST_P(BothBackends, StridedEqualsDenseConv3dWithTheOddSliceDropped) {
   EXPECT_EQ(down.rulebook.pairs(), x.rows() - dropped.sum().item<int64_t>());
 }
 
-TEST_P(BothBackends, InverseEqualsDenseTransposedConvOnThePairedInputSet) {
+TEST_P(EveryBackend, InverseEqualsDenseTransposedConvOnThePairedInputSet) {
   SparseTensor fine = RandomSites({7, 6, 5}, 1, 0.35, 1, torch::kFloat64, 4);
   const std::vector<int64_t> k = {2, 2, 2};
   teflow::sparse::SparseDownConv down(1, 3, k);
@@ -174,7 +175,7 @@ TEST_P(BothBackends, InverseEqualsDenseTransposedConvOnThePairedInputSet) {
   EXPECT_EQ(sparse.out.index({dropped}).abs().sum().item<double>(), 0.0);
 }
 
-TEST_P(BothBackends, FourDimensionalKernelsEqualDenseConvolutionsPerAxis) {
+TEST_P(EveryBackend, FourDimensionalKernelsEqualDenseConvolutionsPerAxis) {
   SparseTensor x = RandomSites({5, 4, 3, 4}, 1, 0.4, 2, torch::kFloat64, 6);
   torch::manual_seed(7);
   const torch::Tensor probe = torch::randn({x.rows(), 3}, torch::kFloat64);
@@ -216,11 +217,12 @@ TEST_P(BothBackends, FourDimensionalKernelsEqualDenseConvolutionsPerAxis) {
 }
 
 INSTANTIATE_TEST_SUITE_P(SparseConv,
-                         BothBackends,
-                         ::testing::Values(ConvBackend::kCpuKernel, ConvBackend::kTorchOps),
+                         EveryBackend,
+                         ::testing::Values(ConvBackend::kCpuFused,
+                                           ConvBackend::kCpuGemm,
+                                           ConvBackend::kTorchOps),
                          [](const auto& test_info) {
-                           return test_info.param == ConvBackend::kCpuKernel ? "cpu_kernel"
-                                                                             : "torch_ops";
+                           return std::string(teflow::sparse::ConvBackendName(test_info.param));
                          });
 
 TEST(SparseConv, BackendsAgreeInFloat32AtNetworkWidths) {
@@ -231,7 +233,7 @@ TEST(SparseConv, BackendsAgreeInFloat32AtNetworkWidths) {
   const auto& rb = x.cache->Submanifold(x, {3, 3, 3});
   const Grads a =
       RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
-        return teflow::sparse::ApplyRulebook(f, ww, rb, ConvBackend::kCpuKernel);
+        return teflow::sparse::ApplyRulebook(f, ww, rb, ConvBackend::kCpuGemm);
       });
   const Grads b =
       RunAndBackprop(x.features, w, probe, [&](const torch::Tensor& f, const torch::Tensor& ww) {
@@ -257,6 +259,30 @@ TEST(SparseConv, RulebooksAreBuiltOncePerLevelAndKernel) {
   EXPECT_TRUE(back.coords.equal(x.coords));
   // An inverse paired with the wrong level is refused.
   EXPECT_THROW(up->forward(y.Replace(torch::zeros({y.rows(), 4})), y), teflow::ShapeError);
+}
+
+// A level whose grid has more than 2^25 cells is looked up through the hash, a smaller one through
+// the dense table: the same sites give the same pairs either way (half the offsets are searched
+// and the other half mirrored in both).
+TEST(SparseConv, DenseAndHashedSiteLookupsGiveTheSameRulebook) {
+  const SparseTensor x = RandomSites({40, 40, 6}, 2, 0.15, 1, torch::kFloat32, 12);
+  const auto dense = teflow::sparse::SubmanifoldRulebook(x.coords, {40, 40, 6}, {3, 3, 3});
+  const auto hashed = teflow::sparse::SubmanifoldRulebook(x.coords, {4096, 4096, 6}, {3, 3, 3});
+  EXPECT_EQ(dense.offset_start, hashed.offset_start);
+  EXPECT_TRUE(dense.in_index.equal(hashed.in_index));
+  EXPECT_TRUE(dense.out_index.equal(hashed.out_index));
+  EXPECT_TRUE(dense.mirror_symmetric);
+  // Mirror symmetry: offset 26 − r holds the pairs of offset r swapped.
+  for (int64_t r = 0; r < 27; ++r) {
+    const int64_t m = 26 - r;
+    const auto pairs = [&](int64_t o, const torch::Tensor& a, const torch::Tensor& b) {
+      const int64_t begin = dense.offset_start[o], n = dense.offset_start[o + 1] - begin;
+      return std::get<0>(torch::sort(a.narrow(0, begin, n) * 100000 + b.narrow(0, begin, n)));
+    };
+    EXPECT_TRUE(
+        pairs(r, dense.in_index, dense.out_index).equal(pairs(m, dense.out_index, dense.in_index)))
+        << "offset " << r;
+  }
 }
 
 TEST(SparseConv, BadSitesAreRefusedWithTheRow) {
@@ -290,7 +316,7 @@ TEST(ConvProfile, CountsTheUsefulWorkOnlyWhenEnabled) {
   teflow::sparse::EnableConvProfile(false);
   const auto p = teflow::sparse::ConvProfileTotals();
   EXPECT_EQ(p.macs, teflow::sparse::RulebookMacs(rb, 8, 16));
-  EXPECT_GT(p.gemm_s, 0.0);
+  EXPECT_GT(p.fused_s, 0.0);
   EXPECT_NE(p.ToText().find("GFLOP/s"), std::string::npos);
 }
 

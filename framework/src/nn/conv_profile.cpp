@@ -9,7 +9,7 @@ namespace teflow::sparse {
 namespace {
 
 std::atomic<bool> g_enabled{false};
-std::atomic<int64_t> g_ns[4];
+std::atomic<int64_t> g_ns[5];
 std::atomic<int64_t> g_macs{0};
 
 }  // namespace
@@ -28,20 +28,30 @@ ConvProfile ConvProfileTotals() {
   p.gather_s = static_cast<double>(g_ns[1].load()) * 1e-9;
   p.gemm_s = static_cast<double>(g_ns[2].load()) * 1e-9;
   p.scatter_s = static_cast<double>(g_ns[3].load()) * 1e-9;
+  p.fused_s = static_cast<double>(g_ns[4].load()) * 1e-9;
   p.macs = g_macs.load();
   return p;
 }
 
+double ConvProfile::total_s() const { return rulebook_s + gather_s + gemm_s + scatter_s + fused_s; }
+
+double ConvProfile::gflops() const {
+  const double product_s = gather_s + gemm_s + scatter_s + fused_s;
+  return product_s > 0 ? 2.0 * static_cast<double>(macs) / product_s * 1e-9 : 0.0;
+}
+
 std::string ConvProfile::ToText() const {
-  char line[256];
+  char line[320];
   std::snprintf(line,
                 sizeof line,
-                "rulebooks %.3f s, gather %.3f s, gemm %.3f s (%.1f GFLOP/s), scatter %.3f s",
+                "rulebooks and plans %.3f s, fused kernels %.3f s, gather %.3f s, gemm %.3f s, "
+                "scatter %.3f s (%.1f useful GFLOP/s over the products)",
                 rulebook_s,
+                fused_s,
                 gather_s,
                 gemm_s,
-                gemm_s > 0 ? 2.0 * static_cast<double>(macs) / gemm_s * 1e-9 : 0.0,
-                scatter_s);
+                scatter_s,
+                gflops());
   return line;
 }
 

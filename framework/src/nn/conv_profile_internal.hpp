@@ -6,7 +6,7 @@
 
 namespace teflow::sparse::detail {
 
-enum class ProfilePart { kRulebook = 0, kGather = 1, kGemm = 2, kScatter = 3 };
+enum class ProfilePart { kRulebook = 0, kGather = 1, kGemm = 2, kScatter = 3, kFused = 4 };
 
 /// Adds the scope's wall time to `part` when profiling is on.
 class ProfileScope {

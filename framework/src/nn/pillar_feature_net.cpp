@@ -1,5 +1,6 @@
 #include "teflow/nn/pillar_feature_net.hpp"
 
+#include <ATen/record_function.h>
 #include <torch/torch.h>
 
 #include "teflow/geometry/voxel.hpp"
@@ -20,6 +21,7 @@ PillarFeatureNetImpl::PillarFeatureNetImpl(int64_t channels, VoxelGrid grid) : g
 }
 
 EncodedFrame PillarFeatureNetImpl::forward(const torch::Tensor& points) {
+  RECORD_FUNCTION("teflow::pillar_feature_net", std::vector<c10::IValue>());
   const torch::Device device = linear->weight.device();
   const torch::Tensor cpu = points.detach().to(torch::kCPU, torch::kFloat32);
   const Voxelization v = Voxelize(cpu, grid_.voxel_size, grid_.min, grid_.shape);
@@ -43,7 +45,7 @@ EncodedFrame PillarFeatureNetImpl::forward(const torch::Tensor& points) {
                  1)
           .to(torch::kFloat32);
   out.kept_voxel = kept_voxel.to(device);
-  out.point_features = torch::relu(norm->forward(linear->forward(input.to(device))));
+  out.point_features = norm->forward_relu(linear->forward(input.to(device)));
   const torch::Tensor inv_count = (1.0 / count).to(torch::kFloat32).to(device);
   out.voxel_features = torch::zeros({nv, out.point_features.size(1)}, out.point_features.options())
                            .index_add(0, out.kept_voxel, out.point_features) *

@@ -1,5 +1,6 @@
 #include "teflow/nn/point_head.hpp"
 
+#include <ATen/record_function.h>
 #include <torch/torch.h>
 
 #include "teflow/nn/pillar_feature_net.hpp"
@@ -17,13 +18,14 @@ PointHeadImpl::PointHeadImpl(int64_t voxel_channels, int64_t point_channels) {
 torch::Tensor PointHeadImpl::forward(const torch::Tensor& voxel_features,
                                      const torch::Tensor& point_features) {
   return output->forward(
-      torch::relu(norm->forward(hidden->forward(torch::cat({voxel_features, point_features}, 1)))));
+      norm->forward_relu(hidden->forward(torch::cat({voxel_features, point_features}, 1))));
 }
 
 std::vector<torch::Tensor> PointHeadImpl::Residuals(const torch::Tensor& features,
                                                     const std::vector<EncodedFrame>& targets,
                                                     const std::vector<torch::Tensor>& rows,
                                                     const Batch& batch) {
+  RECORD_FUNCTION("teflow::point_head", std::vector<c10::IValue>());
   const auto options = hidden->weight.options();
   std::vector<torch::Tensor> flow(batch.size());
   for (std::size_t s = 0; s < batch.size(); ++s) {

@@ -1,6 +1,8 @@
 // Rulebooks of sparse convolutions (semantics in teflow/nn/rulebook.hpp). Sites are packed into
-// row-major int64 keys (batch, then the spatial axes) and found through a VoxelIndex hash; the
-// neighbour search runs in parallel over output rows, the per-offset compaction is a serial scan.
+// row-major int64 keys (batch, then the spatial axes) and found through a dense table of the
+// level's cells where the grid is small enough (the `cpu` profile's levels), else a VoxelIndex
+// hash; the submanifold neighbour search runs in parallel over output rows over half the offsets
+// (the other half by symmetry), the per-offset compaction is a serial scan.
 #include "teflow/nn/rulebook.hpp"
 
 #include <ATen/Parallel.h>
@@ -11,6 +13,9 @@
 
 namespace teflow::sparse {
 namespace {
+
+// The most cells of a level's grid looked up densely (128 MiB of int32 at most).
+constexpr int64_t kDenseCells = int64_t(1) << 25;
 
 void CheckKernel(const std::vector<int64_t>& shape,
                  const std::vector<int64_t>& kernel,
@@ -75,6 +80,7 @@ Rulebook Rulebook::Transposed() const {
   Rulebook t = *this;
   std::swap(t.in_index, t.out_index);
   std::swap(t.num_in, t.num_out);
+  t.fused.reset();
   return t;
 }
 
@@ -99,10 +105,9 @@ Rulebook SubmanifoldRulebook(const torch::Tensor& coords,
   const int64_t n = c.size(0), cols = c.size(1), d = cols - 1;
   const int32_t* cp = c.data_ptr<int32_t>();
   const KeyPacker packer{shape};
-  const VoxelIndex index = IndexRows(cp, n, cols, packer);
   int64_t k = 1;
   for (int64_t e : kernel) k *= e;
-  // Offsets relative to the centre, row-major over the axes.
+  // Offsets relative to the centre, row-major over the axes; offset k−1−r is −δ_r.
   std::vector<std::vector<int32_t>> delta(static_cast<std::size_t>(k),
                                           std::vector<int32_t>(static_cast<std::size_t>(d)));
   for (int64_t r = 0; r < k; ++r) {
@@ -112,19 +117,43 @@ Rulebook SubmanifoldRulebook(const torch::Tensor& coords,
       rest /= kernel[a];
     }
   }
+  // Sites are found through a dense table of row + 1 per cell (0: empty) where the level's grid
+  // (batches × extents) has at most kDenseCells cells, else through the hash.
+  int64_t batches = 0;
+  for (int64_t i = 0; i < n; ++i) batches = std::max<int64_t>(batches, cp[i * cols] + 1);
+  int64_t cells = batches;
+  for (int64_t e : shape) cells = cells > kDenseCells ? cells : cells * e;
+  const bool dense = n > 0 && cells <= kDenseCells;
+  std::vector<int32_t> grid(dense ? static_cast<std::size_t>(cells) : 0, 0);
+  VoxelIndex index;
+  if (dense) {
+    for (int64_t i = 0; i < n; ++i) grid[packer.Pack(cp + i * cols)] = static_cast<int32_t>(i + 1);
+  } else {
+    index = IndexRows(cp, n, cols, packer);
+  }
+  const auto find = [&](int64_t key) -> int64_t {
+    return dense ? static_cast<int64_t>(grid[key]) - 1 : index.Find(key);
+  };
+  // Symmetry: the neighbour i of o at offset r < k/2 has o as its neighbour at offset k−1−r, so
+  // only the first half of the offsets is searched; each (i, k−1−r) entry has this one writer.
   std::vector<int64_t> table(static_cast<std::size_t>(n * k), -1);
   at::parallel_for(0, n, 2048, [&](int64_t begin, int64_t end) {
     std::vector<int32_t> q(static_cast<std::size_t>(cols));
     for (int64_t o = begin; o < end; ++o) {
       const int32_t* row = cp + o * cols;
-      for (int64_t r = 0; r < k; ++r) {
+      table[o * k + k / 2] = o;
+      for (int64_t r = 0; r < k / 2; ++r) {
         q[0] = row[0];
         bool inside = true;
         for (int64_t a = 0; a < d && inside; ++a) {
           q[a + 1] = row[a + 1] + delta[r][a];
           inside = q[a + 1] >= 0 && q[a + 1] < shape[a];
         }
-        if (inside) table[o * k + r] = index.Find(packer.Pack(q.data()));
+        if (!inside) continue;
+        const int64_t i = find(packer.Pack(q.data()));
+        if (i < 0) continue;
+        table[o * k + r] = i;
+        table[i * k + (k - 1 - r)] = o;
       }
     }
   });
@@ -132,6 +161,7 @@ Rulebook SubmanifoldRulebook(const torch::Tensor& coords,
   rb.kernel = kernel;
   rb.num_in = rb.num_out = n;
   rb.identity_offset = k / 2;  // the centre: every row is its own neighbour
+  rb.mirror_symmetric = true;  // o + δ_r = i  ⇔  i + δ_(K−1−r) = o
   return rb;
 }
 

@@ -1,13 +1,19 @@
-// Gather–GEMM–scatter sparse convolution (teflow/nn/sparse_conv.hpp).
+// Sparse convolution (teflow/nn/sparse_conv.hpp): the fused CPU product (its kernels in
+// kernels/), the per-offset gather–GEMM–scatter product, and the LibTorch-ops product.
 #include "teflow/nn/sparse_conv.hpp"
 
 #include <ATen/Parallel.h>
+#include <ATen/record_function.h>
 #include <torch/torch.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <string>
 
 #include "conv_profile_internal.hpp"
+#include "fused_conv.hpp"
 #include "teflow/core/error.hpp"
 
 namespace teflow::sparse {
@@ -153,7 +159,7 @@ void Backward(const torch::Tensor& x,
   }
 }
 
-class RulebookFunction : public torch::autograd::Function<RulebookFunction> {
+class GemmFunction : public torch::autograd::Function<GemmFunction> {
  public:
   static torch::Tensor forward(AutogradContext* ctx,
                                const torch::Tensor& x,
@@ -239,6 +245,52 @@ torch::Tensor InitWeight(torch::nn::Module& m,
 
 }  // namespace
 
+namespace {
+
+// The starting CPU back end: TEFLOW_CONV_BACKEND (cpu_fused, cpu_gemm, torch_ops) if set.
+int InitialCpuBackend() {
+  const char* env = std::getenv("TEFLOW_CONV_BACKEND");
+  if (env == nullptr || *env == '\0') return static_cast<int>(ConvBackend::kCpuFused);
+  for (ConvBackend b : {ConvBackend::kCpuFused, ConvBackend::kCpuGemm, ConvBackend::kTorchOps})
+    if (std::string(env) == ConvBackendName(b)) return static_cast<int>(b);
+  throw ConfigError("TEFLOW_CONV_BACKEND='" + std::string(env) +
+                    "' is not a back end; use cpu_fused, cpu_gemm or torch_ops");
+}
+
+std::atomic<int> g_cpu_backend{-1};
+
+}  // namespace
+
+void SetCpuConvBackend(ConvBackend backend) {
+  if (backend == ConvBackend::kAuto)
+    throw ConfigError(
+        "SetCpuConvBackend: name a back end (cpu_fused, cpu_gemm, torch_ops), not auto");
+  g_cpu_backend.store(static_cast<int>(backend));
+}
+
+ConvBackend CpuConvBackend() {
+  int backend = g_cpu_backend.load(std::memory_order_relaxed);
+  if (backend < 0) {
+    backend = InitialCpuBackend();
+    g_cpu_backend.store(backend);
+  }
+  return static_cast<ConvBackend>(backend);
+}
+
+const char* ConvBackendName(ConvBackend backend) {
+  switch (backend) {
+    case ConvBackend::kAuto:
+      return "auto";
+    case ConvBackend::kCpuFused:
+      return "cpu_fused";
+    case ConvBackend::kCpuGemm:
+      return "cpu_gemm";
+    case ConvBackend::kTorchOps:
+      return "torch_ops";
+  }
+  return "unknown";
+}
+
 int64_t KernelVolume(const std::vector<int64_t>& kernel) {
   int64_t k = 1;
   for (int64_t e : kernel) k *= e;
@@ -249,6 +301,7 @@ torch::Tensor ApplyRulebook(const torch::Tensor& x,
                             const torch::Tensor& weight,
                             const Rulebook& rulebook,
                             ConvBackend backend) {
+  RECORD_FUNCTION("teflow::sparse_conv", std::vector<c10::IValue>());
   TORCH_CHECK(x.dim() == 2 && x.size(0) == rulebook.num_in,
               "sparse convolution: features ",
               x.sizes(),
@@ -265,10 +318,11 @@ torch::Tensor ApplyRulebook(const torch::Tensor& x,
       x.size(1),
       " input channels");
   if (backend == ConvBackend::kAuto)
-    backend = x.device().is_cpu() ? ConvBackend::kCpuKernel : ConvBackend::kTorchOps;
-  if (backend == ConvBackend::kCpuKernel) {
-    TORCH_CHECK(x.device().is_cpu(), "sparse convolution: the CPU kernel needs CPU tensors");
-    return RulebookFunction::apply(x, weight.to(x.scalar_type()), &rulebook);
+    backend = x.device().is_cpu() ? CpuConvBackend() : ConvBackend::kTorchOps;
+  if (backend == ConvBackend::kCpuFused) return ApplyFused(x, weight, rulebook);
+  if (backend == ConvBackend::kCpuGemm) {
+    TORCH_CHECK(x.device().is_cpu(), "sparse convolution: the CPU GEMM path needs CPU tensors");
+    return GemmFunction::apply(x, weight.to(x.scalar_type()), &rulebook);
   }
   return ApplyWithTorchOps(x, weight, rulebook);
 }

@@ -1,5 +1,6 @@
 #include "delta_scheme.hpp"
 
+#include <ATen/record_function.h>
 #include <torch/torch.h>
 
 #include <cmath>
@@ -12,6 +13,7 @@ namespace teflow::sparse {
 DeltaVoxels ComputeDelta(const EncodedFrame& next,
                          const std::vector<EncodedFrame>& frames,
                          double decay) {
+  RECORD_FUNCTION("teflow::delta", std::vector<c10::IValue>());
   if (frames.empty()) throw ShapeError("Δ scheme: needs at least frame t besides t+1");
   const torch::Device device = next.voxel_features.device();
   VoxelIndex index;

@@ -10,8 +10,6 @@ namespace {
 using sparse::Kernel;
 using sparse::SparseTensor;
 
-SparseTensor Relu(const SparseTensor& x) { return x.Replace(torch::relu(x.features)); }
-
 }  // namespace
 
 ResBlockImpl::ResBlockImpl(int64_t in, int64_t out) {
@@ -27,10 +25,10 @@ ResBlockImpl::ResBlockImpl(int64_t in, int64_t out) {
 }
 
 SparseTensor ResBlockImpl::forward(const SparseTensor& x) {
-  const SparseTensor main = bn2_->forward(conv2_->forward(Relu(bn1_->forward(conv1_->forward(x)))));
+  const SparseTensor inner = bn1_->forward_relu(conv1_->forward(x));
   const torch::Tensor skip =
       shortcut_ ? shortcut_bn_->forward(shortcut_->forward(x).features) : x.features;
-  return x.Replace(torch::relu(main.features + skip));
+  return x.Replace(bn2_->forward_relu(conv2_->forward(inner).features, skip));
 }
 
 MinkUNetImpl::MinkUNetImpl(const std::vector<int64_t>& planes,
@@ -74,14 +72,14 @@ SparseTensor MinkUNetImpl::Blocks(torch::nn::ModuleList& blocks, SparseTensor x)
 SparseTensor MinkUNetImpl::forward(const SparseTensor& x) {
   std::vector<SparseTensor> skips;  // L0 … L3: the fine side of every Down
   SparseTensor y =
-      Relu(input_bn2_->forward(input2_->forward(Relu(input_bn1_->forward(input1_->forward(x))))));
+      input_bn2_->forward_relu(input2_->forward(input_bn1_->forward_relu(input1_->forward(x))));
   for (std::size_t s = 0; s < 4; ++s) {
     skips.push_back(y);
-    y = Blocks(encoder_blocks_[s], Relu(down_[s].down_bn->forward(down_[s].down->forward(y))));
+    y = Blocks(encoder_blocks_[s], down_[s].down_bn->forward_relu(down_[s].down->forward(y)));
   }
   for (std::size_t s = 0; s < 4; ++s) {
     const SparseTensor& skip = skips[3 - s];
-    const SparseTensor up = Relu(up_[s].up_bn->forward(up_[s].up->forward(y, skip)));
+    const SparseTensor up = up_[s].up_bn->forward_relu(up_[s].up->forward(y, skip));
     y = Blocks(decoder_blocks_[s], skip.Replace(torch::cat({up.features, skip.features}, 1)));
   }
   return y;

@@ -7,6 +7,8 @@
 // Res(cin→cout) = ReLU(BN(SubM3(ReLU(BN(SubM3(x))))) + shortcut), shortcut = identity or
 // BN(SubM1 with bias). Down = strided 2×2×2 conv + BN + ReLU; Up = its inverse + BN + ReLU. All
 // convolutions but the 1×1 shortcut have no bias; BN is over the active sites of the whole batch.
+// Every BN followed by a ReLU (with the residual add between them in a Res block) is one fused
+// function on the CPU (SparseBatchNormImpl::forward_relu).
 // Input: a sparse tensor [N, planes[0]] on the Δ sites; output [N, planes[9]] on the same sites.
 #pragma once
 

@@ -9,6 +9,10 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_loader.hpp"
+#include "teflow/data/synth.hpp"
+#include "teflow/data/window_builder.hpp"
+#include "teflow/nn/sparse_batch_norm.hpp"
+#include "teflow/nn/sparse_conv.hpp"
 #include "teflow/testing/backbone_conformance.hpp"
 
 namespace {
@@ -59,6 +63,73 @@ TEST(DeltaFlow, SaveLoadRoundTripAndDeterminism) {
   torch::manual_seed(3);
   auto b = Make(kSmoke);
   teflow::testing::ExpectDeterministicSaveLoad(*a, *b, SynthBatch());
+}
+
+// The CPU paths of this wave (fused sparse convolutions, fused BN + ReLU) against the previous
+// ones (per-offset gather–GEMM–scatter convolutions, LibTorch's batch norm, add and ReLU): 20 Adam
+// steps from the same parameters on the same two `cpu`-preset windows at the `cpu` profile's grid
+// and widths. Float tolerance is measured in the same test: the previous paths alone, run on 1 and
+// on 2 threads (which only changes the order of LibTorch's float sums), already differ by up to
+// ~1 % of the loss within 20 steps (LibTorch's float batch norm is off by up to ~5e-3 in its
+// weight gradients at these site counts, tests/nn/test_batch_norm_relu.cpp; a ReLU whose input is
+// within rounding of 0 flips with any change of order). The fused paths must stay within twice
+// that spread at every step, and give the first loss to 1e-5.
+std::vector<double> TwentyStepLosses(bool fused) {
+  teflow::sparse::SetCpuConvBackend(fused ? teflow::sparse::ConvBackend::kCpuFused
+                                          : teflow::sparse::ConvBackend::kCpuGemm);
+  teflow::sparse::SetFusedNormalisation(fused);
+  torch::manual_seed(4);
+  auto model = Make(
+      "{num_frames: 5, voxel_size: [0.3, 0.3, 0.3], point_cloud_range: [-38.4, -38.4, -3.0, "
+      "38.4, 38.4, 3.0], planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]}");
+  model->train();
+  const teflow::InMemoryScene scene(
+      "synth", teflow::GenerateSynthScene(teflow::SynthPresetNamed("cpu"), 7, 0, 6));
+  teflow::WindowOptions wo;
+  wo.history(3).remove_ground(true);
+  teflow::Batch batch;
+  for (int64_t t : {3, 4}) batch.windows.push_back(teflow::BuildWindow(scene, t, wo));
+  torch::manual_seed(5);
+  std::vector<torch::Tensor> goal;
+  for (const auto& w : batch.windows) goal.push_back(torch::randn({w.points.size(0), 3}) * 0.2);
+  torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(2e-3));
+  std::vector<double> losses;
+  for (int step = 0; step < 20; ++step) {
+    adam.zero_grad();
+    const auto flow = model->Forward(batch);
+    torch::Tensor loss = (flow[0] - goal[0]).pow(2).mean() + (flow[1] - goal[1]).pow(2).mean();
+    loss.backward();
+    adam.step();
+    losses.push_back(loss.item<double>());
+  }
+  teflow::sparse::SetCpuConvBackend(teflow::sparse::ConvBackend::kCpuFused);
+  teflow::sparse::SetFusedNormalisation(true);
+  return losses;
+}
+
+TEST(DeltaFlow, TwentyTrainingStepsGiveTheSameLossesOnTheFusedAndThePreviousCpuPaths) {
+  const int threads = at::get_num_threads();
+  at::set_num_threads(1);
+  const std::vector<double> before_1 = TwentyStepLosses(false);
+  at::set_num_threads(2);
+  const std::vector<double> before_2 = TwentyStepLosses(false);
+  const std::vector<double> after = TwentyStepLosses(true);
+  at::set_num_threads(threads);
+  double spread = 0, gap = 0;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    spread = std::max(spread, std::abs(before_2[i] - before_1[i]) / before_1[i]);
+    gap = std::max(gap, std::abs(after[i] - before_2[i]) / before_2[i]);
+  }
+  std::printf(
+      "20 Adam steps: previous paths on 1 vs 2 threads differ by up to %.2g of the loss, "
+      "fused vs previous by %.2g (loss %.4f -> %.4f)\n",
+      spread,
+      gap,
+      after.front(),
+      after.back());
+  EXPECT_NEAR(after[0], before_2[0], 1e-5 * before_2[0]);
+  EXPECT_LE(gap, 2.0 * spread + 1e-4);
+  EXPECT_LT(after.back(), 0.5 * after.front());  // it trains
 }
 
 TEST(DeltaFlow, ClearErrors) {

@@ -20,6 +20,7 @@
 #include <torch/types.h>
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "teflow/core/export.hpp"
@@ -29,6 +30,9 @@ namespace teflow::sparse {
 /// Kernel extents per spatial axis (e.g. {3, 3, 3}, {3, 3, 3, 1}); pass it as Kernel{...} to a
 /// module holder, whose forwarding constructor cannot take a bare brace list.
 using Kernel = std::vector<int64_t>;
+
+/// The fused CPU convolution's views of a rulebook's pairs (private to sparse_conv.cpp).
+struct FusedPlans;
 
 struct TEFLOW_API Rulebook {
   std::vector<int64_t> kernel;  ///< extent per spatial axis
@@ -41,10 +45,15 @@ struct TEFLOW_API Rulebook {
   /// Offset whose pairs are (i, i) for every row (the submanifold centre), or −1. The convolution
   /// uses a plain matrix product for it.
   int64_t identity_offset = -1;
+  /// Offset K−1−r holds exactly the pairs of offset r with input and output swapped (true for a
+  /// submanifold rulebook): the transposed product runs on the same pairs, offsets mirrored.
+  bool mirror_symmetric = false;
+  /// Built by the fused CPU convolution on first use and kept with the rulebook.
+  mutable std::shared_ptr<FusedPlans> fused;
 
   int64_t offsets() const { return static_cast<int64_t>(offset_start.size()) - 1; }
   int64_t pairs() const { return offset_start.empty() ? 0 : offset_start.back(); }
-  /// Pairs (out, in) swapped: the rulebook of the inverse convolution.
+  /// Pairs (out, in) swapped: the rulebook of the inverse convolution (its own fused plans).
   Rulebook Transposed() const;
 };
 

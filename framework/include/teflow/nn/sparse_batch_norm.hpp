@@ -29,6 +29,13 @@ class TEFLOW_API SparseBatchNormImpl : public torch::nn::Module {
                                bool per_window = false);
   torch::Tensor forward(const torch::Tensor& features);
   SparseTensor forward(const SparseTensor& x) { return x.Replace(forward(x.features)); }
+  /// relu(forward(features) + residual) (residual [N, C] or undefined): on the CPU in float32 one
+  /// fused function (one statistics pass and one normalise pass, two passes backward; the same
+  /// values, running statistics and gradients as the separate ops); synchronised layers and
+  /// other devices run the separate ops.
+  torch::Tensor forward_relu(const torch::Tensor& features,
+                             const torch::Tensor& residual = torch::Tensor());
+  SparseTensor forward_relu(const SparseTensor& x) { return x.Replace(forward_relu(x.features)); }
   bool per_window() const { return per_window_; }
   torch::nn::BatchNorm1d bn{nullptr};
 
@@ -36,6 +43,11 @@ class TEFLOW_API SparseBatchNormImpl : public torch::nn::Module {
   bool per_window_;
 };
 TORCH_MODULE(SparseBatchNorm);
+
+/// Whether forward_relu fuses on the CPU (default true, or false with TEFLOW_FUSED_BN=0; false
+/// runs the separate LibTorch ops, to compare). Process-wide.
+TEFLOW_API void SetFusedNormalisation(bool on);
+TEFLOW_API bool FusedNormalisation();
 
 /// features [N, C] normalised with bn's running statistics, which stay unchanged (the fallback for
 /// fewer than two sites in training, with or without synchronisation).

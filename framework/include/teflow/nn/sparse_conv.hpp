@@ -1,17 +1,23 @@
 // teflow/nn/sparse_conv.hpp — sparse convolutions on LibTorch: submanifold, strided (kernel =
 // stride) and the paired inverse, as torch::nn modules (semantics: teflow/nn/rulebook.hpp).
 //
-// The product is gather–GEMM–scatter per kernel offset r:
-//   out[out_r] += x[in_r] · W_r        (x [N_in, C_in], W [K, C_in, C_out], out [N_out, C_out])
-// with a plain x · W_centre for the submanifold centre. On the CPU it is one autograd function
-// with its own threaded gather and conflict-free scatter (rows are unique within an offset) and
-// buffers reused across offsets; its backward is the same pattern:
-//   dW_r = x[in_r]ᵀ · dout[out_r],   dx[in_r] += dout[out_r] · W_rᵀ.
-// On other devices it is index_select → mm → index_add through LibTorch, with autograd's
-// backward. Both give the same numbers (tests). Weight layout [K, C_in, C_out]; spconv's KRSC
-// checkpoint layout [C_out, k_x, k_y, k_z, C_in] maps to it by permute(1, 2, 3, 4, 0) and a
-// reshape (spconv's 1×1 SubM special case reads its raw buffer as [C_in, C_out] directly).
-// Initialisation as spconv: W, b ~ U(−1/√fan_in, 1/√fan_in), fan_in = C_in·K.
+// The product is out[out_r] += x[in_r] · W_r per kernel offset r (x [N_in, C_in],
+// W [K, C_in, C_out], out [N_out, C_out]). Three back ends give the same numbers (tests):
+//   kCpuFused (the CPU default): one parallel region per convolution; threads own blocks of
+//     output rows and, per offset, multiply the block's pairs by W_r in register tiles read
+//     straight from the input rows and added into the output rows (no gather buffer, no scatter
+//     pass); backward dX is the same kernel over the transposed pairs (a submanifold rulebook's
+//     own pairs, offsets mirrored), dW_r = x[in_r]ᵀ · dout[out_r] in per-thread accumulators.
+//     AVX2 + FMA and AVX-512 variants are chosen at run time (teflow/nn/kernel_isa.hpp); float64
+//     and widths that are not a multiple of 8 run the generic loops.
+//   kCpuGemm: per offset, gather x[in_r] into a buffer, one BLAS GEMM with W_r, add into out;
+//     backward dW_r = x[in_r]ᵀ · dout[out_r], dx[in_r] += dout[out_r] · W_rᵀ (the previous CPU
+//     path).
+//   kTorchOps (other devices): index_select → mm → index_add through LibTorch, autograd's backward.
+// Weight layout [K, C_in, C_out]; spconv's KRSC checkpoint layout [C_out, k_x, k_y, k_z, C_in]
+// maps to it by permute(1, 2, 3, 4, 0) and a reshape (spconv's 1×1 SubM special case reads its raw
+// buffer as [C_in, C_out] directly). Initialisation as spconv: W, b ~ U(−1/√fan_in, 1/√fan_in),
+// fan_in = C_in·K.
 #pragma once
 
 #include <torch/nn/module.h>
@@ -27,8 +33,16 @@
 
 namespace teflow::sparse {
 
-/// How the product is computed: kAuto = the CPU kernel on the CPU, LibTorch ops elsewhere.
-enum class ConvBackend { kAuto, kCpuKernel, kTorchOps };
+/// How the product is computed: kAuto = kCpuFused on the CPU, LibTorch ops elsewhere.
+enum class ConvBackend { kAuto, kCpuFused, kCpuGemm, kTorchOps };
+
+/// The back end kAuto runs on the CPU: kCpuFused unless set here or by TEFLOW_CONV_BACKEND
+/// (cpu_fused, cpu_gemm, torch_ops; to compare with the other paths: tests, benchmarks, a whole
+/// training run). Process-wide; ConfigError for kAuto or an unknown TEFLOW_CONV_BACKEND.
+TEFLOW_API void SetCpuConvBackend(ConvBackend backend);
+TEFLOW_API ConvBackend CpuConvBackend();
+/// "auto", "cpu_fused", "cpu_gemm", "torch_ops".
+TEFLOW_API const char* ConvBackendName(ConvBackend backend);
 
 /// out [rulebook.num_out, C_out] = Σ_r scatter(gather(x, in_r) · weight[r], out_r). Differentiable
 /// in x and weight.
