@@ -313,7 +313,7 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_3.png")) << v;
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / v / "bev/scene-2_6.png")) << v;
   }
-  EXPECT_NE(r.output.find("stage eval: both: weights best.pt (step 4, epoch 1, validation "
+  EXPECT_NE(r.output.find("stage eval: both: weights best.pt (step 4, epoch 1, the lowest "
                           "bucketed_epe.dynamic.mean "),
             std::string::npos)
       << r.output;
@@ -508,6 +508,42 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
     ++perfect;
   EXPECT_EQ(perfect, 3) << oracle.output;  // static accuracy, dynamic accuracy, purity
   EXPECT_EQ(oracle.output.find("internal_only  "), std::string::npos) << oracle.output;
+  fs::remove_all(dir);
+}
+
+// Honest selection (train.validation.split: select): best.pt is chosen on scenes of their own,
+// generated after the val scenes, and the report says on which; without such scenes the run is
+// refused before anything trains, naming the keys.
+TEST(Cli, BestCheckpointChosenOnASelectSplitApartFromTheScoredScenes) {
+  const fs::path dir = TempDir("select");
+  const std::string base =
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+      " --profile smoke --only both --set runtime.output_dir=" + (dir / "runs").string() +
+      " --set data.cache_dir=" + (dir / "cache").string() + " --set train.validation.split=select";
+  const Result refused = RunCommand(base);
+  EXPECT_NE(refused.code, 0) << refused.output;
+  EXPECT_NE(refused.output.find("data.select_scenes >= 1"), std::string::npos) << refused.output;
+  EXPECT_EQ(refused.output.find("stage train: both: 4 steps"), std::string::npos) << refused.output;
+  const Result r = RunCommand(base + " --set data.select_scenes=1");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("best.pt is chosen on the select split: synth:smoke select: 1 scenes"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(fs::exists(dir / "cache"));
+  const std::string report = teflow::ReadFileText((dir / "runs/ablate_pool/report.md").string());
+  EXPECT_NE(report.find("on the select split, scenes apart from those scored here"),
+            std::string::npos)
+      << report;
+  // The default keeps choosing on the scored val scenes, and says so.
+  const Result plain = RunCommand(
+      std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+      " --profile smoke --only both --set runtime.output_dir=" + (dir / "runs-val").string() +
+      " --set data.cache_dir=" + (dir / "cache").string());
+  EXPECT_EQ(plain.code, 0) << plain.output;
+  const std::string plain_report =
+      teflow::ReadFileText((dir / "runs-val/ablate_pool/report.md").string());
+  EXPECT_NE(plain_report.find("on the val split, the scenes scored here"), std::string::npos)
+      << plain_report;
   fs::remove_all(dir);
 }
 

@@ -14,7 +14,8 @@
 namespace teflow::sparse {
 namespace {
 
-// The most cells of a level's grid looked up densely (128 MiB of int32 at most).
+// The most cells of a level's grid looked up densely (128 MiB of int32 at most): the `cpu`
+// profile's levels (2.6M cells at the finest at batch 2) and the paper grid of one window.
 constexpr int64_t kDenseCells = int64_t(1) << 25;
 
 void CheckKernel(const std::vector<int64_t>& shape,

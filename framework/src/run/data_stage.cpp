@@ -47,8 +47,12 @@ DataSplit OpenSynth(const DataSection& d,
       fs::path(d.cache_dir()) / ("synth-" + preset_name + "-" + CacheKey(preset, d)) / split;
   fs::create_directories(folder);
   const int64_t val_first = d.val_first_scene() < 0 ? d.train_scenes() : d.val_first_scene();
-  const int64_t first = split == "train" ? 0 : val_first;
-  const int64_t count = split == "train" ? d.train_scenes() : d.val_scenes();
+  const int64_t first = split == "train" ? 0
+                        : split == "val" ? val_first
+                                         : val_first + d.val_scenes();
+  const int64_t count = split == "train" ? d.train_scenes()
+                        : split == "val" ? d.val_scenes()
+                                         : d.select_scenes();
   DataSplit out;
   out.location = folder.string();
   std::vector<int64_t> missing;
@@ -175,10 +179,20 @@ DataSplit OpenH5Source(const std::string& root, const std::string& split, const 
 }  // namespace
 
 DataSplit OpenDataSplit(const DataSection& data, const std::string& split) {
-  if (split != "train" && split != "val")
-    throw ConfigError("data split '" + split + "': use train or val");
-  const std::string& own = split == "train" ? data.train() : data.val();
+  if (split != "train" && split != "val" && split != "select")
+    throw ConfigError("data split '" + split + "': use train, val or select");
+  const std::string& own = split == "train" ? data.train()
+                           : split == "val" ? data.val()
+                                            : data.select();
   const std::string& source = own.empty() ? data.source() : own;
+  if (split == "select" && own.empty() &&
+      (source.rfind("synth:", 0) != 0 || data.select_scenes() < 1)) {
+    throw ConfigError(
+        "train.validation.split: select needs scenes of its own, apart from the scored val "
+        "scenes: data.select_scenes >= 1 with synthetic data (now " +
+        std::to_string(data.select_scenes()) + ", source '" + source +
+        "'), or data.select: h5:<folder of .h5 scenes>");
+  }
   const std::string key = own.empty() ? "data.source" : "data." + split;  // named in every message
   const std::size_t colon = source.find(':');
   const std::string kind = source.substr(0, colon), rest = source.substr(colon + 1);

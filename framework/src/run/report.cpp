@@ -123,6 +123,14 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
        << Percent(Target(r, "labels.dynamic_accuracy")) << " | " << r.steps << " | "
        << Fixed(r.train_seconds, 1) << " |\n";
   }
+  bool any_weights = false;
+  for (const VariantResult& r : results) any_weights = any_weights || !r.weights.empty();
+  if (any_weights) {
+    md << "\nWeights scored:";
+    for (const VariantResult& r : results)
+      if (!r.weights.empty()) md << "\n* " << r.name << ": " << r.weights;
+    md << "\n";
+  }
   for (const VariantResult& r : results) {
     if (!r.paper_withheld.empty())
       md << "\nPaper numbers not shown for " << r.name << ": " << r.paper_withheld << ".\n";
@@ -216,7 +224,8 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
     for (std::size_t k = 0; k < target_keys.size(); ++k)
       js << (k ? ", " : "") << "\"" << target_keys[k]
          << "\": " << JsonNumber(Target(r, target_keys[k]));
-    js << "}, \"targets_note\": " << JsonString(r.targets_note)
+    js << "}, \"weights\": " << JsonString(r.weights)
+       << ", \"targets_note\": " << JsonString(r.targets_note)
        << ", \"paper_withheld\": " << JsonString(r.paper_withheld) << ", \"oracle\": [";
     for (std::size_t k = 0; k < r.oracle.size(); ++k)
       js << (k ? ", " : "") << JsonString(r.oracle[k]);

@@ -291,13 +291,17 @@ void RunVariant(const VariantPlan& v,
     if (const ConfigNode* n = FindAtPath(v.tree, section))
       job.config_yaml += std::string(section) + ":\n" + n->ToYaml(2);
   }
-  DataSplit validation_split;  // the val split: the eval split's scenes when that is val
+  DataSplit validation_split;  // the validation split: the eval split's scenes when it is that
   if (c.train().validation().every() > 0) {
+    const std::string& chosen_on = c.train().validation().split();
     const DataSplit* validation = &plan.split;
-    if (c.eval().split() != "val") {
-      validation_split = OpenDataSplit(c.data(), "val");
+    if (c.eval().split() != chosen_on) {
+      validation_split = OpenDataSplit(c.data(), chosen_on);
       validation = &validation_split;
     }
+    TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": best.pt is chosen on the " << chosen_on
+                      << " split: " << validation->description
+                      << (chosen_on == c.eval().split() ? " (the scenes the report scores)" : "");
     for (const auto& scene : validation->scenes) job.validation_scenes.push_back(scene.get());
     job.validation_window = eval_windows;
     job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), plan.metrics);
@@ -329,9 +333,14 @@ void RunVariant(const VariantPlan& v,
     if (fs::exists(dir / "best.pt")) {
       ModelFile((dir / "best.pt").string())
           .LoadWeightsInto(*backbone, "backbone/" + c.model().name());
+      const std::string& chosen_on = c.train().validation().split();
       weights = "best.pt (step " + std::to_string(trained.best_step) + ", epoch " +
-                std::to_string(trained.best_epoch + 1) + ", validation " +
-                c.train().validation().monitor() + " " + Number(trained.best_value) + ")";
+                std::to_string(trained.best_epoch + 1) + ", the lowest " +
+                c.train().validation().monitor() + " " + Number(trained.best_value) + " on the " +
+                chosen_on + " split" +
+                (chosen_on == c.eval().split() ? ", the scenes scored here"
+                                               : ", scenes apart from those scored here") +
+                ")";
     } else {
       TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": no best.pt (validation "
                         << (c.train().validation().every() > 0
@@ -347,6 +356,7 @@ void RunVariant(const VariantPlan& v,
   EvalReport report = EvaluateBackbone(
       *backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs, group);
   report.context.push_back({"weights", weights});
+  r.weights = weights;
   if (lead) FinishEval(v, dir, plan, report, t0, r);
 }
 
@@ -390,6 +400,7 @@ void EvaluateCheckpointVariant(const VariantPlan& v,
   EvalReport report =
       EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs);
   report.context.push_back({"weights", file + " (--evaluate-only)"});
+  r.weights = file + " (--evaluate-only)";
   WriteFileAtomically((dir / "evaluated_from.txt").string(), file + "\n");
   FinishEval(v, dir, plan, report, t0, r);
 }

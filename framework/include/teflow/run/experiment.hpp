@@ -113,6 +113,8 @@ struct TEFLOW_API DataSection {
   TEFLOW_ARG(std::int64_t, train_scenes) = 8;
   TEFLOW_ARG(std::int64_t, val_scenes) = 2;
   TEFLOW_ARG(std::int64_t, val_first_scene) = -1;
+  TEFLOW_ARG(std::int64_t, select_scenes) = 0;
+  TEFLOW_ARG(std::string, select) = "";
   TEFLOW_ARG(std::int64_t, frames_per_scene) = 40;
   TEFLOW_ARG(std::int64_t, seed) = 42069;
   template <class V>
@@ -134,6 +136,15 @@ struct TEFLOW_API DataSection {
         "synthetic: index of the first val scene; -1 = right after the train scenes (set it to "
         "compare "
         "runs with different train_scenes on the same val scenes)");
+    TEFLOW_FIELD(v,
+                 select_scenes,
+                 "synthetic: scenes of the select split (train.validation.split: select), "
+                 "generated right after the val scenes");
+    TEFLOW_FIELD(
+        v,
+        select,
+        "the select split's own source (same forms as source; an h5 folder of scenes; \"\" "
+        "= synthetic data.select_scenes)");
     TEFLOW_FIELD(v, frames_per_scene, "frames per synthetic scene (10 Hz)");
     TEFLOW_FIELD(v, seed, "seed of the synthetic world");
   }

@@ -30,6 +30,9 @@ struct TEFLOW_API VariantResult {
   /// The plugins of this row that read the ground truth (e.g. "supervisor/deflow"); the report
   /// marks the row.
   std::vector<std::string> oracle;
+  /// The weights scored and how they were chosen (e.g. "best.pt (step 864, epoch 6, the lowest
+  /// … on the select split, scenes apart from those scored here)"); empty for solvers.
+  std::string weights;
   int64_t steps = 0;
   int ranks = 1;  ///< processes that trained it (a data-parallel job: each step's batch is ranks ×
                   ///< train.batch_size)

@@ -33,14 +33,22 @@ struct TEFLOW_API SchedulerSection {
   void Validate(OptionsCheck& c) const;
 };
 
-/// Validation during training: the eval split's frames scored after every `every` epochs, the
-/// checkpoint with the lowest `monitor` kept as best.pt.
+/// Validation during training: the frames of `split` scored after every `every` epochs, the
+/// checkpoint with the lowest `monitor` kept as best.pt. split `val` selects on the very scenes
+/// the report scores; `select` on scenes of their own (data.select_scenes or data.select), so the
+/// reported number is not the best of several looks at it.
 struct TEFLOW_API ValidationSection {
   TEFLOW_ARG(std::int64_t, every) = 1;
   TEFLOW_ARG(std::string, monitor) = "bucketed_epe.dynamic.mean";
   TEFLOW_ARG(std::int64_t, max_frames) = 0;
+  TEFLOW_ARG(std::string, split) = "val";
   template <class V>
   void Visit(V& v) {
+    v.Choice("split",
+             split_,
+             {"val", "select"},
+             "scenes best.pt is chosen on: val (the scored scenes) or select (scenes apart from "
+             "them: data.select_scenes, or data.select)");
     TEFLOW_FIELD(
         v, every, "validate after every N epochs and after the last (0 = never; no best.pt)");
     TEFLOW_FIELD(v, monitor, "metric key whose lowest value selects best.pt");
