@@ -118,19 +118,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--conv takes fused or gemm, --bn fused or plain\n");
     return 2;
   }
-  const teflow::sparse::KernelIsa isas[] = {teflow::sparse::KernelIsa::kAuto,
-                                            teflow::sparse::KernelIsa::kGeneric,
-                                            teflow::sparse::KernelIsa::kAvx2,
-                                            teflow::sparse::KernelIsa::kAvx512};
-  bool isa_known = false;
-  for (auto k : isas) {
-    if (teflow::sparse::KernelIsaName(k) == isa) {
-      teflow::sparse::ForceKernelIsa(k);
-      isa_known = true;
-    }
-  }
-  if (!isa_known) {
-    std::fprintf(stderr, "--isa takes auto, generic, avx2 or avx512\n");
+  try {
+    teflow::sparse::ForceKernelIsa(teflow::sparse::KernelIsaNamed(isa));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "--isa: %s\n", e.what());
     return 2;
   }
   at::set_num_threads(threads);

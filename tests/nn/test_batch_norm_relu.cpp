@@ -89,8 +89,8 @@ TEST(BatchNormRelu, FusedEqualsBatchNormAddRelu) {
 }
 
 // At 20k–200k sites (the backbones' finest levels) against float64: LibTorch's float batch norm
-// drifts (its weight gradient by up to ~5e-3 at 70k sites, measured 2026-12-23), the fused one,
-// which adds blocks of 256 float rows in float64, stays within 1e-6.
+// drifts as its float sums grow, the fused one, which adds blocks of 256 float rows in float64,
+// stays within 1e-6.
 TEST(BatchNormRelu, FusedStaysExactAtManySitesAgainstFloat64) {
   for (int64_t n : {20000, 200000}) {
     torch::manual_seed(16);

@@ -3,7 +3,7 @@
 // thread count), so the float64 sums, and the results, do not depend on thread timing. The row
 // loops work on 4 channels at a time in explicit 128-bit vectors (baseline x86-64) where C is a
 // multiple of 4: left to the compiler, the loops over several same-shaped buffers stayed scalar
-// and ran 4× slower than LibTorch's own batch norm (measured 2026-12-23).
+// and were slower than LibTorch's own batch norm (bench/RESULTS.md).
 #include "batch_norm_relu.hpp"
 
 #include <ATen/Parallel.h>

@@ -125,11 +125,9 @@ using torch::autograd::variable_list;
 
 std::mutex g_plan_mutex;  // plans are built once; uncontended after that
 
-struct PlansFor {
-  std::shared_ptr<const OutputPlan> forward, transposed;
-};
-
-PlansFor Plans(const Rulebook& rb, bool need_transposed) {
+// The rulebook's plans, built on first use; `transposed` is the forward plan for a
+// mirror-symmetric rulebook (its dX runs on its own pairs).
+FusedPlans Plans(const Rulebook& rb, bool need_transposed) {
   std::lock_guard<std::mutex> lock(g_plan_mutex);
   if (!rb.fused) rb.fused = std::make_shared<FusedPlans>();
   FusedPlans& f = *rb.fused;
@@ -236,7 +234,7 @@ class FusedFunction : public torch::autograd::Function<FusedFunction> {
                                bool grad,
                                bool grad_x) {
     // (Autograd runs this with gradients off: whether they are wanted is decided by the caller.)
-    const PlansFor plans = Plans(*rb, grad_x);
+    const FusedPlans plans = Plans(*rb, grad_x);
     const torch::Tensor xc = x.contiguous(), wc = weight.contiguous();
     if (grad) {
       ctx->save_for_backward({xc, wc});

@@ -15,6 +15,7 @@
 #include "conv_profile_internal.hpp"
 #include "fused_conv.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/options.hpp"
 
 namespace teflow::sparse {
 namespace {
@@ -245,16 +246,27 @@ torch::Tensor InitWeight(torch::nn::Module& m,
 
 }  // namespace
 
+TEFLOW_ENUM_NAMES(ConvBackend,
+                  {ConvBackend::kAuto, "auto"},
+                  {ConvBackend::kCpuFused, "cpu_fused"},
+                  {ConvBackend::kCpuGemm, "cpu_gemm"},
+                  {ConvBackend::kTorchOps, "torch_ops"})
+
 namespace {
 
 // The starting CPU back end: TEFLOW_CONV_BACKEND (cpu_fused, cpu_gemm, torch_ops) if set.
 int InitialCpuBackend() {
   const char* env = std::getenv("TEFLOW_CONV_BACKEND");
   if (env == nullptr || *env == '\0') return static_cast<int>(ConvBackend::kCpuFused);
-  for (ConvBackend b : {ConvBackend::kCpuFused, ConvBackend::kCpuGemm, ConvBackend::kTorchOps})
-    if (std::string(env) == ConvBackendName(b)) return static_cast<int>(b);
-  throw ConfigError("TEFLOW_CONV_BACKEND='" + std::string(env) +
-                    "' is not a back end; use cpu_fused, cpu_gemm or torch_ops");
+  ConvBackend backend = ConvBackend::kAuto;
+  try {
+    backend = ConvBackendNamed(env);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("TEFLOW_CONV_BACKEND: ") + e.what());
+  }
+  if (backend == ConvBackend::kAuto)
+    throw ConfigError("TEFLOW_CONV_BACKEND=auto: name a back end (cpu_fused, cpu_gemm, torch_ops)");
+  return static_cast<int>(backend);
 }
 
 std::atomic<int> g_cpu_backend{-1};
@@ -277,18 +289,13 @@ ConvBackend CpuConvBackend() {
   return static_cast<ConvBackend>(backend);
 }
 
-const char* ConvBackendName(ConvBackend backend) {
-  switch (backend) {
-    case ConvBackend::kAuto:
-      return "auto";
-    case ConvBackend::kCpuFused:
-      return "cpu_fused";
-    case ConvBackend::kCpuGemm:
-      return "cpu_gemm";
-    case ConvBackend::kTorchOps:
-      return "torch_ops";
-  }
-  return "unknown";
+const char* ConvBackendName(ConvBackend backend) { return EnumName(backend); }
+
+ConvBackend ConvBackendNamed(const std::string& name) {
+  for (const auto& [backend, text] : TeflowEnumNames(static_cast<const ConvBackend*>(nullptr)))
+    if (name == text) return backend;
+  throw ConfigError("'" + name +
+                    "' is not a sparse-convolution back end; use cpu_fused, cpu_gemm or torch_ops");
 }
 
 int64_t KernelVolume(const std::vector<int64_t>& kernel) {

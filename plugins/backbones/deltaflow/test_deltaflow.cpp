@@ -69,11 +69,11 @@ TEST(DeltaFlow, SaveLoadRoundTripAndDeterminism) {
 // ones (per-offset gather–GEMM–scatter convolutions, LibTorch's batch norm, add and ReLU): 20 Adam
 // steps from the same parameters on the same two `cpu`-preset windows at the `cpu` profile's grid
 // and widths. Float tolerance is measured in the same test: the previous paths alone, run on 1 and
-// on 2 threads (which only changes the order of LibTorch's float sums), already differ by up to
-// ~1 % of the loss within 20 steps (LibTorch's float batch norm is off by up to ~5e-3 in its
-// weight gradients at these site counts, tests/nn/test_batch_norm_relu.cpp; a ReLU whose input is
-// within rounding of 0 flips with any change of order). The fused paths must stay within twice
-// that spread at every step, and give the first loss to 1e-5.
+// on 2 threads (which only changes the order of LibTorch's float sums), already differ within 20
+// steps (LibTorch's float batch norm drifts in its weight gradients at these site counts,
+// tests/nn/test_batch_norm_relu.cpp; a ReLU whose input is within rounding of 0 flips with any
+// change of order). The fused paths must stay within twice that spread at every step, and give
+// the first loss to 1e-5.
 std::vector<double> TwentyStepLosses(bool fused) {
   teflow::sparse::SetCpuConvBackend(fused ? teflow::sparse::ConvBackend::kCpuFused
                                           : teflow::sparse::ConvBackend::kCpuGemm);

@@ -23,5 +23,7 @@ TEFLOW_API void ForceKernelIsa(KernelIsa isa);
 TEFLOW_API KernelIsa ActiveKernelIsa();
 /// "generic", "avx2", "avx512" ("auto" for kAuto).
 TEFLOW_API std::string KernelIsaName(KernelIsa isa);
+/// The variant named `name` (one of KernelIsaName's); teflow::Error listing the names otherwise.
+TEFLOW_API KernelIsa KernelIsaNamed(const std::string& name);
 
 }  // namespace teflow::sparse

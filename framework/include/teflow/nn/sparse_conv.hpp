@@ -25,6 +25,7 @@
 #include <torch/types.h>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "teflow/core/export.hpp"
@@ -43,6 +44,8 @@ TEFLOW_API void SetCpuConvBackend(ConvBackend backend);
 TEFLOW_API ConvBackend CpuConvBackend();
 /// "auto", "cpu_fused", "cpu_gemm", "torch_ops".
 TEFLOW_API const char* ConvBackendName(ConvBackend backend);
+/// The back end named `name` (one of ConvBackendName's); ConfigError listing the names otherwise.
+TEFLOW_API ConvBackend ConvBackendNamed(const std::string& name);
 
 /// out [rulebook.num_out, C_out] = Σ_r scatter(gather(x, in_r) · weight[r], out_r). Differentiable
 /// in x and weight.

@@ -8,8 +8,16 @@
 
 #include "fused_conv_kernels.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/options.hpp"
 
 namespace teflow::sparse {
+
+TEFLOW_ENUM_NAMES(KernelIsa,
+                  {KernelIsa::kAuto, "auto"},
+                  {KernelIsa::kGeneric, "generic"},
+                  {KernelIsa::kAvx2, "avx2"},
+                  {KernelIsa::kAvx512, "avx512"})
+
 namespace {
 
 bool CpuHas(KernelIsa isa) {
@@ -34,18 +42,14 @@ std::string AvailableText() {
   return text;
 }
 
-KernelIsa Parse(const std::string& name) {
-  for (KernelIsa isa :
-       {KernelIsa::kGeneric, KernelIsa::kAvx2, KernelIsa::kAvx512, KernelIsa::kAuto})
-    if (name == KernelIsaName(isa)) return isa;
-  throw Error("TEFLOW_KERNEL_ISA='" + name +
-              "' is not a kernel variant; use one of: auto, generic, avx2, avx512");
-}
-
 KernelIsa Resolve(KernelIsa isa) {
   if (isa == KernelIsa::kAuto) {
     if (const char* env = std::getenv("TEFLOW_KERNEL_ISA"); env != nullptr && *env != '\0') {
-      isa = Parse(env);
+      try {
+        isa = KernelIsaNamed(env);
+      } catch (const Error& e) {
+        throw Error(std::string("TEFLOW_KERNEL_ISA: ") + e.what());
+      }
       if (isa != KernelIsa::kAuto && !CpuHas(isa)) {
         throw Error("TEFLOW_KERNEL_ISA=" + std::string(env) + ": this CPU runs only " +
                     AvailableText());
@@ -83,18 +87,12 @@ KernelIsa ActiveKernelIsa() {
   return static_cast<KernelIsa>(active);
 }
 
-std::string KernelIsaName(KernelIsa isa) {
-  switch (isa) {
-    case KernelIsa::kAuto:
-      return "auto";
-    case KernelIsa::kGeneric:
-      return "generic";
-    case KernelIsa::kAvx2:
-      return "avx2";
-    case KernelIsa::kAvx512:
-      return "avx512";
-  }
-  return "unknown";
+std::string KernelIsaName(KernelIsa isa) { return EnumName(isa); }
+
+KernelIsa KernelIsaNamed(const std::string& name) {
+  for (const auto& [isa, text] : TeflowEnumNames(static_cast<const KernelIsa*>(nullptr)))
+    if (name == text) return isa;
+  throw Error("'" + name + "' is not a kernel variant; use one of: auto, generic, avx2, avx512");
 }
 
 namespace kernels {
