@@ -12,13 +12,15 @@ profiles:
     model.options.voxel_size: [0.6, 0.6, 0.375]   # z: 16 voxels, the least four stride-2 levels keep
     model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]
     model.options.planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]
-  cpu:                            # the main job on a 2-core laptop: minutes per variant
+  cpu:                            # the main job on a 2-core laptop: ~6 minutes per variant
     data.source: synth:cpu
-    data.train_scenes: 8
-    data.val_scenes: 2
+    data.train_scenes: 16         # scenes 0-15; at equal steps 16 scenes learn more than 8 (docs/experiments.md)
+    data.val_scenes: 6            # scenes 16-21, scored; they hold moving large vehicles (OTHER)
+    data.select_scenes: 2         # scenes 22-23: best.pt is chosen here, apart from the scored scenes
     data.frames_per_scene: 40
-    train.epochs: 8               # 1152 steps of batch 2 (2026-12-22; 6 before): ablate_pool holds 2 of 3 orderings
-    train.scheduler.step_size: 5  # on three seeds, 1 of 3 at 6 (docs/experiments.md); the lr halves for the last three
+    train.epochs: 5               # 1440 steps of batch 2
+    train.scheduler.step_size: 3  # the lr halves for the last two epochs
+    train.validation.split: select
     model.options.voxel_size: [0.3, 0.3, 0.3]
     model.options.point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
     model.options.planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]

@@ -513,7 +513,7 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
 
 // Honest selection (train.validation.split: select): best.pt is chosen on scenes of their own,
 // generated after the val scenes, and the report says on which; without such scenes the run is
-// refused before anything trains, naming the keys.
+// refused before the labels stage, naming the keys.
 TEST(Cli, BestCheckpointChosenOnASelectSplitApartFromTheScoredScenes) {
   const fs::path dir = TempDir("select");
   const std::string base =
@@ -523,6 +523,10 @@ TEST(Cli, BestCheckpointChosenOnASelectSplitApartFromTheScoredScenes) {
   const Result refused = RunCommand(base);
   EXPECT_NE(refused.code, 0) << refused.output;
   EXPECT_NE(refused.output.find("data.select_scenes >= 1"), std::string::npos) << refused.output;
+  EXPECT_NE(refused.output.find("train.validation.split: val"), std::string::npos)
+      << refused.output;
+  // refused before the labels stage, not after minutes of labelling
+  EXPECT_EQ(refused.output.find("stage labels:"), std::string::npos) << refused.output;
   EXPECT_EQ(refused.output.find("stage train: both: 4 steps"), std::string::npos) << refused.output;
   const Result r = RunCommand(base + " --set data.select_scenes=1");
   EXPECT_EQ(r.code, 0) << r.output;

@@ -193,7 +193,8 @@ DataSplit OpenDataSplit(const DataSection& data, const std::string& split) {
         "train.validation.split: select needs scenes of its own, apart from the scored val "
         "scenes: data.select_scenes >= 1 with synthetic data (now " +
         std::to_string(data.select_scenes()) + ", source '" + source +
-        "'), or data.select: h5:<folder of .h5 scenes>");
+        "'), or data.select: h5:<folder of .h5 scenes>; or choose best.pt on the scored val "
+        "scenes with train.validation.split: val");
   }
   const std::string key = own.empty() ? "data.source" : "data." + split;  // named in every message
   const std::size_t colon = source.find(':');

@@ -450,17 +450,23 @@ void ConfigStage(const ExperimentPlan& plan, const RunOptions& options) {
   }
 }
 
-// Stage data (rank 0): open (and for synthetic sources generate) both splits of every distinct data
-// section.
+// Stage data (rank 0): open (and for synthetic sources generate) the train and eval splits of every
+// distinct data section, and the split best.pt is chosen on where that is another one (a select
+// split without scenes is refused here, before the labels stage).
 void DataStage(const ExperimentPlan& plan) {
   std::vector<std::string> opened;
   for (const VariantPlan& v : plan.variants) {
-    const std::string key = FindAtPath(v.tree, "data") ? FindAtPath(v.tree, "data")->ToFlow() : "";
-    if (std::find(opened.begin(), opened.end(), key) != opened.end()) continue;
-    opened.push_back(key);
-    for (const char* split : {"train", "val"}) {
-      const DataSplit data = OpenDataSplit(v.config.data(), split);
-      TEFLOW_LOG(kInfo) << "stage data: " << data.description << " <- " << data.location;
+    const ExperimentConfig& c = v.config;
+    std::vector<std::string> splits = {"train", c.eval().split()};
+    if (c.train().validation().every() > 0) splits.push_back(c.train().validation().split());
+    const std::string data = FindAtPath(v.tree, "data") ? FindAtPath(v.tree, "data")->ToFlow() : "";
+    for (const std::string& split : splits) {
+      const std::string key = data + "|" + split;
+      if (std::find(opened.begin(), opened.end(), key) != opened.end()) continue;
+      opened.push_back(key);
+      const DataSplit opened_split = OpenDataSplit(c.data(), split);
+      TEFLOW_LOG(kInfo) << "stage data: " << opened_split.description << " <- "
+                        << opened_split.location;
     }
   }
 }
