@@ -5,9 +5,9 @@
 # SeFlow++ DeFlowPP), and ZeroFlow's distillation of a teacher's flows into DeltaFlow (the paper's
 # ZeroFlow row distils NSFP into FastFlow3D; here the teacher is ICP-Flow except on the paper profile).
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
-# The `baselines` profile extends the cpu profile (its data, model and training: 8 epochs since
-# 2026-12-23, 3 before) and scores every row on the same 8 val frames (t >= 3, spread evenly), so the
-# solvers (minutes per frame on 2 cores) fit beside the learned rows: about 33 minutes for all eight.
+# The `baselines` profile extends the cpu profile (its data, model and training) and scores every
+# row on the same 8 val frames (t >= 3, spread evenly over the val scenes), so the solvers (minutes
+# per frame on 2 cores) fit beside the learned rows (timings: docs/experiments.md).
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
