@@ -12,7 +12,7 @@ profiles:
     model.options.voxel_size: [0.6, 0.6, 0.375]   # z: 16 voxels, the least four stride-2 levels keep
     model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]
     model.options.planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]
-  cpu:                            # the main job on a 2-core laptop: ~6 minutes per variant
+  cpu:                            # the main job on a 2-core laptop: minutes per variant
     data.source: synth:cpu
     data.train_scenes: 16         # scenes 0-15; at equal steps 16 scenes learn more than 8 (docs/experiments.md)
     data.val_scenes: 6            # scenes 16-21, scored; they hold moving large vehicles (OTHER)

@@ -451,14 +451,17 @@ void ConfigStage(const ExperimentPlan& plan, const RunOptions& options) {
 }
 
 // Stage data (rank 0): open (and for synthetic sources generate) the train and eval splits of every
-// distinct data section, and the split best.pt is chosen on where that is another one (a select
-// split without scenes is refused here, before the labels stage).
-void DataStage(const ExperimentPlan& plan) {
+// distinct data section, and, for a variant that trains here, the split best.pt is chosen on where
+// that is another one (a select split without scenes is refused here, before the labels stage;
+// solvers and --evaluate-only choose no best.pt and need none).
+void DataStage(const ExperimentPlan& plan, const Registry& registry, bool evaluate_only) {
   std::vector<std::string> opened;
   for (const VariantPlan& v : plan.variants) {
     const ExperimentConfig& c = v.config;
     std::vector<std::string> splits = {"train", c.eval().split()};
-    if (c.train().validation().every() > 0) splits.push_back(c.train().validation().split());
+    const bool trains = !evaluate_only && !IsSolverVariant(c, registry);
+    if (trains && c.train().validation().every() > 0)
+      splits.push_back(c.train().validation().split());
     const std::string data = FindAtPath(v.tree, "data") ? FindAtPath(v.tree, "data")->ToFlow() : "";
     for (const std::string& split : splits) {
       const std::string key = data + "|" + split;
@@ -590,7 +593,7 @@ int RunExperiment(const ExperimentPlan& plan,
   // that fails ends the wait at once), then read the caches; all ranks share the labelling.
   if (lead) {
     ConfigStage(plan, options);
-    DataStage(plan);
+    DataStage(plan, registry, evaluate_only);
   }
   if (group) group->Barrier(kStageWait);  // configurations and data are ready
   if (!evaluate_only) LabelsStage(plan, registry, group);
