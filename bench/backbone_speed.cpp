@@ -4,6 +4,7 @@
 //   backbone_speed [--backbone deltaflow|flow4d] [--config cpu|paper] [--repeats N] [--threads N]
 //                  [--preset av2|cpu] [--batch N] [--keep-ground] [--conv fused|gemm]
 //                  [--bn fused|plain] [--isa auto|generic|avx2|avx512] [--compare] [--families]
+//                  [--ops]
 // Window(s): target frames 4, 5, … (3 past frames, 5 frames as in the paper) of scene 0 of the
 // synthetic preset (seed 42069; `av2` by default, `cpu` for the cpu profile's world), ground
 // removed (kept with --keep-ground), cropped to the configuration's range. `cpu` and `paper` are
@@ -79,11 +80,14 @@ int main(int argc, char** argv) {
   std::string backbone = "deltaflow", config = "cpu", preset = "av2", conv = "fused", bn = "fused",
               isa = "auto";
   int repeats = 3, threads = 2, batch_size = 1;
-  bool keep_ground = false, compare = false, families = false;
+  bool keep_ground = false, compare = false, families = false, ops = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--keep-ground" || a == "--compare" || a == "--families") {
-      (a == "--keep-ground" ? keep_ground : a == "--compare" ? compare : families) = true;
+    if (a == "--keep-ground" || a == "--compare" || a == "--families" || a == "--ops") {
+      (a == "--keep-ground" ? keep_ground
+       : a == "--compare"   ? compare
+       : a == "--families"  ? families
+                            : ops) = true;
       continue;
     }
     if (i + 1 >= argc) {
@@ -246,17 +250,20 @@ int main(int argc, char** argv) {
         2.0 * static_cast<double>(prof.macs) * 1e-9,
         2.0 * static_cast<double>(prof.macs) / train_s * 1e-9,
         100.0 * 2.0 * static_cast<double>(prof.macs) / train_s * 1e-9 / gemm_rate);
-    if (families) {
-      const auto ms = teflow_bench::ProfileOpFamilies(train_pass);
+    for (bool by_name : {false, true}) {
+      if (!(by_name ? ops : families)) continue;
+      const auto ms = teflow_bench::ProfileOpFamilies(train_pass, by_name);
       double sum = 0;
       for (const auto& [name, t] : ms) sum += t;
-      std::printf("op families of one profiled forward + backward (self time, %.1f ms in all):\n",
+      std::printf("%s of one profiled forward + backward (self time, %.1f ms in all):\n",
+                  by_name ? "ops (the 20 slowest)" : "op families",
                   sum);
       std::vector<std::pair<double, std::string>> order;
       for (const auto& [name, t] : ms) order.push_back({t, name});
       std::sort(order.rbegin(), order.rend());
+      if (by_name && order.size() > 20) order.resize(20);
       for (const auto& [t, name] : order)
-        std::printf("  %-20s %8.1f ms  %5.1f %%\n", name.c_str(), t, 100.0 * t / sum);
+        std::printf("  %-40s %8.1f ms  %5.1f %%\n", name.c_str(), t, 100.0 * t / sum);
     }
   }
   if (compare) {

@@ -31,9 +31,10 @@ inline std::string OpFamily(const std::string& name) {
   return "other";
 }
 
-/// Milliseconds of self time per family of what `f()` runs (its own thread's records).
+/// Milliseconds of self time per family of what `f()` runs (its own thread's records); with
+/// `by_name`, per op or scope name instead (a teflow scope still counts as one name).
 template <class F>
-std::map<std::string, double> ProfileOpFamilies(F f) {
+std::map<std::string, double> ProfileOpFamilies(F f, bool by_name = false) {
   namespace prof = torch::autograd::profiler;
   prof::enableProfilerLegacy(
       torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));
@@ -53,10 +54,11 @@ std::map<std::string, double> ProfileOpFamilies(F f) {
         if (!stack.empty() && stack.back().scope) {
           stack.push_back({stack.back().family, true, e.cpuUs(), 0.0});
         } else {
-          const std::string family = OpFamily(name);
+          const std::string family = by_name ? name : OpFamily(name);
           // A teflow record scope, or the autograd node of a teflow function (its backward).
-          const bool scope = name.rfind("teflow::", 0) == 0 || family == "sparse_conv" ||
-                             family == "batch_norm_relu";
+          const std::string kind = OpFamily(name);
+          const bool scope =
+              name.rfind("teflow::", 0) == 0 || kind == "sparse_conv" || kind == "batch_norm_relu";
           stack.push_back({family, scope, e.cpuUs(), 0.0});
         }
       } else if (e.kind() == prof::EventKind::PopRange && !stack.empty()) {

@@ -2,7 +2,8 @@
 // batch_norm, add and relu (the same layer with fusion off): values, running statistics,
 // num_batches_tracked and the gradients of x, γ, β and the residual, in training and eval mode,
 // with and without a residual, at the backbones' widths, and for a channel whose mean is far
-// larger than its spread (the one-pass variance).
+// larger than its spread (the one-pass variance); and forward_relu_segments (row ranges with
+// their own statistics, one call) against forward_relu called once per range.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -16,21 +17,28 @@ struct Outcome {
   torch::Tensor y, dx, dweight, dbias, dresidual, running_mean, running_var, batches;
 };
 
+// A layer with γ, β and running statistics drawn from seed 5 (the same for every call).
+SparseBatchNorm SeededLayer(int64_t c,
+                            double eps = 1e-5,
+                            double momentum = 0.1,
+                            bool per_window = false) {
+  torch::manual_seed(5);
+  SparseBatchNorm bn(c, eps, momentum, per_window);
+  torch::NoGradGuard no_grad;
+  bn->bn->weight.uniform_(0.5, 1.5);
+  bn->bn->bias.uniform_(-0.5, 0.5);
+  bn->bn->running_mean.uniform_(-1, 1);
+  bn->bn->running_var.uniform_(0.5, 2);
+  return bn;
+}
+
 Outcome Normalise(bool fused,
                   bool training,
                   const torch::Tensor& x0,
                   const torch::Tensor& residual0,
                   const torch::Tensor& probe) {
   teflow::sparse::SetFusedNormalisation(fused);
-  torch::manual_seed(5);
-  SparseBatchNorm bn(x0.size(1));
-  {
-    torch::NoGradGuard no_grad;
-    bn->bn->weight.uniform_(0.5, 1.5);
-    bn->bn->bias.uniform_(-0.5, 0.5);
-    bn->bn->running_mean.uniform_(-1, 1);
-    bn->bn->running_var.uniform_(0.5, 2);
-  }
+  SparseBatchNorm bn = SeededLayer(x0.size(1));
   bn->train(training);
   torch::Tensor x = x0.clone().requires_grad_(true);
   torch::Tensor residual =
@@ -99,15 +107,7 @@ TEST(BatchNormRelu, FusedStaysExactAtManySitesAgainstFloat64) {
     const torch::Tensor r = torch::randn({n, c});
     const torch::Tensor probe = torch::randn({n, c});
     const Outcome fused = Normalise(true, true, x, r, probe);
-    torch::manual_seed(5);
-    SparseBatchNorm bn(c);
-    {
-      torch::NoGradGuard no_grad;
-      bn->bn->weight.uniform_(0.5, 1.5);
-      bn->bn->bias.uniform_(-0.5, 0.5);
-      bn->bn->running_mean.uniform_(-1, 1);
-      bn->bn->running_var.uniform_(0.5, 2);
-    }
+    SparseBatchNorm bn = SeededLayer(c);
     bn->to(torch::kFloat64);
     bn->train();
     teflow::sparse::SetFusedNormalisation(false);
@@ -136,15 +136,7 @@ TEST(BatchNormRelu, ALargeMeanKeepsTheVarianceExact) {
   torch::manual_seed(3);
   const torch::Tensor x = torch::randn({5000, 8}) * 0.01 + 1000.0;
   const torch::Tensor probe = torch::randn({5000, 8});
-  torch::manual_seed(5);
-  SparseBatchNorm probe_layer(8);  // the running statistics Run starts from
-  {
-    torch::NoGradGuard no_grad;
-    probe_layer->bn->weight.uniform_(0.5, 1.5);
-    probe_layer->bn->bias.uniform_(-0.5, 0.5);
-    probe_layer->bn->running_mean.uniform_(-1, 1);
-    probe_layer->bn->running_var.uniform_(0.5, 2);
-  }
+  SparseBatchNorm probe_layer = SeededLayer(8);  // the running statistics Run starts from
   const Outcome fused = Normalise(true, true, x, torch::Tensor(), probe);
   // running_var ← 0.9·running_var + 0.1·unbiased batch variance, the variance in float64 of the
   // same float32 values (σ² = 1e-4 beside μ² = 1e6: a naive Σx² − Nμ² in float loses it all).
@@ -169,6 +161,77 @@ TEST(BatchNormRelu, TooFewRowsAndEmptyInputsUseThePlainPath) {
   EXPECT_EQ(y.sizes(), one.sizes());
   EXPECT_GE(y.min().item<float>(), 0.0f);
   EXPECT_EQ(bn->forward_relu(torch::zeros({0, 4})).size(0), 0);
+}
+
+// Row ranges with their own statistics in one call (the pillar encoder's frames) against the
+// plain layer called once per range in turn: the ranges' order sets the running statistics, a
+// range of one row (training) or none takes the running statistics as they stand. (The one-row
+// range comes last: LibTorch's eval-mode batch norm reads the running variance again in its
+// backward, so a later range's update would change that range's reference gradient; the fused
+// function keeps the statistics it normalised with.)
+TEST(BatchNormRelu, SegmentsEqualOneCallPerSegment) {
+  const std::vector<int64_t> rows = {3001, 0, 50, 2000, 2, 1};
+  int64_t n = 0;
+  for (int64_t r : rows) n += r;
+  for (bool training : {true, false}) {
+    for (int64_t c : {8, 3}) {
+      torch::manual_seed(c + 100);
+      // Each range with its own mean and spread, so per-range statistics differ from pooled ones.
+      std::vector<torch::Tensor> parts;
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        parts.push_back(torch::randn({rows[k], c}) * (1.0 + static_cast<double>(k)) +
+                        static_cast<double>(k) - 2.0);
+      const torch::Tensor x0 = torch::cat(parts);
+      const torch::Tensor probe = torch::randn({n, c});
+      Outcome got[2];
+      for (bool segmented : {true, false}) {
+        SparseBatchNorm bn = SeededLayer(c, 1e-3, 0.01, /*per_window=*/true);
+        bn->train(training);
+        torch::Tensor x = x0.clone().requires_grad_(true);
+        torch::Tensor y;
+        if (segmented) {
+          y = bn->forward_relu_segments(x, rows);
+        } else {  // LibTorch's ops, one call per range
+          teflow::sparse::SetFusedNormalisation(false);
+          std::vector<torch::Tensor> ys;
+          int64_t first = 0;
+          for (int64_t r : rows) {
+            ys.push_back(bn->forward_relu(x.narrow(0, first, r)));
+            first += r;
+          }
+          y = torch::cat(ys);
+          teflow::sparse::SetFusedNormalisation(true);
+        }
+        (y * probe).sum().backward();
+        got[segmented ? 0 : 1] = {y.detach(),
+                                  x.grad(),
+                                  bn->bn->weight.grad(),
+                                  bn->bn->bias.grad(),
+                                  torch::Tensor(),
+                                  bn->bn->running_mean.clone(),
+                                  bn->bn->running_var.clone(),
+                                  bn->bn->num_batches_tracked.clone()};
+      }
+      const std::string what = std::string(training ? "train" : "eval") + " C=" + std::to_string(c);
+      ExpectNear(got[0].y, got[1].y, what + " y");
+      ExpectNear(got[0].dx, got[1].dx, what + " dx");
+      ExpectNear(got[0].dweight, got[1].dweight, what + " dweight");
+      ExpectNear(got[0].dbias, got[1].dbias, what + " dbias");
+      ExpectNear(got[0].running_mean, got[1].running_mean, what + " running_mean");
+      ExpectNear(got[0].running_var, got[1].running_var, what + " running_var");
+      EXPECT_TRUE(got[0].batches.equal(got[1].batches)) << what;
+      // Four ranges of ≥ 2 rows train: the counter moves four times.
+      EXPECT_EQ(got[0].batches.item<int64_t>(), training ? 4 : 0) << what;
+      // Pooled statistics would give other values: the ranges are really normalised apart.
+      SparseBatchNorm pooled = SeededLayer(c, 1e-3, 0.01, true);
+      if (training) {
+        EXPECT_GT((pooled->forward_relu(x0).detach() - got[0].y).abs().max().item<double>(), 0.1)
+            << what;
+      }
+    }
+  }
+  SparseBatchNorm bn(4, 1e-5, 0.1, true);
+  EXPECT_THROW(bn->forward_relu_segments(torch::randn({5, 4}), {2, 2}), c10::Error);
 }
 
 }  // namespace

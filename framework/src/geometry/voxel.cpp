@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -83,6 +84,18 @@ VoxelIndex::VoxelIndex(const torch::Tensor& coords) : dims_(DimsOf(coords, "coor
   for (int64_t i = 0; i < n; ++i) Insert(k[i], i);
 }
 
+void VoxelIndex::Reserve(int64_t keys) {
+  std::size_t capacity = std::max<std::size_t>(16, keys_.size());
+  while (capacity < static_cast<std::size_t>(2 * keys)) capacity <<= 1;
+  if (capacity == keys_.size()) return;
+  std::vector<int64_t> old_keys = std::move(keys_), old_rows = std::move(rows_);
+  keys_.assign(capacity, -1);
+  rows_.assign(capacity, -1);
+  size_ = 0;
+  for (std::size_t i = 0; i < old_keys.size(); ++i)
+    if (old_keys[i] >= 0) Insert(old_keys[i], old_rows[i]);
+}
+
 void VoxelIndex::Grow() {
   std::vector<int64_t> old_keys = std::move(keys_), old_rows = std::move(rows_);
   const std::size_t capacity = std::max<std::size_t>(16, old_keys.size() * 2);
@@ -148,23 +161,33 @@ Voxelization Voxelize(const torch::Tensor& points,
     if (grid && (*grid)[a] <= 0)
       throw ShapeError("Voxelize: grid[" + std::to_string(a) + "] must be positive");
   }
-  const torch::Tensor p = points.detach().to(torch::kCPU, torch::kFloat64).contiguous();
+  // Coordinates in float64 of the points' values: float32 points are read as they are, any other
+  // type converted to float64 first.
+  const bool is_float = points.scalar_type() == torch::kFloat32;
+  const torch::Tensor p =
+      points.detach().to(torch::kCPU, is_float ? torch::kFloat32 : torch::kFloat64).contiguous();
   const int64_t n = p.size(0);
-  const double* xyz = p.data_ptr<double>();
+  const float* xyz_f = is_float ? p.data_ptr<float>() : nullptr;
+  const double* xyz_d = is_float ? nullptr : p.data_ptr<double>();
   Voxelization out;
   out.point_voxel = torch::empty({n}, torch::kInt64);
   int64_t* pv = out.point_voxel.data_ptr<int64_t>();
   std::vector<int32_t> coords;
   std::vector<int64_t> counts;
   VoxelIndex index(torch::empty({0, 3}, torch::kInt32));
-  constexpr auto kLimit = static_cast<double>(kHalf3);  // the 3-D key range
+  index.Reserve(std::min<int64_t>(n, int64_t{1} << 22));  // grows beyond if needed
+  constexpr auto kLimit = static_cast<double>(kHalf3);    // the 3-D key range
+  double upper[3];
+  for (int a = 0; a < 3; ++a)
+    upper[a] = grid ? std::min(static_cast<double>((*grid)[a]), kLimit) : kLimit;
+  const double lower = grid ? 0.0 : -kLimit;
   for (int64_t i = 0; i < n; ++i) {
     int64_t c[3];
     bool keep = true;
     for (int a = 0; a < 3 && keep; ++a) {
-      const double v = std::floor((xyz[i * 3 + a] - origin[a]) / voxel_size[a]);
-      keep = std::isfinite(v) && v >= -kLimit && v < kLimit &&
-             (!grid || (v >= 0 && v < static_cast<double>((*grid)[a])));
+      const double x = xyz_f != nullptr ? static_cast<double>(xyz_f[i * 3 + a]) : xyz_d[i * 3 + a];
+      const double v = std::floor((x - origin[a]) / voxel_size[a]);
+      keep = v >= lower && v < upper[a];  // false for NaN; ±Inf are outside every range
       c[a] = keep ? static_cast<int64_t>(v) : 0;
     }
     if (!keep) {

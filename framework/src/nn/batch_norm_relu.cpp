@@ -33,6 +33,7 @@ struct Lanes;
 template <>
 struct Lanes<4> {
   using V = F4;
+  static constexpr int64_t kWidth = 4;
   static V Load(const float* p) {
     V v;
     std::memcpy(&v, p, sizeof v);
@@ -47,6 +48,7 @@ struct Lanes<4> {
 template <>
 struct Lanes<1> {
   using V = float;
+  static constexpr int64_t kWidth = 1;
   static V Load(const float* p) { return *p; }
   static void Store(float* p, V v) { *p = v; }
   static V Zero() { return 0.0f; }
@@ -139,6 +141,107 @@ void MeanVariance(
   }
 }
 
+// row(Op, row) for every row of [r0, r1), over parallel row ranges, Op = Lanes<4> where C is a
+// multiple of 4, else Lanes<1>.
+template <class Row>
+void EachRow(int64_t r0, int64_t r1, int64_t c, Row row) {
+  WithLanes(c, [&](auto lanes) {
+    using Op = Lanes<decltype(lanes)::value>;
+    OverRows(r1 - r0, c, [&](int64_t b0, int64_t b1) {
+      for (int64_t r = r0 + b0; r < r0 + b1; ++r) row(Op{}, r);
+    });
+  });
+}
+
+// Normalises rows [r0, r1) of x into y: y = relu((x − μ)·scale + β + residual).
+void NormaliseRows(const float* xp,
+                   const float* rp,
+                   const float* mu,
+                   const float* scale,
+                   const float* beta,
+                   float* yp,
+                   int64_t r0,
+                   int64_t r1,
+                   int64_t c) {
+  EachRow(r0, r1, c, [&](auto op, int64_t row) {
+    using Op = decltype(op);
+    const float* xr = xp + row * c;
+    float* yr = yp + row * c;
+    const float* rr = rp != nullptr ? rp + row * c : nullptr;
+    for (int64_t j = 0; j < c; j += Op::kWidth) {
+      auto v = (Op::Load(xr + j) - Op::Load(mu + j)) * Op::Load(scale + j) + Op::Load(beta + j);
+      if (rr != nullptr) v = v + Op::Load(rr + j);
+      Op::Store(yr + j, Op::Relu(v));
+    }
+  });
+}
+
+// Σ g and Σ g·(x − μ) per channel over rows [r0, r1), g = dy where y > 0.
+void GradientSums(const float* xp,
+                  const float* yp,
+                  const float* dyp,
+                  const float* mu,
+                  int64_t r0,
+                  int64_t r1,
+                  int64_t c,
+                  std::vector<double>& sum_g,
+                  std::vector<double>& sum_gx) {
+  WithLanes(c, [&](auto lanes) {
+    constexpr int kL = decltype(lanes)::value;
+    using Op = Lanes<kL>;
+    ChannelSums(
+        r1 - r0,
+        c,
+        [&](int64_t local, float* sg, float* sgx) {
+          const int64_t row = r0 + local;
+          const float* xr = xp + row * c;
+          const float* yr = yp + row * c;
+          const float* dr = dyp + row * c;
+          for (int64_t j = 0; j < c; j += kL) {
+            const auto g = Op::Where(Op::Load(yr + j), Op::Load(dr + j));
+            Op::Store(sg + j, Op::Load(sg + j) + g);
+            Op::Store(sgx + j, Op::Load(sgx + j) + g * (Op::Load(xr + j) - Op::Load(mu + j)));
+          }
+        },
+        sum_g,
+        sum_gx);
+  });
+}
+
+// dx = scale·(g − a − (x − μ)·b) over rows [r0, r1), and d residual = g where drp is set.
+void InputGradientRows(const float* xp,
+                       const float* yp,
+                       const float* dyp,
+                       const float* mu,
+                       const float* scale,
+                       const float* pa,
+                       const float* pb,
+                       float* dxp,
+                       float* drp,
+                       int64_t r0,
+                       int64_t r1,
+                       int64_t c) {
+  EachRow(r0, r1, c, [&](auto op, int64_t row) {
+    using Op = decltype(op);
+    const float* xr = xp + row * c;
+    const float* yr = yp + row * c;
+    const float* dr = dyp + row * c;
+    float* out = dxp + row * c;
+    float* res = drp != nullptr ? drp + row * c : nullptr;
+    for (int64_t j = 0; j < c; j += Op::kWidth) {
+      const auto g = Op::Where(Op::Load(yr + j), Op::Load(dr + j));
+      Op::Store(out + j,
+                Op::Load(scale + j) * (g - Op::Load(pa + j) -
+                                       (Op::Load(xr + j) - Op::Load(mu + j)) * Op::Load(pb + j)));
+      if (res != nullptr) Op::Store(res + j, g);
+    }
+  });
+}
+
+// Segments of rows, each normalised with its own statistics (batch_norm_relu.hpp). A segment
+// "trains" (batch statistics, running statistics updated) when training and it has ≥ 2 rows;
+// otherwise it is normalised with the running statistics as they stand after the segments before
+// it. stats [S, 3, C] float32: μ, invstd, scale per segment.
 class BatchNormReluFunction : public torch::autograd::Function<BatchNormReluFunction> {
  public:
   static torch::Tensor forward(AutogradContext* ctx,
@@ -148,70 +251,56 @@ class BatchNormReluFunction : public torch::autograd::Function<BatchNormReluFunc
                                const torch::Tensor& residual_in,
                                torch::Tensor running_mean,
                                torch::Tensor running_var,
+                               std::vector<int64_t> segments,
                                bool training,
                                double momentum,
                                double eps) {
     const torch::Tensor x = x_in.contiguous();
-    const int64_t n = x.size(0), c = x.size(1);
-    std::vector<double> mean, var;
-    if (training) {
-      MeanVariance(x.data_ptr<float>(), n, c, mean, var);
-      torch::NoGradGuard no_grad;
-      const torch::Tensor m = torch::tensor(mean, torch::kFloat64).to(torch::kFloat32);
-      const torch::Tensor v = torch::tensor(var, torch::kFloat64) *
-                              (static_cast<double>(n) / static_cast<double>(n - 1));
-      running_mean.mul_(1.0 - momentum).add_(m, momentum);
-      running_var.mul_(1.0 - momentum).add_(v.to(torch::kFloat32), momentum);
-    } else {
-      const torch::Tensor rm = running_mean.to(torch::kFloat64).contiguous(),
-                          rv = running_var.to(torch::kFloat64).contiguous();
-      mean.assign(rm.data_ptr<double>(), rm.data_ptr<double>() + c);
-      var.assign(rv.data_ptr<double>(), rv.data_ptr<double>() + c);
-    }
-    // Per channel (float32 [C] each): μ, invstd = 1/√(σ² + eps), scale = γ·invstd.
-    torch::Tensor stats = torch::empty({3, c}, torch::kFloat32);
+    const int64_t c = x.size(1);
+    const auto count = static_cast<int64_t>(segments.size());
+    torch::Tensor stats = torch::empty({count, 3, c}, torch::kFloat32);
+    std::vector<int64_t> trained(segments.size(), 0);
     const torch::Tensor gamma = weight.to(torch::kFloat32).contiguous(),
                         b = bias.to(torch::kFloat32).contiguous();
-    const float* b_ptr = b.data_ptr<float>();
-    {
-      float* s = stats.data_ptr<float>();
+    torch::Tensor y = torch::empty_like(x);
+    const torch::Tensor residual =
+        residual_in.numel() > 0 ? residual_in.contiguous() : torch::Tensor();
+    const float* xp = x.data_ptr<float>();
+    const float* rp = residual.defined() ? residual.data_ptr<float>() : nullptr;
+    float* yp = y.data_ptr<float>();
+    int64_t r0 = 0;
+    for (int64_t k = 0; k < count; ++k) {
+      const int64_t n = segments[k], r1 = r0 + n;
+      std::vector<double> mean, var;
+      if (training && n >= 2) {
+        trained[k] = 1;
+        MeanVariance(xp + r0 * c, n, c, mean, var);
+        torch::NoGradGuard no_grad;
+        const torch::Tensor m = torch::tensor(mean, torch::kFloat64).to(torch::kFloat32);
+        const torch::Tensor v = torch::tensor(var, torch::kFloat64) *
+                                (static_cast<double>(n) / static_cast<double>(n - 1));
+        running_mean.mul_(1.0 - momentum).add_(m, momentum);
+        running_var.mul_(1.0 - momentum).add_(v.to(torch::kFloat32), momentum);
+      } else {
+        const torch::Tensor rm = running_mean.to(torch::kFloat64).contiguous(),
+                            rv = running_var.to(torch::kFloat64).contiguous();
+        mean.assign(rm.data_ptr<double>(), rm.data_ptr<double>() + c);
+        var.assign(rv.data_ptr<double>(), rv.data_ptr<double>() + c);
+      }
+      // Per channel (float32 [C] each): μ, invstd = 1/√(σ² + eps), scale = γ·invstd.
+      float* s = stats.data_ptr<float>() + k * 3 * c;
       for (int64_t j = 0; j < c; ++j) {
         const double invstd = 1.0 / std::sqrt(var[j] + eps);
         s[j] = static_cast<float>(mean[j]);
         s[c + j] = static_cast<float>(invstd);
         s[2 * c + j] = static_cast<float>(static_cast<double>(gamma.data_ptr<float>()[j]) * invstd);
       }
-    }
-    torch::Tensor y = torch::empty_like(x);
-    const torch::Tensor residual =
-        residual_in.numel() > 0 ? residual_in.contiguous() : torch::Tensor();
-    {
-      const float* xp = x.data_ptr<float>();
-      const float* rp = residual.defined() ? residual.data_ptr<float>() : nullptr;
-      const float* mu = stats.data_ptr<float>();
-      const float* scale = mu + 2 * c;
-      const float* beta = b_ptr;
-      float* yp = y.data_ptr<float>();
-      WithLanes(c, [&](auto lanes) {
-        constexpr int kL = decltype(lanes)::value;
-        using Op = Lanes<kL>;
-        OverRows(n, c, [&](int64_t r0, int64_t r1) {
-          for (int64_t row = r0; row < r1; ++row) {
-            const float* xr = xp + row * c;
-            float* yr = yp + row * c;
-            const float* rr = rp != nullptr ? rp + row * c : nullptr;
-            for (int64_t j = 0; j < c; j += kL) {
-              auto v =
-                  (Op::Load(xr + j) - Op::Load(mu + j)) * Op::Load(scale + j) + Op::Load(beta + j);
-              if (rr != nullptr) v = v + Op::Load(rr + j);
-              Op::Store(yr + j, Op::Relu(v));
-            }
-          }
-        });
-      });
+      NormaliseRows(xp, rp, s, s + 2 * c, b.data_ptr<float>(), yp, r0, r1, c);
+      r0 = r1;
     }
     ctx->save_for_backward({x, y, stats});
-    ctx->saved_data["training"] = training;
+    ctx->saved_data["segments"] = segments;
+    ctx->saved_data["trained"] = trained;
     ctx->saved_data["residual"] = residual.defined();
     return y;
   }
@@ -221,80 +310,47 @@ class BatchNormReluFunction : public torch::autograd::Function<BatchNormReluFunc
     const torch::Tensor& x = saved[0];
     const torch::Tensor& y = saved[1];
     const torch::Tensor& stats = saved[2];
-    const bool training = ctx->saved_data["training"].toBool();
+    const std::vector<int64_t> segments = ctx->saved_data["segments"].toIntVector();
+    const std::vector<int64_t> trained = ctx->saved_data["trained"].toIntVector();
     const torch::Tensor dy = grad_outputs[0].contiguous();
-    const int64_t n = x.size(0), c = x.size(1);
+    const int64_t c = x.size(1);
     const float* xp = x.data_ptr<float>();
     const float* yp = y.data_ptr<float>();
     const float* dyp = dy.data_ptr<float>();
-    const float* mu = stats.data_ptr<float>();
-    const float* invstd = mu + c;
-    const float* scale = mu + 2 * c;
-    // Σ g and Σ g·(x − μ) per channel, g = dy where y > 0.
-    std::vector<double> sum_g, sum_gx;
-    WithLanes(c, [&](auto lanes) {
-      constexpr int kL = decltype(lanes)::value;
-      using Op = Lanes<kL>;
-      ChannelSums(
-          n,
-          c,
-          [&](int64_t row, float* sg, float* sgx) {
-            const float* xr = xp + row * c;
-            const float* yr = yp + row * c;
-            const float* dr = dyp + row * c;
-            for (int64_t j = 0; j < c; j += kL) {
-              const auto g = Op::Where(Op::Load(yr + j), Op::Load(dr + j));
-              Op::Store(sg + j, Op::Load(sg + j) + g);
-              Op::Store(sgx + j, Op::Load(sgx + j) + g * (Op::Load(xr + j) - Op::Load(mu + j)));
-            }
-          },
-          sum_g,
-          sum_gx);
-    });
-    torch::Tensor grad_bias = torch::tensor(sum_g, torch::kFloat64).to(torch::kFloat32);
-    torch::Tensor grad_weight =
-        (torch::tensor(sum_gx, torch::kFloat64) * stats[1].to(torch::kFloat64)).to(torch::kFloat32);
-    // dx = scale·(g − a − (x − μ)·b) with a = Σg/N, b = invstd²·Σg(x − μ)/N in training, 0 in eval.
-    std::vector<float> a(static_cast<std::size_t>(c), 0.0f), b(static_cast<std::size_t>(c), 0.0f);
-    if (training) {
-      for (int64_t j = 0; j < c; ++j) {
-        a[j] = static_cast<float>(sum_g[j] / static_cast<double>(n));
-        b[j] = static_cast<float>(static_cast<double>(invstd[j]) * invstd[j] * sum_gx[j] /
-                                  static_cast<double>(n));
-      }
-    }
     const bool want_residual = ctx->saved_data["residual"].toBool() && ctx->needs_input_grad(3);
     torch::Tensor dx = torch::empty_like(x);
     torch::Tensor dres = want_residual ? torch::empty_like(x) : torch::Tensor();
     float* dxp = dx.data_ptr<float>();
     float* drp = want_residual ? dres.data_ptr<float>() : nullptr;
-    const float* pa = a.data();
-    const float* pb = b.data();
-    WithLanes(c, [&](auto lanes) {
-      constexpr int kL = decltype(lanes)::value;
-      using Op = Lanes<kL>;
-      OverRows(n, c, [&](int64_t r0, int64_t r1) {
-        for (int64_t row = r0; row < r1; ++row) {
-          const float* xr = xp + row * c;
-          const float* yr = yp + row * c;
-          const float* dr = dyp + row * c;
-          float* out = dxp + row * c;
-          float* res = drp != nullptr ? drp + row * c : nullptr;
-          for (int64_t j = 0; j < c; j += kL) {
-            const auto g = Op::Where(Op::Load(yr + j), Op::Load(dr + j));
-            Op::Store(
-                out + j,
-                Op::Load(scale + j) * (g - Op::Load(pa + j) -
-                                       (Op::Load(xr + j) - Op::Load(mu + j)) * Op::Load(pb + j)));
-            if (res != nullptr) Op::Store(res + j, g);
-          }
+    std::vector<double> grad_beta(static_cast<std::size_t>(c), 0.0),
+        grad_gamma(static_cast<std::size_t>(c), 0.0);
+    int64_t r0 = 0;
+    for (std::size_t k = 0; k < segments.size(); ++k) {
+      const int64_t n = segments[k], r1 = r0 + n;
+      const float* mu = stats.data_ptr<float>() + static_cast<int64_t>(k) * 3 * c;
+      const float* invstd = mu + c;
+      const float* scale = mu + 2 * c;
+      std::vector<double> sum_g, sum_gx;
+      GradientSums(xp, yp, dyp, mu, r0, r1, c, sum_g, sum_gx);
+      // dβ = Σ g, dγ = Σ g·x̂; a = Σg/N, b = invstd²·Σg(x − μ)/N for a trained segment, else 0.
+      std::vector<float> a(static_cast<std::size_t>(c), 0.0f), b(static_cast<std::size_t>(c), 0.0f);
+      for (int64_t j = 0; j < c; ++j) {
+        grad_beta[j] += sum_g[j];
+        grad_gamma[j] += sum_gx[j] * static_cast<double>(invstd[j]);
+        if (trained[k] != 0) {
+          a[j] = static_cast<float>(sum_g[j] / static_cast<double>(n));
+          b[j] = static_cast<float>(static_cast<double>(invstd[j]) * invstd[j] * sum_gx[j] /
+                                    static_cast<double>(n));
         }
-      });
-    });
+      }
+      InputGradientRows(xp, yp, dyp, mu, scale, a.data(), b.data(), dxp, drp, r0, r1, c);
+      r0 = r1;
+    }
     return {dx,
-            grad_weight,
-            grad_bias,
+            torch::tensor(grad_gamma, torch::kFloat64).to(torch::kFloat32),
+            torch::tensor(grad_beta, torch::kFloat64).to(torch::kFloat32),
             dres,
+            torch::Tensor(),
             torch::Tensor(),
             torch::Tensor(),
             torch::Tensor(),
@@ -311,6 +367,7 @@ torch::Tensor FusedBatchNormRelu(const torch::Tensor& x,
                                  const torch::Tensor& residual,
                                  torch::Tensor& running_mean,
                                  torch::Tensor& running_var,
+                                 const std::vector<int64_t>& segments,
                                  bool training,
                                  double momentum,
                                  double eps) {
@@ -324,6 +381,7 @@ torch::Tensor FusedBatchNormRelu(const torch::Tensor& x,
       residual.defined() ? residual : torch::empty({0}, x.options()),
       running_mean,
       running_var,
+      segments,
       training,
       momentum,
       eps);

@@ -13,9 +13,18 @@
 //   dβ = Σ g, dγ = Σ g·x̂, d residual = g,
 //   dx = γ/√(σ² + eps) · (g − Σ g / N − x̂ · Σ g·x̂ / N)   in training,  γ/√(σ² + eps) · g  in eval
 // (one reduction pass, one elementwise pass).
+//
+// `segments` (row counts summing to N) normalise consecutive row ranges each with its own
+// statistics, in order: a segment of ≥ 2 rows in training uses its own μ, σ² and updates the
+// running statistics (so K segments update them K times, as K separate calls would); any other
+// segment uses the running statistics as they stand after the segments before it (eval mode, or
+// fewer than two rows). dγ and dβ sum over the segments. One segment {N} is the plain layer.
 #pragma once
 
 #include <torch/types.h>
+
+#include <cstdint>
+#include <vector>
 
 namespace teflow::sparse {
 
@@ -25,6 +34,7 @@ torch::Tensor FusedBatchNormRelu(const torch::Tensor& x,
                                  const torch::Tensor& residual,
                                  torch::Tensor& running_mean,
                                  torch::Tensor& running_var,
+                                 const std::vector<int64_t>& segments,
                                  bool training,
                                  double momentum,
                                  double eps);

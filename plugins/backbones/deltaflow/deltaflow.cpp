@@ -9,6 +9,7 @@
 //      flow [N_kept, 3] of frame t's kept points (0 for points outside the grid).
 #include <torch/torch.h>
 
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -82,14 +83,21 @@ class DeltaFlow final : public Backbone {
     std::vector<torch::Tensor> coords, delta;
     std::vector<sparse::EncodedFrame> targets;  // frame t of every window
     std::vector<torch::Tensor> target_rows;     // union row of each kept frame-t point
+    // Every window's frames encoded in one pass, per window in the order t+1, t, t−1, …
+    std::vector<torch::Tensor> points;
+    for (const Window& win : batch.windows) {
+      points.push_back(RequireFrame(win, +1, kOwner).points);
+      points.push_back(win.points);
+      for (int k = 1; k < frames; ++k) points.push_back(RequireFrame(win, -k, kOwner).points);
+    }
+    std::vector<sparse::EncodedFrame> all = encoder_->forward_frames(points);
     int64_t offset = 0;
     for (std::size_t s = 0; s < batch.size(); ++s) {
-      const Window& win = batch.windows[s];
-      sparse::EncodedFrame next = encoder_->forward(RequireFrame(win, +1, kOwner).points);
-      std::vector<sparse::EncodedFrame> encoded;
-      encoded.push_back(encoder_->forward(win.points));
-      for (int k = 1; k < frames; ++k)
-        encoded.push_back(encoder_->forward(RequireFrame(win, -k, kOwner).points));
+      const auto first = static_cast<std::ptrdiff_t>(s) * (frames + 1);
+      sparse::EncodedFrame next = std::move(all[first]);
+      std::vector<sparse::EncodedFrame> encoded(
+          std::make_move_iterator(all.begin() + first + 1),
+          std::make_move_iterator(all.begin() + first + 1 + frames));
       sparse::DeltaVoxels d = sparse::ComputeDelta(next, encoded, options_.decay_factor());
       const int64_t size = d.coords.size(0);
       delta.push_back(d.features);

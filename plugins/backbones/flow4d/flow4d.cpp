@@ -70,13 +70,20 @@ class Flow4D final : public Backbone {
     std::vector<torch::Tensor> coords, features;
     std::vector<sparse::EncodedFrame> targets;
     std::vector<torch::Tensor> target_rows;  // row of each kept frame-t point in the 4-D tensor
-    int64_t offset = 0;
-    for (std::size_t s = 0; s < batch.size(); ++s) {
-      const Window& win = batch.windows[s];
+    // Every window's frames encoded in one pass, per window in the order τ = 0, 1, …
+    std::vector<torch::Tensor> points;
+    for (const Window& win : batch.windows) {
       for (int64_t tau = 0; tau < frames; ++tau) {
         const int k = static_cast<int>(target_tau - tau);  // offset of frame τ relative to t
-        const torch::Tensor& points = k == 0 ? win.points : RequireFrame(win, -k, kOwner).points;
-        sparse::EncodedFrame e = encoder_->forward(points);
+        points.push_back(k == 0 ? win.points : RequireFrame(win, -k, kOwner).points);
+      }
+    }
+    std::vector<sparse::EncodedFrame> all = encoder_->forward_frames(points);
+    int64_t offset = 0;
+    for (std::size_t s = 0; s < batch.size(); ++s) {
+      for (int64_t tau = 0; tau < frames; ++tau) {
+        sparse::EncodedFrame e =
+            std::move(all[static_cast<std::size_t>(static_cast<int64_t>(s) * frames + tau)]);
         const int64_t v = e.voxel_coords.size(0);
         coords.push_back(torch::cat({torch::full({v, 1}, static_cast<int32_t>(s), torch::kInt32),
                                      e.voxel_coords,

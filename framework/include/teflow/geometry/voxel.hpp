@@ -34,6 +34,8 @@ class TEFLOW_API VoxelIndex {
 
   /// Row of each coordinate row of `queries` [M, D] (same D), −1 where absent. [M] int64.
   torch::Tensor Lookup(const torch::Tensor& queries) const;
+  /// Room for `keys` keys without growing (the table never shrinks).
+  void Reserve(int64_t keys);
   /// Insert one packed key; returns its row (the existing one, or `row` if new).
   int64_t Insert(int64_t key, int64_t row);
   /// Row of one packed key, −1 if absent.

@@ -9,6 +9,12 @@
 //               this frame's kept points (the reference calls it per sample and frame);
 //   voxel feat  the mean of its points' features.
 // Linear weights are Xavier-uniform (the reference's weights_init).
+//
+// forward_frames encodes several frames in one pass (the backbones' whole batch: every window's
+// frames): the frames are voxelised in parallel, their 9-d inputs go through one linear layer,
+// one batch norm + ReLU with each frame's own statistics (the running statistics updated frame by
+// frame in the order given) and one voxel mean. The values, running statistics and gradients are
+// those of forward called once per frame in that order.
 #pragma once
 
 #include <torch/nn/modules/linear.h>
@@ -16,6 +22,7 @@
 #include <torch/types.h>
 
 #include <cstdint>
+#include <vector>
 
 #include "teflow/core/export.hpp"
 #include "teflow/nn/sparse_batch_norm.hpp"
@@ -36,6 +43,8 @@ class TEFLOW_API PillarFeatureNetImpl : public torch::nn::Module {
   PillarFeatureNetImpl(int64_t channels, VoxelGrid grid);
   /// points [N, 3] on any device (non-finite rows are dropped like out-of-grid ones).
   EncodedFrame forward(const torch::Tensor& points);
+  /// Each frame [N_f, 3] encoded as forward would, in one pass (above); one result per frame.
+  std::vector<EncodedFrame> forward_frames(const std::vector<torch::Tensor>& frames);
   const VoxelGrid& grid() const { return grid_; }
   torch::nn::Linear linear{nullptr};
   SparseBatchNorm norm{nullptr};  ///< BatchNorm1d that tolerates a single row

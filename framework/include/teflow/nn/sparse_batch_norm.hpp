@@ -15,6 +15,7 @@
 #include <torch/nn/pimpl.h>
 
 #include <cstdint>
+#include <vector>
 
 #include "teflow/core/export.hpp"
 #include "teflow/nn/sparse_tensor.hpp"
@@ -36,6 +37,12 @@ class TEFLOW_API SparseBatchNormImpl : public torch::nn::Module {
   torch::Tensor forward_relu(const torch::Tensor& features,
                              const torch::Tensor& residual = torch::Tensor());
   SparseTensor forward_relu(const SparseTensor& x) { return x.Replace(forward_relu(x.features)); }
+  /// relu(BN(rows)) of consecutive row ranges (`rows`: their counts, summing to features.size(0)),
+  /// each range with its own statistics, in order: the same values, running statistics and
+  /// gradients as forward_relu called once per range in turn (the pillar encoder's frames, one
+  /// call for all of them). Not for a synchronised layer (per_window only).
+  torch::Tensor forward_relu_segments(const torch::Tensor& features,
+                                      const std::vector<int64_t>& rows);
   bool per_window() const { return per_window_; }
   torch::nn::BatchNorm1d bn{nullptr};
 
