@@ -21,7 +21,7 @@ ClusterSupervision Record(int64_t cluster, std::array<double, 3> target, bool ha
 // Points 0–3: object 5, truth (1, 0, 0), labelled dynamic, cluster 1. Points 4–5: truth zero
 // (objects 6 and 0), labelled dynamic, cluster 2 (not moving: a label false positive). Points 6–7:
 // object 7 moving (0.5, 0, 0) but labelled static. Points 8–9: static and labelled static; point
-// 9's ground truth is invalid.
+// 9's ground truth is invalid. Object 5 is a car (AV2 REGULAR_VEHICLE, 19), the rest background.
 Window First() {
   Window w;
   w.scene = "s";
@@ -34,7 +34,7 @@ Window First() {
   w.gt_valid = torch::ones({10}, torch::kBool);
   w.gt_valid[9] = false;
   w.gt_instance = torch::tensor({5, 5, 5, 5, 6, 0, 7, 7, 0, 0}, torch::kInt64);
-  w.gt_category = torch::zeros({10}, torch::kInt64);
+  w.gt_category = torch::tensor({19, 19, 19, 0, 0, 0, 16, 16, 0, 0}, torch::kInt64);
   w.dynamic = torch::tensor({1, 1, 1, 1, 1, 1, 0, 0, 0, 0}, torch::kBool);
   w.cluster = torch::tensor({1, 1, 1, 1, 2, 2, 0, 0, 0, 0}, torch::kInt64);
   return w;
@@ -50,7 +50,7 @@ Window Second() {
   w.gt_flow.select(1, 0).fill_(1.1);
   w.gt_valid = torch::ones({4}, torch::kBool);
   w.gt_instance = torch::full({4}, 5, torch::kInt64);
-  w.gt_category = torch::zeros({4}, torch::kInt64);
+  w.gt_category = torch::full({4}, 19, torch::kInt64);
   w.dynamic = torch::ones({4}, torch::kBool);
   w.cluster = torch::ones({4}, torch::kInt64);
   return w;
@@ -93,6 +93,19 @@ TEST(TargetQuality, EqualsTheHandComputedCase) {
   EXPECT_TRUE(q.note.empty());
   EXPECT_NEAR(q.Values().at("labels.dynamic_accuracy"), 0.8, 1e-9);
   EXPECT_NE(q.ToJson().find("\"targets.epe_median\""), std::string::npos);
+  // By class: object 5's clusters are cars (three of four points in the first window, all in the
+  // second), the only moving clusters; the label false positive (cluster 2) is background, not
+  // moving, and counts nowhere.
+  EXPECT_EQ(q.samples[0].meta_class, static_cast<int>(MetaClass::kCar));
+  EXPECT_EQ(q.samples[1].meta_class, static_cast<int>(MetaClass::kBackground));
+  EXPECT_EQ(q.moving_by_class[static_cast<std::size_t>(MetaClass::kCar)], 2);
+  EXPECT_NEAR(
+      q.epe_median_by_class[static_cast<std::size_t>(MetaClass::kCar)], 0.5 * (e1 + e2), 1e-6);
+  EXPECT_NEAR(q.Values().at("targets.car.epe_mean"), 0.5 * (e1 + e2), 1e-6);
+  EXPECT_EQ(q.moving_by_class[static_cast<std::size_t>(MetaClass::kPedestrian)], 0);
+  EXPECT_TRUE(std::isnan(q.Values().at("targets.pedestrian.epe_median")));
+  EXPECT_EQ(TargetQualityByClass(q), "car 2: 0.366 / 0.366");
+  EXPECT_NE(q.ToJson().find("\"class\": \"car\""), std::string::npos);
 }
 
 TEST(TargetQuality, WindowsWithoutGroundTruthGiveANoteNotNumbers) {

@@ -495,6 +495,9 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   for (const char* v : {"internal_only  ", "external_only  ", "both  "})
     EXPECT_NE(measured.output.find(v), std::string::npos) << v;
   EXPECT_TRUE(fs::exists(dir / "targets/ablate_pool/both/targets.json"));
+  EXPECT_NE(measured.output.find("by class of the object a cluster mostly covers"),
+            std::string::npos)
+      << measured.output;
   const Result oracle =
       RunCommand(targets + " --variant both --set 'labels.chain=[{name: ground_truth}]'");
   ASSERT_EQ(oracle.code, 0) << oracle.output;

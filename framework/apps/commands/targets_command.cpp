@@ -100,6 +100,11 @@ class TargetsCommand : public Command {
       std::cout << std::setw(static_cast<int>(width)) << rows[i].first
                 << teflow::TargetQualityLine(rows[i].second) << tail << "\n";
     }
+    std::cout << "by class of the object a cluster mostly covers (moving clusters: count, median "
+                 "/ mean EPE):\n";
+    for (const auto& row : rows)
+      std::cout << "  " << std::setw(static_cast<int>(width)) << row.first
+                << teflow::TargetQualityByClass(row.second) << "\n";
     for (const auto& row : rows)
       if (!row.second.note.empty())
         std::cout << "  " << row.first << ": " << row.second.note << "\n";

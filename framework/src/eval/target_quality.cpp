@@ -66,6 +66,8 @@ void TargetQualityAccumulator::Add(const Window& w,
   const torch::Tensor instance = w.gt_instance.defined()
                                      ? w.gt_instance.to(torch::kCPU, torch::kInt64)
                                      : torch::zeros({gt.size(0)}, torch::kInt64);
+  const torch::Tensor category =
+      w.gt_category.defined() ? w.gt_category.to(torch::kCPU, torch::kInt64) : torch::Tensor();
   const torch::Tensor clustered = DynamicClusterMask(w).to(torch::kCPU);
   // Labels.
   if (w.dynamic.defined()) {
@@ -109,6 +111,11 @@ void TargetQualityAccumulator::Add(const Window& w,
     const torch::Tensor of = instance.index({members});
     const auto [values, inverse, counts] = at::_unique2(of, true, false, true);
     s.object = values[counts.argmax()].item<int64_t>();
+    if (category.defined()) {
+      const auto [kinds, unused, kind_counts] =
+          at::_unique2(category.index({members}), true, false, true);
+      s.meta_class = Av2MetaClass(static_cast<int>(kinds[kind_counts.argmax()].item<int64_t>()));
+    }
     s.has_target = true;
     s.target = r.target;
     s.error = Norm(Difference(s.target, s.truth));
@@ -143,6 +150,15 @@ TargetQuality TargetQualityAccumulator::Result() const {
   q.share_over_1m =
       error.empty() ? kNaN : static_cast<double>(over) / static_cast<double>(error.size());
   q.not_moving_target_median = Median(not_moving);
+  std::array<std::vector<double>, kMetaClassCount> by_class;
+  for (const ClusterTargetSample& s : q.samples)
+    if (s.moving && s.meta_class >= 0)
+      by_class[static_cast<std::size_t>(s.meta_class)].push_back(s.error);
+  for (std::size_t k = 0; k < by_class.size(); ++k) {
+    q.moving_by_class[k] = static_cast<int64_t>(by_class[k].size());
+    q.epe_median_by_class[k] = Median(by_class[k]);
+    q.epe_mean_by_class[k] = Mean(by_class[k]);
+  }
   // Frame-to-frame change of the same object (moving clusters; one sample per object and frame:
   // the object's largest cluster).
   std::map<std::pair<std::string, int64_t>, std::map<int64_t, const ClusterTargetSample*>> tracks;
@@ -175,21 +191,29 @@ TargetQuality TargetQualityAccumulator::Result() const {
 }
 
 std::map<std::string, double> TargetQuality::Values() const {
-  return {{"targets.clusters", static_cast<double>(clusters)},
-          {"targets.moving", static_cast<double>(moving)},
-          {"targets.without_target", static_cast<double>(without_target)},
-          {"targets.not_moving", static_cast<double>(not_moving)},
-          {"targets.epe_median", epe_median},
-          {"targets.epe_mean", epe_mean},
-          {"targets.angle_median_deg", angle_median_deg},
-          {"targets.magnitude_error_median", magnitude_error_median},
-          {"targets.share_over_1m", share_over_1m},
-          {"targets.not_moving_target_median", not_moving_target_median},
-          {"targets.f2f_change", f2f_change},
-          {"targets.truth_f2f_change", truth_f2f_change},
-          {"labels.static_accuracy", static_accuracy},
-          {"labels.dynamic_accuracy", dynamic_accuracy},
-          {"labels.cluster_purity", cluster_purity}};
+  std::map<std::string, double> values = {
+      {"targets.clusters", static_cast<double>(clusters)},
+      {"targets.moving", static_cast<double>(moving)},
+      {"targets.without_target", static_cast<double>(without_target)},
+      {"targets.not_moving", static_cast<double>(not_moving)},
+      {"targets.epe_median", epe_median},
+      {"targets.epe_mean", epe_mean},
+      {"targets.angle_median_deg", angle_median_deg},
+      {"targets.magnitude_error_median", magnitude_error_median},
+      {"targets.share_over_1m", share_over_1m},
+      {"targets.not_moving_target_median", not_moving_target_median},
+      {"targets.f2f_change", f2f_change},
+      {"targets.truth_f2f_change", truth_f2f_change},
+      {"labels.static_accuracy", static_accuracy},
+      {"labels.dynamic_accuracy", dynamic_accuracy},
+      {"labels.cluster_purity", cluster_purity}};
+  for (std::size_t k = 0; k < moving_by_class.size(); ++k) {
+    const std::string key = std::string("targets.") + MetaClassKeys()[k];
+    values[key + ".moving"] = static_cast<double>(moving_by_class[k]);
+    values[key + ".epe_median"] = epe_median_by_class[k];
+    values[key + ".epe_mean"] = epe_mean_by_class[k];
+  }
+  return values;
 }
 
 std::string TargetQuality::ToJson() const {
@@ -207,10 +231,13 @@ std::string TargetQuality::ToJson() const {
     const ClusterTargetSample& s = samples[i];
     js << (i ? "," : "") << "\n    {\"scene\": " << JsonString(s.scene)
        << ", \"frame\": " << s.frame << ", \"cluster\": " << s.cluster
-       << ", \"object\": " << s.object << ", \"points\": " << s.points
-       << ", \"moving\": " << (s.moving ? "true" : "false") << ", \"target\": " << Vector(s.target)
-       << ", \"truth\": " << Vector(s.truth) << ", \"error\": " << JsonNumber(s.error)
-       << ", \"angle_deg\": " << JsonNumber(s.angle_deg) << "}";
+       << ", \"object\": " << s.object << ", \"class\": "
+       << (s.meta_class >= 0 ? JsonString(MetaClassKeys()[static_cast<std::size_t>(s.meta_class)])
+                             : std::string("null"))
+       << ", \"points\": " << s.points << ", \"moving\": " << (s.moving ? "true" : "false")
+       << ", \"target\": " << Vector(s.target) << ", \"truth\": " << Vector(s.truth)
+       << ", \"error\": " << JsonNumber(s.error) << ", \"angle_deg\": " << JsonNumber(s.angle_deg)
+       << "}";
   }
   js << "\n  ]\n}\n";
   return js.str();
@@ -266,6 +293,24 @@ std::string TargetQualityLine(const TargetQuality& q) {
                 f(100 * q.dynamic_accuracy, "%.1f %%").c_str(),
                 f(100 * q.cluster_purity, "%.1f %%").c_str());
   return line;
+}
+
+std::string TargetQualityByClass(const TargetQuality& q) {
+  std::string out;
+  for (std::size_t k = 0; k < q.moving_by_class.size(); ++k) {
+    if (q.moving_by_class[k] == 0) continue;
+    char part[128];
+    std::snprintf(part,
+                  sizeof part,
+                  "%s%s %lld: %.3f / %.3f",
+                  out.empty() ? "" : ", ",
+                  MetaClassKeys()[k],
+                  static_cast<long long>(q.moving_by_class[k]),
+                  q.epe_median_by_class[k],
+                  q.epe_mean_by_class[k]);
+    out += part;
+  }
+  return out.empty() ? "–" : out;
 }
 
 }  // namespace teflow

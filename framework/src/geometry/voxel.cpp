@@ -175,7 +175,7 @@ Voxelization Voxelize(const torch::Tensor& points,
   std::vector<int32_t> coords;
   std::vector<int64_t> counts;
   VoxelIndex index(torch::empty({0, 3}, torch::kInt32));
-  index.Reserve(std::min<int64_t>(n, int64_t{1} << 22));  // grows beyond if needed
+  index.Reserve(std::min<int64_t>(n, int64_t{1} << 18));  // at most 8 MiB; grows beyond if needed
   constexpr auto kLimit = static_cast<double>(kHalf3);    // the 3-D key range
   double upper[3];
   for (int a = 0; a < 3; ++a)

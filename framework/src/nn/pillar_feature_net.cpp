@@ -27,8 +27,8 @@ EncodedFrame PillarFeatureNetImpl::forward(const torch::Tensor& points) {
 
 namespace {
 
-// One frame's voxels and the 9-d inputs of its kept points (float32, written into `input` from
-// row `first`): [x, y, z, p − voxel mean, p − voxel centre], the mean and centre in float64.
+// One frame's voxels and its kept points (those inside the grid): their rows in the frame and
+// their voxel rows.
 struct FrameInputs {
   Voxelization voxels;
   torch::Tensor kept;        // [M] int64
@@ -55,6 +55,8 @@ FrameInputs VoxeliseFrame(const torch::Tensor& points, const VoxelGrid& grid) {
   return f;
 }
 
+// The 9-d inputs of a frame's kept points into input [M, 9] float32: [x, y, z, p − voxel mean,
+// p − voxel centre], the mean and the centre in float64 (the mean summed in row order).
 void WriteInputs(const torch::Tensor& points,
                  const FrameInputs& f,
                  const VoxelGrid& grid,
@@ -91,7 +93,7 @@ void WriteInputs(const torch::Tensor& points,
 // features[r]; features [M, C] float32 CPU, voxel [M] int64 (rows of one frame map to that frame's
 // voxels, `frame_rows`/`frame_voxels` give each frame's first row and first voxel, so frames sum
 // in parallel), inv_count [V, 1] float32. Backward: d features[r] = inv_count[v(r)]·d voxel[v(r)].
-// (LibTorch 1.13's CPU index_add adds one row per op: ~9 ms for the cpu step's 160k rows.)
+// (LibTorch 1.13's CPU index_add took ~9 ms for the cpu step's 160k rows, this loop ~0.5 ms.)
 class VoxelMeanFunction : public torch::autograd::Function<VoxelMeanFunction> {
  public:
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx,

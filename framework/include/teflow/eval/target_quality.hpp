@@ -10,13 +10,14 @@
 //   angle    a_C = ∠(target_C, g_C) in degrees (180° when either is zero)
 //   magnitude error  r_C = |‖target_C‖ − ‖g_C‖| / ‖g_C‖
 //   object   o_C = the most frequent gt_instance over C (the object the cluster mostly covers)
+//   class    the meta-class (teflow/data/categories.hpp) of the most frequent gt_category over C
 // A cluster is *moving* when ‖g_C‖ ≥ moving_threshold (default 0.1 m/frame = 1 m/s). The summary
 // statistics (median/mean e, median a and r, share with e > 1 m/frame) are over moving clusters
-// with a target; the others ("not moving": label false positives, or objects slower than the
-// threshold) are counted, with the median ‖target‖ they were given. Frame-to-frame change: for the
-// same (scene, object) in consecutive target frames t and t+1 (both measured), mean ‖target(t+1) −
-// target(t)‖, and the same for the truth g (the object's own change, what a perfect target would
-// show).
+// with a target, and again per class (count, median and mean e: which objects the targets fail);
+// the others ("not moving": label false positives, or objects slower than the threshold) are
+// counted, with the median ‖target‖ they were given. Frame-to-frame change: for the same (scene,
+// object) in consecutive target frames t and t+1 (both measured), mean ‖target(t+1) − target(t)‖,
+// and the same for the truth g (the object's own change, what a perfect target would show).
 //
 // Labels, over frame t's window points with valid ground truth (gt dynamic = ‖gt_flow‖ ≥
 // dynamic_threshold, 0.05 m/frame, the evaluation's rule):
@@ -35,6 +36,7 @@
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/data/batch.hpp"
+#include "teflow/data/categories.hpp"
 
 namespace teflow {
 
@@ -50,6 +52,7 @@ struct TEFLOW_API ClusterTargetSample {
   int64_t cluster = 0;  ///< Window::cluster id
   int64_t object = 0;   ///< most frequent ground-truth instance over the cluster
   int64_t points = 0;
+  int meta_class = -1;      ///< MetaClass of the most frequent gt_category; −1 ignored/unknown
   bool has_target = false;  ///< the supervisor gave it a target (winner >= 0)
   std::array<double, 3> target{}, truth{};
   double error = 0, angle_deg = 0, magnitude_error = 0;  ///< valid when has_target
@@ -71,10 +74,14 @@ struct TEFLOW_API TargetQuality {
   int64_t f2f_pairs = 0;
   double static_accuracy = 0, dynamic_accuracy = 0, cluster_purity = 0;
   int64_t label_points = 0;  ///< points with valid ground truth and a dynamic label
-  std::string note;          ///< why something is missing (no ground truth, no cluster records)
+  /// Per MetaClass (index as the enum): moving clusters with a target and their EPE statistics.
+  std::array<int64_t, kMetaClassCount> moving_by_class{};
+  std::array<double, kMetaClassCount> epe_median_by_class{}, epe_mean_by_class{};
+  std::string note;  ///< why something is missing (no ground truth, no cluster records)
   std::vector<ClusterTargetSample> samples;
 
-  /// Flat values for reports, keyed "targets.epe_median", "labels.dynamic_accuracy", ...
+  /// Flat values for reports, keyed "targets.epe_median", "labels.dynamic_accuracy", ...,
+  /// "targets.car.moving", "targets.car.epe_median", ... (MetaClassKeys)
   std::map<std::string, double> Values() const;
   /// {"values": {...}, "note": ..., "clusters": [...]} (targets.json).
   std::string ToJson() const;
@@ -99,5 +106,8 @@ class TEFLOW_API TargetQualityAccumulator {
 /// The same statistics, as the table line `teflow targets` prints.
 TEFLOW_API std::string TargetQualityLine(const TargetQuality& q);
 TEFLOW_API std::string TargetQualityHeader();
+/// "car 412: 0.210 / 0.550, other_vehicles 37: …" — per class with moving clusters: their count,
+/// median / mean EPE (m/frame); "–" when no class has any.
+TEFLOW_API std::string TargetQualityByClass(const TargetQuality& q);
 
 }  // namespace teflow
