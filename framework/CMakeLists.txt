@@ -84,7 +84,6 @@ add_library(teflow_core SHARED
   src/data/labelled_scene.cpp
   src/data/scene_labels.cpp
   src/train/augment.cpp
-  src/train/gaussian_noise.cpp
   src/train/objective.cpp
   src/train/step_profile.cpp
   src/train/train_options.cpp

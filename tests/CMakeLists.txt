@@ -62,7 +62,6 @@ teflow_test(test_framework SOURCES
   viz/test_plots.cpp
   train/test_schedule.cpp
   train/test_augment.cpp
-  train/test_gaussian_noise.cpp
   train/test_objective.cpp
   train/test_step_profile.cpp
   train/test_model_file.cpp

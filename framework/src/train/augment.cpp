@@ -4,8 +4,6 @@
 
 #include <algorithm>
 
-#include "teflow/train/gaussian_noise.hpp"
-
 namespace teflow {
 namespace {
 
@@ -14,10 +12,16 @@ torch::Tensor Signs(const AugmentDraw& d) {
   return torch::tensor({d.flip_x ? -1.0F : 1.0F, d.flip_y ? -1.0F : 1.0F, 1.0F}, torch::kFloat32);
 }
 
-// [N, 3] clipped Gaussian noise, seeded by one draw of `rng` (gaussian_noise.hpp).
+// [N, 3] clipped Gaussian noise from `rng`. (A ziggurat on xoshiro256++, 0.8 instead of 5.4 ms a
+// window, was tried on 2026-12-24 and taken out: every ablate_pool seed trained with it scored
+// worse, cause not found; docs/experiments.md.)
 torch::Tensor Jitter(int64_t n, const AugmentSection& a, std::mt19937_64& rng) {
   torch::Tensor noise = torch::empty({n, 3}, torch::kFloat32);
-  FillClippedGaussian(noise.data_ptr<float>(), n * 3, a.jitter_sigma(), a.jitter_clip(), rng());
+  float* v = noise.data_ptr<float>();
+  std::normal_distribution<double> normal(0.0, a.jitter_sigma());
+  const double clip = a.jitter_clip();
+  for (int64_t i = 0; i < n * 3; ++i)
+    v[i] = static_cast<float>(std::clamp(normal(rng), -clip, clip));
   return noise;
 }
 

@@ -7,8 +7,7 @@
 //      frames), so the window describes the mirrored world exactly.
 //   3. RandomJitter: independent noise clip(N(0, jitter_sigma²), ±jitter_clip) added to each
 //      coordinate of every point of every frame (frame t: the same noise on points and original);
-//      ground-truth flows are not adjusted (as the reference). Each point set's noise comes from
-//      its own seed, one draw of the generator (teflow/train/gaussian_noise.hpp).
+//      ground-truth flows are not adjusted (as the reference).
 // Differences from the reference: it shifts and flips the stored frames before ego-compensation;
 // here the window is already in frame t+1's coordinates, so the shift is along t+1's z axis
 // (identical when the poses have no roll or pitch) and the flip mirrors t+1's x or y axis (what the
