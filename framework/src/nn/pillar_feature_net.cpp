@@ -30,6 +30,7 @@ namespace {
 // One frame's voxels and its kept points (those inside the grid): their rows in the frame and
 // their voxel rows.
 struct FrameInputs {
+  torch::Tensor points;  // [N, 3] float32 CPU, contiguous
   Voxelization voxels;
   torch::Tensor kept;        // [M] int64
   torch::Tensor kept_voxel;  // [M] int64
@@ -37,9 +38,9 @@ struct FrameInputs {
 
 FrameInputs VoxeliseFrame(const torch::Tensor& points, const VoxelGrid& grid) {
   FrameInputs f;
-  const torch::Tensor cpu = points.detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  f.voxels = Voxelize(cpu, grid.voxel_size, grid.min, grid.shape);
-  const int64_t n = cpu.size(0);
+  f.points = points.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+  f.voxels = Voxelize(f.points, grid.voxel_size, grid.min, grid.shape);
+  const int64_t n = f.points.size(0);
   const int64_t* pv = f.voxels.point_voxel.data_ptr<int64_t>();
   int64_t m = 0;
   for (int64_t i = 0; i < n; ++i) m += pv[i] >= 0 ? 1 : 0;
@@ -57,12 +58,8 @@ FrameInputs VoxeliseFrame(const torch::Tensor& points, const VoxelGrid& grid) {
 
 // The 9-d inputs of a frame's kept points into input [M, 9] float32: [x, y, z, p − voxel mean,
 // p − voxel centre], the mean and the centre in float64 (the mean summed in row order).
-void WriteInputs(const torch::Tensor& points,
-                 const FrameInputs& f,
-                 const VoxelGrid& grid,
-                 float* input) {
-  const torch::Tensor cpu = points.detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  const float* p = cpu.data_ptr<float>();
+void WriteInputs(const FrameInputs& f, const VoxelGrid& grid, float* input) {
+  const float* p = f.points.data_ptr<float>();
   const int64_t nv = f.voxels.coords.size(0), m = f.kept.size(0);
   const int64_t* kept = f.kept.data_ptr<int64_t>();
   const int64_t* kept_voxel = f.kept_voxel.data_ptr<int64_t>();
@@ -163,7 +160,7 @@ std::vector<EncodedFrame> PillarFeatureNetImpl::forward_frames(
   torch::Tensor inv_count = torch::empty({total_voxels, 1}, torch::kFloat32);
   at::parallel_for(0, count, 1, [&](int64_t f0, int64_t f1) {
     for (int64_t f = f0; f < f1; ++f) {
-      WriteInputs(frames[f], parts[f], grid_, input.data_ptr<float>() + first_row[f] * 9);
+      WriteInputs(parts[f], grid_, input.data_ptr<float>() + first_row[f] * 9);
       const int64_t* kv = parts[f].kept_voxel.data_ptr<int64_t>();
       int64_t* out = voxel_of_row.data_ptr<int64_t>() + first_row[f];
       for (int64_t r = 0; r < rows[f]; ++r) out[r] = kv[r] + first_voxel[f];

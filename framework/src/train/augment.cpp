@@ -12,9 +12,8 @@ torch::Tensor Signs(const AugmentDraw& d) {
   return torch::tensor({d.flip_x ? -1.0F : 1.0F, d.flip_y ? -1.0F : 1.0F, 1.0F}, torch::kFloat32);
 }
 
-// [N, 3] clipped Gaussian noise from `rng`. (A ziggurat on xoshiro256++, 0.8 instead of 5.4 ms a
-// window, was tried on 2026-12-24 and taken out: every ablate_pool seed trained with it scored
-// worse, cause not found; docs/experiments.md.)
+// [N, 3] clipped Gaussian noise from `rng`. (A faster generator was tried and taken out: runs
+// trained with it scored worse; docs/experiments.md.)
 torch::Tensor Jitter(int64_t n, const AugmentSection& a, std::mt19937_64& rng) {
   torch::Tensor noise = torch::empty({n, 3}, torch::kFloat32);
   float* v = noise.data_ptr<float>();
@@ -25,31 +24,11 @@ torch::Tensor Jitter(int64_t n, const AugmentSection& a, std::mt19937_64& rng) {
   return noise;
 }
 
-// p·signs + (0, 0, height) + noise: one pass for float32 points on the CPU, tensor ops otherwise.
 torch::Tensor Points(const torch::Tensor& p,
                      const torch::Tensor& signs,
                      double height,
                      const torch::Tensor& noise) {
   if (!p.defined() || p.size(0) == 0) return p;
-  if (p.device().is_cpu() && p.scalar_type() == torch::kFloat32) {
-    const torch::Tensor in = p.contiguous();
-    torch::Tensor out = torch::empty_like(in);
-    const float* src = in.data_ptr<float>();
-    const float* add = noise.defined() ? noise.data_ptr<float>() : nullptr;
-    const float* sign = signs.data_ptr<float>();
-    const auto h = static_cast<float>(height);
-    float* dst = out.data_ptr<float>();
-    const int64_t n = in.size(0);
-    for (int64_t i = 0; i < n; ++i) {
-      for (int a = 0; a < 3; ++a) {
-        float v = src[i * 3 + a] * sign[a];
-        if (a == 2 && height != 0) v += h;
-        if (add != nullptr) v += add[i * 3 + a];
-        dst[i * 3 + a] = v;
-      }
-    }
-    return out;
-  }
   torch::Tensor out = p.to(torch::kFloat32) * signs.to(p.device());
   if (height != 0)
     out = out + torch::tensor({0.0F, 0.0F, static_cast<float>(height)}, out.options());
