@@ -48,6 +48,7 @@ add_library(teflow_core SHARED
   src/core/error.cpp
   src/core/files.cpp
   src/core/number_text.cpp
+  src/core/static_file_server.cpp
   src/core/suggest.cpp
   src/core/config.cpp
   src/core/config_loader.cpp
@@ -155,7 +156,8 @@ add_library(teflow_core SHARED
   src/run/objective_parts.cpp
   src/run/label_stage.cpp
   src/run/supervise.cpp
-  src/run/predict.cpp)
+  src/run/predict.cpp
+  src/run/view_export.cpp)
 add_library(teflow::core ALIAS teflow_core)
 set_target_properties(teflow_core PROPERTIES
   EXPORT_NAME core
@@ -183,6 +185,9 @@ teflow_use_torch_pch(teflow_core)
 # The source tree's experiments: where a build that is not installed finds base/tool_defaults.yaml.
 set_source_files_properties(src/run/tool_defaults.cpp PROPERTIES
   COMPILE_DEFINITIONS "TEFLOW_SOURCE_EXPERIMENTS_DIR=\"${PROJECT_SOURCE_DIR}/experiments\"")
+# The source tree's viewer/ (the page and, after setup.sh's `npm ci`, three.js) for `teflow view`.
+set_source_files_properties(src/run/view_export.cpp PROPERTIES
+  COMPILE_DEFINITIONS "TEFLOW_SOURCE_VIEWER_DIR=\"${PROJECT_SOURCE_DIR}/viewer\"")
 
 # ---- apps
 find_path(TEFLOW_CLI11_INCLUDE CLI/CLI.hpp REQUIRED)  # libcli11-dev (header-only)
@@ -207,6 +212,7 @@ target_sources(teflow_main PRIVATE
   apps/commands/stats_command.cpp
   apps/commands/targets_command.cpp
   apps/commands/version_command.cpp
+  apps/commands/view_command.cpp
   apps/commands/viz_command.cpp)
 target_include_directories(teflow_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/apps)
 set_target_properties(teflow_run PROPERTIES OUTPUT_NAME teflow-run)

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "teflow/core/config_loader.hpp"
+#include "teflow/core/error.hpp"
 
 namespace teflow_apps {
 
@@ -39,6 +40,16 @@ struct OverrideFlags {
     for (const std::string& a : adds) out.push_back(teflow::ParseAddSupervisor(a));
     for (const std::string& s : sets) out.push_back(teflow::ParseOverride(s));
     return out;
+  }
+
+  /// For the subcommands whose --experiment is optional: throws ConfigError when --variant,
+  /// --profile or an override is given without it.
+  void RefuseWithoutExperiment(const std::string& variant, const std::string& profile) const {
+    if (!variant.empty() || !profile.empty() || !sets.empty() || !replaces.empty() ||
+        !adds.empty()) {
+      throw teflow::ConfigError(
+          "--variant, --profile, --set, --replace and --add-supervisor need --experiment");
+    }
   }
 };
 

@@ -32,6 +32,9 @@
 //                                         what a data set looks like (ground, non-ground in the
 //                                         crop, dynamic share, ranges, objects by class), and two
 //                                         side by side
+//   teflow view --data SOURCE [--pred NAME=FOLDER]... [--votes] --out DIR [--serve [--port P]]
+//                                         an interactive 3-D viewer in the browser (a static
+//                                         folder; --serve serves it on 127.0.0.1)
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
   commands.push_back(teflow_apps::MakePredictCommand());
   commands.push_back(teflow_apps::MakeTargetsCommand());
   commands.push_back(teflow_apps::MakeSeedsCommand());
+  commands.push_back(teflow_apps::MakeViewCommand());
   std::vector<CLI::App*> subcommands;
   for (const auto& command : commands) subcommands.push_back(command->AddTo(app, context));
   try {

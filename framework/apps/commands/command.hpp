@@ -11,6 +11,7 @@
 #include "teflow/core/plugin_loader.hpp"
 #include "teflow/dist/launch_environment.hpp"
 #include "teflow/run/experiment.hpp"
+#include "teflow/run/supervise.hpp"
 
 namespace teflow_apps {
 
@@ -43,6 +44,21 @@ teflow::ExperimentPlan LoadOneVariant(const std::string& file,
                                       const std::string& variant,
                                       const std::vector<teflow::Override>& overrides = {});
 
+/// "experiment FILE, variant V, profile P" on stdout: which variant a subcommand took.
+void PrintVariantLine(const teflow::ExperimentPlan& plan);
+
+/// A --data flag as a data.source: "h5:DIR", "kitti:DIR", "synth:P" as given; a bare folder is an
+/// h5 folder. Throws ConfigError for anything else.
+std::string DataSourceFlag(const std::string& given);
+
+/// The supervisor (unless `keep_supervisor`), the backbone (unless `keep_backbone`; not for a
+/// solver variant) and the label chain of the plan's first variant into `request` (`teflow
+/// supervise --experiment`, `teflow view --votes --experiment`).
+void TakeSuperviseSettings(const teflow::ExperimentPlan& plan,
+                           teflow::SuperviseRequest& request,
+                           bool keep_supervisor,
+                           bool keep_backbone);
+
 std::unique_ptr<Command> MakeVersionCommand();
 std::unique_ptr<Command> MakePluginsCommand();
 std::unique_ptr<Command> MakeConfigCommand();
@@ -55,5 +71,6 @@ std::unique_ptr<Command> MakeSuperviseCommand();
 std::unique_ptr<Command> MakePredictCommand();
 std::unique_ptr<Command> MakeTargetsCommand();
 std::unique_ptr<Command> MakeSeedsCommand();
+std::unique_ptr<Command> MakeViewCommand();
 
 }  // namespace teflow_apps

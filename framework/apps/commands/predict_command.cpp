@@ -76,15 +76,6 @@ class PredictCommand : public Command {
     return command;
   }
 
-  // "h5:DIR", "kitti:DIR", "synth:P" as given; a bare folder is an h5 folder.
-  static std::string Source(const std::string& given) {
-    for (const char* kind : {"h5:", "kitti:", "synth:"})
-      if (given.rfind(kind, 0) == 0) return given;
-    if (std::filesystem::is_directory(given)) return "h5:" + given;
-    throw teflow::ConfigError("--data " + given +
-                              ": not a folder; use synth:<preset>, h5:<folder> or kitti:<folder>");
-  }
-
   int Run(const CommandContext& context) override {
     LoadPluginsWarningOnFailures(context.plugin_dirs);
     teflow::SetThreads(0);
@@ -107,19 +98,17 @@ class PredictCommand : public Command {
         request.fallback.name = c.model().name();
         request.fallback.options = c.model().options();
       }
-      std::cout << "experiment " << plan.file << ", variant " << plan.variants.front().name
-                << ", profile " << plan.profile << "\n";
-    } else if (!variant_.empty() || !profile_.empty() || !overrides_.sets.empty() ||
-               !overrides_.replaces.empty() || !overrides_.adds.empty()) {
-      throw teflow::ConfigError(
-          "--variant, --profile, --set, --replace and --add-supervisor need --experiment");
-    } else if (data_.empty()) {
-      throw teflow::ConfigError(
-          "--data is required without --experiment (synth:<preset>, h5:<folder> or "
-          "kitti:<folder>)");
+      PrintVariantLine(plan);
+    } else {
+      overrides_.RefuseWithoutExperiment(variant_, profile_);
+      if (data_.empty()) {
+        throw teflow::ConfigError(
+            "--data is required without --experiment (synth:<preset>, h5:<folder> or "
+            "kitti:<folder>)");
+      }
     }
     if (!data_.empty())
-      request.data.source(Source(data_)).train("").val("");  // --data serves every split
+      request.data.source(DataSourceFlag(data_)).train("").val("");  // --data serves every split
     if (first_frame_ >= 0) request.first_frame = first_frame_;
     if (max_frames_ >= 0) request.max_frames = max_frames_;
     if (!metrics_.empty()) request.metrics = teflow::ParseMetricList(metrics_);

@@ -105,22 +105,9 @@ class SuperviseCommand : public Command {
   // does not name them.
   void TakeFromExperiment() {
     const teflow::ExperimentPlan plan = LoadOneVariant(experiment_, profile_, variant_);
-    const teflow::ExperimentConfig& c = plan.variants.front().config;
-    if (command_->count("--supervisor") == 0) {
-      const std::vector<teflow::ObjectivePart> parts =
-          teflow::ObjectiveParts(c.supervisor(), plan.variants.front().tree);
-      request_.supervisor = c.supervisor().name();
-      request_.supervisor_options = c.supervisor().options();
-      request_.added.assign(parts.begin() + 1, parts.end());
-    }
-    if (command_->count("--backbone") == 0 &&
-        !teflow::Registry::Global().Has("solver", c.model().name())) {
-      request_.backbone = c.model().name();
-      request_.backbone_options = c.model().options();
-    }
-    request_.label_chain = c.labels().chain();
-    std::cout << "experiment " << plan.file << ", variant " << plan.variants.front().name
-              << ", profile " << plan.profile << "\n";
+    TakeSuperviseSettings(
+        plan, request_, command_->count("--supervisor") > 0, command_->count("--backbone") > 0);
+    PrintVariantLine(plan);
   }
 
   CLI::App* command_ = nullptr;

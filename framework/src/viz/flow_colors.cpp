@@ -7,9 +7,8 @@
 #include <vector>
 
 namespace teflow {
-namespace {
 
-const std::vector<std::array<double, 3>>& Wheel() {
+const std::vector<std::array<double, 3>>& FlowWheelColors() {
   static const std::vector<std::array<double, 3>> wheel = [] {
     std::vector<std::array<double, 3>> w;
     const int ry = 15, yg = 6, gc = 4, cb = 11, bm = 13, mr = 6;
@@ -24,10 +23,8 @@ const std::vector<std::array<double, 3>>& Wheel() {
   return wheel;
 }
 
-}  // namespace
-
 Rgb FlowColor(double u, double v, double max_radius) {
-  const auto& wheel = Wheel();
+  const auto& wheel = FlowWheelColors();
   const int n = static_cast<int>(wheel.size());
   const double radius = std::hypot(u, v) / std::max(max_radius, 1e-9);
   const double angle = std::atan2(-v, -u) / M_PI;  // (-1, 1]

@@ -3,10 +3,17 @@
 // the radius are darkened. Segments R→Y→G→C→B→M with 15, 6, 4, 11, 13, 6 steps.
 #pragma once
 
+#include <array>
+#include <vector>
+
 #include "teflow/core/export.hpp"
 #include "teflow/viz/image.hpp"
 
 namespace teflow {
+
+/// The wheel's 55 colours (0..255, R→Y→G→C→B→M), which FlowColor interpolates between; the
+/// browser viewer (viewer/web/viewer.js) reads them from its manifest and interpolates alike.
+TEFLOW_API const std::vector<std::array<double, 3>>& FlowWheelColors();
 
 /// Colour of the planar flow (u, v) for the wheel of radius `max_radius` (m per frame).
 TEFLOW_API Rgb FlowColor(double u, double v, double max_radius);
