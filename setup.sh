@@ -24,7 +24,11 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libgloo-dev             # the Gloo headers c10d needs (data-parallel training; not pulled in by libtorch-dev)
   clang-format            # the formatting check of the test suite (tests/check_format.sh)
+  chromium                # the viewer's browser test (viewer/test/browser_test.mjs), headless
 )
+# Node.js (>= 20, which playwright-core needs; this machine kind has it) and npm install the viewer's
+# three.js and playwright-core (viewer/package-lock.json); a machine without npm gets Debian's.
+command -v npm >/dev/null || PACKAGES+=(nodejs npm)
 
 step() { printf '\n==> %s\n' "$*"; }
 
@@ -73,6 +77,13 @@ if [ "${TEFLOW_SETUP_SKIP_APT:-0}" != 1 ]; then
   install_packages
 fi
 report_blas
+
+step "viewer: three.js and playwright-core (npm ci in viewer/)"
+if [ -d viewer/node_modules/three ] && [ viewer/node_modules/.package-lock.json -nt viewer/package-lock.json ]; then
+  echo "viewer/node_modules is up to date"
+else
+  (cd viewer && npm ci --no-audit --no-fund --loglevel=error)
+fi
 
 step "configure ($BUILD_DIR, $BUILD_TYPE)"
 mkdir -p "$BUILD_DIR"

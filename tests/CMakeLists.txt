@@ -59,6 +59,7 @@ teflow_test(test_framework SOURCES
   framework/test_process_environment.cpp
   framework/test_tool_defaults.cpp
   viz/test_bev.cpp
+  framework/test_static_file_server.cpp
   viz/test_plots.cpp
   train/test_schedule.cpp
   train/test_augment.cpp
@@ -121,6 +122,22 @@ endforeach()
 # no gradient: counted and reported, not a crash.
 set_tests_properties(experiment.ablate_loss.smoke PROPERTIES
   PASS_REGULAR_EXPRESSION "dcls: 4 steps in .* 4 steps without gradient")
+
+# ---- the browser viewer in a real browser (Debian's chromium headless, WebGL through SwiftShader,
+# playwright-core from viewer/node_modules; setup.sh installs both): `teflow view` on a trained
+# smoke run, served on the loopback (viewer/test/browser_test.mjs lists its checks)
+add_executable(flow_color_table viz/flow_color_table.cpp)
+target_link_libraries(flow_color_table PRIVATE teflow_core)
+teflow_set_warnings(flow_color_table)
+find_program(TEFLOW_NODE node)
+add_test(NAME viewer.browser
+  COMMAND ${TEFLOW_NODE} ${PROJECT_SOURCE_DIR}/viewer/test/browser_test.mjs
+          --bin $<TARGET_FILE_DIR:teflow_main> --flow-table $<TARGET_FILE:flow_color_table>
+          --work ${PROJECT_BINARY_DIR}/viewer-test
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(viewer.browser PROPERTIES TIMEOUT 300 LABELS viewer
+  PASS_REGULAR_EXPRESSION "all checks passed")
+add_dependencies(test_cli flow_color_table)
 
 # ---- the example plugin built out of tree against an installed teflow (what a user does)
 add_test(NAME install.out_of_tree_plugin
