@@ -46,6 +46,11 @@ endif()
 
 add_subdirectory(framework)
 add_subdirectory(plugins)
+# What running an experiment needs, without the tests and benchmarks: `./setup.sh --run` builds
+# only this target (cmake --build build --target teflow_programs).
+get_property(_teflow_plugin_targets GLOBAL PROPERTY TEFLOW_PLUGIN_TARGETS)
+add_custom_target(teflow_programs)
+add_dependencies(teflow_programs teflow_run teflow_main ${_teflow_plugin_targets})
 if(TEFLOW_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

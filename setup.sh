@@ -4,7 +4,8 @@
 #
 #   ./setup.sh                                   set up and build
 #   ./setup.sh --test                            ... then run the whole test suite (ctest)
-#   ./setup.sh --run experiments/X.yaml [ARGS]   ... then run an experiment with teflow-run
+#   ./setup.sh --run experiments/X.yaml [ARGS]   set up, build only the programs and plugins, then
+#                                                run an experiment with teflow-run
 #
 # Environment: BUILD_DIR (default: build), JOBS (default: 2), BUILD_TYPE (default: Release),
 # TEFLOW_SETUP_SKIP_APT=1 to skip the package step (e.g. without root, packages already there).
@@ -66,7 +67,7 @@ if [ $# -gt 0 ]; then
   case "$1" in
     --test) mode=test; shift ;;
     --run) mode=run; shift; [ $# -ge 1 ] || { echo "usage: ./setup.sh --run EXPERIMENT.yaml [teflow-run args]" >&2; exit 2; } ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "unknown argument '$1'; use --test, --run EXPERIMENT.yaml or nothing" >&2; exit 2 ;;
   esac
 fi
@@ -89,8 +90,15 @@ step "configure ($BUILD_DIR, $BUILD_TYPE)"
 mkdir -p "$BUILD_DIR"
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE" -DTEFLOW_BUILD_TESTS=ON > "$BUILD_DIR/configure.log" 2>&1 \
   || { cat "$BUILD_DIR/configure.log"; exit 1; }
-step "build (-j$JOBS)"
-cmake --build "$BUILD_DIR" -j "$JOBS"
+if [ "$mode" = run ]; then
+  # The run needs the two programs and the plugins; tests and benchmarks wait for --test or a
+  # plain ./setup.sh.
+  step "build the programs and plugins (-j$JOBS)"
+  cmake --build "$BUILD_DIR" -j "$JOBS" --target teflow_programs
+else
+  step "build (-j$JOBS)"
+  cmake --build "$BUILD_DIR" -j "$JOBS"
+fi
 echo "set-up and build took $(( $(date +%s) - start )) s"
 
 case "$mode" in

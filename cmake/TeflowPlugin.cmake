@@ -75,6 +75,8 @@ function(teflow_add_plugin)
     CXX_STANDARD_REQUIRED ON
     POSITION_INDEPENDENT_CODE ON)
   target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  # Every plugin of this build, for the `teflow_programs` target (what an experiment run needs).
+  set_property(GLOBAL APPEND PROPERTY TEFLOW_PLUGIN_TARGETS ${target})
   teflow_set_warnings(${target})
   teflow_use_torch_pch(${target})
   if(DEFINED TEFLOW_PLUGIN_INSTALL_DIR)

@@ -139,6 +139,19 @@ set_tests_properties(viewer.browser PROPERTIES TIMEOUT 300 LABELS viewer
   PASS_REGULAR_EXPRESSION "all checks passed")
 add_dependencies(test_cli flow_color_table)
 
+# ---- the front pages' links (files and heading anchors) and commands (their --help / --dry-run
+# forms) work
+add_test(NAME docs.links_and_commands_work
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.sh $<TARGET_FILE_DIR:teflow_main>
+          README.md docs/README.md docs/results.md docs/viewer.md docs/commands.md
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME docs.a_broken_link_or_command_is_refused
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.sh $<TARGET_FILE_DIR:teflow_main>
+          tests/framework/fixtures/broken_links.md
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.a_broken_link_or_command_is_refused PROPERTIES
+  PASS_REGULAR_EXPRESSION "3 failure\\(s\\)")
+
 # ---- the example plugin built out of tree against an installed teflow (what a user does)
 add_test(NAME install.out_of_tree_plugin
   COMMAND ${CMAKE_COMMAND} -E env bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/out_of_tree_plugin.sh

@@ -319,6 +319,13 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
       << r.output;
   for (const char* f : {"report.md", "report.csv", "report.json"})
     EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool" / f)) << f;
+  // The end says where to look: the variants' pictures and the viewer for the last trained one.
+  EXPECT_NE(r.output.find("/<variant>/ has loss.png"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" view --experiment " + Shipped() +
+                          " --profile smoke --variant both "
+                          "--pred both="),
+            std::string::npos)
+      << r.output;
   // --resume skips the finished variants and prints the same table from their eval.json.
   const Result again = RunCommand(command + " --resume");
   EXPECT_EQ(again.code, 0) << again.output;

@@ -550,6 +550,35 @@ void RunVariantKeepingOthers(const VariantPlan& v,
   }
 }
 
+// What a person opens after the table: each variant's pictures, and the viewer command for the
+// last variant with a trained model.
+std::string WhereToLook(const ExperimentPlan& plan, const fs::path& root) {
+  std::ostringstream out;
+  out << "Each variant's folder " << root.generic_string()
+      << "/<variant>/ has loss.png (every loss term and the validation curve), bev/ (ground truth "
+         "beside the prediction, bird's-eye), eval.txt and targets.json.\n";
+  // The `teflow` program beside this one, as the user can type it from here.
+  std::error_code ec;
+  fs::path tool = fs::read_symlink("/proc/self/exe", ec).parent_path() / "teflow";
+  if (ec || !fs::exists(tool)) tool = "teflow";
+  const fs::path relative = fs::relative(tool, fs::current_path(), ec);
+  if (!ec && !relative.empty() && *relative.begin() != "..") tool = relative;
+  for (auto v = plan.variants.rbegin(); v != plan.variants.rend(); ++v) {
+    const fs::path dir = root / v->name;
+    if (!fs::exists(dir / "best.pt")) continue;
+    const std::string profile = " --profile " + plan.profile, variant = " --variant " + v->name;
+    out << "See " << v->name << " in 3-D in the browser (docs/viewer.md; add this run's --set "
+        << "flags to both):\n  " << tool.generic_string() << " predict --checkpoint "
+        << (dir / "best.pt").generic_string() << " --experiment " << plan.file << profile << variant
+        << " --out " << (dir / "pred").generic_string() << "\n  " << tool.generic_string()
+        << " view --experiment " << plan.file << profile << variant << " --pred " << v->name << "="
+        << (dir / "pred").generic_string() << " --frames 20 --out "
+        << (dir / "view").generic_string() << " --serve\n";
+    break;
+  }
+  return out.str();
+}
+
 // Stage report (rank 0): report.md, report.csv and report.json; the table printed.
 int ReportStage(const ExperimentPlan& plan,
                 const std::vector<VariantResult>& results,
@@ -564,6 +593,7 @@ int ReportStage(const ExperimentPlan& plan,
   out << "\n"
       << report.markdown << "\nReport: " << (root / "report.md").generic_string()
       << " (and report.csv, report.json)\n";
+  out << WhereToLook(plan, root);
   if (failures > 0) {
     out << failures
         << " variant(s) failed; their rows have no numbers (see the log above). Re-run with "
