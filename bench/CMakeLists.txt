@@ -6,6 +6,7 @@ foreach(bench bench_data bench_geometry bench_cluster bench_losses bench_sparse_
   teflow_set_warnings(${bench})
   teflow_use_torch_pch(${bench})
   target_compile_definitions(${bench} PRIVATE TEFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${bench} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # kitti_sequence.hpp
 endforeach()
 
 # Quality and parity tools (plain programs): HDBSCAN against reference labels computed outside

@@ -1,12 +1,13 @@
 // HDBSCAN throughput (exact mode, OpenSceneFlow settings: min_cluster_size 20, ε 0.7, alpha 1) on
-// KITTI-derived non-ground sets: frame 0 of ../shared/data/kitti-odometry-00-0000-0019, points with
-// z > −1.4 m and ‖xy‖ ≤ 35 m, random subsets of N. Target (issue 5): ≤ 100 ms for 10k points.
+// KITTI-derived non-ground sets: frame 0 of the KITTI sequence (tests/kitti_sequence.hpp), points
+// with z > −1.4 m and ‖xy‖ ≤ 35 m, random subsets of N. Target (issue 5): ≤ 100 ms for 10k points.
 // Run: build/bin/bench_cluster --benchmark_min_time=1
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
 #include <filesystem>
 
+#include "kitti_sequence.hpp"
 #include "teflow/cluster/hdbscan.hpp"
 #include "teflow/data/kitti.hpp"
 
@@ -14,8 +15,7 @@ namespace {
 
 torch::Tensor KittiNonGround(int64_t n) {
   static const torch::Tensor all = [] {
-    const std::string folder =
-        std::string(TEFLOW_SOURCE_DIR) + "/../shared/data/kitti-odometry-00-0000-0019";
+    const std::string folder = teflow_tests::KittiSequenceDir();
     if (!std::filesystem::exists(folder)) return torch::Tensor();
     const torch::Tensor p = teflow::KittiSequence(folder).Read(0).points.to(torch::kFloat64);
     const torch::Tensor keep = (p.select(1, 2) > -1.4) & (p.slice(1, 0, 2).norm(2, 1) <= 35.0);
@@ -29,7 +29,7 @@ torch::Tensor KittiNonGround(int64_t n) {
 void HdbscanKitti(benchmark::State& state) {
   const torch::Tensor points = KittiNonGround(state.range(0));
   if (!points.defined()) {
-    state.SkipWithError("../shared/data/kitti-odometry-00-0000-0019 is not present");
+    state.SkipWithError(teflow_tests::KittiSequenceMissing().c_str());
     return;
   }
   teflow::HdbscanOptions options;

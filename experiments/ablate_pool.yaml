@@ -1,9 +1,9 @@
 # Candidate-pool ablation of TeFlow: which motion candidates enter the temporal ensembling vote.
 #   teflow-run experiments/ablate_pool.yaml [--profile smoke|cpu|paper]
 # The main job trains with the released code's recipe (base/teflow_released.yaml): on the cpu profile
-# it measured better than the paper-literal options in its targets (median 0.119 vs 0.157 m/frame)
-# and trained (0.867 vs 1.037, seed 42069), at 0.7 instead of 1.25 s a step (docs/experiments.md,
-# experiments/compare_recipes.yaml). Drop that base to train with the paper's equations.
+# it measured better than the paper-literal options, in its targets and trained, and its steps are
+# shorter (the numbers: docs/experiments.md, "Measured: the two recipes trained"; docs/results.md has the
+# current table). Drop that base to train with the paper's equations.
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/teflow_released.yaml, base/profiles.yaml]
 
 experiment:

@@ -42,6 +42,7 @@ function(teflow_test name)
     TEFLOW_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/framework/fixtures"
     TEFLOW_RUN_BINARY="$<TARGET_FILE:teflow_run>"
     TEFLOW_TOOL_BINARY="$<TARGET_FILE:teflow_main>")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # kitti_sequence.hpp
   teflow_set_warnings(${name})
   teflow_use_torch_pch(${name})
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

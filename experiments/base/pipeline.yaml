@@ -1,5 +1,5 @@
 # Shared by every experiment: the label chain, the paper's TeFlow training recipe and the metrics.
-# Values follow ../shared/reference (OpenSceneFlow's TeFlow run) unless a comment says otherwise;
+# Values follow the reference implementation (OpenSceneFlow's TeFlow run; docs/references.md) unless a comment says otherwise;
 # the profiles in base/profiles.yaml scale them for the machine at hand.
 runtime:
   threads: 0              # LibTorch intra-op threads; 0 = all cores

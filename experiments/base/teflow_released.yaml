@@ -1,5 +1,5 @@
 # The authors' released TeFlow code (OpenSceneFlow at commit 848bf86) where it departs from the
-# paper's equations (../shared/reference/teflow-released-vs-paper.md). Extend it after
+# paper's equations (docs/references.md; the differences: docs/supervisors.md). Extend it after
 # base/teflow_deltaflow.yaml to train with the released recipe instead of the paper-literal default:
 #   extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/teflow_released.yaml, base/profiles.yaml]
 # Each line names the paper line (shared/paper/teflow.tex) it departs from. Which recipe the main

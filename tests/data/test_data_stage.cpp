@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "../framework/test_helpers.hpp"
+#include "kitti_sequence.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
@@ -82,8 +83,7 @@ TEST(DataStage, H5AndKittiSourcesAndTheirErrors) {
       OpenDataSplit(DataSection().source("h5:" + std::string(TEFLOW_SOURCE_DIR) + "/docs"), "val"),
       DataError);
   EXPECT_THROW(OpenDataSplit(DataSection().source("synth:nope"), "val"), ConfigError);
-  const std::string kitti =
-      std::string(TEFLOW_SOURCE_DIR) + "/../shared/data/kitti-odometry-00-0000-0019";
+  const std::string kitti = teflow_tests::KittiSequenceDir();
   if (fs::exists(kitti)) {
     const DataSplit k = OpenDataSplit(DataSection().source("kitti:" + kitti), "train");
     EXPECT_EQ(k.scenes.at(0)->size(), 20);

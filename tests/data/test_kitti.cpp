@@ -1,11 +1,13 @@
-// KITTI odometry reader on the real frames in ../shared/data: formats, the camera-to-Velodyne pose
-// conversion, and pose alignment of consecutive scans measured by nearest-neighbour distances.
+// KITTI odometry reader on the real frames of tests/kitti_sequence.hpp: formats, the
+// camera-to-Velodyne pose conversion, and pose alignment of consecutive scans measured by
+// nearest-neighbour distances.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include <filesystem>
 #include <fstream>
 
+#include "kitti_sequence.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/data/kitti.hpp"
 #include "teflow/geometry/rigid.hpp"
@@ -15,10 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string SequenceDir() {
-  return (fs::path(TEFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "kitti-odometry-00-0000-0019")
-      .string();
-}
+std::string SequenceDir() { return teflow_tests::KittiSequenceDir(); }
 
 // Median over `queries` of the distance to the nearest point of `targets` (brute force, chunked).
 double MedianNearestDistance(const torch::Tensor& queries, const torch::Tensor& targets) {
@@ -38,7 +37,7 @@ torch::Tensor AboveGround(const torch::Tensor& p) {
 }
 
 TEST(Kitti, ReadsScansPosesTimesAndCalibration) {
-  if (!fs::exists(SequenceDir())) GTEST_SKIP() << "no shared KITTI data at " << SequenceDir();
+  if (!fs::exists(SequenceDir())) GTEST_SKIP() << teflow_tests::KittiSequenceMissing();
   const KittiSequence seq(SequenceDir());
   ASSERT_EQ(seq.size(), 20);
   const Frame f0 = seq.Read(0);
@@ -58,7 +57,7 @@ TEST(Kitti, ReadsScansPosesTimesAndCalibration) {
 }
 
 TEST(Kitti, ConvertedPosesAlignConsecutiveScansToAFewCentimetres) {
-  if (!fs::exists(SequenceDir())) GTEST_SKIP() << "no shared KITTI data at " << SequenceDir();
+  if (!fs::exists(SequenceDir())) GTEST_SKIP() << teflow_tests::KittiSequenceMissing();
   torch::manual_seed(0);
   at::set_num_threads(2);
   const KittiSequence seq(SequenceDir());

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <string>
 
+#include "kitti_sequence.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/data/kitti.hpp"
 #include "teflow/nn/conv_profile.hpp"
@@ -38,8 +39,7 @@ SparseTensor RandomSites(const std::vector<int64_t>& shape,
 // The voxels of the first scan of the real KITTI sequence at 0.3 m over ±38.4 m × [−3, 3] m,
 // as one batch element (about the `cpu` profile's grid); undefined coords when the data is absent.
 SparseTensor KittiSites(int64_t channels) {
-  const std::string folder =
-      std::string(TEFLOW_SOURCE_DIR) + "/../shared/data/kitti-odometry-00-0000-0019";
+  const std::string folder = teflow_tests::KittiSequenceDir();
   if (!std::filesystem::exists(folder)) return {};
   const teflow::KittiSequence scene(folder);
   const torch::Tensor p = scene.Read(0).points;
@@ -154,7 +154,7 @@ TEST(FusedConv, StridedAndInverseEqualTheGemmPathOnEveryVariant) {
 
 TEST(FusedConv, EqualsTheGemmPathOnTheSitesOfARealScan) {
   const SparseTensor x = KittiSites(32);
-  if (!x.coords.defined()) GTEST_SKIP() << "the KITTI sequence of shared/data is not here";
+  if (!x.coords.defined()) GTEST_SKIP() << teflow_tests::KittiSequenceMissing();
   ASSERT_GT(x.rows(), 5000);
   const Rulebook& rb = x.cache->Submanifold(x, {3, 3, 3});
   const auto& down = x.cache->Strided(x, {2, 2, 2});

@@ -1,6 +1,6 @@
 // teflow/losses/temporal_ensembling.hpp — TeFlow's supervision target for dynamic clusters
-// (the method section of the TeFlow paper, ../shared/paper/teflow.tex, Eqs. internal_f to
-// avg_consesus_flow; reference/networks-losses-training.md §4.5 for the shipped code's variant).
+// (the method section of the TeFlow paper, arXiv 2602.19053 (docs/references.md), Eqs. internal_f
+// to avg_consesus_flow; reference/networks-losses-training.md §4.5 for the shipped code's variant).
 //
 // For cluster C_j of frame t:
 //   internal candidate   f̂_C = mean_{i ∈ C} f̂_i                                  (Eq. internal_f)
