@@ -111,3 +111,35 @@ TEST(Report, ReadsTheMetricsOfAnEvalJson) {
 }
 
 }  // namespace
+
+TEST(Report, SaysWhereEachRowStandsAndWhichDataEachSplitCameFrom) {
+  ExperimentPlan plan = Plan();
+  plan.variants.front().config.data(
+      DataSection().source("synth:cpu").train_scenes(16).val_scenes(6));
+  VariantPlan real = plan.variants.front();
+  real.name = "on_real";
+  real.config.data(DataSection().source("synth:cpu").val("h5:/data/av2/val"));
+  plan.variants.push_back(real);
+  // Paper order: c (0.2) < b (0.3) < a (0.5); ours: b (0.8) < c (0.9) < a (1.0).
+  const ExperimentReport rep =
+      BuildReport(plan, {Result("a", 1.0, 0.5), Result("b", 0.8, 0.3), Result("c", 0.9, 0.2)});
+  EXPECT_NE(rep.markdown.find("data: train: `synth:cpu`, 16 scenes; scored on the val split: "
+                              "`synth:cpu`, 6 scenes; 40 frames per synthetic scene"),
+            std::string::npos)
+      << rep.markdown;
+  EXPECT_NE(rep.markdown.find("Data of on_real: train: `synth:cpu`, 8 scenes; scored on the val "
+                              "split: `h5:/data/av2/val`;"),
+            std::string::npos)
+      << rep.markdown;
+  EXPECT_NE(rep.markdown.find("* a: 3 of 3 here (1.000), 3 of 3 in the paper (0.500): rank held"),
+            std::string::npos)
+      << rep.markdown;
+  EXPECT_NE(
+      rep.markdown.find("* b: 1 of 3 here (0.800), 2 of 3 in the paper (0.300): rank not held"),
+      std::string::npos)
+      << rep.markdown;
+  // c < b fails; c < a and b < a hold.
+  EXPECT_NE(rep.markdown.find("The paper's orderings of these rows held by this run: 2 of 3."),
+            std::string::npos)
+      << rep.markdown;
+}

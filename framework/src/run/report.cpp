@@ -57,6 +57,72 @@ std::string TrainedOnRanks(const std::vector<VariantResult>& results, int64_t ba
          " ranks (rows differ: see report.json)";
 }
 
+// Where a variant's data came from: the train split's source and the split it was scored on, with
+// the scene counts a synthetic source generates (e.g. "train: `synth:cpu`, 16 scenes; scored on
+// the val split: `synth:cpu`, 6 scenes; 40 frames each").
+std::string DataLine(const ExperimentConfig& c) {
+  const DataSection& d = c.data();
+  const std::string split = c.eval().split();
+  const std::string train = d.train().empty() ? d.source() : d.train();
+  const std::string own = split == "val" ? d.val() : split == "train" ? d.train() : d.select();
+  const std::string scored = own.empty() ? d.source() : own;
+  const auto count = [&](const std::string& source, int64_t scenes) {
+    return source.rfind("synth:", 0) == 0
+               ? ", " + std::to_string(scenes) + (scenes == 1 ? " scene" : " scenes")
+               : "";
+  };
+  const int64_t scored_scenes = split == "val"     ? d.val_scenes()
+                                : split == "train" ? d.train_scenes()
+                                                   : d.select_scenes();
+  const bool synthetic = train.rfind("synth:", 0) == 0 || scored.rfind("synth:", 0) == 0;
+  return "train: `" + train + "`" + count(train, d.train_scenes()) + "; scored on the " + split +
+         " split: `" + scored + "`" + count(scored, scored_scenes) +
+         (synthetic ? "; " + std::to_string(d.frames_per_scene()) + " frames per synthetic scene"
+                    : "");
+}
+
+// One line per variant on where it stands against the paper by `key` (lower is better, as for
+// the EPE metrics): its rank here and in the paper; then the paper's orderings this run holds.
+std::string StandingLines(const std::vector<VariantResult>& results,
+                          const std::string& key,
+                          const std::string& label) {
+  std::vector<const VariantResult*> rows;
+  for (const VariantResult& r : results)
+    if (std::isfinite(Ours(r, key)) && std::isfinite(Paper(r, key))) rows.push_back(&r);
+  if (rows.size() < 2) return "";
+  const auto rank = [&](const VariantResult* r, bool paper) {
+    int k = 1;
+    for (const VariantResult* o : rows) {
+      const double a = paper ? Paper(*o, key) : Ours(*o, key);
+      const double b = paper ? Paper(*r, key) : Ours(*r, key);
+      k += a < b ? 1 : 0;
+    }
+    return k;
+  };
+  std::ostringstream out;
+  const std::string n = std::to_string(rows.size());
+  out << "\nWhere each row stands (" << label << ", lower is better; rank among the " << n
+      << " rows with a paper number):\n";
+  for (const VariantResult* r : rows) {
+    const int ours = rank(r, false), paper = rank(r, true);
+    out << "* " << r->name << ": " << ours << " of " << n << " here (" << Fixed(Ours(*r, key))
+        << "), " << paper << " of " << n << " in the paper (" << Fixed(Paper(*r, key)) << ")"
+        << (ours == paper ? ": rank held" : ": rank not held") << "\n";
+  }
+  int orderings = 0, held = 0;
+  for (const VariantResult* a : rows) {
+    for (const VariantResult* b : rows) {
+      if (!(Paper(*a, key) < Paper(*b, key))) continue;
+      ++orderings;
+      held += Ours(*a, key) < Ours(*b, key) ? 1 : 0;
+    }
+  }
+  out << "\nThe paper's orderings of these rows held by this run: " << held << " of " << orderings
+      << ". One run says nothing of the seed noise; `teflow seeds` over several runs judges "
+         "each ordering against it (docs/experiments.md).\n";
+  return out.str();
+}
+
 }  // namespace
 
 std::map<std::string, double> ReadMetricsJson(const std::string& json_text,
@@ -89,10 +155,9 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
   md << "# " << (meta.title().empty() ? meta.name() : meta.title()) << "\n\n";
   md << "Experiment `" << meta.name() << "`"
      << (meta.paper_table().empty() ? "" : ", paper table `" + meta.paper_table() + "`")
-     << ". Profile `" << plan.profile << "`; data `" << c.data().source() << "` ("
-     << c.data().train_scenes() << " train + " << c.data().val_scenes() << " val scenes × "
-     << c.data().frames_per_scene() << " frames); " << c.train().epochs() << " epoch(s), batch "
-     << c.train().batch_size() << TrainedOnRanks(results, c.train().batch_size())
+     << ". Profile `" << plan.profile << "`; data: " << DataLine(c) << "; " << c.train().epochs()
+     << " epoch(s), batch " << c.train().batch_size()
+     << TrainedOnRanks(results, c.train().batch_size())
      << (c.train().max_steps() > 0 ? ", at most " + std::to_string(c.train().max_steps()) + " steps"
                                    : std::string())
      << ". Ours is measured by this run; the paper's numbers are Argoverse 2 at paper scale, so "
@@ -123,6 +188,11 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
        << Percent(Target(r, "labels.dynamic_accuracy")) << " | " << r.steps << " | "
        << Fixed(r.train_seconds, 1) << " |\n";
   }
+  for (const VariantPlan& v : plan.variants) {  // rows whose data differ from the first row's
+    if (DataLine(v.config) != DataLine(c))
+      md << "\nData of " << v.name << ": " << DataLine(v.config) << ".\n";
+  }
+  if (!columns.empty()) md << StandingLines(results, first, label(columns.front()));
   bool any_weights = false;
   for (const VariantResult& r : results) any_weights = any_weights || !r.weights.empty();
   if (any_weights) {
