@@ -7,7 +7,7 @@
 # nothing to do but widen the backbone's input. On the cpu profile this recipe's targets (median /
 # mean error 0.094 / 0.326 m/frame at 5 frames) beat the paper-literal options' (0.157 / 1.195), and
 # every TeFlow row trained better over three seeds (means 0.84-0.90 against 0.89-1.07; docs/
-# experiments.md, "ablate_frames on the released recipe with the whole window").
+# experiments-history.md, "ablate_frames on the released recipe with the whole window").
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/teflow_released.yaml, base/profiles.yaml]
 
 supervisor:

@@ -2,7 +2,7 @@
 #   teflow-run experiments/ablate_pool.yaml [--profile smoke|cpu|paper]
 # The main job trains with the released code's recipe (base/teflow_released.yaml): on the cpu profile
 # it measured better than the paper-literal options, in its targets and trained, and its steps are
-# shorter (the numbers: docs/experiments.md, "Measured: the two recipes trained"; docs/results.md has the
+# shorter (the numbers: docs/experiments-history.md, "Measured: the two recipes trained"; docs/results.md has the
 # current table). Drop that base to train with the paper's equations.
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/teflow_released.yaml, base/profiles.yaml]
 

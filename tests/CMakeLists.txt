@@ -145,7 +145,7 @@ add_dependencies(test_cli flow_color_table)
 add_test(NAME docs.links_and_commands_work
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.sh $<TARGET_FILE_DIR:teflow_main>
           README.md docs/README.md docs/results.md docs/viewer.md docs/commands.md
-          docs/writing-a-plugin.md
+          docs/writing-a-plugin.md docs/experiments.md docs/experiments-history.md
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME docs.a_broken_link_or_command_is_refused
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.sh $<TARGET_FILE_DIR:teflow_main>
