@@ -16,6 +16,7 @@ shift
 files=("$@")
 [ ${#files[@]} -eq 0 ] && files=(README.md docs/README.md)
 failures=0
+declare -A checked
 fail() { echo "FAIL $*"; failures=$((failures + 1)); }
 
 slugs() {  # the heading anchors of a Markdown file, one per line
@@ -42,6 +43,11 @@ for f in "${files[@]}"; do
   while IFS= read -r command; do
     read -r -a words <<< "$command"
     program=${words[0]}
+    # each form is checked once (the same experiment file appears in many commands)
+    form="$program ${words[1]:-} ${words[2]:-}"
+    [ "$program" = ./setup.sh ] || form="$program ${words[1]:-}"
+    [ -n "${checked[$form]:-}" ] && continue
+    checked[$form]=1
     case "$program" in
       ./setup.sh)
         if [ "${words[1]:-}" = --run ]; then
