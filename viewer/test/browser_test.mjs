@@ -20,7 +20,7 @@ import { execFileSync, spawn } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
+import { launchBrowser } from './launch.mjs';
 import { writeFixture } from './fixture.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -32,7 +32,6 @@ const args = Object.fromEntries(process.argv.slice(2).reduce((acc, a, i, all) =>
 const bin = path.resolve(args.bin || path.join(root, 'build', 'bin'));
 const work = path.resolve(args.work || path.join(root, 'build', 'viewer-test'));
 const shots = args.shots ? path.resolve(args.shots) : path.join(work, 'shots');
-const chromiumPath = process.env.CHROMIUM || '/usr/bin/chromium';
 fs.rmSync(work, { recursive: true, force: true });
 fs.mkdirSync(shots, { recursive: true });
 
@@ -67,7 +66,6 @@ function serve(folder, port = 0) {
   });
 }
 
-if (!fs.existsSync(chromiumPath)) throw new Error(`${chromiumPath} is missing: run ./setup.sh (it installs Debian's chromium)`);
 
 // ---- data: a trained smoke model, its predictions, labels and votes
 const experiment = 'experiments/ablate_pool.yaml';
@@ -102,11 +100,7 @@ check(busy.code !== 0 && new RegExp(`--port ${server.port}: cannot listen on 127
   'a port in use is refused, naming it and what to do', busy.out.trim().split('\n').pop());
 const fixtureServer = await serve(fixture);
 
-const browser = await chromium.launch({
-  executablePath: chromiumPath,
-  headless: true,
-  args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist', '--no-sandbox'],
-});
+const browser = await launchBrowser();
 const problems = [];
 async function open(url) {
   const page = await browser.newPage({ viewport: { width: 1280, height: 720 }, deviceScaleFactor: 1, acceptDownloads: true });

@@ -7,7 +7,7 @@
 // first frame from K on that has one) and prints the frames per second of drawing and of
 // stepping to the next frame (load + colour + draw).
 import fs from 'node:fs';
-import { chromium } from 'playwright-core';
+import { launchBrowser } from './launch.mjs';
 
 const args = Object.fromEntries(process.argv.slice(2).reduce((acc, a, i, all) => {
   if (a.startsWith('--')) acc.push([a.slice(2), all[i + 1]]);
@@ -15,11 +15,7 @@ const args = Object.fromEntries(process.argv.slice(2).reduce((acc, a, i, all) =>
 }, []));
 const out = args.out || 'shots';
 fs.mkdirSync(out, { recursive: true });
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist', '--no-sandbox'],
-});
+const browser = await launchBrowser();
 const page = await browser.newPage({
   viewport: { width: Number(args.width || 1600), height: Number(args.height || 800) }, deviceScaleFactor: 1,
 });

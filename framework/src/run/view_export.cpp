@@ -272,10 +272,10 @@ ViewSummary WriteViewFolder(const ViewRequest& request) {
       ++summary.vote_frames;
     }
     // The pose relative to the first shown frame: the page can hold the world still.
-    const torch::Tensor rel = RelativePose(f.pose, first_pose).contiguous();
+    const torch::Tensor rel = RelativePose(f.pose, first_pose).to(torch::kFloat64).contiguous();
+    const double* m = rel.data_ptr<double>();
     std::string pose = "[";
-    for (int64_t i = 0; i < 16; ++i)
-      pose += (i ? ", " : "") + ShortestDouble(rel.view({16})[i].item<double>());
+    for (int64_t i = 0; i < 16; ++i) pose += (i ? ", " : "") + ShortestDouble(m[i]);
     pose += "]";
     frames_json << (t > first ? ",\n    " : "\n    ") << "{\"index\": " << t
                 << ", \"key\": " << JsonString(f.key) << ", \"points\": " << f.size()
