@@ -53,6 +53,7 @@ add_custom_target(teflow_programs)
 add_dependencies(teflow_programs teflow_run teflow_main ${_teflow_plugin_targets})
 if(TEFLOW_BUILD_TESTS)
   add_subdirectory(tests)
+  add_subdirectory(examples)  # docs/writing-a-plugin.md's worked examples, built and tested
 endif()
 if(TEFLOW_BUILD_BENCH)
   add_subdirectory(bench)

@@ -152,7 +152,7 @@ add_test(NAME docs.a_broken_link_or_command_is_refused
           tests/framework/fixtures/broken_links.md
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.a_broken_link_or_command_is_refused PROPERTIES
-  PASS_REGULAR_EXPRESSION "3 failure\\(s\\)")
+  PASS_REGULAR_EXPRESSION "4 failure\\(s\\)")
 
 # ---- the example plugin built out of tree against an installed teflow (what a user does)
 add_test(NAME install.out_of_tree_plugin

@@ -6,7 +6,9 @@
 #   - each command of a ```sh block or an inline `...` span runs in its --help / --dry-run form:
 #     ./setup.sh --run FILE -> teflow-run FILE --dry-run --profile smoke; ./setup.sh -> --help;
 #     build/bin/teflow-run FILE ... -> teflow-run FILE --dry-run --profile smoke;
-#     build/bin/teflow SUB ... -> teflow SUB --help shows that subcommand's usage.
+#     build/bin/teflow SUB ... -> teflow SUB --help shows that subcommand's usage;
+#   - a code block after the line `<!-- the file PATH, checked by tests/check_docs.sh -->` is
+#     PATH's content, byte for byte (the guide's worked examples are built and tested files).
 # Files: README.md and docs/README.md unless given. Exit status 1 on the first kind of failure
 # found, listing every failure.
 set -uo pipefail
@@ -68,6 +70,16 @@ for f in "${files[@]}"; do
     awk '/^```sh/{on=1; next} /^```/{on=0} on && /^(\.\/setup\.sh|build\/bin\/teflow)/' "$f"
     grep -oE '`(\./setup\.sh|build/bin/teflow(-run)?) [^`]*`' "$f" | tr -d '`'
   )
+  # ---- code blocks that quote a file of the tree
+  while IFS= read -r quoted; do
+    if [ ! -f "$quoted" ]; then fail "$f: quotes $quoted, which does not exist"; continue; fi
+    awk -v want="$quoted" '
+      index($0, "<!-- the file " want ", checked by") == 1 {armed=1; next}
+      armed && /^```/ && !on {on=1; next}
+      on && /^```$/ {exit}
+      on {print}' "$f" | diff -q - "$quoted" > /dev/null ||
+      fail "$f: the code block quoting $quoted differs from that file (copy the file into it)"
+  done < <(sed -nE 's/^<!-- the file ([^ ]+), checked by tests\/check_docs\.sh -->$/\1/p' "$f")
 done
 if [ "$failures" -gt 0 ]; then
   echo "$failures failure(s)"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Fails when a C++ file differs from what clang-format makes of it under the repository's
 # .clang-format (Google style, 100 columns). Usage: tests/check_format.sh [DIR...]; the default is
-# the repository's framework/ plugins/ tests/ bench/ (without the check's own misformatted fixture).
+# the repository's framework/ plugins/ examples/ tests/ bench/ (without the check's own
+# misformatted fixture).
 # Lists each file that differs with its first differing lines and exits 1; exits 77 (ctest: skipped)
 # when clang-format is not installed (setup.sh installs it).
 set -uo pipefail
@@ -14,7 +15,7 @@ if [[ $# -gt 0 ]]; then
   dirs=("$@")
   exclude='^$'
 else
-  dirs=("$root/framework" "$root/plugins" "$root/tests" "$root/bench")
+  dirs=("$root/framework" "$root/plugins" "$root/examples" "$root/tests" "$root/bench")
   exclude='/format_fixture/'
 fi
 bad=0

@@ -1,40 +1,20 @@
 // teflow — the framework's tools, one subcommand each (commands/<name>_command.cpp has its flags
 // and what it does; this file only parses and dispatches):
 //
-//   teflow plugins [--kind K] [KEY]       every plugin with kind, summary and library; KEY
-//                                         (kind/name) prints that plugin's options
-//   teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML]
-//   [--add-supervisor YAML]
-//                [--variant V]
-//   teflow version
-//   teflow label EXPERIMENT.yaml [--profile P] [--set a.b=v] [--variant V] [--split train|val]
-//                [--viz DIR] [--viz-frame K]   run the experiment's label chain (cached sidecars)
-//                [--into-scenes | --into-copies DIR]   and write the labels into the scene files
-//                                         (OpenSceneFlow's dufo/dufocluster/... in each frame
-//                                         group)
-//                [--nproc N]              the scenes shared out to N ranks (or a launcher's ranks)
-//   teflow eval --data DIR --pred KEY [--metrics a,b] [--index FILE] [--json OUT] [--csv OUT]
-//                                         score predictions stored in .h5 scenes (any codebase's)
-//   teflow supervise --data DIR --scene S --frame T [--supervisor NAME] [--set key=v] [--json OUT]
-//                [--experiment EXP.yaml [--profile P] [--variant V]] [--checkpoint model.pt]
-//                [--backbone NAME [--backbone-set key=v]]
-//                                         one window through a supervisor: every cluster's
-//                                         candidate pool, votes, winner, target and error
-//   teflow predict --checkpoint best.pt --data SOURCE [--out DIR] [--experiment EXP.yaml ...]
-//                                         a trained backbone over any data: predictions in
-//                                         OpenSceneFlow's layout, scored where there is ground
-//                                         truth
-//   teflow targets EXPERIMENT.yaml [--profile P] [--variant V[,W]] [--set a.b=v] [--max-windows N]
-//                                         every variant's supervision targets and labels against
-//                                         the ground truth, without training (targets.json per
-//                                         variant)
-//   teflow stats DATA [--compare OTHER] [--json] [--frames] [--crop M]
-//                                         what a data set looks like (ground, non-ground in the
-//                                         crop, dynamic share, ranges, objects by class), and two
-//                                         side by side
-//   teflow view --data SOURCE [--pred NAME=FOLDER]... [--votes] --out DIR [--serve [--port P]]
-//                                         an interactive 3-D viewer in the browser (a static
-//                                         folder; --serve serves it on 127.0.0.1)
+//   teflow plugins [KEY]      every plugin (kind, summary, library); KEY = kind/name: its options
+//   teflow config EXP.yaml    the resolved configuration of one variant, as YAML
+//   teflow version            the versions it was built with
+//   teflow synth              synthetic scenes as OpenSceneFlow .h5 files, and their statistics
+//   teflow stats DATA         what a data set looks like; --compare OTHER side by side
+//   teflow viz SCENE.h5        a bird's-eye PNG of a frame, points coloured by flow
+//   teflow eval               score predictions stored in .h5 scenes (any codebase's)
+//   teflow label EXP.yaml     run an experiment's label chain (cached sidecars, or into the scenes)
+//   teflow supervise          one window through a supervisor: every cluster's pool, votes, target
+//   teflow predict            a trained backbone over any data, in OpenSceneFlow's layout
+//   teflow targets EXP.yaml   every variant's supervision targets against the ground truth
+//   teflow seeds REPORTS...    several runs of one experiment: mean ± sd, the orderings held
+//   teflow view               the interactive 3-D viewer in the browser (--serve)
+// `teflow SUB --help` prints each one's flags; docs/commands.md has them by task.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>

@@ -336,6 +336,10 @@ TEST(Cli, MainJobTrainsEvaluatesAndReports) {
   };
   EXPECT_FALSE(row(r.output).empty());
   EXPECT_EQ(row(again.output), row(r.output));
+  // ... and which weights each finished variant scored, from its DONE.
+  for (const std::string& text : {r.output, again.output})
+    EXPECT_NE(text.find("* both: best.pt (step 4, epoch 1, the lowest "), std::string::npos)
+        << text;
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/internal_only/config.yaml"));
   EXPECT_TRUE(fs::exists(dir / "runs/ablate_pool/both/config.yaml"));
   // `teflow label` on the same experiment reads the cached labels and draws them.

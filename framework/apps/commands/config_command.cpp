@@ -1,6 +1,5 @@
-// teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML] [--add-supervisor
-// YAML]
-//               [--variant V] — the resolved configuration of one variant, as YAML.
+// teflow config EXPERIMENT.yaml [--profile P] [--set a.b=v] [--replace a.b=YAML]
+//     [--add-supervisor YAML] [--variant V] — the resolved configuration of one variant, as YAML.
 #include <iostream>
 
 #include "command.hpp"

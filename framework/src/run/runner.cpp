@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -44,16 +45,24 @@ using run_detail::Number;
 using run_detail::VariantDir;
 using run_detail::Where;
 
-// DONE holds "steps N\ntrain_seconds S\neval_seconds E\n".
+// DONE holds "steps N\nranks R\ntrain_seconds S\neval_seconds E\n" and, for a trained or
+// loaded backbone, "weights <which weights were scored>\n" (the report's "Weights scored" line).
 void ReadDone(const fs::path& path, VariantResult& r) {
   std::istringstream in(ReadFileText(path.string()));
-  std::string key;
-  double value = 0;
-  while (in >> key >> value) {
-    if (key == "steps") r.steps = static_cast<int64_t>(value);
-    if (key == "ranks") r.ranks = static_cast<int>(value);
-    if (key == "train_seconds") r.train_seconds = value;
-    if (key == "eval_seconds") r.eval_seconds = value;
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t space = line.find(' ');
+    if (space == std::string::npos) continue;
+    const std::string key = line.substr(0, space), value = line.substr(space + 1);
+    if (key == "weights") {
+      r.weights = value;
+      continue;
+    }
+    const double number = std::strtod(value.c_str(), nullptr);
+    if (key == "steps") r.steps = static_cast<int64_t>(number);
+    if (key == "ranks") r.ranks = static_cast<int>(number);
+    if (key == "train_seconds") r.train_seconds = number;
+    if (key == "eval_seconds") r.eval_seconds = number;
   }
 }
 
@@ -180,7 +189,8 @@ void FinishEval(const VariantPlan& v,
   WriteFileAtomically((dir / "DONE").string(),
                       "steps " + std::to_string(r.steps) + "\nranks " + std::to_string(r.ranks) +
                           "\ntrain_seconds " + Number(r.train_seconds) + "\neval_seconds " +
-                          Number(r.eval_seconds) + "\n");
+                          Number(r.eval_seconds) + "\n" +
+                          (r.weights.empty() ? std::string() : "weights " + r.weights + "\n"));
 }
 
 // The worker threads of a stage (segmenters, solvers): runtime.threads, or when that is 0 (all
