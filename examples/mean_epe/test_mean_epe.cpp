@@ -1,23 +1,23 @@
 // metric/mean_epe (the worked example of docs/writing-a-plugin.md): hand-computed values on the
-// toy frame, the empty and reset cases, and the option's error.
+// toy frame, the empty and reset cases, the option's error, and the metric conformance suite.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include <cmath>
 
 #include "teflow/api/metric.hpp"
-#include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
-#include "teflow/core/plugin_loader.hpp"
 #include "teflow/testing/metric_testing.hpp"
 
 namespace {
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
-  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Metric>("mean_epe",
-                                                           teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::testing::MakeTestPlugin<teflow::Metric>("mean_epe", yaml);
 }
+
+// Keys named after the plugin, a table, Reset, and the ShapeError
+// (teflow/testing/metric_testing.hpp).
+TEFLOW_METRIC_CONFORMANCE(MeanEpe, "mean_epe", "{}")
 
 TEST(MeanEpe, ToyFrameByHand) {
   // Valid points p1–p6 (p7 is invalid): errors 0.02, 0.03, 0.1, 0.1, 0.01, 0.2 → mean 0.46 / 6.
@@ -45,11 +45,6 @@ TEST(MeanEpe, NothingAddedIsNaNAndResetForgets) {
   EXPECT_TRUE(std::isnan(teflow::testing::ValuesByKey(*metric).at("mean_epe.dynamic")));
 }
 
-TEST(MeanEpe, ClearErrors) {
-  EXPECT_THROW(Make("{dynamic_threshold: 0}"), teflow::ConfigError);
-  teflow::MetricFrame bad = teflow::testing::ToyMetricFrame();
-  bad.prediction = bad.prediction.narrow(0, 0, 3);  // 3 predictions for 7 points
-  EXPECT_THROW(Make("{}")->Add(bad), teflow::ShapeError);
-}
+TEST(MeanEpe, ClearErrors) { EXPECT_THROW(Make("{dynamic_threshold: 0}"), teflow::ConfigError); }
 
 }  // namespace

@@ -4,18 +4,17 @@
 #include <torch/torch.h>
 
 #include "teflow/api/solver.hpp"
-#include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
-#include "teflow/core/plugin_loader.hpp"
 #include "teflow/testing/solver_testing.hpp"
 
 namespace {
 
 std::shared_ptr<teflow::Solver> Make(const std::string& yaml) {
-  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Solver>("nearest_flow",
-                                                           teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::testing::MakeTestPlugin<teflow::Solver>("nearest_flow", yaml);
 }
+
+// Shapes, determinism, empty and missing frames (teflow/testing/solver_testing.hpp).
+TEFLOW_SOLVER_CONFORMANCE(NearestFlow, "nearest_flow", "{}")
 
 teflow::Window Pair(const torch::Tensor& p0, const torch::Tensor& p1) {
   teflow::Window window;

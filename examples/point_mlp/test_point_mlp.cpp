@@ -1,12 +1,10 @@
 // backbone/point_mlp (the worked example of docs/writing-a-plugin.md): the framework's backbone
-// conformance checks, its parameter count and its option errors.
+// conformance suite in one line, its parameter count and its option errors.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include "teflow/api/backbone.hpp"
-#include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
-#include "teflow/core/plugin_loader.hpp"
 #include "teflow/testing/backbone_conformance.hpp"
 
 namespace {
@@ -14,30 +12,18 @@ namespace {
 const char* kSmoke = "{width: 16, point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}";
 
 std::shared_ptr<teflow::Backbone> Make(const std::string& yaml) {
-  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Backbone>("point_mlp",
-                                                             teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::testing::MakeTestPlugin<teflow::Backbone>("point_mlp", yaml);
 }
 
-teflow::Batch Windows() { return teflow::testing::SynthWindows(0); }  // frames t and t+1
+// Gradients reach every parameter, zero residual outside the grid, determinism and save/load,
+// the ShapeError naming a missing frame (teflow/testing/backbone_conformance.hpp).
+TEFLOW_BACKBONE_CONFORMANCE(PointMlp, "point_mlp", kSmoke, {})
 
 TEST(PointMlp, ParametersAndNeeds) {
   int64_t n = 0;
   for (const auto& p : Make(kSmoke)->parameters()) n += p.numel();
   EXPECT_EQ(n, (7 * 16 + 16) + (16 * 16 + 16) + (16 * 3 + 3));  // three linear layers
   EXPECT_EQ(Make("{}")->Needs().frames, (std::vector<int>{1}));
-}
-
-TEST(PointMlp, Conformance) {
-  torch::manual_seed(1);
-  auto model = Make(kSmoke);
-  teflow::testing::ExpectGradientsReachEveryParameter(*model, Windows());
-  teflow::testing::ExpectZeroResidualOutside(
-      *model, Windows(), {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0});
-  torch::manual_seed(2);
-  auto other = Make(kSmoke);
-  teflow::testing::ExpectDeterministicSaveLoad(*model, *other, Windows());
-  teflow::testing::ExpectMissingFrameNamed(*model, Windows());  // t+1
 }
 
 TEST(PointMlp, ClearErrors) {

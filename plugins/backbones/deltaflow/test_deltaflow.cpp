@@ -6,9 +6,7 @@
 
 #include "delta_scheme.hpp"
 #include "teflow/api/backbone.hpp"
-#include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
-#include "teflow/core/plugin_loader.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/nn/sparse_batch_norm.hpp"
@@ -23,9 +21,7 @@ const char* kSmoke =
     "planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]}";
 
 std::shared_ptr<teflow::Backbone> Make(const std::string& yaml) {
-  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Backbone>("deltaflow",
-                                                             teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::testing::MakeTestPlugin<teflow::Backbone>("deltaflow", yaml);
 }
 
 int64_t Parameters(const teflow::Backbone& b) {
@@ -33,8 +29,6 @@ int64_t Parameters(const teflow::Backbone& b) {
   for (const auto& p : b.parameters()) n += p.numel();
   return n;
 }
-
-teflow::Batch SynthBatch() { return teflow::testing::SynthWindows(3); }
 
 TEST(DeltaFlow, ReferenceParameterCounts) {
   EXPECT_EQ(Parameters(*Make("{}")), 19938339);  // reference §7: TeFlow/DeltaFlow default
@@ -44,26 +38,9 @@ TEST(DeltaFlow, ReferenceParameterCounts) {
   EXPECT_EQ(Make("{}")->Needs().frames, (std::vector<int>{1, -1, -2, -3}));
 }
 
-TEST(DeltaFlow, EveryParameterReceivesAGradientFromRealWindows) {
-  torch::manual_seed(1);
-  auto model = Make(kSmoke);
-  // A bias right before a batch norm (the 1×1 shortcuts) has an exactly-zero gradient in training.
-  teflow::testing::ExpectGradientsReachEveryParameter(*model, SynthBatch(), {"shortcut.bias"});
-}
-
-TEST(DeltaFlow, PointsOutsideTheGridGetZeroResidual) {
-  auto model = Make(kSmoke);
-  teflow::testing::ExpectZeroResidualOutside(
-      *model, SynthBatch(), {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0});
-}
-
-TEST(DeltaFlow, SaveLoadRoundTripAndDeterminism) {
-  torch::manual_seed(2);
-  auto a = Make(kSmoke);
-  torch::manual_seed(3);
-  auto b = Make(kSmoke);
-  teflow::testing::ExpectDeterministicSaveLoad(*a, *b, SynthBatch());
-}
+// A bias right before a batch norm (the 1×1 shortcuts) has an exactly-zero gradient in training.
+const std::vector<std::string> kZeroGradients = {"shortcut.bias"};
+TEFLOW_BACKBONE_CONFORMANCE(DeltaFlow, "deltaflow", kSmoke, kZeroGradients)
 
 // The CPU paths of this wave (fused sparse convolutions, fused BN + ReLU) against the previous
 // ones (per-offset gather–GEMM–scatter convolutions, LibTorch's batch norm, add and ReLU): 20 Adam
@@ -137,8 +114,6 @@ TEST(DeltaFlow, ClearErrors) {
   EXPECT_THROW(Make("{voxel_size: [0.7, 0.15, 0.15]}"),
                teflow::ConfigError);  // 76.8 / 0.7 is not whole
   EXPECT_THROW(Make("{voxel_size: [0.6, 0.6, 0.6]}"), teflow::ConfigError);  // z: 10 voxels < 16
-  auto model = Make(kSmoke);
-  teflow::testing::ExpectMissingFrameNamed(*model, SynthBatch());  // t−3
 }
 
 }  // namespace

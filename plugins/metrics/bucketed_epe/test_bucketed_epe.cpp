@@ -17,10 +17,12 @@ using teflow::testing::ToyMetricFrame;
 using teflow::testing::ValuesByKey;
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
-  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Metric>("bucketed_epe",
-                                                           teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::testing::MakeTestPlugin<teflow::Metric>("bucketed_epe", yaml);
 }
+
+// Keys named after the plugin, a table, Reset, and the ShapeError
+// (teflow/testing/metric_testing.hpp).
+TEFLOW_METRIC_CONFORMANCE(BucketedEpe, "bucketed_epe", "{}")
 
 TEST(BucketedEpe, ToyExampleGivesTheReferenceTable) {
   auto m = Make("{}");

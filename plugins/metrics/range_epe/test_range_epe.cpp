@@ -16,10 +16,12 @@ using teflow::testing::ToyMetricFrame;
 using teflow::testing::ValuesByKey;
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
-  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Metric>("range_epe",
-                                                           teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::testing::MakeTestPlugin<teflow::Metric>("range_epe", yaml);
 }
+
+// Keys named after the plugin, a table, Reset, and the ShapeError
+// (teflow/testing/metric_testing.hpp).
+TEFLOW_METRIC_CONFORMANCE(RangeEpe, "range_epe", "{}")
 
 TEST(RangeEpe, ToyExampleGivesTheReferenceNumbers) {
   // Static 0-35: p1, p2, p5 (0.02, 0.03, 0.01) -> 0.02; dynamic 0-35: p3, p4 -> 0.1; dynamic

@@ -16,10 +16,12 @@ using teflow::testing::ToyMetricFrame;
 using teflow::testing::ValuesByKey;
 
 std::shared_ptr<teflow::Metric> Make(const std::string& yaml) {
-  teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);
-  return teflow::Registry::Global().Create<teflow::Metric>("threeway_epe",
-                                                           teflow::ParseYaml(yaml, "test.yaml"));
+  return teflow::testing::MakeTestPlugin<teflow::Metric>("threeway_epe", yaml);
 }
+
+// Keys named after the plugin, a table, Reset, and the ShapeError
+// (teflow/testing/metric_testing.hpp).
+TEFLOW_METRIC_CONFORMANCE(ThreewayEpe, "threeway_epe", "{}")
 
 TEST(ThreewayEpe, ToyExampleGivesTheReferenceNumbers) {
   auto m = Make("{}");

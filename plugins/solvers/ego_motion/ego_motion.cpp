@@ -24,6 +24,7 @@ class EgoMotion final : public Solver {
   SolverNeeds Needs() const override { return {}; }
 
   SolverResult Solve(const Window& window, const SolverContext&) override {
+    RequireFrame(window, 1, "solver/ego_motion");  // the contract: a missing t+1 is named
     SolverResult result;
     result.flow = torch::zeros({window.points.size(0), 3}, torch::kFloat32);
     return result;

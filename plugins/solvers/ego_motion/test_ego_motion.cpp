@@ -6,8 +6,12 @@
 #include "teflow/core/config.hpp"
 #include "teflow/core/plugin_loader.hpp"
 #include "teflow/core/registry.hpp"
+#include "teflow/testing/solver_testing.hpp"
 
 namespace {
+
+// Shapes, determinism, empty and missing frames (teflow/testing/solver_testing.hpp).
+TEFLOW_SOLVER_CONFORMANCE(EgoMotion, "ego_motion", "{}")
 
 TEST(EgoMotion, ResidualFlowIsZeroForEveryPoint) {
   teflow::PluginLoader::Global().LoadLibrary(TEFLOW_PLUGIN_FILE);

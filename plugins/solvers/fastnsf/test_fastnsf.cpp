@@ -18,6 +18,9 @@ std::shared_ptr<teflow::Solver> Make(const std::string& yaml) {
   return teflow::Registry::Global().Create<teflow::Solver>("fastnsf", options);
 }
 
+// Shapes, determinism, empty and missing frames (teflow/testing/solver_testing.hpp).
+TEFLOW_SOLVER_CONFORMANCE(FastNsf, "fastnsf", "{iterations: 20}")
+
 // The loss falls below 0.3 of its start: its floor is the distance from each point to the centre of
 // the cell it occupies in frame t+1, about 0.05 m on 0.1 m cells, against 0.26 m at the start.
 TEST(FastNsf, RecoversAPlantedRigidTranslation) {

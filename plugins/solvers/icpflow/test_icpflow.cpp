@@ -29,6 +29,9 @@ std::shared_ptr<teflow::Solver> Make(const std::string& yaml) {
   return teflow::Registry::Global().Create<teflow::Solver>("icpflow", options);
 }
 
+// Shapes, determinism, empty and missing frames (teflow/testing/solver_testing.hpp).
+TEFLOW_SOLVER_CONFORMANCE(IcpFlow, "icpflow", "{}")
+
 // The surface of a w × l × h box (a car-like segment), `n` points, seeded.
 torch::Tensor BoxSurface(int64_t n, double w, double l, double h, uint64_t seed) {
   torch::manual_seed(seed);

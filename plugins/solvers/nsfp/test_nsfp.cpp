@@ -18,6 +18,9 @@ std::shared_ptr<teflow::Solver> Make(const std::string& yaml) {
   return teflow::Registry::Global().Create<teflow::Solver>("nsfp", options);
 }
 
+// Shapes, determinism, empty and missing frames (teflow/testing/solver_testing.hpp).
+TEFLOW_SOLVER_CONFORMANCE(Nsfp, "nsfp", "{iterations: 20}")
+
 // The loss falls below 0.2 of its start: a chamfer fit is exact up to the ambiguity within the
 // point spacing.
 TEST(Nsfp, RecoversAPlantedRigidTranslation) {

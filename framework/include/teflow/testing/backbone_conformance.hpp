@@ -1,11 +1,14 @@
 // teflow/testing/backbone_conformance.hpp — checks every backbone plugin's test runs (header-only,
 // GoogleTest): output shapes, gradients reaching every parameter from real windows, zero residual
-// outside the grid, determinism and save/load, and the error for a missing frame.
+// outside the grid, determinism and save/load, and the error for a missing frame. The whole suite
+// is one line of a plugin's test file (see TEFLOW_BACKBONE_CONFORMANCE at the end):
+//   TEFLOW_BACKBONE_CONFORMANCE(Flow4D, "flow4d", kSmokeOptions);
 #pragma once
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -14,6 +17,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
+#include "teflow/testing/plugin_fixture.hpp"
 
 namespace teflow::testing {
 
@@ -109,4 +113,45 @@ inline void ExpectMissingFrameNamed(Backbone& model, Batch batch) {
   }
 }
 
+/// The past frames a backbone reads: its deepest negative offset.
+inline int64_t HistoryOf(const Backbone& model) {
+  int64_t history = 0;
+  for (int o : model.Needs().frames) history = std::max<int64_t>(history, -o);
+  return history;
+}
+
 }  // namespace teflow::testing
+
+/// The backbone conformance suite of the plugin under test, as four tests of `Suite`: the plugin
+/// `name` built from the YAML options `yaml` (its grid, Needs().range, must leave some of the
+/// smoke scene's points outside), on windows with the history it needs. `zero_allowed` ({} or a
+/// std::vector<std::string>) names parameters whose gradient may be exactly zero (e.g.
+/// "shortcut.bias", a bias right before a batch norm).
+#define TEFLOW_BACKBONE_CONFORMANCE(Suite, name, yaml, zero_allowed)                          \
+  TEST(Suite, ConformanceEveryParameterReceivesAGradientFromRealWindows) {                    \
+    const std::vector<std::string> zero = zero_allowed;                                       \
+    torch::manual_seed(1);                                                                    \
+    auto model = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);           \
+    ::teflow::testing::ExpectGradientsReachEveryParameter(                                    \
+        *model, ::teflow::testing::SynthWindows(::teflow::testing::HistoryOf(*model)), zero); \
+  }                                                                                           \
+  TEST(Suite, ConformancePointsOutsideTheGridGetZeroResidual) {                               \
+    auto model = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);           \
+    ::teflow::testing::ExpectZeroResidualOutside(                                             \
+        *model,                                                                               \
+        ::teflow::testing::SynthWindows(::teflow::testing::HistoryOf(*model)),                \
+        model->Needs().range);                                                                \
+  }                                                                                           \
+  TEST(Suite, ConformanceSaveLoadRoundTripAndDeterminism) {                                   \
+    torch::manual_seed(2);                                                                    \
+    auto a = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);               \
+    torch::manual_seed(3);                                                                    \
+    auto b = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);               \
+    ::teflow::testing::ExpectDeterministicSaveLoad(                                           \
+        *a, *b, ::teflow::testing::SynthWindows(::teflow::testing::HistoryOf(*a)));           \
+  }                                                                                           \
+  TEST(Suite, ConformanceAMissingFrameIsNamed) {                                              \
+    auto model = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);           \
+    ::teflow::testing::ExpectMissingFrameNamed(                                               \
+        *model, ::teflow::testing::SynthWindows(::teflow::testing::HistoryOf(*model)));       \
+  }

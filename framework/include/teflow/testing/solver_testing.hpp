@@ -16,6 +16,10 @@
 //   ExpectEmptyAndMissingFramesHandled(make): an empty frame t+1 gives zero residual flow and no
 //     iteration, a window without frame t+1 a ShapeError, early_patience −1 a ConfigError naming
 //     it.
+// and the checks every solver passes, fitting or not, in one line of its test file:
+//   TEFLOW_SOLVER_CONFORMANCE(Nsfp, "nsfp", "{iterations: 20}")
+//     [N, 3] float32 for the rigid pair, the same answer twice under one seed, zero residual flow
+//     and no iteration for an empty frame t+1, and a ShapeError without frame t+1.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -29,6 +33,7 @@
 #include "teflow/api/solver.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/data/batch.hpp"
+#include "teflow/testing/plugin_fixture.hpp"
 
 namespace teflow::testing {
 
@@ -107,4 +112,34 @@ inline void ExpectEmptyAndMissingFramesHandled(const SolverFactory& make) {
   EXPECT_THROW(make("{}")->Solve(pair.window, {}), ShapeError);
 }
 
+inline void ExpectSolverConformance(const SolverFactory& make, const std::string& options) {
+  RigidPairCase pair = RigidPair(torch::tensor({0.6f, 0.3f, 0.0f}));
+  const auto solver = make(options);
+  torch::manual_seed(11);
+  const SolverResult first = solver->Solve(pair.window, {});
+  ASSERT_EQ(first.flow.sizes(), (std::vector<int64_t>{600, 3}));
+  EXPECT_EQ(first.flow.scalar_type(), torch::kFloat32);
+  EXPECT_TRUE(torch::isfinite(first.flow).all().item<bool>());
+  torch::manual_seed(11);
+  EXPECT_TRUE(first.flow.equal(make(options)->Solve(pair.window, {}).flow));
+  pair.window.frames[0].points = torch::zeros({0, 3});
+  const SolverResult empty = solver->Solve(pair.window, {});
+  ASSERT_EQ(empty.flow.sizes(), (std::vector<int64_t>{600, 3}));
+  EXPECT_EQ(empty.flow.abs().sum().item<float>(), 0.0f);
+  EXPECT_EQ(empty.iterations, 0);
+  pair.window.frames.clear();
+  EXPECT_THROW(solver->Solve(pair.window, {}), ShapeError);
+}
+
 }  // namespace teflow::testing
+
+/// The solver conformance suite of the plugin under test (`name`, YAML options `yaml`) as one test
+/// of `Suite`.
+#define TEFLOW_SOLVER_CONFORMANCE(Suite, name, yaml)                                 \
+  TEST(Suite, ConformanceShapesDeterminismAndEmptyAndMissingFrames) {                \
+    ::teflow::testing::ExpectSolverConformance(                                      \
+        [](const std::string& options) {                                             \
+          return ::teflow::testing::MakeTestPlugin<::teflow::Solver>(name, options); \
+        },                                                                           \
+        yaml);                                                                       \
+  }
