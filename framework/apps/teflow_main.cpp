@@ -1,20 +1,7 @@
-// teflow — the framework's tools, one subcommand each (commands/<name>_command.cpp has its flags
-// and what it does; this file only parses and dispatches):
-//
-//   teflow plugins [KEY]      every plugin (kind, summary, library); KEY = kind/name: its options
-//   teflow config EXP.yaml    the resolved configuration of one variant, as YAML
-//   teflow version            the versions it was built with
-//   teflow synth              synthetic scenes as OpenSceneFlow .h5 files, and their statistics
-//   teflow stats DATA         what a data set looks like; --compare OTHER side by side
-//   teflow viz SCENE.h5        a bird's-eye PNG of a frame, points coloured by flow
-//   teflow eval               score predictions stored in .h5 scenes (any codebase's)
-//   teflow label EXP.yaml     run an experiment's label chain (cached sidecars, or into the scenes)
-//   teflow supervise          one window through a supervisor: every cluster's pool, votes, target
-//   teflow predict            a trained backbone over any data, in OpenSceneFlow's layout
-//   teflow targets EXP.yaml   every variant's supervision targets against the ground truth
-//   teflow seeds REPORTS...    several runs of one experiment: mean ± sd, the orderings held
-//   teflow view               the interactive 3-D viewer in the browser (--serve)
-// `teflow SUB --help` prints each one's flags; docs/commands.md has them by task.
+// teflow — the framework's tools, one subcommand each: commands/command_table.hpp lists them,
+// commands/<name>_command.cpp has each one's flags and what it does; this file only parses and
+// dispatches. `teflow --help` lists them with a line each, `teflow SUB --help` one's flags;
+// docs/commands.md has them by task.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
@@ -49,19 +36,9 @@ int main(int argc, char** argv) {
   app.add_option("--plugin-dir", context.plugin_dirs, "extra plugin folder (repeatable)");
   app.add_option("--log-level", context.log_level, "debug | info | warn | error");
   std::vector<std::unique_ptr<teflow_apps::Command>> commands;
-  commands.push_back(teflow_apps::MakePluginsCommand());
-  commands.push_back(teflow_apps::MakeConfigCommand());
-  commands.push_back(teflow_apps::MakeVersionCommand());
-  commands.push_back(teflow_apps::MakeSynthCommand());
-  commands.push_back(teflow_apps::MakeStatsCommand());
-  commands.push_back(teflow_apps::MakeVizCommand());
-  commands.push_back(teflow_apps::MakeEvalCommand());
-  commands.push_back(teflow_apps::MakeLabelCommand());
-  commands.push_back(teflow_apps::MakeSuperviseCommand());
-  commands.push_back(teflow_apps::MakePredictCommand());
-  commands.push_back(teflow_apps::MakeTargetsCommand());
-  commands.push_back(teflow_apps::MakeSeedsCommand());
-  commands.push_back(teflow_apps::MakeViewCommand());
+#define TEFLOW_MAKE_COMMAND(Name) commands.push_back(teflow_apps::Make##Name##Command());
+  TEFLOW_COMMANDS(TEFLOW_MAKE_COMMAND)
+#undef TEFLOW_MAKE_COMMAND
   std::vector<CLI::App*> subcommands;
   for (const auto& command : commands) subcommands.push_back(command->AddTo(app, context));
   try {

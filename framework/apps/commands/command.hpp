@@ -1,6 +1,6 @@
 // command.hpp — one `teflow` subcommand: its flags (AddTo, bound to the command's own fields) and
 // what it does (Run, after the command line is parsed). Each subcommand lives in its own file,
-// <name>_command.cpp, and is made by the factory declared here; teflow_main.cpp lists them.
+// <name>_command.cpp, and is made by the factory declared here from command_table.hpp.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "command_table.hpp"
 #include "teflow/core/plugin_loader.hpp"
 #include "teflow/dist/launch_environment.hpp"
 #include "teflow/run/experiment.hpp"
@@ -59,18 +60,9 @@ void TakeSuperviseSettings(const teflow::ExperimentPlan& plan,
                            bool keep_supervisor,
                            bool keep_backbone);
 
-std::unique_ptr<Command> MakeVersionCommand();
-std::unique_ptr<Command> MakePluginsCommand();
-std::unique_ptr<Command> MakeConfigCommand();
-std::unique_ptr<Command> MakeSynthCommand();
-std::unique_ptr<Command> MakeStatsCommand();
-std::unique_ptr<Command> MakeVizCommand();
-std::unique_ptr<Command> MakeEvalCommand();
-std::unique_ptr<Command> MakeLabelCommand();
-std::unique_ptr<Command> MakeSuperviseCommand();
-std::unique_ptr<Command> MakePredictCommand();
-std::unique_ptr<Command> MakeTargetsCommand();
-std::unique_ptr<Command> MakeSeedsCommand();
-std::unique_ptr<Command> MakeViewCommand();
+// Make<Name>Command() of every entry of command_table.hpp.
+#define TEFLOW_DECLARE_COMMAND(Name) std::unique_ptr<Command> Make##Name##Command();
+TEFLOW_COMMANDS(TEFLOW_DECLARE_COMMAND)
+#undef TEFLOW_DECLARE_COMMAND
 
 }  // namespace teflow_apps
