@@ -47,6 +47,7 @@ add_library(teflow_core SHARED
   $<TARGET_OBJECTS:teflow_fused_kernels>
   src/core/error.cpp
   src/core/files.cpp
+  src/core/stop_signal.cpp
   src/core/number_text.cpp
   src/core/static_file_server.cpp
   src/core/suggest.cpp
@@ -63,6 +64,7 @@ add_library(teflow_core SHARED
   src/api/segmenter.cpp
   src/api/backbone.cpp
   src/api/solver.cpp
+  src/api/window_needs.cpp
   src/data/scene.cpp
   src/data/categories.cpp
   src/data/kitti.cpp
@@ -198,22 +200,11 @@ foreach(app teflow_run teflow_main)
   teflow_set_warnings(${app})
   teflow_use_torch_pch(${app})
 endforeach()
-# `teflow`: one file per subcommand (apps/commands/<name>_command.cpp), main only dispatches
-target_sources(teflow_main PRIVATE
-  apps/commands/command.cpp
-  apps/commands/config_command.cpp
-  apps/commands/eval_command.cpp
-  apps/commands/label_command.cpp
-  apps/commands/plugins_command.cpp
-  apps/commands/predict_command.cpp
-  apps/commands/seeds_command.cpp
-  apps/commands/supervise_command.cpp
-  apps/commands/synth_command.cpp
-  apps/commands/stats_command.cpp
-  apps/commands/targets_command.cpp
-  apps/commands/version_command.cpp
-  apps/commands/view_command.cpp
-  apps/commands/viz_command.cpp)
+# `teflow`: one file per subcommand (apps/commands/<name>_command.cpp, each listed in
+# apps/commands/command_table.hpp), main only dispatches
+file(GLOB _teflow_command_sources CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/apps/commands/*_command.cpp)
+target_sources(teflow_main PRIVATE apps/commands/command.cpp ${_teflow_command_sources})
 target_include_directories(teflow_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/apps)
 set_target_properties(teflow_run PROPERTIES OUTPUT_NAME teflow-run)
 set_target_properties(teflow_main PROPERTIES OUTPUT_NAME teflow)

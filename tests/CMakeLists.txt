@@ -57,6 +57,7 @@ teflow_test(test_framework SOURCES
   framework/test_report.cpp
   framework/test_ground_truth_access.cpp
   framework/test_seed_summary.cpp
+  framework/test_safe_writes.cpp
   framework/test_process_environment.cpp
   framework/test_tool_defaults.cpp
   viz/test_bev.cpp
@@ -160,8 +161,9 @@ add_test(NAME install.out_of_tree_plugin
           ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/plugins/losses/smoothness ${PROJECT_SOURCE_DIR}/experiments)
 set_tests_properties(install.out_of_tree_plugin PROPERTIES TIMEOUT 900 LABELS install)
 
-# ---- the framework's includes point down its layers (framework/layers.txt), and the check itself
-# refuses an upward include (a fixture whose core header includes run/)
+# ---- the framework's includes point down its layers and the plugins' stay within theirs
+# (framework/layers.txt), and the check itself refuses an upward include (a fixture whose core
+# header includes run/) and a plugin that includes run/
 add_test(NAME layers.framework_includes_point_down
   COMMAND bash ${PROJECT_SOURCE_DIR}/framework/check_layers.sh ${PROJECT_SOURCE_DIR}/framework)
 add_test(NAME layers.an_upward_include_is_refused
@@ -169,7 +171,14 @@ add_test(NAME layers.an_upward_include_is_refused
 set_tests_properties(layers.an_upward_include_is_refused PROPERTIES
   PASS_REGULAR_EXPRESSION "core/upward_include.hpp:2: layer core includes teflow/run/"
   FAIL_REGULAR_EXPRESSION "downward_include;every include points down")
-set_tests_properties(layers.framework_includes_point_down layers.an_upward_include_is_refused PROPERTIES LABELS layers)
+add_test(NAME layers.a_plugin_that_includes_run_is_refused
+  COMMAND bash ${PROJECT_SOURCE_DIR}/framework/check_layers.sh ${CMAKE_CURRENT_SOURCE_DIR}/framework/layers_fixture
+          ${CMAKE_CURRENT_SOURCE_DIR}/framework/layers_fixture/plugins)
+set_tests_properties(layers.a_plugin_that_includes_run_is_refused PROPERTIES
+  PASS_REGULAR_EXPRESSION "reads_the_runner.cpp:3: plugin includes teflow/run/"
+  FAIL_REGULAR_EXPRESSION "reads_the_runner.cpp:2|every include points down")
+set_tests_properties(layers.framework_includes_point_down layers.an_upward_include_is_refused
+  layers.a_plugin_that_includes_run_is_refused PROPERTIES LABELS layers)
 
 # ---- every C++ file is clang-formatted (.clang-format), and the check refuses a misformatted one
 add_test(NAME format.sources_are_clang_formatted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh)

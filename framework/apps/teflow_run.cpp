@@ -10,6 +10,10 @@
 // local_launcher.hpp); a command started by torchrun, srun or mpirun with their launch variables
 // joins that job instead (teflow/dist/launch_environment.hpp). Rank 0 prints and writes everything.
 //
+// SIGTERM or SIGINT (a scheduler's preemption, Ctrl-C) stops the stage in progress where nothing
+// is lost — training after its current step, with checkpoint.pt written — and exits with 128 + the
+// signal's number (143, 130); --resume goes on from there. A second signal ends at once.
+//
 // Exit codes: 0 ok, 1 error (message says what and where), 2 bad command line,
 // 3 stopped at a stage this build does not have yet.
 #include <CLI/CLI.hpp>
@@ -23,6 +27,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/process_environment.hpp"
+#include "teflow/core/stop_signal.hpp"
 #include "teflow/core/version.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/runner.hpp"
@@ -48,7 +53,7 @@ int main(int argc, char** argv) {
   teflow_apps::OverrideFlags overrides;
   bool dry_run = false, resume = false, evaluate_only = false;
   std::string checkpoint;
-  long long threads = -1, fault_kill_at_step = 0;
+  long long threads = -1, fault_kill_at_step = 0, fault_signal_at_step = 0;
   app.add_option("experiment", file, "experiment YAML, e.g. experiments/ablate_pool.yaml")
       ->required();
   app.add_option("--profile", profile, "smoke | cpu | paper (default: the file's default_profile)");
@@ -79,6 +84,11 @@ int main(int argc, char** argv) {
                  fault_kill_at_step,
                  "testing: the trainer kills its own process with SIGKILL right after step N, as a "
                  "crash would (to test --resume)")
+      ->group("Testing");
+  app.add_option("--fault-signal-at-step",
+                 fault_signal_at_step,
+                 "testing: the trainer sends itself SIGTERM during step N, as a scheduler would "
+                 "(to test the clean stop)")
       ->group("Testing");
   try {
     std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
@@ -121,8 +131,14 @@ int main(int argc, char** argv) {
     options.resume = resume;
     options.evaluate_checkpoint = checkpoint;
     options.fault_kill_at_step = fault_kill_at_step;
+    options.fault_signal_at_step = fault_signal_at_step;
     options.group = group.get();
+    // SIGTERM / SIGINT from here on: the stage in progress stops where nothing is lost.
+    if (!dry_run) teflow::InstallStopHandlers();
     return teflow::RunExperiment(plan, teflow::Registry::Global(), options, std::cout);
+  } catch (const teflow::StopRequested& e) {
+    std::cerr << "teflow-run: " << e.what() << "\n";
+    return 128 + e.signal();
   } catch (const teflow::Error& e) {
     std::cerr << "teflow-run: error: " << e.what() << "\n";
     return teflow::kRunError;

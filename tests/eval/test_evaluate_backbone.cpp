@@ -105,8 +105,13 @@ TEST_F(EvaluateBackboneTest, WrittenPredictionsScoreToTheSameNumbersAndBevPairsA
   outputs.predictions_dir = (dir / "predictions").string();
   outputs.bev_dir = (dir / "bev").string();
   outputs.bev_frames = ParseEvalFrames({"scene-0:2"}, Scenes(), 1, "test");
-  const EvalReport inside = EvaluateBackbone(
-      backbone, EvalFrames(Scenes(), 1), window, LoadToolDefaults().metrics, "half_right", outputs);
+  const EvalReport inside = EvaluateBackbone(backbone,
+                                             {EvalFrames(Scenes(), 1),
+                                              window,
+                                              LoadToolDefaults().metrics,
+                                              "half_right",
+                                              outputs,
+                                              nullptr});
   ASSERT_EQ(inside.frames, 8);
   // Every frame of each scene is in the file; only the evaluated ones (t = 1..4) have a prediction.
   H5Scene stored((dir / "predictions/scene-0.h5").string());
@@ -164,8 +169,13 @@ TEST_F(EvaluateBackboneTest, FramesWithoutGroundTruthArePredictedAndWrittenOnReq
     EvalOutputs outputs;
     outputs.predictions_dir = out.string();
     outputs.predict_unscored = on_request;
-    const EvalReport report = EvaluateBackbone(
-        backbone, EvalFrames(scenes, 1), window, LoadToolDefaults().metrics, "half_right", outputs);
+    const EvalReport report = EvaluateBackbone(backbone,
+                                               {EvalFrames(scenes, 1),
+                                                window,
+                                                LoadToolDefaults().metrics,
+                                                "half_right",
+                                                outputs,
+                                                nullptr});
     EXPECT_EQ(report.frames, 4) << on_request;  // scene-0's t = 1..4 only
     EXPECT_EQ(ReadIndexPkl((out / "index_eval.pkl").string()).size(), 4u) << on_request;
     H5Scene stored((out / "scene-1.h5").string());

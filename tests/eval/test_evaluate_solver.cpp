@@ -71,11 +71,10 @@ TEST_F(EvaluateSolverTest, ScoresLikeABackboneGivingTheSameFlowAndReportsRuntime
   const WindowOptions window = WindowsForSolver({});
   const std::vector<EvalFrame> frames = EvalFrames({scene_.get()}, 0);
   ConstantSolver solver;
-  const EvalReport solved =
-      EvaluateSolver(solver, {}, 5, frames, window, LoadToolDefaults().metrics, "constant");
+  const EvalRequest request{frames, window, LoadToolDefaults().metrics, "constant", {}, nullptr};
+  const EvalReport solved = EvaluateSolver(solver, {}, 5, request);
   ConstantBackbone backbone;
-  const EvalReport learned =
-      EvaluateBackbone(backbone, frames, window, LoadToolDefaults().metrics, "constant");
+  const EvalReport learned = EvaluateBackbone(backbone, request);
   ASSERT_EQ(solved.frames, static_cast<int64_t>(frames.size()));
   int compared = 0;
   for (const MetricValue& v : learned.values) {
@@ -97,7 +96,8 @@ TEST_F(EvaluateSolverTest, TheKthWindowStartsFromSeedPlusK) {
   const WindowOptions window = WindowsForSolver({});
   const std::vector<EvalFrame> frames = EvalFrames({scene_.get()}, 0);
   ConstantSolver solver;
-  EvaluateSolver(solver, {}, 100, frames, window, {MetricRequest{"threeway_epe"}}, "seeded");
+  EvaluateSolver(
+      solver, {}, 100, {frames, window, {MetricRequest{"threeway_epe"}}, "seeded", {}, nullptr});
   ASSERT_EQ(solver.first_draws.size(), frames.size());
   for (std::size_t k = 0; k < frames.size(); ++k) {
     torch::manual_seed(100 + k);
@@ -111,10 +111,12 @@ TEST_F(EvaluateSolverTest, WrongShapesAndMissingNextFrameAreNamed) {
     EvaluateSolver(wrong,
                    {},
                    0,
-                   EvalFrames({scene_.get()}, 0),
-                   WindowsForSolver({}),
-                   {MetricRequest{"threeway_epe"}},
-                   "wrong");
+                   {EvalFrames({scene_.get()}, 0),
+                    WindowsForSolver({}),
+                    {MetricRequest{"threeway_epe"}},
+                    "wrong",
+                    {},
+                    nullptr});
   });
   EXPECT_NE(e.find("scene-0 frame 0"), std::string::npos) << e;
   EXPECT_NE(e.find("expected [N, 3]"), std::string::npos) << e;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -621,14 +622,18 @@ TEST(Cli, TrainsAndEvaluatesOnAnOpenSceneFlowDatasetRoot) {
   fs::remove_all(dir);
 }
 
+// ablate_pool's `both` for 3 epochs of 8 smoke steps, a checkpoint every 5, cached under `dir`,
+// written to dir/out.
+std::string ThreeEpochSmoke(const fs::path& dir, const std::string& out) {
+  return std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
+         " --profile smoke --only both --set train.epochs=3" +
+         " --set train.max_steps=0 --set train.checkpoint_every=5 --set data.cache_dir=" +
+         (dir / "cache").string() + " --set runtime.output_dir=" + (dir / out).string();
+}
+
 TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   const fs::path dir = TempDir("resume");
-  const auto command = [&](const std::string& out) {
-    return std::string(TEFLOW_RUN_BINARY) + " " + Shipped() +
-           " --profile smoke --only both --set train.epochs=3" +
-           " --set train.max_steps=0 --set train.checkpoint_every=5 --set data.cache_dir=" +
-           (dir / "cache").string() + " --set runtime.output_dir=" + (dir / out).string();
-  };
+  const auto command = [&](const std::string& out) { return ThreeEpochSmoke(dir, out); };
   const Result straight = RunCommand(command("a"));
   ASSERT_EQ(straight.code, 0) << straight.output;
   // 8 steps per epoch (2 scenes x 4 target frames, batch 1), checkpoints at steps 5, 8, 10, 15, 16,
@@ -670,6 +675,75 @@ TEST(Cli, ResumeAfterSigkillMidEpochEndsWithTheSameMetrics) {
   EXPECT_EQ(std::count(validation.begin(), validation.end(), '\n'), 4) << validation;
   EXPECT_EQ(validation, read(dir / "a/ablate_pool/both/validation.csv"));
   EXPECT_EQ(read(variant / "best.json"), read(dir / "a/ablate_pool/both/best.json"));
+  fs::remove_all(dir);
+}
+
+// Nothing lost to a stop signal, a full disk or a broken cache file: SIGTERM during step 12 stops
+// after it with checkpoint.pt written and --resume ends with the uninterrupted run's parameters,
+// byte for byte; a disk that fills while the checkpoint is written fails the variant with the file
+// named and no temporary left; a truncated scene and label sidecar in the cache are made again and
+// the run's parameters are the clean run's.
+TEST(Cli, SigtermFullDiskAndTruncatedCacheLoseNothing) {
+  const fs::path dir = TempDir("faults");
+  const auto command = [&](const std::string& out) { return ThreeEpochSmoke(dir, out); };
+  const auto read = [](const fs::path& p) { return teflow::ReadFileText(p.string()); };
+  const auto temporaries = [](const fs::path& root) {
+    int n = 0;
+    for (const auto& e : fs::recursive_directory_iterator(root))
+      n += e.path().extension() == ".tmp";
+    return n;
+  };
+  const Result straight = RunCommand(command("a"));
+  ASSERT_EQ(straight.code, 0) << straight.output;
+  const std::string parameters = read(dir / "a/ablate_pool/both/model.pt");
+
+  const Result stopped = RunCommand(command("b") + " --fault-signal-at-step 12");
+  EXPECT_EQ(stopped.code, 128 + SIGTERM) << stopped.output;
+  EXPECT_NE(stopped.output.find("train both: stopped by SIGTERM at step 12 of 24; "),
+            std::string::npos)
+      << stopped.output;
+  EXPECT_NE(stopped.output.find("checkpoint.pt holds it: continue with --resume"),
+            std::string::npos)
+      << stopped.output;
+  EXPECT_FALSE(fs::exists(dir / "b/ablate_pool/both/DONE"));
+  const Result resumed = RunCommand(command("b") + " --resume");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("at step 12 (epoch 2, 4 of 8 steps done)"), std::string::npos)
+      << resumed.output;
+  EXPECT_TRUE(read(dir / "b/ablate_pool/both/model.pt") == parameters);
+  EXPECT_EQ(read(dir / "b/ablate_pool/both/validation.csv"),
+            read(dir / "a/ablate_pool/both/validation.csv"));
+
+  // Files of at most 100 KiB: the first checkpoint (~1.2 MB) fills the "disk".
+  const Result full = RunCommand("trap '' XFSZ; ulimit -f 100; exec " + command("c"));
+  EXPECT_EQ(full.code, 1) << full.output;
+  EXPECT_NE(full.output.find("variant both failed: " + (dir / "c/ablate_pool/both").string() +
+                             "/checkpoint.pt: not written: "),
+            std::string::npos)
+      << full.output;
+  EXPECT_NE(full.output.find(" MiB free in "), std::string::npos) << full.output;
+  EXPECT_EQ(full.output.find("terminate called"), std::string::npos) << full.output;
+  EXPECT_EQ(temporaries(dir / "c"), 0);
+
+  fs::path scene, sidecar;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "cache")) {
+    if (e.path().filename() != "scene-0.h5") continue;
+    (e.path().parent_path().filename() == "train" ? scene : sidecar) = e.path();
+  }
+  ASSERT_FALSE(scene.empty());
+  ASSERT_FALSE(sidecar.empty());
+  fs::resize_file(scene, fs::file_size(scene) / 3);
+  fs::resize_file(sidecar, fs::file_size(sidecar) / 3);
+  const Result again = RunCommand(command("d"));
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("data: cached scene " + scene.string() +
+                              ": cannot open the HDF5 file (truncated or corrupt?); generating "
+                              "it again"),
+            std::string::npos)
+      << again.output;
+  EXPECT_NE(again.output.find("labels: cached sidecar " + sidecar.string()), std::string::npos)
+      << again.output;
+  EXPECT_TRUE(read(dir / "d/ablate_pool/both/model.pt") == parameters);
   fs::remove_all(dir);
 }
 

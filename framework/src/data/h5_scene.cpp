@@ -10,6 +10,7 @@
 #include <set>
 
 #include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
 #include "teflow/data/label_keys.hpp"
 
 namespace teflow {
@@ -30,6 +31,12 @@ class H5Id {
   H5Id& operator=(H5Id&&) = delete;
   hid_t get() const { return id_; }
   bool ok() const { return id_ >= 0; }
+  /// Closes now (a file's close writes what HDF5 still holds): negative on failure.
+  herr_t Close() {
+    const herr_t status = id_ >= 0 ? close_(id_) : 0;
+    id_ = -1;
+    return status;
+  }
 
  private:
   hid_t id_;
@@ -44,28 +51,39 @@ void SilenceHdf5() {
   (void)silenced;
 }
 
+// The one table of OpenSceneFlow's per-frame datasets: the key, its accepted dtypes (the first
+// is the one written for a frame that did not come from a file), its shape, the Frame field it
+// fills and the dtype the field holds (Undefined: as stored). Reading, writing and the label export
+// all go through it; "lidar" is the points (and any extra columns), handled apart.
 struct KeySpec {
   const char* key;
   std::vector<torch::ScalarType> dtypes;  // first = canonical
   enum Shape { kPoints3, kPointsAtLeast3, kPerPoint, kPerPointOrColumn, kMatrix4 } shape;
+  torch::Tensor Frame::*field;
+  torch::ScalarType read_as;
 };
 
 const std::vector<KeySpec>& Layout() {
   using torch::kBool, torch::kFloat32, torch::kFloat64, torch::kUInt8, torch::kInt8, torch::kInt16;
+  constexpr torch::ScalarType kStored = torch::ScalarType::Undefined;
   static const std::vector<KeySpec> layout = {
-      {"lidar", {kFloat32}, KeySpec::kPointsAtLeast3},
-      {"pose", {kFloat32, kFloat64}, KeySpec::kMatrix4},
-      {"ground_mask", {kBool, kUInt8}, KeySpec::kPerPoint},
-      {"flow", {kFloat32}, KeySpec::kPoints3},
-      {"flow_is_valid", {kBool}, KeySpec::kPerPoint},
-      {"flow_category_indices", {kUInt8, kInt8}, KeySpec::kPerPoint},
-      {"flow_instance_id", {kInt16}, KeySpec::kPerPoint},
-      {"ego_motion", {kFloat32, kFloat64}, KeySpec::kMatrix4},
-      {"eval_mask", {kBool}, KeySpec::kPerPointOrColumn},
-      {"lidar_id", {kUInt8, kFloat32}, KeySpec::kPerPoint},
-      {"lidar_dt", {kFloat32}, KeySpec::kPerPoint},
-      {"dufo", {kUInt8}, KeySpec::kPerPoint},
-      {"dufocluster", {kInt16}, KeySpec::kPerPoint},
+      {"lidar", {kFloat32}, KeySpec::kPointsAtLeast3, nullptr, kStored},
+      {"pose", {kFloat32, kFloat64}, KeySpec::kMatrix4, &Frame::pose, kFloat64},
+      {"ground_mask", {kBool, kUInt8}, KeySpec::kPerPoint, &Frame::ground_mask, kBool},
+      {"flow", {kFloat32}, KeySpec::kPoints3, &Frame::flow, kStored},
+      {"flow_is_valid", {kBool}, KeySpec::kPerPoint, &Frame::flow_is_valid, kStored},
+      {"flow_category_indices",
+       {kUInt8, kInt8},
+       KeySpec::kPerPoint,
+       &Frame::flow_category,
+       kStored},
+      {"flow_instance_id", {kInt16}, KeySpec::kPerPoint, &Frame::instance_id, kStored},
+      {"ego_motion", {kFloat32, kFloat64}, KeySpec::kMatrix4, &Frame::ego_motion, kFloat64},
+      {"eval_mask", {kBool}, KeySpec::kPerPointOrColumn, &Frame::eval_mask, kStored},
+      {"lidar_id", {kUInt8, kFloat32}, KeySpec::kPerPoint, &Frame::lidar_id, kStored},
+      {"lidar_dt", {kFloat32}, KeySpec::kPerPoint, &Frame::lidar_dt, kStored},
+      {"dufo", {kUInt8}, KeySpec::kPerPoint, &Frame::dynamic, kBool},
+      {"dufocluster", {kInt16}, KeySpec::kPerPoint, &Frame::cluster, kStored},
   };
   return layout;
 }
@@ -283,6 +301,15 @@ H5Id OpenFile(const std::string& path, unsigned flags) {
 
 }  // namespace
 
+std::string WhyH5FileDoesNotOpen(const std::string& path) {
+  try {
+    H5Id file = OpenFile(path, H5F_ACC_RDONLY);
+    return "";
+  } catch (const DataError& e) {
+    return e.what();
+  }
+}
+
 H5Scene::H5Scene(std::string path) : path_(std::move(path)) {
   H5Id file = OpenFile(path_, H5F_ACC_RDONLY);
   for (const std::string& name : ListLinks(file.get()))
@@ -337,31 +364,10 @@ Frame H5Scene::Read(int64_t index) const {
       continue;
     }
     CheckSpec(*spec, value, n, ctx);
-    if (k == "lidar") continue;
-    if (k == "pose")
-      frame.pose = value.to(torch::kFloat64);
-    else if (k == "ego_motion")
-      frame.ego_motion = value.to(torch::kFloat64);
-    else if (k == "ground_mask")
-      frame.ground_mask = value.to(torch::kBool);
-    else if (k == "flow")
-      frame.flow = value;
-    else if (k == "flow_is_valid")
-      frame.flow_is_valid = value;
-    else if (k == "flow_category_indices")
-      frame.flow_category = value;
-    else if (k == "flow_instance_id")
-      frame.instance_id = value;
-    else if (k == "eval_mask")
-      frame.eval_mask = value.reshape({n});
-    else if (k == "lidar_id")
-      frame.lidar_id = value;
-    else if (k == "lidar_dt")
-      frame.lidar_dt = value;
-    else if (k == "dufo")
-      frame.dynamic = value.to(torch::kBool);
-    else if (k == "dufocluster")
-      frame.cluster = value;
+    if (!spec->field) continue;                                                 // lidar: read above
+    if (spec->shape == KeySpec::kPerPointOrColumn) value = value.reshape({n});  // eval_mask
+    frame.*(spec->field) =
+        spec->read_as == torch::ScalarType::Undefined ? value : value.to(spec->read_as);
   }
   if (lidar.size(1) > 3) frame.extra["lidar"] = lidar;  // keep the extra columns (e.g. intensity)
   return frame;
@@ -383,11 +389,11 @@ void WriteDataset(hid_t group,
       H5Dcreate2(
           group, key.c_str(), file_type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       H5Dclose);
-  if (!dataset.ok()) throw DataError(where + ": key '" + key + "': cannot create the dataset");
+  if (!dataset.ok()) throw WriteError(where + ": key '" + key + "': cannot create the dataset");
   if (t.numel() > 0) {
     H5Id mem(MemTypeOf(t.scalar_type(), file_type.get()), H5Tclose);
     if (H5Dwrite(dataset.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data_ptr()) < 0) {
-      throw DataError(where + ": key '" + key + "': writing failed (disk full?)");
+      throw WriteError(where + ": key '" + key + "': writing failed");
     }
   }
 }
@@ -427,7 +433,7 @@ void ReplaceDataset(hid_t group,
       if (same && t.numel() > 0) {
         H5Id mem(MemTypeOf(t.scalar_type(), wanted.get()), H5Tclose);
         if (H5Dwrite(dataset.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data_ptr()) < 0) {
-          throw DataError(where + ": key '" + key + "': writing failed (disk full?)");
+          throw WriteError(where + ": key '" + key + "': writing failed");
         }
       }
     }
@@ -452,13 +458,37 @@ torch::Tensor ForDisk(const Frame& f, const std::string& key, const torch::Tenso
 
 }  // namespace
 
+// Every file the project writes is built in memory (HDF5's core driver, no backing store) and
+// its finished image is written by AtomicWrite's checked writer: HDF5 never meets the full disk,
+// so no half-closed file handle outlives a failed write (HDF5 would crash tidying it at exit).
+// `image`: an existing file's bytes to start from (WriteH5LabelsIntoScene), or empty for a new one.
+H5Id InMemoryFile(const std::string& name, const std::string& image = "") {
+  H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (!fapl.ok() || H5Pset_fapl_core(fapl.get(), 1 << 20, /*backing_store=*/0) < 0)
+    throw WriteError(name + ": cannot set up HDF5's in-memory driver");
+  if (image.empty())
+    return H5Id(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+  if (H5Pset_file_image(fapl.get(), const_cast<char*>(image.data()), image.size()) < 0)
+    throw WriteError(name + ": cannot hand HDF5 the file's image");
+  return H5Id(H5Fopen(name.c_str(), H5F_ACC_RDWR, fapl.get()), H5Fclose);
+}
+
+// The finished in-memory `file` closed and its bytes written to `tmp`, or a WriteError.
+void WriteImage(H5Id& file, const std::string& tmp, const std::string& path) {
+  if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw WriteError(path + ": flushing failed");
+  const ssize_t size = H5Fget_file_image(file.get(), nullptr, 0);
+  std::string bytes(size > 0 ? static_cast<std::size_t>(size) : 0, '\0');
+  if (size <= 0 || H5Fget_file_image(file.get(), bytes.data(), bytes.size()) != size)
+    throw WriteError(path + ": HDF5 gave no file image");
+  if (file.Close() < 0) throw WriteError(path + ": closing failed");
+  WriteBytes(tmp, bytes);
+}
+
 void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames) {
   SilenceHdf5();
-  const std::string tmp = path + ".tmp";
-  {
-    H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!file.ok())
-      throw DataError(path + ": cannot create the file (folder missing or not writable?)");
+  AtomicWrite(path, [&](const std::string& tmp) {
+    H5Id file = InMemoryFile(tmp);
+    if (!file.ok()) throw WriteError("cannot create " + tmp + " in memory");
     std::set<std::string> seen;
     for (const Frame& f : frames) {
       const std::string where = path + ": frame '" + f.key + "'";
@@ -469,7 +499,7 @@ void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames) {
         throw DataError(where + ": points and pose are required");
       H5Id group(H5Gcreate2(file.get(), f.key.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                  H5Gclose);
-      if (!group.ok()) throw DataError(where + ": cannot create the group");
+      if (!group.ok()) throw WriteError(where + ": cannot create the group");
       const int64_t n = f.points.size(0);
       const Context ctx{path, f.key};
       auto put = [&](const std::string& key, const torch::Tensor& value) {
@@ -480,27 +510,13 @@ void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames) {
       };
       const auto lidar = f.extra.find("lidar");
       put("lidar", lidar != f.extra.end() ? lidar->second : f.points);
-      put("pose", f.pose);
-      put("ground_mask", f.ground_mask);
-      put("flow", f.flow);
-      put("flow_is_valid", f.flow_is_valid);
-      put("flow_category_indices", f.flow_category);
-      put("flow_instance_id", f.instance_id);
-      put("ego_motion", f.ego_motion);
-      put("eval_mask", f.eval_mask);
-      put("lidar_id", f.lidar_id);
-      put("lidar_dt", f.lidar_dt);
-      put("dufo", f.dynamic);
-      put("dufocluster", f.cluster);
+      for (const KeySpec& spec : Layout())
+        if (spec.field) put(spec.key, f.*(spec.field));
       for (const auto& [key, value] : f.extra)
         if (key != "lidar") put(key, value);
     }
-    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
-      throw DataError(path + ": flushing failed (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw DataError(path + ": cannot move the written file into place: " + ec.message());
+    WriteImage(file, tmp, path);
+  });
 }
 
 void WriteH5Prediction(const std::string& path,
@@ -535,11 +551,9 @@ void WriteH5Labels(const std::string& path,
                     std::to_string(labels.size()) + " frames of labels");
   }
   SilenceHdf5();
-  const std::string tmp = path + ".tmp";
-  {
-    H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!file.ok())
-      throw DataError(path + ": cannot create the label file (folder missing or not writable?)");
+  AtomicWrite(path, [&](const std::string& tmp) {
+    H5Id file = InMemoryFile(tmp);
+    if (!file.ok()) throw WriteError("cannot create the label file " + tmp + " in memory");
     for (std::size_t i = 0; i < frame_keys.size(); ++i) {
       const std::string where = path + ": frame '" + frame_keys[i] + "'";
       H5Id group(
@@ -548,13 +562,8 @@ void WriteH5Labels(const std::string& path,
       if (!group.ok()) throw DataError(where + ": cannot create the group (duplicate frame key?)");
       for (const auto& [key, value] : labels[i]) WriteDataset(group.get(), key, value, where);
     }
-    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
-      throw DataError(path + ": flushing failed (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec)
-    throw DataError(path + ": cannot move the written label file into place: " + ec.message());
+    WriteImage(file, tmp, path);
+  });
 }
 
 std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(
@@ -584,43 +593,31 @@ void WriteH5LabelsIntoScene(const std::string& source,
                     std::to_string(labels.size()) + " frames of labels");
   }
   { H5Id probe = OpenFile(source, H5F_ACC_RDONLY); }  // a clear error for a missing or broken file
-  const std::string tmp = destination + ".tmp";
-  std::error_code ec;
-  fs::copy_file(source, tmp, fs::copy_options::overwrite_existing, ec);
-  if (ec)
-    throw DataError(destination + ": cannot write a copy of " + source + " there: " + ec.message());
-  try {
-    {
-      H5Id file = OpenFile(tmp, H5F_ACC_RDWR);
-      for (std::size_t i = 0; i < frame_keys.size(); ++i) {
-        const Context ctx{source, frame_keys[i]};
-        H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
-        if (!group.ok())
-          throw DataError(ctx.Where("") +
-                          ": no such frame group (the scene changed since it was labelled?)");
-        const int64_t n = PointCount(group.get(), ctx);
-        for (const auto& [key, value] : labels[i]) {
-          if (SpecOf(key) && !FindOpenSceneFlowLabelKey(key)) {
-            throw DataError(ctx.Where(key) + ": a label cannot use the name of a scene dataset");
-          }
-          const torch::Tensor t = value.contiguous().cpu();
-          if (t.dim() != 1 || t.size(0) != n) {
-            throw DataError(ctx.Where(key) + ": a label has one value per point, (" +
-                            std::to_string(n) + ",); got " + DescribeShape(t.sizes().vec()));
-          }
-          ReplaceDataset(group.get(), key, t, ctx.Where(""));
+  AtomicWrite(destination, [&](const std::string& tmp) {
+    const std::string image = ReadFileText(source);  // the copy, in memory
+    H5Id file = InMemoryFile(tmp, image);
+    if (!file.ok()) throw DataError(source + ": cannot open its image in memory");
+    for (std::size_t i = 0; i < frame_keys.size(); ++i) {
+      const Context ctx{source, frame_keys[i]};
+      H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
+      if (!group.ok())
+        throw DataError(ctx.Where("") +
+                        ": no such frame group (the scene changed since it was labelled?)");
+      const int64_t n = PointCount(group.get(), ctx);
+      for (const auto& [key, value] : labels[i]) {
+        if (SpecOf(key) && !FindOpenSceneFlowLabelKey(key)) {
+          throw DataError(ctx.Where(key) + ": a label cannot use the name of a scene dataset");
         }
+        const torch::Tensor t = value.contiguous().cpu();
+        if (t.dim() != 1 || t.size(0) != n) {
+          throw DataError(ctx.Where(key) + ": a label has one value per point, (" +
+                          std::to_string(n) + ",); got " + DescribeShape(t.sizes().vec()));
+        }
+        ReplaceDataset(group.get(), key, t, ctx.Where(""));
       }
-      if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0)
-        throw DataError(destination + ": flushing failed (disk full?)");
     }
-    fs::rename(tmp, destination, ec);
-    if (ec)
-      throw DataError(destination + ": cannot move the labelled file into place: " + ec.message());
-  } catch (...) {
-    fs::remove(tmp, ec);
-    throw;
-  }
+    WriteImage(file, tmp, destination);
+  });
 }
 
 }  // namespace teflow

@@ -62,13 +62,7 @@ std::vector<EvalFrame> ParseEvalFrames(const std::vector<std::string>& entries,
   return out;
 }
 
-EvalReport EvaluateBackbone(Backbone& backbone,
-                            const std::vector<EvalFrame>& frames,
-                            const WindowOptions& window,
-                            const std::vector<MetricRequest>& metrics,
-                            const std::string& label,
-                            const EvalOutputs& outputs,
-                            ProcessGroup* group) {
+EvalReport EvaluateBackbone(Backbone& backbone, const EvalRequest& request) {
   backbone.eval();
   torch::NoGradGuard no_grad;
   const ResidualFlowFn forward = [&backbone](const Window& w, int64_t&) {
@@ -76,15 +70,7 @@ EvalReport EvaluateBackbone(Backbone& backbone,
     batch.windows.push_back(w);
     return backbone.Forward(batch).front();
   };
-  return EvaluateFlow(forward, frames, window, metrics, label, outputs, group);
-}
-
-EvalReport EvaluateBackbone(Backbone& backbone,
-                            const std::vector<const Scene*>& scenes,
-                            const WindowOptions& window,
-                            const std::vector<MetricRequest>& metrics,
-                            const std::string& label) {
-  return EvaluateBackbone(backbone, EvalFrames(scenes, window.history()), window, metrics, label);
+  return EvaluateFlow(forward, request);
 }
 
 }  // namespace teflow

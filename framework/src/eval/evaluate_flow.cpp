@@ -11,12 +11,17 @@
 #include "prediction_writer.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/progress.hpp"
+#include "teflow/core/stop_signal.hpp"
 #include "teflow/dist/process_group.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 #include "teflow/geometry/rigid.hpp"
 #include "teflow/viz/bev.hpp"
 
 namespace teflow {
+
+// What a stopped evaluation says (nothing of it is kept: eval.json is written at its end).
+constexpr const char* kEvalStopHow =
+    "nothing of this evaluation is kept; continue with --resume (it evaluates again)";
 namespace {
 
 namespace fs = std::filesystem;
@@ -208,17 +213,16 @@ class FlowEvaluation {
 
 }  // namespace
 
-EvalReport EvaluateFlow(const ResidualFlowFn& model,
-                        const std::vector<EvalFrame>& frames,
-                        const WindowOptions& window,
-                        const std::vector<MetricRequest>& metrics,
-                        const std::string& label,
-                        const EvalOutputs& outputs,
-                        ProcessGroup* group) {
+EvalReport EvaluateFlow(const ResidualFlowFn& model, const EvalRequest& request) {
+  const std::vector<EvalFrame>& frames = request.frames;
+  const std::string& label = request.label;
+  ProcessGroup* const group = request.group;
   const int world = group ? group->world_size() : 1, rank = group ? group->rank() : 0;
-  FlowEvaluation run(model, window, metrics, label, outputs, frames.size(), rank == 0);
+  FlowEvaluation run(
+      model, request.window, request.metrics, label, request.outputs, frames.size(), rank == 0);
   if (!group) {
     for (const EvalFrame& at : frames) {
+      ThrowIfStopRequested("eval " + label, kEvalStopHow);
       const ReadFrame read = run.Read(at);
       const RoundEntry entry = run.Predict(at, read);
       if (entry.prediction.defined()) run.Count(entry.seconds, entry.iterations);
@@ -231,6 +235,7 @@ EvalReport EvaluateFlow(const ResidualFlowFn& model,
   for (std::size_t begin = 0; begin < frames.size(); begin += static_cast<std::size_t>(world)) {
     const std::size_t end = std::min(frames.size(), begin + static_cast<std::size_t>(world));
     const std::size_t mine = begin + static_cast<std::size_t>(rank);
+    ThrowIfStopRequested("eval " + label, kEvalStopHow);
     ReadFrame read;
     RoundEntry entry;
     if (mine < end) {

@@ -11,29 +11,11 @@
 
 namespace teflow {
 
-WindowOptions WindowsForSolver(const SolverNeeds& needs) {
-  int64_t history = 0;
-  bool next = false;
-  for (int o : needs.frames) {
-    history = std::max<int64_t>(history, -o);
-    next = next || o == 1;
-  }
-  if (!next)
-    throw ConfigError("solver: Needs().frames must contain +1 (the frame the flow points to)");
-  WindowOptions w;
-  w.history(history).range(needs.range);
-  return EvaluationWindows(w);
-}
-
 EvalReport EvaluateSolver(Solver& solver,
                           const SolverContext& context,
                           uint64_t seed,
-                          const std::vector<EvalFrame>& frames,
-                          const WindowOptions& window,
-                          const std::vector<MetricRequest>& metrics,
-                          const std::string& label,
-                          const EvalOutputs& outputs,
-                          ProcessGroup* group) {
+                          const EvalRequest& request) {
+  const std::vector<EvalFrame>& frames = request.frames;
   std::map<std::pair<std::string, int64_t>, uint64_t>
       position;  // (scene, t) -> k, its place in `frames`
   for (std::size_t k = 0; k < frames.size(); ++k)
@@ -42,13 +24,13 @@ EvalReport EvaluateSolver(Solver& solver,
     torch::manual_seed(seed + position.at({w.scene, w.frame_index}));
     SolverResult result = solver.Solve(w, context);
     if (!result.flow.defined()) {
-      throw ShapeError("solver " + label + ": " + w.scene + " frame " +
+      throw ShapeError("solver " + request.label + ": " + w.scene + " frame " +
                        std::to_string(w.frame_index) + ": Solve() returned no flow");
     }
     iterations = result.iterations;
     return result.flow.detach();
   };
-  return EvaluateFlow(solve, frames, window, metrics, label, outputs, group);
+  return EvaluateFlow(solve, request);
 }
 
 }  // namespace teflow

@@ -11,6 +11,7 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/progress.hpp"
+#include "teflow/core/stop_signal.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/index_files.hpp"
@@ -60,13 +61,22 @@ DataSplit OpenSynth(const DataSection& d,
   std::vector<int64_t> missing;
   for (int64_t i = first; i < first + count; ++i) {
     const fs::path file = folder / ("scene-" + std::to_string(i) + ".h5");
-    if (!fs::exists(file)) missing.push_back(i);
+    if (!fs::exists(file)) {
+      missing.push_back(i);
+    } else if (const std::string why = WhyH5FileDoesNotOpen(file.string()); !why.empty()) {
+      // The cache is ours to remake; a user's own data file is never touched (an error there).
+      TEFLOW_LOG(kWarn) << "data: cached scene " << why << "; generating it again";
+      fs::remove(file);
+      missing.push_back(i);
+    }
   }
   if (!missing.empty()) {
     TEFLOW_LOG(kInfo) << "data: generating " << missing.size() << " synthetic " << split
                       << " scene(s) of preset " << preset_name << " into " << folder.string();
     ProgressBar bar("synth " + preset_name + " " + split, static_cast<long>(missing.size()));
     for (int64_t i : missing) {
+      ThrowIfStopRequested("data: synth " + preset_name + " " + split,
+                           "the scenes written so far are kept; run again (or --resume) to go on");
       std::vector<Frame> frames = GenerateSynthScene(preset,
                                                      static_cast<std::uint64_t>(d.seed()),
                                                      static_cast<int>(i),

@@ -13,6 +13,7 @@
 #include "teflow/core/log.hpp"
 #include "teflow/core/progress.hpp"
 #include "teflow/core/registry.hpp"
+#include "teflow/core/stop_signal.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/labelled_scene.hpp"
@@ -213,7 +214,15 @@ LabelStageReport RunLabelStage(const DataSplit& split,
   std::vector<std::size_t> pending;
   std::vector<int64_t> frames;
   for (std::size_t i = 0; i < split.scenes.size(); ++i) {
-    if (fs::exists(sidecar(*split.scenes[i]))) continue;
+    const std::string file = sidecar(*split.scenes[i]).string();
+    if (fs::exists(file)) {
+      const std::string why = WhyH5FileDoesNotOpen(file);
+      if (why.empty()) continue;
+      // Derived data the chain can make again: labelled anew (rank 0 warns; every rank agrees).
+      if (rank == 0) {
+        TEFLOW_LOG(kWarn) << "labels: cached sidecar " << why << "; labelling again";
+      }
+    }
     pending.push_back(i);
     frames.push_back(split.scenes[i]->size());
   }
@@ -229,6 +238,8 @@ LabelStageReport RunLabelStage(const DataSplit& split,
     const Scene& scene = *split.scenes[pending[p]];
     labelled_by[pending[p]] = owner[p];
     if (owner[p] != rank) continue;
+    ThrowIfStopRequested("labels of " + scene.name(),
+                         "the scenes labelled so far are kept; --resume goes on from there");
     ProgressBar::Options bar_options;
     if (rank != 0)
       bar_options.stream = nullptr;  // rank 0 draws its share; the others' scenes are in its report

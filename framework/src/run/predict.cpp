@@ -57,13 +57,15 @@ PredictResult RunPredict(const PredictRequest& request) {
   TEFLOW_LOG(kInfo) << "predict: " << result.model << " over " << frames.size() << " frame(s) of "
                     << split.description
                     << (request.out.empty() ? std::string() : " -> " + request.out + "/");
-  EvalOutputs outputs;
-  outputs.predictions_dir = request.out;
-  outputs.predict_unscored = true;
-  outputs.method_label = record.name;
-  const std::vector<MetricRequest>& metrics =
-      request.metrics.empty() ? LoadToolDefaults().metrics : request.metrics;
-  result.report = EvaluateBackbone(*backbone, frames, window, metrics, "predict", outputs);
+  EvalRequest eval;
+  eval.frames = frames;
+  eval.window = window;
+  eval.metrics = request.metrics.empty() ? LoadToolDefaults().metrics : request.metrics;
+  eval.label = "predict";
+  eval.outputs.predictions_dir = request.out;
+  eval.outputs.predict_unscored = true;
+  eval.outputs.method_label = record.name;
+  result.report = EvaluateBackbone(*backbone, eval);
   result.report.context.push_back({"checkpoint", request.checkpoint});
   result.report.context.push_back({"data", split.description});
   return result;

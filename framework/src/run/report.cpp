@@ -138,20 +138,45 @@ std::map<std::string, double> ReadMetricsJson(const std::string& json_text,
   return out;
 }
 
-ExperimentReport BuildReport(const ExperimentPlan& plan,
-                             const std::vector<VariantResult>& results) {
-  const ExperimentMeta& meta = plan.meta();
-  const ExperimentConfig& c = plan.variants.front().config;
-  const std::vector<ReportColumn>& columns = meta.columns();
-  const VariantResult* reference = nullptr;
-  for (const VariantResult& r : results)
-    if (r.name == meta.reference_variant()) reference = &r;
-  const std::string first = columns.empty() ? "" : columns.front().key();
-  const auto label = [](const ReportColumn& col) {
-    return col.label().empty() ? col.key() : col.label();
-  };
+namespace {
 
-  std::ostringstream md;
+// What the three renderings share: the plan, the rows, the columns, the reference row, the first
+// column's key and the target-quality keys.
+struct ReportModel {
+  const ExperimentPlan& plan;
+  const std::vector<VariantResult>& results;
+  const ExperimentMeta& meta;
+  const ExperimentConfig& config;  ///< the first variant's
+  const std::vector<ReportColumn>& columns;
+  const VariantResult* reference = nullptr;
+  std::string first;                     ///< the first column's key ("" without columns)
+  std::vector<std::string> target_keys;  ///< TargetQuality::Values()'s keys, in order
+  bool any_oracle = false;
+
+  ReportModel(const ExperimentPlan& p, const std::vector<VariantResult>& r)
+      : plan(p),
+        results(r),
+        meta(p.meta()),
+        config(p.variants.front().config),
+        columns(p.meta().columns()) {
+    for (const VariantResult& row : results) {
+      if (row.name == meta.reference_variant()) reference = &row;
+      any_oracle = any_oracle || !row.oracle.empty();
+    }
+    first = columns.empty() ? "" : columns.front().key();
+    for (const auto& [key, value] : TargetQuality().Values()) target_keys.push_back(key);
+  }
+  static std::string Label(const ReportColumn& col) {
+    return col.label().empty() ? col.key() : col.label();
+  }
+};
+
+// The title, the experiment, profile and data line.
+void MarkdownHeader(const ReportModel& m, std::ostringstream& md) {
+  const ExperimentMeta& meta = m.meta;
+  const ExperimentConfig& c = m.config;
+  const std::vector<VariantResult>& results = m.results;
+  const ExperimentPlan& plan = m.plan;
   md << "# " << (meta.title().empty() ? meta.name() : meta.title()) << "\n\n";
   md << "Experiment `" << meta.name() << "`"
      << (meta.paper_table().empty() ? "" : ", paper table `" + meta.paper_table() + "`")
@@ -163,6 +188,14 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
      << ". Ours is measured by this run; the paper's numbers are Argoverse 2 at paper scale, so "
         "compare the ordering of "
         "the rows, not the values, unless the profile is `paper` on real data.\n\n";
+}
+
+// The table: ours beside the paper's per column, the change against the reference, the targets.
+void MarkdownTable(const ReportModel& m, std::ostringstream& md) {
+  const std::vector<ReportColumn>& columns = m.columns;
+  const VariantResult* reference = m.reference;
+  const std::string& first = m.first;
+  const auto label = ReportModel::Label;
   md << "| variant |";
   for (const ReportColumn& col : columns)
     md << " " << label(col) << " (ours) | " << label(col) << " (paper) |";
@@ -173,9 +206,7 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
   for (std::size_t i = 0; i < columns.size(); ++i) md << "---|---|";
   if (reference) md << "---|";
   md << "---|---|---|---|\n";
-  bool any_oracle = false;
-  for (const VariantResult& r : results) {
-    any_oracle = any_oracle || !r.oracle.empty();
+  for (const VariantResult& r : m.results) {
     md << "| " << r.name << (r.oracle.empty() ? "" : " †")
        << (r.status == "ok" ? "" : " (" + r.status + ")") << " |";
     for (const ReportColumn& col : columns)
@@ -188,7 +219,17 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
        << Percent(Target(r, "labels.dynamic_accuracy")) << " | " << r.steps << " | "
        << Fixed(r.train_seconds, 1) << " |\n";
   }
-  for (const VariantPlan& v : plan.variants) {  // rows whose data differ from the first row's
+}
+
+// The lines under the table: other data, where each row stands, the weights, withheld paper
+// numbers, the oracle rows.
+void MarkdownNotes(const ReportModel& m, std::ostringstream& md) {
+  const ExperimentConfig& c = m.config;
+  const std::vector<VariantResult>& results = m.results;
+  const std::vector<ReportColumn>& columns = m.columns;
+  const std::string& first = m.first;
+  const auto label = ReportModel::Label;
+  for (const VariantPlan& v : m.plan.variants) {  // rows whose data differ from the first row's
     if (DataLine(v.config) != DataLine(c))
       md << "\nData of " << v.name << ": " << DataLine(v.config) << ".\n";
   }
@@ -205,7 +246,7 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
     if (!r.paper_withheld.empty())
       md << "\nPaper numbers not shown for " << r.name << ": " << r.paper_withheld << ".\n";
   }
-  if (any_oracle) {
+  if (m.any_oracle) {
     md << "\n† reads the ground truth (an oracle rung: a ceiling, not a self-supervised result):";
     for (const VariantResult& r : results) {
       if (r.oracle.empty()) continue;
@@ -215,6 +256,11 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
     }
     md << ".\n";
   }
+}
+
+// The second table: every row's supervision targets and labels against the ground truth.
+void MarkdownTargets(const ReportModel& m, std::ostringstream& md) {
+  const std::vector<VariantResult>& results = m.results;
   md << "\n## Supervision targets and labels against the ground truth\n\nTrain split, before "
         "training (the internal "
         "candidate is the zero prediction); per dynamic cluster the target against the mean "
@@ -251,18 +297,27 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
     if (!r.targets_note.empty()) md << "\n* " << r.name << ": " << r.targets_note;
   }
   md << "\n";
+}
 
+std::string Markdown(const ReportModel& m) {
+  std::ostringstream md;
+  MarkdownHeader(m, md);
+  MarkdownTable(m, md);
+  MarkdownNotes(m, md);
+  MarkdownTargets(m, md);
+  return md.str();
+}
+
+// One row per variant: status, steps, times, ours and the paper's per column, the targets.
+std::string Csv(const ReportModel& m) {
+  const std::vector<ReportColumn>& columns = m.columns;
+  const std::vector<std::string>& target_keys = m.target_keys;
   std::ostringstream csv;
   csv << "variant,status,steps,train_seconds,eval_seconds";
   for (const ReportColumn& col : columns) csv << "," << col.key() << "," << col.key() << ".paper";
-  const std::vector<std::string> target_keys = [] {
-    std::vector<std::string> keys;
-    for (const auto& [key, value] : TargetQuality().Values()) keys.push_back(key);
-    return keys;
-  }();
   for (const std::string& key : target_keys) csv << "," << key;
   csv << ",oracle\n";
-  for (const VariantResult& r : results) {
+  for (const VariantResult& r : m.results) {
     csv << r.name << "," << (r.status == "ok" ? "ok" : "failed") << "," << r.steps << ","
         << r.train_seconds << "," << r.eval_seconds;
     for (const ReportColumn& col : columns)
@@ -273,9 +328,18 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
     csv << "," << oracle << "\n";
   }
 
+  return csv.str();
+}
+
+// The same as JSON, with each row's weights and notes.
+std::string Json(const ReportModel& m) {
+  const ExperimentMeta& meta = m.meta;
+  const std::vector<VariantResult>& results = m.results;
+  const std::vector<ReportColumn>& columns = m.columns;
+  const std::vector<std::string>& target_keys = m.target_keys;
   std::ostringstream js;
   js << "{\"experiment\": \"" << meta.name() << "\", \"paper_table\": \"" << meta.paper_table()
-     << "\", \"profile\": \"" << plan.profile << "\", \"reference_variant\": \""
+     << "\", \"profile\": \"" << m.plan.profile << "\", \"reference_variant\": \""
      << meta.reference_variant() << "\", \"variants\": [";
   for (std::size_t i = 0; i < results.size(); ++i) {
     const VariantResult& r = results[i];
@@ -302,7 +366,15 @@ ExperimentReport BuildReport(const ExperimentPlan& plan,
     js << "]}";
   }
   js << "]}\n";
-  return {md.str(), csv.str(), js.str()};
+  return js.str();
+}
+
+}  // namespace
+
+ExperimentReport BuildReport(const ExperimentPlan& plan,
+                             const std::vector<VariantResult>& results) {
+  const ReportModel model(plan, results);
+  return {Markdown(model), Csv(model), Json(model)};
 }
 
 }  // namespace teflow

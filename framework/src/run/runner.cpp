@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/number_text.hpp"
+#include "teflow/core/stop_signal.hpp"
 #include "teflow/core/suggest.hpp"
 #include "teflow/data/labelled_scene.hpp"
 #include "teflow/dist/gradient_averager.hpp"
@@ -119,31 +121,33 @@ std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& reg
 
 // What every variant's evaluation needs: the eval split's scenes, the frames scored, the metrics
 // and where images and predictions go. Checked before training, not after it.
+// The eval split opened, and the evaluation of it (frames, windows, metrics, outputs) planned.
 struct EvalPlan {
   DataSplit split;
   std::vector<const Scene*> scenes;
-  std::vector<EvalFrame> frames;
-  std::vector<MetricRequest> metrics;
-  EvalOutputs outputs;
+  EvalRequest request;  ///< its group is set by the caller
 };
 
 EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions& eval_windows) {
   const ExperimentConfig& c = v.config;
   EvalPlan plan;
-  for (const PluginRef& m : c.eval().metrics()) plan.metrics.push_back({m.name(), m.options()});
-  if (plan.metrics.empty()) plan.metrics = LoadToolDefaults().metrics;
+  EvalRequest& request = plan.request;
+  request.window = eval_windows;
+  request.label = v.name;
+  for (const PluginRef& m : c.eval().metrics()) request.metrics.push_back({m.name(), m.options()});
+  if (request.metrics.empty()) request.metrics = LoadToolDefaults().metrics;
   plan.split = OpenDataSplit(c.data(), c.eval().split());
   for (const auto& scene : plan.split.scenes) plan.scenes.push_back(scene.get());
   // TargetFrames(size, h) starts at t = h: a later first frame is a deeper "history" for the range.
   std::string note;
-  plan.frames = SplitEvalFrames(
+  request.frames = SplitEvalFrames(
       plan.split, eval_windows.history(), c.eval().first_frame(), c.eval().max_frames(), &note);
   if (!plan.split.eval_index.empty()) {
     TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": the frames of " << plan.split.eval_index
-                      << " (" << plan.frames.size() << ")"
+                      << " (" << request.frames.size() << ")"
                       << (note.empty() ? std::string() : "; " + note);
   }
-  EvalOutputs& outputs = plan.outputs;
+  EvalOutputs& outputs = request.outputs;
   outputs.method_label = v.name;
   outputs.bev_dir = (dir / "bev").string();
   outputs.bev_frames = ParseEvalFrames(c.eval().bev_frames(),
@@ -153,7 +157,7 @@ EvalPlan PlanEval(const VariantPlan& v, const fs::path& dir, const WindowOptions
   if (c.eval().bev_frames().empty() && !plan.scenes.empty() && c.eval().bev_auto() > 0) {
     // bev_auto of the evaluated frames of the first scene, spread evenly (both ends included).
     std::vector<EvalFrame> first;
-    for (const EvalFrame& f : plan.frames)
+    for (const EvalFrame& f : request.frames)
       if (f.scene == plan.scenes.front()) first.push_back(f);
     outputs.bev_frames = SpreadEvenly(first, c.eval().bev_auto());
   }
@@ -168,15 +172,16 @@ void FinishEval(const VariantPlan& v,
                 EvalReport& report,
                 std::chrono::steady_clock::time_point started,
                 VariantResult& r) {
-  if (!plan.outputs.bev_frames.empty()) {
-    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << plan.outputs.bev_frames.size()
+  const EvalOutputs& outputs = plan.request.outputs;
+  if (!outputs.bev_frames.empty()) {
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": " << outputs.bev_frames.size()
                       << " bird's-eye image(s), ground truth beside prediction -> "
                       << (dir / "bev").generic_string() << "/";
   }
-  if (!plan.outputs.predictions_dir.empty()) {
+  if (!outputs.predictions_dir.empty()) {
     TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": predictions (dataset 'prediction') -> "
-                      << plan.outputs.predictions_dir << "/ (score with: teflow eval --data "
-                      << plan.outputs.predictions_dir << " --pred prediction)";
+                      << outputs.predictions_dir << "/ (score with: teflow eval --data "
+                      << outputs.predictions_dir << " --pred prediction)";
   }
   report.context.push_back({"data", plan.split.description});
   r.eval_seconds =
@@ -218,22 +223,190 @@ void RunSolverVariant(const VariantPlan& v,
   SolverContext context;
   context.threads = StageThreads(c);
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": solver/" << c.model().name() << " on "
-                    << plan.frames.size() << " frame(s) of the " << c.eval().split() << " split"
+                    << plan.request.frames.size() << " frame(s) of the " << c.eval().split()
+                    << " split"
                     << (group ? ", shared by " + std::to_string(group->world_size()) + " ranks"
                               : std::string())
                     << " (no training stage)";
   const auto t0 = std::chrono::steady_clock::now();
-  EvalReport report = EvaluateSolver(*solver,
-                                     context,
-                                     static_cast<uint64_t>(c.train().seed()),
-                                     plan.frames,
-                                     windows,
-                                     plan.metrics,
-                                     v.name,
-                                     plan.outputs,
-                                     group);
+  plan.request.group = group;
+  EvalReport report =
+      EvaluateSolver(*solver, context, static_cast<uint64_t>(c.train().seed()), plan.request);
   report.context.push_back({"solver", c.model().name()});
   if (group == nullptr || group->rank() == 0) FinishEval(v, dir, plan, report, t0, r);
+}
+
+// What training and --evaluate-only build alike for a backbone variant: the backbone (with the
+// weights of `weights_file` when one is given, checked against the variant's model first) on
+// runtime.device, the objective, and the windows they need together, in training and in
+// evaluation.
+struct VariantModel {
+  std::shared_ptr<Backbone> backbone;
+  std::vector<ObjectivePart> parts;
+  std::shared_ptr<Supervisor> supervisor;
+  WindowOptions windows, eval_windows;
+};
+
+VariantModel BuildVariantModel(const VariantPlan& v,
+                               const Registry& registry,
+                               const std::string& weights_file) {
+  const ExperimentConfig& c = v.config;
+  VariantModel m;
+  m.backbone =
+      registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  if (!weights_file.empty()) {
+    const ModelFile model_file(weights_file);
+    if (const std::optional<ModelRecord>& record = model_file.record()) {
+      const ConfigNode options =
+          registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
+      if (record->name != c.model().name() || record->options.ToFlow() != options.ToFlow()) {
+        throw ConfigError("--checkpoint " + weights_file + " is backbone/" + record->name + " " +
+                          record->options.ToFlow() + "; variant " + v.name + " builds backbone/" +
+                          c.model().name() + " " + options.ToFlow() +
+                          ": choose the variant it was trained as (--only) or set its model "
+                          "options");
+      }
+    }
+    model_file.LoadWeightsInto(*m.backbone,
+                               "backbone/" + c.model().name() + " of variant " + v.name);
+  }
+  m.parts = ObjectiveParts(c.supervisor(), v.tree);
+  m.supervisor = CreateObjective(registry, m.parts);  // it shapes the windows, also in evaluation
+  m.backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
+  m.windows = WindowsFor(m.backbone->Needs(), m.supervisor->Needs());
+  m.eval_windows = EvaluationWindows(m.windows);
+  return m;
+}
+
+// Stage targets: the supervisor's targets and the labels against the ground truth, before
+// training (rank 0 alone; the report says so on the others).
+void TargetsStage(const VariantPlan& v,
+                  const Registry& registry,
+                  const fs::path& dir,
+                  const VariantModel& model,
+                  const std::vector<const Scene*>& train_scenes,
+                  bool lead,
+                  VariantResult& r) {
+  const ExperimentConfig& c = v.config;
+  if (!lead) {
+    r.targets_note = "targets measured by rank 0";
+  } else if (c.targets().enabled()) {
+    const TargetQuality quality = MeasureTargets(*model.supervisor,
+                                                 DescribeObjective(model.parts),
+                                                 !OracleParts(registry, model.parts).empty(),
+                                                 train_scenes,
+                                                 model.windows,
+                                                 c.targets().max_windows(),
+                                                 c.targets().moving_threshold(),
+                                                 v.name,
+                                                 dir.string());
+    r.targets = quality.Values();
+    r.targets_note = quality.note;
+  } else {
+    r.targets_note = "targets not measured (targets.enabled: false)";
+  }
+}
+
+// The testing faults of teflow-run (--fault-kill-at-step, --fault-signal-at-step), alive for the
+// training they are observers of.
+struct TrainFaults {
+  std::optional<KillAtStep> kill;  // SIGKILL after step N (the resume test)
+  std::optional<KillAtStep> stop;  // SIGTERM during step N (the clean-stop test)
+};
+
+// The training job of a variant: its scenes, windows, options, output folder, the configuration
+// a checkpoint must match, the validation split best.pt is chosen on (opened into
+// `validation_split` when it is not the eval split) and the model record.
+TrainJob MakeTrainJob(const VariantPlan& v,
+                      const Registry& registry,
+                      const fs::path& dir,
+                      const RunOptions& options,
+                      const VariantModel& model,
+                      const std::vector<const Scene*>& train_scenes,
+                      const EvalPlan& plan,
+                      DataSplit& validation_split,
+                      TrainFaults& faults) {
+  const ExperimentConfig& c = v.config;
+  TrainJob job;
+  job.label = v.name;
+  job.scenes = train_scenes;
+  job.window = model.windows;
+  job.train = c.train();
+  job.output_dir = dir.string();
+  job.resume = options.resume;
+  if (options.fault_kill_at_step > 0)
+    job.observers.push_back(&faults.kill.emplace(options.fault_kill_at_step));
+  if (options.fault_signal_at_step > 0)
+    job.observers.push_back(&faults.stop.emplace(options.fault_signal_at_step, SIGTERM));
+  for (const char* section : {"data", "labels", "model", "supervisor", "train"}) {
+    if (const ConfigNode* n = FindAtPath(v.tree, section))
+      job.config_yaml += std::string(section) + ":\n" + n->ToYaml(2);
+  }
+  if (c.train().validation().every() > 0) {
+    const std::string& chosen_on = c.train().validation().split();
+    const DataSplit* validation = &plan.split;
+    if (c.eval().split() != chosen_on) {
+      validation_split = OpenDataSplit(c.data(), chosen_on);
+      validation = &validation_split;
+    }
+    TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": best.pt is chosen on the " << chosen_on
+                      << " split: " << validation->description
+                      << (chosen_on == c.eval().split() ? " (the scenes the report scores)" : "");
+    for (const auto& scene : validation->scenes) job.validation_scenes.push_back(scene.get());
+    job.validation_window = model.eval_windows;
+    job.validation_metrics =
+        ValidationMetrics(c.train().validation().monitor(), plan.request.metrics);
+  }
+  job.model.name = c.model().name();
+  job.model.options =
+      registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
+  job.group = options.group;
+  return job;
+}
+
+// The one line of what training did.
+void LogTrained(const std::string& name, const fs::path& dir, const TrainResult& trained) {
+  TEFLOW_LOG(kInfo) << "stage train: " << name << ": " << trained.steps << " steps in "
+                    << Number(trained.seconds) << " s, last epoch mean loss "
+                    << Number(trained.last_loss)
+                    << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) +
+                                                    " non-finite steps skipped"
+                                              : "")
+                    << (trained.constant_steps
+                            ? ", " + std::to_string(trained.constant_steps) +
+                                  " steps without gradient (no term depended on the prediction)"
+                            : "")
+                    << "; curves in " << (dir / "loss.png").generic_string();
+}
+
+// The weights evaluated: best.pt (the lowest validation value, loaded into `backbone` here)
+// unless eval.checkpoint is last or there is none; the text says which and why. Rank 0 chooses
+// and loads (`lead`); the others get its weights by broadcast before the evaluation.
+std::string ChooseWeights(const VariantPlan& v,
+                          const fs::path& dir,
+                          const TrainResult& trained,
+                          bool lead,
+                          Backbone& backbone) {
+  const ExperimentConfig& c = v.config;
+  std::string weights = "model.pt (after the last step)";
+  if (c.eval().checkpoint() != EvalCheckpoint::kBest || !lead) return weights;
+  if (!fs::exists(dir / "best.pt")) {
+    TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": no best.pt (validation "
+                      << (c.train().validation().every() > 0
+                              ? "found no finite " + c.train().validation().monitor()
+                              : std::string("is off"))
+                      << "); evaluating the last weights";
+    return weights;
+  }
+  ModelFile((dir / "best.pt").string()).LoadWeightsInto(backbone, "backbone/" + c.model().name());
+  const std::string& chosen_on = c.train().validation().split();
+  return "best.pt (step " + std::to_string(trained.best_step) + ", epoch " +
+         std::to_string(trained.best_epoch + 1) + ", the lowest " +
+         c.train().validation().monitor() + " " + Number(trained.best_value) + " on the " +
+         chosen_on + " split" +
+         (chosen_on == c.eval().split() ? ", the scenes scored here"
+                                        : ", scenes apart from those scored here") +
+         ")";
 }
 
 // Train the variant's backbone with its supervisor on the labelled train split, evaluate it on the
@@ -251,120 +424,32 @@ void RunVariant(const VariantPlan& v,
     return;
   }
   torch::manual_seed(static_cast<uint64_t>(c.train().seed()));
-  auto backbone =
-      registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
-  const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
-  auto supervisor = CreateObjective(registry, parts);
-  backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
-  const WindowOptions windows = WindowsFor(backbone->Needs(), supervisor->Needs());
-
+  const VariantModel model = BuildVariantModel(v, registry, "");
   const DataSplit train = OpenDataSplit(c.data(), "train");
   std::vector<std::unique_ptr<LabelledScene>> labelled;
   const std::vector<const Scene*> train_scenes =
-      LabelledTrainScenes(c, train, labelled, NeedsLabels(supervisor->Needs()));
-  const WindowOptions eval_windows = EvaluationWindows(windows);
-
-  // Stage targets: the supervisor's targets and the labels against the ground truth, before
-  // training.
-  if (!lead) {
-    r.targets_note = "targets measured by rank 0";
-  } else if (c.targets().enabled()) {
-    const TargetQuality quality = MeasureTargets(*supervisor,
-                                                 DescribeObjective(parts),
-                                                 !OracleParts(registry, parts).empty(),
-                                                 train_scenes,
-                                                 windows,
-                                                 c.targets().max_windows(),
-                                                 c.targets().moving_threshold(),
-                                                 v.name,
-                                                 dir.string());
-    r.targets = quality.Values();
-    r.targets_note = quality.note;
-  } else {
-    r.targets_note = "targets not measured (targets.enabled: false)";
-  }
-
+      LabelledTrainScenes(c, train, labelled, NeedsLabels(model.supervisor->Needs()));
+  TargetsStage(v, registry, dir, model, train_scenes, lead, r);
   // The eval split and the frames to draw are checked before training, not after it.
-  EvalPlan plan = PlanEval(v, dir, eval_windows);
+  EvalPlan plan = PlanEval(v, dir, model.eval_windows);
 
-  TrainJob job;
-  job.label = v.name;
-  job.scenes = train_scenes;
-  job.window = windows;
-  job.train = c.train();
-  job.output_dir = dir.string();
-  job.resume = options.resume;
-  std::optional<KillAtStep> fault;  // teflow-run --fault-kill-at-step N (the resume test)
-  if (options.fault_kill_at_step > 0)
-    job.observers.push_back(&fault.emplace(options.fault_kill_at_step));
-  for (const char* section : {"data", "labels", "model", "supervisor", "train"}) {
-    if (const ConfigNode* n = FindAtPath(v.tree, section))
-      job.config_yaml += std::string(section) + ":\n" + n->ToYaml(2);
-  }
-  DataSplit validation_split;  // the validation split: the eval split's scenes when it is that
-  if (c.train().validation().every() > 0) {
-    const std::string& chosen_on = c.train().validation().split();
-    const DataSplit* validation = &plan.split;
-    if (c.eval().split() != chosen_on) {
-      validation_split = OpenDataSplit(c.data(), chosen_on);
-      validation = &validation_split;
-    }
-    TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": best.pt is chosen on the " << chosen_on
-                      << " split: " << validation->description
-                      << (chosen_on == c.eval().split() ? " (the scenes the report scores)" : "");
-    for (const auto& scene : validation->scenes) job.validation_scenes.push_back(scene.get());
-    job.validation_window = eval_windows;
-    job.validation_metrics = ValidationMetrics(c.train().validation().monitor(), plan.metrics);
-  }
-  job.model.name = c.model().name();
-  job.model.options =
-      registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
-  job.group = group;
-  const TrainResult trained = Train(*backbone, *supervisor, job);
+  DataSplit validation_split;
+  TrainFaults faults;
+  const TrainJob job =
+      MakeTrainJob(v, registry, dir, options, model, train_scenes, plan, validation_split, faults);
+  const TrainResult trained = Train(*model.backbone, *model.supervisor, job);
   r.steps = trained.steps;
   r.ranks = group ? group->world_size() : 1;
   r.train_seconds = trained.seconds;
-  TEFLOW_LOG(kInfo) << "stage train: " << v.name << ": " << trained.steps << " steps in "
-                    << Number(trained.seconds) << " s, last epoch mean loss "
-                    << Number(trained.last_loss)
-                    << (trained.skipped_steps ? ", " + std::to_string(trained.skipped_steps) +
-                                                    " non-finite steps skipped"
-                                              : "")
-                    << (trained.constant_steps
-                            ? ", " + std::to_string(trained.constant_steps) +
-                                  " steps without gradient (no term depended on the prediction)"
-                            : "")
-                    << "; curves in " << (dir / "loss.png").generic_string();
+  LogTrained(v.name, dir, trained);
 
-  // The weights evaluated: best.pt (the lowest validation value) unless eval.checkpoint is last.
-  std::string weights = "model.pt (after the last step)";
-  if (c.eval().checkpoint() == EvalCheckpoint::kBest &&
-      lead) {  // rank 0 chooses and loads; the others get its weights below
-    if (fs::exists(dir / "best.pt")) {
-      ModelFile((dir / "best.pt").string())
-          .LoadWeightsInto(*backbone, "backbone/" + c.model().name());
-      const std::string& chosen_on = c.train().validation().split();
-      weights = "best.pt (step " + std::to_string(trained.best_step) + ", epoch " +
-                std::to_string(trained.best_epoch + 1) + ", the lowest " +
-                c.train().validation().monitor() + " " + Number(trained.best_value) + " on the " +
-                chosen_on + " split" +
-                (chosen_on == c.eval().split() ? ", the scenes scored here"
-                                               : ", scenes apart from those scored here") +
-                ")";
-    } else {
-      TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": no best.pt (validation "
-                        << (c.train().validation().every() > 0
-                                ? "found no finite " + c.train().validation().monitor()
-                                : std::string("is off"))
-                        << "); evaluating the last weights";
-    }
-  }
+  const std::string weights = ChooseWeights(v, dir, trained, lead, *model.backbone);
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << weights;
   // every rank evaluates rank 0's weights and batch-norm statistics on its share of the frames
-  if (group) BroadcastFromRankZero(*backbone, *group);
+  if (group) BroadcastFromRankZero(*model.backbone, *group);
   const auto t0 = std::chrono::steady_clock::now();
-  EvalReport report = EvaluateBackbone(
-      *backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs, group);
+  plan.request.group = group;
+  EvalReport report = EvaluateBackbone(*model.backbone, plan.request);
   report.context.push_back({"weights", weights});
   r.weights = weights;
   if (lead) FinishEval(v, dir, plan, report, t0, r);
@@ -383,32 +468,15 @@ void EvaluateCheckpointVariant(const VariantPlan& v,
     throw ConfigError("--evaluate-only: variant " + v.name + " is solver/" + c.model().name() +
                       ", fitted per pair at test time; it has no model file to evaluate");
   }
-  auto backbone =
-      registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
-  const ModelFile model_file(file);
-  if (const std::optional<ModelRecord>& record = model_file.record()) {
-    const ConfigNode options =
-        registry.Find("backbone", c.model().name()).resolve_options(c.model().options());
-    if (record->name != c.model().name() || record->options.ToFlow() != options.ToFlow()) {
-      throw ConfigError("--checkpoint " + file + " is backbone/" + record->name + " " +
-                        record->options.ToFlow() + "; variant " + v.name + " builds backbone/" +
-                        c.model().name() + " " + options.ToFlow() +
-                        ": choose the variant it was trained as (--only) or set its model options");
-    }
-  }
-  model_file.LoadWeightsInto(*backbone, "backbone/" + c.model().name() + " of variant " + v.name);
-  backbone->to(RuntimeDevice(c.runtime().device(), Where(v.tree, "runtime.device")));
-  auto supervisor = CreateObjective(
-      registry, ObjectiveParts(c.supervisor(), v.tree));  // shapes the windows as in training
-  const WindowOptions eval_windows =
-      EvaluationWindows(WindowsFor(backbone->Needs(), supervisor->Needs()));
+  const VariantModel model = BuildVariantModel(v, registry, file);
+  const std::shared_ptr<Backbone>& backbone = model.backbone;
+  const WindowOptions& eval_windows = model.eval_windows;
   EvalPlan plan = PlanEval(v, dir, eval_windows);
   r.targets_note = "targets not measured (--evaluate-only)";
   TEFLOW_LOG(kInfo) << "stage eval: " << v.name << ": weights " << file
                     << " (--evaluate-only: no labels, no training)";
   const auto t0 = std::chrono::steady_clock::now();
-  EvalReport report =
-      EvaluateBackbone(*backbone, plan.frames, eval_windows, plan.metrics, v.name, plan.outputs);
+  EvalReport report = EvaluateBackbone(*backbone, plan.request);
   report.context.push_back({"weights", file + " (--evaluate-only)"});
   r.weights = file + " (--evaluate-only)";
   WriteFileAtomically((dir / "evaluated_from.txt").string(), file + "\n");
@@ -548,6 +616,8 @@ void RunVariantKeepingOthers(const VariantPlan& v,
     } else {
       RunVariant(v, registry, dir, options, r);
     }
+  } catch (const StopRequested&) {  // a signal stops the whole run, not just this variant
+    throw;
   } catch (const c10::Error& e) {  // a LibTorch error inside a plugin: that variant fails
     r.status = "failed";
     ++failures;

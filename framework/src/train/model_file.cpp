@@ -3,11 +3,13 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <sstream>
 #include <utility>
 #include <vector>
 
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
 
 namespace teflow {
 namespace {
@@ -39,9 +41,11 @@ std::string ModelRecord::ToYaml() const {
 }
 
 void SaveArchiveAtomically(torch::serialize::OutputArchive& archive, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  archive.save_to(tmp);
-  fs::rename(tmp, path);
+  // Serialised in memory first: LibTorch's file writer throws from its destructor when the disk
+  // fills (std::terminate); a string stream cannot fail, and AtomicWrite reports a full disk.
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  WriteFileAtomically(path, bytes.str());
 }
 
 void SaveModelFile(const torch::nn::Module& model,

@@ -11,6 +11,7 @@
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
+#include "teflow/core/stop_signal.hpp"
 #include "teflow/dist/gradient_averager.hpp"
 #include "teflow/dist/process_group.hpp"
 #include "teflow/dist/shard.hpp"
@@ -245,19 +246,25 @@ void LogWindowCache(const WindowCache& cache, const Plan& plan, const std::strin
                                      : "");
 }
 
-}  // namespace
-
-WindowOptions WindowsFor(const BackboneNeeds& backbone, const SupervisorNeeds& supervisor) {
-  int64_t history = 0;
-  for (int o : backbone.frames) history = std::max<int64_t>(history, -o);
-  for (int o : supervisor.frames) history = std::max<int64_t>(history, -o);
-  WindowOptions w;
-  w.history(history)
-      .range(backbone.range)
-      .with_ground_truth(supervisor.ground_truth)
-      .stored_flow(supervisor.stored_flow);
-  return w;
+// A stop asked for by a signal after step p.steps: checkpoint.pt of that step (unless the epoch's
+// end has just written it), then StopRequested saying how to continue.
+[[noreturn]] void StopForSignal(TrainContext& context,
+                                const fs::path& checkpoint,
+                                int64_t total_steps,
+                                bool write_checkpoint) {
+  const TrainProgress& p = context.progress;
+  if (context.writer && write_checkpoint) {
+    SaveCheckpoint(
+        context.backbone, context.optimizer, p, context.job.config_yaml, checkpoint.string());
+  }
+  throw StopRequested(StopSignal(),
+                      "train " + context.job.label + ": stopped by " + SignalName(StopSignal()) +
+                          " at step " + std::to_string(p.steps) + " of " +
+                          std::to_string(total_steps) + "; " + checkpoint.generic_string() +
+                          " holds it: continue with --resume");
 }
+
+}  // namespace
 
 TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job) {
   const TrainSection& t = job.train;
@@ -337,21 +344,33 @@ TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& jo
       step.epoch_ends = b == plan.per_epoch || p.steps == plan.total;
       Account(p, step, job.label);
       context.seconds = elapsed();
-      for (TrainObserver* o : observers)
-        stopped = o->OnStep(context, step) == TrainObserver::Decision::kStop || stopped;
+      {
+        const StopCheckDeferral defer;  // a validation inside waits for the step's end
+        for (TrainObserver* o : observers)
+          stopped = o->OnStep(context, step) == TrainObserver::Decision::kStop || stopped;
+      }
       timer.Lap("logging");
       profile.CountStep();
+      // SIGTERM / SIGINT: stop after this step; an epoch's last step stops after its end below.
+      if (StopSignal() != 0 && !step.epoch_ends)
+        StopForSignal(context, checkpoint, plan.total, true);
     }
-    // End of the epoch: validation when due (and after the last), the checkpoint, the curves.
-    StepTimer epoch_end(profile);
-    const EpochEvent event{epoch, epoch + 1 == t.epochs() || p.steps >= plan.total || stopped};
-    p.batches_done = plan.per_epoch;
-    for (TrainObserver* o : observers) {
-      o->OnEpochEnd(context, event);
-      if (const std::string part = o->EpochEndPart(); !part.empty()) epoch_end.Lap(part);
+    // End of the epoch: validation when due (and after the last), the checkpoint, the curves. A
+    // signal meanwhile waits for the checkpoint.
+    {
+      const StopCheckDeferral defer;
+      StepTimer epoch_end(profile);
+      const EpochEvent event{epoch, epoch + 1 == t.epochs() || p.steps >= plan.total || stopped};
+      p.batches_done = plan.per_epoch;
+      for (TrainObserver* o : observers) {
+        o->OnEpochEnd(context, event);
+        if (const std::string part = o->EpochEndPart(); !part.empty()) epoch_end.Lap(part);
+      }
     }
     result.last_loss =
         p.epoch_steps > 0 ? p.epoch_loss / static_cast<double>(p.epoch_steps) : std::nan("");
+    const bool more = epoch + 1 < t.epochs() && p.steps < plan.total && !stopped;
+    if (StopSignal() != 0 && more) StopForSignal(context, checkpoint, plan.total, false);
   }
   for (TrainObserver* o : observers) o->OnFinish(context);
   LogWindowCache(cache, plan, job.label);

@@ -6,11 +6,15 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
+#include <vector>
 
 #include "teflow/core/error.hpp"
+#include "teflow/core/files.hpp"
 
 namespace teflow {
 namespace {
@@ -128,40 +132,62 @@ void Image::DrawText(int x, int y, const std::string& text, Rgb c, int scale) {
   }
 }
 
-void Image::WritePng(const std::string& path) const {
-  std::FILE* file = std::fopen(path.c_str(), "wb");
-  if (!file) throw Error("cannot write image " + path + " (folder missing or not writable?)");
+namespace {
+
+// libpng reports an error by longjmp back here, so no C++ object lives between the setjmp and the
+// libpng calls. `rgb`: height rows of width × 3 bytes. False when libpng failed.
+bool EncodeRgbPng(std::FILE* file, const png_byte* rgb, int width, int height) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!png || !info || setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
-    std::fclose(file);
-    throw Error("writing PNG " + path + " failed");
+    return false;
   }
   png_init_io(png, file);
   png_set_IHDR(png,
                info,
-               static_cast<png_uint_32>(width_),
-               static_cast<png_uint_32>(height_),
+               static_cast<png_uint_32>(width),
+               static_cast<png_uint_32>(height),
                8,
                PNG_COLOR_TYPE_RGB,
                PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
-  std::vector<png_byte> row(static_cast<std::size_t>(width_) * 3);
+  for (int y = 0; y < height; ++y)
+    png_write_row(png, rgb + static_cast<std::size_t>(y) * static_cast<std::size_t>(width) * 3);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
+
+}  // namespace
+
+void Image::WritePng(const std::string& path) const {
+  std::vector<png_byte> rgb(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_) *
+                            3);
   for (int y = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x) {
       const Rgb p = At(x, y);
-      row[static_cast<std::size_t>(x) * 3] = p.r;
-      row[static_cast<std::size_t>(x) * 3 + 1] = p.g;
-      row[static_cast<std::size_t>(x) * 3 + 2] = p.b;
+      const std::size_t at = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) +
+                              static_cast<std::size_t>(x)) *
+                             3;
+      rgb[at] = p.r;
+      rgb[at + 1] = p.g;
+      rgb[at + 2] = p.b;
     }
-    png_write_row(png, row.data());
   }
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
-  if (std::fclose(file) != 0) throw Error("writing PNG " + path + " failed (disk full?)");
+  AtomicWrite(path, [&](const std::string& tmp) {
+    errno = 0;
+    std::FILE* file = std::fopen(tmp.c_str(), "wb");
+    if (!file) throw WriteError("cannot create " + tmp + ": " + std::strerror(errno));
+    const bool encoded = EncodeRgbPng(file, rgb.data(), width_, height_);
+    const bool closed = std::fclose(file) == 0;
+    if (!encoded || !closed) {
+      throw WriteError("writing the PNG " + tmp +
+                       " failed: " + (errno ? std::strerror(errno) : "libpng error"));
+    }
+  });
 }
 
 }  // namespace teflow

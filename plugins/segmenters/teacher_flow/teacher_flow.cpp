@@ -18,14 +18,13 @@
 
 #include "teflow/api/segmenter.hpp"
 #include "teflow/api/solver.hpp"
+#include "teflow/api/window_needs.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
+#include "teflow/core/plugin_ref.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/data/window_builder.hpp"
-#include "teflow/eval/evaluate_solver.hpp"
 #include "teflow/geometry/rigid.hpp"
-#include "teflow/run/experiment.hpp"
-#include "teflow/train/trainer.hpp"
 
 namespace teflow::plugins {
 

@@ -9,6 +9,7 @@
 
 #include "teflow/api/segmenter.hpp"
 #include "teflow/api/solver.hpp"
+#include "teflow/api/window_needs.hpp"
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_loader.hpp"
@@ -16,7 +17,6 @@
 #include "teflow/data/labelled_scene.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
-#include "teflow/eval/evaluate_solver.hpp"
 #include "teflow/geometry/rigid.hpp"
 
 namespace {

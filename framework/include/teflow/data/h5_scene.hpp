@@ -62,6 +62,11 @@ class TEFLOW_API H5Scene final : public Scene {
 /// Throws DataError for frames whose tensors disagree with the layout (naming frame and key).
 TEFLOW_API void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames);
 
+/// Why `path` does not open as an HDF5 file ("no such file", "not an HDF5 file ...", "cannot
+/// open ... (truncated or corrupt?)": HDF5 refuses a file shorter than the end-of-file address its
+/// superblock records), or "" when it opens. The caches use it to regenerate a broken file.
+TEFLOW_API std::string WhyH5FileDoesNotOpen(const std::string& path);
+
 /// A label sidecar file: one group per frame key holding that frame's label datasets (OpenSceneFlow
 /// keys "dufo" uint8, "dufocluster" / "cluster" int16, each [N]), written atomically.
 TEFLOW_API void WriteH5Labels(const std::string& path,

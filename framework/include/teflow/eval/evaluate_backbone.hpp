@@ -64,6 +64,17 @@ struct TEFLOW_API EvalOutputs {
   bool predict_unscored = false;
 };
 
+/// One evaluation: which frames, the windows they are built with, the metrics, the label of its
+/// progress line, the images and prediction files to write, and the ranks that share the frames.
+struct TEFLOW_API EvalRequest {
+  std::vector<EvalFrame> frames;
+  WindowOptions window;
+  std::vector<MetricRequest> metrics;
+  std::string label;
+  EvalOutputs outputs;
+  ProcessGroup* group = nullptr;  ///< nullptr: this process alone
+};
+
 /// The residual flow of one window: [N, 3] float32 for window.points (any device). `iterations`
 /// may be set to the optimisation steps the model took (solvers).
 using ResidualFlowFn = std::function<torch::Tensor(const Window& window, int64_t& iterations)>;
@@ -80,29 +91,10 @@ using ResidualFlowFn = std::function<torch::Tensor(const Window& window, int64_t
 /// written by one rank, so the sum is exact), and rank 0 alone scores them in frame order, draws
 /// and writes. Rank 0's report is the one-process report given the same predictions (the runtime
 /// values are the mean over every rank's calls); the other ranks' reports have no metric values.
-TEFLOW_API EvalReport EvaluateFlow(const ResidualFlowFn& model,
-                                   const std::vector<EvalFrame>& frames,
-                                   const WindowOptions& window,
-                                   const std::vector<MetricRequest>& metrics,
-                                   const std::string& label,
-                                   const EvalOutputs& outputs = {},
-                                   ProcessGroup* group = nullptr);
+TEFLOW_API EvalReport EvaluateFlow(const ResidualFlowFn& model, const EvalRequest& request);
 
 /// A backbone in eval mode without gradients (EvaluateFlow over Backbone::Forward). With
-/// `group`, every rank must hold the same weights (BroadcastFromRankZero).
-TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone,
-                                       const std::vector<EvalFrame>& frames,
-                                       const WindowOptions& window,
-                                       const std::vector<MetricRequest>& metrics,
-                                       const std::string& label,
-                                       const EvalOutputs& outputs = {},
-                                       ProcessGroup* group = nullptr);
-
-/// All target frames of `scenes`.
-TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone,
-                                       const std::vector<const Scene*>& scenes,
-                                       const WindowOptions& window,
-                                       const std::vector<MetricRequest>& metrics,
-                                       const std::string& label);
+/// `request.group`, every rank must hold the same weights (BroadcastFromRankZero).
+TEFLOW_API EvalReport EvaluateBackbone(Backbone& backbone, const EvalRequest& request);
 
 }  // namespace teflow

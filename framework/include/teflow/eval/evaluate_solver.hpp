@@ -10,23 +10,17 @@
 #include <vector>
 
 #include "teflow/api/solver.hpp"
+#include "teflow/api/window_needs.hpp"  // WindowsForSolver
 #include "teflow/core/export.hpp"
 #include "teflow/eval/evaluate_backbone.hpp"
 
 namespace teflow {
 
+/// `solver` over `request`'s frames; the window of frames[k] is solved after
+/// torch::manual_seed(seed + k), with `context`'s threads.
 TEFLOW_API EvalReport EvaluateSolver(Solver& solver,
                                      const SolverContext& context,
                                      uint64_t seed,
-                                     const std::vector<EvalFrame>& frames,
-                                     const WindowOptions& window,
-                                     const std::vector<MetricRequest>& metrics,
-                                     const std::string& label,
-                                     const EvalOutputs& outputs = {},
-                                     ProcessGroup* group = nullptr);
-
-/// The window options a solver needs: history = its deepest past frame, its range (empty = no
-/// crop), no labels, no ground truth.
-TEFLOW_API WindowOptions WindowsForSolver(const SolverNeeds& needs);
+                                     const EvalRequest& request);
 
 }  // namespace teflow

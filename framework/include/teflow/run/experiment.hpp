@@ -23,21 +23,10 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/core/options.hpp"
+#include "teflow/core/plugin_ref.hpp"
 #include "teflow/train/train_options.hpp"
 
 namespace teflow {
-
-/// A plugin named by an experiment: the kind comes from the section it is in.
-struct TEFLOW_API PluginRef {
-  TEFLOW_ARG(std::string, name) = "";
-  TEFLOW_ARG(ConfigNode, options) = ConfigNode::Map();
-  template <class V>
-  void Visit(V& v) {
-    TEFLOW_FIELD(v, name, "registry name of the plugin (its kind is given by the section)");
-    TEFLOW_FIELD(v, options, "the plugin's own options (see `teflow plugins --options KEY`)");
-  }
-  void Validate(OptionsCheck& c) const { c.Require(!name_.empty(), "name", "\"\"", "name is set"); }
-};
 
 /// A supervisor added to the objective (`supervisor.add` entries): its terms are scaled by
 /// `weight` and logged as <name>.<term>.

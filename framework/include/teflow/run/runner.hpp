@@ -44,6 +44,9 @@ struct TEFLOW_API RunOptions {
   /// with SIGKILL right after step N (teflow/train/observers.hpp KillAtStep), as a crash would;
   /// 0 = never. The resume test uses it.
   int64_t fault_kill_at_step = 0;
+  /// Testing (teflow-run --fault-signal-at-step N): the training sends its own process SIGTERM
+  /// during step N (KillAtStep with SIGTERM), as a scheduler would; 0 = never.
+  int64_t fault_signal_at_step = 0;
 };
 
 /// How one plugin named by a variant resolves against the registry.

@@ -15,7 +15,8 @@
 //   LossCurveDrawer     loss.png, redrawn after every epoch (a failure to draw is a warning)
 //   StepProfileWriter   step_profile.json and its one-line summary at the end
 // and, for tests only:
-//   KillAtStep          SIGKILL right after step N (no cleanup, as a crash or `kill -9`)
+//   KillAtStep          SIGKILL right after step N (no cleanup, as a crash or `kill -9`), or
+//                       another signal (SIGTERM: a scheduler's stop, handled by the trainer)
 #pragma once
 
 #include <cstdint>
@@ -104,11 +105,12 @@ class TEFLOW_API StepProfileWriter final : public TrainObserver {
 
 class TEFLOW_API KillAtStep final : public TrainObserver {
  public:
-  explicit KillAtStep(int64_t step) : step_(step) {}
+  explicit KillAtStep(int64_t step, int signal = 9) : step_(step), signal_(signal) {}
   Decision OnStep(TrainContext& context, const StepEvent& step) override;
 
  private:
   int64_t step_;
+  int signal_;  // 9 = SIGKILL
 };
 
 }  // namespace teflow

@@ -49,6 +49,7 @@
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/api/supervisor.hpp"
+#include "teflow/api/window_needs.hpp"  // WindowsFor
 #include "teflow/core/export.hpp"
 #include "teflow/data/scene.hpp"
 #include "teflow/data/window_builder.hpp"
@@ -109,11 +110,5 @@ struct TEFLOW_API TrainResult {
 /// Throws DataError when no scene has a target frame, ConfigError for an unknown optimizer or
 /// schedule, or a validation monitor the validation metrics do not produce.
 TEFLOW_API TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job);
-
-/// The window options a backbone and a supervisor need together: history = the deepest past frame
-/// either asks for; range = the backbone's (its grid); ground truth only when the supervisor asks
-/// for it (CreateSupervisor has checked that it may).
-TEFLOW_API WindowOptions WindowsFor(const BackboneNeeds& backbone,
-                                    const SupervisorNeeds& supervisor);
 
 }  // namespace teflow

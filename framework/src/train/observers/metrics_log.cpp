@@ -4,6 +4,7 @@
 #include <fstream>
 #include <string>
 
+#include "teflow/core/files.hpp"
 #include "teflow/core/number_text.hpp"
 #include "teflow/train/observers.hpp"
 #include "teflow/train/trainer.hpp"
@@ -34,7 +35,7 @@ void CutLogAfterStep(const std::string& file, int64_t last_step, bool csv) {
     if (step >= 1 && step <= last_step) kept += line + "\n";
   }
   in.close();
-  std::ofstream(file, std::ios::trunc) << kept;
+  WriteFileAtomically(file, kept);
 }
 
 void MetricsLog::OnStart(TrainContext& context) {
@@ -71,6 +72,11 @@ TrainObserver::Decision MetricsLog::OnStep(TrainContext& context, const StepEven
   // Flushed every step: a checkpoint or a crash never finds the lines before it unwritten.
   jsonl_.flush();
   csv_.flush();
+  if (!jsonl_ || !csv_) {
+    const std::string dir = context.job.output_dir;
+    throw WriteError(dir + "/metrics.jsonl or metrics.csv: writing step " +
+                     std::to_string(step.step) + " failed (disk full?)");
+  }
   return Decision::kContinue;
 }
 

@@ -46,7 +46,7 @@ void StepProfileWriter::OnFinish(TrainContext& context) {
 }
 
 TrainObserver::Decision KillAtStep::OnStep(TrainContext&, const StepEvent& step) {
-  if (step.step == step_) std::raise(SIGKILL);
+  if (step.step == step_) std::raise(signal_);
   return Decision::kContinue;
 }
 

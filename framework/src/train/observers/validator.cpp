@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "teflow/api/backbone.hpp"
 #include "teflow/core/error.hpp"
@@ -21,9 +22,8 @@ namespace fs = std::filesystem;
 
 // One line of validation.csv: epoch, step and every metric value (header on the first line).
 void AppendValidation(const fs::path& path, const EvalReport& report, int64_t epoch, int64_t step) {
-  const bool header = !fs::exists(path) || fs::file_size(path) == 0;
-  std::ofstream out(path, std::ios::app);
-  if (header) {
+  std::ostringstream out;
+  if (!fs::exists(path) || fs::file_size(path) == 0) {
     out << "epoch,step";
     for (const MetricValue& m : report.values) out << "," << m.key;
     out << "\n";
@@ -31,6 +31,7 @@ void AppendValidation(const fs::path& path, const EvalReport& report, int64_t ep
   out << epoch << "," << step;
   for (const MetricValue& m : report.values) out << "," << ShortestDouble(m.value);
   out << "\n";
+  AppendToFile(path.string(), out.str());
 }
 
 void WriteBest(Backbone& backbone,
@@ -84,13 +85,13 @@ void Validator::OnEpochEnd(TrainContext& context, const EpochEvent& epoch) {
   ProcessGroup* const group = context.group;
   if (group)
     BroadcastFromRankZero(context.backbone, *group);  // every rank validates rank 0's model
-  EvalReport report = EvaluateBackbone(context.backbone,
-                                       frames_,
-                                       job.validation_window,
-                                       job.validation_metrics,
-                                       job.label + " validation",
-                                       {},
-                                       group);
+  EvalRequest request;
+  request.frames = frames_;
+  request.window = job.validation_window;
+  request.metrics = job.validation_metrics;
+  request.label = job.label + " validation";
+  request.group = group;
+  EvalReport report = EvaluateBackbone(context.backbone, request);
   context.backbone.train();
   if (context.writer) {
     // validation.csv logs quality only: wall times (runtime.*) differ between identical runs, and a
