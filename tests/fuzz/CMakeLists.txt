@@ -35,9 +35,10 @@ function(teflow_fuzz_target name)
 endfunction()
 
 teflow_fuzz_target(fuzz_index_pickle ${SRC}/data/index_files.cpp ${SRC}/data/h5_scene.cpp ${SRC}/data/scene.cpp
-                   ${SRC}/data/label_keys.cpp ${SRC}/core/error.cpp ${SRC}/core/files.cpp)
+                   ${SRC}/data/label_keys.cpp ${SRC}/core/error.cpp ${SRC}/core/files.cpp
+                   ${SRC}/core/number_text.cpp)
 teflow_fuzz_target(fuzz_yaml_config ${SRC}/core/config_loader.cpp ${SRC}/core/config.cpp ${SRC}/core/suggest.cpp
                    ${SRC}/core/error.cpp)
 teflow_fuzz_target(fuzz_kitti ${SRC}/data/kitti.cpp ${SRC}/data/scene.cpp ${SRC}/geometry/rigid.cpp ${SRC}/core/error.cpp)
 teflow_fuzz_target(fuzz_h5_scene ${SRC}/data/h5_scene.cpp ${SRC}/data/scene.cpp ${SRC}/data/label_keys.cpp
-                   ${SRC}/core/error.cpp)
+                   ${SRC}/core/error.cpp ${SRC}/core/files.cpp ${SRC}/core/number_text.cpp)
