@@ -458,65 +458,68 @@ torch::Tensor ForDisk(const Frame& f, const std::string& key, const torch::Tenso
 
 }  // namespace
 
-// Every file the project writes is built in memory (HDF5's core driver, no backing store) and
-// its finished image is written by AtomicWrite's checked writer: HDF5 never meets the full disk,
-// so no half-closed file handle outlives a failed write (HDF5 would crash tidying it at exit).
-// `image`: an existing file's bytes to start from (WriteH5LabelsIntoScene), or empty for a new one.
+// The .h5 files are built in memory (HDF5's core driver, no backing store) and their finished
+// image goes to disk through WriteFileAtomically: HDF5 never meets a full disk, so no half-closed
+// file handle outlives a failed write (HDF5 would crash tidying it up at exit). `image`: an
+// existing file's bytes to start from (WriteH5LabelsIntoScene), or empty for a new file. HDF5
+// knows the file as `name`.in-memory, never a path on disk (opening an image under the name of a
+// file that exists there fails).
 H5Id InMemoryFile(const std::string& name, const std::string& image = "") {
   H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   if (!fapl.ok() || H5Pset_fapl_core(fapl.get(), 1 << 20, /*backing_store=*/0) < 0)
     throw WriteError(name + ": cannot set up HDF5's in-memory driver");
-  if (image.empty())
-    return H5Id(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
-  if (H5Pset_file_image(fapl.get(), const_cast<char*>(image.data()), image.size()) < 0)
+  if (!image.empty() &&
+      H5Pset_file_image(fapl.get(), const_cast<char*>(image.data()), image.size()) < 0)
     throw WriteError(name + ": cannot hand HDF5 the file's image");
-  return H5Id(H5Fopen(name.c_str(), H5F_ACC_RDWR, fapl.get()), H5Fclose);
+  const std::string in_memory = name + ".in-memory";
+  H5Id file(image.empty() ? H5Fcreate(in_memory.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get())
+                          : H5Fopen(in_memory.c_str(), H5F_ACC_RDWR, fapl.get()),
+            H5Fclose);
+  if (!file.ok()) throw WriteError(name + ": cannot create it in memory");
+  return file;
 }
 
-// The finished in-memory `file` closed and its bytes written to `tmp`, or a WriteError.
-void WriteImage(H5Id& file, const std::string& tmp, const std::string& path) {
+// The bytes of the finished in-memory `file` (of `path`), which is closed.
+std::string FileImage(H5Id& file, const std::string& path) {
   if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw WriteError(path + ": flushing failed");
   const ssize_t size = H5Fget_file_image(file.get(), nullptr, 0);
   std::string bytes(size > 0 ? static_cast<std::size_t>(size) : 0, '\0');
   if (size <= 0 || H5Fget_file_image(file.get(), bytes.data(), bytes.size()) != size)
     throw WriteError(path + ": HDF5 gave no file image");
   if (file.Close() < 0) throw WriteError(path + ": closing failed");
-  WriteBytes(tmp, bytes);
+  return bytes;
 }
 
 void WriteH5Scene(const std::string& path, const std::vector<Frame>& frames) {
   SilenceHdf5();
-  AtomicWrite(path, [&](const std::string& tmp) {
-    H5Id file = InMemoryFile(tmp);
-    if (!file.ok()) throw WriteError("cannot create " + tmp + " in memory");
-    std::set<std::string> seen;
-    for (const Frame& f : frames) {
-      const std::string where = path + ": frame '" + f.key + "'";
-      if (f.key.empty() || !seen.insert(f.key).second) {
-        throw DataError(where + ": every frame needs a unique, non-empty key (its group name)");
-      }
-      if (!f.points.defined() || !f.pose.defined())
-        throw DataError(where + ": points and pose are required");
-      H5Id group(H5Gcreate2(file.get(), f.key.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                 H5Gclose);
-      if (!group.ok()) throw WriteError(where + ": cannot create the group");
-      const int64_t n = f.points.size(0);
-      const Context ctx{path, f.key};
-      auto put = [&](const std::string& key, const torch::Tensor& value) {
-        if (!value.defined()) return;
-        torch::Tensor t = ForDisk(f, key, value);
-        if (const KeySpec* spec = SpecOf(key)) CheckSpec(*spec, t, n, ctx);
-        WriteDataset(group.get(), key, t, where);
-      };
-      const auto lidar = f.extra.find("lidar");
-      put("lidar", lidar != f.extra.end() ? lidar->second : f.points);
-      for (const KeySpec& spec : Layout())
-        if (spec.field) put(spec.key, f.*(spec.field));
-      for (const auto& [key, value] : f.extra)
-        if (key != "lidar") put(key, value);
+  H5Id file = InMemoryFile(path);
+  std::set<std::string> seen;
+  for (const Frame& f : frames) {
+    const std::string where = path + ": frame '" + f.key + "'";
+    if (f.key.empty() || !seen.insert(f.key).second) {
+      throw DataError(where + ": every frame needs a unique, non-empty key (its group name)");
     }
-    WriteImage(file, tmp, path);
-  });
+    if (!f.points.defined() || !f.pose.defined())
+      throw DataError(where + ": points and pose are required");
+    H5Id group(H5Gcreate2(file.get(), f.key.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               H5Gclose);
+    if (!group.ok()) throw WriteError(where + ": cannot create the group");
+    const int64_t n = f.points.size(0);
+    const Context ctx{path, f.key};
+    auto put = [&](const std::string& key, const torch::Tensor& value) {
+      if (!value.defined()) return;
+      torch::Tensor t = ForDisk(f, key, value);
+      if (const KeySpec* spec = SpecOf(key)) CheckSpec(*spec, t, n, ctx);
+      WriteDataset(group.get(), key, t, where);
+    };
+    const auto lidar = f.extra.find("lidar");
+    put("lidar", lidar != f.extra.end() ? lidar->second : f.points);
+    for (const KeySpec& spec : Layout())
+      if (spec.field) put(spec.key, f.*(spec.field));
+    for (const auto& [key, value] : f.extra)
+      if (key != "lidar") put(key, value);
+  }
+  WriteFileAtomically(path, FileImage(file, path));
 }
 
 void WriteH5Prediction(const std::string& path,
@@ -551,19 +554,15 @@ void WriteH5Labels(const std::string& path,
                     std::to_string(labels.size()) + " frames of labels");
   }
   SilenceHdf5();
-  AtomicWrite(path, [&](const std::string& tmp) {
-    H5Id file = InMemoryFile(tmp);
-    if (!file.ok()) throw WriteError("cannot create the label file " + tmp + " in memory");
-    for (std::size_t i = 0; i < frame_keys.size(); ++i) {
-      const std::string where = path + ": frame '" + frame_keys[i] + "'";
-      H5Id group(
-          H5Gcreate2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-          H5Gclose);
-      if (!group.ok()) throw DataError(where + ": cannot create the group (duplicate frame key?)");
-      for (const auto& [key, value] : labels[i]) WriteDataset(group.get(), key, value, where);
-    }
-    WriteImage(file, tmp, path);
-  });
+  H5Id file = InMemoryFile(path);
+  for (std::size_t i = 0; i < frame_keys.size(); ++i) {
+    const std::string where = path + ": frame '" + frame_keys[i] + "'";
+    H5Id group(H5Gcreate2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               H5Gclose);
+    if (!group.ok()) throw DataError(where + ": cannot create the group (duplicate frame key?)");
+    for (const auto& [key, value] : labels[i]) WriteDataset(group.get(), key, value, where);
+  }
+  WriteFileAtomically(path, FileImage(file, path));
 }
 
 std::vector<std::map<std::string, torch::Tensor>> ReadH5Labels(
@@ -593,31 +592,28 @@ void WriteH5LabelsIntoScene(const std::string& source,
                     std::to_string(labels.size()) + " frames of labels");
   }
   { H5Id probe = OpenFile(source, H5F_ACC_RDONLY); }  // a clear error for a missing or broken file
-  AtomicWrite(destination, [&](const std::string& tmp) {
-    const std::string image = ReadFileText(source);  // the copy, in memory
-    H5Id file = InMemoryFile(tmp, image);
-    if (!file.ok()) throw DataError(source + ": cannot open its image in memory");
-    for (std::size_t i = 0; i < frame_keys.size(); ++i) {
-      const Context ctx{source, frame_keys[i]};
-      H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
-      if (!group.ok())
-        throw DataError(ctx.Where("") +
-                        ": no such frame group (the scene changed since it was labelled?)");
-      const int64_t n = PointCount(group.get(), ctx);
-      for (const auto& [key, value] : labels[i]) {
-        if (SpecOf(key) && !FindOpenSceneFlowLabelKey(key)) {
-          throw DataError(ctx.Where(key) + ": a label cannot use the name of a scene dataset");
-        }
-        const torch::Tensor t = value.contiguous().cpu();
-        if (t.dim() != 1 || t.size(0) != n) {
-          throw DataError(ctx.Where(key) + ": a label has one value per point, (" +
-                          std::to_string(n) + ",); got " + DescribeShape(t.sizes().vec()));
-        }
-        ReplaceDataset(group.get(), key, t, ctx.Where(""));
+  const std::string image = ReadFileText(source);     // the copy, in memory
+  H5Id file = InMemoryFile(destination, image);
+  for (std::size_t i = 0; i < frame_keys.size(); ++i) {
+    const Context ctx{source, frame_keys[i]};
+    H5Id group(H5Gopen2(file.get(), frame_keys[i].c_str(), H5P_DEFAULT), H5Gclose);
+    if (!group.ok())
+      throw DataError(ctx.Where("") +
+                      ": no such frame group (the scene changed since it was labelled?)");
+    const int64_t n = PointCount(group.get(), ctx);
+    for (const auto& [key, value] : labels[i]) {
+      if (SpecOf(key) && !FindOpenSceneFlowLabelKey(key)) {
+        throw DataError(ctx.Where(key) + ": a label cannot use the name of a scene dataset");
       }
+      const torch::Tensor t = value.contiguous().cpu();
+      if (t.dim() != 1 || t.size(0) != n) {
+        throw DataError(ctx.Where(key) + ": a label has one value per point, (" +
+                        std::to_string(n) + ",); got " + DescribeShape(t.sizes().vec()));
+      }
+      ReplaceDataset(group.get(), key, t, ctx.Where(""));
     }
-    WriteImage(file, tmp, destination);
-  });
+  }
+  WriteFileAtomically(destination, FileImage(file, destination));
 }
 
 }  // namespace teflow

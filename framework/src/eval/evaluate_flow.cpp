@@ -18,11 +18,11 @@
 #include "teflow/viz/bev.hpp"
 
 namespace teflow {
+namespace {
 
 // What a stopped evaluation says (nothing of it is kept: eval.json is written at its end).
 constexpr const char* kEvalStopHow =
     "nothing of this evaluation is kept; continue with --resume (it evaluates again)";
-namespace {
 
 namespace fs = std::filesystem;
 

@@ -58,17 +58,23 @@ DataSplit OpenSynth(const DataSection& d,
                                          : d.select_scenes();
   DataSplit out;
   out.location = folder.string();
+  const auto scene_file = [&](int64_t i) {
+    return (folder / ("scene-" + std::to_string(i) + ".h5")).string();
+  };
+  // The cached scenes, each opened once; one that does not open (truncated) is ours to remake (a
+  // user's own data file is never touched: an error there).
+  std::vector<std::unique_ptr<H5Scene>> opened(static_cast<std::size_t>(count));
   std::vector<int64_t> missing;
   for (int64_t i = first; i < first + count; ++i) {
-    const fs::path file = folder / ("scene-" + std::to_string(i) + ".h5");
-    if (!fs::exists(file)) {
-      missing.push_back(i);
-    } else if (const std::string why = WhyH5FileDoesNotOpen(file.string()); !why.empty()) {
-      // The cache is ours to remake; a user's own data file is never touched (an error there).
-      TEFLOW_LOG(kWarn) << "data: cached scene " << why << "; generating it again";
-      fs::remove(file);
-      missing.push_back(i);
+    if (fs::exists(scene_file(i))) {
+      try {
+        opened[static_cast<std::size_t>(i - first)] = std::make_unique<H5Scene>(scene_file(i));
+        continue;
+      } catch (const DataError& e) {
+        TEFLOW_LOG(kWarn) << "data: cached scene " << e.what() << "; generating it again";
+      }
     }
+    missing.push_back(i);
   }
   if (!missing.empty()) {
     TEFLOW_LOG(kInfo) << "data: generating " << missing.size() << " synthetic " << split
@@ -77,19 +83,18 @@ DataSplit OpenSynth(const DataSection& d,
     for (int64_t i : missing) {
       ThrowIfStopRequested("data: synth " + preset_name + " " + split,
                            "the scenes written so far are kept; run again (or --resume) to go on");
-      std::vector<Frame> frames = GenerateSynthScene(preset,
-                                                     static_cast<std::uint64_t>(d.seed()),
-                                                     static_cast<int>(i),
-                                                     static_cast<int>(d.frames_per_scene()));
-      WriteH5Scene((folder / ("scene-" + std::to_string(i) + ".h5")).string(), frames);  // atomic
+      WriteH5Scene(scene_file(i),  // atomic
+                   GenerateSynthScene(preset,
+                                      static_cast<std::uint64_t>(d.seed()),
+                                      static_cast<int>(i),
+                                      static_cast<int>(d.frames_per_scene())));
+      opened[static_cast<std::size_t>(i - first)] = std::make_unique<H5Scene>(scene_file(i));
       bar.Advance(1);
     }
     bar.Finish();
     out.generated = static_cast<int64_t>(missing.size());
   }
-  for (int64_t i = first; i < first + count; ++i)
-    out.scenes.push_back(
-        std::make_unique<H5Scene>((folder / ("scene-" + std::to_string(i) + ".h5")).string()));
+  for (auto& scene : opened) out.scenes.push_back(std::move(scene));
   out.description =
       "synth:" + preset_name + " " + split + ": " + std::to_string(count) + " scenes x " +
       std::to_string(d.frames_per_scene()) + " frames" +

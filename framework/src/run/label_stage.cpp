@@ -215,13 +215,12 @@ LabelStageReport RunLabelStage(const DataSplit& split,
   std::vector<int64_t> frames;
   for (std::size_t i = 0; i < split.scenes.size(); ++i) {
     const std::string file = sidecar(*split.scenes[i]).string();
-    if (fs::exists(file)) {
-      const std::string why = WhyH5FileDoesNotOpen(file);
-      if (why.empty()) continue;
-      // Derived data the chain can make again: labelled anew (rank 0 warns; every rank agrees).
-      if (rank == 0) {
-        TEFLOW_LOG(kWarn) << "labels: cached sidecar " << why << "; labelling again";
-      }
+    const std::string why = WhyH5FileDoesNotOpen(file);
+    if (why.empty()) continue;
+    // A sidecar that does not open is derived data the chain makes again (rank 0 warns; every
+    // rank sees the same and agrees).
+    if (rank == 0 && fs::exists(file)) {
+      TEFLOW_LOG(kWarn) << "labels: cached sidecar " << why << "; labelling again";
     }
     pending.push_back(i);
     frames.push_back(split.scenes[i]->size());

@@ -119,9 +119,8 @@ std::vector<std::string> OraclePlugins(const VariantPlan& v, const Registry& reg
   return out;
 }
 
-// What every variant's evaluation needs: the eval split's scenes, the frames scored, the metrics
-// and where images and predictions go. Checked before training, not after it.
-// The eval split opened, and the evaluation of it (frames, windows, metrics, outputs) planned.
+// What every variant's evaluation needs: the eval split opened, and its evaluation (the frames
+// scored, windows, metrics, where images and predictions go) planned. Checked before training.
 struct EvalPlan {
   DataSplit split;
   std::vector<const Scene*> scenes;

@@ -6,11 +6,10 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "teflow/core/error.hpp"
@@ -134,16 +133,24 @@ void Image::DrawText(int x, int y, const std::string& text, Rgb c, int scale) {
 
 namespace {
 
-// libpng reports an error by longjmp back here, so no C++ object lives between the setjmp and the
-// libpng calls. `rgb`: height rows of width × 3 bytes. False when libpng failed.
-bool EncodeRgbPng(std::FILE* file, const png_byte* rgb, int width, int height) {
+// libpng's output: appended to a string.
+void AppendPngBytes(png_structp png, png_bytep data, png_size_t length) {
+  static_cast<std::string*>(png_get_io_ptr(png))
+      ->append(reinterpret_cast<const char*>(data), length);
+}
+void FlushNothing(png_structp) {}
+
+// `rgb` (height rows of width × 3 bytes) encoded as a PNG into `out`. libpng reports an error by
+// longjmp back here, so no C++ object is created between the setjmp and the libpng calls. False
+// when libpng failed.
+bool EncodeRgbPng(std::string& out, const png_byte* rgb, int width, int height) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!png || !info || setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
     return false;
   }
-  png_init_io(png, file);
+  png_set_write_fn(png, &out, AppendPngBytes, FlushNothing);
   png_set_IHDR(png,
                info,
                static_cast<png_uint_32>(width),
@@ -163,31 +170,19 @@ bool EncodeRgbPng(std::FILE* file, const png_byte* rgb, int width, int height) {
 
 }  // namespace
 
+// Encoded in memory, then written like every other file (WriteFileAtomically).
 void Image::WritePng(const std::string& path) const {
   std::vector<png_byte> rgb(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_) *
                             3);
-  for (int y = 0; y < height_; ++y) {
-    for (int x = 0; x < width_; ++x) {
-      const Rgb p = At(x, y);
-      const std::size_t at = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) +
-                              static_cast<std::size_t>(x)) *
-                             3;
-      rgb[at] = p.r;
-      rgb[at + 1] = p.g;
-      rgb[at + 2] = p.b;
-    }
+  for (std::size_t i = 0; i < pixels_.size(); ++i) {
+    rgb[i * 3] = pixels_[i].r;
+    rgb[i * 3 + 1] = pixels_[i].g;
+    rgb[i * 3 + 2] = pixels_[i].b;
   }
-  AtomicWrite(path, [&](const std::string& tmp) {
-    errno = 0;
-    std::FILE* file = std::fopen(tmp.c_str(), "wb");
-    if (!file) throw WriteError("cannot create " + tmp + ": " + std::strerror(errno));
-    const bool encoded = EncodeRgbPng(file, rgb.data(), width_, height_);
-    const bool closed = std::fclose(file) == 0;
-    if (!encoded || !closed) {
-      throw WriteError("writing the PNG " + tmp +
-                       " failed: " + (errno ? std::strerror(errno) : "libpng error"));
-    }
-  });
+  std::string bytes;
+  if (!EncodeRgbPng(bytes, rgb.data(), width_, height_))
+    throw Error("encoding the PNG " + path + " failed (libpng)");
+  WriteFileAtomically(path, bytes);
 }
 
 }  // namespace teflow

@@ -22,10 +22,11 @@ class TEFLOW_API WriteError : public Error {
   ~WriteError() override;
 };
 
-/// Writes `path` through its temporary: `write(temporary)` creates the file `temporary` any way
-/// it likes (a stream, HDF5, a PNG encoder) and throws on failure, then the temporary is renamed
-/// over `path`. Missing parent folders are created. On a failure the temporary is removed and
-/// `path` is left untouched: a WriteError (from the writer, or any std::exception such as a
+/// Writes `path` through its temporary: `write(temporary)` creates the file `temporary` (the
+/// project's files are serialised in memory and written by WriteFileAtomically's WriteBytes; a
+/// file too large for memory would stream here) and throws on failure, then the temporary is
+/// renamed over `path`. Missing parent folders are created. On a failure the temporary is removed
+/// and `path` is left untouched: a WriteError (from the writer, or any std::exception such as a
 /// LibTorch error) becomes a WriteError naming `path`, the cause and the free space; the writer's
 /// other teflow::Error (bad content: a DataError, ShapeError ...) is rethrown as it is.
 TEFLOW_API void AtomicWrite(const std::string& path,

@@ -64,7 +64,7 @@ TEFLOW_API void WriteH5Scene(const std::string& path, const std::vector<Frame>& 
 
 /// Why `path` does not open as an HDF5 file ("no such file", "not an HDF5 file ...", "cannot
 /// open ... (truncated or corrupt?)": HDF5 refuses a file shorter than the end-of-file address its
-/// superblock records), or "" when it opens. The caches use it to regenerate a broken file.
+/// superblock records), or "" when it opens. The label stage uses it to remake a broken sidecar.
 TEFLOW_API std::string WhyH5FileDoesNotOpen(const std::string& path);
 
 /// A label sidecar file: one group per frame key holding that frame's label datasets (OpenSceneFlow

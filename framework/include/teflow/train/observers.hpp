@@ -19,6 +19,7 @@
 //                       another signal (SIGTERM: a scheduler's stop, handled by the trainer)
 #pragma once
 
+#include <csignal>
 #include <cstdint>
 #include <fstream>
 #include <memory>
@@ -105,12 +106,12 @@ class TEFLOW_API StepProfileWriter final : public TrainObserver {
 
 class TEFLOW_API KillAtStep final : public TrainObserver {
  public:
-  explicit KillAtStep(int64_t step, int signal = 9) : step_(step), signal_(signal) {}
+  explicit KillAtStep(int64_t step, int signal = SIGKILL) : step_(step), signal_(signal) {}
   Decision OnStep(TrainContext& context, const StepEvent& step) override;
 
  private:
   int64_t step_;
-  int signal_;  // 9 = SIGKILL
+  int signal_;
 };
 
 }  // namespace teflow
