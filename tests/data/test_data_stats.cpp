@@ -149,10 +149,12 @@ TEST(DataStats, TheCpuWorldsStatisticsArePinned) {
   DataStatsOptions o;
   o.max_frames = 4;
   const DataStats s = ComputeDataStats(scenes, o, "synth:cpu");
-  EXPECT_NEAR(s.Value("ground_share"), 22.20, 0.15 * 22.20);
-  EXPECT_NEAR(s.Value("nonground_in_crop"), 16386.0, 0.1 * 16386.0);
-  EXPECT_NEAR(s.Value("dynamic_share"), 5.68, 0.25 * 5.68);
-  EXPECT_NEAR(s.Value("range_p50"), 17.30, 0.1 * 17.30);
+  EXPECT_NEAR(s.Value("ground_share"), 20.72, 0.15 * 20.72);
+  EXPECT_NEAR(s.Value("nonground_in_crop"), 15670.0, 0.1 * 15670.0);
+  EXPECT_NEAR(s.Value("dynamic_share"), 3.99, 0.25 * 3.99);
+  EXPECT_NEAR(s.Value("range_p50"), 18.19, 0.1 * 18.19);
+  EXPECT_NEAR(s.Value("range_p90"), 37.07, 0.1 * 37.07);  // the distant returns' fall-off
+  EXPECT_NEAR(s.Value("labelled_object_share"), 31.66, 0.2 * 31.66);  // 4 scenes: parked-heavy
   // Every kind of structure is there.
   for (const char* kind : {"building", "vegetation", "pole", "sign", "wall", "clutter"})
     EXPECT_GT(s.Value(std::string("structure_") + kind + "_share"), 0.0) << kind;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -169,6 +170,29 @@ TEST(Synth, ScenesRoundTripThroughTheH5Layout) {
   EXPECT_TRUE(torch::equal(back.eval_mask, frames[0].eval_mask));
   EXPECT_TRUE(back.extra.count("synth_hit"));
   std::filesystem::remove(path);
+}
+
+// Distant returns fall off as (falloff_range / range)²: the same world with and without it keeps
+// the near points and thins the far ones by at least that factor.
+TEST(Synth, DistantReturnsFallOffWithTheSquareOfTheRange) {
+  SynthPreset off = SynthPresetNamed("cpu");
+  off.falloff_range = 0.0;
+  SynthPreset on = off;
+  on.falloff_range = 15.0;
+  auto count = [](const SynthPreset& preset, double from, double to) {
+    const Frame f = GenerateSynthScene(preset, 11, 0, 1).at(0);
+    const torch::Tensor p = f.points.to(torch::kFloat64);
+    const torch::Tensor r = torch::hypot(p.select(1, 0), p.select(1, 1));
+    return (r.ge(from) & r.lt(to)).sum().item<double>();
+  };
+  const double near_off = count(off, 0, 12), near_on = count(on, 0, 12);
+  ASSERT_GT(near_off, 1000);
+  EXPECT_NEAR(near_on / near_off, 1.0, 0.03);  // within 15 m nothing is thinned
+  const double far_off = count(off, 30, 60), far_on = count(on, 30, 60);
+  ASSERT_GT(far_off, 200);
+  // Beyond 30 m at most (15 / 30)² = 0.25 of the returns are kept; binomial slack.
+  EXPECT_LT(far_on / far_off, 0.25 + 3 * std::sqrt(0.25 * 0.75 / far_off));
+  EXPECT_GT(far_on / far_off, 0.03);  // (15 / 60)² = 0.06 at the far end of the bin
 }
 
 }  // namespace

@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // Bump when the generator's output changes, so old caches are not reused.
-constexpr int kSynthGeneratorVersion = 2;  // 2: the measured street (issue 41)
+constexpr int kSynthGeneratorVersion = 3;  // 2: the measured street, 3: its class mix (issue 41)
 
 std::string CacheKey(const SynthPreset& p, const DataSection& d) {
   std::ostringstream s;
@@ -34,9 +34,10 @@ std::string CacheKey(const SynthPreset& p, const DataSection& d) {
     s << '|' << l.azimuth_steps << ':' << l.mount_z;
     for (double e : l.elevations_deg) s << ',' << e;
   }
-  s << '|' << p.range_noise << '|' << p.dropout << '|' << p.grazing_cos << '|' << p.cars
-    << p.pedestrians << '|' << p.trucks << p.buses << p.articulated << '|' << p.parked_share
-    << p.stopped_share << p.slow_share << p.standing_share << '|' << p.max_range;
+  s << '|' << p.range_noise << '|' << p.dropout << '|' << p.grazing_cos << ',' << p.falloff_range
+    << '|' << p.cars << p.pedestrians << ',' << p.cyclists << '|' << p.trucks << p.buses
+    << p.articulated << '|' << p.parked_share << p.stopped_share << p.slow_share << p.standing_share
+    << '|' << p.max_range;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016zx", std::hash<std::string>{}(s.str()));
   return std::string(hex).substr(0, 10);

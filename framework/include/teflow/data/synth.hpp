@@ -44,15 +44,18 @@ struct TEFLOW_API SynthPreset {
   /// probability |cos| / grazing_cos (distant road and façades seen along the street thin out
   /// as in real sweeps; 0 = off).
   double grazing_cos = 0.1;
+  /// Distant returns are weak too: beyond this range (m) a return is kept with the probability
+  /// (falloff_range / range)², the inverse-square fall of a diffuse target's echo (0 = off).
+  double falloff_range = 0.0;
   double mixed_edge = 0.05;        ///< within this distance (m) of an agent's silhouette edge ...
   double mixed_probability = 0.5;  ///< ... a return mixes with the background behind it
   double pose_noise_xy = 0.0;      ///< sigma (m) of noise on the stored poses (not the GT)
   double pose_noise_yaw_deg = 0.0;
-  int cars = 10, pedestrians = 10, cyclists = 3;
-  /// Expected numbers of large vehicles per scene: the whole part is laid out, the fractional
-  /// part is a chance of one more (they are rare in real traffic, and one beside the ego fills
-  /// its view).
-  double trucks = 2, buses = 1, articulated = 1;
+  int cars = 10, pedestrians = 10;
+  /// Expected numbers of cyclists and large vehicles per scene: the whole part is laid out, the
+  /// fractional part is a chance of one more (they are rare in real traffic, and a large one
+  /// beside the ego fills its view).
+  double cyclists = 3, trucks = 2, buses = 1, articulated = 1;
   double parked_share = 0.7;     ///< probability that a curb slot holds a parked vehicle
   double stopped_share = 0.45;   ///< vehicles in the lanes that stand for the whole clip
   double slow_share = 0.15;      ///< ... that creep at 0.5-3 m/s

@@ -145,6 +145,9 @@ std::vector<Frame> GenerateSynthScene(const SynthPreset& preset,
           if (hit.cos_incidence < preset.grazing_cos &&
               unit(rng) * preset.grazing_cos > hit.cos_incidence)
             continue;  // a grazing return too weak to register
+          if (preset.falloff_range > 0 && hit.t > preset.falloff_range &&
+              unit(rng) * hit.t * hit.t > preset.falloff_range * preset.falloff_range)
+            continue;  // a distant return too weak to register
           double t = hit.t;
           int owner = hit.object;
           std::uint8_t kind =

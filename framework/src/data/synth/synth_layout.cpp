@@ -332,8 +332,11 @@ World BuildWorld(const SynthPreset& preset, std::mt19937_64& rng, int frames) {
       add_agent(o, Integrate(own, frames));
     }
   }
-  // Cyclists at the lane edge.
-  for (int i = 0; i < preset.cyclists; ++i) {
+  // Cyclists at the lane edge. A whole count draws no chance (the smoke world stays as it was).
+  const int cyclists = preset.cyclists == std::floor(preset.cyclists)
+                           ? static_cast<int>(preset.cyclists)
+                           : Count(rng, preset.cyclists);
+  for (int i = 0; i < cyclists; ++i) {
     int direction = 1;
     const double edge = lanes * kLane - 0.6;
     const Pose2 lane = lane_start(edge, 1);

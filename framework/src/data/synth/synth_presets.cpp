@@ -61,16 +61,21 @@ const std::vector<std::string>& SynthStructureNames() {
 // Traffic: the counts are agents laid out along the ~200 m of street (the ego sees those within
 // its range); the shares of parked, stopped, slow and standing agents and the counts were chosen so
 // that `teflow stats synth:av2` matches the real Argoverse 2 sweep of docs/data.md in ground
-// share, non-ground points in the crop, their dynamic share on the median frame and the median
-// range. Large vehicles passing close make the pooled dynamic share heavy-tailed; docs/data.md
-// has the measured ratios.
+// share, non-ground points in the crop, their pooled dynamic share and the median range, and that
+// the share of points on labelled objects comes near the Argoverse 2 val split's published 13.9 %
+// (cars 8.1 %, other vehicles 4.9 %, pedestrians 0.59 %, wheeled VRUs 0.07 %): few curb slots
+// are taken, and large vehicles and cyclists are rare. docs/data.md has the measured ratios.
+// The sensor model thins weak returns: grazing ones (asphalt seen at low elevation, façades along
+// the street) and distant ones beyond 40 m (the real sweep has 90 % of its non-ground points
+// within 36 m).
 SynthPreset SynthPresetNamed(const std::string& name) {
   SynthPreset p;
   p.name = name;
   // The measured street's traffic, for every preset but smoke (which overrides it).
-  p.cars = 5, p.trucks = 0.3, p.buses = 0.15, p.articulated = 0.1, p.pedestrians = 14;
-  p.cyclists = 1;
-  p.parked_share = 0.7, p.stopped_share = 0.45, p.slow_share = 0.15, p.standing_share = 0.45;
+  p.cars = 4, p.trucks = 0.2, p.buses = 0.08, p.articulated = 0.04, p.pedestrians = 9;
+  p.cyclists = 0.3;
+  p.parked_share = 0.3, p.stopped_share = 0.45, p.slow_share = 0.15, p.standing_share = 0.45;
+  p.grazing_cos = 0.2, p.falloff_range = 40.0;
   if (name == "av2") {
     // Two VLP-32C at 10 Hz: 0.2° azimuth steps = 1800 columns each; range 200 m in the data
     // sheet, 100 m here (few returns lie beyond).
@@ -112,6 +117,7 @@ SynthPreset SynthPresetNamed(const std::string& name) {
     // A test world: every agent moves and fewer curb slots are taken, so that a few small frames
     // hold enough motion for the tests (the other presets are the measured street).
     p.stopped_share = 0.0, p.slow_share = 0.0, p.standing_share = 0.0, p.parked_share = 0.3;
+    p.grazing_cos = 0.1, p.falloff_range = 0.0;  // the test world's sensor, as before
   } else {
     throw ConfigError("synthetic preset '" + name + "' does not exist" +
                       DidYouMean(name, SynthPresetNames()) +
