@@ -3,10 +3,10 @@
 // OpenBLAS (the BLAS under Debian's LibTorch) runs its GEMMs on its own pthreads, which spin for a
 // while after each call. Where the work is the project's OpenMP loops and only a few small GEMMs
 // (a backbone's training or evaluation: the fused sparse convolutions use no BLAS), that spinning
-// thread takes the second core from LibTorch's OpenMP worker; one BLAS thread there made the `cpu`
-// DeltaFlow's forward + backward 1.45x faster (bench/RESULTS.md). The solvers (NSFP, FastNSF)
-// are large GEMMs and keep OpenBLAS's threads. The functions are found at run time (dlsym); with
-// another BLAS the scope does nothing.
+// thread takes the second core from LibTorch's OpenMP worker, so a backbone runs on one BLAS
+// thread (bench/RESULTS.md, "The CPU step on both cores", has the measurement). The solvers
+// (NSFP, FastNSF) are large GEMMs and keep OpenBLAS's threads. The functions are found at run time
+// (dlsym); with another BLAS the scope does nothing.
 #pragma once
 
 #include "teflow/core/export.hpp"

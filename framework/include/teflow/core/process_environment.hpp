@@ -5,10 +5,10 @@
 //     — LibTorch's OpenMP workers spin for about ten thousand iterations after a parallel region,
 //     then sleep. A training step is thousands of parallel regions back to back (the fused
 //     convolutions, batch norms, tree searches), and a worker that sleeps after each one is woken
-//     for the next: with PASSIVE (sleep at once) the `cpu` step took 0.159 s, with the short spin
-//     0.145 s (bench/RESULTS.md). GNU OpenMP's default spin (300,000) and longer ones take the
-//     cores from OpenBLAS's threads in the solvers' large GEMMs; OpenBLAS runs on one thread while
-//     a backbone trains or evaluates (teflow/core/blas_threads.hpp).
+//     for the next, so PASSIVE (sleep at once) makes the `cpu` step slower (bench/RESULTS.md, "The
+//     CPU step on both cores", measures the settings). GNU OpenMP's default spin (300,000) and
+//     longer ones take the cores from OpenBLAS's threads in the solvers' large GEMMs; OpenBLAS runs
+//     on one thread while a backbone trains or evaluates (teflow/core/blas_threads.hpp).
 //   MALLOC_MMAP_THRESHOLD_=4294967296, MALLOC_TRIM_THRESHOLD_=4294967296 — glibc serves blocks
 //     above 32 MiB with a fresh mmap and unmaps them on free, so every large tensor of every
 //     iteration pays page faults on all of its pages again: NSFP at 90k points spent 80 % of its

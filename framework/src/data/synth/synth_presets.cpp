@@ -62,9 +62,9 @@ const std::vector<std::string>& SynthStructureNames() {
 // its range); the shares of parked, stopped, slow and standing agents and the counts were chosen so
 // that `teflow stats synth:av2` matches the real Argoverse 2 sweep of docs/data.md in ground
 // share, non-ground points in the crop, their pooled dynamic share and the median range, and that
-// the share of points on labelled objects comes near the Argoverse 2 val split's published 13.9 %
-// (cars 8.1 %, other vehicles 4.9 %, pedestrians 0.59 %, wheeled VRUs 0.07 %): few curb slots
-// are taken, and large vehicles and cyclists are rare. docs/data.md has the measured ratios.
+// the share of points on labelled objects comes near the Argoverse 2 val split's published class
+// mix (docs/data.md): few curb slots are taken, and large vehicles and cyclists are rare.
+// docs/data.md has the measured ratios.
 // The sensor model thins weak returns: grazing ones (asphalt seen at low elevation, façades along
 // the street) and distant ones beyond 40 m (the real sweep has 90 % of its non-ground points
 // within 36 m).
