@@ -14,11 +14,11 @@ profiles:
     model.options.planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]
   cpu:                            # the main job on a 2-core laptop: minutes per variant
     data.source: synth:cpu
-    data.train_scenes: 16         # scenes 0-15; at equal steps 16 scenes learn more than 8 (docs/experiments.md)
-    data.val_scenes: 6            # scenes 16-21, scored; they hold moving large vehicles (OTHER)
-    data.select_scenes: 2         # scenes 22-23: best.pt is chosen here, apart from the scored scenes
+    data.train_scenes: 24         # scenes 0-23; 24 scenes learn more than 16 or 32 in the budget (docs/experiments.md)
+    data.val_scenes: 12           # scenes 24-35, scored; two of them hold moving large vehicles (OTHER)
+    data.select_scenes: 2         # scenes 36-37: best.pt is chosen here, apart from the scored scenes
     data.frames_per_scene: 40
-    train.epochs: 5               # 1440 steps of batch 2
+    train.epochs: 5               # 2160 steps of batch 2
     train.scheduler.step_size: 3  # the lr halves for the last two epochs
     train.validation.split: select
     model.options.voxel_size: [0.3, 0.3, 0.3]
