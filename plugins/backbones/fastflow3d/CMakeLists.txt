@@ -1,0 +1,7 @@
+cmake_minimum_required(VERSION 3.22)
+if(NOT TARGET teflow_core)
+  project(teflow_fastflow3d LANGUAGES CXX)
+  find_package(teflow REQUIRED)
+  enable_testing()
+endif()
+teflow_add_plugin(NAME fastflow3d KIND backbone SOURCES fastflow3d.cpp TEST test_fastflow3d.cpp)
