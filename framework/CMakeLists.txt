@@ -140,6 +140,7 @@ add_library(teflow_core SHARED
   src/nn/pillar_feature_net.cpp
   src/nn/point_head.cpp
   src/nn/pillar_unet.cpp
+  src/nn/dense_pillars.cpp
   src/nn/conv_profile.cpp
   src/cluster/mutual_reachability_mst.cpp
   src/cluster/hdbscan.cpp

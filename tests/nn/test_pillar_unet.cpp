@@ -1,25 +1,21 @@
 // The dense pillar U-Net (teflow/nn/pillar_unet.hpp): parameter counts against a count by hand
 // and the reference module's, the decoder block on a hand-computed bilinear upsampling, the norm
 // skipped on a 1×1 output, shapes, finite-difference gradients, and the pseudo-image scatter /
-// gather with its errors.
+// gather with its errors, and the dense pillar trunk against its pieces called one by one.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include <string>
 
 #include "teflow/core/error.hpp"
+#include "teflow/nn/dense_pillars.hpp"
 #include "teflow/nn/pillar_unet.hpp"
+#include "teflow/testing/backbone_conformance.hpp"
 
 namespace {
 
 using teflow::sparse::PillarUNet;
 using teflow::sparse::PillarUNetOptions;
-
-int64_t CountParameters(const torch::nn::Module& m) {
-  int64_t n = 0;
-  for (const auto& p : m.parameters()) n += p.numel();
-  return n;
-}
 
 /// The block's parameters counted from its description, independently of the module.
 int64_t CountByHand(const PillarUNetOptions& o) {
@@ -57,11 +53,11 @@ TEST(PillarUNet, ParameterCountsEqualTheReferences) {
   PillarUNetOptions three;
   three.frames = 3;
   EXPECT_EQ(CountByHand(two), 6810944);
-  EXPECT_EQ(CountParameters(*PillarUNet(two)), 6810944);
+  EXPECT_EQ(teflow::testing::ParameterCount(*PillarUNet(two)), 6810944);
   EXPECT_EQ(CountByHand(three), 10083552);
-  EXPECT_EQ(CountParameters(*PillarUNet(three)), 10083552);
+  EXPECT_EQ(teflow::testing::ParameterCount(*PillarUNet(three)), 10083552);
   for (int64_t f : {1, 2, 3})
-    EXPECT_EQ(CountParameters(*PillarUNet(Small(f))), CountByHand(Small(f))) << f;
+    EXPECT_EQ(teflow::testing::ParameterCount(*PillarUNet(Small(f))), CountByHand(Small(f))) << f;
 }
 
 TEST(PillarUNet, OutputHasTheFramesChannelsAtTheInputSize) {
@@ -215,6 +211,70 @@ TEST(PseudoImage, OutOfGridAndRepeatedPillarsAreErrors) {
   EXPECT_THROW(teflow::sparse::GatherPseudoImage(torch::zeros({1, 3, 4}),
                                                  torch::tensor({0, 3}, torch::kInt).view({1, 2})),
                teflow::Error);
+}
+
+TEST(DensePillarNet, EqualsItsPiecesCalledOneByOne) {
+  torch::manual_seed(8);
+  const auto grid = teflow::sparse::VoxelGrid::FromOptions(
+      {0.6, 0.6, 6.0}, {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0}, "test");
+  teflow::sparse::DensePillarNet trunk(grid, std::vector<int>{-1, 0, 1}, 4, Small(3), "test");
+  EXPECT_EQ(trunk->channels(), 12);
+  const teflow::Batch batch = teflow::testing::SynthWindows(1);
+  trunk->eval();
+  const auto out = trunk->forward(batch);
+  ASSERT_EQ(out.size(), batch.size());
+  for (std::size_t s = 0; s < batch.size(); ++s) {
+    const teflow::Window& w = batch.windows[s];
+    std::vector<torch::Tensor> images;
+    for (int offset : {-1, 0, 1}) {
+      const auto e = trunk->encoder->forward(
+          offset == 0 ? w.points : teflow::RequireFrame(w, offset, "test").points);
+      images.push_back(teflow::sparse::ScatterPseudoImage(e.voxel_features, e.voxel_coords, 64, 64)
+                           .unsqueeze(0));
+    }
+    const auto e0 = trunk->encoder->forward(w.points);
+    const torch::Tensor pillar = e0.voxel_coords.index_select(0, e0.kept_voxel);
+    const auto& p = out[s];
+    ASSERT_EQ(p.images.sizes(), (std::vector<int64_t>{e0.kept.size(0), 12}));
+    EXPECT_TRUE(torch::equal(p.kept, e0.kept));
+    EXPECT_TRUE(torch::allclose(
+        p.images, teflow::sparse::GatherPseudoImage(torch::cat(images, 1)[0], pillar), 1e-5, 1e-6));
+    // The U-Net's batch: every window's images; this window's row of its output.
+    std::vector<torch::Tensor> all_images(3);
+    for (int f = 0; f < 3; ++f) {
+      std::vector<torch::Tensor> per_window;
+      for (const teflow::Window& v : batch.windows) {
+        const int offset = f - 1;
+        const auto e = trunk->encoder->forward(
+            offset == 0 ? v.points : teflow::RequireFrame(v, offset, "test").points);
+        per_window.push_back(
+            teflow::sparse::ScatterPseudoImage(e.voxel_features, e.voxel_coords, 64, 64));
+      }
+      all_images[f] = torch::stack(per_window);
+    }
+    const torch::Tensor unet = trunk->unet->forward(all_images)[static_cast<int64_t>(s)];
+    EXPECT_TRUE(
+        torch::allclose(p.grid, teflow::sparse::GatherPseudoImage(unet, pillar), 1e-5, 1e-6));
+    // Offsets: the point minus its pillar's centre, by hand; within half a pillar in x and y.
+    const torch::Tensor points = w.points.index_select(0, e0.kept);
+    const torch::Tensor centre = pillar.to(torch::kFloat) * torch::tensor({0.6f, 0.6f, 6.0f}) +
+                                 torch::tensor({-19.2f + 0.3f, -19.2f + 0.3f, -3.0f + 3.0f});
+    EXPECT_TRUE(torch::allclose(p.offsets, points - centre, 1e-5, 1e-5));
+    EXPECT_LE(p.offsets.slice(1, 0, 2).abs().max().item<float>(), 0.3f + 1e-5f);
+  }
+}
+
+TEST(DensePillarNet, PillarsAndFrameTAreRequired) {
+  const auto voxels = teflow::sparse::VoxelGrid::FromOptions(
+      {0.6, 0.6, 0.6}, {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0}, "test");
+  EXPECT_THROW(
+      teflow::sparse::DensePillarNet(voxels, std::vector<int>{0, 1}, 4, Small(2), "backbone/x"),
+      teflow::ConfigError);
+  const auto pillars = teflow::sparse::VoxelGrid::FromOptions(
+      {0.6, 0.6, 6.0}, {-19.2, -19.2, -3.0, 19.2, 19.2, 3.0}, "test");
+  EXPECT_THROW(
+      teflow::sparse::DensePillarNet(pillars, std::vector<int>{-1, 1}, 4, Small(2), "backbone/x"),
+      teflow::ConfigError);
 }
 
 }  // namespace

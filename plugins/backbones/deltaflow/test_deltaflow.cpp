@@ -24,16 +24,12 @@ std::shared_ptr<teflow::Backbone> Make(const std::string& yaml) {
   return teflow::testing::MakeTestPlugin<teflow::Backbone>("deltaflow", yaml);
 }
 
-int64_t Parameters(const teflow::Backbone& b) {
-  int64_t n = 0;
-  for (const auto& p : b.parameters()) n += p.numel();
-  return n;
-}
-
 TEST(DeltaFlow, ReferenceParameterCounts) {
-  EXPECT_EQ(Parameters(*Make("{}")), 19938339);  // reference §7: TeFlow/DeltaFlow default
-  EXPECT_EQ(Parameters(*Make("{num_layer: [1, 1, 1, 1, 1, 1, 1, 1, 1]}")), 10575715);
-  EXPECT_EQ(Parameters(*Make("{num_layer: [2, 3, 4, 6, 2, 2, 2, 2, 2]}")),
+  EXPECT_EQ(teflow::testing::ParameterCount(*Make("{}")),
+            19938339);  // reference §7: TeFlow/DeltaFlow default
+  EXPECT_EQ(teflow::testing::ParameterCount(*Make("{num_layer: [1, 1, 1, 1, 1, 1, 1, 1, 1]}")),
+            10575715);
+  EXPECT_EQ(teflow::testing::ParameterCount(*Make("{num_layer: [2, 3, 4, 6, 2, 2, 2, 2, 2]}")),
             42063395);  // "MinkUNet34"
   EXPECT_EQ(Make("{}")->Needs().frames, (std::vector<int>{1, -1, -2, -3}));
 }

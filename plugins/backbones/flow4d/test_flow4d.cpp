@@ -18,14 +18,9 @@ std::shared_ptr<teflow::Backbone> Make(const std::string& yaml) {
   return teflow::testing::MakeTestPlugin<teflow::Backbone>("flow4d", yaml);
 }
 
-int64_t Parameters(const teflow::Backbone& b) {
-  int64_t n = 0;
-  for (const auto& p : b.parameters()) n += p.numel();
-  return n;
-}
-
 TEST(Flow4D, ReferenceParameterCounts) {
-  EXPECT_EQ(Parameters(*Make("{}")), 4603059);  // reference §7: Flow4D, model_size 16
+  EXPECT_EQ(teflow::testing::ParameterCount(*Make("{}")),
+            4603059);  // reference §7: Flow4D, model_size 16
   EXPECT_EQ(Make("{}")->Needs().frames, (std::vector<int>{1, -1, -2, -3}));
   EXPECT_EQ(Make("{num_frames: 3}")->Needs().frames, (std::vector<int>{1, -1}));
 }

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "teflow/api/backbone.hpp"
@@ -118,6 +119,65 @@ inline int64_t HistoryOf(const Backbone& model) {
   int64_t history = 0;
   for (int o : model.Needs().frames) history = std::max<int64_t>(history, -o);
   return history;
+}
+
+/// The number of parameter values of a module (the figure the references' papers and code give).
+inline int64_t ParameterCount(const torch::nn::Module& model) {
+  int64_t n = 0;
+  for (const auto& p : model.parameters()) n += p.numel();
+  return n;
+}
+
+/// Mean end-point error of `flow` against the ground truth over the moving points (residual
+/// > 0.05 m/frame) of every window, and how many there are.
+inline std::pair<double, int64_t> MovingPointError(const std::vector<torch::Tensor>& flow,
+                                                   const Batch& batch) {
+  double sum = 0;
+  int64_t n = 0;
+  for (std::size_t s = 0; s < batch.size(); ++s) {
+    const Window& w = batch.windows[s];
+    const torch::Tensor moving = w.gt_valid & (w.gt_flow.norm(2, 1) > 0.05);
+    sum += (flow[s] - w.gt_flow).norm(2, 1).masked_select(moving).sum().item<double>();
+    n += moving.sum().item<int64_t>();
+  }
+  return {n > 0 ? sum / static_cast<double>(n) : 0.0, n};
+}
+
+/// `steps` Adam steps (lr 1e-2) of a supervised loss — the mean end-point error of the moving
+/// points plus that of the static ones, each weighing the same as deflowLoss's buckets do — on
+/// two windows (frames 3 and 4, with the history the model needs) of a smoke scene with ground
+/// truth. Returns {zero flow's moving-point error, the trained model's}, both scored in train
+/// mode: a pillar encoder's running statistics (momentum 0.01) need hundreds of steps to settle,
+/// so eval mode after a few dozen would test them, not what the network learned.
+inline std::pair<double, double> SupervisedStepsOnASmokeScene(Backbone& model, int steps) {
+  const InMemoryScene scene("synth", GenerateSynthScene(SynthPresetNamed("smoke"), 7, 0, 6));
+  WindowOptions options;
+  options.history(HistoryOf(model));
+  options.with_ground_truth(true);
+  Batch batch;
+  for (int64_t t : {3, 4}) batch.windows.push_back(BuildWindow(scene, t, options));
+  std::vector<torch::Tensor> zero;
+  for (const Window& w : batch.windows) zero.push_back(torch::zeros_like(w.gt_flow));
+  const auto [zero_error, moving] = MovingPointError(zero, batch);
+  EXPECT_GT(moving, 0) << "the smoke scene's windows hold no moving point";
+  torch::optim::Adam adam(model.parameters(), torch::optim::AdamOptions(1e-2));
+  model.train();
+  for (int step = 0; step < steps; ++step) {
+    adam.zero_grad();
+    const auto flow = model.Forward(batch);
+    torch::Tensor loss = torch::zeros({});
+    for (std::size_t s = 0; s < batch.size(); ++s) {
+      const Window& w = batch.windows[s];
+      const torch::Tensor error = (flow[s] - w.gt_flow).norm(2, 1);
+      const torch::Tensor is_moving = w.gt_valid & (w.gt_flow.norm(2, 1) > 0.05);
+      loss = loss + error.masked_select(is_moving).mean() +
+             error.masked_select(w.gt_valid & ~is_moving).mean();
+    }
+    loss.backward();
+    adam.step();
+  }
+  torch::NoGradGuard no_grad;
+  return {zero_error, MovingPointError(model.Forward(batch), batch).first};
 }
 
 }  // namespace teflow::testing
