@@ -223,36 +223,33 @@ TEST(DensePillarNet, EqualsItsPiecesCalledOneByOne) {
   trunk->eval();
   const auto out = trunk->forward(batch);
   ASSERT_EQ(out.size(), batch.size());
+  // The U-Net's batch: every window's images, each frame's encoded on its own.
+  std::vector<torch::Tensor> all_images(3);
+  for (int f = 0; f < 3; ++f) {
+    std::vector<torch::Tensor> per_window;
+    for (const teflow::Window& v : batch.windows) {
+      const int offset = f - 1;
+      const auto e = trunk->encoder->forward(
+          offset == 0 ? v.points : teflow::RequireFrame(v, offset, "test").points);
+      per_window.push_back(
+          teflow::sparse::ScatterPseudoImage(e.voxel_features, e.voxel_coords, 64, 64));
+    }
+    all_images[f] = torch::stack(per_window);
+  }
+  const torch::Tensor unet_out = trunk->unet->forward(all_images);
   for (std::size_t s = 0; s < batch.size(); ++s) {
     const teflow::Window& w = batch.windows[s];
-    std::vector<torch::Tensor> images;
-    for (int offset : {-1, 0, 1}) {
-      const auto e = trunk->encoder->forward(
-          offset == 0 ? w.points : teflow::RequireFrame(w, offset, "test").points);
-      images.push_back(teflow::sparse::ScatterPseudoImage(e.voxel_features, e.voxel_coords, 64, 64)
-                           .unsqueeze(0));
-    }
+    const int64_t row = static_cast<int64_t>(s);
+    const torch::Tensor images =
+        torch::cat({all_images[0][row], all_images[1][row], all_images[2][row]}, 0);
     const auto e0 = trunk->encoder->forward(w.points);
     const torch::Tensor pillar = e0.voxel_coords.index_select(0, e0.kept_voxel);
     const auto& p = out[s];
     ASSERT_EQ(p.images.sizes(), (std::vector<int64_t>{e0.kept.size(0), 12}));
     EXPECT_TRUE(torch::equal(p.kept, e0.kept));
-    EXPECT_TRUE(torch::allclose(
-        p.images, teflow::sparse::GatherPseudoImage(torch::cat(images, 1)[0], pillar), 1e-5, 1e-6));
-    // The U-Net's batch: every window's images; this window's row of its output.
-    std::vector<torch::Tensor> all_images(3);
-    for (int f = 0; f < 3; ++f) {
-      std::vector<torch::Tensor> per_window;
-      for (const teflow::Window& v : batch.windows) {
-        const int offset = f - 1;
-        const auto e = trunk->encoder->forward(
-            offset == 0 ? v.points : teflow::RequireFrame(v, offset, "test").points);
-        per_window.push_back(
-            teflow::sparse::ScatterPseudoImage(e.voxel_features, e.voxel_coords, 64, 64));
-      }
-      all_images[f] = torch::stack(per_window);
-    }
-    const torch::Tensor unet = trunk->unet->forward(all_images)[static_cast<int64_t>(s)];
+    EXPECT_TRUE(
+        torch::allclose(p.images, teflow::sparse::GatherPseudoImage(images, pillar), 1e-5, 1e-6));
+    const torch::Tensor unet = unet_out[row];
     EXPECT_TRUE(
         torch::allclose(p.grid, teflow::sparse::GatherPseudoImage(unet, pillar), 1e-5, 1e-6));
     // Offsets: the point minus its pillar's centre, by hand; within half a pillar in x and y.

@@ -81,7 +81,6 @@ std::vector<DensePillarPoints> DensePillarNetImpl::forward(const Batch& batch) {
     }
     images[f] = torch::stack(per_window);
   }
-  const torch::Tensor stacked = torch::cat(images, 1);  // [B, F·C, ny, nx]
   const torch::Tensor grid_out = unet->forward(images);
   const auto float_on = torch::TensorOptions().dtype(torch::kFloat32).device(device);
   const torch::Tensor size =
@@ -96,7 +95,10 @@ std::vector<DensePillarPoints> DensePillarNetImpl::forward(const Batch& batch) {
         e.voxel_coords.index_select(0, e.kept_voxel.to(e.voxel_coords.device()));
     DensePillarPoints& p = out[s];
     p.kept = e.kept.to(device);
-    p.images = GatherPseudoImage(stacked[s], pillar);
+    std::vector<torch::Tensor> at_pillar;  // each frame's image at the pillars, frames in order
+    for (const torch::Tensor& image : images)
+      at_pillar.push_back(GatherPseudoImage(image[static_cast<int64_t>(s)], pillar));
+    p.images = torch::cat(at_pillar, 1);
     p.grid = GatherPseudoImage(grid_out[s], pillar);
     p.offsets = win.points.index_select(0, e.kept.to(win.points.device())).to(float_on) -
                 (pillar.to(float_on) * size + centre);

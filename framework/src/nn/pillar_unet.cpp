@@ -20,21 +20,14 @@ torch::nn::Conv2d Conv(int64_t in, int64_t out, int64_t kernel, int64_t stride, 
       torch::nn::Conv2dOptions(in, out, kernel).stride(stride).padding(padding).bias(true));
 }
 
-std::string ShapeOf(const torch::Tensor& t) {
-  std::string s = "[";
-  for (int64_t d = 0; d < t.dim(); ++d) s += (d ? ", " : "") + std::to_string(t.size(d));
-  return s + "]";
-}
-
 /// Row-major pillar index y·nx + x of coords [M, ≥ 2] (x, y), checked against the grid.
 torch::Tensor PixelIndex(const torch::Tensor& coords, int64_t ny, int64_t nx, const char* what) {
   if (coords.dim() != 2 || coords.size(1) < 2)
     throw Error(std::string(what) + ": pillar coordinates must be [M, >= 2] (x, y), got " +
-                ShapeOf(coords));
+                c10::str(coords.sizes()));
   const torch::Tensor x = coords.select(1, 0).to(torch::kLong);
   const torch::Tensor y = coords.select(1, 1).to(torch::kLong);
-  if (coords.size(0) > 0 && ((x < 0).any().item<bool>() || (x >= nx).any().item<bool>() ||
-                             (y < 0).any().item<bool>() || (y >= ny).any().item<bool>()))
+  if (((x < 0) | (x >= nx) | (y < 0) | (y >= ny)).any().item<bool>())
     throw Error(std::string(what) + ": a pillar coordinate lies outside the " + std::to_string(nx) +
                 " x " + std::to_string(ny) + " grid");
   return y * nx + x;
@@ -106,7 +99,7 @@ torch::Tensor PillarUNetImpl::forward(const std::vector<torch::Tensor>& images) 
     const torch::Tensor& im = images[i];
     if (im.dim() != 4 || im.size(1) != options_.in_channels || im.sizes() != first.sizes() ||
         im.size(2) % 8 != 0 || im.size(3) % 8 != 0)
-      throw Error("PillarUNet: pseudo-image " + std::to_string(i) + " is " + ShapeOf(im) +
+      throw Error("PillarUNet: pseudo-image " + std::to_string(i) + " is " + c10::str(im.sizes()) +
                   "; every image must be [B, " + std::to_string(options_.in_channels) +
                   ", H, W] with the same B, H, W, and H, W divisible by 8");
   }
@@ -135,7 +128,7 @@ torch::Tensor ScatterPseudoImage(const torch::Tensor& features,
   if (features.dim() != 2 || features.size(0) != coords.size(0))
     throw Error(
         "ScatterPseudoImage: features must be [V, C] with one row per pillar coordinate, got " +
-        ShapeOf(features) + " for coordinates " + ShapeOf(coords));
+        c10::str(features.sizes()) + " for coordinates " + c10::str(coords.sizes()));
   const torch::Tensor index =
       PixelIndex(coords, ny, nx, "ScatterPseudoImage").to(features.device());
   if (index.numel() > 0 && std::get<0>(at::_unique(index)).numel() != index.numel())
@@ -146,7 +139,7 @@ torch::Tensor ScatterPseudoImage(const torch::Tensor& features,
 
 torch::Tensor GatherPseudoImage(const torch::Tensor& image, const torch::Tensor& coords) {
   if (image.dim() != 3)
-    throw Error("GatherPseudoImage: the image must be [C, ny, nx], got " + ShapeOf(image));
+    throw Error("GatherPseudoImage: the image must be [C, ny, nx], got " + c10::str(image.sizes()));
   const int64_t c = image.size(0), ny = image.size(1), nx = image.size(2);
   const torch::Tensor index = PixelIndex(coords, ny, nx, "GatherPseudoImage").to(image.device());
   return image.reshape({c, ny * nx}).index_select(1, index).t();

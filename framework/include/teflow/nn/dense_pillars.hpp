@@ -89,7 +89,6 @@ class TEFLOW_API DensePillarNetImpl : public torch::nn::Module {
       const Batch& batch, const std::function<torch::Tensor(const DensePillarPoints&)>& decode);
   /// F·C: the width of `images` and of `grid`.
   int64_t channels() const { return unet->output_channels(); }
-  const std::vector<int>& frame_offsets() const { return frame_offsets_; }
   PillarFeatureNet encoder{nullptr};
   PillarUNet unet{nullptr};
 

@@ -67,7 +67,6 @@ class TEFLOW_API PillarUNetImpl : public torch::nn::Module {
   /// A wrong count, channel number or size throws teflow::Error naming it.
   torch::Tensor forward(const std::vector<torch::Tensor>& images);
   int64_t output_channels() const { return options_.frames * options_.in_channels; }
-  const PillarUNetOptions& options() const { return options_; }
   torch::nn::ModuleList encoder{nullptr};  ///< three Sequential stages of ConvNormGelu
   UpsampleSkip decode_r{nullptr}, decode_l{nullptr}, decode_f{nullptr};
   torch::nn::Conv2d output{nullptr};
