@@ -1,14 +1,18 @@
 // Forward and forward+backward time and peak memory of a backbone on a batch of windows, where the
 // time goes (sparse-convolution parts; op families with --families), and the useful GFLOP/s of its
 // sparse convolutions against this machine's large-GEMM rate measured in the same run.
-//   backbone_speed [--backbone deltaflow|flow4d] [--config cpu|paper] [--repeats N] [--threads N]
+//   backbone_speed [--backbone deltaflow|flow4d|fastflow3d|deflow] [--config smoke|cpu|paper]
+//   [--options YAML]
+//   [--repeats N] [--threads N]
 //                  [--preset av2|cpu] [--batch N] [--keep-ground] [--conv fused|gemm]
 //                  [--bn fused|plain] [--isa auto|generic|avx2|avx512] [--compare] [--families]
 //                  [--ops] [--blas-threads N]
 // Window(s): sample frames 4, 5, … (3 past frames, 5 frames as in the paper) of scene 0 of the
 // synthetic preset (seed 42069; `av2` by default, `cpu` for the cpu profile's world), ground
-// removed (kept with --keep-ground), cropped to the configuration's range. `cpu` and `paper` are
-// the model options of experiments/base/profiles.yaml.
+// removed (kept with --keep-ground), cropped to the configuration's range. --config names a
+// profile: the model at the size its plugin declares for it (kProfileSizes,
+// teflow/run/model_sizes.hpp), e.g. smoke, cpu or paper; --options YAML changes some of its
+// options (e.g. '{widths: [8, 16, 32]}') to time another size.
 // --compare alternates, pass by pass, the previous CPU paths (per-offset gather–GEMM–scatter
 // convolutions, separate batch norm / add / ReLU ops) with the current ones (fused convolutions
 // on the best instruction set, fused BN + ReLU) and prints both medians: before and after in one
@@ -36,6 +40,7 @@
 #include "teflow/core/config_loader.hpp"
 #include "teflow/core/process_environment.hpp"
 #include "teflow/core/registry.hpp"
+#include "teflow/core/suggest.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
 #include "teflow/nn/conv_profile.hpp"
@@ -81,7 +86,7 @@ double LargeGemmGflops() {
 int main(int argc, char** argv) {
   teflow::PrepareComputeEnvironment(argv);
   std::string backbone = "deltaflow", config = "cpu", preset = "av2", conv = "fused", bn = "fused",
-              isa = "auto";
+              isa = "auto", extra_options;
   int repeats = 3, threads = 2, batch_size = 1, blas_threads = 1;
   bool keep_ground = false, compare = false, families = false, ops = false;
   for (int i = 1; i < argc; ++i) {
@@ -108,6 +113,8 @@ int main(int argc, char** argv) {
       threads = std::stoi(v);
     else if (a == "--blas-threads")
       blas_threads = std::stoi(v);
+    else if (a == "--options")
+      extra_options = v;
     else if (a == "--preset")
       preset = v;
     else if (a == "--batch")
@@ -135,27 +142,30 @@ int main(int argc, char** argv) {
   }
   at::set_num_threads(threads);
   teflow::LoadSessionPlugins({});
-  std::string options;
-  if (config == "cpu") {
-    options = backbone == "deltaflow"
-                  ? "{voxel_size: [0.3, 0.3, 0.3], planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]}"
-                  : "{voxel_size: [0.3, 0.3, 0.3], point_cloud_range: [-38.4, -38.4, -3.0, 38.4, "
-                    "38.4, 3.0], model_size: 8}";
-  } else if (config == "paper") {
-    options = "{}";
-  } else {
-    std::fprintf(stderr, "--config must be cpu or paper\n");
+  // The model at the size its plugin declares for the profile --config names (kProfileSizes).
+  const teflow::PluginEntry& entry = teflow::Registry::Global().Find("backbone", backbone);
+  const teflow::ConfigNode* size = entry.profile_sizes.Find(config);
+  if (!size) {
+    std::fprintf(stderr,
+                 "--config %s: backbone/%s declares sizes for: %s\n",
+                 config.c_str(),
+                 backbone.c_str(),
+                 teflow::JoinNames(entry.profile_sizes.Keys()).c_str());
     return 2;
   }
+  const teflow::ConfigNode options =
+      extra_options.empty()
+          ? *size
+          : teflow::DeepMerge(*size, teflow::ParseYaml(extra_options, "--options"));
+  const teflow::ConfigNode resolved = entry.resolve_options(options);
+  std::vector<double> range;
+  for (const teflow::ConfigNode& x : resolved.At("point_cloud_range").items())
+    range.push_back(x.AsDouble());
   const teflow::InMemoryScene scene(
       "bench",
       teflow::GenerateSynthScene(teflow::SynthPresetNamed(preset), 42069, 0, 5 + batch_size));
   teflow::WindowOptions wo;
-  wo.history(3)
-      .remove_ground(!keep_ground)
-      .range(backbone == "flow4d" && config == "paper"
-                 ? std::vector<double>{-51.2, -51.2, -3.2, 51.2, 51.2, 3.2}
-                 : std::vector<double>{-38.4, -38.4, -3.0, 38.4, 38.4, 3.0});
+  wo.history(3).remove_ground(!keep_ground).range(range);
   teflow::Batch batch;
   int64_t points = 0;
   for (int b = 0; b < batch_size; ++b) {
@@ -163,8 +173,7 @@ int main(int argc, char** argv) {
     points += batch.windows.back().points.size(0);
   }
   const double base = PeakMiB();
-  auto model = teflow::Registry::Global().Create<teflow::Backbone>(
-      backbone, teflow::ParseYaml(options, "bench"));
+  auto model = teflow::Registry::Global().Create<teflow::Backbone>(backbone, options);
   int64_t params = 0;
   for (const auto& p : model->parameters()) params += p.numel();
   const double after_model = PeakMiB();
@@ -173,7 +182,7 @@ int main(int argc, char** argv) {
       "points at t, %zu other frames each; %d threads; kernels: %s\n",
       backbone.c_str(),
       config.c_str(),
-      options.c_str(),
+      options.ToFlow().c_str(),
       static_cast<long long>(params),
       batch_size,
       preset.c_str(),

@@ -26,12 +26,7 @@ variants:
     replace:
       model:
         name: flow4d
-        options: {num_frames: 5, voxel_size: [0.2, 0.2, 0.2], point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0],
-                  model_size: 16}
-    profiles:                     # the global profiles scale DeltaFlow's widths; these scale Flow4D's
-      smoke: {model.options.voxel_size: [0.6, 0.6, 0.375], model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0],
-              model.options.model_size: 4}
-      cpu: {model.options.voxel_size: [0.3, 0.3, 0.3], model.options.model_size: 8}
+        options: {num_frames: 5}  # voxels, range and width: backbone/flow4d's size for the profile
     paper: {bucketed_epe.dynamic.mean: 0.330, bucketed_epe.dynamic.car: 0.254,
             bucketed_epe.dynamic.other_vehicles: 0.326, bucketed_epe.dynamic.pedestrian: 0.329,
             bucketed_epe.dynamic.wheeled_vru: 0.411, threeway_epe.three_way: 0.0570}

@@ -51,27 +51,21 @@ variants:
             bucketed_epe.dynamic.wheeled_vru: 1.0}
   fastnsf:
     description: FastNSF (ICCV 2023), 2 frames, fitted per pair
-    replace: {model: {name: fastnsf, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
-    profiles:
-      smoke: {model.options.iterations: 20, model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+    replace: {model: {name: fastnsf}}   # its range (and smoke's 20 iterations): the solver's profile size
     paper: {threeway_epe.three_way: 0.1118, threeway_epe.epe_fd: 0.1634, threeway_epe.epe_fs: 0.0814,
             threeway_epe.epe_bs: 0.0907, bucketed_epe.dynamic.mean: 0.383, bucketed_epe.dynamic.car: 0.296,
             bucketed_epe.dynamic.other_vehicles: 0.413, bucketed_epe.dynamic.pedestrian: 0.500,
             bucketed_epe.dynamic.wheeled_vru: 0.322, runtime.seconds_per_157_frames: 720}
   nsfp:
     description: NSFP (NeurIPS 2021), 2 frames, fitted per pair
-    replace: {model: {name: nsfp, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
-    profiles:
-      smoke: {model.options.iterations: 20, model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+    replace: {model: {name: nsfp}}   # its range (and smoke's 20 iterations): the solver's profile size
     paper: {threeway_epe.three_way: 0.0606, threeway_epe.epe_fd: 0.1158, threeway_epe.epe_fs: 0.0316,
             threeway_epe.epe_bs: 0.0344, bucketed_epe.dynamic.mean: 0.422, bucketed_epe.dynamic.car: 0.251,
             bucketed_epe.dynamic.other_vehicles: 0.331, bucketed_epe.dynamic.pedestrian: 0.722,
             bucketed_epe.dynamic.wheeled_vru: 0.383, runtime.seconds_per_157_frames: 3600}
   icpflow:
     description: ICP-Flow (CVPR 2024), 2 frames, clusters registered per pair
-    replace: {model: {name: icpflow, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
-    profiles:
-      smoke: {model.options.point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+    replace: {model: {name: icpflow}}   # its range: the solver's profile size
     paper: {threeway_epe.three_way: 0.0650, threeway_epe.epe_fd: 0.1369, threeway_epe.epe_fs: 0.0332,
             threeway_epe.epe_bs: 0.0250, bucketed_epe.dynamic.mean: 0.331, bucketed_epe.dynamic.car: 0.195,
             bucketed_epe.dynamic.other_vehicles: 0.331, bucketed_epe.dynamic.pedestrian: 0.435,

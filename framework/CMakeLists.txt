@@ -150,6 +150,7 @@ add_library(teflow_core SHARED
   src/losses/moved_cluster_target.cpp
   src/losses/seflow_terms.cpp
   src/run/experiment.cpp
+  src/run/model_sizes.cpp
   src/run/targets_stage.cpp
   src/run/plan_printer.cpp
   src/run/plugin_resolution.cpp

@@ -53,6 +53,7 @@ teflow_test(test_framework SOURCES
   framework/test_config.cpp
   framework/test_options.cpp
   framework/test_experiment.cpp
+  framework/test_model_sizes.cpp
   framework/test_progress.cpp
   framework/test_report.cpp
   framework/test_ground_truth_access.cpp

@@ -16,6 +16,11 @@ namespace my_lab {
 struct PointMlpOptions {
   TEFLOW_ARG(int64_t, width) = 64;
   TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-38.4, -38.4, -3.0, 38.4, 38.4, 3.0};
+  // The size each profile gives it over these defaults (teflow/run/model_sizes.hpp): the smoke
+  // world is ±19.2 m; a profile it does not name (cpu, paper) keeps the defaults.
+  static constexpr const char* kProfileSizes = R"(
+smoke: {width: 16, point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+)";
   template <class V>
   void Visit(V& v) {
     TEFLOW_FIELD(v, width, "hidden width of the MLP");

@@ -3,10 +3,8 @@ model:
   name: deltaflow
   options:
     num_frames: 5                                  # t-3, t-2, t-1, t and t+1
-    voxel_size: [0.15, 0.15, 0.15]
-    point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
-    planes: [16, 32, 64, 128, 256, 256, 128, 64, 32, 16]
     decay_factor: 0.4
+    # voxel_size, point_cloud_range and planes: the profile's size, declared by backbone/deltaflow
 
 supervisor:
   name: teflow

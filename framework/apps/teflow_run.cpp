@@ -30,6 +30,7 @@
 #include "teflow/core/stop_signal.hpp"
 #include "teflow/core/version.hpp"
 #include "teflow/run/experiment.hpp"
+#include "teflow/run/model_sizes.hpp"
 #include "teflow/run/runner.hpp"
 #include "teflow/run/session.hpp"
 
@@ -107,7 +108,7 @@ int main(int argc, char** argv) {
     request.profile = profile;
     request.only = only;
     request.overrides = overrides.Parse();
-    const teflow::ExperimentPlan plan = teflow::LoadExperiment(file, request);
+    teflow::ExperimentPlan plan = teflow::LoadExperiment(file, request);
 
     // Plugins are loaded before any tensor exists.
     std::vector<std::string> dirs = plan.variants.front().config.plugin_dirs();
@@ -119,6 +120,7 @@ int main(int argc, char** argv) {
                 << " on the plugin path failed to load:" << teflow::DescribeLoadFailures(report);
       return teflow::kRunError;
     }
+    teflow::SizeModels(plan, teflow::Registry::Global());
     if (!dry_run) {
       const int used = teflow::SetThreads(teflow_apps::ThreadsForThisRank(
           threads >= 0 ? threads : plan.variants.front().config.runtime().threads()));

@@ -4,7 +4,10 @@
 #include <tuple>
 
 #include "teflow/core/error.hpp"
+#include "teflow/core/registry.hpp"
 #include "teflow/run/experiment.hpp"
+#include "teflow/run/model_sizes.hpp"
+#include "teflow/run/session.hpp"
 #include "test_helpers.hpp"
 
 namespace teflow {
@@ -12,6 +15,20 @@ namespace {
 
 using test::ErrorOf;
 using test::Fixture;
+
+// A shipped experiment resolved and its models sized by the built plugins, as teflow-run does.
+ExperimentPlan LoadShipped(const std::string& name, const ExperimentRequest& request = {}) {
+  static const bool loaded = [] {
+    const PluginLoadReport report = LoadSessionPlugins({});
+    EXPECT_TRUE(report.failures.empty()) << DescribeLoadFailures(report);
+    return true;
+  }();
+  (void)loaded;
+  ExperimentPlan plan =
+      LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + name + ".yaml", request);
+  SizeModels(plan, Registry::Global());
+  return plan;
+}
 
 TEST(Experiment, VariantsResolveInFileOrderOverTheProfile) {
   ExperimentRequest request;
@@ -245,11 +262,10 @@ TEST(Experiment, ProfileExtendsNamesAnExistingProfileWithoutACircle) {
 
 // compare_baselines' own profile is the cpu profile (data, model, training) scoring 8 frames.
 TEST(Experiment, BaselinesProfileIsTheCpuProfileScoringEightFrames) {
-  const std::string file = std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml";
   ExperimentRequest cpu;
   cpu.profile = "cpu";
-  const ExperimentPlan on_cpu = LoadExperiment(file, cpu);
-  const ExperimentPlan on_baselines = LoadExperiment(file);  // its default profile
+  const ExperimentPlan on_cpu = LoadShipped("compare_baselines", cpu);
+  const ExperimentPlan on_baselines = LoadShipped("compare_baselines");  // its default profile
   EXPECT_EQ(on_baselines.profile, "baselines");
   ASSERT_EQ(on_cpu.variants.size(), on_baselines.variants.size());
   for (std::size_t i = 0; i < on_cpu.variants.size(); ++i) {
@@ -258,6 +274,7 @@ TEST(Experiment, BaselinesProfileIsTheCpuProfileScoringEightFrames) {
                 on_cpu.variants[i].tree.At(section).ToFlow())
           << on_cpu.variants[i].name << " " << section;
     }
+    EXPECT_EQ(on_baselines.variants[i].model_size, on_cpu.variants[i].model_size);
     EXPECT_EQ(on_baselines.variants[i].config.eval().max_frames(), 8);
     EXPECT_EQ(on_baselines.variants[i].config.eval().first_frame(), 3);
   }
@@ -299,8 +316,7 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
     for (const char* profile : {"smoke", "cpu", "paper"}) {
       ExperimentRequest request;
       request.profile = profile;
-      const ExperimentPlan plan = LoadExperiment(
-          std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + name + ".yaml", request);
+      const ExperimentPlan plan = LoadShipped(name, request);
       ASSERT_EQ(plan.variants.size(), count) << name;
       EXPECT_EQ(plan.meta().reference_variant(), reference) << name;
       for (const VariantPlan& v : plan.variants) {
@@ -308,6 +324,10 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
           EXPECT_DOUBLE_EQ(v.paper.At("bucketed_epe.dynamic.mean").AsDouble(), mean) << name;
         }
         EXPECT_FALSE(v.paper.Keys().empty()) << name << "/" << v.name;
+        // Every shipped model declares its size for the three profiles (ego_motion has none).
+        if (v.config.model().name() != "ego_motion") {
+          EXPECT_EQ(v.model_size, profile) << name << "/" << v.name;
+        }
       }
     }
   }
@@ -315,9 +335,7 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
   ExperimentRequest smoke;
   smoke.profile = "smoke";
   const auto variant = [&](const std::string& file, const std::string& name) {
-    for (VariantPlan& v :
-         LoadExperiment(std::string(TEFLOW_SOURCE_DIR) + "/experiments/" + file + ".yaml", smoke)
-             .variants)
+    for (VariantPlan& v : LoadShipped(file, smoke).variants)
       if (v.name == name) return v;
     ADD_FAILURE() << file << " has no variant " << name;
     return VariantPlan();
@@ -328,9 +346,11 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
   EXPECT_EQ(seflow.config.model().options().At("num_frames").AsInt(), 2);
   const VariantPlan flow4d = variant("ablate_backbone", "flow4d");
   EXPECT_EQ(flow4d.config.model().name(), "flow4d");
-  EXPECT_EQ(flow4d.config.model().options().At("model_size").AsInt(), 4);  // its smoke entry
-  EXPECT_EQ(flow4d.config.model().options().Find("planes"),
-            nullptr);  // DeltaFlow's profile key is gone
+  EXPECT_EQ(flow4d.config.model().options().At("model_size").AsInt(), 4);  // its smoke size
+  EXPECT_EQ(flow4d.config.model().options().Find("planes"), nullptr);      // no DeltaFlow key
+  const VariantPlan deltaflow = variant("ablate_backbone", "deltaflow");
+  EXPECT_EQ(deltaflow.config.model().options().At("planes").ToFlow(),
+            "[4, 8, 8, 8, 8, 8, 8, 8, 8, 4]");  // backbone/deltaflow's smoke size
   EXPECT_EQ(variant("ablate_voting", "no_consensus")
                 .config.supervisor()
                 .options()
@@ -349,15 +369,15 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
       variant("ablate_dcls", "point").config.supervisor().options().At("dcls_terms").AsString(),
       "point");
   EXPECT_EQ(variant("compare_baselines", "seflowpp").config.supervisor().name(), "seflowpp");
-  // A solver row replaces the whole model section: no DeltaFlow profile key reaches the solver.
+  // A solver row replaces the whole model section: no DeltaFlow key reaches the solver, which
+  // gets its own smoke size.
   const VariantPlan nsfp = variant("compare_baselines", "nsfp");
   EXPECT_EQ(nsfp.config.model().name(), "nsfp");
-  EXPECT_EQ(nsfp.config.model().options().At("iterations").AsInt(), 20);  // its smoke entry
+  EXPECT_EQ(nsfp.config.model().options().At("iterations").AsInt(), 20);  // its smoke size
   EXPECT_EQ(nsfp.config.model().options().Find("planes"), nullptr);
   ExperimentRequest baselines;
   baselines.profile = "baselines";
-  const ExperimentPlan compare = LoadExperiment(
-      std::string(TEFLOW_SOURCE_DIR) + "/experiments/compare_baselines.yaml", baselines);
+  const ExperimentPlan compare = LoadShipped("compare_baselines", baselines);
   for (const VariantPlan& v : compare.variants) {
     EXPECT_EQ(v.config.eval().max_frames(), 8) << v.name;
     EXPECT_EQ(v.config.eval().first_frame(), 3) << v.name;

@@ -5,6 +5,7 @@
 
 #include "teflow/core/error.hpp"
 #include "teflow/core/registry.hpp"
+#include "teflow/run/model_sizes.hpp"
 #include "teflow/run/objective_parts.hpp"
 #include "teflow/run/session.hpp"
 
@@ -25,7 +26,9 @@ teflow::ExperimentPlan LoadOneVariant(const std::string& file,
   request.profile = profile;
   if (!variant.empty()) request.only = {variant};
   request.overrides = overrides;
-  return teflow::LoadExperiment(file, request);
+  teflow::ExperimentPlan plan = teflow::LoadExperiment(file, request);
+  teflow::SizeModels(plan, teflow::Registry::Global());
+  return plan;
 }
 
 void PrintVariantLine(const teflow::ExperimentPlan& plan) {

@@ -39,7 +39,8 @@ class Command {
 teflow::PluginLoadReport LoadPluginsWarningOnFailures(const std::vector<std::string>& plugin_dirs);
 
 /// The experiment `file` resolved for one variant (`variant`, or the first when empty) under
-/// `profile` (empty = the file's default) with the command line's `overrides`.
+/// `profile` (empty = the file's default) with the command line's `overrides`, its model sized
+/// for the profile from the plugins loaded (LoadPluginsWarningOnFailures first).
 teflow::ExperimentPlan LoadOneVariant(const std::string& file,
                                       const std::string& profile,
                                       const std::string& variant,

@@ -21,7 +21,8 @@ class ConfigCommand : public Command {
     return command;
   }
 
-  int Run(const CommandContext&) override {
+  int Run(const CommandContext& context) override {
+    LoadPluginsWarningOnFailures(context.plugin_dirs);  // the model's size comes from its plugin
     const teflow::ExperimentPlan plan =
         LoadOneVariant(file_, profile_, variant_, overrides_.Parse());
     std::cout << "# " << plan.file << ", variant " << plan.variants.front().name << ", profile "

@@ -79,6 +79,13 @@ class PluginsCommand : public Command {
                 << std::setw(static_cast<int>(default_width + 2)) << d.default_value << d.doc
                 << "\n";
     }
+    const teflow::ConfigNode& sizes = entry.profile_sizes;
+    if (sizes.size() > 0) {
+      std::cout << "  sizes per profile (as an experiment's model, under the options it states; "
+                   "teflow/run/model_sizes.hpp):\n";
+      for (const std::string& profile : sizes.Keys())
+        std::cout << "    " << profile << ": " << sizes.At(profile).ToFlow() << "\n";
+    }
   }
 
   std::string kind_, key_;

@@ -15,6 +15,7 @@
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/experiment.hpp"
 #include "teflow/run/label_stage.hpp"
+#include "teflow/run/model_sizes.hpp"
 #include "teflow/run/session.hpp"
 #include "teflow/run/targets_stage.hpp"
 
@@ -46,7 +47,8 @@ class TargetsCommand : public Command {
     request.profile = profile_;
     request.only = variants_;
     request.overrides = overrides_.Parse();
-    const teflow::ExperimentPlan plan = teflow::LoadExperiment(file_, request);
+    teflow::ExperimentPlan plan = teflow::LoadExperiment(file_, request);
+    teflow::SizeModels(plan, teflow::Registry::Global());
     teflow::SetThreads(plan.variants.front().config.runtime().threads());
     std::vector<std::pair<std::string, teflow::TargetQuality>> rows;
     std::vector<double> seconds;

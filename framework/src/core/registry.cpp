@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <regex>
 
+#include "teflow/core/config_loader.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_loader.hpp"
 #include "teflow/core/suggest.hpp"
@@ -31,6 +32,36 @@ namespace {
 std::string LibraryName(const std::string& library) {
   return library.empty() ? "<linked into this program>" : library;
 }
+
+// Options::kProfileSizes parsed: a map from profile name to an options map that the plugin's
+// Options accept (each resolved once here, so a misspelled key fails when the library loads).
+ConfigNode ParseProfileSizes(const PluginEntry& entry) {
+  if (entry.profile_sizes_yaml.empty()) return ConfigNode::Map();
+  const std::string owner = entry.info.Key() + " (from " + LibraryName(entry.info.library) + ")";
+  const std::string origin = entry.info.Key() + " Options::kProfileSizes";
+  try {
+    ConfigNode sizes = ParseYaml(entry.profile_sizes_yaml, origin);
+    if (sizes.IsNull()) return ConfigNode::Map();
+    if (!sizes.IsMap()) {
+      throw ConfigError(origin + ": a map of profile name -> options, e.g. {smoke: {...}}; got a " +
+                        sizes.TypeName());
+    }
+    for (const std::string& profile : sizes.Keys()) {
+      const ConfigNode& options = sizes.At(profile);
+      if (!options.IsMap()) {
+        throw ConfigError(options.where().ToString() + ": " + profile +
+                          ": an options map (key: value); got a " + options.TypeName());
+      }
+      ConfigNode located = options;
+      located.SetPaths("model.options");
+      entry.resolve_options(located);
+    }
+    return sizes;
+  } catch (const ConfigError& e) {
+    throw PluginLoadError("plugin " + owner +
+                          " declares profile sizes its options refuse: " + e.what());
+  }
+}
 }  // namespace
 
 void Registry::Add(PluginEntry entry) {
@@ -55,6 +86,7 @@ void Registry::Add(PluginEntry entry) {
                                  "rename one plugin");
     }
   }
+  if (entry.profile_sizes.IsNull()) entry.profile_sizes = ParseProfileSizes(entry);  // once
   impl_->entries.push_back(std::move(entry));
 }
 

@@ -114,11 +114,12 @@ void ApplyDottedMap(ConfigNode& cfg, const ConfigNode& overrides) {
 // `extends: OTHER` (another profile of the experiment, which may extend a third) is OTHER's
 // overrides followed by its own, so `baselines: {extends: cpu, eval.max_frames: 8}` stays the cpu
 // profile when that changes. `extends` itself is not an override; a circle is an error.
+// `visited` receives the chain's names, `name` first.
 std::vector<ConfigNode> ProfileChain(const ConfigNode& profiles,
                                      const std::string& name,
-                                     const std::vector<std::string>& names) {
+                                     const std::vector<std::string>& names,
+                                     std::vector<std::string>& visited) {
   std::vector<ConfigNode> chain;
-  std::vector<std::string> visited;
   for (std::string current = name; !current.empty();) {
     ConfigNode own = *profiles.Find(current);
     internal::RequireMap(own, "dotted overrides");
@@ -210,9 +211,10 @@ ExperimentPlan LoadExperiment(const std::string& path, const ExperimentRequest& 
                       DidYouMean(profile, plan.profiles) +
                       "; profiles in this experiment: " + JoinNames(plan.profiles));
   }
-  const std::vector<ConfigNode> profile_chain = profile_overrides
-                                                    ? ProfileChain(profiles, profile, plan.profiles)
-                                                    : std::vector<ConfigNode>{};
+  const std::vector<ConfigNode> profile_chain =
+      profile_overrides ? ProfileChain(profiles, profile, plan.profiles, plan.profile_chain)
+                        : std::vector<ConfigNode>{};
+  if (plan.profile_chain.empty()) plan.profile_chain = {profile};
   plan.profile = profile;
 
   // No variants: the experiment itself is the only row. A variant set to null (`big: null` in a

@@ -27,6 +27,26 @@ std::string Indent(const std::string& text, int spaces) {
   return out;
 }
 
+// Which size the model got for the profile, and where it is declared.
+std::string ModelSizeLine(const ExperimentPlan& plan,
+                          const VariantPlan& v,
+                          const Registry& registry) {
+  const std::string& name = v.config.model().name();
+  for (const char* kind : {"backbone", "solver"}) {
+    if (!registry.Has(kind, name)) continue;
+    const std::string key = std::string(kind) + "/" + name;
+    const std::vector<std::string> declared = registry.Find(kind, name).profile_sizes.Keys();
+    if (!v.model_size.empty()) {
+      return "the " + v.model_size + " size declared by " + key +
+             " (model options the experiment or the command line states win)";
+    }
+    if (declared.empty()) return "the defaults of " + key + " (it declares no sizes)";
+    return "the defaults of " + key + " (it declares sizes for " + JoinNames(declared) +
+           ", not for " + JoinNames(plan.profile_chain) + ")";
+  }
+  return "-";
+}
+
 }  // namespace
 
 void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostream& out) {
@@ -77,6 +97,7 @@ void PrintPlan(const ExperimentPlan& plan, const Registry& registry, std::ostrea
         << (c.eval().first_frame() > 0 ? ", from t = " + std::to_string(c.eval().first_frame())
                                        : "")
         << "\n";
+    out << "  model size  " << ModelSizeLine(plan, v, registry) << "\n";
     out << "  runtime     threads " << c.runtime().threads()
         << (c.runtime().threads() == 0 ? " (all cores)" : "") << ", device " << c.runtime().device()
         << "\n";

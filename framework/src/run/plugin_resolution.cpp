@@ -52,7 +52,16 @@ std::string ReplaceHint(const ConfigNode& tree, const std::string& yaml_path) {
 
 }  // namespace
 
+void RequireSized(const VariantPlan& variant) {
+  if (!variant.sized) {
+    throw Error("variant " + variant.name +
+                ": its model has not been sized for the profile (a program calls "
+                "LoadExperiment, loads the plugins, then SizeModels: teflow/run/model_sizes.hpp)");
+  }
+}
+
 std::vector<ResolvedPlugin> ResolvePlugins(const VariantPlan& variant, const Registry& registry) {
+  RequireSized(variant);
   std::vector<ResolvedPlugin> out;
   for (const PluginSlot& slot : Slots(variant.config)) {
     if (slot.ref.name().empty()) continue;

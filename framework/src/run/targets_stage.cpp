@@ -18,6 +18,7 @@
 #include "teflow/run/data_stage.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/objective_parts.hpp"
+#include "teflow/run/runner.hpp"
 #include "teflow/train/trainer.hpp"
 
 namespace teflow {
@@ -92,6 +93,7 @@ TargetQuality RunTargetsStage(const VariantPlan& v,
                               const Registry& registry,
                               const std::string& dir,
                               int64_t max_windows) {
+  RequireSized(v);
   const ExperimentConfig& c = v.config;
   const std::vector<ObjectivePart> parts = ObjectiveParts(c.supervisor(), v.tree);
   auto supervisor = CreateObjective(registry, parts);

@@ -31,6 +31,22 @@ struct DeltaFlowOptions {
   TEFLOW_ARG(std::vector<int64_t>, planes) = {16, 32, 64, 128, 256, 256, 128, 64, 32, 16};
   TEFLOW_ARG(std::vector<int64_t>, num_layer) = {2, 2, 2, 2, 2, 2, 2, 2, 2};
   TEFLOW_ARG(double, decay_factor) = 0.4;
+  // The size each profile gives DeltaFlow over the defaults above (teflow/run/model_sizes.hpp);
+  // `paper` restates the defaults (the paper's) so that every run's config.yaml records them.
+  static constexpr const char* kProfileSizes = R"(
+smoke:   # 64 x 64 x 16 voxels, widths 4-8: seconds per variant
+  voxel_size: [0.6, 0.6, 0.375]   # z: 16 voxels, the least four stride-2 levels keep
+  point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]
+  planes: [4, 8, 8, 8, 8, 8, 8, 8, 8, 4]
+cpu:     # 256 x 256 x 20 voxels of 0.3 m, widths 8-32: the main job on 2 cores
+  voxel_size: [0.3, 0.3, 0.3]
+  point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
+  planes: [8, 16, 32, 32, 32, 32, 32, 32, 16, 8]
+paper:   # 512 x 512 x 40 voxels of 0.15 m, the full widths
+  voxel_size: [0.15, 0.15, 0.15]
+  point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
+  planes: [16, 32, 64, 128, 256, 256, 128, 64, 32, 16]
+)";
   template <class V>
   void Visit(V& v) {
     TEFLOW_FIELD(

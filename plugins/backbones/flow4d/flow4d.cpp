@@ -26,6 +26,23 @@ struct Flow4DOptions {
   TEFLOW_ARG(std::vector<double>, voxel_size) = {0.2, 0.2, 0.2};
   TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-51.2, -51.2, -3.2, 51.2, 51.2, 3.2};
   TEFLOW_ARG(int64_t, model_size) = 16;
+  // The size each profile gives Flow4D over the defaults above (teflow/run/model_sizes.hpp): on
+  // every profile the range DeltaFlow's size uses, so that tab:diff_backbone's rows see the same
+  // points; `paper` keeps the reference's 0.2 m voxels and widths.
+  static constexpr const char* kProfileSizes = R"(
+smoke:
+  voxel_size: [0.6, 0.6, 0.375]
+  point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]
+  model_size: 4
+cpu:
+  voxel_size: [0.3, 0.3, 0.3]
+  point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
+  model_size: 8
+paper:
+  voxel_size: [0.2, 0.2, 0.2]
+  point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
+  model_size: 16
+)";
   template <class V>
   void Visit(V& v) {
     TEFLOW_FIELD(

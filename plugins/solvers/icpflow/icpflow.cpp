@@ -41,6 +41,13 @@ struct IcpFlowOptions {
   TEFLOW_ARG(int64_t, top_k) = 5;
   TEFLOW_ARG(int64_t, nms_kernel) = 11;
   TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-51.2, -51.2, -3.0, 51.2, 51.2, 3.0};
+  // The size each profile gives ICP-Flow as an experiment's model, over the defaults above
+  // (teflow/run/model_sizes.hpp): the range of the profile's backbones.
+  static constexpr const char* kProfileSizes = R"(
+smoke: {point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+cpu: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}
+paper: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}
+)";
 
   template <class V>
   void Visit(V& v) {

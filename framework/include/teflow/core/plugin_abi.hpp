@@ -24,7 +24,7 @@
 #include "teflow/core/version.hpp"
 
 /// Bump whenever a public teflow/ header changes a layout or a virtual function.
-#define TEFLOW_PLUGIN_ABI_VERSION 3u
+#define TEFLOW_PLUGIN_ABI_VERSION 4u
 
 #if defined(_GLIBCXX_USE_CXX11_ABI)
 #define TEFLOW_CXX11_ABI _GLIBCXX_USE_CXX11_ABI

@@ -44,7 +44,21 @@ struct TEFLOW_API PluginEntry {
   std::function<ConfigNode(const ConfigNode& options)> resolve_options;
   /// Documentation of every option field.
   std::function<std::vector<OptionDoc>()> describe_options;
+  /// The options each profile gives the plugin when it is an experiment's model, over its defaults
+  /// (profile name -> options map; empty map when it declares none): the YAML of
+  /// `Options::kProfileSizes`, parsed and checked against the options when the entry is added.
+  /// teflow/run/model_sizes.hpp applies it; docs/writing-a-plugin.md, "Sizes per profile".
+  std::string profile_sizes_yaml;
+  ConfigNode profile_sizes;
 };
+
+namespace registry_detail {
+template <class Options, class = void>
+struct DeclaresProfileSizes : std::false_type {};
+template <class Options>
+struct DeclaresProfileSizes<Options, std::void_t<decltype(Options::kProfileSizes)>>
+    : std::true_type {};
+}  // namespace registry_detail
 
 /// The kinds a plugin may have, in display order.
 TEFLOW_API const std::vector<std::string>& PluginKinds();
@@ -60,7 +74,8 @@ class TEFLOW_API Registry {
   static Registry& Global();
 
   /// Add an entry. Throws DuplicatePluginError naming both libraries when the key exists, and
-  /// PluginLoadError for an unknown kind or a name that is not snake_case.
+  /// PluginLoadError for an unknown kind, a name that is not snake_case, or profile sizes that
+  /// are not a map of option maps its Options accept.
   void Add(PluginEntry entry);
 
   /// Register `Impl` (derived from `Interface`, constructible from `Impl::Options`) as
@@ -117,6 +132,8 @@ void Registry::Register(const char* name, const char* summary, bool oracle) {
     return OptionsToConfig(OptionsFromConfig<Options>(options));
   };
   entry.describe_options = [] { return DescribeOptions<Options>(); };
+  if constexpr (registry_detail::DeclaresProfileSizes<Options>::value)
+    entry.profile_sizes_yaml = Options::kProfileSizes;
   Add(std::move(entry));
 }
 

@@ -46,6 +46,31 @@ struct TEFLOW_API DensePillarOptions {
   TEFLOW_ARG(int64_t, feature_channels) = 32;
   TEFLOW_ARG(std::vector<int64_t>, widths) = {64, 128, 256};
   TEFLOW_ARG(std::vector<int64_t>, depths) = {4, 6, 6};
+  // The size each profile gives a dense pillar backbone (FastFlow3D, DeFlow; a plugin may declare
+  // its own) over the defaults above (teflow/run/model_sizes.hpp). `cpu`: 256 x 256 pillars of
+  // 0.3 m (DeltaFlow's cpu cells in x, y) and an eighth of the widths, C 8 and depths 1, 2, 2: a
+  // batch-2 step's forward + backward is 0.11 s (FastFlow3D) and 0.17 s (DeFlow) on 2 cores
+  // against 0.37 s and 0.47 s at a quarter of the widths, C 16, depths 2, 3, 3 (bench/RESULTS.md).
+  static constexpr const char* kProfileSizes = R"(
+smoke:   # 64 x 64 pillars
+  voxel_size: [0.6, 0.6, 6.0]
+  point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]
+  feature_channels: 4
+  widths: [4, 8, 8]
+  depths: [1, 2, 1]
+cpu:     # 256 x 256 pillars over DeltaFlow's cpu range
+  voxel_size: [0.3, 0.3, 6.0]
+  point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]
+  feature_channels: 8
+  widths: [8, 16, 32]
+  depths: [1, 2, 2]
+paper:   # the references' 512 x 512 pillars of 0.2 m
+  voxel_size: [0.2, 0.2, 6.0]
+  point_cloud_range: [-51.2, -51.2, -3.0, 51.2, 51.2, 3.0]
+  feature_channels: 32
+  widths: [64, 128, 256]
+  depths: [4, 6, 6]
+)";
   template <class V>
   void Visit(V& v) {
     TEFLOW_FIELD(v, voxel_size, "pillar edge x, y and height z, metres (reference: 0.2, 0.2, 6)");

@@ -11,8 +11,10 @@
 // Resolution order for each variant (later wins): the file with its bases, the profile's
 // overrides, the variant's `replace` (the node at each path is replaced, not merged: e.g. another
 // supervisor with only its own options), its `set` (maps are deep-merged), its `profiles` entry
-// for the active profile, then the command line's --set. The result is validated against
-// the section structs below: unknown keys are rejected with the accepted keys and file:line:column.
+// for the active profile, then the command line's --set. The model's size for the profile, which
+// its plugin declares, lies under all of these (teflow/run/model_sizes.hpp). The result is
+// validated against the section structs below: unknown keys are rejected with the accepted keys and
+// file:line:column.
 #pragma once
 
 #include <cstdint>
@@ -266,12 +268,19 @@ struct TEFLOW_API VariantPlan {
   /// supervisor, labels or kind of data, so they belong to another configuration); empty if not,
   /// and always for a row without paper numbers.
   std::string paper_withheld;
+  /// Whether SizeModels (teflow/run/model_sizes.hpp) has given the model its profile's size, and
+  /// which profile's size that was ("" = the plugin declares none of the chain: its defaults).
+  bool sized = false;
+  std::string model_size;
 };
 
 struct TEFLOW_API ExperimentPlan {
   std::string file;
   std::string profile;
   std::vector<std::string> profiles;  ///< every profile the file defines
+  /// `profile`, then the profile it extends, and so on (just `profile` when it extends none): the
+  /// order in which SizeModels looks for a model size.
+  std::vector<std::string> profile_chain;
   std::vector<VariantPlan> variants;  ///< in file order, filtered by --only
   const ExperimentMeta& meta() const { return variants.front().config.experiment(); }
 };
@@ -283,7 +292,8 @@ struct TEFLOW_API ExperimentRequest {
 };
 
 /// Load, resolve and validate every variant. Throws ConfigError with file:line:column for any
-/// problem (unknown profile or variant names list the accepted ones).
+/// problem (unknown profile or variant names list the accepted ones). The models are not sized
+/// yet: load the plugins, then call SizeModels (teflow/run/model_sizes.hpp).
 TEFLOW_API ExperimentPlan LoadExperiment(const std::string& path,
                                          const ExperimentRequest& request = {});
 

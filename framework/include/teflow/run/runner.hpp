@@ -58,8 +58,12 @@ struct TEFLOW_API ResolvedPlugin {
   ConfigNode options;     ///< resolved (all fields)
 };
 
+/// Throws Error when `variant`'s model has not been sized (SizeModels, teflow/run/model_sizes.hpp):
+/// every stage that builds a model calls it first.
+TEFLOW_API void RequireSized(const VariantPlan& variant);
+
 /// Resolve every plugin of a variant and validate its options; a name the registry does not have
-/// throws PluginNotFoundError with the available names.
+/// throws PluginNotFoundError with the available names. The variant must be sized.
 TEFLOW_API std::vector<ResolvedPlugin> ResolvePlugins(const VariantPlan& variant,
                                                       const Registry& registry);
 

@@ -46,6 +46,14 @@ struct TEFLOW_API NeuralPriorOptions {
   TEFLOW_ARG(double, min_delta) = 5e-5;
   TEFLOW_ARG(int64_t, early_patience) = 30;
   TEFLOW_ARG(std::vector<double>, point_cloud_range) = {-51.2, -51.2, -3.0, 51.2, 51.2, 3.0};
+  // The size each profile gives NSFP and FastNSF as an experiment's model, over the defaults
+  // above (teflow/run/model_sizes.hpp): the range of the profile's backbones, so that every row
+  // of a comparison fits the same points; smoke stops after 20 iterations.
+  static constexpr const char* kProfileSizes = R"(
+smoke: {iterations: 20, point_cloud_range: [-19.2, -19.2, -3.0, 19.2, 19.2, 3.0]}
+cpu: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}
+paper: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}
+)";
 
   template <class V>
   void Visit(V& v) {
