@@ -1,22 +1,25 @@
-# Comparison with the baselines of tab:big_av2 that teflow implements: the ego-motion flow, the
-# optimisation baselines (FastNSF, NSFP, ICP-Flow: solver plugins fitted per frame pair at test
-# time, no training stage) and the self-supervised feed-forward methods SeFlow (two frames), SeFlow++ (three)
-# and TeFlow (five), all three on the DeltaFlow backbone (the paper's SeFlow row used DeFlow,
-# SeFlow++ DeFlowPP), and ZeroFlow's distillation of a teacher's flows into DeltaFlow (the paper's
-# ZeroFlow row distils NSFP into FastFlow3D; here the teacher is ICP-Flow except on the paper profile).
+# Comparison with the baselines of tab:big_av2 that teflow implements, each on its own network or
+# solver: the ego-motion flow, the optimisation baselines (FastNSF, NSFP, ICP-Flow: solver plugins
+# fitted per frame pair at test time, no training stage), ZeroFlow (a teacher's flows distilled into
+# FastFlow3D; the paper's teacher is NSFP, here ICP-Flow except on the paper profile), SeFlow on
+# DeFlow (two frames), SeFlow++ on DeFlow++ (three) and TeFlow on DeltaFlow (five) with the main
+# job's recipe, and the paper-literal TeFlow as its own row. Not implemented yet: the VoteFlow and
+# SemanticFlow rows. The same feed-forward methods on one backbone (DeltaFlow), as the paper's
+# tab:frame compares them: compare_baselines_deltaflow.yaml.
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
-# The `baselines` profile extends the cpu profile (its data, model and training) and scores every
-# row on the same 8 val frames (t >= 3, spread evenly over the val scenes), so the solvers (minutes
-# per frame on 2 cores) fit beside the learned rows (timings: docs/experiments.md).
+# The `baselines` profile extends the cpu profile (its data, training and each model's cpu size)
+# and scores every row on the same 8 val frames (t >= 3, spread evenly over the val scenes), so the
+# solvers (minutes per frame on 2 cores) fit beside the learned rows (timings: docs/experiments.md).
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
   name: compare_baselines
-  title: Baselines of tab:big_av2 (ego-motion, FastNSF, NSFP, ICP-Flow, ZeroFlow, SeFlow, SeFlow++, TeFlow)
+  title: Baselines of tab:big_av2 on their own networks (ego-motion, FastNSF, NSFP, ICP-Flow, ZeroFlow, SeFlow, SeFlow++, TeFlow)
   paper_table: tab:big_av2
   description: >
     The same data and evaluator for every row; solvers fit each evaluated pair, the feed-forward
-    rows train a DeltaFlow with their own supervisor and number of frames. Paper numbers:
+    rows train their published network (FastFlow3D, DeFlow, DeFlow++, DeltaFlow) at its size for
+    the profile, with their own supervisor and number of frames. Paper numbers:
     Argoverse 2 test leaderboard; Three-way EPE converted from cm to m, runtime per sequence
     (about 157 frames, the paper's GPUs) in seconds. The runtime column here is 157 times the
     measured mean seconds per frame of the model call alone (this machine, CPU).
@@ -72,17 +75,17 @@ variants:
             bucketed_epe.dynamic.wheeled_vru: 0.363}
   zeroflow:
     description: >-
-      ZeroFlow-style distillation (ICLR 2024): DeltaFlow, 2 frames, trained on a teacher's flows of
-      the train split (segmenter/teacher_flow + supervisor/pseudo_labels); the teacher is ICP-Flow
-      on the cpu-sized profiles (0.13 s per frame here) and NSFP on the paper profile, as ZeroFlow
+      ZeroFlow (ICLR 2024): FastFlow3D, 2 frames, trained on a teacher's flows of the train split
+      (segmenter/teacher_flow + supervisor/pseudo_labels); the teacher is ICP-Flow on the
+      cpu-sized profiles (0.13 s per frame here) and NSFP on the paper profile, as ZeroFlow
       distils NSFP (27 s per frame here: 2.3 h for the baselines profile's 312 train frames)
     replace:
+      model: {name: fastflow3d}
       supervisor: {name: pseudo_labels, options: {key: teacher}}
       labels:
         chain:
           - name: teacher_flow
             options: {key: teacher, solver: {name: icpflow, options: {point_cloud_range: [-38.4, -38.4, -3.0, 38.4, 38.4, 3.0]}}}
-    set: {model.options.num_frames: 2}
     profiles:
       paper:
         labels.chain: [{name: teacher_flow, options: {key: teacher, solver: {name: nsfp}}}]
@@ -91,30 +94,38 @@ variants:
             bucketed_epe.dynamic.other_vehicles: 0.258, bucketed_epe.dynamic.pedestrian: 0.808,
             bucketed_epe.dynamic.wheeled_vru: 0.452, runtime.seconds_per_157_frames: 5.4}
   seflow:
-    description: SeFlow (ECCV 2024), 2 frames
-    replace: {supervisor: {name: seflow, options: {}}}
-    set: {model.options.num_frames: 2}
+    description: SeFlow (ECCV 2024) on DeFlow, 2 frames, 2 GRU steps as its reference run
+    replace:
+      model: {name: deflow, options: {frames: 2, num_iters: 2}}
+      supervisor: {name: seflow, options: {}}
     paper: {threeway_epe.three_way: 0.0486, threeway_epe.epe_fd: 0.1214, threeway_epe.epe_fs: 0.0184,
             threeway_epe.epe_bs: 0.0060, bucketed_epe.dynamic.mean: 0.309, bucketed_epe.dynamic.car: 0.214,
             bucketed_epe.dynamic.other_vehicles: 0.291, bucketed_epe.dynamic.pedestrian: 0.464,
             bucketed_epe.dynamic.wheeled_vru: 0.265, runtime.seconds_per_157_frames: 7.2}
   seflowpp:
-    description: SeFlow++ (HiMo), 3 frames, on its own labels (seflowpp_auto)
+    description: SeFlow++ (HiMo) on DeFlow++, 3 frames, on its own labels (seflowpp_auto)
     replace:
+      model: {name: deflow, options: {frames: 3, num_iters: 2}}
       supervisor: {name: seflowpp, options: {}}
       labels:
         chain:
           - {name: dufomap, options: {resolution: 0.15, d_s: 0.2, d_p: 1}}
           - {name: hdbscan, options: {input: non_ground, min_cluster_size: 20, cluster_selection_epsilon: 0.7, alpha: 1.1}}
           - {name: seflowpp_auto}
-    set: {model.options.num_frames: 3}
     paper: {threeway_epe.three_way: 0.0440, threeway_epe.epe_fd: 0.1099, threeway_epe.epe_fs: 0.0144,
             threeway_epe.epe_bs: 0.0079, bucketed_epe.dynamic.mean: 0.264, bucketed_epe.dynamic.car: 0.209,
             bucketed_epe.dynamic.other_vehicles: 0.272, bucketed_epe.dynamic.pedestrian: 0.367,
             bucketed_epe.dynamic.wheeled_vru: 0.210, runtime.seconds_per_157_frames: 10}
   teflow:
-    description: TeFlow, 5 frames (proposed)
+    description: >-
+      TeFlow (proposed) on DeltaFlow, 5 frames, with the main job's recipe (the released code's
+      options, base/teflow_released.yaml; docs/experiments.md says why)
+    extends: [base/teflow_released.yaml]
     paper: {threeway_epe.three_way: 0.0357, threeway_epe.epe_fd: 0.0853, threeway_epe.epe_fs: 0.0149,
             threeway_epe.epe_bs: 0.0070, bucketed_epe.dynamic.mean: 0.205, bucketed_epe.dynamic.car: 0.163,
             bucketed_epe.dynamic.other_vehicles: 0.227, bucketed_epe.dynamic.pedestrian: 0.253,
             bucketed_epe.dynamic.wheeled_vru: 0.177, runtime.seconds_per_157_frames: 8}
+  teflow_paper_equations:
+    description: >-
+      TeFlow on DeltaFlow, 5 frames, with the paper's equations (every experiment's default
+      options): not the main job's recipe; the paper's TeFlow numbers are on the teflow row

@@ -311,7 +311,8 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
       {"ablate_loss", 5, "all", 0.265},
       {"ablate_dcls", 3, "both", 0.265},
       {"ablate_backbone", 2, "deltaflow", 0.265},
-      {"compare_baselines", 8, "teflow", 0.205}};
+      {"compare_baselines", 9, "teflow", 0.205},
+      {"compare_baselines_deltaflow", 4, "teflow", 0.205}};
   for (const auto& [name, count, reference, mean] : shipped) {
     for (const char* profile : {"smoke", "cpu", "paper"}) {
       ExperimentRequest request;
@@ -323,7 +324,10 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
         if (v.name == reference) {
           EXPECT_DOUBLE_EQ(v.paper.At("bucketed_epe.dynamic.mean").AsDouble(), mean) << name;
         }
-        EXPECT_FALSE(v.paper.Keys().empty()) << name << "/" << v.name;
+        // Every row has the paper's numbers but compare_baselines' paper-literal TeFlow, which
+        // the paper does not report apart (its TeFlow numbers are on the main job's recipe).
+        EXPECT_EQ(v.paper.Keys().empty(), v.name == "teflow_paper_equations")
+            << name << "/" << v.name;
         // Every shipped model declares its size for the three profiles (ego_motion has none).
         if (v.config.model().name() != "ego_motion") {
           EXPECT_EQ(v.model_size, profile) << name << "/" << v.name;
