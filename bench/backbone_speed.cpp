@@ -2,8 +2,7 @@
 // time goes (sparse-convolution parts; op families with --families), and the useful GFLOP/s of its
 // sparse convolutions against this machine's large-GEMM rate measured in the same run.
 //   backbone_speed [--backbone deltaflow|flow4d|fastflow3d|deflow] [--config smoke|cpu|paper]
-//   [--options YAML]
-//   [--repeats N] [--threads N]
+//                  [--options YAML] [--repeats N] [--threads N]
 //                  [--preset av2|cpu] [--batch N] [--keep-ground] [--conv fused|gemm]
 //                  [--bn fused|plain] [--isa auto|generic|avx2|avx512] [--compare] [--families]
 //                  [--ops] [--blas-threads N]

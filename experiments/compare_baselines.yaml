@@ -77,8 +77,8 @@ variants:
     description: >-
       ZeroFlow (ICLR 2024): FastFlow3D, 2 frames, trained on a teacher's flows of the train split
       (segmenter/teacher_flow + supervisor/pseudo_labels); the teacher is ICP-Flow on the
-      cpu-sized profiles (0.13 s per frame here) and NSFP on the paper profile, as ZeroFlow
-      distils NSFP (27 s per frame here: 2.3 h for the baselines profile's 312 train frames)
+      cpu-sized profiles and NSFP on the paper profile, as ZeroFlow distils NSFP (NSFP fits a
+      pair two orders of magnitude slower than ICP-Flow here: docs/experiments.md)
     replace:
       model: {name: fastflow3d}
       supervisor: {name: pseudo_labels, options: {key: teacher}}

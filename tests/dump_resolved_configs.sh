@@ -14,10 +14,10 @@ cd "$(dirname "$0")/.."   # relative experiment paths: the files name no checkou
 count=0
 for file in experiments/*.yaml; do
   stem=$(basename "$file" .yaml)
-  profiles=$("$bin/teflow-run" "$file" --dry-run | sed -n 's/.*(profiles: \(.*\))$/\1/p' | tr -d ',')
+  plan=$("$bin/teflow-run" "$file" --dry-run)   # profiles and variants (the same on every profile)
+  profiles=$(sed -n 's/.*(profiles: \(.*\))$/\1/p' <<< "$plan" | tr -d ',')
+  variants=$(sed -n 's/^  variants [0-9]*: \(.*\)$/\1/p' <<< "$plan" | tr -d ',')
   for profile in $profiles; do
-    variants=$("$bin/teflow-run" "$file" --profile "$profile" --dry-run |
-      sed -n 's/^== variant [0-9]*\/[0-9]*: \(.*\) ==$/\1/p')
     for variant in $variants; do
       "$bin/teflow" config "$file" --profile "$profile" --variant "$variant" \
         > "$out/$stem.$profile.$variant.yaml"

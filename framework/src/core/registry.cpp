@@ -37,7 +37,6 @@ std::string LibraryName(const std::string& library) {
 // Options accept (each resolved once here, so a misspelled key fails when the library loads).
 ConfigNode ParseProfileSizes(const PluginEntry& entry) {
   if (entry.profile_sizes_yaml.empty()) return ConfigNode::Map();
-  const std::string owner = entry.info.Key() + " (from " + LibraryName(entry.info.library) + ")";
   const std::string origin = entry.info.Key() + " Options::kProfileSizes";
   try {
     ConfigNode sizes = ParseYaml(entry.profile_sizes_yaml, origin);
@@ -58,7 +57,8 @@ ConfigNode ParseProfileSizes(const PluginEntry& entry) {
     }
     return sizes;
   } catch (const ConfigError& e) {
-    throw PluginLoadError("plugin " + owner +
+    // The loader adds the library's path to a registration that fails.
+    throw PluginLoadError("plugin " + entry.info.Key() +
                           " declares profile sizes its options refuse: " + e.what());
   }
 }

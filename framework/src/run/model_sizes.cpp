@@ -6,14 +6,13 @@
 
 namespace teflow {
 
-namespace {
-
-// The entry of the model plugin `name`: a backbone, else a solver (the kinds `model:` accepts).
-const PluginEntry* ModelEntry(const Registry& registry, const std::string& name) {
+const PluginEntry* FindModelEntry(const Registry& registry, const std::string& name) {
   for (const char* kind : {"backbone", "solver"})
     if (registry.Has(kind, name)) return &registry.Find(kind, name);
   return nullptr;
 }
+
+namespace {
 
 // `options` with its keys in the order the plugin's Options declare them; keys it does not
 // declare (ResolvePlugins refuses them later, naming the accepted ones) stay last, in order.
@@ -42,7 +41,7 @@ void SizeModels(ExperimentPlan& plan, const Registry& registry) {
     ConfigNode* model = v.tree.Find("model");
     const ConfigNode* name = model && model->IsMap() ? model->Find("name") : nullptr;
     if (!name || !name->IsScalar()) continue;
-    const PluginEntry* entry = ModelEntry(registry, name->text());
+    const PluginEntry* entry = FindModelEntry(registry, name->text());
     if (!entry) continue;
     const ConfigNode* size = nullptr;
     for (const std::string& profile : plan.profile_chain) {

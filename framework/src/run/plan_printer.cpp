@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "teflow/core/suggest.hpp"
+#include "teflow/run/model_sizes.hpp"
 #include "teflow/run/runner.hpp"
 #include "variant_helpers.hpp"
 
@@ -31,20 +32,17 @@ std::string Indent(const std::string& text, int spaces) {
 std::string ModelSizeLine(const ExperimentPlan& plan,
                           const VariantPlan& v,
                           const Registry& registry) {
-  const std::string& name = v.config.model().name();
-  for (const char* kind : {"backbone", "solver"}) {
-    if (!registry.Has(kind, name)) continue;
-    const std::string key = std::string(kind) + "/" + name;
-    const std::vector<std::string> declared = registry.Find(kind, name).profile_sizes.Keys();
-    if (!v.model_size.empty()) {
-      return "the " + v.model_size + " size declared by " + key +
-             " (model options the experiment or the command line states win)";
-    }
-    if (declared.empty()) return "the defaults of " + key + " (it declares no sizes)";
-    return "the defaults of " + key + " (it declares sizes for " + JoinNames(declared) +
-           ", not for " + JoinNames(plan.profile_chain) + ")";
+  const PluginEntry* entry = FindModelEntry(registry, v.config.model().name());
+  if (!entry) return "-";
+  const std::string key = entry->info.Key();
+  const std::vector<std::string> declared = entry->profile_sizes.Keys();
+  if (!v.model_size.empty()) {
+    return "the " + v.model_size + " size declared by " + key +
+           " (model options the experiment or the command line states win)";
   }
-  return "-";
+  if (declared.empty()) return "the defaults of " + key + " (it declares no sizes)";
+  return "the defaults of " + key + " (it declares sizes for " + JoinNames(declared) +
+         ", not for " + JoinNames(plan.profile_chain) + ")";
 }
 
 }  // namespace

@@ -48,9 +48,8 @@ struct TEFLOW_API DensePillarOptions {
   TEFLOW_ARG(std::vector<int64_t>, depths) = {4, 6, 6};
   // The size each profile gives a dense pillar backbone (FastFlow3D, DeFlow; a plugin may declare
   // its own) over the defaults above (teflow/run/model_sizes.hpp). `cpu`: 256 x 256 pillars of
-  // 0.3 m (DeltaFlow's cpu cells in x, y) and an eighth of the widths, C 8 and depths 1, 2, 2: a
-  // batch-2 step's forward + backward is 0.11 s (FastFlow3D) and 0.17 s (DeFlow) on 2 cores
-  // against 0.37 s and 0.47 s at a quarter of the widths, C 16, depths 2, 3, 3 (bench/RESULTS.md).
+  // 0.3 m (DeltaFlow's cpu cells in x, y) and an eighth of the widths, C 8 and depths 1, 2, 2,
+  // since the widths, not the grid, set a dense step's cost on 2 cores (timings: bench/RESULTS.md).
   static constexpr const char* kProfileSizes = R"(
 smoke:   # 64 x 64 pillars
   voxel_size: [0.6, 0.6, 6.0]

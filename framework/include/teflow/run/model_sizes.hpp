@@ -14,11 +14,17 @@
 // order its Options declare them.
 #pragma once
 
+#include <string>
+
 #include "teflow/core/export.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/run/experiment.hpp"
 
 namespace teflow {
+
+/// The registry entry of the model plugin `name`: a backbone, else a solver (the kinds `model:`
+/// accepts); nullptr when neither is registered.
+TEFLOW_API const PluginEntry* FindModelEntry(const Registry& registry, const std::string& name);
 
 /// Size every variant's model from `registry` (its plugins loaded) for `plan.profile_chain`;
 /// rebuilds `config` from the sized `tree` and sets `sized` and `model_size`. A model name the
