@@ -1,10 +1,16 @@
 // Data-layer throughput: synthetic frames generated per second, h5 frames read per second, windows
-// built per second. Run: build/bin/bench_data --benchmark_min_time=2
+// built per second, and the training step's jitter noise (180,000 clipped normal draws, about a
+// batch-2 cpu window's points × 3) by the standard loop and by FillClippedNormal on each path.
+// Run: build/bin/bench_data --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <random>
+#include <vector>
 
+#include "teflow/core/normal_noise.hpp"
 #include "teflow/data/h5_scene.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
@@ -65,6 +71,35 @@ void BuildWindows(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BuildWindows)->Unit(benchmark::kMillisecond);
+
+constexpr std::int64_t kJitterDraws = 180000;
+
+// The loop the augmentation ran before FillClippedNormal: one std::normal_distribution draw at a
+// time.
+void JitterNoiseStandard(benchmark::State& state) {
+  std::mt19937_64 rng(1);
+  std::vector<float> out(kJitterDraws);
+  for (auto _ : state) {
+    std::normal_distribution<double> normal(0.0, 0.01);
+    for (float& v : out) v = static_cast<float>(std::clamp(normal(rng), -0.05, 0.05));
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(JitterNoiseStandard)->Unit(benchmark::kMillisecond);
+
+// The same draws by FillClippedNormal; argument 1 forces the generic path, 0 the best the CPU has.
+void JitterNoiseFill(benchmark::State& state) {
+  teflow::ForceGenericRandomKernels(state.range(0) == 1);
+  teflow::Mt19937_64 rng(1);
+  std::vector<float> out(kJitterDraws);
+  for (auto _ : state) {
+    teflow::FillClippedNormal(rng, 0.01, 0.05, out.data(), kJitterDraws);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetLabel(teflow::RandomKernelsVectorized() ? "AVX-512" : "generic");
+  teflow::ForceGenericRandomKernels(false);
+}
+BENCHMARK(JitterNoiseFill)->ArgName("generic")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

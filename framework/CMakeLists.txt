@@ -60,6 +60,8 @@ add_library(teflow_core SHARED
   src/core/progress.cpp
   src/core/process_environment.cpp
   src/core/blas_threads.cpp
+  src/core/random_engine.cpp
+  src/core/normal_noise.cpp
   src/api/supervisor.cpp
   src/api/metric.cpp
   src/api/segmenter.cpp
@@ -189,6 +191,10 @@ target_compile_features(teflow_core PUBLIC cxx_std_17)
 teflow_set_warnings(teflow_core)
 teflow_use_torch_pch(teflow_core)
 # The source tree's experiments: where a build that is not installed finds base/tool_defaults.yaml.
+# The standard library's normal draws, bit for bit: no fused multiply-adds (normal_noise.hpp), so
+# its own flags and no precompiled header (GCC refuses a PCH built with other flags).
+set_source_files_properties(src/core/normal_noise.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off" SKIP_PRECOMPILE_HEADERS ON)
 set_source_files_properties(src/run/tool_defaults.cpp PROPERTIES
   COMPILE_DEFINITIONS "TEFLOW_SOURCE_EXPERIMENTS_DIR=\"${PROJECT_SOURCE_DIR}/experiments\"")
 # The source tree's viewer/ (the page and, after setup.sh's `npm ci`, three.js) for `teflow view`.

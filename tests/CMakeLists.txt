@@ -60,6 +60,7 @@ teflow_test(test_framework SOURCES
   framework/test_seed_summary.cpp
   framework/test_safe_writes.cpp
   framework/test_parallel_loops.cpp
+  framework/test_random_draws.cpp
   framework/test_process_environment.cpp
   framework/test_tool_defaults.cpp
   viz/test_bev.cpp

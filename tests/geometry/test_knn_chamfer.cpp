@@ -90,6 +90,26 @@ TEST(Knn, LidarLikeCloudWithDuplicatesAndThreads) {
   EXPECT_EQ(KdTree(points).backend(), KnnBackend::kCompact);
 }
 
+TEST(Knn, QueriesInAnotherTreesLeafOrderGiveTheSameResults) {
+  // The chamfer searches each cloud in the other's tree in its own tree's leaf order: a
+  // permutation of the rows, spatially coherent, and the same answers as the Morton order.
+  const torch::Tensor points = Cloud(3000, 1), queries = Cloud(5000, 2);
+  const KdTree tree(points), own(queries);
+  const torch::Tensor order = own.LeafOrder();
+  ASSERT_EQ(order.size(0), 5000);
+  EXPECT_TRUE(torch::equal(std::get<0>(order.sort()), torch::arange(5000)));  // a permutation
+  EXPECT_FALSE(torch::equal(order, torch::arange(5000)));
+  const KnnResult plain = tree.NearestWithin(queries, 0.5, 2),
+                  ordered = tree.NearestWithin(queries, 0.5, 2, order);
+  EXPECT_TRUE(torch::equal(plain.index, ordered.index));
+  EXPECT_TRUE(torch::equal(plain.dist2, ordered.dist2));
+  EXPECT_TRUE(
+      torch::equal(tree.Query(queries, 3, 2).index, tree.Query(queries, 3, 2, order).index));
+  EXPECT_THROW(tree.NearestWithin(queries, 0.5, 2, order.slice(0, 1)), ShapeError);
+  EXPECT_THROW(tree.NearestWithin(queries, 0.5, 2, order.to(torch::kInt32)), ShapeError);
+  EXPECT_FALSE(KdTree(points, KnnBackend::kFlann).LeafOrder().defined());
+}
+
 TEST(Knn, HandExampleTiesAndErrors) {
   const torch::Tensor points = torch::tensor({{0.f, 0.f, 0.f}, {1.f, 0.f, 0.f}, {0.f, 2.f, 0.f}});
   const KnnResult r =

@@ -35,7 +35,7 @@ TEST(Augment, HeightAndBothFlipsByHand) {
   a.enabled(true).height_p(1.0).height_range({1.5, 1.5}).flip_p(1.0).jitter_sigma(0.0);
   const Window in = TwoPointWindow();
   Window w = in;
-  std::mt19937_64 rng(1);
+  Mt19937_64 rng(1);
   const AugmentDraw d = AugmentWindow(w, a, rng);
   EXPECT_DOUBLE_EQ(d.height, 1.5);
   EXPECT_TRUE(d.flip_x && d.flip_y);
@@ -61,7 +61,7 @@ TEST(Augment, NothingDrawnLeavesTheWindowAsItWas) {
   AugmentSection a;
   a.enabled(true).height_p(0.0).flip_p(0.0).jitter_sigma(0.0);
   Window w = TwoPointWindow();
-  std::mt19937_64 rng(2);
+  Mt19937_64 rng(2);
   const AugmentDraw d = AugmentWindow(w, a, rng);
   EXPECT_EQ(d.height, 0.0);
   EXPECT_FALSE(d.flip_x || d.flip_y);
@@ -77,7 +77,7 @@ TEST(Augment, JitterIsClippedHasTheSpreadAndMovesOriginalWithPoints) {
   w.pose_flow = torch::full({20000, 3}, 0.25F);
   w.original = w.points - w.pose_flow;
   w.gt_flow = torch::ones({20000, 3});
-  std::mt19937_64 rng(3);
+  Mt19937_64 rng(3);
   AugmentWindow(w, a, rng);
   EXPECT_LE(w.points.abs().max().item<float>(), 0.015F + 1e-7F);
   EXPECT_GT(w.points.abs().max().item<float>(), 0.0145F);  // the clip is reached (1.5 sd)
@@ -97,7 +97,7 @@ TEST(Augment, TheSameGeneratorDrawsTheSameAugmentation) {
   int flips = 0;
   for (uint64_t seed = 0; seed < 40; ++seed) {
     Window w1 = TwoPointWindow(), w2 = TwoPointWindow();
-    std::mt19937_64 r1(seed), r2(seed);
+    Mt19937_64 r1(seed), r2(seed);
     const AugmentDraw d1 = AugmentWindow(w1, a, r1), d2 = AugmentWindow(w2, a, r2);
     EXPECT_EQ(d1.height, d2.height);
     EXPECT_EQ(d1.flip_x, d2.flip_x);

@@ -3,8 +3,10 @@
 #include <torch/torch.h>
 
 #include <limits>
+#include <memory>
 
 #include "teflow/core/error.hpp"
+#include "teflow/core/parallel.hpp"
 #include "teflow/geometry/device_nearest.hpp"
 
 namespace teflow {
@@ -25,17 +27,32 @@ ChamferTerms TruncatedChamfer(const torch::Tensor& a,
   torch::Tensor found0, found1;  // only with τ > 0: a nearest neighbour within τ
   {
     torch::NoGradGuard no_grad;
-    // The k-d tree on the CPU, LibTorch operations on a GPU (teflow/geometry/device_nearest.hpp).
-    if (truncate > 0) {  // bounded searches: pairs beyond τ never enter the loss
-      out.index0 =
-          NearestWithinOnDevice(a, b, truncate, SearchPath::kAuto, threads).index.squeeze(1);
-      out.index1 =
-          NearestWithinOnDevice(b, a, truncate, SearchPath::kAuto, threads).index.squeeze(1);
+    if (UsesTorchSearch(SearchPath::kAuto, a)) {  // LibTorch operations (a GPU's tensors)
+      out.index0 = (truncate > 0 ? TorchNearestWithin(a, b, truncate) : TorchNearest(a, b, 1))
+                       .index.squeeze(1);
+      out.index1 = (truncate > 0 ? TorchNearestWithin(b, a, truncate) : TorchNearest(b, a, 1))
+                       .index.squeeze(1);
+    } else {  // k-d trees: the two built at once, one per core, then each searched on all cores
+      std::unique_ptr<KdTree> tree_of_a, tree_of_b;
+      ParallelBlocks(2, WorkerCount(threads), 1, [&](int, int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; ++i)
+          (i == 0 ? tree_of_b : tree_of_a) =
+              std::make_unique<KdTree>(i == 0 ? b : a, KnnBackend::kCompact, 0, 1);
+      });
+      // Bounded searches with τ > 0: pairs beyond τ never enter the loss. Each cloud's points
+      // are searched in its own tree's leaf order (spatially coherent, no sort of the queries).
+      const auto search = [&](const KdTree& tree, const torch::Tensor& queries, const KdTree& own) {
+        const torch::Tensor order = own.LeafOrder();
+        return (truncate > 0 ? tree.NearestWithin(queries, truncate, threads, order)
+                             : tree.Query(queries, 1, threads, order))
+            .index.squeeze(1);
+      };
+      out.index0 = search(*tree_of_b, a, *tree_of_a);
+      out.index1 = search(*tree_of_a, b, *tree_of_b);
+    }
+    if (truncate > 0) {
       found0 = out.index0 >= 0;
       found1 = out.index1 >= 0;
-    } else {
-      out.index0 = NearestOnDevice(a, b, 1, SearchPath::kAuto, threads).index.squeeze(1);
-      out.index1 = NearestOnDevice(b, a, 1, SearchPath::kAuto, threads).index.squeeze(1);
     }
   }
   const auto distances = [](const torch::Tensor& from,

@@ -39,6 +39,8 @@ class CompactKdTree {
                float bound2 = std::numeric_limits<float>::infinity()) const;
 
   int64_t size() const { return static_cast<int64_t>(original_.size()); }
+  /// Input rows in the tree's leaf order (tree row -> input row).
+  const std::vector<int64_t>& leaf_order() const { return original_; }
 
  private:
   // Inner node: children at `child` and `child + 1` (allocated as a pair). Leaf: dim = -1 and

@@ -22,18 +22,30 @@ void CheckPoints(const torch::Tensor& t, const char* what) {
   }
 }
 
-// Converts the queries, puts them in Morton order (spatially ordered queries descend the same
-// branches one after another), runs `search(queries, dist2, index, rows)` on blocks of 1,024 rows
-// across the workers, and returns the results in the callers' order.
+// Converts the queries, puts them in a spatial order (spatially ordered queries descend the same
+// branches one after another: `order` when given, else a Morton curve's from 4,096 queries), runs
+// `search(queries, dist2, index, rows)` on blocks of 1,024 rows across the workers, and returns
+// the results in the callers' order.
 template <class Search>
-KnnResult OrderedSearch(const torch::Tensor& queries, int k, int threads, const Search& search) {
+KnnResult OrderedSearch(const torch::Tensor& queries,
+                        int k,
+                        int threads,
+                        const torch::Tensor& given_order,
+                        const Search& search) {
   torch::Tensor q = queries.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   const int64_t n = q.size(0);
   torch::Tensor order;
-  if (n >= 4096) {
+  if (given_order.defined()) {
+    if (given_order.dim() != 1 || given_order.size(0) != n ||
+        given_order.scalar_type() != torch::kInt64) {
+      throw ShapeError("k-NN: query_order must be [" + std::to_string(n) + "] int64, got " +
+                       c10::str(given_order.sizes(), " ", given_order.scalar_type()));
+    }
+    order = given_order.to(torch::kCPU);
+  } else if (n >= 4096) {
     order = detail::MortonOrder(q, 0.25f);
-    q = q.index_select(0, order);
   }
+  if (order.defined()) q = q.index_select(0, order);
   torch::Tensor dist2 = torch::empty({n, k}, torch::kFloat32);
   torch::Tensor index = torch::empty({n, k}, torch::kInt64);
   const float* qp = q.data_ptr<float>();
@@ -80,7 +92,16 @@ KdTree::~KdTree() = default;
 int64_t KdTree::size() const { return impl_->points.size(0); }
 KnnBackend KdTree::backend() const { return impl_->backend; }
 
-KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const {
+torch::Tensor KdTree::LeafOrder() const {
+  if (impl_->backend != KnnBackend::kCompact) return {};
+  const std::vector<int64_t>& rows = impl_->compact->leaf_order();
+  return torch::tensor(rows, torch::kInt64);
+}
+
+KnnResult KdTree::Query(const torch::Tensor& queries,
+                        int k,
+                        int threads,
+                        const torch::Tensor& query_order) const {
   CheckPoints(queries, "queries");
   if (k < 1 || k > size()) {
     throw ShapeError("k-NN: k = " + std::to_string(k) + " must be in [1, " +
@@ -93,13 +114,13 @@ KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const 
   }
   if (impl_->backend == KnnBackend::kCompact) {
     return OrderedSearch(
-        queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+        queries, k, threads, query_order, [&](const float* q, float* d, int64_t* i, int64_t rows) {
           for (int64_t r = 0; r < rows; ++r)
             impl_->compact->Query(q + r * 3, k, d + r * k, i + r * k);
         });
   }
   return OrderedSearch(
-      queries, k, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+      queries, k, threads, query_order, [&](const float* q, float* d, int64_t* i, int64_t rows) {
         const auto n = static_cast<std::size_t>(rows), kk = static_cast<std::size_t>(k);
         std::vector<std::size_t> found(n * kk);
         flann::Matrix<float> query(const_cast<float*>(q), n, 3);
@@ -112,7 +133,10 @@ KnnResult KdTree::Query(const torch::Tensor& queries, int k, int threads) const 
       });
 }
 
-KnnResult KdTree::NearestWithin(const torch::Tensor& queries, double max_dist2, int threads) const {
+KnnResult KdTree::NearestWithin(const torch::Tensor& queries,
+                                double max_dist2,
+                                int threads,
+                                const torch::Tensor& query_order) const {
   CheckPoints(queries, "queries");
   if (size() == 0 || impl_->backend == KnnBackend::kFlann) {
     if (size() == 0) {
@@ -120,7 +144,7 @@ KnnResult KdTree::NearestWithin(const torch::Tensor& queries, double max_dist2, 
       return {torch::full({n, 1}, std::numeric_limits<float>::infinity()),
               torch::full({n, 1}, -1, torch::kInt64)};
     }
-    KnnResult r = Query(queries, 1, threads);
+    KnnResult r = Query(queries, 1, threads, query_order);
     const torch::Tensor far = r.dist2 > max_dist2;
     r.dist2.masked_fill_(far, std::numeric_limits<float>::infinity());
     r.index.masked_fill_(far, -1);
@@ -129,7 +153,7 @@ KnnResult KdTree::NearestWithin(const torch::Tensor& queries, double max_dist2, 
   const float bound =
       static_cast<float>(std::min<double>(max_dist2, std::numeric_limits<float>::max()));
   return OrderedSearch(
-      queries, 1, threads, [&](const float* q, float* d, int64_t* i, int64_t rows) {
+      queries, 1, threads, query_order, [&](const float* q, float* d, int64_t* i, int64_t rows) {
         for (int64_t r = 0; r < rows; ++r) impl_->compact->Nearest(q + r * 3, d + r, i + r, bound);
       });
 }

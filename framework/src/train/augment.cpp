@@ -2,7 +2,7 @@
 
 #include <torch/torch.h>
 
-#include <algorithm>
+#include "teflow/core/normal_noise.hpp"
 
 namespace teflow {
 namespace {
@@ -12,15 +12,12 @@ torch::Tensor Signs(const AugmentDraw& d) {
   return torch::tensor({d.flip_x ? -1.0F : 1.0F, d.flip_y ? -1.0F : 1.0F, 1.0F}, torch::kFloat32);
 }
 
-// [N, 3] clipped Gaussian noise from `rng`. (A faster generator was tried and taken out: runs
-// trained with it scored worse; docs/experiments.md.)
-torch::Tensor Jitter(int64_t n, const AugmentSection& a, std::mt19937_64& rng) {
+// [N, 3] clipped Gaussian noise from `rng`: the draws of std::normal_distribution<double>
+// (teflow/core/normal_noise.hpp). A generator with other draws was tried and taken out (runs
+// trained with it scored worse, docs/experiments-history.md), so these stay the standard ones.
+torch::Tensor Jitter(int64_t n, const AugmentSection& a, Mt19937_64& rng) {
   torch::Tensor noise = torch::empty({n, 3}, torch::kFloat32);
-  float* v = noise.data_ptr<float>();
-  std::normal_distribution<double> normal(0.0, a.jitter_sigma());
-  const double clip = a.jitter_clip();
-  for (int64_t i = 0; i < n * 3; ++i)
-    v[i] = static_cast<float>(std::clamp(normal(rng), -clip, clip));
+  FillClippedNormal(rng, a.jitter_sigma(), a.jitter_clip(), noise.data_ptr<float>(), n * 3);
   return noise;
 }
 
@@ -43,7 +40,7 @@ torch::Tensor Vectors(const torch::Tensor& v, const torch::Tensor& signs) {
 
 }  // namespace
 
-AugmentDraw AugmentWindow(Window& window, const AugmentSection& a, std::mt19937_64& rng) {
+AugmentDraw AugmentWindow(Window& window, const AugmentSection& a, Mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   AugmentDraw d;
   if (unit(rng) < a.height_p())

@@ -78,7 +78,7 @@ Batch BuildBatch(const TrainJob& job,
       static_cast<uint64_t>(t.seed()), static_cast<uint64_t>(epoch), static_cast<uint64_t>(b)};
   if (plan.world > 1) seed_words.push_back(static_cast<uint64_t>(plan.rank));
   std::seed_seq augment_seed(seed_words.begin(), seed_words.end());
-  std::mt19937_64 augment_rng(augment_seed);
+  Mt19937_64 augment_rng(augment_seed);
   Batch windows;
   for (const std::size_t i : RankBatch(order, b, plan.batch, plan.rank, plan.world)) {
     const Sample& s = plan.samples[i];

@@ -17,9 +17,10 @@
 namespace teflow {
 
 /// `requested` worker threads, or every core when `requested` <= 0 (at least 1).
+/// (The core count is read once: std::thread::hardware_concurrency reads /sys on every call.)
 inline int WorkerCount(int64_t requested) {
-  return requested > 0 ? static_cast<int>(requested)
-                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  static const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return requested > 0 ? static_cast<int>(requested) : cores;
 }
 
 /// Runs body(worker, begin, end) over [0, n) in blocks of `block` items handed out through an

@@ -39,12 +39,24 @@ class TEFLOW_API KdTree {
 
   /// k nearest indexed points of every query ([N, 3]). Throws ShapeError for bad shapes, k > M
   /// or (compact back end) k > 64.
-  KnnResult Query(const torch::Tensor& queries, int k = 1, int threads = 0) const;
+  KnnResult Query(const torch::Tensor& queries,
+                  int k = 1,
+                  int threads = 0,
+                  const torch::Tensor& query_order = torch::Tensor()) const;
   /// The nearest indexed point of every query among those within squared distance `max_dist2`
   /// (the search prunes everything farther from the start, so far queries are cheap): [N, 1]
   /// results, index -1 and dist2 +inf where no point is that close. Any back end (FLANN: an exact
   /// 1-NN, then the bound applied).
-  KnnResult NearestWithin(const torch::Tensor& queries, double max_dist2, int threads = 0) const;
+  KnnResult NearestWithin(const torch::Tensor& queries,
+                          double max_dist2,
+                          int threads = 0,
+                          const torch::Tensor& query_order = torch::Tensor()) const;
+  /// Rows of the indexed points in the tree's leaf order ([M] int64, spatially coherent; compact
+  /// back end, undefined for FLANN). Searching the same cloud's points in another tree, pass it as
+  /// `query_order` (above, and Query): the queries are then taken in that order instead of being
+  /// sorted along a Morton curve first (any permutation of the query rows is accepted; the
+  /// results are the same in every order).
+  torch::Tensor LeafOrder() const;
   int64_t size() const;
   KnnBackend backend() const;
 

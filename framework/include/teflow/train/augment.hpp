@@ -17,9 +17,9 @@
 #pragma once
 
 #include <cstdint>
-#include <random>
 
 #include "teflow/core/export.hpp"
+#include "teflow/core/random_engine.hpp"
 #include "teflow/data/batch.hpp"
 #include "teflow/train/train_options.hpp"
 
@@ -32,9 +32,10 @@ struct TEFLOW_API AugmentDraw {
 };
 
 /// Augments `window` in place (new tensors for every changed field); `rng` gives every draw,
-/// including the jitter noise, so a seed reproduces the augmentation exactly.
+/// including the jitter noise, so a seed reproduces the augmentation exactly (the draws are those
+/// of std::mt19937_64 and <random>'s distributions seeded alike).
 TEFLOW_API AugmentDraw AugmentWindow(Window& window,
                                      const AugmentSection& augment,
-                                     std::mt19937_64& rng);
+                                     Mt19937_64& rng);
 
 }  // namespace teflow
