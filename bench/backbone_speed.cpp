@@ -177,12 +177,13 @@ int main(int argc, char** argv) {
   for (const auto& p : model->parameters()) params += p.numel();
   const double after_model = PeakMiB();
   std::printf(
-      "backbone/%s, %s configuration %s: %lld parameters; %d window(s) of the %s preset: %lld "
-      "points at t, %zu other frames each; %d threads; kernels: %s\n",
+      "backbone/%s, %s configuration %s: %lld parameters in %zu tensors; %d window(s) of the %s "
+      "preset: %lld points at t, %zu other frames each; %d threads; kernels: %s\n",
       backbone.c_str(),
       config.c_str(),
       options.ToFlow().c_str(),
       static_cast<long long>(params),
+      model->parameters().size(),
       batch_size,
       preset.c_str(),
       static_cast<long long>(points),

@@ -105,6 +105,7 @@ add_library(teflow_core SHARED
   src/train/checkpoint.cpp
   src/train/lr_schedule.cpp
   src/train/optimizer_factory.cpp
+  src/train/fused_adam.cpp
   src/train/observers/train_observer.cpp
   src/train/observers/metrics_log.cpp
   src/train/observers/validator.cpp

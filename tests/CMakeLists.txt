@@ -69,6 +69,7 @@ teflow_test(test_framework SOURCES
   train/test_schedule.cpp
   train/test_augment.cpp
   train/test_objective.cpp
+  train/test_fused_adam.cpp
   train/test_step_profile.cpp
   train/test_model_file.cpp
   train/test_train_loop.cpp)

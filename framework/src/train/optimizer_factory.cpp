@@ -2,6 +2,7 @@
 
 #include <torch/optim.h>
 
+#include "fused_adam.hpp"
 #include "teflow/core/named_factory.hpp"
 
 namespace teflow {
@@ -14,7 +15,7 @@ const Factory& Optimizers() {
       "train.optimizer",
       {{"adam",
         [](const std::vector<torch::Tensor>& p, double lr) {
-          return std::make_unique<torch::optim::Adam>(p, torch::optim::AdamOptions(lr));
+          return std::make_unique<FusedAdam>(p, torch::optim::AdamOptions(lr));
         }},
        {"adamw", [](const std::vector<torch::Tensor>& p, double lr) {
           return std::make_unique<torch::optim::AdamW>(p, torch::optim::AdamWOptions(lr));

@@ -1,6 +1,8 @@
 // teflow/train/optimizer_factory.hpp — the optimizer that train.optimizer names.
 //
-//   adam   torch::optim::Adam  (lr; betas 0.9, 0.999; eps 1e-8; no weight decay)
+//   adam   torch::optim::Adam  (lr; betas 0.9, 0.999; eps 1e-8; no weight decay), its update
+//          fused into one pass over every parameter (src/train/fused_adam.hpp; Adam's state,
+//          so checkpoints load into either)
 //   adamw  torch::optim::AdamW (lr; betas 0.9, 0.999; eps 1e-8; weight decay 0.01)
 //
 // The trainer sets the learning rate of every parameter group once per epoch
