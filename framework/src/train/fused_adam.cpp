@@ -45,7 +45,14 @@ torch::Tensor FusedAdam::step(LossClosure closure) {
     const auto& o = static_cast<const torch::optim::AdamOptions&>(group.options());
     if (o.amsgrad() || o.weight_decay() != 0) return torch::optim::Adam::step(std::move(closure));
     for (const torch::Tensor& p : group.params()) {
-      if (p.grad().defined() && (!Fusable(p) || !Fusable(p.grad())))
+      if (!p.grad().defined()) continue;
+      const auto found = state_.find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+      const auto* state =
+          found == state_.end()
+              ? nullptr
+              : static_cast<const torch::optim::AdamParamState*>(found->second.get());
+      if (!Fusable(p) || !Fusable(p.grad()) ||
+          (state != nullptr && (!Fusable(state->exp_avg()) || !Fusable(state->exp_avg_sq()))))
         return torch::optim::Adam::step(std::move(closure));
     }
   }
@@ -71,10 +78,6 @@ torch::Tensor FusedAdam::step(LossClosure closure) {
         found = state_.emplace(key, std::move(fresh)).first;
       }
       auto& state = static_cast<torch::optim::AdamParamState&>(*found->second);
-      if (!Fusable(state.exp_avg()) || !Fusable(state.exp_avg_sq())) {  // e.g. loaded otherwise
-        state.exp_avg(state.exp_avg().to(torch::kCPU, torch::kFloat32).contiguous());
-        state.exp_avg_sq(state.exp_avg_sq().to(torch::kCPU, torch::kFloat32).contiguous());
-      }
       state.step(state.step() + 1);
       const double beta1 = std::get<0>(o.betas()), beta2 = std::get<1>(o.betas());
       const double correction1 = 1 - std::pow(beta1, static_cast<double>(state.step()));

@@ -9,8 +9,8 @@
 // every float32 parameter is updated in one parallel loop, in float arithmetic in the order
 // above (equal to LibTorch's within float rounding: tests/train/test_fused_adam.cpp). The state is
 // Adam's own (AdamParamState under the same keys), so checkpoints load into either. Weight
-// decay, AMSGrad, sparse gradients or parameters that are not contiguous float32 CPU tensors
-// take Adam::step unchanged.
+// decay, AMSGrad, sparse gradients or parameters (or moments) that are not contiguous float32 CPU
+// tensors take Adam::step unchanged.
 #pragma once
 
 #include <torch/optim/adam.h>
