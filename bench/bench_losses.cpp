@@ -17,7 +17,10 @@
 #include "teflow/core/registry.hpp"
 #include "teflow/data/synth.hpp"
 #include "teflow/data/window_builder.hpp"
+#include "teflow/geometry/ball_query.hpp"
 #include "teflow/geometry/chamfer.hpp"
+#include "teflow/geometry/knn.hpp"
+#include "teflow/losses/instance_mask_terms.hpp"
 #include "teflow/losses/temporal_ensembling.hpp"
 #include "teflow/run/label_stage.hpp"
 #include "teflow/run/session.hpp"
@@ -80,6 +83,63 @@ BENCHMARK(TeflowLossForwardBackward)
     ->Args({1, 3})
     ->Args({1, 4})
     ->Unit(benchmark::kMillisecond);
+
+// SemanticFlow's mask terms alone (teflow/losses/instance_mask_terms.hpp) on the cpu window:
+// random softmax masks of K = 64 slots and a small random flow, forward and backward. Argument:
+// 0 rigid, 1 smoothness, 2 mask focal, 3 background focal, 4 foreground consistency.
+void InstanceMaskTermForwardBackward(benchmark::State& state) {
+  const teflow::Batch batch = LabelledWindow("cpu");
+  const teflow::Window& w = batch.windows[0];
+  const int64_t n = w.points.size(0);
+  torch::manual_seed(3);
+  const torch::Tensor logits0 = torch::randn({n, 64}) * 2, init = torch::randn({n, 3}) * 0.05;
+  const torch::Tensor labels = teflow::InstanceSlotLabels(w, 64);
+  static const char* kNames[] = {"rigid", "smooth", "mask", "bf_mask", "fg_consistent"};
+  state.SetLabel(kNames[state.range(0)]);
+  for (auto _ : state) {
+    torch::Tensor logits = logits0.clone().requires_grad_(true);
+    torch::Tensor flow = init.clone().requires_grad_(true);
+    const torch::Tensor m = torch::softmax(logits, 1);
+    torch::Tensor value;
+    switch (state.range(0)) {
+      case 0:
+        value = teflow::RigidMaskTerm(w.points, flow, m);
+        break;
+      case 1:
+        value = teflow::MaskSmoothnessTerm(w.points, m);
+        break;
+      case 2:
+        value = teflow::MaskFocalTerm(m, labels);
+        break;
+      case 3:
+        value = teflow::BackgroundFocalTerm(m, labels);
+        break;
+      default:
+        value = teflow::ForegroundConsistencyTerm(w.points, m);
+        break;
+    }
+    (value + flow.sum() * 0).backward();
+    benchmark::DoNotOptimize(logits.grad().data_ptr());
+  }
+  state.counters["points"] = static_cast<double>(n);
+}
+BENCHMARK(InstanceMaskTermForwardBackward)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
+
+// The smoothness term's neighbour searches alone on the same window: 0 = the 32 nearest
+// (teflow::NearestNeighbors), 1 = the ball query (first 64 within 2 m, teflow::BallQuery).
+void SmoothnessNeighbourSearch(benchmark::State& state) {
+  const teflow::Batch batch = LabelledWindow("cpu");
+  const torch::Tensor p = batch.windows[0].points;
+  for (auto _ : state) {
+    if (state.range(0) == 0) {
+      benchmark::DoNotOptimize(teflow::NearestNeighbors(p, p, 32).index.data_ptr());
+    } else {
+      benchmark::DoNotOptimize(teflow::BallQuery(p, p, 2.0, 64).data_ptr());
+    }
+  }
+  state.SetLabel(state.range(0) == 0 ? "knn 32" : "ball 2 m, 64");
+}
+BENCHMARK(SmoothnessNeighbourSearch)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 
 // One chamfer of the loss alone: frame t moved by o·f against frame t+o of the av2 window
 // (argument: the frame's position in Window::frames, 0 = t+1, 1 = t−1, ...), forward + backward.

@@ -1,25 +1,27 @@
 # Comparison with the baselines of tab:big_av2 that teflow implements, each on its own network or
 # solver: the ego-motion flow, the optimisation baselines (FastNSF, NSFP, ICP-Flow: solver plugins
 # fitted per frame pair at test time, no training stage), ZeroFlow (a teacher's flows distilled into
-# FastFlow3D; the paper's teacher is NSFP, here ICP-Flow except on the paper profile), SeFlow on
-# DeFlow (two frames), VoteFlow on its own network (two), SeFlow++ on DeFlow++ (three) and TeFlow
-# on DeltaFlow (five) with the main job's recipe, and the paper-literal TeFlow as its own row. Not
-# implemented yet: the SemanticFlow row. The same feed-forward methods on one backbone (DeltaFlow), as the paper's
-# tab:frame compares them: compare_baselines_deltaflow.yaml.
+# FastFlow3D; the paper's teacher is NSFP, here ICP-Flow except on the paper profile), SemanticFlow
+# on its own network (two frames; its masks reach its loss as the backbone's extra output), SeFlow
+# on DeFlow (two), VoteFlow on its own network (two), SeFlow++ on DeFlow++ (three) and TeFlow on
+# DeltaFlow (five) with the main job's recipe, and the paper-literal TeFlow as its own row. The
+# same feed-forward methods on one backbone (DeltaFlow), as the paper's tab:frame compares them:
+# compare_baselines_deltaflow.yaml.
 #   teflow-run experiments/compare_baselines.yaml [--profile baselines|smoke|cpu|paper]
 # The `baselines` profile extends the cpu profile (its data, training and each model's cpu size)
 # with 4 epochs instead of 6, and scores every row on the same 8 val frames (t >= 3, spread evenly
 # over the val scenes), so the solvers (minutes per frame on 2 cores) fit beside the learned rows
-# within an hour (timings: docs/experiments.md).
+# in about an hour (66 minutes with the SemanticFlow row; timings: docs/experiments.md).
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
   name: compare_baselines
-  title: Baselines of tab:big_av2 on their own networks (ego-motion, FastNSF, NSFP, ICP-Flow, ZeroFlow, SeFlow, VoteFlow, SeFlow++, TeFlow)
+  title: Baselines of tab:big_av2 on their own networks (ego-motion, FastNSF, NSFP, ICP-Flow, ZeroFlow, SemanticFlow, SeFlow, VoteFlow, SeFlow++, TeFlow)
   paper_table: tab:big_av2
   description: >
     The same data and evaluator for every row; solvers fit each evaluated pair, the feed-forward
-    rows train their published network (FastFlow3D, DeFlow, VoteFlow, DeFlow++, DeltaFlow) at its size for
+    rows train their published network (FastFlow3D, SemanticFlow's DeFlow, DeFlow, VoteFlow, DeFlow++,
+    DeltaFlow) at its size for
     the profile, with their own supervisor and number of frames. Paper numbers:
     Argoverse 2 test leaderboard; Three-way EPE converted from cm to m, runtime per sequence
     (about 157 frames, the paper's GPUs) in seconds. The runtime column here is 157 times the
@@ -42,7 +44,7 @@ experiment:
 profiles:
   baselines:                      # the cpu profile (base/profiles.yaml), every row on 8 val frames
     extends: cpu
-    train.epochs: 4               # 1872 steps: the whole file, VoteFlow's row included, within an hour on 2 cores
+    train.epochs: 4               # 1872 steps: the whole file about 66 min on 2 cores (docs/experiments.md)
     train.scheduler.step_size: 3  # the lr halves for the last epoch
     eval.max_frames: 8
     eval.first_frame: 3           # TeFlow's history: every row scores the same 8 frames
@@ -96,6 +98,20 @@ variants:
             threeway_epe.epe_bs: 0.0131, bucketed_epe.dynamic.mean: 0.439, bucketed_epe.dynamic.car: 0.238,
             bucketed_epe.dynamic.other_vehicles: 0.258, bucketed_epe.dynamic.pedestrian: 0.808,
             bucketed_epe.dynamic.wheeled_vru: 0.452, runtime.seconds_per_157_frames: 5.4}
+  semanticflow:
+    description: >-
+      SemanticFlow on its own network (DeFlow with a mask head of 64 instance slots), 2 frames, 2
+      GRU steps as its README's run, trained with its own loss (SeFlow's terms plus the rigid,
+      smoothness and mask terms on the instance masks the backbone passes to the supervisor), with
+      the profile's training like every row (at this budget its flow stays at zero; at its
+      reference's lr 2e-4 it scores worse: docs/experiments.md)
+    replace:
+      model: {name: semanticflow, options: {num_iters: 2}}
+      supervisor: {name: semanticflow, options: {}}
+    paper: {threeway_epe.three_way: 0.0469, threeway_epe.epe_fd: 0.1226, threeway_epe.epe_fs: 0.0141,
+            threeway_epe.epe_bs: 0.0040, bucketed_epe.dynamic.mean: 0.331, bucketed_epe.dynamic.car: 0.210,
+            bucketed_epe.dynamic.other_vehicles: 0.310, bucketed_epe.dynamic.pedestrian: 0.524,
+            bucketed_epe.dynamic.wheeled_vru: 0.279}
   seflow:
     description: SeFlow (ECCV 2024) on DeFlow, 2 frames, 2 GRU steps as its reference run
     replace:

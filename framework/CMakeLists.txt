@@ -66,6 +66,7 @@ add_library(teflow_core SHARED
   src/api/metric.cpp
   src/api/segmenter.cpp
   src/api/backbone.cpp
+  src/api/extra_outputs.cpp
   src/api/solver.cpp
   src/api/window_needs.cpp
   src/data/scene.cpp
@@ -121,6 +122,7 @@ add_library(teflow_core SHARED
   src/run/report.cpp
   src/geometry/rigid.cpp
   src/geometry/knn.cpp
+  src/geometry/ball_query.cpp
   src/geometry/device_nearest.cpp
   src/eval/evaluator.cpp
   src/eval/eval_report.cpp
@@ -144,6 +146,7 @@ add_library(teflow_core SHARED
   src/nn/point_head.cpp
   src/nn/pillar_unet.cpp
   src/nn/dense_pillars.cpp
+  src/nn/point_gru_decoder.cpp
   src/nn/pillar_voting.cpp
   src/nn/conv_profile.cpp
   src/cluster/mutual_reachability_mst.cpp
@@ -153,6 +156,7 @@ add_library(teflow_core SHARED
   src/losses/window_labels.cpp
   src/losses/moved_cluster_target.cpp
   src/losses/seflow_terms.cpp
+  src/losses/instance_mask_terms.cpp
   src/run/experiment.cpp
   src/run/model_sizes.cpp
   src/run/targets_stage.cpp

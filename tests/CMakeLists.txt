@@ -72,7 +72,8 @@ teflow_test(test_framework SOURCES
   train/test_fused_adam.cpp
   train/test_step_profile.cpp
   train/test_model_file.cpp
-  train/test_train_loop.cpp)
+  train/test_train_loop.cpp
+  train/test_extra_outputs.cpp)
 teflow_test(test_data SOURCES
   data/test_window_builder.cpp
   data/test_kitti.cpp
@@ -86,10 +87,12 @@ teflow_test(test_data SOURCES
 add_dependencies(test_data teflow_segmenter_dufomap teflow_segmenter_hdbscan)
 target_include_directories(test_data SYSTEM PRIVATE ${TEFLOW_HDF5_INCLUDE})
 target_link_libraries(test_data PRIVATE ${TEFLOW_HDF5_LIBRARY})
-teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_device_nearest.cpp geometry/test_voxel.cpp geometry/test_distance_transform.cpp)
+teflow_test(test_geometry SOURCES geometry/test_knn_chamfer.cpp geometry/test_device_nearest.cpp geometry/test_voxel.cpp geometry/test_distance_transform.cpp geometry/test_ball_query.cpp)
 teflow_test(test_nn SOURCES nn/test_sparse_conv.cpp nn/test_fused_conv.cpp nn/test_batch_norm_relu.cpp nn/test_encoders.cpp nn/test_pillar_unet.cpp nn/test_pillar_voting.cpp)
 teflow_test(test_cluster SOURCES cluster/test_hdbscan.cpp)
-teflow_test(test_losses SOURCES losses/test_temporal_ensembling.cpp)
+teflow_test(test_losses SOURCES losses/test_temporal_ensembling.cpp losses/test_instance_mask_terms.cpp)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)  # the independent Kabsch of test_instance_mask_terms
+target_link_libraries(test_losses PRIVATE Eigen3::Eigen)
 teflow_test(test_eval SOURCES eval/test_evaluator.cpp eval/test_evaluate_backbone.cpp eval/test_evaluate_solver.cpp
   eval/test_target_quality.cpp)
 add_dependencies(test_eval teflow_metric_threeway_epe teflow_metric_bucketed_epe teflow_metric_range_epe)
@@ -109,7 +112,8 @@ teflow_test(test_cli SOURCES integration/test_cli.cpp)
 add_dependencies(test_cli teflow_run teflow_main teflow_backbone_deltaflow teflow_supervisor_flow_magnitude teflow_supervisor_teflow
   teflow_supervisor_seflow teflow_supervisor_seflowpp teflow_metric_threeway_epe
   teflow_metric_bucketed_epe teflow_metric_range_epe teflow_segmenter_dufomap teflow_segmenter_hdbscan
-  teflow_segmenter_ground_truth teflow_supervisor_deflow teflow_supervisor_smoothness)
+  teflow_segmenter_ground_truth teflow_supervisor_deflow teflow_supervisor_smoothness
+  teflow_backbone_deflow teflow_backbone_semanticflow teflow_supervisor_semanticflow)
 
 # ---- every shipped experiment end to end under the smoke profile (labels, training, evaluation,
 # report), each in its own output and cache folder so they can run in parallel

@@ -322,7 +322,7 @@ TEST(Experiment, EveryShippedExperimentResolvesForEveryProfile) {
       {"ablate_loss", 5, "all", 0.265},
       {"ablate_dcls", 3, "both", 0.265},
       {"ablate_backbone", 2, "deltaflow", 0.265},
-      {"compare_baselines", 10, "teflow", 0.205},
+      {"compare_baselines", 11, "teflow", 0.205},
       {"compare_baselines_deltaflow", 4, "teflow", 0.205}};
   for (const auto& [name, count, reference, mean] : shipped) {
     for (const char* profile : {"smoke", "cpu", "paper"}) {

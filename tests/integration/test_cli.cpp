@@ -229,6 +229,25 @@ TEST(Cli, NprocTwoWithSyncBatchNormTrainsAndSaysSo) {
   EXPECT_EQ(one.output.find("batch norm synchronised over"), std::string::npos) << one.output;
 }
 
+// A supervisor reading an extra output the backbone lacks (SemanticFlow's loss on DeFlow) stops
+// the run before any data, labels or training, naming the output, the backbone and the variant.
+TEST(Cli, ASupervisorNeedingAnExtraOutputTheBackboneLacksStopsTheRunAtOnce) {
+  const fs::path dir = TempDir("extra_output_missing");
+  const Result r = RunCommand(
+      std::string(TEFLOW_RUN_BINARY) + " " + TEFLOW_SOURCE_DIR +
+      "/experiments/compare_baselines.yaml --profile smoke --only semanticflow --replace "
+      "'model={name: deflow}' --set runtime.output_dir=" +
+      (dir / "out").string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("variant semanticflow"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("extra output(s) 'instance_masks', which backbone/deflow does not "
+                          "produce (it produces none)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("stage labels"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out" / "compare_baselines" / "semanticflow" / "config.yaml"));
+}
+
 // Solver variants on 2 ranks: each solves its share of the frames (7 of them, so the last round is
 // partial), rank 0 scores them all: the numbers of one process.
 TEST(Cli, NprocTwoSharesTheSolverFramesAndScoresThemAsOneProcess) {

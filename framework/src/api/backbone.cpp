@@ -19,6 +19,14 @@ BackboneNeeds BackboneNeeds::ForFrames(int64_t num_frames, std::vector<double> r
   return needs;
 }
 
+std::vector<std::string> Backbone::ExtraOutputNames() const { return {}; }
+
+BackboneOutputs Backbone::ForwardWithExtras(const Batch& batch) {
+  BackboneOutputs out;
+  out.flow = Forward(batch);
+  return out;
+}
+
 torch::Device Backbone::ParameterDevice() const {
   const auto params = parameters();
   return params.empty() ? torch::Device(torch::kCPU) : params.front().device();

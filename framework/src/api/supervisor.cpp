@@ -16,6 +16,21 @@ Supervision Supervisor::Inspect(const Batch& batch, const std::vector<torch::Ten
   return out;
 }
 
+std::vector<LossTerm> Supervisor::ComputeWithExtras(const Batch& batch,
+                                                    const std::vector<torch::Tensor>& flow,
+                                                    const ExtraOutputs& /*extras*/) {
+  return Compute(batch, flow);
+}
+
+Supervision Supervisor::InspectWithExtras(const Batch& batch,
+                                          const std::vector<torch::Tensor>& flow,
+                                          const ExtraOutputs& extras) {
+  if (Needs().extra_outputs.empty()) return Inspect(batch, flow);
+  Supervision out;  // a reader of extras that does not inspect: its terms, no cluster records
+  out.terms = ComputeWithExtras(batch, flow, extras);
+  return out;
+}
+
 std::vector<ClusterSupervision> Supervisor::Targets(const Batch& batch,
                                                     const std::vector<torch::Tensor>& flow) {
   return Inspect(batch, flow).clusters;

@@ -16,6 +16,7 @@
 #include "teflow/api/segmenter.hpp"
 #include "teflow/api/solver.hpp"
 #include "teflow/api/supervisor.hpp"
+#include "teflow/api/window_needs.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/files.hpp"
 #include "teflow/core/log.hpp"
@@ -92,6 +93,22 @@ std::vector<MetricRequest> ValidationMetrics(const std::string& monitor,
   for (const MetricRequest& m : metrics)
     if (m.name == name) return {m};
   return {MetricRequest{name}};
+}
+
+// A supervisor that reads extra outputs of the backbone (SupervisorNeeds::extra_outputs) is
+// refused here, before the data and labels stages, when the variant's backbone lacks one.
+void CheckExtraOutputs(const VariantPlan& v, const Registry& registry) {
+  const ExperimentConfig& c = v.config;
+  if (IsSolverVariant(c, registry)) return;
+  const SupervisorNeeds needs =
+      CreateObjective(registry, ObjectiveParts(c.supervisor(), v.tree))->Needs();
+  if (needs.extra_outputs.empty()) return;
+  const auto backbone =
+      registry.Create<Backbone>(c.model().name(), c.model().options(), Where(v.tree, "model.name"));
+  RequireExtraOutputs(*backbone,
+                      "backbone/" + c.model().name(),
+                      needs,
+                      "variant " + v.name + " (" + Where(v.tree, "supervisor.name") + ")");
 }
 
 // Whether the variant's objective reads labels.
@@ -698,7 +715,10 @@ int RunExperiment(const ExperimentPlan& plan,
   const bool evaluate_only = !options.evaluate_checkpoint.empty();
   if (evaluate_only) CheckEvaluateOnly(plan, options);
   // Every variant's plugins resolve first: a misspelled name or a bad option fails fast.
-  for (const VariantPlan& v : plan.variants) ResolvePlugins(v, registry);
+  for (const VariantPlan& v : plan.variants) {
+    ResolvePlugins(v, registry);
+    CheckExtraOutputs(v, registry);
+  }
   // Ranks other than 0 wait until rank 0 has written the configurations and the data (a rank 0
   // that fails ends the wait at once), then read the caches; all ranks share the labelling.
   if (lead) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "teflow/api/backbone.hpp"
+#include "teflow/api/window_needs.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
 #include "teflow/core/number_text.hpp"
@@ -123,17 +124,24 @@ SuperviseResult RunSupervise(const SuperviseRequest& request) {
   result.points = w.points.size(0);
   result.dynamic_points = DynamicClusterMask(w).sum().item<int64_t>();
   for (const WindowFrame& f : w.frames) result.frame_offsets.push_back(f.offset);
-  std::vector<torch::Tensor> flow;
+  BackboneOutputs outputs;
   if (!request.checkpoint.empty()) {
+    RequireExtraOutputs(*backbone, "backbone/" + backbone_name, supervisor->Needs(), "supervise");
     torch::NoGradGuard no_grad;
-    flow = backbone->Forward(batch);
-    flow.front() = flow.front().to(torch::kCPU, torch::kFloat32);
+    outputs = backbone->ForwardWithExtras(batch);
+    outputs.flow.front() = outputs.flow.front().to(torch::kCPU, torch::kFloat32);
+    for (auto& [name, per_window] : outputs.extras) per_window.front() = per_window.front().cpu();
     result.prediction = "backbone/" + backbone_name + " from " + request.checkpoint;
   } else {
-    flow = {torch::zeros({result.points, 3})};
+    if (!supervisor->Needs().extra_outputs.empty()) {
+      throw ConfigError("supervise: the supervisor reads the backbone's extra outputs (" +
+                        supervisor->Needs().extra_outputs.front() +
+                        "), which only a trained backbone predicts: pass --checkpoint");
+    }
+    outputs.flow = {torch::zeros({result.points, 3})};
     result.prediction = "zero (the start of training)";
   }
-  result.supervision = supervisor->Inspect(batch, flow);
+  result.supervision = supervisor->InspectWithExtras(batch, outputs.flow, outputs.extras);
   return result;
 }
 

@@ -33,6 +33,11 @@ class ComposedSupervisor final : public Supervisor {
                           "'); a window carries one (Window::stored_flow)");
       }
       if (!n.stored_flow.empty()) merged.stored_flow = n.stored_flow;
+      for (const std::string& name : n.extra_outputs) {
+        if (std::find(merged.extra_outputs.begin(), merged.extra_outputs.end(), name) ==
+            merged.extra_outputs.end())
+          merged.extra_outputs.push_back(name);
+      }
     }
     std::sort(merged.frames.begin(), merged.frames.end());
     merged.frames.erase(std::unique(merged.frames.begin(), merged.frames.end()),
@@ -42,16 +47,28 @@ class ComposedSupervisor final : public Supervisor {
 
   std::vector<LossTerm> Compute(const Batch& batch,
                                 const std::vector<torch::Tensor>& flow) override {
+    return ComputeWithExtras(batch, flow, {});
+  }
+
+  std::vector<LossTerm> ComputeWithExtras(const Batch& batch,
+                                          const std::vector<torch::Tensor>& flow,
+                                          const ExtraOutputs& extras) override {
     std::vector<LossTerm> terms;
     for (std::size_t p = 0; p < parts_.size(); ++p)
-      Append(p, parts_[p]->Compute(batch, flow), terms);
+      Append(p, parts_[p]->ComputeWithExtras(batch, flow, extras), terms);
     return terms;
   }
 
   Supervision Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow) override {
+    return InspectWithExtras(batch, flow, {});
+  }
+
+  Supervision InspectWithExtras(const Batch& batch,
+                                const std::vector<torch::Tensor>& flow,
+                                const ExtraOutputs& extras) override {
     Supervision out;
     for (std::size_t p = 0; p < parts_.size(); ++p) {
-      Supervision part = parts_[p]->Inspect(batch, flow);
+      Supervision part = parts_[p]->InspectWithExtras(batch, flow, extras);
       Append(p, std::move(part.terms), out.terms);
       for (ClusterSupervision& c : part.clusters) out.clusters.push_back(std::move(c));
     }

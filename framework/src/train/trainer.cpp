@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <random>
 
+#include "teflow/api/window_needs.hpp"
 #include "teflow/core/blas_threads.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/log.hpp"
@@ -102,13 +103,14 @@ StepEvent ForwardSuperviseStep(Backbone& backbone,
                                StepTimer& timer) {
   optimizer.zero_grad();
   if (averager) averager->BeginStep();
-  std::vector<torch::Tensor> flow;
+  BackboneOutputs outputs;
   {
     sparse::SyncBatchNormScope scope(plan.sync_batch_norm ? plan.group : nullptr);
-    flow = backbone.Forward(windows);
+    outputs = backbone.ForwardWithExtras(windows);
   }
+  const std::vector<torch::Tensor>& flow = outputs.flow;
   timer.Lap("forward");
-  const std::vector<LossTerm> terms = supervisor.Compute(windows, flow);
+  const std::vector<LossTerm> terms = supervisor.ComputeWithExtras(windows, flow, outputs.extras);
   const torch::Tensor loss = TotalLoss(terms);
   const double local_value = loss.item<double>();
   timer.Lap("supervision");
@@ -270,6 +272,11 @@ void LogWindowCache(const WindowCache& cache, const Plan& plan, const std::strin
 TrainResult Train(Backbone& backbone, Supervisor& supervisor, const TrainJob& job) {
   const ScopedBlasThreads one_blas_thread(1);  // teflow/core/blas_threads.hpp says why
   const TrainSection& t = job.train;
+  RequireExtraOutputs(
+      backbone,
+      job.model.name.empty() ? std::string("the backbone") : "backbone/" + job.model.name,
+      supervisor.Needs(),
+      "train");
   const Plan plan = MakePlan(job);
   ModelRecord record = job.model;  // written into best.pt and model.pt
   if (!record.name.empty()) record.window_history = job.window.history();

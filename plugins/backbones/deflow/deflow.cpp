@@ -3,13 +3,12 @@
 //   1–3. the dense pillar trunk (teflow/nn/dense_pillars.hpp) over [t, t+1] (frames: 2, DeFlow)
 //        or [t−1, t, t+1] (frames: 3, DeFlow++): pseudo-images of C channels per frame and the
 //        pillar U-Net → P = F·C channels per pillar;
-//   4. per kept frame-t point: h₀ = [the frames' pseudo-images; the U-Net's output] at its pillar
-//      (2P), x = Linear(3 → P)(point − pillar centre), then num_iters GRU steps
-//        z = σ(W_z [h; x]),  r = σ(W_r [h; x]),  q = tanh(W_q [r ⊙ h; x]),  h ← (1 − z) ⊙ h + z ⊙ q
-//      (W: Linear(3P → 2P) with bias, the reference's 1×1 Conv1d), and the residual flow
-//      Linear(3P → P/2) → GELU → Linear(P/2 → 3) on [h; x] (0 outside the grid).
+//   4. per kept frame-t point: DeFlow's GRU decoder (teflow/nn/point_gru_decoder.hpp) over the
+//      frames' pseudo-images, the U-Net's output and the point's pillar offset, num_iters steps,
+//      and the residual flow (0 outside the grid).
 #include <torch/torch.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +17,7 @@
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
 #include "teflow/nn/dense_pillars.hpp"
+#include "teflow/nn/point_gru_decoder.hpp"
 
 namespace teflow::plugins {
 
@@ -48,13 +48,7 @@ class DeFlow final : public Backbone {
     const std::vector<int> frames =
         options_.frames() == 2 ? std::vector<int>{0, 1} : std::vector<int>{-1, 0, 1};
     trunk_ = register_module("trunk", sparse::DensePillarNet(options_, frames, kOwner));
-    const int64_t p = trunk_->channels();
-    offset_encoder_ = register_module("offset_encoder", torch::nn::Linear(3, p));
-    update_ = register_module("update", torch::nn::Linear(3 * p, 2 * p));
-    reset_ = register_module("reset", torch::nn::Linear(3 * p, 2 * p));
-    candidate_ = register_module("candidate", torch::nn::Linear(3 * p, 2 * p));
-    hidden_ = register_module("hidden", torch::nn::Linear(3 * p, p / 2));
-    output_ = register_module("output", torch::nn::Linear(p / 2, 3));
+    decoder_.emplace(*this, trunk_->channels(), options_.num_iters());
   }
 
   BackboneNeeds Needs() const override {
@@ -63,24 +57,14 @@ class DeFlow final : public Backbone {
 
   std::vector<torch::Tensor> Forward(const Batch& batch) override {
     return trunk_->Decode(batch, [&](const sparse::DensePillarPoints& p) {
-      const torch::Tensor x = offset_encoder_(p.offsets);
-      torch::Tensor h = torch::cat({p.images, p.grid}, 1);
-      for (int64_t i = 0; i < options_.num_iters(); ++i) {
-        const torch::Tensor hx = torch::cat({h, x}, 1);
-        const torch::Tensor z = torch::sigmoid(update_(hx));
-        const torch::Tensor r = torch::sigmoid(reset_(hx));
-        const torch::Tensor q = torch::tanh(candidate_(torch::cat({r * h, x}, 1)));
-        h = (1 - z) * h + z * q;
-      }
-      return output_(torch::gelu(hidden_(torch::cat({h, x}, 1))));
+      return decoder_->Flow(decoder_->State(p));
     });
   }
 
  private:
   Options options_;
   sparse::DensePillarNet trunk_{nullptr};
-  torch::nn::Linear offset_encoder_{nullptr}, update_{nullptr}, reset_{nullptr},
-      candidate_{nullptr}, hidden_{nullptr}, output_{nullptr};
+  std::optional<sparse::PointGruDecoder> decoder_;
 };
 
 }  // namespace teflow::plugins

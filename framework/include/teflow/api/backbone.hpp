@@ -3,14 +3,17 @@
 //
 // A backbone is a torch::nn::Module: parameters() for the optimizer, train()/eval(), save/load
 // through torch::serialize archives, to(device). Inputs may live on the CPU; the backbone moves
-// what it needs to its parameters' device.
+// what it needs to its parameters' device. A backbone may predict more than flow: its extra
+// outputs reach the supervisor through ForwardWithExtras() (teflow/api/extra_outputs.hpp).
 #pragma once
 
 #include <torch/nn/module.h>
 #include <torch/types.h>
 
+#include <string>
 #include <vector>
 
+#include "teflow/api/extra_outputs.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/data/batch.hpp"
 
@@ -42,6 +45,15 @@ class TEFLOW_API Backbone : public torch::nn::Module {
   /// device; points outside the network's grid get 0 (their flow is the pose flow alone).
   /// Throws ShapeError naming the window when a needed frame is missing.
   virtual std::vector<torch::Tensor> Forward(const Batch& batch) = 0;
+
+  /// Names of the extra outputs ForwardWithExtras() fills, e.g. {"instance_masks"}; the default:
+  /// none.
+  virtual std::vector<std::string> ExtraOutputNames() const;
+
+  /// The flow (as Forward()) and every extra output named by ExtraOutputNames(), from one forward
+  /// pass: what the trainer calls. The default: Forward() and no extras. A backbone with extra
+  /// outputs overrides this, and its Forward() returns this call's flow.
+  virtual BackboneOutputs ForwardWithExtras(const Batch& batch);
 
   /// The device of the parameters (CPU for a module without any).
   torch::Device ParameterDevice() const;

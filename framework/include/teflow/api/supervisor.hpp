@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "teflow/api/extra_outputs.hpp"
 #include "teflow/core/export.hpp"
 #include "teflow/core/registry.hpp"
 #include "teflow/data/batch.hpp"
@@ -41,6 +42,10 @@ struct TEFLOW_API SupervisorNeeds {
   /// residual flow; empty = none. A non-empty name makes the label stage run (the chain may produce
   /// it).
   std::string stored_flow;
+  /// Extra outputs of the backbone the supervisor reads (teflow/api/extra_outputs.hpp), e.g.
+  /// {"instance_masks"}: training refuses a backbone that does not name them all in
+  /// Backbone::ExtraOutputNames(). Such a supervisor overrides ComputeWithExtras().
+  std::vector<std::string> extra_outputs;
 
   /// `frames` plus dynamic and cluster labels (what the self-supervised losses need).
   static SupervisorNeeds WithLabels(std::vector<int> frames);
@@ -91,9 +96,23 @@ class TEFLOW_API Supervisor {
   virtual std::vector<LossTerm> Compute(const Batch& batch,
                                         const std::vector<torch::Tensor>& flow) = 0;
 
+  /// Compute() with the backbone's extra outputs (Needs().extra_outputs names the ones it reads):
+  /// what the trainer calls. The default ignores `extras` and returns Compute(); a supervisor that
+  /// reads extra outputs overrides this (and may refuse Compute() without them).
+  virtual std::vector<LossTerm> ComputeWithExtras(const Batch& batch,
+                                                  const std::vector<torch::Tensor>& flow,
+                                                  const ExtraOutputs& extras);
+
   /// Compute() plus, for every dynamic cluster, its candidates, votes, winner and target (for
   /// inspection; slower). The default returns Compute()'s terms and no clusters.
   virtual Supervision Inspect(const Batch& batch, const std::vector<torch::Tensor>& flow);
+
+  /// Inspect() with the backbone's extra outputs (`teflow supervise` with a checkpoint). The
+  /// default returns Inspect() for a supervisor that reads no extra outputs, else
+  /// ComputeWithExtras()'s terms and no cluster records.
+  virtual Supervision InspectWithExtras(const Batch& batch,
+                                        const std::vector<torch::Tensor>& flow,
+                                        const ExtraOutputs& extras);
 
   /// Only the per-cluster records (what the targets stage and `teflow targets` measure): a plugin
   /// may skip the terms that do not shape its targets. The default returns Inspect()'s clusters.

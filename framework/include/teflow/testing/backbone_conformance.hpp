@@ -1,7 +1,8 @@
 // teflow/testing/backbone_conformance.hpp — checks every backbone plugin's test runs (header-only,
 // GoogleTest): output shapes, gradients reaching every parameter from real windows, zero residual
-// outside the grid, determinism and save/load, and the error for a missing frame. The whole suite
-// is one line of a plugin's test file (see TEFLOW_BACKBONE_CONFORMANCE at the end):
+// outside the grid, determinism and save/load, the extra outputs as named, and the error for a
+// missing frame. The whole suite is one line of a plugin's test file (see
+// TEFLOW_BACKBONE_CONFORMANCE at the end):
 //   TEFLOW_BACKBONE_CONFORMANCE(Flow4D, "flow4d", kSmokeOptions);
 #pragma once
 
@@ -35,20 +36,26 @@ inline Batch SynthWindows(int64_t history,
   return batch;
 }
 
-/// Train-mode forward + backward of Σ (flow − 0.3)²: one [N_s, 3] flow per window, and every
-/// parameter with a defined, finite gradient that is non-zero unless its name contains one of
-/// `zero_allowed` (e.g. a bias right before a batch norm, whose gradient is exactly zero).
+/// Train-mode ForwardWithExtras + backward of Σ (flow − 0.3)² + Σ (extra − 0.3)² over the
+/// floating-point extra outputs: one [N_s, 3] flow per window, and every parameter with a
+/// defined, finite gradient that is non-zero unless its name contains one of `zero_allowed` (e.g.
+/// a bias right before a batch norm, whose gradient is exactly zero).
 inline void ExpectGradientsReachEveryParameter(Backbone& model,
                                                const Batch& batch,
                                                const std::vector<std::string>& zero_allowed = {}) {
   model.train();
   model.zero_grad();
-  const auto flow = model.Forward(batch);
+  const BackboneOutputs out = model.ForwardWithExtras(batch);
+  const auto& flow = out.flow;
   ASSERT_EQ(flow.size(), batch.size());
   torch::Tensor loss = torch::zeros({});
   for (std::size_t s = 0; s < flow.size(); ++s) {
     ASSERT_EQ(flow[s].sizes(), batch.windows[s].points.sizes());
     loss = loss + (flow[s] - 0.3).pow(2).sum();
+  }
+  for (const auto& [name, per_window] : out.extras) {
+    for (const torch::Tensor& e : per_window)
+      if (e.is_floating_point()) loss = loss + (e - 0.3).pow(2).sum();
   }
   loss.backward();
   for (const auto& item : model.named_parameters()) {
@@ -98,6 +105,25 @@ inline void ExpectDeterministicSaveLoad(Backbone& a, Backbone& b, const Batch& b
   archive.load_from(buffer);
   b.load(archive);
   EXPECT_TRUE(before.equal(b.Forward(batch).back()));
+}
+
+/// ForwardWithExtras() fills exactly the outputs ExtraOutputNames() names, each one [N_s, ...]
+/// tensor per window, and its flow equals Forward()'s (eval mode).
+inline void ExpectExtraOutputsAsNamed(Backbone& model, const Batch& batch) {
+  model.eval();
+  torch::NoGradGuard no_grad;
+  const BackboneOutputs out = model.ForwardWithExtras(batch);
+  std::vector<std::string> names;
+  for (const auto& [name, per_window] : out.extras) {
+    names.push_back(name);
+    EXPECT_NO_THROW(ExtraOutput(out.extras, name, batch, "conformance"));
+  }
+  std::vector<std::string> declared = model.ExtraOutputNames();
+  std::sort(declared.begin(), declared.end());
+  EXPECT_EQ(names, declared);  // std::map keeps its keys sorted
+  const auto flow = model.Forward(batch);
+  ASSERT_EQ(flow.size(), out.flow.size());
+  for (std::size_t s = 0; s < flow.size(); ++s) EXPECT_TRUE(flow[s].equal(out.flow[s])) << s;
 }
 
 /// Dropping window 0's last frame gives a ShapeError naming its offset.
@@ -182,7 +208,7 @@ inline std::pair<double, double> SupervisedStepsOnASmokeScene(Backbone& model, i
 
 }  // namespace teflow::testing
 
-/// The backbone conformance suite of the plugin under test, as four tests of `Suite`: the plugin
+/// The backbone conformance suite of the plugin under test, as five tests of `Suite`: the plugin
 /// `name` built from the YAML options `yaml` (its grid, Needs().range, must leave some of the
 /// smoke scene's points outside), on windows with the history it needs. `zero_allowed` ({} or a
 /// std::vector<std::string>) names parameters whose gradient may be exactly zero (e.g.
@@ -209,6 +235,11 @@ inline std::pair<double, double> SupervisedStepsOnASmokeScene(Backbone& model, i
     auto b = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);               \
     ::teflow::testing::ExpectDeterministicSaveLoad(                                           \
         *a, *b, ::teflow::testing::SynthWindows(::teflow::testing::HistoryOf(*a)));           \
+  }                                                                                           \
+  TEST(Suite, ConformanceExtraOutputsAreTheNamedOnesPerPoint) {                               \
+    auto model = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);           \
+    ::teflow::testing::ExpectExtraOutputsAsNamed(                                             \
+        *model, ::teflow::testing::SynthWindows(::teflow::testing::HistoryOf(*model)));       \
   }                                                                                           \
   TEST(Suite, ConformanceAMissingFrameIsNamed) {                                              \
     auto model = ::teflow::testing::MakeTestPlugin<::teflow::Backbone>(name, yaml);           \
