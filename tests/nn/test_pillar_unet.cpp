@@ -200,6 +200,28 @@ TEST(PseudoImage, ScatterAndGatherByHand) {
   EXPECT_TRUE(torch::equal(f.grad(), torch::ones_like(features)));
 }
 
+TEST(PseudoImage, BatchGatherEqualsEachImagesGatherAndKeepsTheGradientChannelsLast) {
+  torch::manual_seed(9);
+  const torch::Tensor images =
+      torch::randn({2, 3, 4, 5}).contiguous(torch::MemoryFormat::ChannelsLast).requires_grad_();
+  const std::vector<torch::Tensor> coords = {
+      torch::tensor({0, 0, 4, 3, 2, 1, 4, 3}, torch::kInt).view({4, 2}),
+      torch::tensor({1, 2}, torch::kInt).view({1, 2})};
+  const std::vector<torch::Tensor> both = teflow::sparse::GatherPseudoImages(images, coords);
+  ASSERT_EQ(both.size(), 2u);
+  for (int64_t s = 0; s < 2; ++s) {
+    EXPECT_TRUE(torch::equal(both[static_cast<std::size_t>(s)],
+                             teflow::sparse::GatherPseudoImage(images[s], coords[s])));
+  }
+  // Image 0, pixel (x 4, y 3) is read twice: its gradient is 2 there; image 1 only at (1, 2).
+  (both[0].sum() + both[1].sum()).backward();
+  EXPECT_EQ(images.grad()[0][1][3][4].item<float>(), 2.f);
+  EXPECT_EQ(images.grad()[1][2][2][1].item<float>(), 1.f);
+  EXPECT_EQ(images.grad().sum().item<float>(), 3.f * 5.f);
+  EXPECT_TRUE(images.grad().is_contiguous(torch::MemoryFormat::ChannelsLast));
+  EXPECT_THROW(teflow::sparse::GatherPseudoImages(images, {coords[0]}), teflow::Error);
+}
+
 TEST(PseudoImage, OutOfGridAndRepeatedPillarsAreErrors) {
   const torch::Tensor f = torch::ones({2, 1});
   EXPECT_THROW(teflow::sparse::ScatterPseudoImage(

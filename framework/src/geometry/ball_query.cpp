@@ -69,32 +69,82 @@ torch::Tensor BallQuery(const torch::Tensor& queries,
     cells.emplace(keyed[static_cast<std::size_t>(b)].first, std::make_pair(b, e));
     b = e;
   }
+  // The points' coordinates in that order, one array per axis: a cell's scan reads memory in
+  // sequence instead of gathering rows.
+  std::vector<float> sx(static_cast<std::size_t>(np)), sy(sx.size()), sz(sx.size());
+  std::vector<int64_t> sorted_index(sx.size());
+  for (std::size_t s = 0; s < keyed.size(); ++s) {
+    const float* y = pd + 3 * keyed[s].second;
+    sx[s] = y[0];
+    sy[s] = y[1];
+    sz[s] = y[2];
+    sorted_index[s] = keyed[s].second;
+  }
+  // Queries grouped by their cell: the 27 neighbour cells are looked up once per group, not once
+  // per query (the lookups cost as much as the distance tests on a LiDAR cloud).
+  std::vector<std::pair<int64_t, int64_t>> query_keyed(static_cast<std::size_t>(nq));
+  for (int64_t i = 0; i < nq; ++i) {
+    const float* x = qd + 3 * i;
+    query_keyed[static_cast<std::size_t>(i)] = {
+        CellKey(cell_of(x, 0), cell_of(x, 1), cell_of(x, 2)), i};
+  }
+  std::sort(query_keyed.begin(), query_keyed.end());
+  std::vector<int64_t> group_begin;
+  for (int64_t b = 0; b < nq; ++b) {
+    if (b == 0 || query_keyed[static_cast<std::size_t>(b)].first !=
+                      query_keyed[static_cast<std::size_t>(b - 1)].first)
+      group_begin.push_back(b);
+  }
+  group_begin.push_back(nq);
+  const auto groups = static_cast<int64_t>(group_begin.size()) - 1;
   const float r2 = static_cast<float>(radius * radius);
   int64_t* od = out.data_ptr<int64_t>();
-  ParallelBlocks(nq, WorkerCount(threads), 256, [&](int, int64_t begin, int64_t end) {
+  ParallelBlocks(groups, WorkerCount(threads), 16, [&](int, int64_t g_begin, int64_t g_end) {
     std::vector<int64_t> found;
-    for (int64_t iq = begin; iq < end; ++iq) {
-      const float* x = qd + 3 * iq;
-      const int64_t ci = cell_of(x, 0), cj = cell_of(x, 1), cl = cell_of(x, 2);
-      found.clear();
+    std::vector<std::pair<int64_t, int64_t>> ranges;
+    for (int64_t g = g_begin; g < g_end; ++g) {
+      const int64_t first = group_begin[static_cast<std::size_t>(g)];
+      const int64_t last = group_begin[static_cast<std::size_t>(g + 1)];
+      const float* x0 = qd + 3 * query_keyed[static_cast<std::size_t>(first)].second;
+      const int64_t ci = cell_of(x0, 0), cj = cell_of(x0, 1), cl = cell_of(x0, 2);
+      ranges.clear();
       for (int64_t di = -1; di <= 1; ++di)
         for (int64_t dj = -1; dj <= 1; ++dj)
           for (int64_t dl = -1; dl <= 1; ++dl) {
             const auto it = cells.find(CellKey(ci + di, cj + dj, cl + dl));
-            if (it == cells.end()) continue;
-            for (int64_t s = it->second.first; s < it->second.second; ++s) {
-              const int64_t j = keyed[static_cast<std::size_t>(s)].second;
-              const float* y = pd + 3 * j;
-              const float dx = y[0] - x[0], dy = y[1] - x[1], dz = y[2] - x[2];
-              if (dx * dx + dy * dy + dz * dz < r2) found.push_back(j);
-            }
+            if (it != cells.end()) ranges.push_back(it->second);
           }
-      if (found.empty()) continue;
-      const auto take = static_cast<std::ptrdiff_t>(std::min<std::size_t>(found.size(), k));
-      std::partial_sort(found.begin(), found.begin() + take, found.end());
-      int64_t* row = od + iq * k;
-      for (int64_t c = 0; c < k; ++c)
-        row[c] = c < take ? found[static_cast<std::size_t>(c)] : found[0];
+      std::size_t candidates = 0;
+      for (const auto& [range_begin, range_end] : ranges)
+        candidates += static_cast<std::size_t>(range_end - range_begin);
+      found.resize(candidates);
+      for (int64_t s_q = first; s_q < last; ++s_q) {
+        const int64_t iq = query_keyed[static_cast<std::size_t>(s_q)].second;
+        const float x = qd[3 * iq], y = qd[3 * iq + 1], z = qd[3 * iq + 2];
+        // Branch-free compaction: every candidate is written, the count moves past the hits.
+        const float *px = sx.data(), *py = sy.data(), *pz = sz.data();
+        const int64_t* index = sorted_index.data();
+        int64_t* hits = found.data();
+        std::size_t count = 0;
+        for (const auto& [range_begin, range_end] : ranges) {
+          for (auto s = static_cast<std::size_t>(range_begin);
+               s < static_cast<std::size_t>(range_end);
+               ++s) {
+            const float dx = px[s] - x, dy = py[s] - y, dz = pz[s] - z;
+            hits[count] = index[s];
+            count += dx * dx + dy * dy + dz * dz < r2 ? 1 : 0;
+          }
+        }
+        const auto take = static_cast<std::ptrdiff_t>(std::min<std::size_t>(count, k));
+        if (take == 0) continue;
+        // The k smallest indices, ascending: a linear selection, then a sort of those k alone.
+        if (static_cast<std::size_t>(take) < count)
+          std::nth_element(found.begin(), found.begin() + take, found.begin() + count);
+        std::sort(found.begin(), found.begin() + take);
+        int64_t* row = od + iq * k;
+        for (int64_t c = 0; c < k; ++c)
+          row[c] = c < take ? found[static_cast<std::size_t>(c)] : found[0];
+      }
     }
   });
   return out;

@@ -24,98 +24,121 @@ void RequireMasks(const torch::Tensor& masks, int64_t n, const char* term) {
   }
 }
 
-// Σ_p w_p ‖M_{a_p} − M_{b_p}‖₁ over pairs (a_p, b_p) of rows of M [n, K] float32 CPU, without
-// the [P, K] gather: forward one pass over the pairs, backward d M_a += g w_p sign(M_a − M_b),
-// d M_b −= the same, into one buffer per worker thread summed at the end (the b side scatters).
-class PairL1Function : public torch::autograd::Function<PairL1Function> {
+// The op's view of its inputs: masks [n, k], a neighbour table [n, columns], column weights.
+struct NeighbourRows {
+  const float* masks;
+  const int64_t* table;
+  const float* weights;
+  int64_t k, columns;
+};
+
+// Calls visit(x, y, i, j, weight) for the pairs of rows [begin, end) of the table, x and y the
+// mask rows of i and j: one pair per run of equal consecutive entries j of row i, with the run's
+// summed column weight, leaving out entries equal to i (their L1 and its gradient are exactly 0)
+// and the -1 of "no neighbour". The ball query's padding (its first neighbour repeated to the
+// end) is one run, one pair.
+template <class Visit>
+__attribute__((always_inline)) inline void ForEachNeighbourPair(const NeighbourRows& r,
+                                                                int64_t begin,
+                                                                int64_t end,
+                                                                Visit&& visit) {
+  for (int64_t i = begin; i < end; ++i) {
+    const int64_t* row = r.table + i * r.columns;
+    for (int64_t s = 0; s < r.columns;) {
+      float weight = 0;
+      int64_t e = s;
+      for (; e < r.columns && row[e] == row[s]; ++e) weight += r.weights[e];
+      if (row[s] != i && row[s] >= 0)
+        visit(r.masks + i * r.k, r.masks + row[s] * r.k, i, row[s], weight);
+      s = e;
+    }
+  }
+}
+
+// The op's two loops, compiled for AVX-512, AVX2 and the baseline and chosen at load time (GCC's
+// target_clones: the CPU's features, never -march): the L1 over the K slots and its sign
+// accumulation run 16 or 8 wide there.
+__attribute__((target_clones("avx512f", "avx2", "default"))) double NeighbourL1Rows(
+    const NeighbourRows& r, int64_t begin, int64_t end) {
+  double sum = 0;
+  ForEachNeighbourPair(
+      r,
+      begin,
+      end,
+      [&](const float* x, const float* y, int64_t, int64_t, float w)
+          __attribute__((always_inline)) {
+            float l1 = 0;
+#pragma omp simd reduction(+ : l1)
+            for (int64_t c = 0; c < r.k; ++c) l1 += std::abs(x[c] - y[c]);
+            sum += static_cast<double>(w) * l1;
+          });
+  return sum;
+}
+
+// grad [n, k] += g w sign(M_i − M_j) at row i and −= the same at row j, for the rows' pairs.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void NeighbourL1GradRows(
+    const NeighbourRows& r, float g, float* grad, int64_t begin, int64_t end) {
+  ForEachNeighbourPair(
+      r,
+      begin,
+      end,
+      [&](const float* x, const float* y, int64_t i, int64_t j, float w)
+          __attribute__((always_inline)) {
+            float *gx = grad + i * r.k, *gy = grad + j * r.k;
+            const float scale = g * w;
+#pragma omp simd  // j != i (ForEachNeighbourPair leaves a row's own index out): no overlap
+            for (int64_t c = 0; c < r.k; ++c) {
+              const float d = x[c] - y[c];
+              const float s = d > 0 ? scale : (d < 0 ? -scale : 0.0f);
+              gx[c] += s;
+              gy[c] -= s;
+            }
+          });
+}
+
+// Σ_i Σ_c w_c ‖M_i − M_{idx[i, c]}‖₁ over a neighbour table idx [n, C] int64 of the rows of
+// M [n, K] float32 CPU, with column weights w [C] float32, straight from the table: no pair list
+// and no [n, C, K] gather. Forward one pass over the rows; backward d M_i += g w sign(M_i − M_j),
+// d M_j −= the same, into one buffer per worker thread summed at the end (the j side scatters).
+class NeighbourL1Function : public torch::autograd::Function<NeighbourL1Function> {
  public:
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx,
                                const torch::Tensor& masks_in,
-                               const torch::Tensor& a,
-                               const torch::Tensor& b,
-                               const torch::Tensor& w) {
-    const torch::Tensor m = masks_in.contiguous();
-    const int64_t k = m.size(1), pairs = a.size(0);
-    const float* md = m.data_ptr<float>();
-    const int64_t *ad = a.data_ptr<int64_t>(), *bd = b.data_ptr<int64_t>();
-    const float* wd = w.data_ptr<float>();
+                               const torch::Tensor& table_in,
+                               const torch::Tensor& weights_in) {
+    const torch::Tensor m = masks_in.contiguous(), table = table_in.contiguous(),
+                        w = weights_in.contiguous();
+    const int64_t n = m.size(0), k = m.size(1), columns = table.size(1);
+    const NeighbourRows rows{
+        m.data_ptr<float>(), table.data_ptr<int64_t>(), w.data_ptr<float>(), k, columns};
     const int workers = WorkerCount(0);
     std::vector<double> partial(static_cast<std::size_t>(workers), 0.0);
-    ParallelBlocks(pairs, workers, 4096, [&](int worker, int64_t begin, int64_t end) {
-      double sum = 0;
-      for (int64_t p = begin; p < end; ++p) {
-        const float *x = md + ad[p] * k, *y = md + bd[p] * k;
-        float l1 = 0;
-#pragma omp simd reduction(+ : l1)
-        for (int64_t c = 0; c < k; ++c) l1 += std::abs(x[c] - y[c]);
-        sum += static_cast<double>(wd[p]) * l1;
-      }
-      partial[static_cast<std::size_t>(worker)] += sum;
+    ParallelBlocks(n, workers, 256, [&](int worker, int64_t begin, int64_t end) {
+      partial[static_cast<std::size_t>(worker)] += NeighbourL1Rows(rows, begin, end);
     });
     double total = 0;
     for (double v : partial) total += v;
-    ctx->save_for_backward({m, a, b, w});
+    ctx->save_for_backward({m, table, w});
     return torch::full({}, total, m.options());
   }
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
                                                  torch::autograd::variable_list grad_outputs) {
     const auto saved = ctx->get_saved_variables();
-    const torch::Tensor &m = saved[0], &a = saved[1], &b = saved[2], &w = saved[3];
-    const int64_t n = m.size(0), k = m.size(1), pairs = a.size(0);
+    const torch::Tensor &m = saved[0], &table = saved[1], &w = saved[2];
+    const int64_t n = m.size(0), k = m.size(1), columns = table.size(1);
     const float g = grad_outputs[0].item<float>();
     const int workers = WorkerCount(0);
     torch::Tensor buffers = torch::zeros({workers, n, k}, m.options());
-    const float* md = m.data_ptr<float>();
-    const int64_t *ad = a.data_ptr<int64_t>(), *bd = b.data_ptr<int64_t>();
-    const float* wd = w.data_ptr<float>();
+    const NeighbourRows rows{
+        m.data_ptr<float>(), table.data_ptr<int64_t>(), w.data_ptr<float>(), k, columns};
     float* gd = buffers.data_ptr<float>();
-    ParallelBlocks(pairs, workers, 4096, [&](int worker, int64_t begin, int64_t end) {
-      float* out = gd + static_cast<int64_t>(worker) * n * k;
-      for (int64_t p = begin; p < end; ++p) {
-        const float *x = md + ad[p] * k, *y = md + bd[p] * k;
-        float *gx = out + ad[p] * k, *gy = out + bd[p] * k;
-        const float scale = g * wd[p];
-#pragma omp simd  // a_p != b_p (AppendPairs leaves a row's own index out): gx and gy do not overlap
-        for (int64_t c = 0; c < k; ++c) {
-          const float d = x[c] - y[c];
-          const float s = d > 0 ? scale : (d < 0 ? -scale : 0.0f);
-          gx[c] += s;
-          gy[c] -= s;
-        }
-      }
+    ParallelBlocks(n, workers, 256, [&](int worker, int64_t begin, int64_t end) {
+      NeighbourL1GradRows(rows, g, gd + static_cast<int64_t>(worker) * n * k, begin, end);
     });
-    return {buffers.sum(0), torch::Tensor(), torch::Tensor(), torch::Tensor()};
+    return {workers == 1 ? buffers.squeeze(0) : buffers.sum(0), torch::Tensor(), torch::Tensor()};
   }
 };
-
-// The pairs (i, idx[i, c]) of a neighbour table [n, c] int64 as (a, b, weight) lists with weight
-// `scale` per entry: entries equal to their row's own index are left out (their L1 and its
-// gradient are exactly 0) and repeated entries of a row merged into one pair of summed weight.
-void AppendPairs(const torch::Tensor& idx,
-                 float scale,
-                 std::vector<int64_t>& a,
-                 std::vector<int64_t>& b,
-                 std::vector<float>& w) {
-  const torch::Tensor t = idx.contiguous();
-  const int64_t n = t.size(0), c = t.size(1);
-  const int64_t* d = t.data_ptr<int64_t>();
-  std::vector<int64_t> row;
-  for (int64_t i = 0; i < n; ++i) {
-    row.assign(d + i * c, d + (i + 1) * c);
-    std::sort(row.begin(), row.end());
-    for (std::size_t s = 0; s < row.size();) {
-      std::size_t e = s;
-      while (e < row.size() && row[e] == row[s]) ++e;
-      if (row[s] != i && row[s] >= 0) {
-        a.push_back(i);
-        b.push_back(row[s]);
-        w.push_back(scale * static_cast<float>(e - s));
-      }
-      s = e;
-    }
-  }
-}
 
 }  // namespace
 
@@ -195,17 +218,14 @@ torch::Tensor MaskSmoothnessTerm(const torch::Tensor& p,
   const torch::Tensor knn_idx =
       torch::where(too_far, knn.index.select(1, 0).unsqueeze(1).expand_as(knn.index), knn.index);
   const torch::Tensor ball_idx = BallQuery(ps, ps, o.ball_radius, o.ball);
-  // knn_weight · mean_i mean_c ‖M_i − M_{knn[i, c]}‖₁ + ball_weight · (the same over the ball).
-  std::vector<int64_t> a, b;
-  std::vector<float> w;
-  AppendPairs(knn_idx, static_cast<float>(o.knn_weight / (m * knn_idx.size(1))), a, b, w);
-  AppendPairs(ball_idx, static_cast<float>(o.ball_weight / (m * o.ball)), a, b, w);
-  if (a.empty()) return (ms * 0).sum();  // every neighbour is the point itself: 0, connected
-  const auto count = static_cast<int64_t>(a.size());
-  const torch::Tensor at = torch::from_blob(a.data(), {count}, torch::kInt64).clone();
-  const torch::Tensor bt = torch::from_blob(b.data(), {count}, torch::kInt64).clone();
-  const torch::Tensor wt = torch::from_blob(w.data(), {count}, torch::kFloat32).clone();
-  return PairL1Function::apply(ms.cpu().to(torch::kFloat32), at, bt, wt)
+  // knn_weight · mean_i mean_c ‖M_i − M_{knn[i, c]}‖₁ + ball_weight · (the same over the ball),
+  // the two tables side by side with their columns' weights.
+  const int64_t kc = knn_idx.size(1), bc = ball_idx.size(1);
+  const torch::Tensor table = torch::cat({knn_idx, ball_idx}, 1);
+  const torch::Tensor weights =
+      torch::cat({torch::full({kc}, o.knn_weight / static_cast<double>(m * kc), torch::kFloat32),
+                  torch::full({bc}, o.ball_weight / static_cast<double>(m * bc), torch::kFloat32)});
+  return NeighbourL1Function::apply(ms.cpu().to(torch::kFloat32), table, weights)
       .to(masks.device(), masks.scalar_type());
 }
 

@@ -88,18 +88,24 @@ std::vector<DensePillarPoints> DensePillarNetImpl::forward(const Batch& batch) {
   const torch::Tensor centre =
       torch::tensor({grid_.min[0], grid_.min[1], grid_.min[2]}, float_on) + size / 2;
   std::vector<DensePillarPoints> out(batch.size());
+  std::vector<torch::Tensor> pillars;  // [M_s, 3] the target frame's kept pillars, per window
+  for (std::size_t s = 0; s < batch.size(); ++s) {
+    const EncodedFrame& e = encoded[s * frames + target];
+    pillars.push_back(e.voxel_coords.index_select(0, e.kept_voxel.to(e.voxel_coords.device())));
+  }
+  std::vector<std::vector<torch::Tensor>> at_pillar;  // [frame][window], each frame's image
+  for (const torch::Tensor& image : images) at_pillar.push_back(GatherPseudoImages(image, pillars));
+  const std::vector<torch::Tensor> grid_at_pillar = GatherPseudoImages(grid_out, pillars);
   for (std::size_t s = 0; s < batch.size(); ++s) {
     const EncodedFrame& e = encoded[s * frames + target];
     const Window& win = batch.windows[s];
-    const torch::Tensor pillar =
-        e.voxel_coords.index_select(0, e.kept_voxel.to(e.voxel_coords.device()));
+    const torch::Tensor& pillar = pillars[s];
     DensePillarPoints& p = out[s];
     p.kept = e.kept.to(device);
-    std::vector<torch::Tensor> at_pillar;  // each frame's image at the pillars, frames in order
-    for (const torch::Tensor& image : images)
-      at_pillar.push_back(GatherPseudoImage(image[static_cast<int64_t>(s)], pillar));
-    p.images = torch::cat(at_pillar, 1);
-    p.grid = GatherPseudoImage(grid_out[s], pillar);
+    std::vector<torch::Tensor> frames_at_pillar;  // frames in order
+    for (const auto& per_window : at_pillar) frames_at_pillar.push_back(per_window[s]);
+    p.images = torch::cat(frames_at_pillar, 1);
+    p.grid = grid_at_pillar[s];
     p.offsets = win.points.index_select(0, e.kept.to(win.points.device())).to(float_on) -
                 (pillar.to(float_on) * size + centre);
     for (std::size_t f = 0; f < frames; ++f) p.frames.push_back(encoded[s * frames + f]);

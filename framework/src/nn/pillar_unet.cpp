@@ -106,7 +106,11 @@ torch::Tensor PillarUNetImpl::forward(const std::vector<torch::Tensor>& images) 
   // Each level of every frame through the shared encoder, concatenated in the frames' order.
   std::array<std::vector<torch::Tensor>, 4> levels;  // B, F, L, R
   for (const torch::Tensor& im : images) {
-    torch::Tensor x = im;
+    // Channels-last (NHWC) through every layer: oneDNN's convolutions and their backward run
+    // 2-5x faster on these few-channel images than on NCHW (bench/RESULTS.md); the batch norm,
+    // GELU, bilinear upsampling and concatenation keep the format, and the output is returned
+    // in it (its values and shape are the same; GatherPseudoImage reads either).
+    torch::Tensor x = im.contiguous(torch::MemoryFormat::ChannelsLast);
     levels[0].push_back(x);
     for (size_t k = 0; k < 3; ++k) {
       x = encoder[k]->as<torch::nn::Sequential>()->forward(x);
@@ -133,8 +137,8 @@ torch::Tensor ScatterPseudoImage(const torch::Tensor& features,
       PixelIndex(coords, ny, nx, "ScatterPseudoImage").to(features.device());
   if (index.numel() > 0 && std::get<0>(at::_unique(index)).numel() != index.numel())
     throw Error("ScatterPseudoImage: a pillar appears twice in the coordinates");
-  const torch::Tensor canvas = torch::zeros({features.size(1), ny * nx}, features.options());
-  return canvas.index_copy(1, index, features.t()).view({features.size(1), ny, nx});
+  const torch::Tensor canvas = torch::zeros({ny * nx, features.size(1)}, features.options());
+  return canvas.index_copy(0, index, features).view({ny, nx, features.size(1)}).permute({2, 0, 1});
 }
 
 torch::Tensor GatherPseudoImage(const torch::Tensor& image, const torch::Tensor& coords) {
@@ -142,7 +146,28 @@ torch::Tensor GatherPseudoImage(const torch::Tensor& image, const torch::Tensor&
     throw Error("GatherPseudoImage: the image must be [C, ny, nx], got " + c10::str(image.sizes()));
   const int64_t c = image.size(0), ny = image.size(1), nx = image.size(2);
   const torch::Tensor index = PixelIndex(coords, ny, nx, "GatherPseudoImage").to(image.device());
-  return image.reshape({c, ny * nx}).index_select(1, index).t();
+  return image.permute({1, 2, 0}).reshape({ny * nx, c}).index_select(0, index);
+}
+
+std::vector<torch::Tensor> GatherPseudoImages(const torch::Tensor& images,
+                                              const std::vector<torch::Tensor>& coords) {
+  if (images.dim() != 4 || images.size(0) != static_cast<int64_t>(coords.size()))
+    throw Error(
+        "GatherPseudoImages: the images must be [B, C, ny, nx] with one coordinate list "
+        "per image, got " +
+        c10::str(images.sizes()) + " and " + std::to_string(coords.size()) + " lists");
+  const int64_t c = images.size(1), ny = images.size(2), nx = images.size(3);
+  std::vector<torch::Tensor> index;
+  std::vector<int64_t> rows;
+  for (std::size_t s = 0; s < coords.size(); ++s) {
+    index.push_back(PixelIndex(coords[s], ny, nx, "GatherPseudoImages").to(images.device()) +
+                    static_cast<int64_t>(s) * ny * nx);
+    rows.push_back(index.back().size(0));
+  }
+  const torch::Tensor all = images.permute({0, 2, 3, 1})
+                                .reshape({images.size(0) * ny * nx, c})
+                                .index_select(0, torch::cat(index));
+  return all.split_with_sizes(rows, 0);
 }
 
 }  // namespace teflow::sparse

@@ -79,7 +79,8 @@ TORCH_MODULE(PillarUNet);
 /// Pillar features [V, C] at pillar coordinates [V, ≥ 2] int (column 0 = x, 1 = y, as the voxel
 /// grid writes them) scattered into a pseudo-image [C, ny, nx] (row y, column x; empty pillars 0;
 /// a coordinate outside the grid or a repeated pillar throws teflow::Error). Differentiable in
-/// the features.
+/// the features. The image's memory is channels-last ([ny, nx, C] in memory, strides (1, nx·C,
+/// C)), the layout the U-Net runs in.
 TEFLOW_API torch::Tensor ScatterPseudoImage(const torch::Tensor& features,
                                             const torch::Tensor& coords,
                                             int64_t ny,
@@ -88,5 +89,12 @@ TEFLOW_API torch::Tensor ScatterPseudoImage(const torch::Tensor& features,
 /// The pseudo-image's values [C, ny, nx] at pillar coordinates [M, ≥ 2] (x, y) → [M, C].
 /// Differentiable in the image; a coordinate outside the grid throws teflow::Error.
 TEFLOW_API torch::Tensor GatherPseudoImage(const torch::Tensor& image, const torch::Tensor& coords);
+
+/// GatherPseudoImage for every image of a batch [B, C, ny, nx] at once: coords[s] [M_s, ≥ 2]
+/// (x, y) of image s → [M_s, C] each. One index over the batch read as [B·ny·nx, C], so that a
+/// channels-last batch (the U-Net's) is read in place and its gradient comes back channels-last,
+/// with no per-image slice (whose backward writes a full NCHW zero image per slice).
+TEFLOW_API std::vector<torch::Tensor> GatherPseudoImages(const torch::Tensor& images,
+                                                         const std::vector<torch::Tensor>& coords);
 
 }  // namespace teflow::sparse
