@@ -2,6 +2,10 @@
 
 #include <torch/torch.h>
 
+#include <string>
+
+#include "teflow/core/error.hpp"
+#include "teflow/geometry/chamfer.hpp"
 #include "teflow/geometry/device_nearest.hpp"
 #include "teflow/losses/moved_cluster_target.hpp"
 #include "teflow/losses/window_labels.hpp"
@@ -88,6 +92,35 @@ const WindowFrame* FrameAt(const Window& window, int offset) {
   for (const WindowFrame& frame : window.frames)
     if (frame.offset == offset) return &frame;
   return nullptr;
+}
+
+SeflowWindowTerms SeflowTermsOfWindow(const char* owner,
+                                      std::size_t window_index,
+                                      const Window& window,
+                                      const torch::Tensor& f,
+                                      double truncate,
+                                      int64_t min_dynamic_points,
+                                      MovedClusterTerm& moved) {
+  const WindowFrame* next = FrameAt(window, +1);
+  if (next == nullptr)
+    throw ShapeError(std::string(owner) + ": window " + std::to_string(window_index) +
+                     " has no frame t+1");
+  const torch::Tensor p = window.points.to(f.scalar_type()), q = next->points.to(f.scalar_type());
+  const torch::Tensor dyn = DynamicClusterMask(window), dyn_q = FrameDynamicMask(*next);
+  SeflowWindowTerms out;
+  out.chamfer = p.size(0) > 0 && q.size(0) > 0
+                    ? ZeroIfNan(TruncatedChamfer(p + f, q, truncate).loss)
+                    : torch::zeros({}, f.options());
+  out.static_flow = StaticFlowTerm(f, dyn);
+  out.qualifies = QualifiesForDynamicTerms(dyn, dyn_q, min_dynamic_points);
+  if (!out.qualifies) {
+    out.dynamic_chamfer = torch::zeros({}, f.options());
+    return out;
+  }
+  out.dynamic_chamfer =
+      ZeroIfNan(TruncatedChamfer((p + f).index({dyn}), q.index({dyn_q}), truncate).loss);
+  moved.Add(window_index, window, *next, p, f, dyn);
+  return out;
 }
 
 }  // namespace teflow

@@ -21,9 +21,7 @@
 #include "teflow/api/supervisor.hpp"
 #include "teflow/core/error.hpp"
 #include "teflow/core/plugin_abi.hpp"
-#include "teflow/geometry/chamfer.hpp"
 #include "teflow/losses/seflow_terms.hpp"
-#include "teflow/losses/window_labels.hpp"
 
 namespace teflow::plugins {
 
@@ -44,22 +42,16 @@ class SeflowLoss final : public InspectableSupervisor {
                   static_flow = torch::zeros({}, options);
     MovedClusterTerm moved(options_.truncate(), inspect);
     for (std::size_t s = 0; s < batch.size(); ++s) {
-      const Window& win = batch.windows[s];
-      const torch::Tensor& f = flow[s];
-      const WindowFrame* next = FrameAt(win, +1);
-      if (next == nullptr)
-        throw ShapeError("supervisor/seflow: window " + std::to_string(s) + " has no frame t+1");
-      const torch::Tensor p = win.points.to(f.scalar_type()), q = next->points.to(f.scalar_type());
-      const torch::Tensor dyn = DynamicClusterMask(win), dyn_q = FrameDynamicMask(*next);
-      if (p.size(0) > 0 && q.size(0) > 0)
-        chamfer = chamfer + ZeroIfNan(TruncatedChamfer(p + f, q, options_.truncate()).loss);
-      static_flow = static_flow + StaticFlowTerm(f, dyn);
-      if (!QualifiesForDynamicTerms(dyn, dyn_q, options_.min_dynamic_points())) continue;
-      dynamic_chamfer =
-          dynamic_chamfer +
-          ZeroIfNan(
-              TruncatedChamfer((p + f).index({dyn}), q.index({dyn_q}), options_.truncate()).loss);
-      moved.Add(s, win, *next, p, f, dyn);
+      const SeflowWindowTerms t = SeflowTermsOfWindow("supervisor/seflow",
+                                                      s,
+                                                      batch.windows[s],
+                                                      flow[s],
+                                                      options_.truncate(),
+                                                      options_.min_dynamic_points(),
+                                                      moved);
+      chamfer = chamfer + t.chamfer;
+      static_flow = static_flow + t.static_flow;
+      if (t.qualifies) dynamic_chamfer = dynamic_chamfer + t.dynamic_chamfer;
     }
     const double windows = static_cast<double>(std::max<std::size_t>(1, batch.size()));
     const auto& w = options_.weights();

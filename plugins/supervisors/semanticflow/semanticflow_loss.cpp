@@ -21,10 +21,8 @@
 #include "teflow/core/error.hpp"
 #include "teflow/core/options.hpp"
 #include "teflow/core/plugin_abi.hpp"
-#include "teflow/geometry/chamfer.hpp"
 #include "teflow/losses/instance_mask_terms.hpp"
 #include "teflow/losses/seflow_terms.hpp"
-#include "teflow/losses/window_labels.hpp"
 
 namespace teflow::plugins {
 
@@ -149,24 +147,16 @@ class SemanticFlowLoss final : public Supervisor {
     for (std::size_t s = 0; s < batch.size(); ++s) {
       const Window& win = batch.windows[s];
       const torch::Tensor& f = flow[s];
-      const WindowFrame* next = FrameAt(win, +1);
-      if (next == nullptr)
-        throw ShapeError(std::string(kName) + ": window " + std::to_string(s) +
-                         " has no frame t+1");
-      const torch::Tensor p = win.points.to(f.scalar_type()), q = next->points.to(f.scalar_type());
-      const torch::Tensor dyn = DynamicClusterMask(win), dyn_q = FrameDynamicMask(*next);
-      if (p.size(0) > 0 && q.size(0) > 0)
-        chamfer = chamfer + ZeroIfNan(TruncatedChamfer(p + f, q, options_.truncate()).loss);
-      static_flow = static_flow + StaticFlowTerm(f, dyn);
-      if (QualifiesForDynamicTerms(dyn, dyn_q, options_.min_dynamic_points())) {
-        dynamic_chamfer =
-            dynamic_chamfer +
-            ZeroIfNan(
-                TruncatedChamfer((p + f).index({dyn}), q.index({dyn_q}), options_.truncate()).loss);
-        MovedClusterTerm moved(options_.truncate(), inspect);
-        moved.Add(s, win, *next, p, f, dyn);
+      MovedClusterTerm moved(options_.truncate(), inspect);
+      const SeflowWindowTerms t = SeflowTermsOfWindow(
+          kName, s, win, f, options_.truncate(), options_.min_dynamic_points(), moved);
+      chamfer = chamfer + t.chamfer;
+      static_flow = static_flow + t.static_flow;
+      if (t.qualifies) {
+        dynamic_chamfer = dynamic_chamfer + t.dynamic_chamfer;
         dynamic_cluster = dynamic_cluster + moved.Loss(options);
       }
+      const torch::Tensor p = win.points.to(f.scalar_type());
       if (masks == nullptr || p.size(0) == 0) continue;
       const torch::Tensor& m = (*masks)[s];
       if (m.dim() != 2 || m.size(1) < 2) {

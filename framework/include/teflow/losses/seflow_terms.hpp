@@ -80,4 +80,23 @@ class TEFLOW_API MovedClusterTerm {
 /// The frame of `window` at `offset`, or nullptr.
 TEFLOW_API const WindowFrame* FrameAt(const Window& window, int offset);
 
+/// SeFlow's terms of one window against its frame t+1 (τ = `truncate`), as supervisor/seflow and
+/// supervisor/semanticflow each add them up over a batch: chamfer = CD_τ(p + f, q) (0 with no
+/// points on a side or no pair within τ), static_flow = StaticFlowTerm, and, when the window
+/// qualifies (QualifiesForDynamicTerms with the labels of teflow/losses/window_labels.hpp),
+/// dynamic_chamfer = CD_τ(p[dyn] + f[dyn], q[dyn]) and the window's clusters added to `moved`
+/// (otherwise dynamic_chamfer is 0 and `moved` unchanged). p = the window's points in f's dtype.
+/// Throws ShapeError naming `owner` and the window when it has no frame t+1.
+struct SeflowWindowTerms {
+  torch::Tensor chamfer, static_flow, dynamic_chamfer;
+  bool qualifies = false;
+};
+TEFLOW_API SeflowWindowTerms SeflowTermsOfWindow(const char* owner,
+                                                 std::size_t window_index,
+                                                 const Window& window,
+                                                 const torch::Tensor& f,
+                                                 double truncate,
+                                                 int64_t min_dynamic_points,
+                                                 MovedClusterTerm& moved);
+
 }  // namespace teflow
