@@ -11,7 +11,7 @@
 # The `baselines` profile extends the cpu profile (its data, training and each model's cpu size)
 # with 4 epochs instead of 6, and scores every row on the same 8 val frames (t >= 3, spread evenly
 # over the val scenes), so the solvers (minutes per frame on 2 cores) fit beside the learned rows
-# in under an hour (53 min 54 s, every row; timings: docs/experiments.md).
+# in under an hour (timings: docs/experiments.md).
 extends: [base/pipeline.yaml, base/teflow_deltaflow.yaml, base/profiles.yaml]
 
 experiment:
@@ -44,7 +44,7 @@ experiment:
 profiles:
   baselines:                      # the cpu profile (base/profiles.yaml), every row on 8 val frames
     extends: cpu
-    train.epochs: 4               # 1872 steps: the whole file 54 min on 2 cores (docs/experiments.md)
+    train.epochs: 4               # 1872 steps: the whole file within the hour on 2 cores (docs/experiments.md)
     train.scheduler.step_size: 3  # the lr halves for the last epoch
     eval.max_frames: 8
     eval.first_frame: 3           # TeFlow's history: every row scores the same 8 frames

@@ -81,7 +81,7 @@ torch::Tensor BallQuery(const torch::Tensor& queries,
     sorted_index[s] = keyed[s].second;
   }
   // Queries grouped by their cell: the 27 neighbour cells are looked up once per group, not once
-  // per query (the lookups cost as much as the distance tests on a LiDAR cloud).
+  // per query.
   std::vector<std::pair<int64_t, int64_t>> query_keyed(static_cast<std::size_t>(nq));
   for (int64_t i = 0; i < nq; ++i) {
     const float* x = qd + 3 * i;

@@ -106,10 +106,10 @@ torch::Tensor PillarUNetImpl::forward(const std::vector<torch::Tensor>& images) 
   // Each level of every frame through the shared encoder, concatenated in the frames' order.
   std::array<std::vector<torch::Tensor>, 4> levels;  // B, F, L, R
   for (const torch::Tensor& im : images) {
-    // Channels-last (NHWC) through every layer: oneDNN's convolutions and their backward run
-    // 2-5x faster on these few-channel images than on NCHW (bench/RESULTS.md); the batch norm,
+    // Channels-last (NHWC) through every layer: oneDNN's convolutions and their backward are
+    // much faster on these few-channel images than on NCHW (bench/RESULTS.md); the batch norm,
     // GELU, bilinear upsampling and concatenation keep the format, and the output is returned
-    // in it (its values and shape are the same; GatherPseudoImage reads either).
+    // in it (its values and shape are the same; GatherPseudoImage(s) read either layout).
     torch::Tensor x = im.contiguous(torch::MemoryFormat::ChannelsLast);
     levels[0].push_back(x);
     for (size_t k = 0; k < 3; ++k) {

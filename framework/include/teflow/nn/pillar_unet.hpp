@@ -18,7 +18,8 @@
 // 6,810,944 parameters, at F = 3 10,083,552 (both counted on the reference's own module).
 // Memory format: every layer runs channels-last (NHWC in memory; the images are converted on
 // entry, a no-op for ScatterPseudoImage's) and the output [B, F·C, H, W] is channels-last too:
-// the same values and shape, 2-5x faster convolutions on these few channels (bench/RESULTS.md).
+// the same values and shape, with much faster convolutions on these few channels than NCHW
+// (bench/RESULTS.md).
 #pragma once
 
 #include <torch/nn/modules/batchnorm.h>
